@@ -1,0 +1,28 @@
+# The two commands a new user needs; both install missing system packages first.
+#   make render   renders the built-in canonical scene to ashade.png
+#   make test     runs the whole test suite on lavapipe with validation on
+#
+# Builds go to one target directory per machine (not ./target), shared by `make render`,
+# `make test` and every clone, so shaderc's ~10-minute source build is paid once per machine.
+
+CARGO_TARGET_DIR ?= $(HOME)/.cache/ashade/target
+export CARGO_TARGET_DIR
+# Tests always run with the validation layer and count its messages.
+TEST_ENV := ASHADE_VALIDATION=1
+
+OUT ?= ashade.png
+
+.PHONY: deps render test bench fmt lint
+
+deps:
+	@bash scripts/setup.sh
+
+render: deps
+	cargo run --quiet -- render -o $(OUT)
+
+test: deps
+	$(TEST_ENV) cargo test
+
+lint:
+	cargo fmt --all -- --check
+	cargo clippy --all-targets -- -D warnings

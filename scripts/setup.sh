@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the system packages ashade needs, only those missing, so it is safe to run every
+# time (the Makefile does). Debian/Ubuntu only; elsewhere it prints what to install.
+#   lavapipe (Mesa's CPU Vulkan driver) ....... mesa-vulkan-drivers
+#   the Vulkan loader ......................... libvulkan1
+#   VK_LAYER_KHRONOS_validation ............... vulkan-validationlayers
+#   building shaderc from source .............. cmake, g++, python3 (ninja-build makes it faster)
+set -euo pipefail
+
+packages=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers cmake g++ python3 ninja-build)
+
+if ! command -v dpkg-query >/dev/null 2>&1; then
+  echo "setup: not a Debian-like system; install: Vulkan loader, lavapipe or a GPU driver, validation layers, cmake, a C++ compiler, python3" >&2
+  exit 0
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "setup: installing ${missing[*]}" >&2
+if [ "$(id -u)" -eq 0 ]; then
+  sudo=()
+elif command -v sudo >/dev/null 2>&1; then
+  sudo=(sudo)
+else
+  echo "setup: need root to install: ${missing[*]}" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -qq
+"${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

@@ -1,0 +1,100 @@
+// Shared by mesh.vert and mesh.frag: the per-draw uniform block, the varyings, the
+// specialization constants and the lighting equations of the lecture.
+//
+// Variants: what changes the *interface* of a stage (which vertex attributes exist, whether a
+// sampler is bound) is chosen by build.rs with a macro (FACE_DATA, TEXCOORDS), because an
+// attribute or descriptor that appears in the SPIR-V must be provided by the pipeline. What
+// changes only the *computation* (where lighting is evaluated, which model) is a
+// specialization constant, so one SPIR-V serves every mode and each mode gets its own
+// VkPipeline. A mode is never a uniform: lavapipe recompiles a shader per distinct value of a
+// uniform that controls a branch.
+
+// Where lighting is evaluated.
+const int INTERP_FACE = 0;
+const int INTERP_VERTEX = 1;
+const int INTERP_PIXEL = 2;
+
+// Which lighting model.
+const int MODEL_LAMBERT = 0;     // c = c_r (c_a + c_l max(0, n.l))
+const int MODEL_PHONG = 1;       // + c_l max(0, e.r)^p,  r = -l + 2 (l.n) n
+const int MODEL_BLINN_PHONG = 2; // + c_l (h.n)^p,        h = (e + l) / |e + l|
+const int MODEL_GOOCH = 3;       // cool-to-warm blend by t = (1 + n.l) / 2, + highlight
+const int MODEL_LECTURE = 4;     // the lecture's example fragment shader (slides 19-20)
+
+layout(constant_id = 0) const int INTERP = INTERP_PIXEL;
+layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
+
+// Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
+// the origin (viewPos = 0), which keeps f32 precise when the scene is far from the origin.
+layout(std140, binding = 0) uniform Draw {
+    mat4 model;        // object -> camera-relative world
+    mat4 viewProj;     // camera-relative world -> clip (reversed-Z)
+    mat4 normalMatrix; // inverse-transpose of model's upper 3x3 (in a mat4 for std140)
+    vec4 lightVec;     // w = 0: xyz is the unit direction toward a distant light
+                       // w = 1: xyz is the light position (camera-relative)
+    vec4 lightColor;   // c_l
+    vec4 ambient;      // c_a
+    vec4 albedo;       // c_r
+    vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
+    vec4 gooch;        // b, y, alpha, beta
+};
+
+#ifdef VERTEX_STAGE
+#define VARYING out
+#else
+#define VARYING in
+#endif
+VARYING vec3 vecColor; // colour lit per face or per vertex
+VARYING vec3 Normal;   // interpolated normal (pixel lighting)
+VARYING vec3 FragPos;  // camera-relative world position
+#ifdef TEXCOORDS
+VARYING vec2 TexCoord;
+#endif
+
+// normalize() of a zero vector is undefined (x * inversesqrt(0)); fall back to `fallback`.
+vec3 safeNormalize(vec3 v, vec3 fallback) {
+    float len2 = dot(v, v);
+    return len2 > 1e-30 ? v * inversesqrt(len2) : fallback;
+}
+
+// max(x, 0)^p without ever evaluating pow(0, p <= 0) or pow of a negative number.
+float specPow(float x, float p) {
+    return x > 0.0 ? pow(x, p) : 0.0;
+}
+
+// The colour at camera-relative point `pos` with unit normal `n`, before any texture.
+vec3 shade(vec3 n, vec3 pos) {
+    vec3 e = safeNormalize(-pos, n);                              // toward the eye
+    vec3 l = safeNormalize(lightVec.xyz - lightVec.w * pos, n);   // toward the light
+    float nl = dot(n, l);
+    float p = specular.w;
+
+    if (MODEL == MODEL_LECTURE) {
+        vec3 ambientTerm = 0.1 * lightColor.rgb;
+        vec3 diffuseTerm = max(nl, 0.0) * lightColor.rgb;
+        vec3 r = reflect(-l, n);
+        // Gated on the lit side: a surface facing away from the light has no highlight.
+        float spec = nl > 0.0 ? specPow(dot(e, r), 32.0) : 0.0;
+        return ambientTerm + diffuseTerm + 0.5 * spec * lightColor.rgb;
+    }
+    if (MODEL == MODEL_GOOCH) {
+        float t = (1.0 + nl) * 0.5;
+        vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * albedo.rgb;
+        vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * albedo.rgb;
+        vec3 r = -l + 2.0 * nl * n;
+        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
+        return mix(cool, warm, t) + specular.rgb * lightColor.rgb * spec;
+    }
+
+    vec3 c = albedo.rgb * (ambient.rgb + lightColor.rgb * max(nl, 0.0));
+    if (MODEL == MODEL_PHONG) {
+        vec3 r = -l + 2.0 * nl * n;
+        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
+        c += specular.rgb * lightColor.rgb * spec;
+    } else if (MODEL == MODEL_BLINN_PHONG) {
+        vec3 h = safeNormalize(e + l, n);
+        float spec = nl > 0.0 ? specPow(dot(h, n), p) : 0.0;
+        c += specular.rgb * lightColor.rgb * spec;
+    }
+    return c;
+}

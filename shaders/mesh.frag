@@ -1,0 +1,29 @@
+#version 330 core
+// One fragment shader for every mode: per-face and per-vertex modes pass the interpolated
+// colour through; per-pixel modes renormalise the interpolated normal and light here.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
+#include "common.glsl"
+
+#ifdef TEXCOORDS
+layout(binding = 1) uniform sampler2D Texture0;
+#endif
+
+out vec4 color;
+
+void main()
+{
+    vec3 c;
+    if (INTERP == INTERP_PIXEL) {
+        // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
+        // normal seen from this side.
+        vec3 fallback = normalize(cross(dFdx(FragPos), dFdy(FragPos)));
+        c = shade(safeNormalize(Normal, fallback), FragPos);
+    } else {
+        c = vecColor;
+    }
+#ifdef TEXCOORDS
+    c *= texture(Texture0, TexCoord).rgb;
+#endif
+    color = vec4(clamp(c, 0.0, 1.0), 1.0);
+}

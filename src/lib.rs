@@ -1,0 +1,26 @@
+//! ashade: an offscreen Vulkan renderer, on raw `ash`, for the classic shading models of
+//! Marschner & Shirley ch. 10 — and the measurements of what each one costs and how accurate
+//! it is.
+//!
+//! The crate is the renderer; the `ashade` binary is a thin command line over it. Start with
+//! [`Renderer`] and [`Scene`]:
+//!
+//! ```no_run
+//! let scene = ashade::Scene::lecture_sphere(64)?;
+//! let mut renderer = ashade::Renderer::new(&ashade::RendererDesc::from_env())?;
+//! renderer.render(&scene)?.save_png("sphere.png".as_ref())?;
+//! # Ok::<(), ashade::Error>(())
+//! ```
+
+#![warn(missing_docs, unsafe_op_in_unsafe_fn)]
+
+mod error;
+pub mod mesh;
+mod render;
+pub mod scene;
+pub mod shading;
+pub mod vk;
+
+pub use error::{Error, Result};
+pub use render::{Frame, Prepared, Renderer, RendererDesc};
+pub use scene::Scene;

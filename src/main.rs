@@ -1,0 +1,160 @@
+//! The `ashade` command line: parses arguments, calls the library, prints one line.
+//!
+//! Exit codes: 0 success; 2 bad usage or bad input (a file, a value); 1 a device or system
+//! failure.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use ashade::shading::Preset;
+use ashade::vk::DeviceSelector;
+use ashade::{Renderer, RendererDesc, Scene};
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "ashade",
+    version,
+    about = "Offscreen Vulkan renderer for the classic shading models (flat, Gouraud, Phong, Blinn-Phong, textured, Gooch)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file, an OBJ, or the built-in canonical sphere to a PNG.
+    Render(RenderArgs),
+    /// List the Vulkan devices and whether each can be used.
+    Devices(DeviceArgs),
+}
+
+#[derive(Args)]
+struct DeviceArgs {
+    /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1).
+    #[arg(long)]
+    validation: bool,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A scene file (.toml) or a mesh (.obj, framed automatically). Without it: the built-in
+    /// canonical scene (unit sphere, 64 stacks, 512x512).
+    scene: Option<PathBuf>,
+    /// Where to write the PNG.
+    #[arg(short, long, default_value = "ashade.png")]
+    output: PathBuf,
+    /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Shading mode for every object (default: the scene's; flat for OBJ files).
+    #[arg(long)]
+    mode: Option<Preset>,
+    /// Stacks of every procedural sphere (slices are twice this).
+    #[arg(long, value_name = "N")]
+    tessellation: Option<u32>,
+    /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
+    #[arg(long)]
+    srgb: bool,
+    /// Vulkan device: an index or a name substring (see `ashade devices`).
+    #[arg(long)]
+    device: Option<String>,
+    /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1).
+    #[arg(long)]
+    validation: bool,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a whole number of pixels"))
+    };
+    let (w, h) = (n(w)?, n(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("{s:?}: width and height must be at least 1"));
+    }
+    Ok((w, h))
+}
+
+fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
+    let mut desc = RendererDesc::from_env();
+    desc.validation |= validation;
+    if let Some(d) = device {
+        desc.device = DeviceSelector::parse(d);
+    }
+    desc
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    let mut scene = match &args.scene {
+        Some(path) => Scene::open(path)?,
+        None => Scene::lecture_sphere(64)?,
+    };
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(size) = args.size {
+        scene.size = size;
+    }
+    if let Some(mode) = args.mode {
+        scene.set_shading(mode.shading());
+    }
+    if let Some(n) = args.tessellation {
+        scene.set_tessellation(n)?;
+    }
+    scene.srgb |= args.srgb;
+    let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
+    let frame = renderer.render(&scene)?;
+    frame.save_png(&args.output)?;
+    let log = renderer.validation_log();
+    let device = renderer.device().info().name.clone();
+    drop(renderer);
+    println!(
+        "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
+        args.output.display(),
+        frame.width,
+        frame.height,
+        scene.triangle_count(),
+        frame.gpu_wall.as_secs_f64() * 1e3
+    );
+    if log.errors() > 0 {
+        anyhow::bail!("the validation layer reported {} errors", log.errors());
+    }
+    Ok(())
+}
+
+fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
+    let instance = ashade::vk::Instance::new(&ashade::vk::InstanceDesc {
+        validation: args.validation || RendererDesc::from_env().validation,
+    })?;
+    let list = ashade::vk::enumerate(&instance).context("listing devices")?;
+    if list.is_empty() {
+        println!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
+    }
+    for d in list {
+        println!("{d}");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(a) => render(a),
+        Command::Devices(a) => devices(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ashade: error: {e:#}");
+            let input = e.downcast_ref::<ashade::Error>().is_some_and(|e| e.is_input());
+            ExitCode::from(if input { 2 } else { 1 })
+        }
+    }
+}

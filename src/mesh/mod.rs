@@ -1,0 +1,160 @@
+//! Triangle meshes: the in-memory form, normals, and where meshes come from.
+//!
+//! Design: a [`Mesh`] holds exactly what the GPU will receive — f32 positions, unit normals,
+//! optional texture coordinates, and a triangle index list — so the CPU reference and the
+//! tests see the same geometry as the shaders. Derived quantities (face normals, bounds) are
+//! computed in f64 from those f32 values.
+//!
+//! Invariants, checked by [`Mesh::validate`]: at least one triangle; every index in range;
+//! every position finite; every normal finite and unit length (within 1e-3).
+
+mod obj;
+mod procedural;
+
+pub use obj::{load_obj, ObjMaterial};
+pub use procedural::{cube, plane, uv_sphere};
+
+use glam::DVec3;
+
+use crate::{Error, Result};
+
+/// A triangle mesh as uploaded to the GPU.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Where it came from, for messages.
+    pub name: String,
+    /// Vertex positions in object space.
+    pub positions: Vec<[f32; 3]>,
+    /// Unit vertex normals, one per position.
+    pub normals: Vec<[f32; 3]>,
+    /// Texture coordinates, one per position, when the mesh has them.
+    pub texcoords: Option<Vec<[f32; 2]>>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The three vertex indices of triangle `t`.
+    pub fn triangle(&self, t: usize) -> [usize; 3] {
+        let i = &self.indices[3 * t..3 * t + 3];
+        [i[0] as usize, i[1] as usize, i[2] as usize]
+    }
+
+    /// Position `i` in f64.
+    pub fn position(&self, i: usize) -> DVec3 {
+        let p = self.positions[i];
+        DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+    }
+
+    /// The unit normal of triangle `t` by the right-hand rule (counter-clockwise front), or
+    /// `None` when the triangle is degenerate (zero area, collinear or repeated vertices).
+    pub fn face_normal(&self, t: usize) -> Option<DVec3> {
+        let [a, b, c] = self.triangle(t).map(|i| self.position(i));
+        face_normal(a, b, c)
+    }
+
+    /// The centroid of triangle `t`.
+    pub fn face_centroid(&self, t: usize) -> DVec3 {
+        let [a, b, c] = self.triangle(t).map(|i| self.position(i));
+        (a + b + c) / 3.0
+    }
+
+    /// Axis-aligned bounds (min, max) of the positions used by triangles.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for &i in &self.indices {
+            let p = self.position(i as usize);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        (lo, hi)
+    }
+
+    /// Checks the invariants in the module docs.
+    pub fn validate(&self) -> Result<()> {
+        let err = |message: String| Error::Mesh {
+            path: self.name.clone().into(),
+            line: None,
+            message,
+        };
+        if self.indices.is_empty() {
+            return Err(err("nothing to render: the mesh has no faces".into()));
+        }
+        if self.indices.len() % 3 != 0 {
+            return Err(err(format!(
+                "{} indices is not a whole number of triangles",
+                self.indices.len()
+            )));
+        }
+        let n = self.positions.len();
+        if self.normals.len() != n || self.texcoords.as_ref().is_some_and(|t| t.len() != n) {
+            return Err(err("attribute arrays differ in length".into()));
+        }
+        if let Some(&bad) = self.indices.iter().find(|&&i| i as usize >= n) {
+            return Err(err(format!("index {bad} is past the {n} vertices")));
+        }
+        if let Some(i) = self.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(err(format!(
+                "vertex {i} has a non-finite position {:?}",
+                self.positions[i]
+            )));
+        }
+        for (i, nrm) in self.normals.iter().enumerate() {
+            let len = nrm.iter().map(|c| (*c as f64) * (*c as f64)).sum::<f64>().sqrt();
+            if !len.is_finite() || (len - 1.0).abs() > 1e-3 {
+                return Err(err(format!("vertex {i} has a normal of length {len}, not 1")));
+            }
+        }
+        if let Some(t) = &self.texcoords {
+            if let Some(i) = t.iter().position(|c| c.iter().any(|x| !x.is_finite())) {
+                return Err(err(format!("vertex {i} has a non-finite texture coordinate")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Unit normal of the triangle (a, b, c), or `None` when it has (numerically) no area.
+pub fn face_normal(a: DVec3, b: DVec3, c: DVec3) -> Option<DVec3> {
+    let n = (b - a).cross(c - a);
+    let len = n.length();
+    // Relative to the edge lengths, so tiny but well-shaped triangles still count.
+    let scale = (b - a).length_squared().max((c - a).length_squared());
+    (len > 1e-12 * scale && len.is_finite()).then(|| n / len)
+}
+
+/// Vertex normals as the lecture defines them: the normalised average of the unit normals of
+/// the triangles that share each vertex. `same_point[i]` names the vertex whose position `i`
+/// shares (so texture seams do not split normals); degenerate triangles contribute nothing.
+/// A vertex with no usable triangle, or whose neighbours cancel, gets the normal of the first
+/// triangle that uses it, else +Z, so the result is always unit length.
+pub fn vertex_normals(positions: &[[f32; 3]], indices: &[u32], same_point: &[usize]) -> Vec<[f32; 3]> {
+    let p = |i: u32| {
+        let v = positions[i as usize];
+        DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+    };
+    let mut sum = vec![DVec3::ZERO; positions.len()];
+    let mut first: Vec<Option<DVec3>> = vec![None; positions.len()];
+    for tri in indices.chunks_exact(3) {
+        if let Some(n) = face_normal(p(tri[0]), p(tri[1]), p(tri[2])) {
+            for &i in tri {
+                let k = same_point[i as usize];
+                sum[k] += n;
+                first[k].get_or_insert(n);
+            }
+        }
+    }
+    (0..positions.len())
+        .map(|i| {
+            let k = same_point[i];
+            let n = sum[k].try_normalize().or(first[k]).unwrap_or(DVec3::Z);
+            [n.x as f32, n.y as f32, n.z as f32]
+        })
+        .collect()
+}

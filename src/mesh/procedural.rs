@@ -1,0 +1,146 @@
+//! Procedural meshes: UV sphere, cube, plane.
+//!
+//! All carry texture coordinates. The sphere's normals are the exact surface normals of the
+//! unit sphere at each vertex (its vertices lie on the surface, so these are what the averaged
+//! face normals converge to, without the seam and pole artefacts averaging would add).
+
+use std::f64::consts::PI;
+
+use super::Mesh;
+use crate::{Error, Result};
+
+/// Largest accepted sphere tessellation: 16384 stacks is 2^30 triangles, past any device.
+pub const MAX_STACKS: u32 = 8192;
+
+/// A unit UV sphere at the origin with `stacks` rings of latitude and `2·stacks` slices of
+/// longitude: `4·stacks·(stacks − 1)` triangles (single triangles at the poles, no
+/// zero-area ones). Counter-clockwise seen from outside.
+pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
+    if !(2..=MAX_STACKS).contains(&stacks) {
+        return Err(Error::limit(
+            "tessellation (sphere stacks)",
+            stacks,
+            format!("2..={MAX_STACKS}"),
+        ));
+    }
+    let slices = 2 * stacks;
+    let row = slices + 1; // the seam column is duplicated for texture coordinates
+    let mut positions = Vec::with_capacity(((stacks + 1) * row) as usize);
+    let mut texcoords = Vec::with_capacity(positions.capacity());
+    for i in 0..=stacks {
+        let theta = PI * i as f64 / stacks as f64;
+        for j in 0..=slices {
+            let phi = 2.0 * PI * j as f64 / slices as f64;
+            let (st, ct) = theta.sin_cos();
+            let (sp, cp) = phi.sin_cos();
+            positions.push([(st * sp) as f32, ct as f32, (st * cp) as f32]);
+            texcoords.push([j as f32 / slices as f32, i as f32 / stacks as f32]);
+        }
+    }
+    let normals = positions
+        .iter()
+        .map(|p: &[f32; 3]| {
+            let l = p.iter().map(|c| (*c as f64).powi(2)).sum::<f64>().sqrt();
+            p.map(|c| (c as f64 / l) as f32)
+        })
+        .collect();
+    let mut indices = Vec::with_capacity((6 * stacks * slices) as usize);
+    for i in 0..stacks {
+        for j in 0..slices {
+            let a = i * row + j; // (i, j)
+            let b = a + row; // (i+1, j)
+            let c = b + 1; // (i+1, j+1)
+            let d = a + 1; // (i, j+1)
+            if i != 0 {
+                indices.extend_from_slice(&[a, b, d]);
+            }
+            if i != stacks - 1 {
+                indices.extend_from_slice(&[d, b, c]);
+            }
+        }
+    }
+    Ok(Mesh {
+        name: format!("sphere({stacks} stacks)"),
+        positions,
+        normals,
+        texcoords: Some(texcoords),
+        indices,
+    })
+}
+
+/// A cube of side 2 centred at the origin: 24 vertices (4 per face, with that face's normal),
+/// 12 triangles.
+pub fn cube() -> Mesh {
+    // (normal, u axis, v axis) per face; corners are n ± u ± v.
+    let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
+        ([1., 0., 0.], [0., 0., -1.], [0., 1., 0.]),
+        ([-1., 0., 0.], [0., 0., 1.], [0., 1., 0.]),
+        ([0., 1., 0.], [1., 0., 0.], [0., 0., -1.]),
+        ([0., -1., 0.], [1., 0., 0.], [0., 0., 1.]),
+        ([0., 0., 1.], [1., 0., 0.], [0., 1., 0.]),
+        ([0., 0., -1.], [-1., 0., 0.], [0., 1., 0.]),
+    ];
+    let mut m = Mesh {
+        name: "cube".into(),
+        texcoords: Some(Vec::new()),
+        ..Mesh::default()
+    };
+    for (f, (n, u, v)) in faces.iter().enumerate() {
+        let base = (4 * f) as u32;
+        for (su, sv) in [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)] {
+            m.positions.push(std::array::from_fn(|k| n[k] + su * u[k] + sv * v[k]));
+            m.normals.push(*n);
+            if let Some(t) = m.texcoords.as_mut() {
+                t.push([(su + 1.) / 2., (1. - sv) / 2.]);
+            }
+        }
+        m.indices
+            .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    m
+}
+
+/// A square of side 2 in the XZ plane at y = 0, facing +Y: 4 vertices, 2 triangles.
+pub fn plane() -> Mesh {
+    Mesh {
+        name: "plane".into(),
+        positions: vec![[-1., 0., 1.], [1., 0., 1.], [1., 0., -1.], [-1., 0., -1.]],
+        normals: vec![[0., 1., 0.]; 4],
+        texcoords: Some(vec![[0., 1.], [1., 1.], [1., 0.], [0., 0.]]),
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sphere_counts_and_outward_winding() {
+        let m = uv_sphere(8).unwrap();
+        m.validate().unwrap();
+        assert_eq!(m.triangle_count(), 4 * 8 * 7);
+        for t in 0..m.triangle_count() {
+            let n = m.face_normal(t).expect("no degenerate triangle");
+            assert!(n.dot(m.face_centroid(t)) > 0.0, "triangle {t} faces inward");
+        }
+    }
+
+    #[test]
+    fn cube_and_plane_wind_toward_their_normals() {
+        for m in [cube(), plane()] {
+            m.validate().unwrap();
+            for t in 0..m.triangle_count() {
+                let n = m.face_normal(t).unwrap();
+                let v = m.normals[m.triangle(t)[0]];
+                assert!(n.dot(glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)) > 0.999);
+            }
+        }
+    }
+
+    #[test]
+    fn sphere_rejects_silly_tessellation() {
+        assert!(uv_sphere(1).is_err());
+        assert!(uv_sphere(MAX_STACKS + 1).is_err());
+    }
+}

@@ -1,0 +1,183 @@
+//! The pinhole camera and its matrices, built in f64.
+//!
+//! Conventions (Vulkan): clip-space y points down and NDC depth is [0, 1]. The projection
+//! flips y so that world +Y is up on screen and image row 0 is the top. Depth is reversed-Z —
+//! the near plane maps to 1, the far plane to 0, the depth buffer is cleared to 0 and the test
+//! is GREATER — which with D32_SFLOAT keeps relative precision near 2^-24 at every distance.
+//!
+//! Everything is camera-relative: the view matrix is the rotation alone and object matrices
+//! are translated by −eye on the CPU in f64, so the GPU never sees large coordinates.
+
+use glam::{DMat3, DMat4, DVec3, DVec4};
+
+use crate::{Error, Result};
+
+/// A perspective camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position in world space.
+    pub eye: DVec3,
+    /// The point looked at.
+    pub target: DVec3,
+    /// Approximate up direction.
+    pub up: DVec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f64,
+    /// Near plane distance, > 0.
+    pub near: f64,
+    /// Far plane distance, > near.
+    pub far: f64,
+}
+
+impl Camera {
+    /// Checks that the camera defines a projection.
+    pub fn validate(&self) -> Result<()> {
+        let v = |what: &str, x: DVec3| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::limit(
+                    format!("camera {what}"),
+                    format!("{x:?}"),
+                    "finite numbers",
+                ))
+            }
+        };
+        v("eye", self.eye)?;
+        v("target", self.target)?;
+        v("up", self.up)?;
+        let forward = self.target - self.eye;
+        if forward.length() <= 1e-12 * self.eye.length().max(1.0) {
+            return Err(Error::limit(
+                "camera target",
+                format!("{:?}", self.target),
+                "a point distinct from the eye",
+            ));
+        }
+        if forward.normalize().cross(self.up).length() <= 1e-9 {
+            return Err(Error::limit(
+                "camera up",
+                format!("{:?}", self.up),
+                "a direction not parallel to the view direction",
+            ));
+        }
+        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
+            return Err(Error::limit("camera fov_y", self.fov_y_deg, "degrees in (0, 180)"));
+        }
+        if !(self.near > 0.0 && self.near.is_finite()) {
+            return Err(Error::limit("camera near", self.near, "a finite distance > 0"));
+        }
+        if !(self.far > self.near && self.far.is_finite()) {
+            return Err(Error::limit(
+                "camera far",
+                self.far,
+                format!("a finite distance > near ({})", self.near),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The camera's orthonormal basis: (right, up, back), back = −forward.
+    pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
+        let back = (self.eye - self.target).normalize();
+        let right = self.up.cross(back).normalize();
+        let up = back.cross(right);
+        (right, up, back)
+    }
+
+    /// World directions → view space (rotation only; view space looks down −Z).
+    pub fn rotation(&self) -> DMat3 {
+        let (r, u, b) = self.basis();
+        DMat3::from_cols(r, u, b).transpose()
+    }
+
+    /// View space → clip space, reversed-Z, y flipped for Vulkan.
+    pub fn projection(&self, aspect: f64) -> DMat4 {
+        let f = 1.0 / (self.fov_y_deg.to_radians() * 0.5).tan();
+        let (n, fa) = (self.near, self.far);
+        // z_ndc = (a z + b) / -z with a = n/(f-n), b = n f/(f-n): 1 at z = -n, 0 at z = -far.
+        let a = n / (fa - n);
+        let b = n * fa / (fa - n);
+        DMat4::from_cols(
+            DVec4::new(f / aspect, 0.0, 0.0, 0.0),
+            DVec4::new(0.0, -f, 0.0, 0.0),
+            DVec4::new(0.0, 0.0, a, -1.0),
+            DVec4::new(0.0, 0.0, b, 0.0),
+        )
+    }
+
+    /// Camera-relative world → clip: projection × rotation.
+    pub fn view_projection(&self, aspect: f64) -> DMat4 {
+        self.projection(aspect) * DMat4::from_mat3(self.rotation())
+    }
+
+    /// The world-space unit direction of the ray through image point (x, y) in pixels, where
+    /// (0, 0) is the top-left corner of the image and pixel centres sit at +0.5.
+    pub fn ray_direction(&self, x: f64, y: f64, width: u32, height: u32) -> DVec3 {
+        let aspect = width as f64 / height as f64;
+        let t = (self.fov_y_deg.to_radians() * 0.5).tan();
+        let ndc_x = 2.0 * x / width as f64 - 1.0;
+        let ndc_y = 2.0 * y / height as f64 - 1.0; // down
+        let (r, u, b) = self.basis();
+        (r * (ndc_x * t * aspect) - u * (ndc_y * t) - b).normalize()
+    }
+
+    /// A camera looking along −Z at a bounding box, far enough that a sphere around it fits
+    /// the vertical field of view with a margin.
+    pub fn framing(lo: DVec3, hi: DVec3, fov_y_deg: f64, aspect: f64) -> Camera {
+        let centre = (lo + hi) * 0.5;
+        let radius = ((hi - lo).length() * 0.5).max(1e-6);
+        let tan_v = (fov_y_deg.to_radians() * 0.5).tan();
+        // The narrower of the vertical and horizontal half-angles has to hold the sphere.
+        let half = tan_v.min(tan_v * aspect).atan();
+        let distance = radius / half.sin() * 1.05;
+        Camera {
+            eye: centre + DVec3::Z * distance,
+            target: centre,
+            up: DVec3::Y,
+            fov_y_deg,
+            near: (distance - radius * 1.5).max(distance * 1e-3),
+            far: distance + radius * 1.5,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn canonical() -> Camera {
+        crate::Scene::lecture_sphere(2).unwrap().camera
+    }
+
+    #[test]
+    fn reversed_z_maps_near_to_one_and_far_to_zero() {
+        let c = canonical();
+        let p = c.projection(1.0);
+        let z = |d: f64| {
+            let v = p * DVec4::new(0., 0., -d, 1.);
+            v.z / v.w
+        };
+        assert!((z(0.1) - 1.0).abs() < 1e-12);
+        assert!(z(100.0).abs() < 1e-12);
+        assert!(z(1.0) > z(2.0));
+    }
+
+    #[test]
+    fn world_up_is_image_top() {
+        let c = canonical();
+        let clip = c.view_projection(1.0) * (DVec3::Y - c.eye).extend(1.0);
+        assert!(clip.y / clip.w < 0.0, "Vulkan NDC y < 0 is the top row");
+        let d = c.ray_direction(256.0, 0.0, 512, 512);
+        assert!(d.y > 0.0);
+    }
+
+    #[test]
+    fn ray_and_projection_agree() {
+        let c = canonical();
+        let d = c.ray_direction(100.5, 300.5, 512, 512);
+        let clip = c.view_projection(1.0) * (d * 2.5).extend(1.0);
+        let (x, y) = ((clip.x / clip.w + 1.0) * 256.0, (clip.y / clip.w + 1.0) * 256.0);
+        assert!((x - 100.5).abs() < 1e-9 && (y - 300.5).abs() < 1e-9, "{x} {y}");
+    }
+}

@@ -1,0 +1,222 @@
+//! The TOML scene file: parsing, defaults, and errors with line and column.
+//!
+//! Unknown keys are errors (a misspelt key must not be silently ignored). Mesh paths are
+//! relative to the scene file's folder.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{DMat4, DQuat, DVec3, EulerRot};
+use serde::Deserialize;
+
+use super::{apply_mtl, build_mesh, Camera, Light, Material, MeshSource, Object, Scene};
+use crate::mesh;
+use crate::shading::Preset;
+use crate::{Error, Result};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    mode: Option<String>,
+    ambient: Option<[f32; 3]>,
+    #[serde(default)]
+    output: OutputFile,
+    camera: CameraFile,
+    #[serde(default)]
+    light: Vec<LightFile>,
+    #[serde(default)]
+    object: Vec<ObjectFile>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct OutputFile {
+    size: Option<[u32; 2]>,
+    background: Option<[f32; 3]>,
+    srgb: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraFile {
+    eye: [f64; 3],
+    target: [f64; 3],
+    up: Option<[f64; 3]>,
+    fov_y: Option<f64>,
+    near: Option<f64>,
+    far: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "lowercase")]
+enum LightFile {
+    Directional {
+        direction: [f64; 3],
+        color: Option<[f32; 3]>,
+    },
+    Point {
+        position: [f64; 3],
+        color: Option<[f32; 3]>,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    mesh: String,
+    stacks: Option<u32>,
+    translate: Option<[f64; 3]>,
+    rotate: Option<[f64; 3]>,
+    scale: Option<[f64; 3]>,
+    mode: Option<String>,
+    material: Option<MaterialFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialFile {
+    color: Option<[f32; 3]>,
+    specular: Option<[f32; 3]>,
+    shininess: Option<f32>,
+}
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::from_array(a)
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+pub(super) fn load(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let err = |message: String| Error::Scene {
+        path: Some(path.to_path_buf()),
+        message,
+    };
+    let file: SceneFile = toml::from_str(&text).map_err(|e| {
+        let at = e.span().map(|s| line_col(&text, s.start));
+        let msg = e.message().trim().replace('\n', " ");
+        err(match at {
+            Some((l, c)) => format!("line {l}, column {c}: {msg}"),
+            None => msg,
+        })
+    })?;
+    let folder = path.parent().unwrap_or(Path::new("."));
+    let mode = |m: &Option<String>, default: Preset| -> Result<Preset> {
+        match m {
+            Some(s) => s.parse::<Preset>().map_err(err),
+            None => Ok(default),
+        }
+    };
+    let scene_mode = mode(&file.mode, Preset::Flat)?;
+
+    let mut scene = Scene::lecture_sphere(2)?;
+    scene.objects.clear();
+    let c = &file.camera;
+    scene.camera = Camera {
+        eye: v3(c.eye),
+        target: v3(c.target),
+        up: v3(c.up.unwrap_or([0., 1., 0.])),
+        fov_y_deg: c.fov_y.unwrap_or(45.0),
+        near: c.near.unwrap_or(0.1),
+        far: c.far.unwrap_or(100.0),
+    };
+    if let Some(a) = file.ambient {
+        scene.ambient = a;
+    }
+    if let Some([w, h]) = file.output.size {
+        scene.size = (w, h);
+    }
+    if let Some(b) = file.output.background {
+        scene.background = b;
+    }
+    scene.srgb = file.output.srgb.unwrap_or(false);
+    scene.light = match file.light.as_slice() {
+        [] => scene.light,
+        [one] => match one {
+            LightFile::Directional { direction, color } => {
+                let d = v3(*direction);
+                let n = d
+                    .try_normalize()
+                    .ok_or_else(|| err(format!("light direction {direction:?} has no length")))?;
+                Light::Directional {
+                    direction: n,
+                    color: color.unwrap_or([0.8; 3]),
+                }
+            }
+            LightFile::Point { position, color } => Light::Point {
+                position: v3(*position),
+                color: color.unwrap_or([0.8; 3]),
+            },
+        },
+        more => {
+            return Err(err(format!(
+                "{} lights given; this version renders exactly one",
+                more.len()
+            )))
+        }
+    };
+
+    for (k, o) in file.object.iter().enumerate() {
+        let which = format!("object {}", k + 1);
+        let source = match o.mesh.as_str() {
+            "sphere" => MeshSource::Sphere {
+                stacks: o.stacks.unwrap_or(64),
+            },
+            "cube" => MeshSource::Cube,
+            "plane" => MeshSource::Plane,
+            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(folder.join(p)),
+            other => {
+                return Err(err(format!(
+                    "{which}: mesh {other:?} is neither sphere, cube, plane nor an .obj path"
+                )))
+            }
+        };
+        if o.stacks.is_some() && !matches!(source, MeshSource::Sphere { .. }) {
+            return Err(err(format!("{which}: `stacks` applies only to mesh = \"sphere\"")));
+        }
+        let mut material = Material::default();
+        let mesh = match &source {
+            MeshSource::Obj(p) => {
+                let (m, mtl, warnings) = mesh::load_obj(p)?;
+                if let Some(mtl) = mtl {
+                    apply_mtl(&mut material, &mtl);
+                }
+                scene.warnings.extend(warnings);
+                m
+            }
+            s => build_mesh(s)?,
+        };
+        if let Some(m) = &o.material {
+            material.color = m.color.unwrap_or(material.color);
+            material.specular = m.specular.unwrap_or(material.specular);
+            material.shininess = m.shininess.unwrap_or(material.shininess);
+        }
+        let r = o.rotate.unwrap_or([0.0; 3]).map(f64::to_radians);
+        let transform = DMat4::from_scale_rotation_translation(
+            v3(o.scale.unwrap_or([1.0; 3])),
+            DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
+            v3(o.translate.unwrap_or([0.0; 3])),
+        );
+        scene.objects.push(Object {
+            source,
+            mesh: Arc::new(mesh),
+            transform,
+            material,
+            shading: mode(&o.mode, scene_mode)?.shading(),
+        });
+    }
+    scene.validate().map_err(|e| match e {
+        Error::Scene { path: None, message } => err(message),
+        e => e,
+    })?;
+    Ok(scene)
+}

@@ -1,0 +1,351 @@
+//! Scenes: camera, light, objects with materials and shading, output settings.
+//!
+//! A [`Scene`] is fully resolved — meshes loaded, numbers validated — so the renderer can
+//! trust it. It comes from a scene file ([`Scene::load`]), from a bare OBJ with a framing
+//! camera ([`Scene::from_obj`]), or is the built-in canonical scene ([`Scene::lecture_sphere`]).
+
+mod camera;
+mod file;
+
+pub use camera::Camera;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec3};
+
+use crate::mesh::{self, Mesh};
+use crate::shading::{Preset, Shading};
+use crate::{Error, Result};
+
+/// A light source.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Light {
+    /// A distant light: `direction` points *toward* the light (unit length).
+    Directional {
+        /// Unit vector toward the light.
+        direction: DVec3,
+        /// c_l.
+        color: [f32; 3],
+    },
+    /// A point light at `position`.
+    Point {
+        /// World position.
+        position: DVec3,
+        /// c_l.
+        color: [f32; 3],
+    },
+}
+
+impl Light {
+    /// c_l.
+    pub fn color(&self) -> [f32; 3] {
+        match *self {
+            Light::Directional { color, .. } | Light::Point { color, .. } => color,
+        }
+    }
+
+    /// The unit vector toward the light from world point `p`.
+    pub fn toward(&self, p: DVec3) -> DVec3 {
+        match *self {
+            Light::Directional { direction, .. } => direction,
+            Light::Point { position, .. } => (position - p).normalize_or_zero(),
+        }
+    }
+}
+
+/// Gooch cool-to-warm parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gooch {
+    /// Blue of the cool colour.
+    pub b: f32,
+    /// Yellow of the warm colour.
+    pub y: f32,
+    /// Share of c_r in the cool colour.
+    pub alpha: f32,
+    /// Share of c_r in the warm colour.
+    pub beta: f32,
+}
+
+impl Default for Gooch {
+    fn default() -> Gooch {
+        Gooch {
+            b: 0.4,
+            y: 0.4,
+            alpha: 0.2,
+            beta: 0.6,
+        }
+    }
+}
+
+/// Surface properties.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// c_r, the diffuse reflectance.
+    pub color: [f32; 3],
+    /// Multiplies c_l in the highlight (the lecture uses 1).
+    pub specular: [f32; 3],
+    /// The Phong exponent p.
+    pub shininess: f32,
+    /// Gooch parameters.
+    pub gooch: Gooch,
+}
+
+impl Default for Material {
+    fn default() -> Material {
+        Material {
+            color: [0.8, 0.3, 0.2],
+            specular: [1.0; 3],
+            shininess: 32.0,
+            gooch: Gooch::default(),
+        }
+    }
+}
+
+/// Where an object's mesh comes from (kept so a tessellation can be changed later).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    /// Unit UV sphere with this many stacks.
+    Sphere {
+        /// Rings of latitude.
+        stacks: u32,
+    },
+    /// Cube of side 2.
+    Cube,
+    /// 2×2 square in the XZ plane.
+    Plane,
+    /// An OBJ file.
+    Obj(PathBuf),
+}
+
+/// One thing to draw.
+#[derive(Clone, Debug)]
+pub struct Object {
+    /// Where the mesh came from.
+    pub source: MeshSource,
+    /// The mesh (shared between objects using the same source).
+    pub mesh: Arc<Mesh>,
+    /// Object → world, in f64.
+    pub transform: DMat4,
+    /// Surface properties.
+    pub material: Material,
+    /// How it is shaded.
+    pub shading: Shading,
+}
+
+impl Object {
+    /// The inverse-transpose of the transform's upper 3×3, for normals. Errors when the
+    /// transform is singular (a zero scale), where no normal transform exists.
+    pub fn normal_matrix(&self) -> Result<DMat3> {
+        let m = DMat3::from_mat4(self.transform);
+        let det = m.determinant();
+        let scale = m.x_axis.length() * m.y_axis.length() * m.z_axis.length();
+        // NaN compares false, so a non-finite determinant is refused too.
+        let invertible = det.is_finite() && det.abs() > 1e-12 * scale;
+        if !invertible {
+            return Err(Error::limit(
+                "object transform determinant",
+                det,
+                "non-zero (no axis may be scaled to 0)",
+            ));
+        }
+        Ok(m.inverse().transpose())
+    }
+}
+
+/// Everything a frame needs.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// The light (one light per scene at present).
+    pub light: Light,
+    /// c_a, the ambient light.
+    pub ambient: [f32; 3],
+    /// What to draw.
+    pub objects: Vec<Object>,
+    /// Clear colour.
+    pub background: [f32; 3],
+    /// Output width and height in pixels.
+    pub size: (u32, u32),
+    /// Encode the output as sRGB instead of writing the lecture's linear c directly.
+    pub srgb: bool,
+    /// Messages worth showing the user (a missing MTL, say).
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// The canonical scene of the lecture: a unit sphere of `stacks` stacks at the origin,
+    /// seen from (0, 0, 3) with a 45° field of view, lit from normalize(1, 1, 1).
+    pub fn lecture_sphere(stacks: u32) -> Result<Scene> {
+        let source = MeshSource::Sphere { stacks };
+        Ok(Scene {
+            camera: Camera {
+                eye: DVec3::new(0., 0., 3.),
+                target: DVec3::ZERO,
+                up: DVec3::Y,
+                fov_y_deg: 45.,
+                near: 0.1,
+                far: 100.,
+            },
+            light: Light::Directional {
+                direction: DVec3::ONE.normalize(),
+                color: [0.8; 3],
+            },
+            ambient: [0.1; 3],
+            objects: vec![Object {
+                mesh: Arc::new(build_mesh(&source)?),
+                source,
+                transform: DMat4::IDENTITY,
+                material: Material::default(),
+                shading: Preset::Flat.shading(),
+            }],
+            background: [0.0; 3],
+            size: (512, 512),
+            srgb: false,
+            warnings: Vec::new(),
+        })
+    }
+
+    /// A scene of one OBJ, framed by the camera, lit like the canonical scene. Its MTL's
+    /// `Kd`, `Ks` and `Ns` set the material where present.
+    pub fn from_obj(path: &Path) -> Result<Scene> {
+        let mut scene = Scene::lecture_sphere(2)?;
+        let (mesh, mtl, warnings) = mesh::load_obj(path)?;
+        let (lo, hi) = mesh.bounds();
+        scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
+        let object = &mut scene.objects[0];
+        object.source = MeshSource::Obj(path.to_path_buf());
+        object.mesh = Arc::new(mesh);
+        if let Some(m) = mtl {
+            apply_mtl(&mut object.material, &m);
+        }
+        scene.warnings = warnings;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Loads a scene file (TOML; see the README for the format).
+    pub fn load(path: &Path) -> Result<Scene> {
+        file::load(path)
+    }
+
+    /// Loads `path` as an OBJ when it ends in `.obj`, else as a scene file.
+    pub fn open(path: &Path) -> Result<Scene> {
+        let is_obj = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+        if is_obj {
+            Scene::from_obj(path)
+        } else {
+            Scene::load(path)
+        }
+    }
+
+    /// Shades every object with `shading`.
+    pub fn set_shading(&mut self, shading: Shading) {
+        for o in &mut self.objects {
+            o.shading = shading;
+        }
+    }
+
+    /// Re-tessellates every procedural sphere with `stacks` stacks.
+    pub fn set_tessellation(&mut self, stacks: u32) -> Result<()> {
+        let source = MeshSource::Sphere { stacks };
+        let mut mesh = None;
+        for o in &mut self.objects {
+            if matches!(o.source, MeshSource::Sphere { .. }) {
+                if mesh.is_none() {
+                    mesh = Some(Arc::new(build_mesh(&source)?));
+                }
+                o.source = source.clone();
+                o.mesh = mesh.clone().unwrap_or_else(|| o.mesh.clone());
+            }
+        }
+        Ok(())
+    }
+
+    /// Total triangles over all objects.
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+
+    /// Checks every number the GPU will see, so no NaN or undefined case reaches it.
+    pub fn validate(&self) -> Result<()> {
+        self.camera.validate()?;
+        let (w, h) = self.size;
+        if w == 0 || h == 0 {
+            return Err(Error::limit("output size", format!("{w}x{h}"), "at least 1x1"));
+        }
+        let colour = |what: &str, c: [f32; 3]| {
+            if c.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                Ok(())
+            } else {
+                Err(Error::limit(what, format!("{c:?}"), "finite, non-negative components"))
+            }
+        };
+        colour("ambient", self.ambient)?;
+        colour("background", self.background)?;
+        colour("light color", self.light.color())?;
+        match self.light {
+            Light::Directional { direction, .. } => {
+                if !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-9 {
+                    return Err(Error::limit(
+                        "light direction",
+                        format!("{direction:?}"),
+                        "a non-zero, finite vector",
+                    ));
+                }
+            }
+            Light::Point { position, .. } => {
+                if !position.is_finite() {
+                    return Err(Error::limit("light position", format!("{position:?}"), "finite"));
+                }
+            }
+        }
+        if self.objects.is_empty() {
+            return Err(Error::Scene {
+                path: None,
+                message: "nothing to render: the scene has no objects".into(),
+            });
+        }
+        for o in &self.objects {
+            o.mesh.validate()?;
+            o.normal_matrix()?;
+            if !o.transform.is_finite() {
+                return Err(Error::limit("object transform", format!("{:?}", o.transform), "finite"));
+            }
+            colour("material color", o.material.color)?;
+            colour("material specular", o.material.specular)?;
+            let p = o.material.shininess;
+            if !(p.is_finite() && p >= 0.0) {
+                return Err(Error::limit(
+                    "material shininess (Phong exponent p)",
+                    p,
+                    "a finite number >= 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Builds the mesh a procedural source names (OBJ sources are loaded by the caller).
+pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
+    match source {
+        MeshSource::Sphere { stacks } => mesh::uv_sphere(*stacks),
+        MeshSource::Cube => Ok(mesh::cube()),
+        MeshSource::Plane => Ok(mesh::plane()),
+        MeshSource::Obj(path) => Ok(mesh::load_obj(path)?.0),
+    }
+}
+
+fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial) {
+    if let Some(kd) = m.diffuse {
+        material.color = kd;
+    }
+    if let Some(ks) = m.specular {
+        material.specular = ks;
+    }
+    if let Some(ns) = m.shininess {
+        material.shininess = ns;
+    }
+}

@@ -1,0 +1,300 @@
+//! Physical-device choice and the logical device.
+//!
+//! Design: [`Device`] owns the `VkDevice`, its graphics queue, and the facts later code needs
+//! (memory types, limits, name). Every other wrapper in `vk/` holds an `Arc<Device>`, so the
+//! device is destroyed last, after a `vkDeviceWaitIdle`; the device in turn holds its
+//! `Arc<Instance>`.
+//!
+//! Choice: among devices with a graphics queue, Vulkan 1.1, an `R8G8B8A8_UNORM` colour
+//! attachment and a `D32_SFLOAT` depth attachment, prefer discrete > integrated > virtual >
+//! CPU > other, unless a selector (index or name substring) picks one.
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::instance::Instance;
+use crate::{Error, Result};
+
+/// The depth format the renderer uses (reversed-Z needs the float range).
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// Which device to use.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum DeviceSelector {
+    /// The best suitable device by type.
+    #[default]
+    Best,
+    /// The device at this index in `vkEnumeratePhysicalDevices` order.
+    Index(usize),
+    /// The first suitable device whose name contains this (case-insensitive).
+    Name(String),
+}
+
+impl DeviceSelector {
+    /// `"3"` selects by index, anything else by name substring.
+    pub fn parse(s: &str) -> DeviceSelector {
+        match s.parse::<usize>() {
+            Ok(i) => DeviceSelector::Index(i),
+            Err(_) => DeviceSelector::Name(s.to_string()),
+        }
+    }
+}
+
+/// One physical device as the loader reports it.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    /// Index in enumeration order (what `--device N` takes).
+    pub index: usize,
+    /// `deviceName`.
+    pub name: String,
+    /// `deviceType`.
+    pub kind: vk::PhysicalDeviceType,
+    /// `apiVersion`, as major.minor.patch.
+    pub api: String,
+    /// `driverVersion`, raw.
+    pub driver_version: u32,
+    /// `None` when usable, else why not.
+    pub unusable: Option<String>,
+}
+
+fn type_rank(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+fn type_name(kind: vk::PhysicalDeviceType) -> &'static str {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+        vk::PhysicalDeviceType::CPU => "CPU",
+        _ => "other",
+    }
+}
+
+impl std::fmt::Display for DeviceInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "#{} {} ({}, Vulkan {})",
+            self.index,
+            self.name,
+            type_name(self.kind),
+            self.api
+        )?;
+        if let Some(why) = &self.unusable {
+            write!(f, " — unusable: {why}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Why `pd` cannot serve the renderer, or `None` (then also its graphics queue family).
+fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Result<u32, String> {
+    // SAFETY: `pd` came from this instance; these are plain queries.
+    let (props, families) = unsafe {
+        (
+            instance.get_physical_device_properties(pd),
+            instance.get_physical_device_queue_family_properties(pd),
+        )
+    };
+    if props.api_version < vk::API_VERSION_1_1 {
+        return Err("needs Vulkan 1.1".into());
+    }
+    let family = families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+        .ok_or("no graphics queue")? as u32;
+    let supports = |format, feature| {
+        // SAFETY: plain query.
+        let p = unsafe { instance.get_physical_device_format_properties(pd, format) };
+        p.optimal_tiling_features.contains(feature)
+    };
+    if !supports(DEPTH_FORMAT, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT) {
+        return Err("no D32_SFLOAT depth attachment".into());
+    }
+    let colour = vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::TRANSFER_SRC;
+    if !supports(vk::Format::R8G8B8A8_UNORM, colour) {
+        return Err("no R8G8B8A8_UNORM colour attachment".into());
+    }
+    Ok(family)
+}
+
+fn version(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// Lists the physical devices with whether each is usable.
+pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
+    // SAFETY: plain query.
+    let pds = unsafe { instance.raw.enumerate_physical_devices() }.map_err(Error::vk("vkEnumeratePhysicalDevices"))?;
+    Ok(pds
+        .iter()
+        .enumerate()
+        .map(|(index, &pd)| {
+            // SAFETY: plain query.
+            let p = unsafe { instance.raw.get_physical_device_properties(pd) };
+            DeviceInfo {
+                index,
+                name: p
+                    .device_name_as_c_str()
+                    .map(|c| c.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                kind: p.device_type,
+                api: version(p.api_version),
+                driver_version: p.driver_version,
+                unusable: check(&instance.raw, pd).err(),
+            }
+        })
+        .collect())
+}
+
+/// An owned logical device with one graphics queue.
+pub struct Device {
+    pub(crate) raw: ash::Device,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+    pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
+    pub(crate) limits: vk::PhysicalDeviceLimits,
+    debug_utils: Option<ash::ext::debug_utils::Device>,
+    info: DeviceInfo,
+    // Keeps the instance alive until this device is destroyed.
+    _instance: Arc<Instance>,
+}
+
+impl Device {
+    /// Picks a physical device by `selector` and creates the logical device.
+    pub fn new(instance: &Arc<Instance>, selector: &DeviceSelector) -> Result<Arc<Device>> {
+        let infos = enumerate(instance)?;
+        // SAFETY: plain query (same order as `enumerate`).
+        let pds =
+            unsafe { instance.raw.enumerate_physical_devices() }.map_err(Error::vk("vkEnumeratePhysicalDevices"))?;
+        let usable = |i: &&DeviceInfo| i.unusable.is_none();
+        let chosen = match selector {
+            DeviceSelector::Best => infos.iter().filter(usable).min_by_key(|i| (type_rank(i.kind), i.index)),
+            DeviceSelector::Index(n) => infos.iter().filter(usable).find(|i| i.index == *n),
+            DeviceSelector::Name(s) => {
+                let s = s.to_lowercase();
+                infos.iter().filter(usable).find(|i| i.name.to_lowercase().contains(&s))
+            }
+        };
+        let Some(info) = chosen.cloned() else {
+            let mut found = String::new();
+            for i in &infos {
+                let _ = write!(found, "{}{i}", if found.is_empty() { "" } else { "; " });
+            }
+            if found.is_empty() {
+                found = "no Vulkan devices at all (is mesa-vulkan-drivers installed?)".into();
+            }
+            return Err(Error::NoDevice {
+                selector: match selector {
+                    DeviceSelector::Best => String::new(),
+                    DeviceSelector::Index(n) => format!(" for --device {n}"),
+                    DeviceSelector::Name(s) => format!(" for --device {s:?}"),
+                },
+                found,
+            });
+        };
+        let physical = pds[info.index];
+        let queue_family = check(&instance.raw, physical).map_err(Error::Unsupported)?;
+
+        let priorities = [1.0f32];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let create = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // SAFETY: `create` borrows locals that outlive the call; `physical` is from this instance.
+        let raw =
+            unsafe { instance.raw.create_device(physical, &create, None) }.map_err(Error::vk("vkCreateDevice"))?;
+        // SAFETY: the family and index 0 were requested above.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        // SAFETY: plain queries.
+        let (memory, props) = unsafe {
+            (
+                instance.raw.get_physical_device_memory_properties(physical),
+                instance.raw.get_physical_device_properties(physical),
+            )
+        };
+        let debug_utils = instance
+            .validation_enabled()
+            .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        Ok(Arc::new(Device {
+            raw,
+            queue,
+            queue_family,
+            memory,
+            limits: props.limits,
+            debug_utils,
+            info,
+            _instance: instance.clone(),
+        }))
+    }
+
+    /// The chosen device as enumerated.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    /// `maxImageDimension2D`: the largest output or texture side accepted.
+    pub fn max_image_dimension(&self) -> u32 {
+        self.limits.max_image_dimension2_d
+    }
+
+    /// Gives `handle` a debug name, when validation (and so debug utils) is on.
+    pub(crate) fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(du) = &self.debug_utils else { return };
+        let Ok(name) = std::ffi::CString::new(name) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: `handle` is a live object of this device; naming failure is harmless.
+        let _ = unsafe { du.set_debug_utils_object_name(&info) };
+    }
+
+    /// Finds a memory type allowed by `type_bits` having all of `required`, preferring ones
+    /// that also have `preferred`.
+    pub(crate) fn memory_type(
+        &self,
+        type_bits: u32,
+        required: vk::MemoryPropertyFlags,
+        preferred: vk::MemoryPropertyFlags,
+    ) -> Option<u32> {
+        let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
+        let ok = |i: usize, flags: vk::MemoryPropertyFlags| {
+            type_bits & (1 << i) != 0 && types[i].property_flags.contains(flags)
+        };
+        (0..types.len())
+            .find(|&i| ok(i, required | preferred))
+            .or_else(|| (0..types.len()).find(|&i| ok(i, required)))
+            .map(|i| i as u32)
+    }
+
+    /// Waits until the device has finished all work.
+    pub fn wait_idle(&self) -> Result<()> {
+        // SAFETY: no other thread submits to this device while we wait (queue is not shared).
+        unsafe { self.raw.device_wait_idle() }.map_err(Error::vk("vkDeviceWaitIdle"))
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: every child object holds an `Arc<Device>`, so none is alive; waiting first
+        // makes sure no submitted work still uses them.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            self.raw.destroy_device(None);
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! Issue 2's acceptance: the canonical scene in flat mode on lavapipe, checked pixel by pixel
+//! against the lecture's equation evaluated on the CPU with the same face normal.
+
+mod common;
+
+use ashade::scene::Light;
+use ashade::Scene;
+use common::{assert_clean, ray_cast, renderer, unorm};
+use glam::DVec3;
+
+/// c = c_r (c_a + c_l max(0, n·l)) for the canonical material and light.
+fn lambert(scene: &Scene, n: DVec3) -> [f64; 3] {
+    let m = &scene.objects[0].material;
+    let l = scene.light.toward(DVec3::ZERO);
+    let cl = scene.light.color();
+    std::array::from_fn(|k| m.color[k] as f64 * (scene.ambient[k] as f64 + cl[k] as f64 * n.dot(l).max(0.0)))
+}
+
+#[test]
+fn canonical_sphere_flat_matches_the_cpu_formula() {
+    let scene =
+        Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/lecture-sphere.toml"))
+            .expect("canonical scene loads");
+    assert_eq!(scene.size, (512, 512));
+    assert_eq!(scene.triangle_count(), 4 * 64 * 63);
+    let mut r = renderer();
+    let frame = r.render(&scene).expect("render");
+    assert_eq!((frame.width, frame.height, frame.rgba.len()), (512, 512, 512 * 512 * 4));
+
+    let mesh = &scene.objects[0].mesh;
+    let cam = &scene.camera;
+    let hit = |x: f64, y: f64| ray_cast(mesh, cam.eye, cam.ray_direction(x, y, 512, 512)).map(|h| h.0);
+    let (mut checked, mut background, mut worst) = (0, 0, 0);
+    for py in (4..512).step_by(12) {
+        for px in (4..512).step_by(12) {
+            let (x, y) = (px as f64 + 0.5, py as f64 + 0.5);
+            let here = hit(x, y);
+            // Only pixels whose neighbours one pixel away see the same triangle (or the same
+            // nothing): on an edge the rasteriser may pick either side.
+            let stable = [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)]
+                .iter()
+                .all(|(dx, dy)| hit(x + dx, y + dy) == here);
+            if !stable {
+                continue;
+            }
+            let got = frame.pixel(px, py);
+            match here {
+                None => {
+                    assert_eq!(got, [0, 0, 0, 255], "background at ({px},{py})");
+                    background += 1;
+                }
+                Some(t) => {
+                    let n = mesh.face_normal(t).expect("sphere has no degenerate triangles");
+                    let want = lambert(&scene, n);
+                    for k in 0..3 {
+                        let d = (got[k] as i32 - unorm(want[k])).abs();
+                        worst = worst.max(d);
+                        // Float → UNORM may round either way (Vulkan spec): ±1.
+                        assert!(
+                            d <= 1,
+                            "pixel ({px},{py}) channel {k}: got {} want {:.3}",
+                            got[k],
+                            255.0 * want[k]
+                        );
+                    }
+                    assert_eq!(got[3], 255);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    println!("flat: {checked} surface pixels within ±1/255 (worst {worst}), {background} background pixels");
+    // The sphere covers about 57% of the frame and the grid has 43×43 points; with facets
+    // about 10 px across, some 450 of its ~1050 surface points sit clear of every edge.
+    assert!(checked > 300, "only {checked} surface pixels checked");
+    assert!(background > 400, "only {background} background pixels checked");
+    assert_eq!(r.pipelines_created(), 1);
+    assert_clean(r);
+}
+
+#[test]
+fn image_row_zero_is_the_top_and_x_grows_right() {
+    let mut scene = Scene::lecture_sphere(32).unwrap();
+    scene.size = (128, 96);
+    let mut r = renderer();
+    let brightness = |f: &ashade::Frame, x: u32, y: u32| f.pixel(x, y)[..3].iter().map(|&c| c as u32).sum::<u32>();
+
+    scene.light = Light::Directional {
+        direction: DVec3::Y,
+        color: [0.8; 3],
+    };
+    let lit_from_above = r.render(&scene).unwrap();
+    assert_eq!((lit_from_above.width, lit_from_above.height), (128, 96));
+    let (top, bottom) = (brightness(&lit_from_above, 64, 20), brightness(&lit_from_above, 64, 76));
+    assert!(
+        top > bottom + 100,
+        "light from +Y must light the top rows: top {top}, bottom {bottom}"
+    );
+
+    scene.light = Light::Directional {
+        direction: DVec3::X,
+        color: [0.8; 3],
+    };
+    let lit_from_right = r.render(&scene).unwrap();
+    let (left, right) = (brightness(&lit_from_right, 30, 48), brightness(&lit_from_right, 98, 48));
+    assert!(
+        right > left + 100,
+        "light from +X must light the right side: left {left}, right {right}"
+    );
+    // One pipeline, reused across frames and lights.
+    assert_eq!(r.pipelines_created(), 1);
+    assert_clean(r);
+}
+
+#[test]
+fn a_selector_matching_no_device_lists_what_was_found() {
+    let err = ashade::Renderer::new(&ashade::RendererDesc {
+        device: ashade::vk::DeviceSelector::Name("no such device".into()),
+        validation: true,
+    })
+    .err()
+    .expect("must fail");
+    let text = err.to_string();
+    assert!(text.contains("no such device") && text.contains("found: #0"), "{text}");
+}
