@@ -1,5 +1,5 @@
-// Shared by mesh.vert and mesh.frag: the per-draw uniform block, the varyings, the
-// specialization constants and the lighting equations of the lecture.
+// Shared by every shader: the per-draw uniform block, the specialization constants and the
+// lighting equations of the lecture. The mesh shaders' varyings are in mesh-varyings.glsl.
 //
 // Variants: what changes the *interface* of a stage (which vertex attributes exist, whether a
 // sampler is bound) is chosen by build.rs with a macro (FACE_DATA, TEXCOORDS), because an
@@ -37,19 +37,8 @@ layout(std140, binding = 0) uniform Draw {
     vec4 albedo;       // c_r
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
     vec4 gooch;        // b, y, alpha, beta
+    vec4 edgeColor;    // silhouette colour (rgb)
 };
-
-#ifdef VERTEX_STAGE
-#define VARYING out
-#else
-#define VARYING in
-#endif
-VARYING vec3 vecColor; // colour lit per face or per vertex
-VARYING vec3 Normal;   // interpolated normal (pixel lighting)
-VARYING vec3 FragPos;  // camera-relative world position
-#ifdef TEXCOORDS
-VARYING vec2 TexCoord;
-#endif
 
 // normalize() of a zero vector is undefined (x * inversesqrt(0)); fall back to `fallback`.
 vec3 safeNormalize(vec3 v, vec3 fallback) {

@@ -4,6 +4,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #include "common.glsl"
+#include "mesh-varyings.glsl"
 
 #ifdef TEXCOORDS
 layout(binding = 1) uniform sampler2D Texture0;

@@ -16,6 +16,7 @@
 
 mod error;
 pub mod mesh;
+pub mod reference;
 mod render;
 pub mod scene;
 pub mod shading;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use ashade::shading::Preset;
+use ashade::shading::{Interpolation, Model, Preset};
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 use clap::{Args, Parser, Subcommand};
@@ -49,9 +49,28 @@ struct RenderArgs {
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
-    /// Shading mode for every object (default: the scene's; flat for OBJ files).
+    /// Shading preset for every object: flat, gouraud, phong, blinn-phong, textured, gooch
+    /// (default: the scene's; flat for OBJ files).
     #[arg(long)]
     mode: Option<Preset>,
+    /// Where lighting is evaluated, overriding the mode's: face, vertex or pixel.
+    #[arg(long)]
+    interpolation: Option<Interpolation>,
+    /// Lighting model, overriding the mode's: lambert, phong, blinn-phong, gooch, lecture.
+    #[arg(long)]
+    model: Option<Model>,
+    /// Draw silhouette edges ((e·n0)(e·n1) <= 0) over any mode.
+    #[arg(long, conflicts_with = "no_silhouettes")]
+    silhouettes: bool,
+    /// Draw no silhouette edges, even in gooch mode.
+    #[arg(long)]
+    no_silhouettes: bool,
+    /// Silhouette line width in pixels.
+    #[arg(long, value_name = "PX")]
+    silhouette_width: Option<f32>,
+    /// Background colour as R,G,B in [0, 1] (default: the scene's; black).
+    #[arg(long, value_parser = parse_rgb, value_name = "R,G,B")]
+    background: Option<[f32; 3]>,
     /// Stacks of every procedural sphere (slices are twice this).
     #[arg(long, value_name = "N")]
     tessellation: Option<u32>,
@@ -82,6 +101,25 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("{s:?} is not R,G,B"));
+    }
+    let mut c = [0.0f32; 3];
+    for (k, p) in parts.iter().enumerate() {
+        let v: f32 = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("{p:?} in {s:?} is not a number"))?;
+        if !(0.0..=1.0).contains(&v) {
+            return Err(format!("{v} in {s:?} is outside [0, 1]"));
+        }
+        c[k] = v;
+    }
+    Ok(c)
+}
+
 fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
     let mut desc = RendererDesc::from_env();
     desc.validation |= validation;
@@ -96,19 +134,38 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         Some(path) => Scene::open(path)?,
         None => Scene::lecture_sphere(64)?,
     };
-    for w in &scene.warnings {
-        eprintln!("warning: {w}");
-    }
     if let Some(size) = args.size {
         scene.size = size;
     }
     if let Some(mode) = args.mode {
-        scene.set_shading(mode.shading());
+        scene.set_preset(mode);
+    }
+    if args.interpolation.is_some() || args.model.is_some() {
+        for o in &mut scene.objects {
+            o.shading.interpolation = args.interpolation.unwrap_or(o.shading.interpolation);
+            o.shading.model = args.model.unwrap_or(o.shading.model);
+        }
+    }
+    if args.silhouettes || args.silhouette_width.is_some() {
+        for o in &mut scene.objects {
+            let mut s = o.silhouettes.unwrap_or_default();
+            s.width = args.silhouette_width.unwrap_or(s.width);
+            o.silhouettes = Some(s);
+        }
+    }
+    if args.no_silhouettes {
+        scene.set_silhouettes(None);
+    }
+    if let Some(bg) = args.background {
+        scene.background = bg;
     }
     if let Some(n) = args.tessellation {
         scene.set_tessellation(n)?;
     }
     scene.srgb |= args.srgb;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
     let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
     let frame = renderer.render(&scene)?;
     frame.save_png(&args.output)?;

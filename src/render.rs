@@ -16,12 +16,12 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
-use crate::scene::{Light, Object, Scene};
+use crate::scene::{Light, Object, Scene, Texture};
 use crate::shading::{Interpolation, Shading};
 use crate::vk::{
     self as gpu, Buffer, BufferDesc, Commands, DescriptorPool, DescriptorSetLayout, Device, DeviceSelector,
     FrameRecording, Framebuffer, GraphicsPipelineDesc, Image, ImageDesc, Instance, InstanceDesc, MemoryUse, Pipeline,
-    PipelineLayout, RenderPass, ShaderModule, ValidationLog, VertexLayout,
+    PipelineLayout, RecordedDraw, RenderPass, Sampler, ShaderModule, ValidationLog, VertexLayout,
 };
 use crate::{Error, Result};
 
@@ -39,7 +39,55 @@ const SPIRV: &[(&str, &[u8])] = spirv!(
     "mesh-face-uv.vert.spv",
     "mesh.frag.spv",
     "mesh-uv.frag.spv",
+    "edge.vert.spv",
+    "edge.frag.spv",
 );
+
+/// What a pipeline draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum PipelineKind {
+    /// A shaded mesh.
+    Mesh(Shading),
+    /// Silhouette edges.
+    Edges,
+}
+
+impl PipelineKind {
+    /// Which of the renderer's two pipeline layouts it uses (1: with a texture).
+    fn layout(self) -> usize {
+        match self {
+            PipelineKind::Mesh(s) if s.textured => 1,
+            _ => 0,
+        }
+    }
+}
+
+/// The layout of the silhouette edge lines: position, edge midpoint, two face normals.
+fn edge_layout() -> VertexLayout {
+    let f3 = vk::Format::R32G32B32_SFLOAT;
+    VertexLayout {
+        stride: 48,
+        attributes: vec![(0, f3, 0), (1, f3, 12), (2, f3, 24), (3, f3, 36)],
+    }
+}
+
+/// Two vertices per edge of `mesh`, in `edge_layout()`; a boundary edge's n1 is zero.
+fn edge_data(mesh: &crate::mesh::Mesh) -> Vec<f32> {
+    let edges = crate::mesh::edges(mesh);
+    let mut data = Vec::with_capacity(edges.len() * 24);
+    for e in &edges {
+        let mid = ((e.a + e.b) * 0.5).as_vec3().to_array();
+        let n0 = e.n0.as_vec3().to_array();
+        let n1 = e.n1.unwrap_or(glam::DVec3::ZERO).as_vec3().to_array();
+        for p in [e.a, e.b] {
+            data.extend_from_slice(&p.as_vec3().to_array());
+            data.extend_from_slice(&mid);
+            data.extend_from_slice(&n0);
+            data.extend_from_slice(&n1);
+        }
+    }
+    data
+}
 
 /// How to create a renderer.
 #[derive(Clone, Debug, Default)]
@@ -73,6 +121,7 @@ struct DrawUniforms {
     albedo: [f32; 4],
     specular: [f32; 4],
     gooch: [f32; 4],
+    edge_color: [f32; 4],
 }
 
 fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
@@ -102,6 +151,7 @@ impl DrawUniforms {
             albedo: rgb1(m.color, 1.0),
             specular: rgb1(m.specular, m.shininess),
             gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
+            edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
         })
     }
 }
@@ -166,10 +216,16 @@ fn vertex_data(mesh: &crate::mesh::Mesh, shading: Shading) -> Result<(Vec<f32>, 
     }
 }
 
-/// One draw of a prepared scene.
+/// One draw of a prepared scene: which pipeline, which buffers.
 struct DrawItem {
-    shading: Shading,
-    uniform_offset: u32,
+    kind: PipelineKind,
+    object: usize,
+    mesh: usize,
+    line_width: Option<f32>,
+}
+
+/// The GPU copy of one mesh in one vertex layout.
+struct MeshBuffers {
     vertices: Buffer,
     indices: Option<Buffer>,
     count: u32,
@@ -178,10 +234,14 @@ struct DrawItem {
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
 pub struct Prepared {
     draws: Vec<DrawItem>,
-    // Read by the GPU through `set`.
+    meshes: Vec<MeshBuffers>,
+    /// Per object: its descriptor set for each pipeline layout it is drawn with (see
+    /// `PipelineKind::layout`), and its dynamic uniform offset.
+    sets: Vec<([vk::DescriptorSet; 2], u32)>,
+    // Read by the GPU through the sets.
     _uniforms: Buffer,
-    set: vk::DescriptorSet,
-    // Frees `set`; after `draws`/`uniforms` in drop order is irrelevant (no GPU work pending).
+    _textures: Vec<Image>,
+    // Frees the sets.
     _pool: DescriptorPool,
     extent: vk::Extent2D,
     format: vk::Format,
@@ -191,7 +251,7 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Bytes copied into GPU buffers for this scene.
+    /// Bytes copied into GPU buffers and images for this scene.
     pub fn uploaded_bytes(&self) -> u64 {
         self.uploaded_bytes
     }
@@ -274,11 +334,13 @@ impl Frame {
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
     target: Option<Target>,
-    pipelines: HashMap<(Shading, vk::Format), Pipeline>,
+    pipelines: HashMap<(PipelineKind, vk::Format), Pipeline>,
+    sampler: Option<Sampler>,
     passes: HashMap<vk::Format, RenderPass>,
     modules: HashMap<&'static str, ShaderModule>,
-    pipeline_layout: PipelineLayout,
-    set_layout: DescriptorSetLayout,
+    /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
+    /// than one with an unwritten texture binding, which crashes lavapipe (Mesa 22.3).
+    layouts: [(PipelineLayout, DescriptorSetLayout); 2],
     commands: Commands,
     pipelines_created: usize,
     device: Arc<Device>,
@@ -293,20 +355,35 @@ impl Renderer {
         })?;
         let log = instance.validation_log();
         let device = Device::new(&instance, &desc.device)?;
-        let bindings = [vk::DescriptorSetLayoutBinding::default()
+        let ubo = vk::DescriptorSetLayoutBinding::default()
             .binding(0)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
             .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)];
-        let set_layout = DescriptorSetLayout::new(&device, &bindings, "draw set layout")?;
-        let pipeline_layout = PipelineLayout::new(&device, &[&set_layout], "mesh pipeline layout")?;
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
+        let texture = vk::DescriptorSetLayoutBinding::default()
+            .binding(1)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT);
+        let plain = DescriptorSetLayout::new(&device, &[ubo], "uniforms set layout")?;
+        let textured = DescriptorSetLayout::new(&device, &[ubo, texture], "textured set layout")?;
+        let layouts = [
+            (
+                PipelineLayout::new(&device, &[&plain], "uniforms pipeline layout")?,
+                plain,
+            ),
+            (
+                PipelineLayout::new(&device, &[&textured], "textured pipeline layout")?,
+                textured,
+            ),
+        ];
         Ok(Renderer {
             target: None,
             pipelines: HashMap::new(),
+            sampler: None,
             passes: HashMap::new(),
             modules: HashMap::new(),
-            pipeline_layout,
-            set_layout,
+            layouts,
             commands: Commands::new(&device)?,
             pipelines_created: 0,
             device,
@@ -354,41 +431,47 @@ impl Renderer {
         Ok(raw)
     }
 
-    fn ensure_pipeline(&mut self, shading: Shading, format: vk::Format) -> Result<()> {
-        if self.pipelines.contains_key(&(shading, format)) {
+    fn ensure_pipeline(&mut self, kind: PipelineKind, format: vk::Format) -> Result<()> {
+        if self.pipelines.contains_key(&(kind, format)) {
             return Ok(());
         }
         if !self.passes.contains_key(&format) {
             let pass = gpu::create_render_pass(&self.device, format)?;
             self.passes.insert(format, pass);
         }
-        let face = shading.interpolation == Interpolation::Face;
-        let vert = match (face, shading.textured) {
-            (false, false) => "mesh.vert.spv",
-            (true, false) => "mesh-face.vert.spv",
-            (false, true) => "mesh-uv.vert.spv",
-            (true, true) => "mesh-face-uv.vert.spv",
+        let (vert, frag, layout, spec) = match kind {
+            PipelineKind::Mesh(shading) => {
+                let face = shading.interpolation == Interpolation::Face;
+                let vert = match (face, shading.textured) {
+                    (false, false) => "mesh.vert.spv",
+                    (true, false) => "mesh-face.vert.spv",
+                    (false, true) => "mesh-uv.vert.spv",
+                    (true, true) => "mesh-face-uv.vert.spv",
+                };
+                let frag = if shading.textured {
+                    "mesh-uv.frag.spv"
+                } else {
+                    "mesh.frag.spv"
+                };
+                let spec = vec![
+                    (0, shading.interpolation.spec_constant()),
+                    (1, shading.model.spec_constant()),
+                ];
+                (vert, frag, vertex_layout(shading), spec)
+            }
+            PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new()),
         };
-        let frag = if shading.textured {
-            "mesh-uv.frag.spv"
-        } else {
-            "mesh.frag.spv"
-        };
-        let (vert, frag) = (self.module(vert)?, self.module(frag)?);
-        let layout = vertex_layout(shading);
-        let vm = &self.modules.values().find(|m| m.raw == vert);
-        let fm = &self.modules.values().find(|m| m.raw == frag);
-        let (Some(vm), Some(fm), Some(pass)) = (vm, fm, self.passes.get(&format)) else {
+        self.module(vert)?;
+        self.module(frag)?;
+        let (Some(vm), Some(fm), Some(pass)) =
+            (self.modules.get(vert), self.modules.get(frag), self.passes.get(&format))
+        else {
             return Err(Error::Shader {
                 name: "mesh",
                 message: "module missing".into(),
             });
         };
-        let name = format!("pipeline {shading:?} {format:?}");
-        let spec = [
-            (0, shading.interpolation.spec_constant()),
-            (1, shading.model.spec_constant()),
-        ];
+        let name = format!("pipeline {kind:?} {format:?}");
         let pipeline = gpu::create_graphics_pipeline(
             &self.device,
             &GraphicsPipelineDesc {
@@ -397,17 +480,62 @@ impl Renderer {
                 fragment: fm,
                 spec_constants: &spec,
                 layout: &layout,
-                pipeline_layout: &self.pipeline_layout,
+                pipeline_layout: &self.layouts[kind.layout()].0,
                 render_pass: pass,
+                lines: kind == PipelineKind::Edges,
             },
         )?;
-        self.pipelines.insert((shading, format), pipeline);
+        self.pipelines.insert((kind, format), pipeline);
         self.pipelines_created += 1;
         Ok(())
     }
 
+    fn upload(&self, name: &str, bytes: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
+        let desc = BufferDesc {
+            name,
+            size: bytes.len() as u64,
+            usage,
+            memory: MemoryUse::Upload,
+        };
+        let mut b = Buffer::new(&self.device, &desc)?;
+        b.write(0, bytes)?;
+        Ok(b)
+    }
+
+    fn upload_texture(&mut self, t: &Texture) -> Result<Image> {
+        let max = self.device.max_image_dimension();
+        if t.width > max || t.height > max {
+            return Err(Error::Image {
+                path: t.name.clone().into(),
+                message: format!(
+                    "texture is {}x{}, larger than this device's maxImageDimension2D {max}",
+                    t.width, t.height
+                ),
+            });
+        }
+        let extent = vk::Extent2D {
+            width: t.width,
+            height: t.height,
+        };
+        let image = Image::new(
+            &self.device,
+            &ImageDesc {
+                name: &t.name,
+                extent,
+                format: vk::Format::R8G8B8A8_UNORM,
+                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                aspect: vk::ImageAspectFlags::COLOR,
+                samples: vk::SampleCountFlags::TYPE_1,
+            },
+        )?;
+        let staging = self.upload("texture staging", &t.rgba, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        self.commands.upload_image(&staging, &image, extent)?;
+        Ok(image)
+    }
+
     /// Validates `scene`, creates the pipelines it needs (once per renderer), and uploads its
-    /// meshes and uniforms.
+    /// meshes, textures and uniforms. A mesh shared by several objects in the same vertex
+    /// layout, and a texture shared by several materials, is uploaded once.
     pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared> {
         scene.validate()?;
         let (w, h) = scene.size;
@@ -427,78 +555,168 @@ impl Renderer {
         let align = self.device.limits.min_uniform_buffer_offset_alignment.max(16);
         let block = std::mem::size_of::<DrawUniforms>() as u64;
         let stride = block.div_ceil(align) * align;
+        let n = scene.objects.len();
+        let textured = scene.objects.iter().filter(|o| o.shading.textured).count() as u32;
 
         let mut uniforms = Buffer::new(
             &self.device,
             &BufferDesc {
                 name: "draw uniforms",
-                size: stride * scene.objects.len() as u64,
+                size: stride * n as u64,
                 usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
                 memory: MemoryUse::Upload,
             },
         )?;
-        let mut draws = Vec::with_capacity(scene.objects.len());
+        // Every object gets a plain set (its mesh or its silhouettes use it); textured ones a
+        // textured set as well.
+        let set_count = n as u32 + textured;
+        let mut sizes = vec![vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            descriptor_count: set_count,
+        }];
+        if textured > 0 {
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: textured,
+            });
+        }
+        let pool = DescriptorPool::new(&self.device, set_count, &sizes, "draw descriptor pool")?;
+        if textured > 0 && self.sampler.is_none() {
+            self.sampler = Some(Sampler::linear_repeat(&self.device)?);
+        }
+
         let mut uploaded = uniforms.size();
+        let mut draws = Vec::new();
+        let mut meshes: Vec<MeshBuffers> = Vec::new();
+        let mut mesh_index: HashMap<(*const crate::mesh::Mesh, Option<Shading>), usize> = HashMap::new();
+        let mut textures: Vec<Image> = Vec::new();
+        let mut texture_index: HashMap<*const Texture, usize> = HashMap::new();
+        let mut sets = Vec::with_capacity(n);
         for (k, object) in scene.objects.iter().enumerate() {
-            self.ensure_pipeline(object.shading, format)?;
-            let u = DrawUniforms::new(scene, object)?;
             let offset = stride * k as u64;
-            uniforms.write(offset, bytemuck::bytes_of(&u))?;
-            let (data, indices) = vertex_data(&object.mesh, object.shading)?;
-            let upload = |name: &str, bytes: &[u8], usage| -> Result<Buffer> {
-                let mut b = Buffer::new(
-                    &self.device,
-                    &BufferDesc {
-                        name,
-                        size: bytes.len() as u64,
-                        usage,
-                        memory: MemoryUse::Upload,
-                    },
-                )?;
-                b.write(0, bytes)?;
-                Ok(b)
+            uniforms.write(offset, bytemuck::bytes_of(&DrawUniforms::new(scene, object)?))?;
+            let plain = pool.allocate(&self.device, &self.layouts[0].1)?;
+            gpu::write_uniform_descriptor(&self.device, plain, 0, &uniforms, block);
+            let textured_set = if object.shading.textured {
+                let t = pool.allocate(&self.device, &self.layouts[1].1)?;
+                gpu::write_uniform_descriptor(&self.device, t, 0, &uniforms, block);
+                t
+            } else {
+                plain
             };
-            let vertices = upload(
-                "vertices",
-                bytemuck::cast_slice(&data),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-            )?;
-            uploaded += vertices.size();
-            let (count, indices) = match indices {
-                Some(ix) => {
-                    let b = upload("indices", bytemuck::cast_slice(&ix), vk::BufferUsageFlags::INDEX_BUFFER)?;
-                    uploaded += b.size();
-                    (ix.len() as u32, Some(b))
-                }
+            sets.push(([plain, textured_set], offset as u32));
+
+            let shading = object.shading;
+            self.ensure_pipeline(PipelineKind::Mesh(shading), format)?;
+            // Buffers are shared by meshes needing the same layout: key on what changes it.
+            let layout_key = Shading {
+                model: crate::shading::Model::Lambert,
+                ..shading
+            };
+            let key = (Arc::as_ptr(&object.mesh), Some(layout_key));
+            let mesh = match mesh_index.get(&key) {
+                Some(&i) => i,
                 None => {
-                    let floats = vertex_layout(object.shading).stride as usize / 4;
-                    ((data.len() / floats) as u32, None)
+                    let (data, indices) = vertex_data(&object.mesh, shading)?;
+                    let vertices = self.upload(
+                        "vertices",
+                        bytemuck::cast_slice(&data),
+                        vk::BufferUsageFlags::VERTEX_BUFFER,
+                    )?;
+                    uploaded += vertices.size();
+                    let (count, indices) = match indices {
+                        Some(ix) => {
+                            let b =
+                                self.upload("indices", bytemuck::cast_slice(&ix), vk::BufferUsageFlags::INDEX_BUFFER)?;
+                            uploaded += b.size();
+                            (ix.len() as u32, Some(b))
+                        }
+                        None => ((data.len() * 4 / vertex_layout(shading).stride as usize) as u32, None),
+                    };
+                    meshes.push(MeshBuffers {
+                        vertices,
+                        indices,
+                        count,
+                    });
+                    mesh_index.insert(key, meshes.len() - 1);
+                    meshes.len() - 1
                 }
             };
             draws.push(DrawItem {
-                shading: object.shading,
-                uniform_offset: offset as u32,
-                vertices,
-                indices,
-                count,
+                kind: PipelineKind::Mesh(shading),
+                object: k,
+                mesh,
+                line_width: None,
+            });
+
+            if shading.textured {
+                let t = object.material.texture.as_ref().ok_or_else(|| Error::Scene {
+                    path: None,
+                    message: format!("object {}: textured shading without a texture", k + 1),
+                })?;
+                let ti = match texture_index.get(&Arc::as_ptr(t)) {
+                    Some(&i) => i,
+                    None => {
+                        textures.push(self.upload_texture(t)?);
+                        uploaded += t.rgba.len() as u64;
+                        texture_index.insert(Arc::as_ptr(t), textures.len() - 1);
+                        textures.len() - 1
+                    }
+                };
+                if let Some(sampler) = &self.sampler {
+                    gpu::write_texture_descriptor(&self.device, textured_set, 1, &textures[ti], sampler);
+                }
+            }
+        }
+        // Silhouettes go last, over every surface.
+        for (k, object) in scene.objects.iter().enumerate() {
+            let Some(style) = object.silhouettes else { continue };
+            let widest = self.device.max_line_width();
+            if style.width > widest {
+                return Err(Error::limit(
+                    "silhouette width",
+                    style.width,
+                    format!("at most {widest} px on this device (wideLines / lineWidthRange)"),
+                ));
+            }
+            self.ensure_pipeline(PipelineKind::Edges, format)?;
+            let key = (Arc::as_ptr(&object.mesh), None);
+            let mesh = match mesh_index.get(&key) {
+                Some(&i) => i,
+                None => {
+                    let data = edge_data(&object.mesh);
+                    if data.is_empty() {
+                        continue;
+                    }
+                    let vertices = self.upload(
+                        "edges",
+                        bytemuck::cast_slice(&data),
+                        vk::BufferUsageFlags::VERTEX_BUFFER,
+                    )?;
+                    uploaded += vertices.size();
+                    meshes.push(MeshBuffers {
+                        vertices,
+                        indices: None,
+                        count: (data.len() / 12) as u32,
+                    });
+                    mesh_index.insert(key, meshes.len() - 1);
+                    meshes.len() - 1
+                }
+            };
+            draws.push(DrawItem {
+                kind: PipelineKind::Edges,
+                object: k,
+                mesh,
+                line_width: Some(style.width),
             });
         }
-        let pool = DescriptorPool::new(
-            &self.device,
-            1,
-            &[vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-                descriptor_count: 1,
-            }],
-            "draw descriptor pool",
-        )?;
-        let set = pool.allocate(&self.device, &self.set_layout)?;
-        gpu::write_uniform_descriptor(&self.device, set, 0, &uniforms, block);
         let bg = scene.background;
         Ok(Prepared {
             draws,
+            meshes,
+            sets,
             _uniforms: uniforms,
-            set,
+            _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
             format,
@@ -574,9 +792,20 @@ impl Renderer {
         for d in &p.draws {
             let pipeline = self
                 .pipelines
-                .get(&(d.shading, p.format))
+                .get(&(d.kind, p.format))
                 .ok_or(Error::Unsupported("a scene prepared by another renderer".into()))?;
-            draws.push((pipeline, d.uniform_offset, &d.vertices, d.indices.as_ref(), d.count));
+            let (sets, uniform_offset) = p.sets[d.object];
+            let m = &p.meshes[d.mesh];
+            draws.push(RecordedDraw {
+                pipeline,
+                layout: &self.layouts[d.kind.layout()].0,
+                set: sets[d.kind.layout()],
+                uniform_offset,
+                vertices: &m.vertices,
+                indices: m.indices.as_ref(),
+                count: m.count,
+                line_width: d.line_width,
+            });
         }
         self.commands.record_frame(&FrameRecording {
             render_pass: pass,
@@ -585,8 +814,6 @@ impl Renderer {
             clear: p.clear,
             color: &t.color,
             readback: &t.readback,
-            set: p.set,
-            pipeline_layout: &self.pipeline_layout,
             draws,
         })?;
         let start = Instant::now();

@@ -59,33 +59,84 @@ pub struct Shading {
     pub textured: bool,
 }
 
+/// Silhouette edges drawn over the shaded surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Silhouettes {
+    /// Line width in pixels (above 1 needs the device's `wideLines`).
+    pub width: f32,
+    /// Line colour.
+    pub color: [f32; 3],
+}
+
+impl Default for Silhouettes {
+    fn default() -> Silhouettes {
+        Silhouettes {
+            width: 2.0,
+            color: [0.0; 3],
+        }
+    }
+}
+
 /// The lecture's named shading methods, as `--mode` takes them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {
     /// Face × Lambert (slides 5–9).
     Flat,
+    /// Vertex × Lambert, colours interpolated barycentrically (slides 10–11).
+    Gouraud,
+    /// Pixel × Phong: normals interpolated and renormalised per pixel (slides 12–18).
+    Phong,
+    /// Pixel × Blinn-Phong: the lecture's final equation (slides 15–17).
+    BlinnPhong,
+    /// Pixel × the lecture's example fragment shader, times a texture (slides 19–20).
+    Textured,
+    /// Pixel × Gooch cool-to-warm, with silhouettes (slide 21).
+    Gooch,
 }
 
 impl Preset {
     /// Every preset, in the lecture's order.
-    pub const ALL: [Preset; 1] = [Preset::Flat];
+    pub const ALL: [Preset; 6] = [
+        Preset::Flat,
+        Preset::Gouraud,
+        Preset::Phong,
+        Preset::BlinnPhong,
+        Preset::Textured,
+        Preset::Gooch,
+    ];
 
     /// The preset's name as `--mode` spells it.
     pub fn name(self) -> &'static str {
         match self {
             Preset::Flat => "flat",
+            Preset::Gouraud => "gouraud",
+            Preset::Phong => "phong",
+            Preset::BlinnPhong => "blinn-phong",
+            Preset::Textured => "textured",
+            Preset::Gooch => "gooch",
         }
     }
 
     /// What the preset means.
     pub fn shading(self) -> Shading {
-        match self {
-            Preset::Flat => Shading {
-                interpolation: Interpolation::Face,
-                model: Model::Lambert,
-                textured: false,
-            },
+        let (interpolation, model, textured) = match self {
+            Preset::Flat => (Interpolation::Face, Model::Lambert, false),
+            Preset::Gouraud => (Interpolation::Vertex, Model::Lambert, false),
+            Preset::Phong => (Interpolation::Pixel, Model::Phong, false),
+            Preset::BlinnPhong => (Interpolation::Pixel, Model::BlinnPhong, false),
+            Preset::Textured => (Interpolation::Pixel, Model::Lecture, true),
+            Preset::Gooch => (Interpolation::Pixel, Model::Gooch, false),
+        };
+        Shading {
+            interpolation,
+            model,
+            textured,
         }
+    }
+
+    /// Whether the preset draws silhouette edges (only Gooch's artistic shading does).
+    pub fn silhouettes(self) -> bool {
+        self == Preset::Gooch
     }
 }
 
@@ -95,12 +146,50 @@ impl fmt::Display for Preset {
     }
 }
 
+/// Parses one of `names` (each with its value) or says which were expected.
+fn parse_named<T: Copy>(what: &str, s: &str, names: &[(&str, T)]) -> Result<T, String> {
+    names.iter().find(|(n, _)| *n == s).map(|(_, v)| *v).ok_or_else(|| {
+        let all: Vec<_> = names.iter().map(|(n, _)| *n).collect();
+        format!("unknown {what} {s:?}; expected one of: {}", all.join(", "))
+    })
+}
+
 impl FromStr for Preset {
     type Err = String;
     fn from_str(s: &str) -> Result<Preset, String> {
-        Preset::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| {
-            let names: Vec<_> = Preset::ALL.iter().map(|p| p.name()).collect();
-            format!("unknown mode {s:?}; expected one of: {}", names.join(", "))
-        })
+        let names: Vec<_> = Preset::ALL.iter().map(|p| (p.name(), *p)).collect();
+        parse_named("mode", s, &names)
+    }
+}
+
+impl FromStr for Interpolation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Interpolation, String> {
+        parse_named(
+            "interpolation",
+            s,
+            &[
+                ("face", Interpolation::Face),
+                ("vertex", Interpolation::Vertex),
+                ("pixel", Interpolation::Pixel),
+            ],
+        )
+    }
+}
+
+impl FromStr for Model {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Model, String> {
+        parse_named(
+            "model",
+            s,
+            &[
+                ("lambert", Model::Lambert),
+                ("phong", Model::Phong),
+                ("blinn-phong", Model::BlinnPhong),
+                ("gooch", Model::Gooch),
+                ("lecture", Model::Lecture),
+            ],
+        )
     }
 }

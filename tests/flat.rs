@@ -3,9 +3,10 @@
 
 mod common;
 
+use ashade::reference::ray_cast;
 use ashade::scene::Light;
 use ashade::Scene;
-use common::{assert_clean, ray_cast, renderer, unorm};
+use common::{assert_clean, renderer, unorm};
 use glam::DVec3;
 
 /// c = c_r (c_a + c_l max(0, n·l)) for the canonical material and light.
@@ -29,7 +30,9 @@ fn canonical_sphere_flat_matches_the_cpu_formula() {
 
     let mesh = &scene.objects[0].mesh;
     let cam = &scene.camera;
-    let hit = |x: f64, y: f64| ray_cast(mesh, cam.eye, cam.ray_direction(x, y, 512, 512)).map(|h| h.0);
+    let hit = |x: f64, y: f64| {
+        ray_cast(mesh, &glam::DMat4::IDENTITY, cam.eye, cam.ray_direction(x, y, 512, 512)).map(|h| h.triangle)
+    };
     let (mut checked, mut background, mut worst) = (0, 0, 0);
     for py in (4..512).step_by(12) {
         for px in (4..512).step_by(12) {

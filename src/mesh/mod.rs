@@ -8,9 +8,11 @@
 //! Invariants, checked by [`Mesh::validate`]: at least one triangle; every index in range;
 //! every position finite; every normal finite and unit length (within 1e-3).
 
+mod edges;
 mod obj;
 mod procedural;
 
+pub use edges::{edges, Edge};
 pub use obj::{load_obj, ObjMaterial};
 pub use procedural::{cube, plane, uv_sphere};
 

@@ -189,7 +189,10 @@ pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)>
     };
     let mut file_normals: Vec<[f32; 3]> = Vec::new();
     let mut texcoords: Vec<[f32; 2]> = Vec::new();
-    let mut point_of: Vec<usize> = Vec::new(); // vertex -> first vertex with its position
+    // vertex -> first vertex at the same point: files often repeat a position under several
+    // indices, and the lecture's average runs over every triangle meeting at the point.
+    let mut point_of: Vec<usize> = Vec::new();
+    let mut first_at: HashMap<[u32; 3], usize> = HashMap::new();
     let mut all_have_normals = true;
     let mut all_have_uv = true;
     let mut material_id = None;
@@ -204,7 +207,6 @@ pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)>
         all_have_normals &= has_n;
         all_have_uv &= has_t;
         let mut seen: HashMap<(u32, u32, u32), u32> = HashMap::new();
-        let mut first_of_position: HashMap<u32, usize> = HashMap::new();
         for (k, &pi) in m.indices.iter().enumerate() {
             let ti = if has_t { m.texcoord_indices[k] } else { u32::MAX };
             let ni = if has_n { m.normal_indices[k] } else { u32::MAX };
@@ -220,12 +222,14 @@ pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)>
                     [0.0; 3]
                 });
                 texcoords.push(if has_t {
+                    // OBJ puts v = 0 at the bottom of the image; ashade (like Vulkan) at the top.
                     let t = ti as usize * 2;
-                    [m.texcoords[t], m.texcoords[t + 1]]
+                    [m.texcoords[t], 1.0 - m.texcoords[t + 1]]
                 } else {
                     [0.0; 2]
                 });
-                point_of.push(*first_of_position.entry(pi).or_insert(next as usize));
+                let at = mesh.positions[next as usize].map(|c| (c + 0.0).to_bits());
+                point_of.push(*first_at.entry(at).or_insert(next as usize));
                 next
             });
             mesh.indices.push(idx);

@@ -27,13 +27,22 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
     let row = slices + 1; // the seam column is duplicated for texture coordinates
     let mut positions = Vec::with_capacity(((stacks + 1) * row) as usize);
     let mut texcoords = Vec::with_capacity(positions.capacity());
-    for i in 0..=stacks {
+    // Positions are computed from (i, j mod slices), with the poles exact, so the seam column
+    // and the pole rows repeat their positions bit for bit: welding by position (silhouette
+    // adjacency) then sees a closed surface, not a seam or a fan of boundary edges.
+    let point = |i: u32, j: u32| -> [f32; 3] {
+        if i == 0 || i == stacks {
+            return [0.0, if i == 0 { 1.0 } else { -1.0 }, 0.0];
+        }
         let theta = PI * i as f64 / stacks as f64;
+        let phi = 2.0 * PI * (j % slices) as f64 / slices as f64;
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        [(st * sp) as f32, ct as f32, (st * cp) as f32]
+    };
+    for i in 0..=stacks {
         for j in 0..=slices {
-            let phi = 2.0 * PI * j as f64 / slices as f64;
-            let (st, ct) = theta.sin_cos();
-            let (sp, cp) = phi.sin_cos();
-            positions.push([(st * sp) as f32, ct as f32, (st * cp) as f32]);
+            positions.push(point(i, j));
             texcoords.push([j as f32 / slices as f32, i as f32 / stacks as f32]);
         }
     }
@@ -136,6 +145,15 @@ mod tests {
                 assert!(n.dot(glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)) > 0.999);
             }
         }
+    }
+
+    #[test]
+    fn sphere_is_closed_for_silhouettes() {
+        let m = uv_sphere(8).unwrap();
+        assert!(
+            crate::mesh::edges(&m).iter().all(|e| e.n1.is_some()),
+            "seam or pole left open"
+        );
     }
 
     #[test]

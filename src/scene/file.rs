@@ -9,9 +9,9 @@ use std::sync::Arc;
 use glam::{DMat4, DQuat, DVec3, EulerRot};
 use serde::Deserialize;
 
-use super::{apply_mtl, build_mesh, Camera, Light, Material, MeshSource, Object, Scene};
+use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, Scene, Texture};
 use crate::mesh;
-use crate::shading::Preset;
+use crate::shading::{Preset, Silhouettes};
 use crate::{Error, Result};
 
 #[derive(Deserialize)]
@@ -69,7 +69,31 @@ struct ObjectFile {
     rotate: Option<[f64; 3]>,
     scale: Option<[f64; 3]>,
     mode: Option<String>,
+    silhouettes: Option<SilhouettesFile>,
     material: Option<MaterialFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum SilhouettesFile {
+    On(bool),
+    Styled(SilhouetteStyle),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SilhouetteStyle {
+    width: Option<f32>,
+    color: Option<[f32; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GoochFile {
+    b: Option<f32>,
+    y: Option<f32>,
+    alpha: Option<f32>,
+    beta: Option<f32>,
 }
 
 #[derive(Deserialize)]
@@ -78,6 +102,8 @@ struct MaterialFile {
     color: Option<[f32; 3]>,
     specular: Option<[f32; 3]>,
     shininess: Option<f32>,
+    texture: Option<String>,
+    gooch: Option<GoochFile>,
 }
 
 fn v3(a: [f64; 3]) -> DVec3 {
@@ -187,10 +213,10 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
         let mesh = match &source {
             MeshSource::Obj(p) => {
                 let (m, mtl, warnings) = mesh::load_obj(p)?;
-                if let Some(mtl) = mtl {
-                    apply_mtl(&mut material, &mtl);
-                }
                 scene.warnings.extend(warnings);
+                if let Some(mtl) = mtl {
+                    apply_mtl(&mut material, &mtl, p.parent().unwrap_or(folder), &mut scene.warnings);
+                }
                 m
             }
             s => build_mesh(s)?,
@@ -199,7 +225,32 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             material.color = m.color.unwrap_or(material.color);
             material.specular = m.specular.unwrap_or(material.specular);
             material.shininess = m.shininess.unwrap_or(material.shininess);
+            if let Some(t) = &m.texture {
+                // Named by the user: unreadable is an error, not a fallback.
+                material.texture = Some(Arc::new(Texture::load(&folder.join(t))?));
+            }
+            if let Some(g) = &m.gooch {
+                let d = Gooch::default();
+                material.gooch = Gooch {
+                    b: g.b.unwrap_or(d.b),
+                    y: g.y.unwrap_or(d.y),
+                    alpha: g.alpha.unwrap_or(d.alpha),
+                    beta: g.beta.unwrap_or(d.beta),
+                };
+            }
         }
+        let preset = mode(&o.mode, scene_mode)?;
+        let silhouettes = match &o.silhouettes {
+            None => preset.silhouettes().then(Silhouettes::default),
+            Some(SilhouettesFile::On(on)) => on.then(Silhouettes::default),
+            Some(SilhouettesFile::Styled(st)) => {
+                let d = Silhouettes::default();
+                Some(Silhouettes {
+                    width: st.width.unwrap_or(d.width),
+                    color: st.color.unwrap_or(d.color),
+                })
+            }
+        };
         let r = o.rotate.unwrap_or([0.0; 3]).map(f64::to_radians);
         let transform = DMat4::from_scale_rotation_translation(
             v3(o.scale.unwrap_or([1.0; 3])),
@@ -211,9 +262,11 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             mesh: Arc::new(mesh),
             transform,
             material,
-            shading: mode(&o.mode, scene_mode)?.shading(),
+            shading: preset.shading(),
+            silhouettes,
         });
     }
+    scene.fill_missing_textures();
     scene.validate().map_err(|e| match e {
         Error::Scene { path: None, message } => err(message),
         e => e,

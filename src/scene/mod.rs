@@ -6,8 +6,10 @@
 
 mod camera;
 mod file;
+mod texture;
 
 pub use camera::Camera;
+pub use texture::Texture;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,7 +17,7 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 
 use crate::mesh::{self, Mesh};
-use crate::shading::{Preset, Shading};
+use crate::shading::{Preset, Shading, Silhouettes};
 use crate::{Error, Result};
 
 /// A light source.
@@ -89,6 +91,8 @@ pub struct Material {
     pub shininess: f32,
     /// Gooch parameters.
     pub gooch: Gooch,
+    /// The texture of textured shading (`map_Kd` or the scene's); `None` until needed.
+    pub texture: Option<Arc<Texture>>,
 }
 
 impl Default for Material {
@@ -98,6 +102,7 @@ impl Default for Material {
             specular: [1.0; 3],
             shininess: 32.0,
             gooch: Gooch::default(),
+            texture: None,
         }
     }
 }
@@ -131,6 +136,8 @@ pub struct Object {
     pub material: Material,
     /// How it is shaded.
     pub shading: Shading,
+    /// Silhouette edges drawn over it, if any.
+    pub silhouettes: Option<Silhouettes>,
 }
 
 impl Object {
@@ -199,6 +206,7 @@ impl Scene {
                 transform: DMat4::IDENTITY,
                 material: Material::default(),
                 shading: Preset::Flat.shading(),
+                silhouettes: None,
             }],
             background: [0.0; 3],
             size: (512, 512),
@@ -217,10 +225,11 @@ impl Scene {
         let object = &mut scene.objects[0];
         object.source = MeshSource::Obj(path.to_path_buf());
         object.mesh = Arc::new(mesh);
-        if let Some(m) = mtl {
-            apply_mtl(&mut object.material, &m);
-        }
         scene.warnings = warnings;
+        if let Some(m) = mtl {
+            let folder = path.parent().unwrap_or(Path::new("."));
+            apply_mtl(&mut object.material, &m, folder, &mut scene.warnings);
+        }
         scene.validate()?;
         Ok(scene)
     }
@@ -240,10 +249,41 @@ impl Scene {
         }
     }
 
-    /// Shades every object with `shading`.
+    /// Shades every object with `shading` (silhouettes unchanged).
     pub fn set_shading(&mut self, shading: Shading) {
         for o in &mut self.objects {
             o.shading = shading;
+        }
+        self.fill_missing_textures();
+    }
+
+    /// Shades every object with a preset, silhouettes included (on for Gooch, off otherwise).
+    pub fn set_preset(&mut self, preset: Preset) {
+        for o in &mut self.objects {
+            o.silhouettes = preset.silhouettes().then(|| o.silhouettes.unwrap_or_default());
+        }
+        self.set_shading(preset.shading());
+    }
+
+    /// Draws (`Some`) or stops drawing (`None`) silhouettes on every object.
+    pub fn set_silhouettes(&mut self, silhouettes: Option<Silhouettes>) {
+        for o in &mut self.objects {
+            o.silhouettes = silhouettes;
+        }
+    }
+
+    /// Gives every textured object that has texture coordinates but no texture the built-in
+    /// checker, with a warning. (One without coordinates is left for `validate` to refuse.)
+    pub fn fill_missing_textures(&mut self) {
+        for (k, o) in self.objects.iter_mut().enumerate() {
+            if o.shading.textured && o.material.texture.is_none() && o.mesh.texcoords.is_some() {
+                o.material.texture = Some(Texture::checker());
+                self.warnings.push(format!(
+                    "object {} ({}): no texture given; using the built-in checker",
+                    k + 1,
+                    o.mesh.name
+                ));
+            }
         }
     }
 
@@ -315,6 +355,27 @@ impl Scene {
             }
             colour("material color", o.material.color)?;
             colour("material specular", o.material.specular)?;
+            if o.shading.textured {
+                if o.mesh.texcoords.is_none() {
+                    return Err(Error::Mesh {
+                        path: o.mesh.name.clone().into(),
+                        line: None,
+                        message: "textured shading needs texture coordinates (vt) and this mesh has none".into(),
+                    });
+                }
+                if o.material.texture.is_none() {
+                    return Err(Error::Scene {
+                        path: None,
+                        message: format!("{}: textured shading without a texture", o.mesh.name),
+                    });
+                }
+            }
+            if let Some(s) = o.silhouettes {
+                if !(s.width.is_finite() && s.width > 0.0 && s.width <= 64.0) {
+                    return Err(Error::limit("silhouette width", s.width, "pixels in (0, 64]"));
+                }
+                colour("silhouette color", s.color)?;
+            }
             let p = o.material.shininess;
             if !(p.is_finite() && p >= 0.0) {
                 return Err(Error::limit(
@@ -338,7 +399,16 @@ pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
     }
 }
 
-fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial) {
+/// Takes `Kd`, `Ks`, `Ns` and `map_Kd` from an MTL material. A texture that cannot be read
+/// is a warning (the object falls back to the checker if it is textured), not an error: the
+/// MTL came with the mesh, the user did not name it.
+fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial, folder: &Path, warnings: &mut Vec<String>) {
+    if let Some(t) = &m.diffuse_texture {
+        match Texture::load(&folder.join(t)) {
+            Ok(t) => material.texture = Some(Arc::new(t)),
+            Err(e) => warnings.push(format!("material {:?}: {e}; texture ignored", m.name)),
+        }
+    }
     if let Some(kd) = m.diffuse {
         material.color = kd;
     }

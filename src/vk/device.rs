@@ -168,6 +168,7 @@ pub struct Device {
     pub(crate) queue_family: u32,
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     pub(crate) limits: vk::PhysicalDeviceLimits,
+    pub(crate) wide_lines: bool,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
     // Keeps the instance alive until this device is destroyed.
@@ -214,7 +215,13 @@ impl Device {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let create = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // SAFETY: plain query.
+        let supported = unsafe { instance.raw.get_physical_device_features(physical) };
+        // Wide lines only for silhouettes wider than 1 px; everything else needs no feature.
+        let features = vk::PhysicalDeviceFeatures::default().wide_lines(supported.wide_lines == vk::TRUE);
+        let create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_features(&features);
         // SAFETY: `create` borrows locals that outlive the call; `physical` is from this instance.
         let raw =
             unsafe { instance.raw.create_device(physical, &create, None) }.map_err(Error::vk("vkCreateDevice"))?;
@@ -236,6 +243,7 @@ impl Device {
             queue_family,
             memory,
             limits: props.limits,
+            wide_lines: features.wide_lines == vk::TRUE,
             debug_utils,
             info,
             _instance: instance.clone(),
@@ -250,6 +258,15 @@ impl Device {
     /// `maxImageDimension2D`: the largest output or texture side accepted.
     pub fn max_image_dimension(&self) -> u32 {
         self.limits.max_image_dimension2_d
+    }
+
+    /// The widest line the device draws (1 without the `wideLines` feature).
+    pub fn max_line_width(&self) -> f32 {
+        if self.wide_lines {
+            self.limits.line_width_range[1]
+        } else {
+            1.0
+        }
     }
 
     /// Gives `handle` a debug name, when validation (and so debug utils) is on.

@@ -69,6 +69,10 @@ owned_handle!(
     CommandPool, vk::CommandPool, destroy_command_pool
 );
 owned_handle!(
+    /// An owned `VkSampler`.
+    Sampler, vk::Sampler, destroy_sampler
+);
+owned_handle!(
     /// An owned `VkFence`.
     Fence, vk::Fence, destroy_fence
 );
@@ -106,5 +110,23 @@ impl Fence {
                 .map_err(Error::vk("vkWaitForFences"))?;
             d.reset_fences(&[self.raw]).map_err(Error::vk("vkResetFences"))
         }
+    }
+}
+
+impl Sampler {
+    /// Bilinear filtering, repeat addressing, one mip level: what the lecture's
+    /// `texture(Texture0, TexCoord)` does on an unmipmapped GL texture with GL_LINEAR.
+    pub fn linear_repeat(device: &Arc<Device>) -> Result<Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::REPEAT)
+            .address_mode_v(vk::SamplerAddressMode::REPEAT)
+            .address_mode_w(vk::SamplerAddressMode::REPEAT)
+            .max_lod(0.0);
+        // SAFETY: plain creation.
+        let raw = unsafe { device.raw.create_sampler(&info, None) }.map_err(Error::vk("vkCreateSampler"))?;
+        Ok(Sampler::from_raw(device, raw, "linear repeat sampler"))
     }
 }

@@ -13,11 +13,12 @@ mod pipeline;
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
 pub use handles::{
     CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout, RenderPass,
-    ShaderModule,
+    Sampler, ShaderModule,
 };
 pub use instance::{Instance, InstanceDesc, ValidationLog};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc, MemoryUse};
-pub(crate) use pipeline::write_uniform_descriptor;
 pub use pipeline::{
-    create_graphics_pipeline, create_render_pass, Commands, FrameRecording, GraphicsPipelineDesc, VertexLayout,
+    create_graphics_pipeline, create_render_pass, Commands, FrameRecording, GraphicsPipelineDesc, RecordedDraw,
+    VertexLayout,
 };
+pub(crate) use pipeline::{write_texture_descriptor, write_uniform_descriptor};

@@ -11,7 +11,7 @@ use ash::vk;
 use super::device::{Device, DEPTH_FORMAT};
 use super::handles::{
     CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout, RenderPass,
-    ShaderModule,
+    Sampler, ShaderModule,
 };
 use super::memory::{Buffer, Image};
 use crate::{Error, Result};
@@ -188,6 +188,28 @@ pub(crate) fn write_uniform_descriptor(
     unsafe { device.raw.update_descriptor_sets(&[write], &[]) };
 }
 
+/// Points binding `binding` of `set` at `image` (SHADER_READ_ONLY_OPTIMAL) through `sampler`.
+pub(crate) fn write_texture_descriptor(
+    device: &Device,
+    set: vk::DescriptorSet,
+    binding: u32,
+    image: &Image,
+    sampler: &Sampler,
+) {
+    let info = [vk::DescriptorImageInfo {
+        sampler: sampler.raw,
+        image_view: image.view,
+        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    }];
+    let write = vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(binding)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .image_info(&info);
+    // SAFETY: the set is not in use by a pending command buffer (written before recording).
+    unsafe { device.raw.update_descriptor_sets(&[write], &[]) };
+}
+
 /// Interleaved vertex attributes: (location, format, byte offset) and the stride.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VertexLayout {
@@ -213,10 +235,13 @@ pub struct GraphicsPipelineDesc<'a> {
     pub pipeline_layout: &'a PipelineLayout,
     /// The pass it is drawn in.
     pub render_pass: &'a RenderPass,
+    /// Lines instead of triangles: topology LINE_LIST, depth test GREATER_OR_EQUAL without
+    /// depth writes (drawn over the surfaces), dynamic line width.
+    pub lines: bool,
 }
 
-/// Creates a triangle-list pipeline with reversed-Z depth (GREATER), no culling, and dynamic
-/// viewport and scissor.
+/// Creates a pipeline with reversed-Z depth, no culling, and dynamic viewport and scissor
+/// (and line width for lines). Triangles test GREATER and write depth.
 pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDesc) -> Result<Pipeline> {
     let data: Vec<u8> = desc.spec_constants.iter().flat_map(|(_, v)| v.to_ne_bytes()).collect();
     let entries: Vec<vk::SpecializationMapEntry> = desc
@@ -261,7 +286,12 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes);
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let topology = if desc.lines {
+        vk::PrimitiveTopology::LINE_LIST
+    } else {
+        vk::PrimitiveTopology::TRIANGLE_LIST
+    };
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(topology);
     let viewport = vk::PipelineViewportStateCreateInfo::default()
         .viewport_count(1)
         .scissor_count(1);
@@ -274,13 +304,22 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
-        .depth_write_enable(true)
-        .depth_compare_op(vk::CompareOp::GREATER);
+        .depth_write_enable(!desc.lines)
+        .depth_compare_op(if desc.lines {
+            vk::CompareOp::GREATER_OR_EQUAL
+        } else {
+            vk::CompareOp::GREATER
+        });
     let blend_attachments =
         [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let dynamic_states = [
+        vk::DynamicState::VIEWPORT,
+        vk::DynamicState::SCISSOR,
+        vk::DynamicState::LINE_WIDTH,
+    ];
+    let n_dynamic = if desc.lines { 3 } else { 2 };
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states[..n_dynamic]);
     let info = vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)
         .vertex_input_state(&vertex_input)
@@ -335,12 +374,28 @@ pub struct FrameRecording<'a> {
     pub color: &'a Image,
     /// Where the pixels go.
     pub readback: &'a Buffer,
-    /// Descriptor set bound for every draw (with a dynamic offset per draw).
+    /// The draws, in order.
+    pub draws: Vec<RecordedDraw<'a>>,
+}
+
+/// One draw call of a frame.
+pub struct RecordedDraw<'a> {
+    /// The pipeline.
+    pub pipeline: &'a Pipeline,
+    /// The pipeline's layout.
+    pub layout: &'a PipelineLayout,
+    /// Its descriptor set, bound with `uniform_offset` as the dynamic offset.
     pub set: vk::DescriptorSet,
-    /// Its layout.
-    pub pipeline_layout: &'a PipelineLayout,
-    /// (pipeline, dynamic uniform offset, vertex buffer, index buffer or none, count).
-    pub draws: Vec<(&'a Pipeline, u32, &'a Buffer, Option<&'a Buffer>, u32)>,
+    /// Dynamic offset into the uniform buffer.
+    pub uniform_offset: u32,
+    /// Vertex buffer (binding 0).
+    pub vertices: &'a Buffer,
+    /// Index buffer (u32), or none for a non-indexed draw.
+    pub indices: Option<&'a Buffer>,
+    /// Vertices or indices to draw.
+    pub count: u32,
+    /// Line width for line pipelines.
+    pub line_width: Option<f32>,
 }
 
 impl Commands {
@@ -414,26 +469,29 @@ impl Commands {
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
             let mut bound = vk::Pipeline::null();
-            for &(pipeline, offset, vertices, indices, count) in &f.draws {
-                if pipeline.raw != bound {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
-                    bound = pipeline.raw;
+            for draw in &f.draws {
+                if draw.pipeline.raw != bound {
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline.raw);
+                    bound = draw.pipeline.raw;
+                }
+                if let Some(w) = draw.line_width {
+                    d.cmd_set_line_width(cmd, w);
                 }
                 d.cmd_bind_descriptor_sets(
                     cmd,
                     vk::PipelineBindPoint::GRAPHICS,
-                    f.pipeline_layout.raw,
+                    draw.layout.raw,
                     0,
-                    &[f.set],
-                    &[offset],
+                    &[draw.set],
+                    &[draw.uniform_offset],
                 );
-                d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
-                match indices {
+                d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertices.raw], &[0]);
+                match draw.indices {
                     Some(ib) => {
                         d.cmd_bind_index_buffer(cmd, ib.raw, 0, vk::IndexType::UINT32);
-                        d.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+                        d.cmd_draw_indexed(cmd, draw.count, 1, 0, 0, 0);
                     }
-                    None => d.cmd_draw(cmd, count, 1, 0, 0),
+                    None => d.cmd_draw(cmd, draw.count, 1, 0, 0),
                 }
             }
             d.cmd_end_render_pass(cmd);
@@ -475,6 +533,85 @@ impl Commands {
             );
             d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))
         }
+    }
+
+    /// Copies `staging` (tightly packed RGBA8) into all of `image` and leaves the image in
+    /// SHADER_READ_ONLY_OPTIMAL for fragment shaders; submits and waits.
+    pub fn upload_image(&mut self, staging: &Buffer, image: &Image, extent: vk::Extent2D) -> Result<()> {
+        let d = &self.device.raw;
+        let cmd = self.cmd;
+        let range = super::memory::subresource_range(vk::ImageAspectFlags::COLOR);
+        let barrier = |old, new, src_access, dst_access| {
+            vk::ImageMemoryBarrier::default()
+                .old_layout(old)
+                .new_layout(new)
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image.raw)
+                .subresource_range(range)
+        };
+        // SAFETY: the command buffer is idle (fence-waited), buffer and image are live, and the
+        // copy region lies inside both (the caller sized `staging` for `extent`).
+        unsafe {
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(Error::vk("vkResetCommandBuffer"))?;
+            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin)
+                .map_err(Error::vk("vkBeginCommandBuffer"))?;
+            let to_dst = barrier(
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::AccessFlags::empty(),
+                vk::AccessFlags::TRANSFER_WRITE,
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_dst],
+            );
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: extent.width,
+                    height: extent.height,
+                    depth: 1,
+                });
+            d.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            );
+            let to_read = barrier(
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::AccessFlags::SHADER_READ,
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_read],
+            );
+            d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))?;
+        }
+        self.submit_and_wait()
     }
 
     /// Submits the recorded buffer and waits for it to finish.

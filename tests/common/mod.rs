@@ -1,12 +1,11 @@
 //! Shared by the integration tests: a renderer with validation always on, the check that it
-//! reported nothing, and an exact f64 ray cast against a mesh.
+//! reported nothing, and the pixel comparison the mode tests share.
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::sync::Arc;
 
 use ashade::vk::{DeviceSelector, ValidationLog};
 use ashade::{Renderer, RendererDesc};
-use glam::DVec3;
 
 /// A renderer on the default device with the validation layer on. Panics — failing the
 /// test — when there is no Vulkan device or no validation layer: a test never passes by
@@ -41,31 +40,56 @@ pub fn unorm(c: f64) -> i32 {
     (255.0 * c.clamp(0.0, 1.0)).round() as i32
 }
 
-/// The nearest triangle hit by the ray, as (triangle, distance), Möller–Trumbore in f64.
-pub fn ray_cast(mesh: &ashade::mesh::Mesh, origin: DVec3, dir: DVec3) -> Option<(usize, f64)> {
-    let mut best: Option<(usize, f64)> = None;
-    for t in 0..mesh.triangle_count() {
-        let [a, b, c] = mesh.triangle(t).map(|i| mesh.position(i));
-        let (e1, e2) = (b - a, c - a);
-        let p = dir.cross(e2);
-        let det = e1.dot(p);
-        if det.abs() < 1e-15 {
-            continue;
-        }
-        let s = origin - a;
-        let u = s.dot(p) / det;
-        if !(0.0..=1.0).contains(&u) {
-            continue;
-        }
-        let q = s.cross(e1);
-        let v = dir.dot(q) / det;
-        if v < 0.0 || u + v > 1.0 {
-            continue;
-        }
-        let dist = e2.dot(q) / det;
-        if dist > 0.0 && best.is_none_or(|(_, d)| dist < d) {
-            best = Some((t, dist));
+/// Per-pixel statistics of a comparison against the reference.
+#[derive(Debug, Default)]
+pub struct Compared {
+    /// Surface pixels compared.
+    pub checked: usize,
+    /// Largest difference in 1/255 steps.
+    pub worst: i32,
+}
+
+/// Compares `frame` with the reference at every `step`-th pixel centre that the reference
+/// sees on a surface. With `stable_faces`, only pixels whose neighbours one pixel away hit the
+/// same triangle count (face shading is discontinuous across edges, where a rasteriser may
+/// pick either side); otherwise only pixels whose neighbours hit the same object (no
+/// silhouette edge nearby). Panics past `tolerance` steps of 1/255.
+pub fn compare_with_reference(
+    scene: &ashade::Scene,
+    frame: &ashade::Frame,
+    step: usize,
+    tolerance: i32,
+    stable_faces: bool,
+) -> Compared {
+    use ashade::reference::{shade_hit, trace_pixel};
+    let mut out = Compared::default();
+    let (w, h) = scene.size;
+    for y in (1..h - 1).step_by(step) {
+        for x in (1..w - 1).step_by(step) {
+            let Some((k, hit)) = trace_pixel(scene, x, y) else {
+                continue;
+            };
+            let same = |dx: i32, dy: i32| {
+                let n = trace_pixel(scene, (x as i32 + dx) as u32, (y as i32 + dy) as u32);
+                n.is_some_and(|(k2, h2)| k2 == k && (!stable_faces || h2.triangle == hit.triangle))
+            };
+            if !(same(-1, 0) && same(1, 0) && same(0, -1) && same(0, 1)) {
+                continue;
+            }
+            let want = shade_hit(scene, &scene.objects[k], &hit);
+            let got = frame.pixel(x, y);
+            for c in 0..3 {
+                let d = (got[c] as i32 - unorm(want[c])).abs();
+                out.worst = out.worst.max(d);
+                assert!(
+                    d <= tolerance,
+                    "pixel ({x},{y}) channel {c}: GPU {} reference {:.2} (tolerance {tolerance})",
+                    got[c],
+                    255.0 * want[c]
+                );
+            }
+            out.checked += 1;
         }
     }
-    best
+    out
 }

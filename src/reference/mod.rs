@@ -1,0 +1,180 @@
+//! The CPU reference: the lecture's equations evaluated in f64, independently of the shaders.
+//!
+//! Nothing here is shared with the GPU path but the scene data. [`ray_cast`] finds, for a
+//! pixel centre, the exact surface point a rasteriser would shade there (perspective-correct
+//! barycentrics are the ray's barycentrics), and [`shade_hit`] evaluates the object's shading
+//! mode at that point the way each mode defines it: face modes at the triangle's centroid with
+//! its face normal, vertex modes at the corners then interpolated, pixel modes with the
+//! interpolated, renormalised normal.
+
+use glam::{DMat3, DVec2, DVec3};
+
+use crate::mesh::Mesh;
+use crate::scene::{Object, Scene, Texture};
+use crate::shading::{Interpolation, Model};
+
+/// Where a ray met a mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Index of the triangle.
+    pub triangle: usize,
+    /// Distance along the (unit) ray.
+    pub distance: f64,
+    /// Barycentric weights of the triangle's three corners.
+    pub bary: [f64; 3],
+}
+
+/// The nearest triangle of `mesh` (placed in the world by `object_to_world`) hit by the ray
+/// from `origin` along unit `dir` (world space), by Möller–Trumbore in f64.
+pub fn ray_cast(mesh: &Mesh, object_to_world: &glam::DMat4, origin: DVec3, dir: DVec3) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    let world = |i: usize| object_to_world.transform_point3(mesh.position(i));
+    for t in 0..mesh.triangle_count() {
+        let [a, b, c] = mesh.triangle(t).map(world);
+        let (e1, e2) = (b - a, c - a);
+        let p = dir.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-300 {
+            continue;
+        }
+        let s = origin - a;
+        let u = s.dot(p) / det;
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let q = s.cross(e1);
+        let v = dir.dot(q) / det;
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        let distance = e2.dot(q) / det;
+        if distance > 0.0 && best.is_none_or(|h| distance < h.distance) {
+            best = Some(Hit {
+                triangle: t,
+                distance,
+                bary: [1.0 - u - v, u, v],
+            });
+        }
+    }
+    best
+}
+
+/// The lighting equation of `model` at world point `p` with unit normal `n`, before any
+/// texture and before clamping: the f64 twin of `shade()` in shaders/common.glsl.
+pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -> DVec3 {
+    let m = &object.material;
+    let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+    let (cr, ca, cl, cs) = (v3(m.color), v3(scene.ambient), v3(scene.light.color()), v3(m.specular));
+    let e = (scene.camera.eye - p).try_normalize().unwrap_or(n);
+    let l = scene.light.toward(p).try_normalize().unwrap_or(n);
+    let nl = n.dot(l);
+    let pw = m.shininess as f64;
+    let spec = |x: f64| if nl > 0.0 && x > 0.0 { x.powf(pw) } else { 0.0 };
+    let r = -l + 2.0 * nl * n;
+    let lambert = cr * (ca + cl * nl.max(0.0));
+    match model {
+        Model::Lambert => lambert,
+        Model::Phong => lambert + cs * cl * spec(e.dot(r)),
+        Model::BlinnPhong => {
+            let h = (e + l).try_normalize().unwrap_or(n);
+            lambert + cs * cl * spec(h.dot(n))
+        }
+        Model::Gooch => {
+            let g = &m.gooch;
+            let t = (1.0 + nl) * 0.5;
+            let cool = DVec3::new(0.0, 0.0, g.b as f64) + g.alpha as f64 * cr;
+            let warm = DVec3::new(g.y as f64, g.y as f64, 0.0) + g.beta as f64 * cr;
+            cool.lerp(warm, t) + cs * cl * spec(e.dot(r))
+        }
+        Model::Lecture => {
+            let s = if nl > 0.0 && e.dot(r) > 0.0 {
+                e.dot(r).powf(32.0)
+            } else {
+                0.0
+            };
+            0.1 * cl + nl.max(0.0) * cl + 0.5 * s * cl
+        }
+    }
+}
+
+/// Bilinear filtering with repeat addressing, texel centres at +0.5 (Vulkan's LINEAR filter
+/// on one mip level), as linear RGB in [0, 1].
+pub fn sample_bilinear(t: &Texture, uv: DVec2) -> DVec3 {
+    let x = uv.x * t.width as f64 - 0.5;
+    let y = uv.y * t.height as f64 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let texel = |dx: i64, dy: i64| {
+        let c = t.texel(x0 as i64 + dx, y0 as i64 + dy);
+        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) / 255.0
+    };
+    let top = texel(0, 0).lerp(texel(1, 0), fx);
+    let bottom = texel(0, 1).lerp(texel(1, 1), fx);
+    top.lerp(bottom, fy)
+}
+
+/// The colour `object`'s shading mode gives the surface point `hit` (from [`ray_cast`] with
+/// the object's transform), clamped to [0, 1] as a UNORM attachment stores it.
+pub fn shade_hit(scene: &Scene, object: &Object, hit: &Hit) -> DVec3 {
+    let mesh = &object.mesh;
+    let m = object.transform;
+    let nm: DMat3 = object.normal_matrix().unwrap_or(DMat3::IDENTITY);
+    let corners = mesh.triangle(hit.triangle);
+    let world_n = |n: DVec3| (nm * n).try_normalize().unwrap_or(DVec3::Z);
+    let vertex_n = |i: usize| {
+        let n = mesh.normals[i];
+        world_n(DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64))
+    };
+    let point = |i: usize| m.transform_point3(mesh.position(i));
+    let model = object.shading.model;
+    let mut c = match object.shading.interpolation {
+        Interpolation::Face => {
+            let n = mesh.face_normal(hit.triangle).map(world_n).unwrap_or(DVec3::Z);
+            shade(
+                scene,
+                object,
+                model,
+                n,
+                m.transform_point3(mesh.face_centroid(hit.triangle)),
+            )
+        }
+        Interpolation::Vertex => corners
+            .iter()
+            .zip(hit.bary)
+            .map(|(&i, w)| w * shade(scene, object, model, vertex_n(i), point(i)))
+            .sum(),
+        Interpolation::Pixel => {
+            let n: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * vertex_n(i)).sum();
+            let p: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * point(i)).sum();
+            shade(scene, object, model, n.try_normalize().unwrap_or(DVec3::Z), p)
+        }
+    };
+    if object.shading.textured {
+        if let (Some(t), Some(uv)) = (&object.material.texture, &mesh.texcoords) {
+            let st: DVec2 = corners
+                .iter()
+                .zip(hit.bary)
+                .map(|(&i, w)| w * DVec2::new(uv[i][0] as f64, uv[i][1] as f64))
+                .sum();
+            c *= sample_bilinear(t, st);
+        }
+    }
+    c.clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// What the reference sees at the centre of pixel (x, y): the nearest object's hit, if any.
+pub fn trace_pixel(scene: &Scene, x: u32, y: u32) -> Option<(usize, Hit)> {
+    let (w, h) = scene.size;
+    let dir = scene.camera.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
+    trace(scene, scene.camera.eye, dir)
+}
+
+/// The nearest object's hit along a world ray.
+pub fn trace(scene: &Scene, origin: DVec3, dir: DVec3) -> Option<(usize, Hit)> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter_map(|(k, o)| ray_cast(&o.mesh, &o.transform, origin, dir).map(|h| (k, h)))
+        .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
+}

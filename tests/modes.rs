@@ -1,0 +1,226 @@
+//! Issue 3's acceptance: every preset on the canonical scene against the f64 reference, with
+//! a distant and a point light; Gooch's warm and cool sides; silhouettes on the outline and
+//! nowhere inside; per-vertex highlights against per-pixel ones.
+
+mod common;
+
+use ashade::scene::Light;
+use ashade::shading::{Interpolation, Preset};
+use ashade::Scene;
+use common::{assert_clean, compare_with_reference, renderer};
+use glam::DVec3;
+
+fn canonical(stacks: u32) -> Scene {
+    let mut s = Scene::lecture_sphere(stacks).unwrap();
+    s.size = (160, 160);
+    s
+}
+
+#[test]
+fn every_preset_matches_the_reference_with_both_lights() {
+    let mut r = renderer();
+    let lights = [
+        (
+            "directional",
+            Light::Directional {
+                direction: DVec3::ONE.normalize(),
+                color: [0.8; 3],
+            },
+        ),
+        (
+            "point",
+            Light::Point {
+                position: DVec3::new(2.0, 2.0, 2.0),
+                color: [0.8; 3],
+            },
+        ),
+    ];
+    for (light_name, light) in lights {
+        for preset in Preset::ALL {
+            let mut scene = canonical(24);
+            scene.light = light;
+            scene.set_preset(preset);
+            // Silhouettes are checked on their own below; here the surface alone.
+            scene.set_silhouettes(None);
+            let frame = r.render(&scene).unwrap();
+            let faceted = preset.shading().interpolation == Interpolation::Face;
+            // ±2/255: 1 for float → UNORM rounding (Vulkan allows either way), 1 for f32
+            // evaluation of pow and normalize against f64 (spec: pow inherits exp2/log2's
+            // 3 ULP-class error; near a p = 32 highlight that reaches about 1/255).
+            let c = compare_with_reference(&scene, &frame, 3, 2, faceted);
+            println!("{preset} / {light_name}: {} pixels, worst {} / 255", c.checked, c.worst);
+            // 160² pixels, step 3, the sphere covers ~57%: ~1600 points; face shading keeps only
+            // those clear of every facet edge.
+            let least = if faceted { 400 } else { 1000 };
+            assert!(c.checked > least, "{preset}: only {} pixels compared", c.checked);
+        }
+    }
+    // One pipeline per preset, created once, whatever the light.
+    assert_eq!(r.pipelines_created(), Preset::ALL.len());
+    assert_clean(r);
+}
+
+#[test]
+fn gooch_is_warm_on_the_lit_side_and_cool_on_the_dark_side() {
+    let mut scene = canonical(32);
+    scene.set_preset(Preset::Gooch);
+    scene.set_silhouettes(None);
+    scene.objects[0].material.color = [0.5; 3];
+    let mut r = renderer();
+    let f = r.render(&scene).unwrap();
+    // The most and least lit pixels the camera sees (two pixels clear of the outline). With a
+    // neutral grey c_r = 0.5 (as in Gooch's figures; the canonical red would tint both ends),
+    // k_warm = (0.7, 0.7, 0.3) and k_cool = (0.1, 0.1, 0.5), blended by t = (1 + n·l)/2.
+    let l = scene.light.toward(DVec3::ZERO);
+    let (mut lit, mut dark) = ((f64::MIN, [0u8; 4]), (f64::MAX, [0u8; 4]));
+    for y in 2..158 {
+        for x in 2..158 {
+            let inside = [(0, 0), (-2, 0), (2, 0), (0, -2), (0, 2)]
+                .iter()
+                .all(|(dx, dy)| ashade::reference::trace_pixel(&scene, (x + dx) as u32, (y + dy) as u32).is_some());
+            if !inside {
+                continue;
+            }
+            let dir = scene.camera.ray_direction(x as f64 + 0.5, y as f64 + 0.5, 160, 160);
+            let Some((_, hit)) = ashade::reference::trace_pixel(&scene, x as u32, y as u32) else {
+                continue;
+            };
+            let n = (scene.camera.eye + dir * hit.distance).normalize();
+            let nl = n.dot(l);
+            if nl > lit.0 && nl < 0.9 {
+                lit = (nl, f.pixel(x as u32, y as u32));
+            }
+            if nl < dark.0 {
+                dark = (nl, f.pixel(x as u32, y as u32));
+            }
+        }
+    }
+    let (lit, dark) = (lit.1, dark.1);
+    println!("gooch lit {lit:?} dark {dark:?}");
+    assert!(
+        lit[0] > lit[2] + 60 && lit[1] > lit[2] + 60,
+        "lit side not warm: {lit:?}"
+    );
+    assert!(
+        dark[2] > dark[0] + 20 && dark[2] > dark[1] + 20,
+        "dark side not cool: {dark:?}"
+    );
+    assert_clean(r);
+}
+
+#[test]
+fn silhouettes_draw_the_outline_and_nothing_inside() {
+    let mut scene = Scene::lecture_sphere(64).unwrap();
+    scene.set_preset(Preset::Gooch);
+    scene.background = [0.5; 3];
+    let mut r = renderer();
+    let with = r.render(&scene).unwrap();
+    scene.set_silhouettes(None);
+    let without = r.render(&scene).unwrap();
+    // The unit sphere seen from distance 3 with a 45° field of view: its contour is a circle
+    // of radius tan(asin(1/3)) / tan(22.5°) · 256 ≈ 218.5 px about the centre.
+    let radius = (1.0f64 / 3.0).asin().tan() / 22.5f64.to_radians().tan() * 256.0;
+    let (mut on_outline, mut inside_diff, mut inside) = (0, 0, 0);
+    for a in 0..360 {
+        let (s, c) = (a as f64).to_radians().sin_cos();
+        // Some pixel within a pixel of the contour is the line colour (black): neither the
+        // grey background nor the Gooch surface is ever black.
+        let (cx, cy) = ((256.0 + radius * c) as i32, (256.0 - radius * s) as i32);
+        let hit =
+            (-2..=2).any(|dy| (-2..=2).any(|dx| with.pixel((cx + dx) as u32, (cy + dy) as u32)[..3] == [0, 0, 0]));
+        on_outline += hit as u32;
+    }
+    for y in 0..512u32 {
+        for x in 0..512u32 {
+            let d = ((x as f64 + 0.5 - 256.0).powi(2) + (y as f64 + 0.5 - 256.0).powi(2)).sqrt();
+            if d < radius - 4.0 {
+                inside += 1;
+                inside_diff += (with.pixel(x, y) != without.pixel(x, y)) as u32;
+            }
+        }
+    }
+    println!("outline: {on_outline}/360 directions black; {inside_diff} of {inside} interior pixels changed");
+    assert!(
+        on_outline >= 356,
+        "outline drawn in only {on_outline} of 360 directions"
+    );
+    assert_eq!(inside_diff, 0, "silhouette lines inside the sphere");
+    assert_clean(r);
+}
+
+/// The brightest pixel of the exact per-pixel highlight, and the value each interpolation
+/// gives there.
+fn highlight_peak(r: &mut ashade::Renderer, stacks: u32) -> (i32, i32) {
+    let mut scene = canonical(stacks);
+    scene.set_preset(Preset::BlinnPhong);
+    let pixel = r.render(&scene).unwrap();
+    for o in &mut scene.objects {
+        o.shading.interpolation = Interpolation::Vertex;
+    }
+    let vertex = r.render(&scene).unwrap();
+    let sum = |p: [u8; 4]| p[..3].iter().map(|&c| c as i32).sum::<i32>();
+    let (mut best, mut at) = (0, (0, 0));
+    for y in 0..160 {
+        for x in 0..160 {
+            if sum(pixel.pixel(x, y)) > best {
+                best = sum(pixel.pixel(x, y));
+                at = (x, y);
+            }
+        }
+    }
+    (best, sum(vertex.pixel(at.0, at.1)))
+}
+
+#[test]
+fn per_vertex_highlights_need_tiny_triangles() {
+    // The lecture (slide 17): with colour per vertex a highlight smaller than a triangle is
+    // lost; per-pixel normals keep it. Coarse: a large gap; fine: the gap closes.
+    let mut r = renderer();
+    let (pixel8, vertex8) = highlight_peak(&mut r, 6);
+    let (pixel128, vertex128) = highlight_peak(&mut r, 96);
+    println!(
+        "peak (sum of RGB): 6 stacks pixel {pixel8} vertex {vertex8}; 96 stacks pixel {pixel128} vertex {vertex128}"
+    );
+    assert!(
+        pixel8 - vertex8 > 90,
+        "coarse per-vertex highlight should be much dimmer"
+    );
+    assert!(
+        (pixel128 - vertex128).abs() < (pixel8 - vertex8) / 4,
+        "fine tessellation should close the gap"
+    );
+    assert_clean(r);
+}
+
+#[test]
+fn textured_falls_back_to_the_checker_and_refuses_meshes_without_coordinates() {
+    let mut scene = canonical(16);
+    scene.set_preset(Preset::Textured);
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("checker")),
+        "{:?}",
+        scene.warnings
+    );
+    let teapot = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/teapot.obj");
+    let mut t = Scene::from_obj(&teapot).unwrap();
+    t.set_preset(Preset::Textured);
+    let e = t.validate().unwrap_err().to_string();
+    assert!(e.contains("texture coordinates"), "{e}");
+}
+
+#[test]
+fn the_textured_asset_renders_with_its_mtl_texture() {
+    let spot = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let mut scene = Scene::from_obj(&spot).unwrap();
+    scene.size = (128, 128);
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let tex = scene.objects[0].material.texture.clone().expect("map_Kd loaded");
+    assert!(tex.name.ends_with("spot-uv-grid.png"));
+    scene.set_preset(Preset::Textured);
+    let mut r = renderer();
+    let frame = r.render(&scene).unwrap();
+    let c = compare_with_reference(&scene, &frame, 2, 2, false);
+    println!("spot textured: {} pixels, worst {}", c.checked, c.worst);
+    assert!(c.checked > 300, "only {} pixels", c.checked);
+    assert_clean(r);
+}
