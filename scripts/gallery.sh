@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Regenerates the README's gallery in docs/gallery/ with the commands the README shows.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${ASHADE:-${CARGO_TARGET_DIR:-$HOME/.cache/ashade/target}/debug/ashade}
+out=docs/gallery
+mkdir -p "$out"
+scene=assets/scenes/lecture-sphere.toml
+for mode in flat gouraud phong blinn-phong textured; do
+  "$bin" render "$scene" --mode "$mode" -o "$out/$mode.png"
+done
+"$bin" render "$scene" --mode gooch --background 1,1,1 -o "$out/gooch.png"
+"$bin" render "$scene" --mode blinn-phong --interpolation vertex --tessellation 8 -o "$out/blinn-phong-vertex-8.png"
+"$bin" render "$scene" --mode blinn-phong --tessellation 8 -o "$out/blinn-phong-pixel-8.png"
+"$bin" render assets/models/spot/spot.obj --mode textured -o "$out/spot-textured.png"
+"$bin" render assets/models/teapot.obj --mode gooch --background 1,1,1 -o "$out/teapot-gooch.png"
+"$bin" render assets/models/teapot.obj -o "$out/teapot-flat.png"
