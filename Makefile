@@ -12,7 +12,7 @@ TEST_ENV := ASHADE_VALIDATION=1
 
 OUT ?= ashade.png
 
-.PHONY: deps render test bench fmt lint
+.PHONY: deps render test mutants gallery lint
 
 deps:
 	@bash scripts/setup.sh
@@ -26,3 +26,12 @@ test: deps
 lint:
 	cargo fmt --all -- --check
 	cargo clippy --all-targets -- -D warnings
+
+# Breaks one shading term at a time and reports which tests catch it (a few minutes).
+mutants: deps
+	python3 scripts/mutants.py
+
+# Regenerates the README's pictures.
+gallery: deps
+	cargo build --quiet
+	bash scripts/gallery.sh

@@ -16,6 +16,7 @@
 
 mod error;
 pub mod mesh;
+pub mod metrics;
 pub mod reference;
 mod render;
 pub mod scene;
@@ -23,5 +24,5 @@ pub mod shading;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use render::{Frame, Prepared, Renderer, RendererDesc};
+pub use render::{DrawOptions, Frame, Prepared, Renderer, RendererDesc};
 pub use scene::Scene;

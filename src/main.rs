@@ -29,6 +29,29 @@ enum Command {
     Render(RenderArgs),
     /// List the Vulkan devices and whether each can be used.
     Devices(DeviceArgs),
+    /// Compare two PNGs: max, RMSE, PSNR, FLIP mean; exit 3 when past a threshold.
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image under test.
+    actual: PathBuf,
+    /// The reference image.
+    expected: PathBuf,
+    /// Largest per-channel difference allowed, in 8-bit steps, after the position deviation;
+    /// past it (any pixel) the command exits 3.
+    #[arg(long, value_name = "STEPS")]
+    threshold: Option<u8>,
+    /// With --threshold: how many pixels a feature may move (VK-GL-CTS position deviation).
+    #[arg(long, default_value_t = 1, value_name = "PX")]
+    deviation: u32,
+    /// Largest FLIP mean allowed; past it the command exits 3.
+    #[arg(long, value_name = "MEAN")]
+    flip: Option<f64>,
+    /// Write the difference image (failed pixels red) here.
+    #[arg(long, value_name = "PNG")]
+    diff: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -200,14 +223,66 @@ fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Exit code of `compare` when the images differ past the limits.
+const DIFFERENT: u8 = 3;
+
+fn load_png(path: &std::path::Path) -> Result<image::RgbImage, ashade::Error> {
+    ashade::scene::Texture::load(path).map(|t| {
+        let rgb = t.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        image::RgbImage::from_raw(t.width, t.height, rgb).unwrap_or_default()
+    })
+}
+
+fn compare(args: &CompareArgs) -> anyhow::Result<u8> {
+    use ashade::metrics;
+    let (a, e) = (load_png(&args.actual)?, load_png(&args.expected)?);
+    if a.dimensions() != e.dimensions() {
+        return Err(ashade::Error::Image {
+            path: args.actual.clone(),
+            message: format!(
+                "is {:?}, but {} is {:?}",
+                a.dimensions(),
+                args.expected.display(),
+                e.dimensions()
+            ),
+        }
+        .into());
+    }
+    let stats = metrics::error_stats(
+        a.width(),
+        a.height(),
+        &metrics::to_linear(&a),
+        &metrics::to_linear(&e),
+        None,
+    );
+    println!("{stats}");
+    let mut different = false;
+    if let Some(t) = args.threshold {
+        let r = metrics::threshold_compare(&a, &e, t, args.deviation);
+        println!(
+            "{} pixels differ by more than {t}/255 within {} px",
+            r.failed, args.deviation
+        );
+        if let Some(path) = &args.diff {
+            ashade::Frame::from_rgb8(&r.difference).save_png(path)?;
+        }
+        different |= r.failed > 0;
+    }
+    if let Some(f) = args.flip {
+        different |= stats.flip_mean > f;
+    }
+    Ok(if different { DIFFERENT } else { 0 })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Render(a) => render(a),
-        Command::Devices(a) => devices(a),
+        Command::Render(a) => render(a).map(|()| 0),
+        Command::Devices(a) => devices(a).map(|()| 0),
+        Command::Compare(a) => compare(a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("ashade: error: {e:#}");
             let input = e.downcast_ref::<ashade::Error>().is_some_and(|e| e.is_input());

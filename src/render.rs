@@ -269,8 +269,10 @@ struct Target {
     // Drop order: framebuffer before the images it refers to.
     framebuffer: Framebuffer,
     color: Image,
-    _depth: Image,
+    depth: Image,
     readback: Buffer,
+    /// Allocated the first time a frame asks for coverage.
+    depth_readback: Option<Buffer>,
 }
 
 /// A rendered frame in host memory: RGBA8, row 0 at the top.
@@ -284,6 +286,16 @@ pub struct Frame {
     pub rgba: Vec<u8>,
     /// Submit-to-fence wall time of the frame.
     pub gpu_wall: Duration,
+    /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
+    /// drawn with [`DrawOptions::coverage`].
+    pub covered: Option<Vec<bool>>,
+}
+
+/// What a frame reads back beyond its colour.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DrawOptions {
+    /// Also read the depth attachment back, as a coverage mask.
+    pub coverage: bool,
 }
 
 impl Frame {
@@ -293,10 +305,28 @@ impl Frame {
         [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2], self.rgba[i + 3]]
     }
 
+    /// A frame holding an 8-bit RGB image (to save it the same way).
+    pub fn from_rgb8(img: &image::RgbImage) -> Frame {
+        let rgba = img.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+        Frame {
+            width: img.width(),
+            height: img.height(),
+            rgba,
+            gpu_wall: Duration::ZERO,
+            covered: None,
+        }
+    }
+
+    /// The frame as an 8-bit RGB image.
+    pub fn to_rgb8(&self) -> image::RgbImage {
+        let rgb = self.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        image::RgbImage::from_raw(self.width, self.height, rgb).unwrap_or_default()
+    }
+
     /// Writes the frame as an RGB PNG. The file appears complete or not at all: it is written
     /// to a temporary file in the same folder and renamed over `path`.
     pub fn save_png(&self, path: &Path) -> Result<()> {
-        let rgb: Vec<u8> = self.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let rgb = self.to_rgb8();
         let folder = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
@@ -752,7 +782,7 @@ impl Renderer {
                 name: "depth attachment",
                 extent,
                 format: gpu::DEPTH_FORMAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 aspect: vk::ImageAspectFlags::DEPTH,
                 samples: vk::SampleCountFlags::TYPE_1,
             },
@@ -776,15 +806,32 @@ impl Renderer {
             format,
             framebuffer,
             color,
-            _depth: depth,
+            depth,
             readback,
+            depth_readback: None,
         });
         Ok(())
     }
 
     /// Draws a prepared scene and reads the image back.
     pub fn draw(&mut self, p: &Prepared) -> Result<Frame> {
+        self.draw_with(p, DrawOptions::default())
+    }
+
+    /// Draws a prepared scene and reads back what `options` ask for.
+    pub fn draw_with(&mut self, p: &Prepared, options: DrawOptions) -> Result<Frame> {
         self.ensure_target(p.extent, p.format)?;
+        if options.coverage {
+            if let Some(t) = self.target.as_mut().filter(|t| t.depth_readback.is_none()) {
+                let desc = BufferDesc {
+                    name: "depth readback",
+                    size: t.extent.width as u64 * t.extent.height as u64 * 4,
+                    usage: vk::BufferUsageFlags::TRANSFER_DST,
+                    memory: MemoryUse::Readback,
+                };
+                t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
+            }
+        }
         let (Some(t), Some(pass)) = (self.target.as_ref(), self.passes.get(&p.format)) else {
             return Err(Error::Unsupported("render target".into()));
         };
@@ -814,16 +861,31 @@ impl Renderer {
             clear: p.clear,
             color: &t.color,
             readback: &t.readback,
+            depth: if options.coverage {
+                t.depth_readback.as_ref().map(|b| (&t.depth, b))
+            } else {
+                None
+            },
             draws,
         })?;
         let start = Instant::now();
         self.commands.submit_and_wait()?;
         let gpu_wall = start.elapsed();
+        let covered = match (&t.depth_readback, options.coverage) {
+            (Some(b), true) => Some(
+                b.bytes()
+                    .chunks_exact(4)
+                    .map(|d| f32::from_ne_bytes([d[0], d[1], d[2], d[3]]) > 0.0)
+                    .collect(),
+            ),
+            _ => None,
+        };
         Ok(Frame {
             width: p.extent.width,
             height: p.extent.height,
             rgba: t.readback.bytes().to_vec(),
             gpu_wall,
+            covered,
         })
     }
 }

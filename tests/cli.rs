@@ -100,3 +100,57 @@ fn help_explains_every_option() {
         assert!(text.contains(opt), "render --help lacks {opt}");
     }
 }
+
+#[test]
+fn compare_prints_figures_and_exits_3_past_the_threshold() {
+    let dir = out_dir("cli-compare");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    for (p, mode) in [(&a, "flat"), (&b, "phong")] {
+        let out = ashade()
+            .args(["render", "--size", "64x64", "--mode", mode, "-o"])
+            .arg(p)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+    }
+    let same = ashade()
+        .arg("compare")
+        .arg(&a)
+        .arg(&a)
+        .args(["--threshold", "0"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&same.stdout);
+    assert_eq!(same.status.code(), Some(0), "{text}");
+    assert!(text.contains("RMSE 0.00000") && text.contains("FLIP mean"), "{text}");
+    let differ = ashade()
+        .arg("compare")
+        .arg(&a)
+        .arg(&b)
+        .args(["--threshold", "4", "--diff"])
+        .arg(dir.join("d.png"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        differ.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&differ.stdout)
+    );
+    assert!(dir.join("d.png").exists());
+    let flip_ok = ashade()
+        .arg("compare")
+        .arg(&a)
+        .arg(&b)
+        .args(["--flip", "1.0"])
+        .output()
+        .unwrap();
+    assert_eq!(flip_ok.status.code(), Some(0));
+    let missing = ashade()
+        .arg("compare")
+        .arg(&a)
+        .arg(dir.join("nope.png"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+}

@@ -14,7 +14,7 @@ mod procedural;
 
 pub use edges::{edges, Edge};
 pub use obj::{load_obj, ObjMaterial};
-pub use procedural::{cube, plane, uv_sphere};
+pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 
 use glam::DVec3;
 

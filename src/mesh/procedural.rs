@@ -1,4 +1,4 @@
-//! Procedural meshes: UV sphere, cube, plane.
+//! Procedural meshes: UV sphere, torus, cube, plane.
 //!
 //! All carry texture coordinates. The sphere's normals are the exact surface normals of the
 //! unit sphere at each vertex (its vertices lie on the surface, so these are what the averaged
@@ -75,6 +75,55 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
         texcoords: Some(texcoords),
         indices,
     })
+}
+
+/// Major radius of the procedural torus (centre of the tube to the axis).
+pub const TORUS_MAJOR: f64 = 1.0;
+/// Minor radius of the procedural torus (the tube).
+pub const TORUS_MINOR: f64 = 0.4;
+
+/// A torus around the Y axis, major radius [`TORUS_MAJOR`], minor [`TORUS_MINOR`], with
+/// `2·segments` steps around the axis and `segments` around the tube: `4·segments²`
+/// triangles. Exact normals; u runs around the axis, v around the tube.
+pub fn torus(segments: u32) -> Result<Mesh> {
+    if !(3..=MAX_STACKS).contains(&segments) {
+        return Err(Error::limit(
+            "tessellation (torus segments)",
+            segments,
+            format!("3..={MAX_STACKS}"),
+        ));
+    }
+    let (around, tube) = (2 * segments, segments);
+    let mut m = Mesh {
+        name: format!("torus({segments} segments)"),
+        texcoords: Some(Vec::new()),
+        ..Mesh::default()
+    };
+    for i in 0..=around {
+        // As for the sphere, the seam repeats its positions exactly.
+        let phi = 2.0 * PI * (i % around) as f64 / around as f64;
+        for j in 0..=tube {
+            let theta = 2.0 * PI * (j % tube) as f64 / tube as f64;
+            let (sp, cp) = phi.sin_cos();
+            let (st, ct) = theta.sin_cos();
+            let ring = TORUS_MAJOR + TORUS_MINOR * ct;
+            m.positions
+                .push([(ring * sp) as f32, (TORUS_MINOR * st) as f32, (ring * cp) as f32]);
+            m.normals.push([(ct * sp) as f32, st as f32, (ct * cp) as f32]);
+            if let Some(t) = m.texcoords.as_mut() {
+                t.push([i as f32 / around as f32, j as f32 / tube as f32]);
+            }
+        }
+    }
+    let row = tube + 1;
+    for i in 0..around {
+        for j in 0..tube {
+            let a = i * row + j;
+            let b = a + row;
+            m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    Ok(m)
 }
 
 /// A cube of side 2 centred at the origin: 24 vertices (4 per face, with that face's normal),
@@ -154,6 +203,19 @@ mod tests {
             crate::mesh::edges(&m).iter().all(|e| e.n1.is_some()),
             "seam or pole left open"
         );
+    }
+
+    #[test]
+    fn torus_is_closed_and_faces_out() {
+        let m = torus(6).unwrap();
+        m.validate().unwrap();
+        assert_eq!(m.triangle_count(), 4 * 36);
+        assert!(crate::mesh::edges(&m).iter().all(|e| e.n1.is_some()));
+        for t in 0..m.triangle_count() {
+            let v = m.normals[m.triangle(t)[0]];
+            let n = glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+            assert!(m.face_normal(t).unwrap().dot(n) > 0.5, "triangle {t} faces inward");
+        }
     }
 
     #[test]

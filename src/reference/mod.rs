@@ -1,11 +1,21 @@
 //! The CPU reference: the lecture's equations evaluated in f64, independently of the shaders.
 //!
-//! Nothing here is shared with the GPU path but the scene data. [`ray_cast`] finds, for a
-//! pixel centre, the exact surface point a rasteriser would shade there (perspective-correct
-//! barycentrics are the ray's barycentrics), and [`shade_hit`] evaluates the object's shading
-//! mode at that point the way each mode defines it: face modes at the triangle's centroid with
-//! its face normal, vertex modes at the corners then interpolated, pixel modes with the
-//! interpolated, renormalised normal.
+//! Nothing here is shared with the GPU path but the scene data.
+//! - [`rasterize`] is a rasteriser that follows Vulkan's rules (pixel centres at +0.5, a
+//!   top-left fill rule, near/far clipping, perspective-correct interpolation, the reversed-Z
+//!   GREATER depth test, strict wide lines for silhouettes) and shades every covered pixel in
+//!   f64: the image the GPU should produce from the same tessellated meshes.
+//! - [`exact`] shades the implicit surfaces (sphere, torus) the meshes approximate, with exact
+//!   positions and normals at every pixel centre: what tessellated renders converge to.
+//! - [`shade_fragment`] evaluates an object's shading mode at a surface point the way each mode
+//!   defines it: face modes at the triangle's centroid with its face normal, vertex modes at
+//!   the corners then interpolated, pixel modes with the interpolated, renormalised normal.
+
+mod exact;
+mod raster;
+
+pub use exact::{exact, exact_surface, Implicit};
+pub use raster::rasterize;
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -116,6 +126,17 @@ pub fn sample_bilinear(t: &Texture, uv: DVec2) -> DVec3 {
 /// The colour `object`'s shading mode gives the surface point `hit` (from [`ray_cast`] with
 /// the object's transform), clamped to [0, 1] as a UNORM attachment stores it.
 pub fn shade_hit(scene: &Scene, object: &Object, hit: &Hit) -> DVec3 {
+    shade_fragment(scene, object, hit.triangle, hit.bary)
+}
+
+/// The colour `object`'s shading mode gives the point of `triangle` with barycentric weights
+/// `bary` (perspective-correct), clamped to [0, 1].
+pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f64; 3]) -> DVec3 {
+    let hit = Hit {
+        triangle,
+        distance: 0.0,
+        bary,
+    };
     let mesh = &object.mesh;
     let m = object.transform;
     let nm: DMat3 = object.normal_matrix().unwrap_or(DMat3::IDENTITY);
@@ -160,6 +181,31 @@ pub fn shade_hit(scene: &Scene, object: &Object, hit: &Hit) -> DVec3 {
         }
     }
     c.clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// An image computed on the CPU in f64.
+#[derive(Clone, Debug)]
+pub struct RefImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear colour in [0, 1] per pixel, rows top to bottom.
+    pub color: Vec<DVec3>,
+    /// Whether a surface (not the background) covers the pixel.
+    pub covered: Vec<bool>,
+}
+
+impl RefImage {
+    /// The image as a UNORM attachment would store it: round(255 c) per channel.
+    pub fn to_rgb8(&self) -> image::RgbImage {
+        let data = self
+            .color
+            .iter()
+            .flat_map(|c| c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
+            .collect();
+        image::RgbImage::from_raw(self.width, self.height, data).unwrap_or_default()
+    }
 }
 
 /// What the reference sees at the centre of pixel (x, y): the nearest object's hit, if any.

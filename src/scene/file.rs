@@ -202,12 +202,14 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(folder.join(p)),
             other => {
                 return Err(err(format!(
-                    "{which}: mesh {other:?} is neither sphere, cube, plane nor an .obj path"
+                    "{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"
                 )))
             }
         };
-        if o.stacks.is_some() && !matches!(source, MeshSource::Sphere { .. }) {
-            return Err(err(format!("{which}: `stacks` applies only to mesh = \"sphere\"")));
+        if o.stacks.is_some() && !matches!(source, MeshSource::Sphere { .. } | MeshSource::Torus { .. }) {
+            return Err(err(format!(
+                "{which}: `stacks` applies only to mesh = \"sphere\" or \"torus\""
+            )));
         }
         let mut material = Material::default();
         let mesh = match &source {

@@ -115,6 +115,11 @@ pub enum MeshSource {
         /// Rings of latitude.
         stacks: u32,
     },
+    /// Torus around Y (radii 1 and 0.4) with this many segments around the tube.
+    Torus {
+        /// Steps around the tube (twice as many around the axis).
+        segments: u32,
+    },
     /// Cube of side 2.
     Cube,
     /// 2×2 square in the XZ plane.
@@ -287,18 +292,22 @@ impl Scene {
         }
     }
 
-    /// Re-tessellates every procedural sphere with `stacks` stacks.
-    pub fn set_tessellation(&mut self, stacks: u32) -> Result<()> {
-        let source = MeshSource::Sphere { stacks };
-        let mut mesh = None;
+    /// Re-tessellates every procedural sphere (`n` stacks) and torus (`n` segments).
+    pub fn set_tessellation(&mut self, n: u32) -> Result<()> {
+        let (sphere, torus) = (MeshSource::Sphere { stacks: n }, MeshSource::Torus { segments: n });
+        let (mut sphere_mesh, mut torus_mesh) = (None, None);
         for o in &mut self.objects {
-            if matches!(o.source, MeshSource::Sphere { .. }) {
-                if mesh.is_none() {
-                    mesh = Some(Arc::new(build_mesh(&source)?));
-                }
-                o.source = source.clone();
-                o.mesh = mesh.clone().unwrap_or_else(|| o.mesh.clone());
-            }
+            let (source, slot) = match o.source {
+                MeshSource::Sphere { .. } => (&sphere, &mut sphere_mesh),
+                MeshSource::Torus { .. } => (&torus, &mut torus_mesh),
+                _ => continue,
+            };
+            let mesh = match slot {
+                Some(m) => Arc::clone(m),
+                None => slot.insert(Arc::new(build_mesh(source)?)).clone(),
+            };
+            o.source = source.clone();
+            o.mesh = mesh;
         }
         Ok(())
     }
@@ -393,6 +402,7 @@ impl Scene {
 pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
     match source {
         MeshSource::Sphere { stacks } => mesh::uv_sphere(*stacks),
+        MeshSource::Torus { segments } => mesh::torus(*segments),
         MeshSource::Cube => Ok(mesh::cube()),
         MeshSource::Plane => Ok(mesh::plane()),
         MeshSource::Obj(path) => Ok(mesh::load_obj(path)?.0),
@@ -417,5 +427,58 @@ fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial, folder: &Path, warn
     }
     if let Some(ns) = m.shininess {
         material.shininess = ns;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GPU path and the reference both read these numbers from the scene, so only a test
+    /// that states them catches a wrong default.
+    #[test]
+    fn defaults_are_the_lecture_and_the_issue() {
+        assert_eq!(
+            Gooch::default(),
+            Gooch {
+                b: 0.4,
+                y: 0.4,
+                alpha: 0.2,
+                beta: 0.6
+            }
+        );
+        let s = Scene::lecture_sphere(64).unwrap();
+        assert_eq!(s.size, (512, 512));
+        assert_eq!(s.ambient, [0.1; 3]);
+        assert_eq!(s.background, [0.0; 3]);
+        assert!(!s.srgb);
+        assert_eq!(
+            s.light,
+            Light::Directional {
+                direction: DVec3::ONE.normalize(),
+                color: [0.8; 3]
+            }
+        );
+        let m = &s.objects[0].material;
+        assert_eq!((m.color, m.shininess), ([0.8, 0.3, 0.2], 32.0));
+        let c = s.camera;
+        assert_eq!(
+            (c.eye, c.target, c.up),
+            (DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, DVec3::Y)
+        );
+        assert_eq!((c.fov_y_deg, c.near, c.far), (45.0, 0.1, 100.0));
+        assert_eq!(s.objects[0].source, MeshSource::Sphere { stacks: 64 });
+    }
+
+    #[test]
+    fn the_scene_file_and_the_built_in_scene_agree() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/lecture-sphere.toml");
+        let (a, b) = (Scene::load(&path).unwrap(), Scene::lecture_sphere(64).unwrap());
+        assert_eq!(
+            (a.camera, a.light, a.ambient, a.size, a.background),
+            (b.camera, b.light, b.ambient, b.size, b.background)
+        );
+        assert_eq!(a.objects[0].material, b.objects[0].material);
+        assert_eq!(a.objects[0].source, b.objects[0].source);
     }
 }

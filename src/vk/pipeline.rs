@@ -32,11 +32,12 @@ pub fn create_render_pass(device: &Arc<Device>, color: vk::Format) -> Result<Ren
             .format(DEPTH_FORMAT)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            // Stored so a frame can read coverage back (depth > 0 where a surface is).
+            .store_op(vk::AttachmentStoreOp::STORE)
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
     ];
     let color_ref = [vk::AttachmentReference {
         attachment: 0,
@@ -66,12 +67,12 @@ pub fn create_render_pass(device: &Arc<Device>, color: vk::Format) -> Result<Ren
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
-        // This frame's colour writes happen before the copy to the readback buffer.
+        // This frame's colour and depth writes happen before the copies to the readback buffers.
         vk::SubpassDependency::default()
             .src_subpass(0)
             .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | fragment_tests)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
             .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
     ];
@@ -374,6 +375,8 @@ pub struct FrameRecording<'a> {
     pub color: &'a Image,
     /// Where the pixels go.
     pub readback: &'a Buffer,
+    /// The depth attachment and a buffer to copy it into, when coverage is wanted.
+    pub depth: Option<(&'a Image, &'a Buffer)>,
     /// The draws, in order.
     pub draws: Vec<RecordedDraw<'a>>,
 }
@@ -514,21 +517,36 @@ impl Commands {
                 f.readback.raw,
                 &[region],
             );
-            let to_host = vk::BufferMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .buffer(f.readback.raw)
-                .offset(0)
-                .size(vk::WHOLE_SIZE);
+            let to_host = |buffer: &Buffer| {
+                vk::BufferMemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .buffer(buffer.raw)
+                    .offset(0)
+                    .size(vk::WHOLE_SIZE)
+            };
+            let mut barriers = vec![to_host(f.readback)];
+            if let Some((depth, buffer)) = f.depth {
+                let mut depth_region = region;
+                depth_region.image_subresource.aspect_mask = vk::ImageAspectFlags::DEPTH;
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    depth.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    buffer.raw,
+                    &[depth_region],
+                );
+                barriers.push(to_host(buffer));
+            }
             d.cmd_pipeline_barrier(
                 cmd,
                 vk::PipelineStageFlags::TRANSFER,
                 vk::PipelineStageFlags::HOST,
                 vk::DependencyFlags::empty(),
                 &[],
-                &[to_host],
+                &barriers,
                 &[],
             );
             d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))

@@ -93,3 +93,47 @@ pub fn compare_with_reference(
     }
     out
 }
+
+/// Writes `<name>-expected.png`, `-actual.png` and `-difference.png` under the target
+/// folder's test scratch space and returns a line naming them, for a failure message.
+pub fn write_failure(
+    name: &str,
+    expected: &image::RgbImage,
+    actual: &image::RgbImage,
+    difference: &image::RgbImage,
+) -> String {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("failures");
+    let _ = std::fs::create_dir_all(&dir);
+    let mut paths = Vec::new();
+    for (suffix, img) in [("expected", expected), ("actual", actual), ("difference", difference)] {
+        let p = dir.join(format!("{name}-{suffix}.png"));
+        let _ = ashade::Frame::from_rgb8(img).save_png(&p);
+        paths.push(p.display().to_string());
+    }
+    format!("images: {}", paths.join(" "))
+}
+
+/// Compares a GPU frame with an expected 8-bit image the VK-GL-CTS way and prints the
+/// figures; on failure writes the images and panics with their paths.
+pub fn assert_matches(
+    name: &str,
+    actual: &image::RgbImage,
+    expected: &image::RgbImage,
+    threshold: u8,
+    deviation: u32,
+    flip_limit: f64,
+) -> ashade::metrics::ErrorStats {
+    use ashade::metrics::{error_stats, threshold_compare, to_linear};
+    let (w, h) = actual.dimensions();
+    let stats = error_stats(w, h, &to_linear(actual), &to_linear(expected), None);
+    let t = threshold_compare(actual, expected, threshold, deviation);
+    println!(
+        "{name}: {stats}; {} pixels past {threshold}/255 within {deviation} px",
+        t.failed
+    );
+    if t.failed > 0 || stats.flip_mean > flip_limit {
+        let where_ = write_failure(name, expected, actual, &t.difference);
+        panic!("{name}: {} pixels past {threshold}/255 within {deviation} px, FLIP mean {:.5} (limit {flip_limit}); {where_}", t.failed, stats.flip_mean);
+    }
+    stats
+}

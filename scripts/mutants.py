@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""Mutation check of the test suite: breaks one shading term at a time in the shaders,
+rebuilds, runs the GPU suites, and reports which tests caught it. Every file is restored
+afterwards, also on Ctrl-C.
+
+    python3 scripts/mutants.py            # all mutations (a few minutes)
+    python3 scripts/mutants.py ambient    # those whose name contains 'ambient'
+"""
+import os
+import re
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MUTATIONS = [
+    ("drop ambient", "shaders/common.glsl",
+     "vec3 c = albedo.rgb * (ambient.rgb + lightColor.rgb * max(nl, 0.0));",
+     "vec3 c = albedo.rgb * (lightColor.rgb * max(nl, 0.0));"),
+    ("swap e and l", "shaders/common.glsl",
+     "vec3 e = safeNormalize(-pos, n);                              // toward the eye\n"
+     "    vec3 l = safeNormalize(lightVec.xyz - lightVec.w * pos, n);   // toward the light",
+     "vec3 l = safeNormalize(-pos, n);\n"
+     "    vec3 e = safeNormalize(lightVec.xyz - lightVec.w * pos, n);"),
+    ("skip renormalisation of the interpolated normal", "shaders/mesh.frag",
+     "c = shade(safeNormalize(Normal, fallback), FragPos);",
+     "c = shade(Normal, FragPos);"),
+    ("wrong sign in r (phong)", "shaders/common.glsl",
+     "        vec3 r = -l + 2.0 * nl * n;\n        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;\n        c +=",
+     "        vec3 r = l + 2.0 * nl * n;\n        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;\n        c +="),
+    ("wrong Gooch blend direction", "shaders/common.glsl",
+     "mix(cool, warm, t)", "mix(warm, cool, t)"),
+    ("Blinn half vector e - l", "shaders/common.glsl",
+     "vec3 h = safeNormalize(e + l, n);", "vec3 h = safeNormalize(e - l, n);"),
+    ("lecture specular strength 1.0", "shaders/common.glsl",
+     "0.5 * spec * lightColor.rgb", "1.0 * spec * lightColor.rgb"),
+    ("flat lit at the vertex, not the centroid", "shaders/mesh.vert",
+     "vecColor = shade(n, faceCentre);", "vecColor = shade(n, world.xyz);"),
+    ("silhouette test sign flipped", "shaders/edge.vert",
+     "if (facing > 0.0) {", "if (facing < 0.0) {"),
+    ("face and vertex interpolation constants swapped", "shaders/common.glsl",
+     "const int INTERP_FACE = 0;\nconst int INTERP_VERTEX = 1;",
+     "const int INTERP_FACE = 1;\nconst int INTERP_VERTEX = 0;"),
+    ("Gooch default beta 0.5 (a constant shared by GPU and reference)", "src/scene/mod.rs",
+     "Gooch { b: 0.4, y: 0.4, alpha: 0.2, beta: 0.6 }", "Gooch { b: 0.4, y: 0.4, alpha: 0.2, beta: 0.5 }"),
+    ("canonical ambient 0.2 (a constant shared by GPU and reference)", "src/scene/mod.rs",
+     "ambient: [0.1; 3],", "ambient: [0.2; 3],"),
+]
+SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat"]
+
+
+def run(name, path, old, new):
+    full = os.path.join(ROOT, path)
+    original = open(full).read()
+    if old not in original:
+        return f"NOT APPLIED (pattern not found in {path})"
+    try:
+        open(full, "w").write(original.replace(old, new, 1))
+        env = dict(os.environ, ASHADE_VALIDATION="1")
+        # The same build directory as the Makefile, so shaderc is not built again.
+        env.setdefault("CARGO_TARGET_DIR", os.path.expanduser("~/.cache/ashade/target"))
+        p = subprocess.run(["cargo", "test", "--no-fail-fast", *SUITES, "--", "--test-threads=2"], cwd=ROOT, env=env,
+                           capture_output=True, text=True)
+        failed = sorted(set(re.findall(r"^test (\S+) \.\.\. FAILED", p.stdout, re.M)))
+        if p.returncode != 0 and not failed:
+            return "BUILD OR RUN ERROR: " + (p.stderr.strip().splitlines() or ["?"])[-1]
+        return ", ".join(failed) if failed else "SURVIVED (no test failed)"
+    finally:
+        open(full, "w").write(original)
+
+
+def main():
+    pick = sys.argv[1] if len(sys.argv) > 1 else ""
+    rows = []
+    for m in MUTATIONS:
+        if pick in m[0]:
+            result = run(*m)
+            rows.append((m[0], result))
+            print(f"{m[0]}: {result}", flush=True)
+    print("\n| mutation | caught by |\n|---|---|")
+    for name, result in rows:
+        print(f"| {name} | {result} |")
+    survived = [r for r in rows if not r[1] or r[1].startswith(("SURVIVED", "NOT APPLIED", "BUILD"))]
+    sys.exit(1 if survived else 0)
+
+
+if __name__ == "__main__":
+    main()

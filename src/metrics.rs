@@ -1,0 +1,178 @@
+//! Image error metrics: statistics, the VK-GL-CTS style threshold-with-position-deviation
+//! comparison, and FLIP.
+//!
+//! All work on 8-bit RGB images or f64 linear colour in [0, 1]. FLIP (NVIDIA's perceptual
+//! metric, through `nv-flip`) takes the 8-bit values as the sRGB-encoded image a viewer
+//! would display, which is how the PNGs ashade writes are shown.
+
+use glam::DVec3;
+use image::RgbImage;
+
+/// Error of `actual` against `expected`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorStats {
+    /// Largest per-channel absolute difference, in [0, 1].
+    pub max: f64,
+    /// Root mean square over channels of the compared pixels, in [0, 1].
+    pub rmse: f64,
+    /// 20 log10(1 / rmse) in dB (infinite when identical).
+    pub psnr: f64,
+    /// Mean FLIP error over the whole image, in [0, 1].
+    pub flip_mean: f64,
+    /// Pixels compared (covered in both, or every pixel when no coverage is given).
+    pub both: usize,
+    /// Pixels covered only in `actual`.
+    pub only_actual: usize,
+    /// Pixels covered only in `expected`.
+    pub only_expected: usize,
+}
+
+impl std::fmt::Display for ErrorStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "max {:.4} ({:.1}/255), RMSE {:.5}, PSNR {:.2} dB, FLIP mean {:.5}, {} pixels compared",
+            self.max,
+            self.max * 255.0,
+            self.rmse,
+            self.psnr,
+            self.flip_mean,
+            self.both
+        )?;
+        if self.only_actual + self.only_expected > 0 {
+            write!(
+                f,
+                " ({} covered only in actual, {} only in expected)",
+                self.only_actual, self.only_expected
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// 8-bit image → linear colour per pixel.
+pub fn to_linear(img: &RgbImage) -> Vec<DVec3> {
+    img.pixels()
+        .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / 255.0)
+        .collect()
+}
+
+/// Linear colour → 8-bit image, round(255 clamp(c, 0, 1)).
+pub fn to_rgb8(width: u32, height: u32, color: &[DVec3]) -> RgbImage {
+    let data = color
+        .iter()
+        .flat_map(|c| c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
+        .collect();
+    RgbImage::from_raw(width, height, data).unwrap_or_else(|| RgbImage::new(width, height))
+}
+
+/// Statistics of `actual` against `expected` (same size). With coverage masks, max/RMSE/PSNR
+/// are taken over the pixels both cover and the pixels one covers alone are counted; FLIP is
+/// always over the whole 8-bit images.
+pub fn error_stats(
+    width: u32,
+    height: u32,
+    actual: &[DVec3],
+    expected: &[DVec3],
+    coverage: Option<(&[bool], &[bool])>,
+) -> ErrorStats {
+    let mut s = ErrorStats::default();
+    let mut sum = 0.0;
+    for i in 0..actual.len().min(expected.len()) {
+        if let Some((ca, ce)) = coverage {
+            match (ca[i], ce[i]) {
+                (true, true) => {}
+                (true, false) => {
+                    s.only_actual += 1;
+                    continue;
+                }
+                (false, true) => {
+                    s.only_expected += 1;
+                    continue;
+                }
+                (false, false) => continue,
+            }
+        }
+        let d = (actual[i] - expected[i]).abs();
+        s.max = s.max.max(d.max_element());
+        sum += d.length_squared();
+        s.both += 1;
+    }
+    s.rmse = if s.both > 0 {
+        (sum / (3 * s.both) as f64).sqrt()
+    } else {
+        0.0
+    };
+    s.psnr = if s.rmse > 0.0 {
+        20.0 * (1.0 / s.rmse).log10()
+    } else {
+        f64::INFINITY
+    };
+    s.flip_mean = flip_mean(&to_rgb8(width, height, actual), &to_rgb8(width, height, expected));
+    s
+}
+
+/// Mean FLIP error of `test` against `reference` (same size), at the default viewing
+/// distance (67 pixels per degree).
+pub fn flip_mean(test: &RgbImage, reference: &RgbImage) -> f64 {
+    flip_map(test, reference).0
+}
+
+/// FLIP mean and the error map coloured with the magma palette.
+pub fn flip_map(test: &RgbImage, reference: &RgbImage) -> (f64, RgbImage) {
+    let (w, h) = reference.dimensions();
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, test.as_raw());
+    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let mean = nv_flip::FlipPool::from_image(&err).mean() as f64;
+    let map = RgbImage::from_raw(w, h, err.apply_color_lut(&nv_flip::magma_lut()).to_vec()).unwrap_or_default();
+    (mean, map)
+}
+
+/// The outcome of [`threshold_compare`].
+#[derive(Clone, Debug)]
+pub struct ThresholdResult {
+    /// Pixels that failed.
+    pub failed: usize,
+    /// Failed pixels in red over a dimmed copy of `actual`.
+    pub difference: RgbImage,
+}
+
+/// VK-GL-CTS's threshold comparison with position deviation, both ways: a pixel of `actual`
+/// passes when some pixel of `expected` within `deviation` pixels (Chebyshev) is within
+/// `threshold` in every channel, and likewise each pixel of `expected` must find a match in
+/// `actual` — so a feature missing from either image fails. The deviation absorbs edges that
+/// fall on the other side of a pixel centre; the threshold absorbs rounding.
+pub fn threshold_compare(actual: &RgbImage, expected: &RgbImage, threshold: u8, deviation: u32) -> ThresholdResult {
+    let (w, h) = actual.dimensions();
+    let d = deviation as i64;
+    let close = |a: &image::Rgb<u8>, b: &image::Rgb<u8>| (0..3).all(|c| a[c].abs_diff(b[c]) <= threshold);
+    let matched = |img: &RgbImage, other: &RgbImage, x: u32, y: u32| {
+        let p = img.get_pixel(x, y);
+        (-d..=d).any(|dy| {
+            (-d..=d).any(|dx| {
+                let (qx, qy) = (x as i64 + dx, y as i64 + dy);
+                qx >= 0 && qy >= 0 && qx < w as i64 && qy < h as i64 && close(p, other.get_pixel(qx as u32, qy as u32))
+            })
+        })
+    };
+    let mut failed = 0;
+    let mut difference = RgbImage::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let ok = matched(actual, expected, x, y) && matched(expected, actual, x, y);
+            let a = actual.get_pixel(x, y);
+            difference.put_pixel(
+                x,
+                y,
+                if ok {
+                    image::Rgb([a[0] / 3, a[1] / 3, a[2] / 3])
+                } else {
+                    image::Rgb([255, 0, 0])
+                },
+            );
+            failed += !ok as usize;
+        }
+    }
+    ThresholdResult { failed, difference }
+}

@@ -1,0 +1,209 @@
+//! The exact ground truth: the surfaces the meshes approximate, shaded at every pixel centre.
+//!
+//! A procedural sphere is the unit sphere, a torus the implicit torus (|p_xz| − R)² + y² = r²;
+//! cubes and planes are exact as meshes (their vertex normals are their face normals). For
+//! each pixel centre the world ray is carried into object space by the inverse transform,
+//! intersected exactly (a quadratic for the sphere, sphere tracing on the torus's exact
+//! distance function refined by bisection to 1e-13), and shaded with the object's lighting
+//! model at the exact point with the exact normal and exact texture coordinates. Where a
+//! lighting equation is evaluated (face, vertex, pixel) does not apply: this is the limit all
+//! three approach as triangles shrink.
+
+use std::f64::consts::PI;
+
+use glam::{DVec2, DVec3};
+
+use super::{ray_cast, sample_bilinear, shade, RefImage};
+use crate::mesh::{TORUS_MAJOR, TORUS_MINOR};
+use crate::scene::{MeshSource, Object, Scene};
+
+/// A surface with an exact description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Implicit {
+    /// The unit sphere.
+    Sphere,
+    /// The torus of [`TORUS_MAJOR`] and [`TORUS_MINOR`] around Y.
+    Torus,
+    /// The mesh itself is exact (flat faces with face normals: cube, plane).
+    Mesh,
+}
+
+/// The exact surface behind `object`'s mesh, or `None` (an OBJ approximates nothing known).
+pub fn exact_surface(object: &Object) -> Option<Implicit> {
+    match object.source {
+        MeshSource::Sphere { .. } => Some(Implicit::Sphere),
+        MeshSource::Torus { .. } => Some(Implicit::Torus),
+        MeshSource::Cube | MeshSource::Plane => Some(Implicit::Mesh),
+        MeshSource::Obj(_) => None,
+    }
+}
+
+/// An exact hit in object space: ray parameter, point, unit normal, texture coordinates.
+struct ExactHit {
+    t: f64,
+    normal: DVec3,
+    point: DVec3,
+    uv: Option<DVec2>,
+}
+
+fn torus_distance(p: DVec3) -> f64 {
+    let q = DVec2::new(DVec2::new(p.x, p.z).length() - TORUS_MAJOR, p.y);
+    q.length() - TORUS_MINOR
+}
+
+fn intersect(object: &Object, surface: Implicit, o: DVec3, d: DVec3) -> Option<ExactHit> {
+    match surface {
+        Implicit::Sphere => {
+            // |o + t d|² = 1
+            let (a, b, c) = (d.dot(d), 2.0 * o.dot(d), o.dot(o) - 1.0);
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let sq = disc.sqrt();
+            // The numerically stable pair of roots.
+            let q = -0.5 * (b + b.signum() * sq);
+            let (t0, t1) = (q / a, c / q);
+            let t = [t0.min(t1), t0.max(t1)].into_iter().find(|&t| t > 0.0)?;
+            let p = o + d * t;
+            let n = p.normalize();
+            let uv = DVec2::new(
+                n.x.atan2(n.z).rem_euclid(2.0 * PI) / (2.0 * PI),
+                n.y.clamp(-1.0, 1.0).acos() / PI,
+            );
+            Some(ExactHit {
+                t,
+                normal: n,
+                point: p,
+                uv: Some(uv),
+            })
+        }
+        Implicit::Torus => {
+            let dl = d.length();
+            let dir = d / dl;
+            // Enter the bounding sphere, then step by the exact distance (never overshoots).
+            let r = TORUS_MAJOR + TORUS_MINOR;
+            let (b, c) = (o.dot(dir), o.dot(o) - r * r);
+            let disc = b * b - c;
+            if disc < 0.0 {
+                return None;
+            }
+            let (enter, exit) = (-b - disc.sqrt(), -b + disc.sqrt());
+            if exit <= 0.0 {
+                return None;
+            }
+            let mut s = enter.max(0.0);
+            let mut hit = None;
+            for _ in 0..20_000 {
+                let dist = torus_distance(o + dir * s);
+                if dist < 1e-9 {
+                    hit = Some(s);
+                    break;
+                }
+                s += dist;
+                if s > exit {
+                    return None;
+                }
+            }
+            // Bisect the sign change of the distance between just before and just after.
+            let s = hit?;
+            let (mut lo, mut hi) = ((s - 1e-6).max(0.0), s + 1e-6);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if torus_distance(o + dir * mid) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let s = 0.5 * (lo + hi);
+            let p = o + dir * s;
+            let ring = DVec3::new(p.x, 0.0, p.z).normalize_or_zero() * TORUS_MAJOR;
+            let n = (p - ring).normalize();
+            let phi = p.x.atan2(p.z).rem_euclid(2.0 * PI);
+            let theta =
+                p.y.atan2(DVec2::new(p.x, p.z).length() - TORUS_MAJOR)
+                    .rem_euclid(2.0 * PI);
+            Some(ExactHit {
+                t: s / dl,
+                normal: n,
+                point: p,
+                uv: Some(DVec2::new(phi / (2.0 * PI), theta / (2.0 * PI))),
+            })
+        }
+        Implicit::Mesh => {
+            let mesh = &object.mesh;
+            let hit = ray_cast(mesh, &glam::DMat4::IDENTITY, o, d)?;
+            let n = mesh.face_normal(hit.triangle)?;
+            let corners = mesh.triangle(hit.triangle);
+            let point: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * mesh.position(i)).sum();
+            let uv = mesh.texcoords.as_ref().map(|uv| {
+                corners
+                    .iter()
+                    .zip(hit.bary)
+                    .map(|(&i, w)| w * DVec2::new(uv[i][0] as f64, uv[i][1] as f64))
+                    .sum()
+            });
+            Some(ExactHit {
+                t: hit.distance,
+                normal: n,
+                point,
+                uv,
+            })
+        }
+    }
+}
+
+/// The exact image of `scene`, or `None` when an object has no exact surface (an OBJ).
+/// Silhouettes are not drawn: the ground truth is of the shading alone.
+pub fn exact(scene: &Scene) -> Option<RefImage> {
+    let surfaces: Vec<Implicit> = scene.objects.iter().map(exact_surface).collect::<Option<_>>()?;
+    let inverses: Vec<_> = scene.objects.iter().map(|o| o.transform.inverse()).collect();
+    let normal_matrices: Vec<_> = scene
+        .objects
+        .iter()
+        .map(|o| o.normal_matrix().ok())
+        .collect::<Option<_>>()?;
+    let (w, h) = scene.size;
+    let cam = &scene.camera;
+    let bg = DVec3::new(
+        scene.background[0] as f64,
+        scene.background[1] as f64,
+        scene.background[2] as f64,
+    );
+    let mut color = Vec::with_capacity(w as usize * h as usize);
+    let mut covered = Vec::with_capacity(color.capacity());
+    for y in 0..h {
+        for x in 0..w {
+            let dir = cam.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
+            let mut best: Option<(f64, DVec3)> = None;
+            for (k, object) in scene.objects.iter().enumerate() {
+                let inv = inverses[k];
+                let (o, d) = (inv.transform_point3(cam.eye), inv.transform_vector3(dir));
+                let Some(hit) = intersect(object, surfaces[k], o, d) else {
+                    continue;
+                };
+                if best.is_some_and(|(t, _)| t <= hit.t) {
+                    continue;
+                }
+                let n = (normal_matrices[k] * hit.normal).normalize();
+                let p = object.transform.transform_point3(hit.point);
+                let mut c = shade(scene, object, object.shading.model, n, p);
+                if object.shading.textured {
+                    if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
+                        c *= sample_bilinear(t, uv);
+                    }
+                }
+                best = Some((hit.t, c.clamp(DVec3::ZERO, DVec3::ONE)));
+            }
+            covered.push(best.is_some());
+            color.push(best.map_or(bg, |(_, c)| c));
+        }
+    }
+    Some(RefImage {
+        width: w,
+        height: h,
+        color,
+        covered,
+    })
+}

@@ -1,0 +1,270 @@
+//! The reference rasteriser: Vulkan's rules, in f64.
+//!
+//! Per triangle: object → clip space with the same camera maths as the GPU path (f64,
+//! camera-relative); Sutherland–Hodgman clipping against the near (z ≤ w) and far (z ≥ 0)
+//! planes — x and y need none, a guard band changes no coverage; viewport transform; coverage
+//! of each pixel centre (x + 0.5, y + 0.5) by edge functions, a centre exactly on an edge
+//! counting only for top and left edges; depth interpolated linearly in screen space and
+//! tested GREATER against a buffer cleared to 0 (reversed-Z); attributes interpolated
+//! perspective-correctly (weights divided by w, renormalised). Triangles without a face normal
+//! are skipped in face modes, as the GPU path drops them there.
+//!
+//! Silhouettes are rasterised as strict lines (`strictLines`: a rectangle of the line's width
+//! centred on the segment) after all surfaces, tested GREATER_OR_EQUAL without writing depth,
+//! with the endpoints pulled 1% toward the eye as edge.vert does.
+
+use glam::{DMat4, DVec3, DVec4};
+
+use super::{shade_fragment, RefImage};
+use crate::mesh::edges;
+use crate::scene::Scene;
+use crate::shading::Interpolation;
+
+/// A vertex after clipping: clip position and weights of the original triangle's corners.
+#[derive(Clone, Copy)]
+struct ClipVertex {
+    clip: DVec4,
+    bary: DVec3,
+}
+
+/// Clips a convex polygon against `d(v) >= 0`.
+fn clip_polygon(poly: &[ClipVertex], d: impl Fn(DVec4) -> f64) -> Vec<ClipVertex> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (da, db) = (d(a.clip), d(b.clip));
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            let t = da / (da - db);
+            out.push(ClipVertex {
+                clip: a.clip.lerp(b.clip, t),
+                bary: a.bary.lerp(b.bary, t),
+            });
+        }
+    }
+    out
+}
+
+/// Screen-space vertex: framebuffer x, y; depth; 1/w; bary/w.
+#[derive(Clone, Copy)]
+struct ScreenVertex {
+    x: f64,
+    y: f64,
+    z: f64,
+    inv_w: f64,
+    bary_w: DVec3,
+}
+
+fn to_screen(v: &ClipVertex, w: u32, h: u32) -> ScreenVertex {
+    let inv_w = 1.0 / v.clip.w;
+    ScreenVertex {
+        x: (v.clip.x * inv_w + 1.0) * 0.5 * w as f64,
+        y: (v.clip.y * inv_w + 1.0) * 0.5 * h as f64,
+        z: v.clip.z * inv_w,
+        inv_w,
+        bary_w: v.bary * inv_w,
+    }
+}
+
+/// Edge function of a→b at p: positive on the left of a→b in y-down coordinates.
+fn edge(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+    (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
+}
+
+/// Whether an edge a→b (of a triangle whose inside has `sign·edge > 0`) is a top or left
+/// edge: its inward normal points right, or straight down (y grows downward).
+fn top_left(a: (f64, f64), b: (f64, f64), sign: f64) -> bool {
+    let (nx, ny) = (-(b.1 - a.1) * sign, (b.0 - a.0) * sign);
+    nx > 0.0 || (nx == 0.0 && ny > 0.0)
+}
+
+/// One covered pixel centre: (pixel index, depth, perspective-correct corner weights).
+type Fragment = (usize, f64, [f64; 3]);
+
+fn raster_triangle(v: [ScreenVertex; 3], width: u32, height: u32, mut emit: impl FnMut(Fragment)) {
+    let p = v.map(|s| (s.x, s.y));
+    let area = edge(p[0], p[1], p[2]);
+    if area == 0.0 || !area.is_finite() {
+        return;
+    }
+    let sign = area.signum();
+    let x0 = p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
+    let x1 = p
+        .iter()
+        .map(|q| q.0)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(width as f64) as i64;
+    let y0 = p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
+    let y1 = p
+        .iter()
+        .map(|q| q.1)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(height as f64) as i64;
+    let edges = [(1, 2, 0), (2, 0, 1), (0, 1, 2)]; // (a, b, the corner opposite)
+    let tl = edges.map(|(a, b, _)| top_left(p[a], p[b], sign));
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let c = (x as f64 + 0.5, y as f64 + 0.5);
+            let mut lambda = [0.0; 3];
+            let mut inside = true;
+            for (k, &(a, b, opposite)) in edges.iter().enumerate() {
+                let e = edge(p[a], p[b], c) * sign;
+                if e < 0.0 || (e == 0.0 && !tl[k]) {
+                    inside = false;
+                    break;
+                }
+                lambda[opposite] = e / (area * sign);
+            }
+            if !inside {
+                continue;
+            }
+            let z: f64 = (0..3).map(|i| lambda[i] * v[i].z).sum();
+            let q: f64 = (0..3).map(|i| lambda[i] * v[i].inv_w).sum();
+            let b: DVec3 = (0..3).map(|i| lambda[i] * v[i].bary_w).sum::<DVec3>() / q;
+            emit((y as usize * width as usize + x as usize, z, b.to_array()));
+        }
+    }
+}
+
+/// Rasterises and shades `scene` on the CPU.
+pub fn rasterize(scene: &Scene) -> RefImage {
+    let (w, h) = scene.size;
+    let n = w as usize * h as usize;
+    let cam = &scene.camera;
+    let vp = cam.view_projection(w as f64 / h as f64);
+    let mut depth = vec![0.0f64; n];
+    let mut frag: Vec<Option<(usize, usize, [f64; 3])>> = vec![None; n];
+    for (k, object) in scene.objects.iter().enumerate() {
+        let mvp = vp * DMat4::from_translation(-cam.eye) * object.transform;
+        let mesh = &object.mesh;
+        let face = object.shading.interpolation == Interpolation::Face;
+        for t in 0..mesh.triangle_count() {
+            if face && mesh.face_normal(t).is_none() {
+                continue;
+            }
+            let corners = mesh.triangle(t);
+            let poly: Vec<ClipVertex> = (0..3)
+                .map(|i| ClipVertex {
+                    clip: mvp * mesh.position(corners[i]).extend(1.0),
+                    bary: DVec3::AXES[i],
+                })
+                .collect();
+            let poly = clip_polygon(&poly, |c| c.w - c.z); // near: z_ndc <= 1
+            let poly = clip_polygon(&poly, |c| c.z); // far: z_ndc >= 0
+            if poly.len() < 3 {
+                continue;
+            }
+            let s: Vec<ScreenVertex> = poly.iter().map(|v| to_screen(v, w, h)).collect();
+            for i in 1..s.len() - 1 {
+                raster_triangle([s[0], s[i], s[i + 1]], w, h, |(pixel, z, bary)| {
+                    if z > depth[pixel] {
+                        depth[pixel] = z;
+                        frag[pixel] = Some((k, t, bary));
+                    }
+                });
+            }
+        }
+    }
+    let bg = DVec3::new(
+        scene.background[0] as f64,
+        scene.background[1] as f64,
+        scene.background[2] as f64,
+    );
+    let mut color: Vec<DVec3> = frag
+        .iter()
+        .map(|f| match f {
+            Some((k, t, b)) => shade_fragment(scene, &scene.objects[*k], *t, *b),
+            None => bg,
+        })
+        .collect();
+    let covered = frag.iter().map(Option::is_some).collect();
+    draw_silhouettes(scene, &vp, &depth, &mut color);
+    RefImage {
+        width: w,
+        height: h,
+        color,
+        covered,
+    }
+}
+
+fn draw_silhouettes(scene: &Scene, vp: &DMat4, depth: &[f64], color: &mut [DVec3]) {
+    let (w, h) = scene.size;
+    let cam = &scene.camera;
+    for object in &scene.objects {
+        let Some(style) = object.silhouettes else { continue };
+        let line_color = DVec3::new(style.color[0] as f64, style.color[1] as f64, style.color[2] as f64);
+        let to_object = object.transform.inverse();
+        let eye_object = to_object.transform_point3(cam.eye);
+        let model_rel = DMat4::from_translation(-cam.eye) * object.transform;
+        let half = style.width as f64 * 0.5;
+        for e in edges(&object.mesh) {
+            if !e.is_silhouette(eye_object) {
+                continue;
+            }
+            // Camera-relative, pulled 1% toward the eye (edge.vert).
+            let pull = |p: DVec3| vp * (model_rel.transform_point3(p) * (1.0 - 1e-2)).extend(1.0);
+            let (mut a, mut b) = (pull(e.a), pull(e.b));
+            // Clip the segment to near and far.
+            for d in [|c: DVec4| c.w - c.z, |c: DVec4| c.z] {
+                let (da, db) = (d(a), d(b));
+                if da < 0.0 && db < 0.0 {
+                    a.w = f64::NAN;
+                    break;
+                }
+                if da < 0.0 {
+                    a = a.lerp(b, da / (da - db));
+                } else if db < 0.0 {
+                    b = a.lerp(b, da / (da - db));
+                }
+            }
+            if a.w.is_nan() {
+                continue;
+            }
+            let sa = to_screen(
+                &ClipVertex {
+                    clip: a,
+                    bary: DVec3::ZERO,
+                },
+                w,
+                h,
+            );
+            let sb = to_screen(
+                &ClipVertex {
+                    clip: b,
+                    bary: DVec3::ZERO,
+                },
+                w,
+                h,
+            );
+            let (dx, dy) = (sb.x - sa.x, sb.y - sa.y);
+            let len = (dx * dx + dy * dy).sqrt();
+            if len == 0.0 {
+                continue;
+            }
+            let (ux, uy) = (dx / len, dy / len);
+            let x0 = (sa.x.min(sb.x) - half).floor().max(0.0) as i64;
+            let x1 = (sa.x.max(sb.x) + half).ceil().min(w as f64) as i64;
+            let y0 = (sa.y.min(sb.y) - half).floor().max(0.0) as i64;
+            let y1 = (sa.y.max(sb.y) + half).ceil().min(h as f64) as i64;
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let (px, py) = (x as f64 + 0.5 - sa.x, y as f64 + 0.5 - sa.y);
+                    let along = px * ux + py * uy;
+                    let across = (-px * uy + py * ux).abs();
+                    if along < 0.0 || along > len || across > half {
+                        continue;
+                    }
+                    let z = sa.z + (sb.z - sa.z) * (along / len);
+                    let i = y as usize * w as usize + x as usize;
+                    if z >= depth[i] {
+                        color[i] = line_color;
+                    }
+                }
+            }
+        }
+    }
+}
