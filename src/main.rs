@@ -97,6 +97,9 @@ struct RenderArgs {
     /// Stacks of every procedural sphere (slices are twice this).
     #[arg(long, value_name = "N")]
     tessellation: Option<u32>,
+    /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
+    #[arg(long, value_name = "N")]
+    samples: Option<u32>,
     /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
     #[arg(long)]
     srgb: bool,
@@ -186,6 +189,9 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         scene.set_tessellation(n)?;
     }
     scene.srgb |= args.srgb;
+    if let Some(n) = args.samples {
+        scene.samples = n;
+    }
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -43,6 +43,9 @@ const SPIRV: &[(&str, &[u8])] = spirv!(
     "edge.frag.spv",
 );
 
+/// What a render pass (and so a pipeline and a target) is made for: colour format, samples.
+type PassKey = (vk::Format, vk::SampleCountFlags);
+
 /// What a pipeline draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum PipelineKind {
@@ -244,7 +247,7 @@ pub struct Prepared {
     // Frees the sets.
     _pool: DescriptorPool,
     extent: vk::Extent2D,
-    format: vk::Format,
+    pass: PassKey,
     clear: [f32; 4],
     triangles: usize,
     uploaded_bytes: u64,
@@ -265,10 +268,12 @@ impl Prepared {
 /// The attachments and readback buffer for one output size and format.
 struct Target {
     extent: vk::Extent2D,
-    format: vk::Format,
+    pass: PassKey,
     // Drop order: framebuffer before the images it refers to.
     framebuffer: Framebuffer,
     color: Image,
+    /// The single-sample image a multisampled colour is resolved into.
+    resolve: Option<Image>,
     depth: Image,
     readback: Buffer,
     /// Allocated the first time a frame asks for coverage.
@@ -286,6 +291,8 @@ pub struct Frame {
     pub rgba: Vec<u8>,
     /// Submit-to-fence wall time of the frame.
     pub gpu_wall: Duration,
+    /// Device time of the frame from GPU timestamps, where the queue supports them.
+    pub gpu_time: Option<Duration>,
     /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
     /// drawn with [`DrawOptions::coverage`].
     pub covered: Option<Vec<bool>>,
@@ -313,6 +320,7 @@ impl Frame {
             height: img.height(),
             rgba,
             gpu_wall: Duration::ZERO,
+            gpu_time: None,
             covered: None,
         }
     }
@@ -364,9 +372,9 @@ impl Frame {
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
     target: Option<Target>,
-    pipelines: HashMap<(PipelineKind, vk::Format), Pipeline>,
+    pipelines: HashMap<(PipelineKind, PassKey), Pipeline>,
     sampler: Option<Sampler>,
-    passes: HashMap<vk::Format, RenderPass>,
+    passes: HashMap<PassKey, RenderPass>,
     modules: HashMap<&'static str, ShaderModule>,
     /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
     /// than one with an unwritten texture binding, which crashes lavapipe (Mesa 22.3).
@@ -461,13 +469,13 @@ impl Renderer {
         Ok(raw)
     }
 
-    fn ensure_pipeline(&mut self, kind: PipelineKind, format: vk::Format) -> Result<()> {
-        if self.pipelines.contains_key(&(kind, format)) {
+    fn ensure_pipeline(&mut self, kind: PipelineKind, pass_key: PassKey) -> Result<()> {
+        if self.pipelines.contains_key(&(kind, pass_key)) {
             return Ok(());
         }
-        if !self.passes.contains_key(&format) {
-            let pass = gpu::create_render_pass(&self.device, format)?;
-            self.passes.insert(format, pass);
+        if !self.passes.contains_key(&pass_key) {
+            let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1)?;
+            self.passes.insert(pass_key, pass);
         }
         let (vert, frag, layout, spec) = match kind {
             PipelineKind::Mesh(shading) => {
@@ -493,15 +501,17 @@ impl Renderer {
         };
         self.module(vert)?;
         self.module(frag)?;
-        let (Some(vm), Some(fm), Some(pass)) =
-            (self.modules.get(vert), self.modules.get(frag), self.passes.get(&format))
-        else {
+        let (Some(vm), Some(fm), Some(pass)) = (
+            self.modules.get(vert),
+            self.modules.get(frag),
+            self.passes.get(&pass_key),
+        ) else {
             return Err(Error::Shader {
                 name: "mesh",
                 message: "module missing".into(),
             });
         };
-        let name = format!("pipeline {kind:?} {format:?}");
+        let name = format!("pipeline {kind:?} {pass_key:?}");
         let pipeline = gpu::create_graphics_pipeline(
             &self.device,
             &GraphicsPipelineDesc {
@@ -513,9 +523,10 @@ impl Renderer {
                 pipeline_layout: &self.layouts[kind.layout()].0,
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
+                samples: pass_key.1,
             },
         )?;
-        self.pipelines.insert((kind, format), pipeline);
+        self.pipelines.insert((kind, pass_key), pipeline);
         self.pipelines_created += 1;
         Ok(())
     }
@@ -582,6 +593,17 @@ impl Renderer {
         } else {
             vk::Format::R8G8B8A8_UNORM
         };
+        let samples = sample_flags(scene.samples)
+            .ok_or_else(|| Error::limit("samples (MSAA)", scene.samples, "1, 2, 4, 8, 16, 32 or 64"))?;
+        let supported =
+            self.device.limits.framebuffer_color_sample_counts & self.device.limits.framebuffer_depth_sample_counts;
+        if !supported.contains(samples) {
+            return Err(Error::Unsupported(format!(
+                "{} samples per pixel (colour and depth support {supported:?})",
+                scene.samples
+            )));
+        }
+        let pass_key: PassKey = (format, samples);
         let align = self.device.limits.min_uniform_buffer_offset_alignment.max(16);
         let block = std::mem::size_of::<DrawUniforms>() as u64;
         let stride = block.div_ceil(align) * align;
@@ -637,7 +659,7 @@ impl Renderer {
             sets.push(([plain, textured_set], offset as u32));
 
             let shading = object.shading;
-            self.ensure_pipeline(PipelineKind::Mesh(shading), format)?;
+            self.ensure_pipeline(PipelineKind::Mesh(shading), pass_key)?;
             // Buffers are shared by meshes needing the same layout: key on what changes it.
             let layout_key = Shading {
                 model: crate::shading::Model::Lambert,
@@ -709,7 +731,7 @@ impl Renderer {
                     format!("at most {widest} px on this device (wideLines / lineWidthRange)"),
                 ));
             }
-            self.ensure_pipeline(PipelineKind::Edges, format)?;
+            self.ensure_pipeline(PipelineKind::Edges, pass_key)?;
             let key = (Arc::as_ptr(&object.mesh), None);
             let mesh = match mesh_index.get(&key) {
                 Some(&i) => i,
@@ -749,49 +771,78 @@ impl Renderer {
             _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
-            format,
+            pass: pass_key,
             clear: [bg[0], bg[1], bg[2], 1.0],
             triangles: scene.triangle_count(),
             uploaded_bytes: uploaded,
         })
     }
 
-    fn ensure_target(&mut self, extent: vk::Extent2D, format: vk::Format) -> Result<()> {
+    fn ensure_target(&mut self, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
         if self
             .target
             .as_ref()
-            .is_some_and(|t| t.extent == extent && t.format == format)
+            .is_some_and(|t| t.extent == extent && t.pass == pass_key)
         {
             return Ok(());
         }
         self.target = None;
-        let color = Image::new(
-            &self.device,
-            &ImageDesc {
-                name: "colour attachment",
-                extent,
+        let (format, samples) = pass_key;
+        let single = samples == vk::SampleCountFlags::TYPE_1;
+        let image = |name, format, usage, aspect, samples| {
+            Image::new(
+                &self.device,
+                &ImageDesc {
+                    name,
+                    extent,
+                    format,
+                    usage,
+                    aspect,
+                    samples,
+                },
+            )
+        };
+        let colour_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        let readable = vk::ImageUsageFlags::TRANSFER_SRC;
+        // Multisampled attachments live only inside the pass.
+        let (colour_extra, depth_extra) = if single {
+            (readable, readable)
+        } else {
+            (
+                vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            )
+        };
+        let color = image(
+            "colour attachment",
+            format,
+            colour_usage | colour_extra,
+            vk::ImageAspectFlags::COLOR,
+            samples,
+        )?;
+        let depth = image(
+            "depth attachment",
+            gpu::DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | depth_extra,
+            vk::ImageAspectFlags::DEPTH,
+            samples,
+        )?;
+        let resolve = if single {
+            None
+        } else {
+            Some(image(
+                "resolve attachment",
                 format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-                aspect: vk::ImageAspectFlags::COLOR,
-                samples: vk::SampleCountFlags::TYPE_1,
-            },
-        )?;
-        let depth = Image::new(
-            &self.device,
-            &ImageDesc {
-                name: "depth attachment",
-                extent,
-                format: gpu::DEPTH_FORMAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-                aspect: vk::ImageAspectFlags::DEPTH,
-                samples: vk::SampleCountFlags::TYPE_1,
-            },
-        )?;
+                colour_usage | readable,
+                vk::ImageAspectFlags::COLOR,
+                vk::SampleCountFlags::TYPE_1,
+            )?)
+        };
         let pass = self
             .passes
-            .get(&format)
-            .ok_or(Error::Unsupported(format!("render pass for {format:?}")))?;
-        let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, extent)?;
+            .get(&pass_key)
+            .ok_or(Error::Unsupported(format!("render pass for {pass_key:?}")))?;
+        let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), extent)?;
         let readback = Buffer::new(
             &self.device,
             &BufferDesc {
@@ -803,9 +854,10 @@ impl Renderer {
         )?;
         self.target = Some(Target {
             extent,
-            format,
+            pass: pass_key,
             framebuffer,
             color,
+            resolve,
             depth,
             readback,
             depth_readback: None,
@@ -820,7 +872,10 @@ impl Renderer {
 
     /// Draws a prepared scene and reads back what `options` ask for.
     pub fn draw_with(&mut self, p: &Prepared, options: DrawOptions) -> Result<Frame> {
-        self.ensure_target(p.extent, p.format)?;
+        self.ensure_target(p.extent, p.pass)?;
+        if options.coverage && p.pass.1 != vk::SampleCountFlags::TYPE_1 {
+            return Err(Error::Unsupported("coverage readback of a multisampled frame".into()));
+        }
         if options.coverage {
             if let Some(t) = self.target.as_mut().filter(|t| t.depth_readback.is_none()) {
                 let desc = BufferDesc {
@@ -832,14 +887,14 @@ impl Renderer {
                 t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
             }
         }
-        let (Some(t), Some(pass)) = (self.target.as_ref(), self.passes.get(&p.format)) else {
+        let (Some(t), Some(pass)) = (self.target.as_ref(), self.passes.get(&p.pass)) else {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
         for d in &p.draws {
             let pipeline = self
                 .pipelines
-                .get(&(d.kind, p.format))
+                .get(&(d.kind, p.pass))
                 .ok_or(Error::Unsupported("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];
@@ -859,7 +914,7 @@ impl Renderer {
             framebuffer: &t.framebuffer,
             extent: p.extent,
             clear: p.clear,
-            color: &t.color,
+            color: t.resolve.as_ref().unwrap_or(&t.color),
             readback: &t.readback,
             depth: if options.coverage {
                 t.depth_readback.as_ref().map(|b| (&t.depth, b))
@@ -871,6 +926,7 @@ impl Renderer {
         let start = Instant::now();
         self.commands.submit_and_wait()?;
         let gpu_wall = start.elapsed();
+        let gpu_time = self.commands.frame_gpu_time()?;
         let covered = match (&t.depth_readback, options.coverage) {
             (Some(b), true) => Some(
                 b.bytes()
@@ -885,7 +941,13 @@ impl Renderer {
             height: p.extent.height,
             rgba: t.readback.bytes().to_vec(),
             gpu_wall,
+            gpu_time,
             covered,
         })
     }
+}
+
+/// The Vulkan flag for `n` samples per pixel, if `n` is a power of two up to 64.
+fn sample_flags(n: u32) -> Option<vk::SampleCountFlags> {
+    (n.is_power_of_two() && n <= 64).then(|| vk::SampleCountFlags::from_raw(n))
 }

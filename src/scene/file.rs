@@ -34,6 +34,7 @@ struct OutputFile {
     size: Option<[u32; 2]>,
     background: Option<[f32; 3]>,
     srgb: Option<bool>,
+    samples: Option<u32>,
 }
 
 #[derive(Deserialize)]
@@ -165,6 +166,7 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
         scene.background = b;
     }
     scene.srgb = file.output.srgb.unwrap_or(false);
+    scene.samples = file.output.samples.unwrap_or(1);
     scene.light = match file.light.as_slice() {
         [] => scene.light,
         [one] => match one {

@@ -182,6 +182,8 @@ pub struct Scene {
     pub size: (u32, u32),
     /// Encode the output as sRGB instead of writing the lecture's linear c directly.
     pub srgb: bool,
+    /// Samples per pixel (MSAA); 1 is none.
+    pub samples: u32,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
 }
@@ -216,6 +218,7 @@ impl Scene {
             background: [0.0; 3],
             size: (512, 512),
             srgb: false,
+            samples: 1,
             warnings: Vec::new(),
         })
     }

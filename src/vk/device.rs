@@ -169,6 +169,8 @@ pub struct Device {
     pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     pub(crate) limits: vk::PhysicalDeviceLimits,
     pub(crate) wide_lines: bool,
+    /// Valid bits of the graphics queue's timestamps (0: no timestamps).
+    pub(crate) timestamp_bits: u32,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
     // Keeps the instance alive until this device is destroyed.
@@ -228,10 +230,11 @@ impl Device {
         // SAFETY: the family and index 0 were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
         // SAFETY: plain queries.
-        let (memory, props) = unsafe {
+        let (memory, props, families) = unsafe {
             (
                 instance.raw.get_physical_device_memory_properties(physical),
                 instance.raw.get_physical_device_properties(physical),
+                instance.raw.get_physical_device_queue_family_properties(physical),
             )
         };
         let debug_utils = instance
@@ -244,6 +247,7 @@ impl Device {
             memory,
             limits: props.limits,
             wide_lines: features.wide_lines == vk::TRUE,
+            timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             debug_utils,
             info,
             _instance: instance.clone(),

@@ -73,6 +73,10 @@ owned_handle!(
     Sampler, vk::Sampler, destroy_sampler
 );
 owned_handle!(
+    /// An owned `VkQueryPool`.
+    QueryPool, vk::QueryPool, destroy_query_pool
+);
+owned_handle!(
     /// An owned `VkFence`.
     Fence, vk::Fence, destroy_fence
 );

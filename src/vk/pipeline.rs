@@ -10,47 +10,81 @@ use ash::vk;
 
 use super::device::{Device, DEPTH_FORMAT};
 use super::handles::{
-    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout, RenderPass,
-    Sampler, ShaderModule,
+    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout, QueryPool,
+    RenderPass, Sampler, ShaderModule,
 };
 use super::memory::{Buffer, Image};
 use crate::{Error, Result};
 
-/// Creates the offscreen render pass for a colour format (+ D32 depth).
-pub fn create_render_pass(device: &Arc<Device>, color: vk::Format) -> Result<RenderPass> {
-    let attachments = [
+/// Creates the offscreen render pass for a colour format (+ D32 depth) at `samples` per
+/// pixel. With one sample, colour and depth are stored and left in TRANSFER_SRC_OPTIMAL for
+/// readback. With several, both multisampled attachments are discarded after the pass and the
+/// colour is resolved (box filter, averaging the samples) into a third, single-sample
+/// attachment that is read back instead.
+pub fn create_render_pass(
+    device: &Arc<Device>,
+    color: vk::Format,
+    samples: vk::SampleCountFlags,
+) -> Result<RenderPass> {
+    let single = samples == vk::SampleCountFlags::TYPE_1;
+    let attachment = |format, samples, store: bool, final_layout| {
         vk::AttachmentDescription::default()
-            .format(color)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .format(format)
+            .samples(samples)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
+            .store_op(if store {
+                vk::AttachmentStoreOp::STORE
+            } else {
+                vk::AttachmentStoreOp::DONT_CARE
+            })
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
-        vk::AttachmentDescription::default()
-            .format(DEPTH_FORMAT)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            // Stored so a frame can read coverage back (depth > 0 where a surface is).
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
-    ];
+            .final_layout(final_layout)
+    };
+    let readable = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+    let mut attachments = if single {
+        // Depth is stored so a frame can read coverage back (depth > 0 where a surface is).
+        vec![
+            attachment(color, samples, true, readable),
+            attachment(DEPTH_FORMAT, samples, true, readable),
+        ]
+    } else {
+        vec![
+            attachment(color, samples, false, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+            attachment(
+                DEPTH_FORMAT,
+                samples,
+                false,
+                vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+            ),
+        ]
+    };
+    if !single {
+        attachments.push(
+            attachment(color, vk::SampleCountFlags::TYPE_1, true, readable).load_op(vk::AttachmentLoadOp::DONT_CARE),
+        );
+    }
     let color_ref = [vk::AttachmentReference {
         attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let resolve_ref = [vk::AttachmentReference {
+        attachment: 2,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
     let depth_ref = vk::AttachmentReference {
         attachment: 1,
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
-    let subpasses = [vk::SubpassDescription::default()
+    let mut subpass = vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&color_ref)
-        .depth_stencil_attachment(&depth_ref)];
+        .depth_stencil_attachment(&depth_ref);
+    if !single {
+        subpass = subpass.resolve_attachments(&resolve_ref);
+    }
+    let subpasses = [subpass];
     let fragment_tests = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let dependencies = [
         // The previous frame's attachment writes and colour copy happen before this frame's.
@@ -82,19 +116,25 @@ pub fn create_render_pass(device: &Arc<Device>, color: vk::Format) -> Result<Ren
         .dependencies(&dependencies);
     // SAFETY: `info` borrows locals that outlive the call.
     let raw = unsafe { device.raw.create_render_pass(&info, None) }.map_err(Error::vk("vkCreateRenderPass"))?;
-    Ok(RenderPass::from_raw(device, raw, &format!("render pass {color:?}")))
+    Ok(RenderPass::from_raw(
+        device,
+        raw,
+        &format!("render pass {color:?} {samples:?}"),
+    ))
 }
 
 impl Framebuffer {
-    /// A framebuffer of `color` and `depth` for `pass`.
+    /// A framebuffer of `color`, `depth` and, for multisampled passes, `resolve`.
     pub fn new(
         device: &Arc<Device>,
         pass: &RenderPass,
         color: &Image,
         depth: &Image,
+        resolve: Option<&Image>,
         extent: vk::Extent2D,
     ) -> Result<Framebuffer> {
-        let views = [color.view, depth.view];
+        let mut views = vec![color.view, depth.view];
+        views.extend(resolve.map(|r| r.view));
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(pass.raw)
             .attachments(&views)
@@ -239,6 +279,8 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Lines instead of triangles: topology LINE_LIST, depth test GREATER_OR_EQUAL without
     /// depth writes (drawn over the surfaces), dynamic line width.
     pub lines: bool,
+    /// Samples per pixel (the render pass's).
+    pub samples: vk::SampleCountFlags,
 }
 
 /// Creates a pipeline with reversed-Z depth, no culling, and dynamic viewport and scissor
@@ -301,8 +343,7 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample =
-        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(!desc.lines)
@@ -355,6 +396,8 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
 /// One command pool, one primary command buffer and one fence: record, submit, wait.
 pub struct Commands {
     // Field order is drop order: the buffer is freed with its pool.
+    /// Two timestamps around each frame, when the queue has valid timestamp bits.
+    timestamps: Option<QueryPool>,
     fence: Fence,
     _pool: CommandPool,
     cmd: vk::CommandBuffer,
@@ -422,7 +465,18 @@ impl Commands {
             result: vk::Result::ERROR_UNKNOWN,
         })?;
         let fence = Fence::new(device, "frame fence")?;
+        let timestamps = if device.timestamp_bits > 0 {
+            let info = vk::QueryPoolCreateInfo::default()
+                .query_type(vk::QueryType::TIMESTAMP)
+                .query_count(2);
+            // SAFETY: plain creation.
+            let raw = unsafe { device.raw.create_query_pool(&info, None) }.map_err(Error::vk("vkCreateQueryPool"))?;
+            Some(QueryPool::from_raw(device, raw, "frame timestamps"))
+        } else {
+            None
+        };
         Ok(Commands {
+            timestamps,
             fence,
             _pool: pool,
             cmd,
@@ -442,6 +496,10 @@ impl Commands {
             let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             d.begin_command_buffer(cmd, &begin)
                 .map_err(Error::vk("vkBeginCommandBuffer"))?;
+            if let Some(q) = &self.timestamps {
+                d.cmd_reset_query_pool(cmd, q.raw, 0, 2);
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q.raw, 0);
+            }
             let clears = [
                 vk::ClearValue {
                     color: vk::ClearColorValue { float32: f.clear },
@@ -549,6 +607,9 @@ impl Commands {
                 &barriers,
                 &[],
             );
+            if let Some(q) = &self.timestamps {
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, q.raw, 1);
+            }
             d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))
         }
     }
@@ -630,6 +691,28 @@ impl Commands {
             d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))?;
         }
         self.submit_and_wait()
+    }
+
+    /// The device time between the last recorded frame's first and last command, from GPU
+    /// timestamps, when the queue has them. Call after [`Commands::submit_and_wait`].
+    pub fn frame_gpu_time(&self) -> Result<Option<std::time::Duration>> {
+        let Some(q) = &self.timestamps else { return Ok(None) };
+        let mut ticks = [0u64; 2];
+        // SAFETY: both queries were written by the fence-waited submission.
+        unsafe {
+            self.device.raw.get_query_pool_results(
+                q.raw,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .map_err(Error::vk("vkGetQueryPoolResults"))?;
+        let bits = self.device.timestamp_bits;
+        let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
+        let delta = ticks[1].wrapping_sub(ticks[0]) & mask;
+        let ns = delta as f64 * self.device.limits.timestamp_period as f64;
+        Ok(Some(std::time::Duration::from_nanos(ns as u64)))
     }
 
     /// Submits the recorded buffer and waits for it to finish.
