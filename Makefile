@@ -11,8 +11,9 @@ export CARGO_TARGET_DIR
 TEST_ENV := ASHADE_VALIDATION=1
 
 OUT ?= ashade.png
+BENCH_OUT ?= bench
 
-.PHONY: deps render test mutants gallery lint
+.PHONY: deps render test bench bench-quick criterion mutants gallery lint
 
 deps:
 	@bash scripts/setup.sh
@@ -35,3 +36,14 @@ mutants: deps
 gallery: deps
 	cargo build --quiet
 	bash scripts/gallery.sh
+
+# The speed/accuracy table and plot (docs/bench/ holds the committed run).
+bench: deps
+	cargo run --quiet -- bench -o $(BENCH_OUT)
+
+bench-quick: deps
+	cargo run --quiet -- bench --quick -o $(BENCH_OUT)
+
+# Criterion benchmarks, built with the same profile as everything else (no second shaderc build).
+criterion: deps
+	cargo bench --profile dev --bench frame

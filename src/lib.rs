@@ -14,6 +14,7 @@
 
 #![warn(missing_docs, unsafe_op_in_unsafe_fn)]
 
+pub mod bench;
 mod error;
 pub mod mesh;
 pub mod metrics;

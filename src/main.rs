@@ -31,6 +31,33 @@ enum Command {
     Devices(DeviceArgs),
     /// Compare two PNGs: max, RMSE, PSNR, FLIP mean; exit 3 when past a threshold.
     Compare(CompareArgs),
+    /// Measure time and error of every mode over tessellation, MSAA and output size against
+    /// the exact sphere; writes bench.csv, bench.md and bench-<size>.png.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// A subset that finishes in a couple of minutes on lavapipe (512x512; 4, 16, 64, 256
+    /// stacks; 1 and 4 samples).
+    #[arg(long)]
+    quick: bool,
+    /// Folder for the outputs.
+    #[arg(short, long, default_value = "bench")]
+    out: PathBuf,
+    /// Timed frames per configuration (default 15, quick 7).
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Instead: time each OBJ here in file order and reordered for the vertex cache, at
+    /// 1920x1080 (writes mesh-order.csv and .md).
+    #[arg(long, value_name = "OBJ", num_args = 1..)]
+    mesh_order: Vec<PathBuf>,
+    /// Vulkan device: an index or a name substring.
+    #[arg(long)]
+    device: Option<String>,
+    /// Turn on the validation layer (slows every frame; off by default here).
+    #[arg(long)]
+    validation: bool,
 }
 
 #[derive(Args)]
@@ -229,6 +256,98 @@ fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn progress_bar(total: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(total as u64);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} eta {eta} {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+fn bench(args: &BenchArgs) -> anyhow::Result<()> {
+    use ashade::bench::{self, BenchConfig};
+    use std::io::IsTerminal as _;
+    let mut cfg = if args.quick {
+        BenchConfig::quick()
+    } else {
+        BenchConfig::full()
+    };
+    if let Some(n) = args.frames {
+        cfg.frames = n.max(1);
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
+    let device = renderer.device().info().name.clone();
+    let tty = std::io::stderr().is_terminal();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let started = std::time::Instant::now();
+    let mut last_line = std::time::Instant::now();
+    let mut progress = |done: usize, total: usize, what: &str| {
+        if tty {
+            let b = bar.get_or_insert_with(|| progress_bar(total));
+            b.set_position(done as u64);
+            b.set_message(what.to_string());
+        } else if last_line.elapsed().as_secs() >= 10 || done == 0 || done == total {
+            // Not a terminal: a plain line every 10 s.
+            eprintln!("[{:>5.0} s] {done}/{total} {what}", started.elapsed().as_secs_f64());
+            last_line = std::time::Instant::now();
+        }
+    };
+    if !args.mesh_order.is_empty() {
+        let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
+        let csv = args.out.join("mesh-order.csv");
+        let mut w = csv::Writer::from_path(&csv)?;
+        let mut md = format!("Device: {device}, 1920x1080, median of {} frames.\n\n| mesh | triangles | mode | file order ms | reordered ms | speed-up | same image |\n|---|---:|---|---:|---:|---:|---|\n", cfg.frames);
+        for r in &rows {
+            w.serialize(r)?;
+            md += &format!(
+                "| {} | {} | {} | {:.2} | {:.2} | {:.2}x | {} |\n",
+                r.mesh,
+                r.triangles,
+                r.mode,
+                r.file_order_ms,
+                r.optimized_ms,
+                r.file_order_ms / r.optimized_ms,
+                r.same_image
+            );
+        }
+        w.flush()?;
+        std::fs::write(args.out.join("mesh-order.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    let rows = bench::run(&mut renderer, &cfg, &mut progress, &mut |line| {
+        eprintln!("skipped: {line}")
+    })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let orders = bench::convergence(&rows);
+    bench::write_csv(&args.out.join("bench.csv"), &rows)?;
+    bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, &device)?;
+    for &(w, h) in &cfg.sizes {
+        let path = args.out.join(format!("bench-{w}x{h}.png"));
+        if let Err(e) = bench::plot(&path, &rows, (w, h), &device) {
+            eprintln!("warning: no plot for {w}x{h}: {e}");
+        }
+    }
+    println!(
+        "{} configurations in {:.0} s on {device}; wrote {}/bench.csv, bench.md and the plots",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    for o in &orders {
+        println!(
+            "convergence order of {} at {}x{}: {:.2}",
+            o.mode, o.width, o.height, o.order
+        );
+    }
+    Ok(())
+}
+
 /// Exit code of `compare` when the images differ past the limits.
 const DIFFERENT: u8 = 3;
 
@@ -286,6 +405,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render(a).map(|()| 0),
         Command::Devices(a) => devices(a).map(|()| 0),
         Command::Compare(a) => compare(a),
+        Command::Bench(a) => bench(a).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

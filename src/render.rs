@@ -301,8 +301,10 @@ pub struct Frame {
 /// What a frame reads back beyond its colour.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DrawOptions {
-    /// Also read the depth attachment back, as a coverage mask.
+    /// Also read the depth attachment back, as a coverage mask (single-sample frames only).
     pub coverage: bool,
+    /// Record no draws: the clear, the copy and the readback alone (the frame's fixed cost).
+    pub clear_only: bool,
 }
 
 impl Frame {
@@ -438,6 +440,16 @@ impl Renderer {
     /// what the layer reported while the device was destroyed (leaks).
     pub fn validation_log(&self) -> Arc<ValidationLog> {
         self.log.clone()
+    }
+
+    /// The MSAA sample counts colour and depth attachments support together.
+    pub fn supported_sample_counts(&self) -> Vec<u32> {
+        let flags =
+            self.device.limits.framebuffer_color_sample_counts & self.device.limits.framebuffer_depth_sample_counts;
+        (0..7)
+            .map(|i| 1u32 << i)
+            .filter(|&n| flags.contains(vk::SampleCountFlags::from_raw(n)))
+            .collect()
     }
 
     /// How many pipelines this renderer has created so far.
@@ -891,7 +903,7 @@ impl Renderer {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
-        for d in &p.draws {
+        for d in p.draws.iter().filter(|_| !options.clear_only) {
             let pipeline = self
                 .pipelines
                 .get(&(d.kind, p.pass))

@@ -181,7 +181,15 @@ fn tessellated_renders_converge_to_the_exact_surface() {
             scene.set_tessellation(stacks).unwrap();
             let truth = exact(&scene).expect("a sphere has an exact surface");
             let prepared = r.prepare(&scene).unwrap();
-            let frame = r.draw_with(&prepared, ashade::DrawOptions { coverage: true }).unwrap();
+            let frame = r
+                .draw_with(
+                    &prepared,
+                    ashade::DrawOptions {
+                        coverage: true,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
             let actual = ashade::metrics::to_linear(&frame.to_rgb8());
             let covered = frame.covered.clone().unwrap();
             let s =

@@ -13,7 +13,7 @@ mod obj;
 mod procedural;
 
 pub use edges::{edges, Edge};
-pub use obj::{load_obj, ObjMaterial};
+pub use obj::{load_obj, load_obj_ordered, ObjMaterial};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 
 use glam::DVec3;
@@ -78,6 +78,33 @@ impl Mesh {
         (lo, hi)
     }
 
+    /// Reorders triangles for the post-transform vertex cache and vertices for fetch locality
+    /// (meshoptimizer), dropping vertices no triangle uses. The triangles and their corners are
+    /// unchanged, so every image is too; only the order differs.
+    pub fn optimize(&mut self) {
+        let n = self.positions.len();
+        let indices = meshopt::optimize_vertex_cache(&self.indices, n);
+        let remap = meshopt::optimize_vertex_fetch_remap(&indices, n);
+        let used = remap
+            .iter()
+            .filter(|&&r| r != u32::MAX)
+            .map(|&r| r as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut positions = meshopt::remap_vertex_buffer(&self.positions, n, &remap);
+        let mut normals = meshopt::remap_vertex_buffer(&self.normals, n, &remap);
+        positions.truncate(used);
+        normals.truncate(used);
+        self.texcoords = self.texcoords.as_ref().map(|t| {
+            let mut t = meshopt::remap_vertex_buffer(t, n, &remap);
+            t.truncate(used);
+            t
+        });
+        self.indices = meshopt::remap_index_buffer(Some(&indices), n, &remap);
+        self.positions = positions;
+        self.normals = normals;
+    }
+
     /// Checks the invariants in the module docs.
     pub fn validate(&self) -> Result<()> {
         let err = |message: String| Error::Mesh {
@@ -88,7 +115,7 @@ impl Mesh {
         if self.indices.is_empty() {
             return Err(err("nothing to render: the mesh has no faces".into()));
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(err(format!(
                 "{} indices is not a whole number of triangles",
                 self.indices.len()

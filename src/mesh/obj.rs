@@ -134,6 +134,18 @@ fn prescan(path: &Path, text: &str) -> Result<()> {
 /// the material of its first group (MTL problems are reported as warnings through the
 /// returned list, never silently ignored).
 pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
+    load_obj_ordered(path, None)
+}
+
+/// Meshes at least this large are reordered by default: on lavapipe the reorder won 1.1–1.3×
+/// on the 69k-triangle scanned bunny and was within noise on meshes of 1k–13k triangles
+/// (`ashade bench --mesh-order`, docs/bench/mesh-order.md).
+pub const REORDER_FROM_TRIANGLES: usize = 20_000;
+
+/// [`load_obj`], choosing whether the mesh is reordered for the vertex cache and fetch
+/// (`Some(true)`), kept in file order (`Some(false)`, to measure what the reorder buys), or
+/// reordered from [`REORDER_FROM_TRIANGLES`] up (`None`).
+pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -261,6 +273,11 @@ pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)>
         averaged
     };
     mesh.texcoords = all_have_uv.then_some(texcoords);
+    // Scanned meshes come in file order, which is slow to rasterise on lavapipe (see the
+    // README's mesh-order measurements); the reorder changes no pixel.
+    if optimize.unwrap_or(mesh.triangle_count() >= REORDER_FROM_TRIANGLES) {
+        mesh.optimize();
+    }
     mesh.validate()?;
 
     let material = material_id.and_then(|id| materials.get(id)).map(|m| ObjMaterial {
@@ -323,6 +340,30 @@ mod tests {
     fn zero_normal_is_replaced() {
         let m = load_text(&format!("{TRI}vn 0 0 0\nf 1//1 2//1 3//1\n")).unwrap();
         assert_eq!(m.normals[1], [0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn optimizing_keeps_every_triangle() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 5 5 5\nf 1 2 3\nf 2 4 3\n";
+        let dir = std::env::temp_dir().join(format!("ashade-obj-opt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("quad.obj");
+        std::fs::write(&p, text).unwrap();
+        let m = load_obj_ordered(&p, Some(true)).unwrap().0;
+        assert_eq!(m.triangle_count(), 2);
+        assert_eq!(m.positions.len(), 4, "the unused vertex is dropped");
+        let mut tris: Vec<[[i32; 3]; 3]> = (0..2)
+            .map(|t| {
+                let mut c = m.triangle(t).map(|i| m.positions[i].map(|x| x as i32));
+                c.sort();
+                c
+            })
+            .collect();
+        tris.sort();
+        assert_eq!(
+            tris,
+            vec![[[0, 0, 0], [0, 1, 0], [1, 0, 0]], [[0, 1, 0], [1, 0, 0], [1, 1, 0]]]
+        );
     }
 
     #[test]

@@ -157,6 +157,12 @@ fn intersect(object: &Object, surface: Implicit, o: DVec3, d: DVec3) -> Option<E
 /// The exact image of `scene`, or `None` when an object has no exact surface (an OBJ).
 /// Silhouettes are not drawn: the ground truth is of the shading alone.
 pub fn exact(scene: &Scene) -> Option<RefImage> {
+    exact_supersampled(scene, 1)
+}
+
+/// The exact image averaged over `n × n` stratified points per pixel (n = 1: the centre): the
+/// box-filtered image that antialiasing converges to. Coverage is that of the centre.
+pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     let surfaces: Vec<Implicit> = scene.objects.iter().map(exact_surface).collect::<Option<_>>()?;
     let inverses: Vec<_> = scene.objects.iter().map(|o| o.transform.inverse()).collect();
     let normal_matrices: Vec<_> = scene
@@ -173,31 +179,46 @@ pub fn exact(scene: &Scene) -> Option<RefImage> {
     );
     let mut color = Vec::with_capacity(w as usize * h as usize);
     let mut covered = Vec::with_capacity(color.capacity());
+    let n = n.max(1);
+    let shade_ray = |dir: DVec3| -> Option<DVec3> {
+        let mut best: Option<(f64, DVec3)> = None;
+        for (k, object) in scene.objects.iter().enumerate() {
+            let inv = inverses[k];
+            let (o, d) = (inv.transform_point3(cam.eye), inv.transform_vector3(dir));
+            let Some(hit) = intersect(object, surfaces[k], o, d) else {
+                continue;
+            };
+            if best.is_some_and(|(t, _)| t <= hit.t) {
+                continue;
+            }
+            let n = (normal_matrices[k] * hit.normal).normalize();
+            let p = object.transform.transform_point3(hit.point);
+            let mut c = shade(scene, object, object.shading.model, n, p);
+            if object.shading.textured {
+                if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
+                    c *= sample_bilinear(t, uv);
+                }
+            }
+            best = Some((hit.t, c.clamp(DVec3::ZERO, DVec3::ONE)));
+        }
+        best.map(|(_, c)| c)
+    };
     for y in 0..h {
         for x in 0..w {
-            let dir = cam.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
-            let mut best: Option<(f64, DVec3)> = None;
-            for (k, object) in scene.objects.iter().enumerate() {
-                let inv = inverses[k];
-                let (o, d) = (inv.transform_point3(cam.eye), inv.transform_vector3(dir));
-                let Some(hit) = intersect(object, surfaces[k], o, d) else {
-                    continue;
-                };
-                if best.is_some_and(|(t, _)| t <= hit.t) {
-                    continue;
-                }
-                let n = (normal_matrices[k] * hit.normal).normalize();
-                let p = object.transform.transform_point3(hit.point);
-                let mut c = shade(scene, object, object.shading.model, n, p);
-                if object.shading.textured {
-                    if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
-                        c *= sample_bilinear(t, uv);
-                    }
-                }
-                best = Some((hit.t, c.clamp(DVec3::ZERO, DVec3::ONE)));
+            let centre = shade_ray(cam.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h));
+            covered.push(centre.is_some());
+            if n == 1 {
+                color.push(centre.unwrap_or(bg));
+                continue;
             }
-            covered.push(best.is_some());
-            color.push(best.map_or(bg, |(_, c)| c));
+            let mut sum = DVec3::ZERO;
+            for sy in 0..n {
+                for sx in 0..n {
+                    let (fx, fy) = ((sx as f64 + 0.5) / n as f64, (sy as f64 + 0.5) / n as f64);
+                    sum += shade_ray(cam.ray_direction(x as f64 + fx, y as f64 + fy, w, h)).unwrap_or(bg);
+                }
+            }
+            color.push(sum / (n * n) as f64);
         }
     }
     Some(RefImage {

@@ -14,7 +14,7 @@
 mod exact;
 mod raster;
 
-pub use exact::{exact, exact_surface, Implicit};
+pub use exact::{exact, exact_supersampled, exact_surface, Implicit};
 pub use raster::rasterize;
 
 use glam::{DMat3, DVec2, DVec3};
