@@ -23,6 +23,8 @@ const int MODEL_LECTURE = 4;     // the lecture's example fragment shader (slide
 
 layout(constant_id = 0) const int INTERP = INTERP_PIXEL;
 layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
+// A float attachment receives c unclamped, so tests can see any NaN or Inf the shading makes.
+layout(constant_id = 2) const bool RAW_OUTPUT = false;
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
 // the origin (viewPos = 0), which keeps f32 precise when the scene is far from the origin.

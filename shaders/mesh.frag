@@ -26,5 +26,5 @@ void main()
 #ifdef TEXCOORDS
     c *= texture(Texture0, TexCoord).rgb;
 #endif
-    color = vec4(clamp(c, 0.0, 1.0), 1.0);
+    color = RAW_OUTPUT ? vec4(c, 1.0) : vec4(clamp(c, 0.0, 1.0), 1.0);
 }

@@ -18,6 +18,7 @@ pub mod bench;
 mod error;
 pub mod mesh;
 pub mod metrics;
+pub mod paths;
 pub mod reference;
 mod render;
 pub mod scene;

@@ -52,6 +52,11 @@ struct BenchArgs {
     /// 1920x1080 (writes mesh-order.csv and .md).
     #[arg(long, value_name = "OBJ", num_args = 1..)]
     mesh_order: Vec<PathBuf>,
+    /// Instead: the precision report — max error against the f64 reference as the Phong
+    /// exponent, light angle, distance from the origin and far/near ratio go to extremes
+    /// (writes extremes.md).
+    #[arg(long, conflicts_with = "mesh_order")]
+    extremes: bool,
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     device: Option<String>,
@@ -136,6 +141,9 @@ struct RenderArgs {
     /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1).
     #[arg(long)]
     validation: bool,
+    /// Let a scene, OBJ or MTL name files outside its own folder.
+    #[arg(long)]
+    allow_outside_paths: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -184,7 +192,7 @@ fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let mut scene = match &args.scene {
-        Some(path) => Scene::open(path)?,
+        Some(path) => Scene::open(path, args.allow_outside_paths)?,
         None => Scene::lecture_sphere(64)?,
     };
     if let Some(size) = args.size {
@@ -295,6 +303,13 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             last_line = std::time::Instant::now();
         }
     };
+    if args.extremes {
+        let rows = bench::extremes(&mut renderer)?;
+        let md = bench::extremes_markdown(&rows, &device);
+        std::fs::write(args.out.join("extremes.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
     if !args.mesh_order.is_empty() {
         let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
         let csv = args.out.join("mesh-order.csv");

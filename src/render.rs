@@ -296,6 +296,9 @@ pub struct Frame {
     /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
     /// drawn with [`DrawOptions::coverage`].
     pub covered: Option<Vec<bool>>,
+    /// The raw RGBA values, for scenes with [`Scene::float_output`] (`rgba` then holds them
+    /// clamped and rounded to 8 bits).
+    pub float: Option<Vec<[f32; 4]>>,
 }
 
 /// What a frame reads back beyond its colour.
@@ -324,6 +327,7 @@ impl Frame {
             gpu_wall: Duration::ZERO,
             gpu_time: None,
             covered: None,
+            float: None,
         }
     }
 
@@ -503,9 +507,11 @@ impl Renderer {
                 } else {
                     "mesh.frag.spv"
                 };
+                let raw = (pass_key.0 == vk::Format::R32G32B32A32_SFLOAT) as i32;
                 let spec = vec![
                     (0, shading.interpolation.spec_constant()),
                     (1, shading.model.spec_constant()),
+                    (2, raw),
                 ];
                 (vert, frag, vertex_layout(shading), spec)
             }
@@ -600,7 +606,9 @@ impl Renderer {
                 format!("1x1 to {max}x{max} (maxImageDimension2D of this device)"),
             ));
         }
-        let format = if scene.srgb {
+        let format = if scene.float_output {
+            vk::Format::R32G32B32A32_SFLOAT
+        } else if scene.srgb {
             vk::Format::R8G8B8A8_SRGB
         } else {
             vk::Format::R8G8B8A8_UNORM
@@ -859,7 +867,7 @@ impl Renderer {
             &self.device,
             &BufferDesc {
                 name: "readback",
-                size: extent.width as u64 * extent.height as u64 * 4,
+                size: extent.width as u64 * extent.height as u64 * bytes_per_pixel(format),
                 usage: vk::BufferUsageFlags::TRANSFER_DST,
                 memory: MemoryUse::Readback,
             },
@@ -948,13 +956,33 @@ impl Renderer {
             ),
             _ => None,
         };
+        let (rgba, float) = if p.pass.0 == vk::Format::R32G32B32A32_SFLOAT {
+            let raw: Vec<[f32; 4]> = t
+                .readback
+                .bytes()
+                .chunks_exact(16)
+                .map(|px| {
+                    std::array::from_fn(|c| {
+                        f32::from_ne_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])
+                    })
+                })
+                .collect();
+            let rgba = raw
+                .iter()
+                .flat_map(|p| p.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
+                .collect();
+            (rgba, Some(raw))
+        } else {
+            (t.readback.bytes().to_vec(), None)
+        };
         Ok(Frame {
             width: p.extent.width,
             height: p.extent.height,
-            rgba: t.readback.bytes().to_vec(),
+            rgba,
             gpu_wall,
             gpu_time,
             covered,
+            float,
         })
     }
 }
@@ -962,4 +990,13 @@ impl Renderer {
 /// The Vulkan flag for `n` samples per pixel, if `n` is a power of two up to 64.
 fn sample_flags(n: u32) -> Option<vk::SampleCountFlags> {
     (n.is_power_of_two() && n <= 64).then(|| vk::SampleCountFlags::from_raw(n))
+}
+
+/// Bytes per texel of the colour formats the renderer reads back.
+fn bytes_per_pixel(format: vk::Format) -> u64 {
+    if format == vk::Format::R32G32B32A32_SFLOAT {
+        16
+    } else {
+        4
+    }
 }

@@ -13,7 +13,7 @@ mod obj;
 mod procedural;
 
 pub use edges::{edges, Edge};
-pub use obj::{load_obj, load_obj_ordered, ObjMaterial};
+pub use obj::{load_obj, load_obj_ordered, load_obj_with, ObjMaterial, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 
 use glam::DVec3;

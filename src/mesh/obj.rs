@@ -11,6 +11,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::{vertex_normals, Mesh};
+use crate::paths::PathPolicy;
 use crate::{Error, Result};
 
 /// The material of an OBJ's first face group, as far as the shading models use it.
@@ -134,7 +135,7 @@ fn prescan(path: &Path, text: &str) -> Result<()> {
 /// the material of its first group (MTL problems are reported as warnings through the
 /// returned list, never silently ignored).
 pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
-    load_obj_ordered(path, None)
+    load_obj_with(path, None, &PathPolicy::confined_to_folder_of(path))
 }
 
 /// Meshes at least this large are reordered by default: on lavapipe the reorder won 1.1–1.3×
@@ -146,6 +147,15 @@ pub const REORDER_FROM_TRIANGLES: usize = 20_000;
 /// (`Some(true)`), kept in file order (`Some(false)`, to measure what the reorder buys), or
 /// reordered from [`REORDER_FROM_TRIANGLES`] up (`None`).
 pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
+    load_obj_with(path, optimize, &PathPolicy::confined_to_folder_of(path))
+}
+
+/// [`load_obj_ordered`] with the rule for where its `mtllib` may point.
+pub fn load_obj_with(
+    path: &Path,
+    optimize: Option<bool>,
+    policy: &PathPolicy,
+) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -157,13 +167,22 @@ pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<(Mesh, Op
         ignore_points: true,
         ignore_lines: true,
     };
-    let folder = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut reader = std::io::BufReader::new(text.as_bytes());
+    // tobj asks for each material library by the name in the file; one that leaves the
+    // allowed folder is not opened, and the load fails after tobj returns.
+    let refused: std::cell::RefCell<Option<Error>> = std::cell::RefCell::new(None);
+    let open_mtl = |mtl: &Path| match policy.resolve(path, &mtl.to_string_lossy()) {
+        Ok(p) => tobj::load_mtl(p),
+        Err(e) => {
+            refused.borrow_mut().get_or_insert(e);
+            Err(tobj::LoadError::OpenFileFailed)
+        }
+    };
     // The prescan rules out the inputs tobj is known to panic on; the guard turns any other
     // panic inside it into an error instead of a crash.
-    let loaded = std::panic::catch_unwind(move || {
-        tobj::load_obj_buf(&mut reader, &options, |mtl| tobj::load_mtl(folder.join(mtl)))
-    })
+    let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut reader, &options, open_mtl)
+    }))
     .map_err(|_| Error::Mesh {
         path: path.to_path_buf(),
         line: None,
@@ -175,6 +194,9 @@ pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<(Mesh, Op
         message: format!("cannot parse: {e}"),
     })?;
 
+    if let Some(e) = refused.into_inner() {
+        return Err(e);
+    }
     let mut warnings = Vec::new();
     let materials = match materials {
         Ok(m) => m,

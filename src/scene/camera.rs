@@ -67,11 +67,12 @@ impl Camera {
         if !(self.near > 0.0 && self.near.is_finite()) {
             return Err(Error::limit("camera near", self.near, "a finite distance > 0"));
         }
-        if !(self.far > self.near && self.far.is_finite()) {
+        // NaN compares false: refused too.
+        if self.far.partial_cmp(&self.near) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::limit(
                 "camera far",
                 self.far,
-                format!("a finite distance > near ({})", self.near),
+                format!("a distance > near ({}), or inf", self.near),
             ));
         }
         Ok(())
@@ -96,8 +97,13 @@ impl Camera {
         let f = 1.0 / (self.fov_y_deg.to_radians() * 0.5).tan();
         let (n, fa) = (self.near, self.far);
         // z_ndc = (a z + b) / -z with a = n/(f-n), b = n f/(f-n): 1 at z = -n, 0 at z = -far.
-        let a = n / (fa - n);
-        let b = n * fa / (fa - n);
+        // An infinite far plane (a = 0, b = n) is the limit, and the most precise: z_clip = n
+        // exactly, so depth is n / w with no rounding of its own.
+        let (a, b) = if fa.is_infinite() {
+            (0.0, n)
+        } else {
+            (n / (fa - n), n * fa / (fa - n))
+        };
         DMat4::from_cols(
             DVec4::new(f / aspect, 0.0, 0.0, 0.0),
             DVec4::new(0.0, -f, 0.0, 0.0),

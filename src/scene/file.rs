@@ -11,6 +11,7 @@ use serde::Deserialize;
 
 use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, Scene, Texture};
 use crate::mesh;
+use crate::paths::PathPolicy;
 use crate::shading::{Preset, Silhouettes};
 use crate::{Error, Result};
 
@@ -119,7 +120,7 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-pub(super) fn load(path: &Path) -> Result<Scene> {
+pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -136,7 +137,6 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             None => msg,
         })
     })?;
-    let folder = path.parent().unwrap_or(Path::new("."));
     let mode = |m: &Option<String>, default: Preset| -> Result<Preset> {
         match m {
             Some(s) => s.parse::<Preset>().map_err(err),
@@ -201,7 +201,7 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             },
             "cube" => MeshSource::Cube,
             "plane" => MeshSource::Plane,
-            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(folder.join(p)),
+            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(policy.resolve(path, p)?),
             other => {
                 return Err(err(format!(
                     "{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"
@@ -216,10 +216,10 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
         let mut material = Material::default();
         let mesh = match &source {
             MeshSource::Obj(p) => {
-                let (m, mtl, warnings) = mesh::load_obj(p)?;
+                let (m, mtl, warnings) = mesh::load_obj_with(p, None, policy)?;
                 scene.warnings.extend(warnings);
                 if let Some(mtl) = mtl {
-                    apply_mtl(&mut material, &mtl, p.parent().unwrap_or(folder), &mut scene.warnings);
+                    apply_mtl(&mut material, &mtl, p, policy, &mut scene.warnings)?;
                 }
                 m
             }
@@ -231,7 +231,7 @@ pub(super) fn load(path: &Path) -> Result<Scene> {
             material.shininess = m.shininess.unwrap_or(material.shininess);
             if let Some(t) = &m.texture {
                 // Named by the user: unreadable is an error, not a fallback.
-                material.texture = Some(Arc::new(Texture::load(&folder.join(t))?));
+                material.texture = Some(Arc::new(Texture::load(&policy.resolve(path, t)?)?));
             }
             if let Some(g) = &m.gooch {
                 let d = Gooch::default();

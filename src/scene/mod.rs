@@ -17,6 +17,7 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 
 use crate::mesh::{self, Mesh};
+use crate::paths::PathPolicy;
 use crate::shading::{Preset, Shading, Silhouettes};
 use crate::{Error, Result};
 
@@ -184,6 +185,9 @@ pub struct Scene {
     pub srgb: bool,
     /// Samples per pixel (MSAA); 1 is none.
     pub samples: u32,
+    /// Render into a 32-bit float attachment with the final clamp off, so the raw shaded
+    /// values (any NaN or Inf among them) can be read back in [`crate::Frame::float`].
+    pub float_output: bool,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
 }
@@ -219,15 +223,22 @@ impl Scene {
             size: (512, 512),
             srgb: false,
             samples: 1,
+            float_output: false,
             warnings: Vec::new(),
         })
     }
 
     /// A scene of one OBJ, framed by the camera, lit like the canonical scene. Its MTL's
-    /// `Kd`, `Ks` and `Ns` set the material where present.
+    /// `Kd`, `Ks`, `Ns` and `map_Kd` set the material where present. Files it names must lie
+    /// in its folder.
     pub fn from_obj(path: &Path) -> Result<Scene> {
+        Scene::from_obj_with(path, &PathPolicy::confined_to_folder_of(path))
+    }
+
+    /// [`Scene::from_obj`] with the rule for paths the OBJ and MTL name.
+    pub fn from_obj_with(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         let mut scene = Scene::lecture_sphere(2)?;
-        let (mesh, mtl, warnings) = mesh::load_obj(path)?;
+        let (mesh, mtl, warnings) = mesh::load_obj_with(path, None, policy)?;
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
         let object = &mut scene.objects[0];
@@ -235,25 +246,31 @@ impl Scene {
         object.mesh = Arc::new(mesh);
         scene.warnings = warnings;
         if let Some(m) = mtl {
-            let folder = path.parent().unwrap_or(Path::new("."));
-            apply_mtl(&mut object.material, &m, folder, &mut scene.warnings);
+            apply_mtl(&mut object.material, &m, path, policy, &mut scene.warnings)?;
         }
         scene.validate()?;
         Ok(scene)
     }
 
-    /// Loads a scene file (TOML; see the README for the format).
+    /// Loads a scene file (TOML; see the README for the format). Files it names must lie in
+    /// its folder.
     pub fn load(path: &Path) -> Result<Scene> {
-        file::load(path)
+        file::load(path, &PathPolicy::confined_to_folder_of(path))
     }
 
-    /// Loads `path` as an OBJ when it ends in `.obj`, else as a scene file.
-    pub fn open(path: &Path) -> Result<Scene> {
+    /// Loads `path` as an OBJ when it ends in `.obj`, else as a scene file; with
+    /// `allow_outside_paths` the files it names may lie anywhere.
+    pub fn open(path: &Path, allow_outside_paths: bool) -> Result<Scene> {
+        let policy = if allow_outside_paths {
+            PathPolicy::unrestricted()
+        } else {
+            PathPolicy::confined_to_folder_of(path)
+        };
         let is_obj = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
-            Scene::from_obj(path)
+            Scene::from_obj_with(path, &policy)
         } else {
-            Scene::load(path)
+            file::load(path, &policy)
         }
     }
 
@@ -365,8 +382,8 @@ impl Scene {
             if !o.transform.is_finite() {
                 return Err(Error::limit("object transform", format!("{:?}", o.transform), "finite"));
             }
-            colour("material color", o.material.color)?;
-            colour("material specular", o.material.specular)?;
+            colour(&format!("{}: material color", o.mesh.name), o.material.color)?;
+            colour(&format!("{}: material specular", o.mesh.name), o.material.specular)?;
             if o.shading.textured {
                 if o.mesh.texcoords.is_none() {
                     return Err(Error::Mesh {
@@ -391,7 +408,7 @@ impl Scene {
             let p = o.material.shininess;
             if !(p.is_finite() && p >= 0.0) {
                 return Err(Error::limit(
-                    "material shininess (Phong exponent p)",
+                    format!("{}: material shininess (Phong exponent p, MTL Ns)", o.mesh.name),
                     p,
                     "a finite number >= 0",
                 ));
@@ -412,12 +429,18 @@ pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
     }
 }
 
-/// Takes `Kd`, `Ks`, `Ns` and `map_Kd` from an MTL material. A texture that cannot be read
-/// is a warning (the object falls back to the checker if it is textured), not an error: the
-/// MTL came with the mesh, the user did not name it.
-fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial, folder: &Path, warnings: &mut Vec<String>) {
+/// Takes `Kd`, `Ks`, `Ns` and `map_Kd` from an MTL material.
+fn apply_mtl(
+    material: &mut Material,
+    m: &mesh::ObjMaterial,
+    obj: &Path,
+    policy: &PathPolicy,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
     if let Some(t) = &m.diffuse_texture {
-        match Texture::load(&folder.join(t)) {
+        // A texture outside the allowed folder is refused outright; one that is missing or
+        // unreadable falls back with a warning (the user did not name it).
+        match Texture::load(&policy.resolve(obj, &t.to_string_lossy())?) {
             Ok(t) => material.texture = Some(Arc::new(t)),
             Err(e) => warnings.push(format!("material {:?}: {e}; texture ignored", m.name)),
         }
@@ -431,6 +454,7 @@ fn apply_mtl(material: &mut Material, m: &mesh::ObjMaterial, folder: &Path, warn
     if let Some(ns) = m.shininess {
         material.shininess = ns;
     }
+    Ok(())
 }
 
 #[cfg(test)]
