@@ -55,8 +55,10 @@ float specPow(float x, float p) {
 
 // The colour at camera-relative point `pos` with unit normal `n`, before any texture.
 vec3 shade(vec3 n, vec3 pos) {
-    vec3 e = safeNormalize(-pos, n);                              // toward the eye
-    vec3 l = safeNormalize(lightVec.xyz - lightVec.w * pos, n);   // toward the light
+    // Toward the eye and the light; a point at the eye or the light itself has no direction,
+    // and then takes the normal's (normalize(0) is undefined).
+    vec3 e = safeNormalize(-pos, n);
+    vec3 l = safeNormalize(lightVec.xyz - lightVec.w * pos, n);
     float nl = dot(n, l);
     float p = specular.w;
 
@@ -73,6 +75,7 @@ vec3 shade(vec3 n, vec3 pos) {
         vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * albedo.rgb;
         vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * albedo.rgb;
         vec3 r = -l + 2.0 * nl * n;
+        // No highlight on the side facing away from the light (r is meaningless there).
         float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
         return mix(cool, warm, t) + specular.rgb * lightColor.rgb * spec;
     }
@@ -80,10 +83,13 @@ vec3 shade(vec3 n, vec3 pos) {
     vec3 c = albedo.rgb * (ambient.rgb + lightColor.rgb * max(nl, 0.0));
     if (MODEL == MODEL_PHONG) {
         vec3 r = -l + 2.0 * nl * n;
+        // No highlight on the side facing away from the light (r is meaningless there).
         float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
         c += specular.rgb * lightColor.rgb * spec;
     } else if (MODEL == MODEL_BLINN_PHONG) {
+        // e = -l (eye opposite the light) leaves h undefined: fall back to n.
         vec3 h = safeNormalize(e + l, n);
+        // Gated on the lit side as Phong is: h.n can be positive when n.l is not.
         float spec = nl > 0.0 ? specPow(dot(h, n), p) : 0.0;
         c += specular.rgb * lightColor.rgb * spec;
     }

@@ -18,7 +18,10 @@ void main()
     if (INTERP == INTERP_PIXEL) {
         // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
         // normal seen from this side.
-        vec3 fallback = normalize(cross(dFdx(FragPos), dFdy(FragPos)));
+        // The screen-space derivatives can vanish too (a triangle seen edge-on): then face
+        // the eye.
+        vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
+        vec3 fallback = safeNormalize(cross(dFdx(FragPos), dFdy(FragPos)), toEye);
         c = shade(safeNormalize(Normal, fallback), FragPos);
     } else {
         c = vecColor;
@@ -26,5 +29,6 @@ void main()
 #ifdef TEXCOORDS
     c *= texture(Texture0, TexCoord).rgb;
 #endif
+    // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1].
     color = RAW_OUTPUT ? vec4(c, 1.0) : vec4(clamp(c, 0.0, 1.0), 1.0);
 }

@@ -20,6 +20,7 @@ layout(location = 3) in vec2 aTexCoord;
 void main()
 {
     vec4 world = model * vec4(aPos, 1.0);
+    // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
     vec3 n = safeNormalize(mat3(normalMatrix) * aNormal, vec3(0.0, 0.0, 1.0));
     FragPos = world.xyz;
     Normal = n;
