@@ -25,6 +25,9 @@ layout(constant_id = 0) const int INTERP = INTERP_PIXEL;
 layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
 // A float attachment receives c unclamped, so tests can see any NaN or Inf the shading makes.
 layout(constant_id = 2) const bool RAW_OUTPUT = false;
+// How many of the MAX_LIGHTS entries are lights: part of the pipeline, never a uniform.
+layout(constant_id = 3) const int LIGHT_COUNT = 1;
+#define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
 // the origin (viewPos = 0), which keeps f32 precise when the scene is far from the origin.
@@ -32,9 +35,9 @@ layout(std140, binding = 0) uniform Draw {
     mat4 model;        // object -> camera-relative world
     mat4 viewProj;     // camera-relative world -> clip (reversed-Z)
     mat4 normalMatrix; // inverse-transpose of model's upper 3x3 (in a mat4 for std140)
-    vec4 lightVec;     // w = 0: xyz is the unit direction toward a distant light
-                       // w = 1: xyz is the light position (camera-relative)
-    vec4 lightColor;   // c_l
+    vec4 lightVec[MAX_LIGHTS];   // w = 0: xyz is the unit direction toward a distant light
+                                 // w = 1: xyz is the light position (camera-relative)
+    vec4 lightColor[MAX_LIGHTS]; // c_l of each light
     vec4 ambient;      // c_a
     vec4 albedo;       // c_r
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
@@ -53,45 +56,56 @@ float specPow(float x, float p) {
     return x > 0.0 ? pow(x, p) : 0.0;
 }
 
-// The colour at camera-relative point `pos` with unit normal `n`, before any texture.
+// The colour at camera-relative point `pos` with unit normal `n`, before any texture, summed
+// over the lights: c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
+// warm by the first light and adds every light's highlight; the lecture's shader adds its
+// ambient 0.1 c_l per light, as its one light does.
 vec3 shade(vec3 n, vec3 pos) {
-    // Toward the eye and the light; a point at the eye or the light itself has no direction,
-    // and then takes the normal's (normalize(0) is undefined).
+    // Toward the eye; a point at the eye itself has no direction, and then takes the
+    // normal's (normalize(0) is undefined).
     vec3 e = safeNormalize(-pos, n);
-    vec3 l = safeNormalize(lightVec.xyz - lightVec.w * pos, n);
-    float nl = dot(n, l);
     float p = specular.w;
-
+    vec3 diffuse = vec3(0.0);
+    vec3 highlight = vec3(0.0);
+    vec3 lecture = vec3(0.0);
+    float goochT = 0.5;
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        // Toward the light; a point light at the surface point itself falls back likewise.
+        vec3 l = safeNormalize(lightVec[i].xyz - lightVec[i].w * pos, n);
+        vec3 cl = lightColor[i].rgb;
+        float nl = dot(n, l);
+        if (i == 0) {
+            goochT = (1.0 + nl) * 0.5;
+        }
+        diffuse += cl * max(nl, 0.0);
+        // No highlight on the side facing away from the light (r and h mean nothing there).
+        if (nl > 0.0) {
+            vec3 r = -l + 2.0 * nl * n;
+            if (MODEL == MODEL_BLINN_PHONG) {
+                // e = -l (eye opposite the light) leaves h undefined: fall back to n.
+                vec3 h = safeNormalize(e + l, n);
+                highlight += cl * specPow(dot(h, n), p);
+            } else if (MODEL == MODEL_LECTURE) {
+                lecture += 0.5 * specPow(dot(e, reflect(-l, n)), 32.0) * cl;
+            } else {
+                highlight += cl * specPow(dot(e, r), p);
+            }
+        }
+        if (MODEL == MODEL_LECTURE) {
+            lecture += 0.1 * cl + max(nl, 0.0) * cl;
+        }
+    }
     if (MODEL == MODEL_LECTURE) {
-        vec3 ambientTerm = 0.1 * lightColor.rgb;
-        vec3 diffuseTerm = max(nl, 0.0) * lightColor.rgb;
-        vec3 r = reflect(-l, n);
-        // Gated on the lit side: a surface facing away from the light has no highlight.
-        float spec = nl > 0.0 ? specPow(dot(e, r), 32.0) : 0.0;
-        return ambientTerm + diffuseTerm + 0.5 * spec * lightColor.rgb;
+        return lecture;
     }
     if (MODEL == MODEL_GOOCH) {
-        float t = (1.0 + nl) * 0.5;
         vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * albedo.rgb;
         vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * albedo.rgb;
-        vec3 r = -l + 2.0 * nl * n;
-        // No highlight on the side facing away from the light (r is meaningless there).
-        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
-        return mix(cool, warm, t) + specular.rgb * lightColor.rgb * spec;
+        return mix(cool, warm, goochT) + specular.rgb * highlight;
     }
-
-    vec3 c = albedo.rgb * (ambient.rgb + lightColor.rgb * max(nl, 0.0));
-    if (MODEL == MODEL_PHONG) {
-        vec3 r = -l + 2.0 * nl * n;
-        // No highlight on the side facing away from the light (r is meaningless there).
-        float spec = nl > 0.0 ? specPow(dot(e, r), p) : 0.0;
-        c += specular.rgb * lightColor.rgb * spec;
-    } else if (MODEL == MODEL_BLINN_PHONG) {
-        // e = -l (eye opposite the light) leaves h undefined: fall back to n.
-        vec3 h = safeNormalize(e + l, n);
-        // Gated on the lit side as Phong is: h.n can be positive when n.l is not.
-        float spec = nl > 0.0 ? specPow(dot(h, n), p) : 0.0;
-        c += specular.rgb * lightColor.rgb * spec;
+    vec3 c = albedo.rgb * (ambient.rgb + diffuse);
+    if (MODEL == MODEL_PHONG || MODEL == MODEL_BLINN_PHONG) {
+        c += specular.rgb * highlight;
     }
     return c;
 }

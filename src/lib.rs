@@ -19,6 +19,7 @@ mod error;
 pub mod mesh;
 pub mod metrics;
 pub mod paths;
+pub mod plan;
 pub mod reference;
 mod render;
 pub mod scene;

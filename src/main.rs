@@ -144,6 +144,10 @@ struct RenderArgs {
     /// Let a scene, OBJ or MTL name files outside its own folder.
     #[arg(long)]
     allow_outside_paths: bool,
+    /// Print the render plan — pipelines, vertex layouts, buffers and their sizes, memory in
+    /// total — instead of rendering.
+    #[arg(long)]
+    explain: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -231,6 +235,22 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         eprintln!("warning: {w}");
     }
     let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
+    if args.explain {
+        scene.validate()?;
+        let (w, h) = scene.size;
+        let what = args
+            .scene
+            .as_ref()
+            .map_or("the canonical scene".into(), |p| p.display().to_string());
+        println!(
+            "plan for {what}: {w}x{h}, {} sample(s), {} object(s), {} light(s)",
+            scene.samples,
+            scene.objects.len(),
+            scene.lights.len()
+        );
+        println!("{}", renderer.plan(&scene));
+        return Ok(());
+    }
     let frame = renderer.render(&scene)?;
     frame.save_png(&args.output)?;
     let log = renderer.validation_log();

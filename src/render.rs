@@ -16,7 +16,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
-use crate::scene::{Light, Object, Scene, Texture};
+use crate::scene::{Light, Object, Scene, Texture, MAX_LIGHTS};
 use crate::shading::{Interpolation, Shading};
 use crate::vk::{
     self as gpu, Buffer, BufferDesc, Commands, DescriptorPool, DescriptorSetLayout, Device, DeviceSelector,
@@ -49,8 +49,8 @@ type PassKey = (vk::Format, vk::SampleCountFlags);
 /// What a pipeline draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum PipelineKind {
-    /// A shaded mesh.
-    Mesh(Shading),
+    /// A shaded mesh, lit by this many lights.
+    Mesh(Shading, u32),
     /// Silhouette edges.
     Edges,
 }
@@ -59,14 +59,14 @@ impl PipelineKind {
     /// Which of the renderer's two pipeline layouts it uses (1: with a texture).
     fn layout(self) -> usize {
         match self {
-            PipelineKind::Mesh(s) if s.textured => 1,
+            PipelineKind::Mesh(s, _) if s.textured => 1,
             _ => 0,
         }
     }
 }
 
 /// The layout of the silhouette edge lines: position, edge midpoint, two face normals.
-fn edge_layout() -> VertexLayout {
+pub(crate) fn edge_layout() -> VertexLayout {
     let f3 = vk::Format::R32G32B32_SFLOAT;
     VertexLayout {
         stride: 48,
@@ -114,12 +114,12 @@ impl RendererDesc {
 /// Per-draw uniform block; mirrors `Draw` in shaders/common.glsl (std140, vec4/mat4 only).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct DrawUniforms {
+pub(crate) struct DrawUniforms {
     model: [f32; 16],
     view_proj: [f32; 16],
     normal_matrix: [f32; 16],
-    light_vec: [f32; 4],
-    light_color: [f32; 4],
+    light_vec: [[f32; 4]; MAX_LIGHTS],
+    light_color: [[f32; 4]; MAX_LIGHTS],
     ambient: [f32; 4],
     albedo: [f32; 4],
     specular: [f32; 4],
@@ -138,18 +138,24 @@ impl DrawUniforms {
         // Camera-relative in f64: subtract the eye before anything becomes f32.
         let model = DMat4::from_translation(-cam.eye) * object.transform;
         let normal = DMat4::from_mat3(object.normal_matrix()?);
-        let light_vec = match scene.light {
-            Light::Directional { direction, .. } => direction.extend(0.0),
-            Light::Point { position, .. } => (position - cam.eye).extend(1.0),
-        };
+        let (mut light_vec, mut light_color) = ([[0.0; 4]; MAX_LIGHTS], [[0.0; 4]; MAX_LIGHTS]);
+        for (k, light) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
+            light_vec[k] = match *light {
+                Light::Directional { direction, .. } => direction.extend(0.0),
+                Light::Point { position, .. } => (position - cam.eye).extend(1.0),
+            }
+            .as_vec4()
+            .to_array();
+            light_color[k] = rgb1(light.color(), 0.0);
+        }
         let m = &object.material;
         let f32m = |m: DMat4| m.as_mat4().to_cols_array();
         Ok(DrawUniforms {
             model: f32m(model),
             view_proj: f32m(cam.view_projection(aspect)),
             normal_matrix: f32m(normal),
-            light_vec: light_vec.as_vec4().to_array(),
-            light_color: rgb1(scene.light.color(), 0.0),
+            light_vec,
+            light_color,
             ambient: rgb1(scene.ambient, 0.0),
             albedo: rgb1(m.color, 1.0),
             specular: rgb1(m.specular, m.shininess),
@@ -161,7 +167,7 @@ impl DrawUniforms {
 
 /// The interleaved vertex layout `shading` needs: position and normal always, the face
 /// centroid for face shading, texture coordinates when textured — nothing else.
-fn vertex_layout(shading: Shading) -> VertexLayout {
+pub(crate) fn vertex_layout(shading: Shading) -> VertexLayout {
     let f3 = vk::Format::R32G32B32_SFLOAT;
     let mut attributes = vec![(0, f3, 0), (1, f3, 12)];
     let mut stride = 24;
@@ -446,6 +452,11 @@ impl Renderer {
         self.log.clone()
     }
 
+    /// What preparing `scene` on this device will build (see [`crate::plan`]).
+    pub fn plan(&self, scene: &Scene) -> crate::plan::Plan {
+        crate::plan::plan(scene, self.device.limits.min_uniform_buffer_offset_alignment)
+    }
+
     /// The MSAA sample counts colour and depth attachments support together.
     pub fn supported_sample_counts(&self) -> Vec<u32> {
         let flags =
@@ -494,7 +505,7 @@ impl Renderer {
             self.passes.insert(pass_key, pass);
         }
         let (vert, frag, layout, spec) = match kind {
-            PipelineKind::Mesh(shading) => {
+            PipelineKind::Mesh(shading, lights) => {
                 let face = shading.interpolation == Interpolation::Face;
                 let vert = match (face, shading.textured) {
                     (false, false) => "mesh.vert.spv",
@@ -512,6 +523,7 @@ impl Renderer {
                     (0, shading.interpolation.spec_constant()),
                     (1, shading.model.spec_constant()),
                     (2, raw),
+                    (3, lights as i32),
                 ];
                 (vert, frag, vertex_layout(shading), spec)
             }
@@ -679,7 +691,8 @@ impl Renderer {
             sets.push(([plain, textured_set], offset as u32));
 
             let shading = object.shading;
-            self.ensure_pipeline(PipelineKind::Mesh(shading), pass_key)?;
+            let kind = PipelineKind::Mesh(shading, scene.lights.len() as u32);
+            self.ensure_pipeline(kind, pass_key)?;
             // Buffers are shared by meshes needing the same layout: key on what changes it.
             let layout_key = Shading {
                 model: crate::shading::Model::Lambert,
@@ -715,7 +728,7 @@ impl Renderer {
                 }
             };
             draws.push(DrawItem {
-                kind: PipelineKind::Mesh(shading),
+                kind,
                 object: k,
                 mesh,
                 line_width: None,

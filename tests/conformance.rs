@@ -87,7 +87,7 @@ fn run_matrix(r: &mut Renderer, shape: &str) {
     for preset in Preset::ALL {
         for (light_name, light) in lights(&shape_scene(shape)) {
             let mut scene = shape_scene(shape);
-            scene.light = light;
+            scene.set_light(light);
             scene.set_preset(preset);
             let frame = r.render(&scene).unwrap();
             let reference = rasterize(&scene).to_rgb8();

@@ -63,7 +63,7 @@ fn plane_scene(shading: Shading, light: Light) -> Scene {
     o.source = MeshSource::Plane;
     o.mesh = Arc::new(mesh::plane());
     o.shading = shading;
-    s.light = light;
+    s.set_light(light);
     s
 }
 
@@ -384,10 +384,10 @@ fn case_17_viewer_exactly_opposite_the_light() {
     s.size = (64, 64);
     s.set_preset(Preset::BlinnPhong);
     // The eye is on +Z, the light straight behind the sphere: e = −l along the axis.
-    s.light = Light::Directional {
+    s.set_light(Light::Directional {
         direction: -DVec3::Z,
         color: [0.8; 3],
-    };
+    });
     let f = render_finite(&mut r, &s);
     assert_matches("case17", &f.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
     assert_clean(r);
@@ -512,10 +512,10 @@ fn case_21_planes_near_ten_thousand_keep_their_order_to_the_f32_limit() {
         s.camera.far = far;
         s.camera.eye = DVec3::ZERO;
         s.camera.target = -DVec3::Z;
-        s.light = Light::Directional {
+        s.set_light(Light::Directional {
             direction: DVec3::Z,
             color: [1.0; 3],
-        };
+        });
         s.ambient = [0.0; 3];
         let (near, far) = (quad(-1e4, [1.0, 0.0, 0.0]), quad(-1e4 - gap, [0.0, 1.0, 0.0]));
         s.objects = if near_first { vec![near, far] } else { vec![far, near] };
@@ -542,19 +542,19 @@ fn case_22_scene_and_camera_at_1e7_render_as_at_the_origin() {
     let mut s = Scene::lecture_sphere(32).unwrap();
     s.size = (96, 96);
     s.set_preset(Preset::BlinnPhong);
-    s.light = Light::Point {
+    s.set_light(Light::Point {
         position: DVec3::new(2.0, 2.0, 2.0),
         color: [0.8; 3],
-    };
+    });
     let home = render_finite(&mut r, &s).to_rgb8();
     let offset = DVec3::splat(1e7);
     s.camera.eye += offset;
     s.camera.target += offset;
     s.objects[0].transform = DMat4::from_translation(offset);
-    s.light = Light::Point {
+    s.set_light(Light::Point {
         position: DVec3::new(2.0, 2.0, 2.0) + offset,
         color: [0.8; 3],
-    };
+    });
     let away = render_finite(&mut r, &s).to_rgb8();
     assert_matches("case22", &away, &home, 2, 1, 0.005);
     assert_clean(r);
@@ -586,10 +586,10 @@ fn case_24_overbright_light_and_ambient_are_clamped() {
     let mut s = Scene::lecture_sphere(24).unwrap();
     s.size = (64, 64);
     s.set_preset(Preset::Phong);
-    s.light = Light::Directional {
+    s.set_light(Light::Directional {
         direction: DVec3::ONE.normalize(),
         color: [5.0; 3],
-    };
+    });
     s.ambient = [2.0; 3];
     let f = render_finite(&mut r, &s);
     // The raw values exceed 1; the stored 8-bit image is clamp(c, 0, 1), as the reference.

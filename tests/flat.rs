@@ -12,8 +12,8 @@ use glam::DVec3;
 /// c = c_r (c_a + c_l max(0, n·l)) for the canonical material and light.
 fn lambert(scene: &Scene, n: DVec3) -> [f64; 3] {
     let m = &scene.objects[0].material;
-    let l = scene.light.toward(DVec3::ZERO);
-    let cl = scene.light.color();
+    let l = scene.lights[0].toward(DVec3::ZERO);
+    let cl = scene.lights[0].color();
     std::array::from_fn(|k| m.color[k] as f64 * (scene.ambient[k] as f64 + cl[k] as f64 * n.dot(l).max(0.0)))
 }
 
@@ -88,10 +88,10 @@ fn image_row_zero_is_the_top_and_x_grows_right() {
     let mut r = renderer();
     let brightness = |f: &ashade::Frame, x: u32, y: u32| f.pixel(x, y)[..3].iter().map(|&c| c as u32).sum::<u32>();
 
-    scene.light = Light::Directional {
+    scene.set_light(Light::Directional {
         direction: DVec3::Y,
         color: [0.8; 3],
-    };
+    });
     let lit_from_above = r.render(&scene).unwrap();
     assert_eq!((lit_from_above.width, lit_from_above.height), (128, 96));
     let (top, bottom) = (brightness(&lit_from_above, 64, 20), brightness(&lit_from_above, 64, 76));
@@ -100,10 +100,10 @@ fn image_row_zero_is_the_top_and_x_grows_right() {
         "light from +Y must light the top rows: top {top}, bottom {bottom}"
     );
 
-    scene.light = Light::Directional {
+    scene.set_light(Light::Directional {
         direction: DVec3::X,
         color: [0.8; 3],
-    };
+    });
     let lit_from_right = r.render(&scene).unwrap();
     let (left, right) = (brightness(&lit_from_right, 30, 48), brightness(&lit_from_right, 98, 48));
     assert!(

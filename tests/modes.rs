@@ -38,7 +38,7 @@ fn every_preset_matches_the_reference_with_both_lights() {
     for (light_name, light) in lights {
         for preset in Preset::ALL {
             let mut scene = canonical(24);
-            scene.light = light;
+            scene.set_light(light);
             scene.set_preset(preset);
             // Silhouettes are checked on their own below; here the surface alone.
             scene.set_silhouettes(None);
@@ -71,7 +71,7 @@ fn gooch_is_warm_on_the_lit_side_and_cool_on_the_dark_side() {
     // The most and least lit pixels the camera sees (two pixels clear of the outline). With a
     // neutral grey c_r = 0.5 (as in Gooch's figures; the canonical red would tint both ends),
     // k_warm = (0.7, 0.7, 0.3) and k_cool = (0.1, 0.1, 0.5), blended by t = (1 + n·l)/2.
-    let l = scene.light.toward(DVec3::ZERO);
+    let l = scene.lights[0].toward(DVec3::ZERO);
     let (mut lit, mut dark) = ((f64::MIN, [0u8; 4]), (f64::MAX, [0u8; 4]));
     for y in 2..158 {
         for x in 2..158 {

@@ -69,41 +69,47 @@ pub fn ray_cast(mesh: &Mesh, object_to_world: &glam::DMat4, origin: DVec3, dir: 
     best
 }
 
-/// The lighting equation of `model` at world point `p` with unit normal `n`, before any
-/// texture and before clamping: the f64 twin of `shade()` in shaders/common.glsl.
+/// The lighting equation of `model` at world point `p` with unit normal `n`, summed over the
+/// scene's lights, before any texture and before clamping: the f64 twin of `shade()` in
+/// shaders/common.glsl (Gooch blends by the first light and adds every light's highlight).
 pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -> DVec3 {
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-    let (cr, ca, cl, cs) = (v3(m.color), v3(scene.ambient), v3(scene.light.color()), v3(m.specular));
+    let (cr, ca, cs) = (v3(m.color), v3(scene.ambient), v3(m.specular));
     let e = (scene.camera.eye - p).try_normalize().unwrap_or(n);
-    let l = scene.light.toward(p).try_normalize().unwrap_or(n);
-    let nl = n.dot(l);
     let pw = m.shininess as f64;
-    let spec = |x: f64| if nl > 0.0 && x > 0.0 { x.powf(pw) } else { 0.0 };
-    let r = -l + 2.0 * nl * n;
-    let lambert = cr * (ca + cl * nl.max(0.0));
+    let (mut diffuse, mut highlight, mut lecture) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    let mut gooch_t = 0.5;
+    for (i, light) in scene.lights.iter().enumerate() {
+        let cl = v3(light.color());
+        let l = light.toward(p).try_normalize().unwrap_or(n);
+        let nl = n.dot(l);
+        if i == 0 {
+            gooch_t = (1.0 + nl) * 0.5;
+        }
+        diffuse += cl * nl.max(0.0);
+        let spec = |x: f64, power: f64| if x > 0.0 { x.powf(power) } else { 0.0 };
+        if nl > 0.0 {
+            let r = -l + 2.0 * nl * n;
+            match model {
+                Model::BlinnPhong => highlight += cl * spec((e + l).try_normalize().unwrap_or(n).dot(n), pw),
+                Model::Lecture => lecture += 0.5 * spec(e.dot(r), 32.0) * cl,
+                _ => highlight += cl * spec(e.dot(r), pw),
+            }
+        }
+        lecture += 0.1 * cl + nl.max(0.0) * cl;
+    }
+    let lambert = cr * (ca + diffuse);
     match model {
         Model::Lambert => lambert,
-        Model::Phong => lambert + cs * cl * spec(e.dot(r)),
-        Model::BlinnPhong => {
-            let h = (e + l).try_normalize().unwrap_or(n);
-            lambert + cs * cl * spec(h.dot(n))
-        }
+        Model::Phong | Model::BlinnPhong => lambert + cs * highlight,
         Model::Gooch => {
             let g = &m.gooch;
-            let t = (1.0 + nl) * 0.5;
             let cool = DVec3::new(0.0, 0.0, g.b as f64) + g.alpha as f64 * cr;
             let warm = DVec3::new(g.y as f64, g.y as f64, 0.0) + g.beta as f64 * cr;
-            cool.lerp(warm, t) + cs * cl * spec(e.dot(r))
+            cool.lerp(warm, gooch_t) + cs * highlight
         }
-        Model::Lecture => {
-            let s = if nl > 0.0 && e.dot(r) > 0.0 {
-                e.dot(r).powf(32.0)
-            } else {
-                0.0
-            };
-            0.1 * cl + nl.max(0.0) * cl + 0.5 * s * cl
-        }
+        Model::Lecture => lecture,
     }
 }
 

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use glam::{DMat4, DQuat, DVec3, EulerRot};
 use serde::Deserialize;
+use toml::Spanned;
 
 use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, Scene, Texture};
 use crate::mesh;
@@ -18,7 +19,7 @@ use crate::{Error, Result};
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
-    mode: Option<String>,
+    mode: Option<Spanned<String>>,
     ambient: Option<[f32; 3]>,
     #[serde(default)]
     output: OutputFile,
@@ -32,7 +33,7 @@ struct SceneFile {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct OutputFile {
-    size: Option<[u32; 2]>,
+    size: Option<Spanned<[u32; 2]>>,
     background: Option<[f32; 3]>,
     srgb: Option<bool>,
     samples: Option<u32>,
@@ -65,12 +66,12 @@ enum LightFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObjectFile {
-    mesh: String,
-    stacks: Option<u32>,
+    mesh: Spanned<String>,
+    stacks: Option<Spanned<u32>>,
     translate: Option<[f64; 3]>,
     rotate: Option<[f64; 3]>,
     scale: Option<[f64; 3]>,
-    mode: Option<String>,
+    mode: Option<Spanned<String>>,
     silhouettes: Option<SilhouettesFile>,
     material: Option<MaterialFile>,
 }
@@ -129,21 +130,29 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         path: Some(path.to_path_buf()),
         message,
     };
+    // An error about a value, located at the value in the file.
+    let at = |span: std::ops::Range<usize>, message: String| {
+        let (l, c) = line_col(&text, span.start);
+        err(format!("line {l}, column {c}: {message}"))
+    };
     let file: SceneFile = toml::from_str(&text).map_err(|e| {
-        let at = e.span().map(|s| line_col(&text, s.start));
+        let located = e.span().map(|s| line_col(&text, s.start));
         let msg = e.message().trim().replace('\n', " ");
-        err(match at {
+        err(match located {
             Some((l, c)) => format!("line {l}, column {c}: {msg}"),
             None => msg,
         })
     })?;
-    let mode = |m: &Option<String>, default: Preset| -> Result<Preset> {
+    let mode = |m: Option<(&str, std::ops::Range<usize>)>, default: Preset| -> Result<Preset> {
         match m {
-            Some(s) => s.parse::<Preset>().map_err(err),
+            Some((s, span)) => s.parse::<Preset>().map_err(|e| at(span, e)),
             None => Ok(default),
         }
     };
-    let scene_mode = mode(&file.mode, Preset::Flat)?;
+    let scene_mode = mode(
+        file.mode.as_ref().map(|m| (m.get_ref().as_str(), m.span())),
+        Preset::Flat,
+    )?;
 
     let mut scene = Scene::lecture_sphere(2)?;
     scene.objects.clear();
@@ -159,7 +168,14 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     if let Some(a) = file.ambient {
         scene.ambient = a;
     }
-    if let Some([w, h]) = file.output.size {
+    if let Some(size) = &file.output.size {
+        let [w, h] = *size.get_ref();
+        if w == 0 || h == 0 {
+            return Err(at(
+                size.span(),
+                format!("output size {w}x{h}: width and height must be at least 1"),
+            ));
+        }
         scene.size = (w, h);
     }
     if let Some(b) = file.output.background {
@@ -167,14 +183,23 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     }
     scene.srgb = file.output.srgb.unwrap_or(false);
     scene.samples = file.output.samples.unwrap_or(1);
-    scene.light = match file.light.as_slice() {
-        [] => scene.light,
-        [one] => match one {
+    if file.light.len() > super::MAX_LIGHTS {
+        return Err(err(format!(
+            "{} lights given; at most {} are supported",
+            file.light.len(),
+            super::MAX_LIGHTS
+        )));
+    }
+    if !file.light.is_empty() {
+        scene.lights.clear();
+    }
+    for (k, one) in file.light.iter().enumerate() {
+        scene.lights.push(match one {
             LightFile::Directional { direction, color } => {
                 let d = v3(*direction);
                 let n = d
                     .try_normalize()
-                    .ok_or_else(|| err(format!("light direction {direction:?} has no length")))?;
+                    .ok_or_else(|| err(format!("light {}: direction {direction:?} has no length", k + 1)))?;
                 Light::Directional {
                     direction: n,
                     color: color.unwrap_or([0.8; 3]),
@@ -184,46 +209,68 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 position: v3(*position),
                 color: color.unwrap_or([0.8; 3]),
             },
-        },
-        more => {
-            return Err(err(format!(
-                "{} lights given; this version renders exactly one",
-                more.len()
-            )))
-        }
-    };
+        });
+    }
 
+    // Objects naming the same mesh share one copy (uploaded once).
+    let mut meshes: Vec<(MeshSource, Arc<mesh::Mesh>, Option<mesh::ObjMaterial>)> = Vec::new();
     for (k, o) in file.object.iter().enumerate() {
         let which = format!("object {}", k + 1);
-        let source = match o.mesh.as_str() {
+        let stacks = o.stacks.as_ref().map(|s| *s.get_ref());
+        let stacks_span = o.stacks.as_ref().map_or_else(|| o.mesh.span(), |s| s.span());
+        let source = match o.mesh.get_ref().as_str() {
             "sphere" => MeshSource::Sphere {
-                stacks: o.stacks.unwrap_or(64),
+                stacks: stacks.unwrap_or(64),
+            },
+            "torus" => MeshSource::Torus {
+                segments: stacks.unwrap_or(32),
             },
             "cube" => MeshSource::Cube,
             "plane" => MeshSource::Plane,
-            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(policy.resolve(path, p)?),
+            p if p.to_ascii_lowercase().ends_with(".obj") => {
+                MeshSource::Obj(policy.resolve(path, p).map_err(|e| at(o.mesh.span(), e.to_string()))?)
+            }
             other => {
-                return Err(err(format!(
-                    "{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"
-                )))
+                return Err(at(
+                    o.mesh.span(),
+                    format!("{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"),
+                ))
             }
         };
-        if o.stacks.is_some() && !matches!(source, MeshSource::Sphere { .. } | MeshSource::Torus { .. }) {
-            return Err(err(format!(
-                "{which}: `stacks` applies only to mesh = \"sphere\" or \"torus\""
-            )));
+        if stacks.is_some() && !matches!(source, MeshSource::Sphere { .. } | MeshSource::Torus { .. }) {
+            return Err(at(
+                stacks_span.clone(),
+                format!("{which}: `stacks` applies only to mesh = \"sphere\" or \"torus\""),
+            ));
         }
         let mut material = Material::default();
-        let mesh = match &source {
-            MeshSource::Obj(p) => {
-                let (m, mtl, warnings) = mesh::load_obj_with(p, None, policy)?;
-                scene.warnings.extend(warnings);
-                if let Some(mtl) = mtl {
-                    apply_mtl(&mut material, &mtl, p, policy, &mut scene.warnings)?;
+        let mesh = match meshes.iter().find(|(src, _, _)| *src == source) {
+            Some((_, m, mtl)) => {
+                if let (Some(mtl), MeshSource::Obj(p)) = (mtl, &source) {
+                    apply_mtl(&mut material, mtl, p, policy, &mut scene.warnings)?;
                 }
+                m.clone()
+            }
+            None => {
+                let (m, mtl) = match &source {
+                    MeshSource::Obj(p) => {
+                        let (m, mtl, warnings) = mesh::load_obj_with(p, None, policy)
+                            .map_err(|e| at(o.mesh.span(), format!("{which}: {e}")))?;
+                        scene.warnings.extend(warnings);
+                        if let Some(mtl) = &mtl {
+                            apply_mtl(&mut material, mtl, p, policy, &mut scene.warnings)?;
+                        }
+                        (m, mtl)
+                    }
+                    s => (
+                        build_mesh(s).map_err(|e| at(stacks_span.clone(), format!("{which}: {e}")))?,
+                        None,
+                    ),
+                };
+                let m = Arc::new(m);
+                meshes.push((source.clone(), m.clone(), mtl));
                 m
             }
-            s => build_mesh(s)?,
         };
         if let Some(m) = &o.material {
             material.color = m.color.unwrap_or(material.color);
@@ -243,7 +290,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 };
             }
         }
-        let preset = mode(&o.mode, scene_mode)?;
+        let preset = mode(o.mode.as_ref().map(|m| (m.get_ref().as_str(), m.span())), scene_mode)?;
         let silhouettes = match &o.silhouettes {
             None => preset.silhouettes().then(Silhouettes::default),
             Some(SilhouettesFile::On(on)) => on.then(Silhouettes::default),
@@ -263,7 +310,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         );
         scene.objects.push(Object {
             source,
-            mesh: Arc::new(mesh),
+            mesh,
             transform,
             material,
             shading: preset.shading(),

@@ -21,6 +21,10 @@ use crate::paths::PathPolicy;
 use crate::shading::{Preset, Shading, Silhouettes};
 use crate::{Error, Result};
 
+/// The most lights a scene may have (the size of the light arrays in the shaders' uniform
+/// block; the count itself is a specialization constant).
+pub const MAX_LIGHTS: usize = 8;
+
 /// A light source.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Light {
@@ -171,8 +175,8 @@ impl Object {
 pub struct Scene {
     /// The camera.
     pub camera: Camera,
-    /// The light (one light per scene at present).
-    pub light: Light,
+    /// The lights: 1 to [`MAX_LIGHTS`], distant and point lights in any mix.
+    pub lights: Vec<Light>,
     /// c_a, the ambient light.
     pub ambient: [f32; 3],
     /// What to draw.
@@ -206,10 +210,10 @@ impl Scene {
                 near: 0.1,
                 far: 100.,
             },
-            light: Light::Directional {
+            lights: vec![Light::Directional {
                 direction: DVec3::ONE.normalize(),
                 color: [0.8; 3],
-            },
+            }],
             ambient: [0.1; 3],
             objects: vec![Object {
                 mesh: Arc::new(build_mesh(&source)?),
@@ -272,6 +276,11 @@ impl Scene {
         } else {
             file::load(path, &policy)
         }
+    }
+
+    /// Replaces the lights with `light` alone.
+    pub fn set_light(&mut self, light: Light) {
+        self.lights = vec![light];
     }
 
     /// Shades every object with `shading` (silhouettes unchanged).
@@ -353,20 +362,29 @@ impl Scene {
         };
         colour("ambient", self.ambient)?;
         colour("background", self.background)?;
-        colour("light color", self.light.color())?;
-        match self.light {
-            Light::Directional { direction, .. } => {
-                if !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-9 {
-                    return Err(Error::limit(
-                        "light direction",
-                        format!("{direction:?}"),
-                        "a non-zero, finite vector",
-                    ));
+        if self.lights.is_empty() || self.lights.len() > MAX_LIGHTS {
+            return Err(Error::limit(
+                "number of lights",
+                self.lights.len(),
+                format!("1..={MAX_LIGHTS}"),
+            ));
+        }
+        for light in &self.lights {
+            colour("light color", light.color())?;
+            match *light {
+                Light::Directional { direction, .. } => {
+                    if !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-9 {
+                        return Err(Error::limit(
+                            "light direction",
+                            format!("{direction:?}"),
+                            "a non-zero, finite vector",
+                        ));
+                    }
                 }
-            }
-            Light::Point { position, .. } => {
-                if !position.is_finite() {
-                    return Err(Error::limit("light position", format!("{position:?}"), "finite"));
+                Light::Point { position, .. } => {
+                    if !position.is_finite() {
+                        return Err(Error::limit("light position", format!("{position:?}"), "finite"));
+                    }
                 }
             }
         }
@@ -480,7 +498,7 @@ mod tests {
         assert_eq!(s.background, [0.0; 3]);
         assert!(!s.srgb);
         assert_eq!(
-            s.light,
+            s.lights[0],
             Light::Directional {
                 direction: DVec3::ONE.normalize(),
                 color: [0.8; 3]
@@ -502,8 +520,8 @@ mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/lecture-sphere.toml");
         let (a, b) = (Scene::load(&path).unwrap(), Scene::lecture_sphere(64).unwrap());
         assert_eq!(
-            (a.camera, a.light, a.ambient, a.size, a.background),
-            (b.camera, b.light, b.ambient, b.size, b.background)
+            (a.camera, &a.lights, a.ambient, a.size, a.background),
+            (b.camera, &b.lights, b.ambient, b.size, b.background)
         );
         assert_eq!(a.objects[0].material, b.objects[0].material);
         assert_eq!(a.objects[0].source, b.objects[0].source);

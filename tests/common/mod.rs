@@ -123,6 +123,19 @@ pub fn assert_matches(
     deviation: u32,
     flip_limit: f64,
 ) -> ashade::metrics::ErrorStats {
+    assert_matches_allowing(name, actual, expected, threshold, deviation, flip_limit, 0)
+}
+
+/// [`assert_matches`] letting `allowed` pixels fail the threshold comparison.
+pub fn assert_matches_allowing(
+    name: &str,
+    actual: &image::RgbImage,
+    expected: &image::RgbImage,
+    threshold: u8,
+    deviation: u32,
+    flip_limit: f64,
+    allowed: usize,
+) -> ashade::metrics::ErrorStats {
     use ashade::metrics::{error_stats, threshold_compare, to_linear};
     let (w, h) = actual.dimensions();
     let stats = error_stats(w, h, &to_linear(actual), &to_linear(expected), None);
@@ -131,7 +144,7 @@ pub fn assert_matches(
         "{name}: {stats}; {} pixels past {threshold}/255 within {deviation} px",
         t.failed
     );
-    if t.failed > 0 || stats.flip_mean > flip_limit {
+    if t.failed > allowed || stats.flip_mean > flip_limit {
         let where_ = write_failure(name, expected, actual, &t.difference);
         panic!("{name}: {} pixels past {threshold}/255 within {deviation} px, FLIP mean {:.5} (limit {flip_limit}); {where_}", t.failed, stats.flip_mean);
     }

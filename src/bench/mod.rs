@@ -1,0 +1,475 @@
+//! `ashade bench`: what each mode costs and how accurate it is, over tessellation, MSAA and
+//! output size, on the canonical sphere against the exact ground truth.
+//!
+//! For every configuration: prepare (upload, and pipeline creation the first time a mode and
+//! sample count appear — lavapipe compiles shaders there), one first frame, `warmup` frames
+//! thrown away, then `frames` timed frames, of which the median and quartiles of the
+//! submit-to-fence wall time are kept, and of the GPU timestamps where the queue has them. A
+//! clear-only frame of the same size (the same pass, copy and readback, no draws) is timed
+//! the same way, so the cost of drawing is what lies above it.
+//!
+//! Error is measured on the last frame against the exact sphere two ways: over all pixels
+//! against the box-filtered (supersampled) exact image — what a viewer sees, and what MSAA
+//! improves — and, with one sample, over the pixels both cover against the exact value at each
+//! pixel centre: the shading error alone, from which the convergence order is fitted.
+
+mod extremes;
+mod report;
+
+pub use extremes::{extremes, extremes_markdown, ExtremeRow};
+pub use report::{plot, write_csv, write_markdown};
+
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::metrics::{error_stats, to_linear, ErrorStats};
+use crate::reference::{exact_supersampled, RefImage};
+use crate::shading::Preset;
+use crate::{DrawOptions, Renderer, Result, Scene};
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchConfig {
+    /// Modes.
+    pub presets: Vec<Preset>,
+    /// Sphere stacks.
+    pub tessellations: Vec<u32>,
+    /// MSAA sample counts (those the device lacks are skipped and reported).
+    pub samples: Vec<u32>,
+    /// Output sizes.
+    pub sizes: Vec<(u32, u32)>,
+    /// Timed frames per configuration.
+    pub frames: usize,
+    /// Frames drawn and thrown away after the first.
+    pub warmup: usize,
+    /// Points per axis of the box-filtered exact image.
+    pub supersample: u32,
+}
+
+impl BenchConfig {
+    /// Every mode × 4…256 stacks × 1, 4, 8 samples × 512² and 1920×1080.
+    pub fn full() -> BenchConfig {
+        BenchConfig {
+            presets: Preset::ALL.to_vec(),
+            tessellations: vec![4, 8, 16, 32, 64, 128, 256],
+            samples: vec![1, 4, 8],
+            sizes: vec![(512, 512), (1920, 1080)],
+            frames: 15,
+            warmup: 3,
+            supersample: 4,
+        }
+    }
+
+    /// A couple of minutes on lavapipe: every mode × 4…256 stacks at 512², 1 and 4 samples.
+    pub fn quick() -> BenchConfig {
+        BenchConfig {
+            tessellations: vec![4, 16, 64, 256],
+            samples: vec![1, 4],
+            sizes: vec![(512, 512)],
+            frames: 7,
+            warmup: 2,
+            ..BenchConfig::full()
+        }
+    }
+}
+
+/// One measured configuration; the columns of bench.csv.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchRow {
+    /// Mode (preset name), or `clear-only`.
+    pub mode: String,
+    /// Sphere stacks (0 for clear-only).
+    pub stacks: u32,
+    /// Samples per pixel.
+    pub samples: u32,
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// Triangles drawn.
+    pub triangles: usize,
+    /// Pipelines the renderer had created by the end of this configuration.
+    pub pipelines: usize,
+    /// Bytes uploaded to the GPU to prepare the scene.
+    pub uploaded_bytes: u64,
+    /// Time to prepare (upload; pipeline creation the first time), ms.
+    pub prepare_ms: f64,
+    /// The first frame after preparing, ms (includes any shader compile deferred to it).
+    pub first_frame_ms: f64,
+    /// Median submit-to-fence time of the timed frames, ms.
+    pub median_ms: f64,
+    /// First quartile, ms.
+    pub q1_ms: f64,
+    /// Third quartile, ms.
+    pub q3_ms: f64,
+    /// Median GPU timestamp interval, ms, where timestamps are available.
+    pub gpu_median_ms: Option<f64>,
+    /// Median of the clear-only frame of this size and sample count, ms.
+    pub clear_only_ms: f64,
+    /// RMSE over all pixels against the box-filtered exact image.
+    pub rmse: f64,
+    /// Largest per-channel difference over all pixels, same comparison.
+    pub max_error: f64,
+    /// PSNR of `rmse`, dB.
+    pub psnr: f64,
+    /// FLIP mean, same comparison.
+    pub flip_mean: f64,
+    /// One sample only: RMSE over the pixels both cover against the exact centre values.
+    pub shading_rmse: Option<f64>,
+    /// One sample only: pixels the render covers that the exact sphere does not.
+    pub only_render: Option<usize>,
+    /// One sample only: pixels the exact sphere covers that the render does not.
+    pub only_exact: Option<usize>,
+}
+
+/// A fitted order of convergence: error ∝ stacks^(−order).
+#[derive(Clone, Debug, Serialize)]
+pub struct Convergence {
+    /// Mode.
+    pub mode: String,
+    /// Output size.
+    pub width: u32,
+    /// Output size.
+    pub height: u32,
+    /// The fitted order (slope of −log error against log stacks).
+    pub order: f64,
+    /// Stacks used in the fit.
+    pub stacks: Vec<u32>,
+}
+
+/// The RMSE that rounding to 8 bits alone gives: a uniform error of ±1/2 step.
+pub const EIGHT_BIT_FLOOR: f64 = 1.0 / (255.0 * 3.464_101_615_137_754_6);
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| {
+        let x = q * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x.fract());
+        if i + 1 < v.len() {
+            v[i] * (1.0 - f) + v[i + 1] * f
+        } else {
+            v[i]
+        }
+    };
+    (at(0.25), at(0.5), at(0.75))
+}
+
+/// Timed frames: (q1, median, q3) of the submit-to-fence times, the median GPU time, and the
+/// last frame.
+struct Timed {
+    wall: (f64, f64, f64),
+    gpu: Option<f64>,
+    last: crate::Frame,
+}
+
+/// Times `frames` draws after `warmup` (submit-to-fence and GPU timestamps).
+fn time_frames(
+    r: &mut Renderer,
+    p: &crate::Prepared,
+    warmup: usize,
+    frames: usize,
+    options: DrawOptions,
+) -> Result<Timed> {
+    for _ in 0..warmup {
+        r.draw_with(p, options)?;
+    }
+    let (mut wall, mut gpu) = (Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..frames.max(1) {
+        let f = r.draw_with(p, options)?;
+        wall.push(ms(f.gpu_wall));
+        if let Some(t) = f.gpu_time {
+            gpu.push(ms(t));
+        }
+        last = Some(f);
+    }
+    let gpu_median = (!gpu.is_empty()).then(|| quartiles(gpu).1);
+    let frame = last.ok_or(crate::Error::Unsupported("no frame".into()))?;
+    Ok(Timed {
+        wall: quartiles(wall),
+        gpu: gpu_median,
+        last: frame,
+    })
+}
+
+/// The canonical scene for one configuration.
+pub fn scene_for(preset: Preset, stacks: u32, samples: u32, size: (u32, u32)) -> Result<Scene> {
+    let mut scene = Scene::lecture_sphere(stacks)?;
+    scene.size = size;
+    scene.samples = samples;
+    scene.set_preset(preset);
+    // The exact image has no outline; Gooch is measured on its shading.
+    scene.set_silhouettes(None);
+    scene.warnings.clear();
+    Ok(scene)
+}
+
+/// The error figures of one frame against the exact images (see the module docs).
+pub fn frame_error(frame: &crate::Frame, boxed: &RefImage, centre: &RefImage) -> (ErrorStats, Option<ErrorStats>) {
+    let actual = to_linear(&frame.to_rgb8());
+    let all = error_stats(frame.width, frame.height, &actual, &boxed.color, None);
+    let shading = frame.covered.as_ref().map(|c| {
+        error_stats(
+            frame.width,
+            frame.height,
+            &actual,
+            &centre.color,
+            Some((c, &centre.covered)),
+        )
+    });
+    (all, shading)
+}
+
+/// Runs the benchmark. `progress(done, total, what)` is called before each configuration;
+/// `skipped` receives a line for each one the device cannot run.
+pub fn run(
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+    skipped: &mut dyn FnMut(String),
+) -> Result<Vec<BenchRow>> {
+    let total = cfg.sizes.len() * cfg.samples.len() * (1 + cfg.presets.len() * cfg.tessellations.len());
+    let mut done = 0;
+    let mut rows = Vec::new();
+    let supported = r.supported_sample_counts();
+    for &size in &cfg.sizes {
+        // Exact images depend on the lighting model (and texture), not on tessellation.
+        let mut exact_cache: Vec<(crate::shading::Shading, RefImage, RefImage)> = Vec::new();
+        for &samples in &cfg.samples {
+            if !supported.contains(&samples) {
+                skipped(format!(
+                    "{samples} samples at {}x{}: not supported by this device",
+                    size.0, size.1
+                ));
+                done += 1 + cfg.presets.len() * cfg.tessellations.len();
+                continue;
+            }
+            progress(done, total, &format!("clear-only {}x{} {samples}x", size.0, size.1));
+            done += 1;
+            let base = scene_for(Preset::Flat, 4, samples, size)?;
+            let prepared = r.prepare(&base)?;
+            let clear = DrawOptions {
+                clear_only: true,
+                ..DrawOptions::default()
+            };
+            let Timed {
+                wall: (q1, clear_median, q3),
+                gpu: clear_gpu,
+                ..
+            } = time_frames(r, &prepared, cfg.warmup, cfg.frames, clear)?;
+            rows.push(BenchRow {
+                mode: "clear-only".into(),
+                stacks: 0,
+                samples,
+                width: size.0,
+                height: size.1,
+                triangles: 0,
+                pipelines: r.pipelines_created(),
+                uploaded_bytes: 0,
+                prepare_ms: 0.0,
+                first_frame_ms: 0.0,
+                median_ms: clear_median,
+                q1_ms: q1,
+                q3_ms: q3,
+                gpu_median_ms: clear_gpu,
+                clear_only_ms: clear_median,
+                rmse: f64::NAN,
+                max_error: f64::NAN,
+                psnr: f64::NAN,
+                flip_mean: f64::NAN,
+                shading_rmse: None,
+                only_render: None,
+                only_exact: None,
+            });
+            for &preset in &cfg.presets {
+                for &stacks in &cfg.tessellations {
+                    progress(
+                        done,
+                        total,
+                        &format!("{preset} {stacks} stacks {}x{} {samples}x", size.0, size.1),
+                    );
+                    done += 1;
+                    let scene = scene_for(preset, stacks, samples, size)?;
+                    let shading = scene.objects[0].shading;
+                    let key = crate::shading::Shading {
+                        interpolation: crate::shading::Interpolation::Pixel,
+                        ..shading
+                    };
+                    if !exact_cache.iter().any(|(k, _, _)| *k == key) {
+                        let boxed = exact_supersampled(&scene, cfg.supersample)
+                            .ok_or(crate::Error::Unsupported("exact image".into()))?;
+                        let centre =
+                            exact_supersampled(&scene, 1).ok_or(crate::Error::Unsupported("exact image".into()))?;
+                        exact_cache.push((key, boxed, centre));
+                    }
+                    let t0 = std::time::Instant::now();
+                    let prepared = r.prepare(&scene)?;
+                    let prepare_ms = ms(t0.elapsed());
+                    let t1 = std::time::Instant::now();
+                    r.draw(&prepared)?;
+                    let first_frame_ms = ms(t1.elapsed());
+                    let options = DrawOptions {
+                        coverage: samples == 1,
+                        ..DrawOptions::default()
+                    };
+                    let Timed {
+                        wall: (q1, median, q3),
+                        gpu,
+                        last: frame,
+                    } = time_frames(r, &prepared, cfg.warmup, cfg.frames, options)?;
+                    let (_, boxed, centre) = exact_cache
+                        .iter()
+                        .find(|(k, _, _)| *k == key)
+                        .ok_or(crate::Error::Unsupported("exact image".into()))?;
+                    let (all, interior) = frame_error(&frame, boxed, centre);
+                    rows.push(BenchRow {
+                        mode: preset.name().into(),
+                        stacks,
+                        samples,
+                        width: size.0,
+                        height: size.1,
+                        triangles: prepared.triangles(),
+                        pipelines: r.pipelines_created(),
+                        uploaded_bytes: prepared.uploaded_bytes(),
+                        prepare_ms,
+                        first_frame_ms,
+                        median_ms: median,
+                        q1_ms: q1,
+                        q3_ms: q3,
+                        gpu_median_ms: gpu,
+                        clear_only_ms: clear_median,
+                        rmse: all.rmse,
+                        max_error: all.max,
+                        psnr: all.psnr,
+                        flip_mean: all.flip_mean,
+                        shading_rmse: interior.map(|s| s.rmse),
+                        only_render: interior.map(|s| s.only_actual),
+                        only_exact: interior.map(|s| s.only_expected),
+                    });
+                }
+            }
+        }
+    }
+    progress(total, total, "done");
+    Ok(rows)
+}
+
+/// Fits the order of convergence of the shading error per mode and size (one sample), with
+/// the 8-bit floor removed in quadrature; points within twice the floor are left out.
+pub fn convergence(rows: &[BenchRow]) -> Vec<Convergence> {
+    let mut out = Vec::new();
+    let mut keys: Vec<(String, u32, u32)> = rows
+        .iter()
+        .filter(|r| r.samples == 1 && r.stacks > 0)
+        .map(|r| (r.mode.clone(), r.width, r.height))
+        .collect();
+    keys.dedup();
+    for (mode, w, h) in keys {
+        let pts: Vec<(f64, f64, u32)> = rows
+            .iter()
+            .filter(|r| r.mode == mode && r.width == w && r.height == h && r.samples == 1 && r.stacks > 0)
+            .filter_map(|r| {
+                let e = r.shading_rmse?;
+                let corrected = (e * e - EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR).max(0.0).sqrt();
+                (e > 2.0 * EIGHT_BIT_FLOOR).then(|| ((r.stacks as f64).ln(), corrected.ln(), r.stacks))
+            })
+            .collect();
+        if pts.len() < 2 {
+            continue;
+        }
+        let n = pts.len() as f64;
+        let (sx, sy) = (
+            pts.iter().map(|p| p.0).sum::<f64>(),
+            pts.iter().map(|p| p.1).sum::<f64>(),
+        );
+        let sxx = pts.iter().map(|p| p.0 * p.0).sum::<f64>();
+        let sxy = pts.iter().map(|p| p.0 * p.1).sum::<f64>();
+        let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+        out.push(Convergence {
+            mode,
+            width: w,
+            height: h,
+            order: -slope,
+            stacks: pts.iter().map(|p| p.2).collect(),
+        });
+    }
+    out
+}
+
+/// One mesh drawn in file order and reordered (see [`crate::mesh::Mesh::optimize`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct MeshOrderRow {
+    /// The OBJ file.
+    pub mesh: String,
+    /// Triangles.
+    pub triangles: usize,
+    /// Mode.
+    pub mode: String,
+    /// Median frame time in file order, ms.
+    pub file_order_ms: f64,
+    /// Median frame time reordered, ms.
+    pub optimized_ms: f64,
+    /// Whether both orders gave the same image (they should: only the order differs).
+    pub same_image: bool,
+}
+
+/// Times each OBJ in file order and reordered, at `size`, in flat and Phong shading.
+pub fn mesh_order(
+    r: &mut Renderer,
+    paths: &[std::path::PathBuf],
+    size: (u32, u32),
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<MeshOrderRow>> {
+    let modes = [Preset::Flat, Preset::Phong];
+    let total = paths.len() * modes.len();
+    let mut rows = Vec::new();
+    for (i, path) in paths.iter().enumerate() {
+        for (j, &mode) in modes.iter().enumerate() {
+            progress(i * modes.len() + j, total, &format!("{} {mode}", path.display()));
+            // Both orders prepared, then their frames alternated, so drift in the machine's
+            // speed falls on both alike.
+            let mut prepared = Vec::new();
+            let mut triangles = 0;
+            for optimize in [false, true] {
+                let mut scene = Scene::from_obj(path)?;
+                let (mesh, _, _) = crate::mesh::load_obj_ordered(path, Some(optimize))?;
+                triangles = mesh.triangle_count();
+                scene.objects[0].mesh = std::sync::Arc::new(mesh);
+                scene.size = size;
+                scene.set_preset(mode);
+                prepared.push(r.prepare(&scene)?);
+            }
+            let mut samples = [Vec::new(), Vec::new()];
+            let mut images = [Vec::new(), Vec::new()];
+            for i in 0..cfg.warmup + cfg.frames.max(1) {
+                for k in 0..2 {
+                    let frame = r.draw(&prepared[k])?;
+                    if i >= cfg.warmup {
+                        samples[k].push(ms(frame.gpu_wall));
+                    }
+                    images[k] = frame.rgba;
+                }
+            }
+            let times = samples.map(|v| quartiles(v).1);
+            rows.push(MeshOrderRow {
+                mesh: path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                triangles,
+                mode: mode.name().into(),
+                file_order_ms: times[0],
+                optimized_ms: times[1],
+                same_image: images[0] == images[1],
+            });
+        }
+    }
+    progress(total, total, "done");
+    Ok(rows)
+}

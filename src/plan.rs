@@ -1,0 +1,257 @@
+//! The render plan: from a scene, exactly what the GPU must be given — pipelines (mode × light
+//! count × pass), the vertex layout each needs, buffers and their sizes, textures, descriptor
+//! sets, attachments — derived once, with the same rules [`crate::Renderer::prepare`] follows,
+//! so `ashade render --explain` says what a render will build and a test checks the two agree.
+//!
+//! What a scene does not use is not built: texture coordinates only for textured objects,
+//! per-face data (the face centroid; the mesh de-indexed) only for face shading, edge
+//! adjacency only with silhouettes, a texture binding only in textured pipelines, one
+//! pipeline per distinct mode, a mesh shared by objects in one layout uploaded once.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::sync::Arc;
+
+use crate::render::{edge_layout, vertex_layout, DrawUniforms};
+use crate::shading::{Interpolation, Model, Shading};
+use crate::Scene;
+
+/// One pipeline the scene needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedPipeline {
+    /// What it draws, e.g. `flat (face × lambert), 1 light` or `silhouettes`.
+    pub name: String,
+    /// The vertex attributes, in order.
+    pub attributes: Vec<&'static str>,
+    /// Bytes per vertex.
+    pub bytes_per_vertex: u32,
+    /// Whether it binds a texture.
+    pub textured: bool,
+}
+
+/// One GPU buffer or image the scene needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedResource {
+    /// What it holds.
+    pub what: String,
+    /// Its size in bytes.
+    pub bytes: u64,
+}
+
+/// Everything a scene needs on the GPU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// Pipelines, in the order they are first used.
+    pub pipelines: Vec<PlannedPipeline>,
+    /// Vertex, index and edge buffers, textures and the uniform buffer: what `prepare`
+    /// uploads (their sum is [`crate::Prepared::uploaded_bytes`]).
+    pub uploads: Vec<PlannedResource>,
+    /// Attachments and readback buffers, allocated once per output size.
+    pub targets: Vec<PlannedResource>,
+    /// Descriptor sets.
+    pub descriptor_sets: usize,
+}
+
+impl Plan {
+    /// Bytes uploaded to prepare the scene.
+    pub fn upload_bytes(&self) -> u64 {
+        self.uploads.iter().map(|r| r.bytes).sum()
+    }
+
+    /// Everything, uploads and targets.
+    pub fn total_bytes(&self) -> u64 {
+        self.upload_bytes() + self.targets.iter().map(|r| r.bytes).sum::<u64>()
+    }
+}
+
+fn model_name(m: Model) -> &'static str {
+    match m {
+        Model::Lambert => "lambert",
+        Model::Phong => "phong",
+        Model::BlinnPhong => "blinn-phong",
+        Model::Gooch => "gooch",
+        Model::Lecture => "lecture",
+    }
+}
+
+fn attribute_names(shading: Shading) -> Vec<&'static str> {
+    let mut a = vec![
+        "position",
+        if shading.interpolation == Interpolation::Face {
+            "face normal"
+        } else {
+            "normal"
+        },
+    ];
+    if shading.interpolation == Interpolation::Face {
+        a.push("face centroid");
+    }
+    if shading.textured {
+        a.push("texcoord");
+    }
+    a
+}
+
+/// The plan for `scene`, with uniform blocks aligned to `uniform_alignment` bytes (the
+/// device's `minUniformBufferOffsetAlignment`).
+pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
+    let mut pipelines: Vec<PlannedPipeline> = Vec::new();
+    let mut uploads = Vec::new();
+    let mut seen_mesh: HashMap<(*const crate::mesh::Mesh, Option<Shading>), ()> = HashMap::new();
+    let mut seen_texture: HashMap<*const crate::scene::Texture, ()> = HashMap::new();
+    let lights = scene.lights.len();
+    let mut sets = 0;
+    for object in &scene.objects {
+        let s = object.shading;
+        let name = format!(
+            "{:?} × {}{}, {lights} light{}",
+            s.interpolation,
+            model_name(s.model),
+            if s.textured { " × texture" } else { "" },
+            if lights == 1 { "" } else { "s" }
+        )
+        .to_lowercase();
+        let layout = vertex_layout(s);
+        if !pipelines.iter().any(|p| p.name == name) {
+            pipelines.push(PlannedPipeline {
+                name,
+                attributes: attribute_names(s),
+                bytes_per_vertex: layout.stride,
+                textured: s.textured,
+            });
+        }
+        sets += 1 + s.textured as usize;
+        let mesh = &object.mesh;
+        let key = (
+            Arc::as_ptr(mesh),
+            Some(Shading {
+                model: Model::Lambert,
+                ..s
+            }),
+        );
+        if seen_mesh.insert(key, ()).is_none() {
+            if s.interpolation == Interpolation::Face {
+                let faces = (0..mesh.triangle_count())
+                    .filter(|&t| mesh.face_normal(t).is_some())
+                    .count() as u64;
+                uploads.push(PlannedResource {
+                    what: format!("{}: {} de-indexed vertices × {} B", mesh.name, 3 * faces, layout.stride),
+                    bytes: 3 * faces * layout.stride as u64,
+                });
+            } else {
+                let n = mesh.positions.len() as u64;
+                uploads.push(PlannedResource {
+                    what: format!("{}: {n} vertices × {} B", mesh.name, layout.stride),
+                    bytes: n * layout.stride as u64,
+                });
+                uploads.push(PlannedResource {
+                    what: format!("{}: {} indices × 4 B", mesh.name, mesh.indices.len()),
+                    bytes: mesh.indices.len() as u64 * 4,
+                });
+            }
+        }
+        if s.textured {
+            if let Some(t) = &object.material.texture {
+                if seen_texture.insert(Arc::as_ptr(t), ()).is_none() {
+                    uploads.push(PlannedResource {
+                        what: format!("texture {} ({}x{} RGBA8)", t.name, t.width, t.height),
+                        bytes: t.width as u64 * t.height as u64 * 4,
+                    });
+                }
+            }
+        }
+    }
+    for object in scene.objects.iter().filter(|o| o.silhouettes.is_some()) {
+        let layout = edge_layout();
+        if !pipelines.iter().any(|p| p.name == "silhouette edges") {
+            pipelines.push(PlannedPipeline {
+                name: "silhouette edges".into(),
+                attributes: vec!["position", "edge midpoint", "face normal 0", "face normal 1"],
+                bytes_per_vertex: layout.stride,
+                textured: false,
+            });
+        }
+        if seen_mesh.insert((Arc::as_ptr(&object.mesh), None), ()).is_none() {
+            let edges = crate::mesh::edges(&object.mesh).len() as u64;
+            if edges > 0 {
+                uploads.push(PlannedResource {
+                    what: format!("{}: {edges} edges × 2 vertices × {} B", object.mesh.name, layout.stride),
+                    bytes: edges * 2 * layout.stride as u64,
+                });
+            }
+        }
+    }
+    let block = std::mem::size_of::<DrawUniforms>() as u64;
+    let align = uniform_alignment.max(16);
+    let stride = block.div_ceil(align) * align;
+    uploads.push(PlannedResource {
+        what: format!("uniforms: {} objects × {stride} B", scene.objects.len()),
+        bytes: stride * scene.objects.len() as u64,
+    });
+    let (w, h) = scene.size;
+    let pixels = w as u64 * h as u64;
+    let samples = scene.samples.max(1) as u64;
+    let bpp = if scene.float_output { 16 } else { 4 };
+    let mut targets = vec![
+        PlannedResource {
+            what: format!("colour attachment ({samples} sample)"),
+            bytes: pixels * bpp * samples,
+        },
+        PlannedResource {
+            what: format!("depth attachment D32 ({samples} sample)"),
+            bytes: pixels * 4 * samples,
+        },
+    ];
+    if samples > 1 {
+        targets.push(PlannedResource {
+            what: "resolve attachment".into(),
+            bytes: pixels * bpp,
+        });
+    }
+    targets.push(PlannedResource {
+        what: "readback buffer".into(),
+        bytes: pixels * bpp,
+    });
+    Plan {
+        pipelines,
+        uploads,
+        targets,
+        descriptor_sets: sets,
+    }
+}
+
+fn size(bytes: u64) -> String {
+    if bytes >= 1 << 20 {
+        format!("{:.2} MiB", bytes as f64 / (1 << 20) as f64)
+    } else if bytes >= 1 << 10 {
+        format!("{:.1} KiB", bytes as f64 / 1024.0)
+    } else {
+        format!("{bytes} B")
+    }
+}
+
+impl fmt::Display for Plan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "pipelines ({}):", self.pipelines.len())?;
+        for p in &self.pipelines {
+            writeln!(
+                f,
+                "  {}: {} ({} bytes per vertex){}",
+                p.name,
+                p.attributes.join(" + "),
+                p.bytes_per_vertex,
+                if p.textured { ", texture bound" } else { "" }
+            )?;
+        }
+        writeln!(f, "uploads ({}):", size(self.upload_bytes()))?;
+        for r in &self.uploads {
+            writeln!(f, "  {}: {}", r.what, size(r.bytes))?;
+        }
+        writeln!(f, "targets:")?;
+        for r in &self.targets {
+            writeln!(f, "  {}: {}", r.what, size(r.bytes))?;
+        }
+        writeln!(f, "descriptor sets: {}", self.descriptor_sets)?;
+        write!(f, "GPU memory in total: {}", size(self.total_bytes()))
+    }
+}

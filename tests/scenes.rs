@@ -1,0 +1,170 @@
+//! Scene files and the render plan: a multi-object, multi-mode, two-light scene matches the
+//! reference; the plan builds only what a scene needs and agrees with what preparing it
+//! creates; bad scene files give one line with the line and column.
+
+mod common;
+
+use std::path::Path;
+
+use ashade::reference::rasterize;
+use ashade::Scene;
+use common::{assert_clean, assert_matches_allowing, renderer};
+
+fn asset(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(rel)
+}
+
+#[test]
+fn the_showcase_renders_in_one_pass_and_matches_the_reference() {
+    let mut scene = Scene::load(&asset("showcase.toml")).unwrap();
+    assert_eq!((scene.objects.len(), scene.lights.len()), (6, 2));
+    scene.size = (480, 320);
+    let mut r = renderer();
+    let frame = r.render(&scene).unwrap();
+    // Up to 4 of 153,600 pixels may fail: where a flat facet meets the background in a sliver
+    // thinner than the rounding between f32 and f64, the reference can cover a pixel centre
+    // with a facet whose colour appears nowhere within 1 px of the GPU's image (seen: 2).
+    assert_matches_allowing(
+        "showcase",
+        &frame.to_rgb8(),
+        &rasterize(&scene).to_rgb8(),
+        4,
+        1,
+        0.01,
+        4,
+    );
+    assert_clean(r);
+}
+
+#[test]
+fn a_matte_scene_plans_one_pipeline_and_position_normal_vertices() {
+    let scene = Scene::load(&asset("scenes/matte.toml")).unwrap();
+    let mut r = renderer();
+    let plan = r.plan(&scene);
+    assert_eq!(plan.pipelines.len(), 1, "{plan}");
+    assert_eq!(plan.pipelines[0].attributes, ["position", "normal"]);
+    assert_eq!(plan.pipelines[0].bytes_per_vertex, 24);
+    assert!(!plan.pipelines[0].textured);
+    assert_eq!(plan.descriptor_sets, 1);
+    let prepared = r.prepare(&scene).unwrap();
+    assert_eq!(r.pipelines_created(), 1);
+    assert_eq!(prepared.uploaded_bytes(), plan.upload_bytes(), "{plan}");
+    assert_clean(r);
+}
+
+#[test]
+fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
+    let scene = Scene::load(&asset("showcase.toml")).unwrap();
+    let mut r = renderer();
+    let plan = r.plan(&scene);
+    let names: Vec<&str> = plan.pipelines.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "face × lambert, 2 lights",
+            "vertex × lambert, 2 lights",
+            "pixel × phong, 2 lights",
+            "pixel × blinn-phong, 2 lights",
+            "pixel × lecture × texture, 2 lights",
+            "pixel × gooch, 2 lights",
+            "silhouette edges",
+        ]
+    );
+    // Texture coordinates only where textured; face data only where flat.
+    for p in &plan.pipelines {
+        assert_eq!(p.attributes.contains(&"texcoord"), p.textured, "{}", p.name);
+        assert_eq!(
+            p.attributes.contains(&"face centroid"),
+            p.name.starts_with("face"),
+            "{}",
+            p.name
+        );
+    }
+    // The two 12-stack spheres and the two 48-stack spheres share their meshes: each mesh is
+    // uploaded once per layout it is drawn with; edges only for the object with silhouettes.
+    let uploads: Vec<&str> = plan.uploads.iter().map(|u| u.what.as_str()).collect();
+    assert_eq!(
+        uploads
+            .iter()
+            .filter(|u| u.starts_with("sphere(48 stacks): 4753 vertices"))
+            .count(),
+        1,
+        "{plan}"
+    );
+    assert_eq!(uploads.iter().filter(|u| u.contains("edges")).count(), 1, "{plan}");
+    assert_eq!(uploads.iter().filter(|u| u.starts_with("texture")).count(), 1, "{plan}");
+    let prepared = r.prepare(&scene).unwrap();
+    assert_eq!(r.pipelines_created(), plan.pipelines.len());
+    assert_eq!(prepared.uploaded_bytes(), plan.upload_bytes(), "{plan}");
+    // Preparing again creates no pipeline.
+    r.prepare(&scene).unwrap();
+    assert_eq!(r.pipelines_created(), plan.pipelines.len());
+    assert_clean(r);
+}
+
+#[test]
+fn bad_scene_files_give_one_line_with_line_and_column() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-scenes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let head = "[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 0]\n";
+    let cases = [
+        (
+            "unknown key",
+            format!("{head}[[object]]\nmesh = \"sphere\"\ncolour = 1\n"),
+            "line 6, column 1",
+        ),
+        (
+            "wrong type",
+            format!("{head}[[object]]\nmesh = \"sphere\"\nstacks = \"many\"\n"),
+            "line 6, column 10",
+        ),
+        (
+            "missing mesh",
+            format!("{head}[[object]]\nmesh = \"nowhere.obj\"\n"),
+            "line 5, column 8",
+        ),
+        (
+            "unknown mesh",
+            format!("{head}[[object]]\nmesh = \"teapot\"\n"),
+            "line 5, column 8",
+        ),
+        (
+            "negative size",
+            format!("[output]\nsize = [-5, 10]\n{head}[[object]]\nmesh = \"sphere\"\n"),
+            "line 2, column",
+        ),
+        (
+            "zero size",
+            format!("[output]\nsize = [0, 10]\n{head}[[object]]\nmesh = \"sphere\"\n"),
+            "line 2, column 8",
+        ),
+        (
+            "bad mode",
+            format!("{head}[[object]]\nmesh = \"sphere\"\nmode = \"shiny\"\n"),
+            "line 6, column 8",
+        ),
+        (
+            "stacks on a cube",
+            format!("{head}[[object]]\nmesh = \"cube\"\nstacks = 4\n"),
+            "line 6, column 10",
+        ),
+        (
+            "silly tessellation",
+            format!("{head}[[object]]\nmesh = \"sphere\"\nstacks = 1\n"),
+            "line 6, column 10",
+        ),
+    ];
+    for (what, text, located) in cases {
+        let p = dir.join(format!("{}.toml", what.replace(' ', "-")));
+        std::fs::write(&p, text).unwrap();
+        let e = Scene::load(&p)
+            .err()
+            .unwrap_or_else(|| panic!("{what}: accepted"))
+            .to_string();
+        assert_eq!(e.lines().count(), 1, "{what}: {e}");
+        assert!(
+            e.contains(located) && e.contains(&p.display().to_string()),
+            "{what}: {e}"
+        );
+    }
+}
