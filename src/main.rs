@@ -52,6 +52,10 @@ struct BenchArgs {
     /// 1920x1080 (writes mesh-order.csv and .md).
     #[arg(long, value_name = "OBJ", num_args = 1..)]
     mesh_order: Vec<PathBuf>,
+    /// Instead: draw N frames of the canonical scene and report resident memory every 100
+    /// frames; exits 1 if it grew by more than 16 MiB after the first 100.
+    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["mesh_order", "extremes"])]
+    soak: Option<usize>,
     /// Instead: the precision report — max error against the f64 reference as the Phong
     /// exponent, light angle, distance from the origin and far/near ratio go to extremes
     /// (writes extremes.md).
@@ -323,6 +327,9 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             last_line = std::time::Instant::now();
         }
     };
+    if let Some(frames) = args.soak {
+        return soak(&mut renderer, frames);
+    }
     if args.extremes {
         let rows = bench::extremes(&mut renderer)?;
         let md = bench::extremes_markdown(&rows, &device);
@@ -383,6 +390,39 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn resident_mib() -> f64 {
+    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
+    let pages: f64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(0.0);
+    pages * 4096.0 / (1 << 20) as f64
+}
+
+fn soak(renderer: &mut Renderer, frames: usize) -> anyhow::Result<()> {
+    let mut scene = Scene::lecture_sphere(64)?;
+    scene.set_preset(Preset::Gooch);
+    let prepared = renderer.prepare(&scene)?;
+    let (mut base, mut peak) = (0.0f64, 0.0f64);
+    for i in 1..=frames {
+        renderer.draw(&prepared)?;
+        let rss = resident_mib();
+        peak = peak.max(rss);
+        if i == 100.min(frames) {
+            base = rss;
+        }
+        if i % 100 == 0 || i == frames {
+            println!("frame {i:>6}: resident {rss:.1} MiB");
+        }
+    }
+    println!("after frame 100: {base:.1} MiB; peak over {frames} frames: {peak:.1} MiB");
+    if peak > base + 16.0 {
+        anyhow::bail!("resident memory grew by {:.1} MiB after frame 100", peak - base);
+    }
+    Ok(())
+}
+
 /// Exit code of `compare` when the images differ past the limits.
 const DIFFERENT: u8 = 3;
 
@@ -435,7 +475,21 @@ fn compare(args: &CompareArgs) -> anyhow::Result<u8> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version: clap's own text, exit 0.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // Bad usage: one line, exit 2 (clap's hint about --help is left out).
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("bad usage").trim_start_matches("error: ");
+            eprintln!("ashade: error: {first} (see ashade --help)");
+            return ExitCode::from(2);
+        }
+    };
     let result = match &cli.command {
         Command::Render(a) => render(a).map(|()| 0),
         Command::Devices(a) => devices(a).map(|()| 0),

@@ -1,5 +1,7 @@
 //! The binary end to end: what a user types, what files appear, what exit codes come back.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -153,4 +155,128 @@ fn compare_prints_figures_and_exits_3_past_the_threshold() {
         .output()
         .unwrap();
     assert_eq!(missing.status.code(), Some(2));
+}
+
+/// The bad-input cases of the extremes list (1–15 and 25), through the binary: exit code 2,
+/// one line on stderr naming the file, line or value, and no output file.
+#[test]
+fn every_bad_input_case_exits_2_with_one_line_and_no_file() {
+    let dir = out_dir("cli-extremes");
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+    let obj = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let scene = |name: &str, body: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, format!("[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 0]\n{body}")).unwrap();
+        p.display().to_string()
+    };
+    let png = |name: &str, bytes: &[u8]| std::fs::write(dir.join(name), bytes).unwrap();
+    // A PNG whose header claims 20000x20000 (case 12), and one wider than any device (13).
+    png("huge.png", &common::png_header(20000, 20000));
+    let wide = image::RgbImage::new(16385, 1);
+    wide.save(dir.join("wide.png")).unwrap();
+    let checker = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/textures/checker.png")).unwrap();
+    png("truncated.png", &checker[..checker.len() / 2]);
+    std::fs::write(dir.join("m-5.mtl"), "newmtl m\nNs -5\n").unwrap();
+    let textured =
+        |t: &str| format!("[[object]]\nmesh = \"sphere\"\nmode = \"textured\"\n[object.material]\ntexture = \"{t}\"\n");
+    let cases: Vec<(&str, Vec<String>, &str)> = vec![
+        ("1", vec![obj("c1.obj", &format!("{tri}f 0 1 2\n"))], "c1.obj:6"),
+        ("2", vec![obj("c2.obj", &format!("{tri}f 1 2 4\n"))], "c2.obj:6"),
+        (
+            "3",
+            vec![obj("c3.obj", &format!("{tri}f 1/-100 2/1 3/1\n"))],
+            "c3.obj:6",
+        ),
+        (
+            "4",
+            vec![obj("c4.obj", &format!("{tri}f 1//-6148914691236517207 2//1 3//1\n"))],
+            "c4.obj:6",
+        ),
+        (
+            "5",
+            vec![obj("c5.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")],
+            "c5.obj:1",
+        ),
+        ("7", vec![obj("c7.obj", "")], "nothing to render"),
+        ("9", vec![scene("c9.toml", &textured("missing.png"))], "missing.png"),
+        (
+            "10",
+            vec![obj("c10.obj", &format!("mtllib /etc/passwd\n{tri}f 1 2 3\n"))],
+            "outside",
+        ),
+        (
+            "11",
+            vec![obj("c11.obj", &format!("mtllib m-5.mtl\nusemtl m\n{tri}f 1 2 3\n"))],
+            "shininess",
+        ),
+        ("12", vec![scene("c12.toml", &textured("huge.png"))], "limit"),
+        ("13", vec![scene("c13.toml", &textured("wide.png"))], "wide.png"),
+        (
+            "14",
+            vec![scene("c14.toml", &textured("truncated.png"))],
+            "truncated.png",
+        ),
+        ("15a", vec!["--size".into(), "0x0".into()], "0x0"),
+        ("15b", vec!["--size".into(), "20000x20000".into()], "20000x20000"),
+        (
+            "25a",
+            vec![scene(
+                "c25a.toml",
+                "[[light]]\ntype = \"directional\"\ndirection = [0, 0, 0]\n[[object]]\nmesh = \"sphere\"\n",
+            )],
+            "direction",
+        ),
+        (
+            "25b",
+            vec![scene("c25b.toml", "fov_y = 180\n[[object]]\nmesh = \"sphere\"\n")],
+            "fov",
+        ),
+    ];
+    for (case, args, needle) in cases {
+        let out = dir.join(format!("out-{case}.png"));
+        let run = ashade().arg("render").args(&args).arg("-o").arg(&out).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "case {case}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.starts_with("warning:")).collect();
+        assert_eq!(lines.len(), 1, "case {case}: {stderr}");
+        assert!(lines[0].contains(needle), "case {case}: {stderr}");
+        assert!(!out.exists(), "case {case} left an output file");
+    }
+    // A device failure is exit code 1.
+    let run = ashade()
+        .args(["render", "--device", "no such gpu", "-o"])
+        .arg(dir.join("x.png"))
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
+}
+
+#[test]
+fn a_failed_render_leaves_the_previous_file_untouched() {
+    let dir = out_dir("cli-atomic");
+    let png = dir.join("keep.png");
+    let ok = ashade()
+        .args(["render", "--size", "32x32", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(ok.status.success());
+    let before = std::fs::read(&png).unwrap();
+    let bad = ashade()
+        .args(["render", "--size", "32x32", "--tessellation", "1", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(std::fs::read(&png).unwrap(), before);
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".part"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }

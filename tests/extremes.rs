@@ -13,7 +13,7 @@ use ashade::reference::rasterize;
 use ashade::scene::{Light, MeshSource, Object, Texture};
 use ashade::shading::{Interpolation, Model, Preset, Shading};
 use ashade::{Frame, Renderer, Scene};
-use common::{assert_clean, assert_matches, renderer};
+use common::{assert_clean, assert_matches, png_header, renderer};
 use glam::{DMat4, DVec3};
 
 fn dir(name: &str) -> PathBuf {
@@ -257,34 +257,6 @@ fn case_11_mtl_shininess_range() {
         }
     }
     assert_clean(r);
-}
-
-fn png_header(width: u32, height: u32) -> Vec<u8> {
-    let mut ihdr = b"IHDR".to_vec();
-    ihdr.extend_from_slice(&width.to_be_bytes());
-    ihdr.extend_from_slice(&height.to_be_bytes());
-    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
-    let crc = crc32(&ihdr);
-    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
-    out.extend_from_slice(&13u32.to_be_bytes());
-    out.extend_from_slice(&ihdr);
-    out.extend_from_slice(&crc.to_be_bytes());
-    out
-}
-
-fn crc32(data: &[u8]) -> u32 {
-    let mut crc = 0xffff_ffffu32;
-    for &b in data {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
 }
 
 #[test]
