@@ -113,7 +113,8 @@ impl Error {
         move |result| Error::Vulkan { call, result }
     }
 
-    pub(crate) fn limit(what: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Error {
+    /// A [`Error::Limit`] for `what` = `value`, which must lie in `allowed`.
+    pub fn limit(what: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Error {
         Error::Limit {
             what: what.into(),
             value: value.to_string(),

@@ -23,6 +23,7 @@ pub mod plan;
 pub mod reference;
 mod render;
 pub mod scene;
+pub mod sequence;
 pub mod shading;
 pub mod vk;
 

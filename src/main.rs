@@ -102,9 +102,19 @@ struct RenderArgs {
     /// A scene file (.toml) or a mesh (.obj, framed automatically). Without it: the built-in
     /// canonical scene (unit sphere, 64 stacks, 512x512).
     scene: Option<PathBuf>,
-    /// Where to write the PNG.
-    #[arg(short, long, default_value = "ashade.png")]
-    output: PathBuf,
+    /// Where to write the PNG (default ashade.png); with --turntable a pattern with one {} or
+    /// {:0N} for the frame number (default frame-{:04}.png).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Render N frames with the camera orbiting the target about its up axis.
+    #[arg(long, value_name = "N")]
+    turntable: Option<u32>,
+    /// With --turntable: render only frames k with k mod n = i (for array jobs).
+    #[arg(long, value_name = "i/n", requires = "turntable")]
+    shard: Option<String>,
+    /// No progress output.
+    #[arg(short, long)]
+    quiet: bool,
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
@@ -255,14 +265,18 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         println!("{}", renderer.plan(&scene));
         return Ok(());
     }
+    if let Some(n) = args.turntable {
+        return turntable(&mut renderer, &scene, n, args);
+    }
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
     let frame = renderer.render(&scene)?;
-    frame.save_png(&args.output)?;
+    frame.save_png(&output)?;
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
     drop(renderer);
     println!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
-        args.output.display(),
+        output.display(),
         frame.width,
         frame.height,
         scene.triangle_count(),
@@ -271,6 +285,59 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if log.errors() > 0 {
         anyhow::bail!("the validation layer reported {} errors", log.errors());
     }
+    Ok(())
+}
+
+/// Renders a turntable: the scene is prepared once and only its uniforms change per frame.
+fn turntable(renderer: &mut Renderer, scene: &Scene, n: u32, args: &RenderArgs) -> anyhow::Result<()> {
+    use ashade::sequence::{frame_path, Shard};
+    use std::io::IsTerminal as _;
+    if n == 0 {
+        return Err(ashade::Error::limit("turntable frames", 0, "at least 1").into());
+    }
+    let pattern = args
+        .output
+        .as_ref()
+        .map_or("frame-{:04}.png".to_string(), |p| p.display().to_string());
+    frame_path(&pattern, 0)?;
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::ALL,
+    };
+    let frames: Vec<u32> = shard.frames(n).collect();
+    if let Some(parent) = frame_path(&pattern, 0)?.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    }
+    let mut prepared = renderer.prepare(scene)?;
+    let started = std::time::Instant::now();
+    let tty = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = tty.then(|| progress_bar(frames.len()));
+    let mut last_line = std::time::Instant::now();
+    let mut frame_scene = scene.clone();
+    for (done, &k) in frames.iter().enumerate() {
+        frame_scene.camera = scene.camera.orbit(k, n);
+        renderer.update(&mut prepared, &frame_scene)?;
+        let frame = renderer.draw(&prepared)?;
+        frame.save_png(&frame_path(&pattern, k)?)?;
+        let fps = (done + 1) as f64 / started.elapsed().as_secs_f64();
+        if let Some(b) = &bar {
+            b.set_position(done as u64 + 1);
+            b.set_message(format!("{fps:.1} frames/s"));
+        } else if !args.quiet && (last_line.elapsed().as_secs() >= 10 || done + 1 == frames.len()) {
+            eprintln!("{}/{} frames, {fps:.1} frames/s", done + 1, frames.len());
+            last_line = std::time::Instant::now();
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    println!(
+        "wrote {} frames ({pattern}, shard {}/{}) in {:.1} s",
+        frames.len(),
+        shard.index,
+        shard.count,
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 

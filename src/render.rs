@@ -248,7 +248,9 @@ pub struct Prepared {
     /// `PipelineKind::layout`), and its dynamic uniform offset.
     sets: Vec<([vk::DescriptorSet; 2], u32)>,
     // Read by the GPU through the sets.
-    _uniforms: Buffer,
+    uniforms: Buffer,
+    /// Bytes between consecutive objects' uniform blocks.
+    uniform_stride: u64,
     _textures: Vec<Image>,
     // Frees the sets.
     _pool: DescriptorPool,
@@ -455,6 +457,25 @@ impl Renderer {
     /// What preparing `scene` on this device will build (see [`crate::plan`]).
     pub fn plan(&self, scene: &Scene) -> crate::plan::Plan {
         crate::plan::plan(scene, self.device.limits.min_uniform_buffer_offset_alignment)
+    }
+
+    /// Re-writes the uniforms of a prepared scene from `scene` — camera, lights, transforms
+    /// and material numbers — without uploading meshes again or creating anything: what an
+    /// animation or a turntable changes between frames. `scene` must have the objects `p` was
+    /// prepared from (same count, same meshes and modes).
+    pub fn update(&mut self, p: &mut Prepared, scene: &Scene) -> Result<()> {
+        scene.validate()?;
+        if scene.objects.len() != p.sets.len() || (scene.size.0, scene.size.1) != (p.extent.width, p.extent.height) {
+            return Err(Error::Scene {
+                path: None,
+                message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
+            });
+        }
+        for (k, object) in scene.objects.iter().enumerate() {
+            let u = DrawUniforms::new(scene, object)?;
+            p.uniforms.write(p.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
+        }
+        Ok(())
     }
 
     /// The MSAA sample counts colour and depth attachments support together.
@@ -800,7 +821,8 @@ impl Renderer {
             draws,
             meshes,
             sets,
-            _uniforms: uniforms,
+            uniforms,
+            uniform_stride: stride,
             _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },

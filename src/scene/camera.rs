@@ -128,6 +128,18 @@ impl Camera {
         (r * (ndc_x * t * aspect) - u * (ndc_y * t) - b).normalize()
     }
 
+    /// The camera moved `k / n` of the way round a circle about the target, around the up
+    /// axis (counter-clockwise seen from above): frame k of an n-frame turntable.
+    pub fn orbit(&self, k: u32, n: u32) -> Camera {
+        let angle = std::f64::consts::TAU * k as f64 / n.max(1) as f64;
+        let axis = self.up.normalize();
+        let offset = glam::DQuat::from_axis_angle(axis, angle) * (self.eye - self.target);
+        Camera {
+            eye: self.target + offset,
+            ..*self
+        }
+    }
+
     /// A camera looking along −Z at a bounding box, far enough that a sphere around it fits
     /// the vertical field of view with a margin.
     pub fn framing(lo: DVec3, hi: DVec3, fov_y_deg: f64, aspect: f64) -> Camera {

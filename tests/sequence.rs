@@ -1,0 +1,103 @@
+//! Turntables: each frame of a sequence, drawn from one prepared scene with only its uniforms
+//! re-written, equals a fresh render at the same camera; shards split a sequence exactly.
+
+mod common;
+
+use std::process::Command;
+
+use ashade::shading::Preset;
+use ashade::Scene;
+use common::{assert_clean, renderer};
+
+#[test]
+fn turntable_frames_equal_single_renders_at_the_same_camera() {
+    let mut scene = Scene::lecture_sphere(24).unwrap();
+    scene.size = (64, 48);
+    scene.set_preset(Preset::Gooch);
+    scene.lights.push(ashade::scene::Light::Point {
+        position: glam::DVec3::new(-2.0, 1.0, 2.0),
+        color: [0.3; 3],
+    });
+    let mut r = renderer();
+    let mut prepared = r.prepare(&scene).unwrap();
+    let n = 12;
+    let mut frames = Vec::new();
+    for k in 0..n {
+        let mut s = scene.clone();
+        s.camera = scene.camera.orbit(k, n);
+        r.update(&mut prepared, &s).unwrap();
+        let seq = r.draw(&prepared).unwrap();
+        let single = r.render(&s).unwrap();
+        assert_eq!(seq.rgba, single.rgba, "frame {k} differs from a single render");
+        frames.push(seq.rgba);
+    }
+    // The camera really moves (frames differ) and comes back round (frame 0 = frame n).
+    assert_ne!(frames[0], frames[3]);
+    let mut s = scene.clone();
+    s.camera = scene.camera.orbit(n, n);
+    r.update(&mut prepared, &s).unwrap();
+    assert_eq!(r.draw(&prepared).unwrap().rgba, frames[0]);
+    // A scene with other objects cannot be an update of this one.
+    let mut other = scene.clone();
+    other.objects.push(other.objects[0].clone());
+    assert!(r.update(&mut prepared, &other).is_err());
+    assert_clean(r);
+}
+
+#[test]
+fn shards_of_a_turntable_write_their_frames_only() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("turntable");
+    let _ = std::fs::remove_dir_all(&dir);
+    for shard in ["0/3", "1/3", "2/3"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ashade"))
+            .env("ASHADE_VALIDATION", "1")
+            .args([
+                "render",
+                "--size",
+                "32x32",
+                "--turntable",
+                "8",
+                "--shard",
+                shard,
+                "-q",
+                "-o",
+            ])
+            .arg(dir.join("frame-{:03}.png"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.stderr.is_empty(),
+            "--quiet printed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if shard == "1/3" {
+            let mut names: Vec<String> = std::fs::read_dir(&dir)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            assert_eq!(
+                names,
+                [
+                    "frame-000.png",
+                    "frame-001.png",
+                    "frame-003.png",
+                    "frame-004.png",
+                    "frame-006.png",
+                    "frame-007.png"
+                ]
+            );
+        }
+    }
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        8,
+        "three shards cover the eight frames"
+    );
+    let bad = Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .args(["render", "--turntable", "4", "--shard", "3/3"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
