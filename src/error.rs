@@ -89,6 +89,10 @@ pub enum Error {
         message: String,
     },
 
+    /// The user stopped a long run (Ctrl-C or SIGTERM); what is said was completed.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
+
     /// An embedded SPIR-V blob is unreadable (a build problem, never user input).
     #[error("embedded shader {name} is not valid SPIR-V: {message}")]
     Shader {

@@ -28,5 +28,5 @@ pub mod shading;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use render::{DrawOptions, Frame, Prepared, Renderer, RendererDesc};
+pub use render::{DrawOptions, Frame, Prepared, Renderer, RendererDesc, FRAMES_IN_FLIGHT};
 pub use scene::Scene;

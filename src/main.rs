@@ -115,6 +115,10 @@ struct RenderArgs {
     /// No progress output.
     #[arg(short, long)]
     quiet: bool,
+    /// With --turntable: render, read back and encode each frame before the next (no frames
+    /// in flight, no encoding workers) — to compare with the default pipeline.
+    #[arg(long, requires = "turntable")]
+    serial: bool,
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
@@ -312,31 +316,121 @@ fn turntable(renderer: &mut Renderer, scene: &Scene, n: u32, args: &RenderArgs) 
     let started = std::time::Instant::now();
     let tty = std::io::stderr().is_terminal() && !args.quiet;
     let bar = tty.then(|| progress_bar(frames.len()));
-    let mut last_line = std::time::Instant::now();
-    let mut frame_scene = scene.clone();
-    for (done, &k) in frames.iter().enumerate() {
-        frame_scene.camera = scene.camera.orbit(k, n);
-        renderer.update(&mut prepared, &frame_scene)?;
-        let frame = renderer.draw(&prepared)?;
-        frame.save_png(&frame_path(&pattern, k)?)?;
-        let fps = (done + 1) as f64 / started.elapsed().as_secs_f64();
+    let last_line = std::sync::Mutex::new(std::time::Instant::now());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let report = || {
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        let fps = d as f64 / started.elapsed().as_secs_f64();
         if let Some(b) = &bar {
-            b.set_position(done as u64 + 1);
+            b.set_position(d as u64);
             b.set_message(format!("{fps:.1} frames/s"));
-        } else if !args.quiet && (last_line.elapsed().as_secs() >= 10 || done + 1 == frames.len()) {
-            eprintln!("{}/{} frames, {fps:.1} frames/s", done + 1, frames.len());
-            last_line = std::time::Instant::now();
+        } else if let Ok(mut last) = last_line.lock() {
+            if !args.quiet && (last.elapsed().as_secs() >= 10 || d == frames.len()) {
+                eprintln!("{d}/{} frames, {fps:.1} frames/s", frames.len());
+                *last = std::time::Instant::now();
+            }
         }
+    };
+    // Ctrl-C or SIGTERM: stop submitting, let the frames already rendered be written whole,
+    // and exit non-zero; no temporary file is left behind.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
+    let stop = || interrupted.load(std::sync::atomic::Ordering::SeqCst);
+    let scene_at = |i: usize| -> ashade::Result<Scene> {
+        if stop() {
+            return Err(ashade::Error::Interrupted(format!(
+                "stopped before frame {}; the frames before it are written",
+                frames[i]
+            )));
+        }
+        let mut s = scene.clone();
+        s.camera = scene.camera.orbit(frames[i], n);
+        Ok(s)
+    };
+    // Stage times, for the summary: the render (submit to fence) and the PNG encode and write.
+    let render_ms = std::sync::Mutex::new(Vec::new());
+    let encode_ms = std::sync::Mutex::new(Vec::new());
+    let save = |i: usize, frame: ashade::Frame| -> ashade::Result<()> {
+        let t = std::time::Instant::now();
+        frame.save_png(&frame_path(&pattern, frames[i])?)?;
+        if let Ok(mut v) = encode_ms.lock() {
+            v.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        report();
+        Ok(())
+    };
+    let workers = if args.serial {
+        0
+    } else {
+        std::thread::available_parallelism().map_or(2, |n| n.get()).min(4)
+    };
+    if args.serial {
+        for i in 0..frames.len() {
+            renderer.update(&mut prepared, &scene_at(i)?)?;
+            let frame = renderer.draw(&prepared)?;
+            if let Ok(mut v) = render_ms.lock() {
+                v.push(frame.gpu_wall.as_secs_f64() * 1e3);
+            }
+            save(i, frame)?;
+        }
+    } else {
+        // Frames go from the renderer to encoding workers through a channel of bounded
+        // capacity: memory holds at most the frames in flight, the channel and one per worker.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, ashade::Frame)>(workers);
+        let rx = std::sync::Mutex::new(rx);
+        let failed: std::sync::Mutex<Option<ashade::Error>> = std::sync::Mutex::new(None);
+        let rendered = std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(|| loop {
+                    let job = rx.lock().ok().and_then(|r| r.recv().ok());
+                    let Some((i, frame)) = job else { break };
+                    if let Err(e) = save(i, frame) {
+                        if let Ok(mut f) = failed.lock() {
+                            f.get_or_insert(e);
+                        }
+                    }
+                });
+            }
+            let result =
+                renderer.render_sequence(&mut prepared, frames.len(), &mut |i| scene_at(i), &mut |i, frame| {
+                    if let Ok(mut v) = render_ms.lock() {
+                        v.push(frame.gpu_wall.as_secs_f64() * 1e3);
+                    }
+                    if failed.lock().map(|f| f.is_some()).unwrap_or(false) {
+                        return Err(ashade::Error::Unsupported("an encoding worker failed".into()));
+                    }
+                    tx.send((i, frame))
+                        .map_err(|_| ashade::Error::Unsupported("encoding workers stopped".into()))
+                });
+            drop(tx);
+            result
+        });
+        if let Some(e) = failed.into_inner().ok().flatten() {
+            return Err(e.into());
+        }
+        rendered?;
     }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let median = |v: &std::sync::Mutex<Vec<f64>>| {
+        let mut v = v.lock().map(|v| v.clone()).unwrap_or_default();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let secs = started.elapsed().as_secs_f64();
     println!(
-        "wrote {} frames ({pattern}, shard {}/{}) in {:.1} s",
+        "wrote {} frames ({pattern}, shard {}/{}) in {secs:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
         frames.len(),
         shard.index,
         shard.count,
-        started.elapsed().as_secs_f64()
+        frames.len() as f64 / secs,
+        if args.serial { "serial".to_string() } else { format!("{FRAMES} frames in flight, {workers} encoding workers", FRAMES = ashade::FRAMES_IN_FLIGHT) },
+        median(&render_ms),
+        median(&encode_ms),
     );
     Ok(())
 }
@@ -567,8 +661,12 @@ fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("ashade: error: {e:#}");
-            let input = e.downcast_ref::<ashade::Error>().is_some_and(|e| e.is_input());
-            ExitCode::from(if input { 2 } else { 1 })
+            let code = match e.downcast_ref::<ashade::Error>() {
+                Some(ashade::Error::Interrupted(_)) => 130,
+                Some(err) if err.is_input() => 2,
+                _ => 1,
+            };
+            ExitCode::from(code)
         }
     }
 }

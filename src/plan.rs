@@ -46,7 +46,8 @@ pub struct Plan {
     /// Vertex, index and edge buffers, textures and the uniform buffer: what `prepare`
     /// uploads (their sum is [`crate::Prepared::uploaded_bytes`]).
     pub uploads: Vec<PlannedResource>,
-    /// Attachments and readback buffers, allocated once per output size.
+    /// Attachments and readback buffers, allocated once per output size (a second set when a
+    /// sequence keeps two frames in flight).
     pub targets: Vec<PlannedResource>,
     /// Descriptor sets.
     pub descriptor_sets: usize,
@@ -184,9 +185,13 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
     let block = std::mem::size_of::<DrawUniforms>() as u64;
     let align = uniform_alignment.max(16);
     let stride = block.div_ceil(align) * align;
+    let slots = crate::FRAMES_IN_FLIGHT as u64;
     uploads.push(PlannedResource {
-        what: format!("uniforms: {} objects × {stride} B", scene.objects.len()),
-        bytes: stride * scene.objects.len() as u64,
+        what: format!(
+            "uniforms: {} objects × {stride} B × {slots} frames in flight",
+            scene.objects.len()
+        ),
+        bytes: stride * scene.objects.len() as u64 * slots,
     });
     let (w, h) = scene.size;
     let pixels = w as u64 * h as u64;

@@ -43,6 +43,9 @@ const SPIRV: &[(&str, &[u8])] = spirv!(
     "edge.frag.spv",
 );
 
+/// Frames a sequence keeps in flight: while one is read back and encoded, the next renders.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
 /// What a render pass (and so a pipeline and a target) is made for: colour format, samples.
 type PassKey = (vk::Format, vk::SampleCountFlags);
 
@@ -251,6 +254,8 @@ pub struct Prepared {
     uniforms: Buffer,
     /// Bytes between consecutive objects' uniform blocks.
     uniform_stride: u64,
+    /// Bytes between the blocks of one frame-in-flight slot and the next.
+    slot_bytes: u64,
     _textures: Vec<Image>,
     // Frees the sets.
     _pool: DescriptorPool,
@@ -369,12 +374,16 @@ impl Frame {
         {
             use image::ImageEncoder;
             let writer = std::io::BufWriter::new(tmp.as_file_mut());
-            image::codecs::png::PngEncoder::new(writer)
-                .write_image(&rgb, self.width, self.height, image::ExtendedColorType::Rgb8)
-                .map_err(|e| Error::Image {
-                    path: path.to_path_buf(),
-                    message: e.to_string(),
-                })?;
+            image::codecs::png::PngEncoder::new_with_quality(
+                writer,
+                image::codecs::png::CompressionType::Fast,
+                image::codecs::png::FilterType::Adaptive,
+            )
+            .write_image(&rgb, self.width, self.height, image::ExtendedColorType::Rgb8)
+            .map_err(|e| Error::Image {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
         }
         tmp.as_file().sync_all().map_err(io)?;
         tmp.persist(path).map_err(|e| io(e.error))?;
@@ -385,7 +394,8 @@ impl Frame {
 /// The offscreen renderer.
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
-    target: Option<Target>,
+    /// One set of attachments and readback buffers per frame in flight.
+    targets: [Option<Target>; FRAMES_IN_FLIGHT],
     pipelines: HashMap<(PipelineKind, PassKey), Pipeline>,
     sampler: Option<Sampler>,
     passes: HashMap<PassKey, RenderPass>,
@@ -393,7 +403,8 @@ pub struct Renderer {
     /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
     /// than one with an unwritten texture binding, which crashes lavapipe (Mesa 22.3).
     layouts: [(PipelineLayout, DescriptorSetLayout); 2],
-    commands: Commands,
+    /// One command buffer and fence per frame in flight; slot 0 also uploads textures.
+    commands: Vec<Commands>,
     pipelines_created: usize,
     device: Arc<Device>,
     log: Arc<ValidationLog>,
@@ -430,13 +441,15 @@ impl Renderer {
             ),
         ];
         Ok(Renderer {
-            target: None,
+            targets: std::array::from_fn(|_| None),
             pipelines: HashMap::new(),
             sampler: None,
             passes: HashMap::new(),
             modules: HashMap::new(),
             layouts,
-            commands: Commands::new(&device)?,
+            commands: (0..FRAMES_IN_FLIGHT)
+                .map(|_| Commands::new(&device))
+                .collect::<Result<_>>()?,
             pipelines_created: 0,
             device,
             log,
@@ -471,9 +484,83 @@ impl Renderer {
                 message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
             });
         }
+        for slot in 0..FRAMES_IN_FLIGHT {
+            Self::write_uniforms(p, slot, scene)?;
+        }
+        Ok(())
+    }
+
+    /// Renders `count` frames of `p`, frame k with the uniforms of `scene_for(k)` (which must
+    /// have the objects `p` was prepared from), keeping [`FRAMES_IN_FLIGHT`] frames in flight:
+    /// frame k+1 renders while frame k is read back and handed to `on_frame`, in order. Host
+    /// memory holds at most one frame per slot. On an error every submitted frame is waited for
+    /// before it is returned.
+    pub fn render_sequence(
+        &mut self,
+        p: &mut Prepared,
+        count: usize,
+        scene_for: &mut dyn FnMut(usize) -> Result<Scene>,
+        on_frame: &mut dyn FnMut(usize, Frame) -> Result<()>,
+    ) -> Result<()> {
+        let mut pending: [Option<(usize, Instant)>; FRAMES_IN_FLIGHT] = [None; FRAMES_IN_FLIGHT];
+        let options = DrawOptions::default();
+        let mut run = |r: &mut Renderer, pending: &mut [Option<(usize, Instant)>; FRAMES_IN_FLIGHT]| -> Result<()> {
+            // An error from `scene_for` (an interruption, say) stops submitting; the frames
+            // already submitted are still delivered before it is returned.
+            let mut stopped = None;
+            for k in 0..count {
+                let slot = k % FRAMES_IN_FLIGHT;
+                if let Some((j, started)) = pending[slot].take() {
+                    let frame = r.collect_frame(p, slot, options, started)?;
+                    on_frame(j, frame)?;
+                }
+                let scene = match scene_for(k) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        stopped = Some(e);
+                        break;
+                    }
+                };
+                if scene.objects.len() != p.sets.len() {
+                    return Err(Error::Scene {
+                        path: None,
+                        message: format!("frame {k}: the objects differ from the prepared scene"),
+                    });
+                }
+                Self::write_uniforms(p, slot, &scene)?;
+                pending[slot] = Some((k, r.submit_frame(p, slot, options)?));
+            }
+            // The rest, oldest first.
+            let mut rest: Vec<(usize, usize, Instant)> = pending
+                .iter_mut()
+                .enumerate()
+                .filter_map(|(slot, job)| job.take().map(|(j, t)| (j, slot, t)))
+                .collect();
+            rest.sort_by_key(|r| r.0);
+            for (j, slot, started) in rest {
+                let frame = r.collect_frame(p, slot, options, started)?;
+                on_frame(j, frame)?;
+            }
+            stopped.map_or(Ok(()), Err)
+        };
+        let result = run(self, &mut pending);
+        if result.is_err() {
+            for (slot, job) in pending.iter().enumerate() {
+                if job.is_some() {
+                    let _ = self.commands[slot].wait();
+                }
+            }
+        }
+        result
+    }
+
+    fn write_uniforms(p: &mut Prepared, slot: usize, scene: &Scene) -> Result<()> {
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object)?;
-            p.uniforms.write(p.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
+            p.uniforms.write(
+                slot as u64 * p.slot_bytes + p.uniform_stride * k as u64,
+                bytemuck::bytes_of(&u),
+            )?;
         }
         Ok(())
     }
@@ -621,7 +708,7 @@ impl Renderer {
             },
         )?;
         let staging = self.upload("texture staging", &t.rgba, vk::BufferUsageFlags::TRANSFER_SRC)?;
-        self.commands.upload_image(&staging, &image, extent)?;
+        self.commands[0].upload_image(&staging, &image, extent)?;
         Ok(image)
     }
 
@@ -667,7 +754,7 @@ impl Renderer {
             &self.device,
             &BufferDesc {
                 name: "draw uniforms",
-                size: stride * n as u64,
+                size: stride * (n * FRAMES_IN_FLIGHT) as u64,
                 usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
                 memory: MemoryUse::Upload,
             },
@@ -699,7 +786,13 @@ impl Renderer {
         let mut sets = Vec::with_capacity(n);
         for (k, object) in scene.objects.iter().enumerate() {
             let offset = stride * k as u64;
-            uniforms.write(offset, bytemuck::bytes_of(&DrawUniforms::new(scene, object)?))?;
+            let block_data = DrawUniforms::new(scene, object)?;
+            for slot in 0..FRAMES_IN_FLIGHT {
+                uniforms.write(
+                    offset + slot as u64 * stride * n as u64,
+                    bytemuck::bytes_of(&block_data),
+                )?;
+            }
             let plain = pool.allocate(&self.device, &self.layouts[0].1)?;
             gpu::write_uniform_descriptor(&self.device, plain, 0, &uniforms, block);
             let textured_set = if object.shading.textured {
@@ -823,6 +916,7 @@ impl Renderer {
             sets,
             uniforms,
             uniform_stride: stride,
+            slot_bytes: stride * n as u64,
             _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
@@ -833,15 +927,14 @@ impl Renderer {
         })
     }
 
-    fn ensure_target(&mut self, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
-        if self
-            .target
+    fn ensure_target(&mut self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
+        if self.targets[slot]
             .as_ref()
             .is_some_and(|t| t.extent == extent && t.pass == pass_key)
         {
             return Ok(());
         }
-        self.target = None;
+        self.targets[slot] = None;
         let (format, samples) = pass_key;
         let single = samples == vk::SampleCountFlags::TYPE_1;
         let image = |name, format, usage, aspect, samples| {
@@ -907,7 +1000,7 @@ impl Renderer {
                 memory: MemoryUse::Readback,
             },
         )?;
-        self.target = Some(Target {
+        self.targets[slot] = Some(Target {
             extent,
             pass: pass_key,
             framebuffer,
@@ -927,12 +1020,19 @@ impl Renderer {
 
     /// Draws a prepared scene and reads back what `options` ask for.
     pub fn draw_with(&mut self, p: &Prepared, options: DrawOptions) -> Result<Frame> {
-        self.ensure_target(p.extent, p.pass)?;
+        let started = self.submit_frame(p, 0, options)?;
+        self.collect_frame(p, 0, options, started)
+    }
+
+    /// Records and submits a frame of `p` in frame-in-flight `slot` (its attachments, command
+    /// buffer and uniform blocks), without waiting. The slot must be idle.
+    fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
+        self.ensure_target(slot, p.extent, p.pass)?;
         if options.coverage && p.pass.1 != vk::SampleCountFlags::TYPE_1 {
             return Err(Error::Unsupported("coverage readback of a multisampled frame".into()));
         }
         if options.coverage {
-            if let Some(t) = self.target.as_mut().filter(|t| t.depth_readback.is_none()) {
+            if let Some(t) = self.targets[slot].as_mut().filter(|t| t.depth_readback.is_none()) {
                 let desc = BufferDesc {
                     name: "depth readback",
                     size: t.extent.width as u64 * t.extent.height as u64 * 4,
@@ -942,7 +1042,7 @@ impl Renderer {
                 t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
             }
         }
-        let (Some(t), Some(pass)) = (self.target.as_ref(), self.passes.get(&p.pass)) else {
+        let (Some(t), Some(pass)) = (self.targets[slot].as_ref(), self.passes.get(&p.pass)) else {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
@@ -957,14 +1057,14 @@ impl Renderer {
                 pipeline,
                 layout: &self.layouts[d.kind.layout()].0,
                 set: sets[d.kind.layout()],
-                uniform_offset,
+                uniform_offset: uniform_offset + (slot as u64 * p.slot_bytes) as u32,
                 vertices: &m.vertices,
                 indices: m.indices.as_ref(),
                 count: m.count,
                 line_width: d.line_width,
             });
         }
-        self.commands.record_frame(&FrameRecording {
+        self.commands[slot].record_frame(&FrameRecording {
             render_pass: pass,
             framebuffer: &t.framebuffer,
             extent: p.extent,
@@ -978,10 +1078,19 @@ impl Renderer {
             },
             draws,
         })?;
-        let start = Instant::now();
-        self.commands.submit_and_wait()?;
-        let gpu_wall = start.elapsed();
-        let gpu_time = self.commands.frame_gpu_time()?;
+        let started = Instant::now();
+        self.commands[slot].submit()?;
+        Ok(started)
+    }
+
+    /// Waits for the frame in `slot` (submitted at `started`) and reads it back.
+    fn collect_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions, started: Instant) -> Result<Frame> {
+        self.commands[slot].wait()?;
+        let gpu_wall = started.elapsed();
+        let gpu_time = self.commands[slot].frame_gpu_time()?;
+        let Some(t) = self.targets[slot].as_ref() else {
+            return Err(Error::Unsupported("render target".into()));
+        };
         let covered = match (&t.depth_readback, options.coverage) {
             (Some(b), true) => Some(
                 b.bytes()

@@ -45,6 +45,97 @@ fn turntable_frames_equal_single_renders_at_the_same_camera() {
 }
 
 #[test]
+fn the_pipelined_sequence_gives_the_same_frames_in_order() {
+    let mut scene = Scene::lecture_sphere(16).unwrap();
+    scene.size = (48, 40);
+    scene.set_preset(Preset::BlinnPhong);
+    let n = 7u32;
+    let mut r = renderer();
+    let mut prepared = r.prepare(&scene).unwrap();
+    let mut got: Vec<(usize, Vec<u8>)> = Vec::new();
+    let base = scene.clone();
+    r.render_sequence(
+        &mut prepared,
+        n as usize,
+        &mut |k| {
+            let mut s = base.clone();
+            s.camera = base.camera.orbit(k as u32, n);
+            Ok(s)
+        },
+        &mut |k, frame| {
+            got.push((k, frame.rgba));
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        got.iter().map(|g| g.0).collect::<Vec<_>>(),
+        (0..n as usize).collect::<Vec<_>>(),
+        "in order"
+    );
+    for (k, rgba) in &got {
+        let mut s = scene.clone();
+        s.camera = scene.camera.orbit(*k as u32, n);
+        assert_eq!(&r.render(&s).unwrap().rgba, rgba, "frame {k}");
+    }
+    // An error from the consumer stops the sequence cleanly; the renderer is usable after.
+    let err = r.render_sequence(&mut prepared, 5, &mut |_| Ok(base.clone()), &mut |k, _| {
+        if k == 2 {
+            Err(ashade::Error::Unsupported("stop".into()))
+        } else {
+            Ok(())
+        }
+    });
+    assert!(err.is_err());
+    r.render(&scene).unwrap();
+    assert_clean(r);
+}
+
+#[test]
+fn an_interrupted_turntable_leaves_only_whole_frames_and_no_temporary_file() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("turntable-killed");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .args([
+            "render",
+            "--size",
+            "640x480",
+            "--tessellation",
+            "128",
+            "--turntable",
+            "400",
+            "-q",
+            "-o",
+        ])
+        .arg(dir.join("f-{:04}.png"))
+        .spawn()
+        .unwrap();
+    // Kill it mid-run, once some frames are out.
+    let t = std::time::Instant::now();
+    while std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0) < 5 && t.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SIGTERM, as a scheduler sends: the run stops, writes what it rendered, exits 130.
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.len() >= 5 && names.len() < 400, "{} files", names.len());
+    for n in &names {
+        assert!(!n.ends_with(".part"), "temporary file left: {n}");
+        let img = image::open(dir.join(n)).unwrap_or_else(|e| panic!("{n} is not a whole PNG: {e}"));
+        assert_eq!((img.width(), img.height()), (640, 480));
+    }
+}
+
+#[test]
 fn shards_of_a_turntable_write_their_frames_only() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("turntable");
     let _ = std::fs::remove_dir_all(&dir);

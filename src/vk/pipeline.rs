@@ -717,6 +717,17 @@ impl Commands {
 
     /// Submits the recorded buffer and waits for it to finish.
     pub fn submit_and_wait(&self) -> Result<()> {
+        self.submit()?;
+        self.wait()
+    }
+
+    /// Waits for the last submission to finish (and resets the fence for the next).
+    pub fn wait(&self) -> Result<()> {
+        self.fence.wait_and_reset()
+    }
+
+    /// Submits the recorded buffer without waiting; [`Commands::wait`] before recording again.
+    pub fn submit(&self) -> Result<()> {
         let cmds = [self.cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&cmds);
         // SAFETY: the buffer was recorded; the queue is used by this thread only.
@@ -725,7 +736,6 @@ impl Commands {
                 .raw
                 .queue_submit(self.device.queue, &[submit], self.fence.raw)
         }
-        .map_err(Error::vk("vkQueueSubmit"))?;
-        self.fence.wait_and_reset()
+        .map_err(Error::vk("vkQueueSubmit"))
     }
 }
