@@ -109,15 +109,20 @@ struct RenderArgs {
     /// Render N frames with the camera orbiting the target about its up axis.
     #[arg(long, value_name = "N")]
     turntable: Option<u32>,
-    /// With --turntable: render only frames k with k mod n = i (for array jobs).
-    #[arg(long, value_name = "i/n", requires = "turntable")]
+    /// Render the frames A..B (B excluded) of the scene's animation (objects' `spin`), with
+    /// --turntable also orbiting the camera (period N); -o then takes a frame pattern.
+    #[arg(long, value_name = "A..B", value_parser = parse_range)]
+    frames: Option<(u32, u32)>,
+    /// With --turntable or --frames: render only every n-th frame, starting at the i-th (for
+    /// array jobs).
+    #[arg(long, value_name = "i/n")]
     shard: Option<String>,
     /// No progress output.
     #[arg(short, long)]
     quiet: bool,
-    /// With --turntable: render, read back and encode each frame before the next (no frames
-    /// in flight, no encoding workers) — to compare with the default pipeline.
-    #[arg(long, requires = "turntable")]
+    /// With --turntable or --frames: render, read back and encode each frame before the next
+    /// (no frames in flight, no encoding workers) — to compare with the default pipeline.
+    #[arg(long)]
     serial: bool,
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
@@ -182,6 +187,20 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("{s:?}: width and height must be at least 1"));
     }
     Ok((w, h))
+}
+
+fn parse_range(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?} is not A..B"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a frame number"))
+    };
+    let (a, b) = (n(a)?, n(b)?);
+    if b <= a {
+        return Err(format!("{s:?}: the range is empty (B must exceed A)"));
+    }
+    Ok((a, b))
 }
 
 fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
@@ -269,8 +288,11 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         println!("{}", renderer.plan(&scene));
         return Ok(());
     }
-    if let Some(n) = args.turntable {
-        return turntable(&mut renderer, &scene, n, args);
+    if args.turntable.is_some() || args.frames.is_some() {
+        return sequence(&mut renderer, &scene, args);
+    }
+    if args.shard.is_some() || args.serial {
+        return Err(ashade::Error::limit("--shard / --serial", "given", "only with --turntable or --frames").into());
     }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
     let frame = renderer.render(&scene)?;
@@ -292,13 +314,16 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Renders a turntable: the scene is prepared once and only its uniforms change per frame.
-fn turntable(renderer: &mut Renderer, scene: &Scene, n: u32, args: &RenderArgs) -> anyhow::Result<()> {
+/// Renders a sequence — a turntable, an animation, or both: the scene is prepared once and
+/// only its uniforms change per frame.
+fn sequence(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> anyhow::Result<()> {
     use ashade::sequence::{frame_path, Shard};
     use std::io::IsTerminal as _;
-    if n == 0 {
+    if args.turntable == Some(0) {
         return Err(ashade::Error::limit("turntable frames", 0, "at least 1").into());
     }
+    let (first, end) = args.frames.unwrap_or((0, args.turntable.unwrap_or(1)));
+    let orbit = args.turntable;
     let pattern = args
         .output
         .as_ref()
@@ -308,7 +333,8 @@ fn turntable(renderer: &mut Renderer, scene: &Scene, n: u32, args: &RenderArgs) 
         Some(s) => Shard::parse(s)?,
         None => Shard::ALL,
     };
-    let frames: Vec<u32> = shard.frames(n).collect();
+    let all: Vec<u32> = (first..end).collect();
+    let frames: Vec<u32> = shard.frames(all.len() as u32).map(|i| all[i as usize]).collect();
     if let Some(parent) = frame_path(&pattern, 0)?.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     }
@@ -346,8 +372,10 @@ fn turntable(renderer: &mut Renderer, scene: &Scene, n: u32, args: &RenderArgs) 
                 frames[i]
             )));
         }
-        let mut s = scene.clone();
-        s.camera = scene.camera.orbit(frames[i], n);
+        let mut s = scene.at_frame(frames[i]);
+        if let Some(n) = orbit {
+            s.camera = scene.camera.orbit(frames[i], n);
+        }
         Ok(s)
     };
     // Stage times, for the summary: the render (submit to fence) and the PNG encode and write.

@@ -108,6 +108,7 @@ fn an_interrupted_turntable_leaves_only_whole_frames_and_no_temporary_file() {
             "-o",
         ])
         .arg(dir.join("f-{:04}.png"))
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     // Kill it mid-run, once some frames are out.
@@ -123,6 +124,12 @@ fn an_interrupted_turntable_leaves_only_whole_frames_and_no_temporary_file() {
     assert!(term.success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "{status:?}");
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert!(
+        stderr.contains("interrupted") && stderr.lines().count() == 1,
+        "{stderr}"
+    );
     let names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -191,4 +198,48 @@ fn shards_of_a_turntable_write_their_frames_only() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn an_animated_scene_renders_its_frame_range_and_each_frame_is_right() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("animation");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_path = dir.join("spin.toml");
+    std::fs::write(
+        &scene_path,
+        "[output]\nsize = [48, 48]\n[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n\
+         [[object]]\nmesh = \"cube\"\nmode = \"gooch\"\nspin = [0, 15, 5]\nscale = [0.8, 0.8, 0.8]\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .env("ASHADE_VALIDATION", "1")
+        .arg("render")
+        .arg(&scene_path)
+        .args(["--frames", "3..8", "--shard", "1/2", "-q", "-o"])
+        .arg(dir.join("out/f-{:02}.png"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    // Frames 3..8 are 3, 4, 5, 6, 7; the second of two shards takes 4 and 6.
+    assert_eq!(names, ["f-04.png", "f-06.png"]);
+    let scene = Scene::load(&scene_path).unwrap();
+    assert!(scene.is_animated());
+    let mut r = renderer();
+    for k in [4u32, 6] {
+        let want = r.render(&scene.at_frame(k)).unwrap().to_rgb8();
+        let got = image::open(dir.join(format!("out/f-{k:02}.png"))).unwrap().to_rgb8();
+        assert_eq!(got, want, "frame {k}");
+    }
+    assert_ne!(
+        r.render(&scene.at_frame(4)).unwrap().rgba,
+        r.render(&scene.at_frame(6)).unwrap().rgba,
+        "it moves"
+    );
+    assert_clean(r);
 }

@@ -71,6 +71,7 @@ struct ObjectFile {
     translate: Option<[f64; 3]>,
     rotate: Option<[f64; 3]>,
     scale: Option<[f64; 3]>,
+    spin: Option<[f64; 3]>,
     mode: Option<Spanned<String>>,
     silhouettes: Option<SilhouettesFile>,
     material: Option<MaterialFile>,
@@ -315,6 +316,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             material,
             shading: preset.shading(),
             silhouettes,
+            spin: v3(o.spin.unwrap_or([0.0; 3])),
         });
     }
     scene.fill_missing_textures();

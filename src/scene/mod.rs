@@ -148,6 +148,9 @@ pub struct Object {
     pub shading: Shading,
     /// Silhouette edges drawn over it, if any.
     pub silhouettes: Option<Silhouettes>,
+    /// Animation: degrees per frame about the object's own X, Y and Z axes (see
+    /// [`Scene::at_frame`]).
+    pub spin: DVec3,
 }
 
 impl Object {
@@ -222,6 +225,7 @@ impl Scene {
                 material: Material::default(),
                 shading: Preset::Flat.shading(),
                 silhouettes: None,
+                spin: DVec3::ZERO,
             }],
             background: [0.0; 3],
             size: (512, 512),
@@ -276,6 +280,24 @@ impl Scene {
         } else {
             file::load(path, &policy)
         }
+    }
+
+    /// The scene at frame `k` of an animation: every object turned by `k` times its spin,
+    /// about its own origin, before its transform.
+    pub fn at_frame(&self, k: u32) -> Scene {
+        let mut s = self.clone();
+        for o in &mut s.objects {
+            if o.spin != DVec3::ZERO {
+                let a = (o.spin * k as f64).to_array().map(f64::to_radians);
+                o.transform *= DMat4::from_euler(glam::EulerRot::ZYX, a[2], a[1], a[0]);
+            }
+        }
+        s
+    }
+
+    /// Whether any object is animated.
+    pub fn is_animated(&self) -> bool {
+        self.objects.iter().any(|o| o.spin != DVec3::ZERO)
     }
 
     /// Replaces the lights with `light` alone.
@@ -397,6 +419,13 @@ impl Scene {
         for o in &self.objects {
             o.mesh.validate()?;
             o.normal_matrix()?;
+            if !o.spin.is_finite() {
+                return Err(Error::limit(
+                    "object spin",
+                    format!("{:?}", o.spin),
+                    "finite degrees per frame",
+                ));
+            }
             if !o.transform.is_finite() {
                 return Err(Error::limit("object transform", format!("{:?}", o.transform), "finite"));
             }
