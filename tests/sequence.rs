@@ -243,3 +243,41 @@ fn an_animated_scene_renders_its_frame_range_and_each_frame_is_right() {
     );
     assert_clean(r);
 }
+
+#[test]
+fn a_120_frame_turntable_writes_120_correct_pngs() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("turntable-120");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .env("ASHADE_VALIDATION", "1")
+        .args([
+            "render",
+            "--size",
+            "24x24",
+            "--tessellation",
+            "12",
+            "--mode",
+            "phong",
+            "--turntable",
+            "120",
+            "-q",
+            "-o",
+        ])
+        .arg(dir.join("frame-{:04}.png"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 120);
+    let mut scene = Scene::lecture_sphere(12).unwrap();
+    scene.size = (24, 24);
+    scene.set_preset(Preset::Phong);
+    let mut r = renderer();
+    for k in 0..120u32 {
+        let mut s = scene.clone();
+        s.camera = scene.camera.orbit(k, 120);
+        let want = r.render(&s).unwrap().to_rgb8();
+        let got = image::open(dir.join(format!("frame-{k:04}.png"))).unwrap().to_rgb8();
+        assert_eq!(got, want, "frame {k}");
+    }
+    assert_clean(r);
+}
