@@ -16,6 +16,7 @@
 
 pub mod bench;
 mod error;
+mod frame;
 pub mod mesh;
 pub mod metrics;
 pub mod paths;
@@ -28,5 +29,6 @@ pub mod shading;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use render::{DrawOptions, Frame, Prepared, Renderer, RendererDesc, FRAMES_IN_FLIGHT};
+pub use frame::Frame;
+pub use render::{DrawOptions, Prepared, Renderer, RendererDesc, FRAMES_IN_FLIGHT};
 pub use scene::Scene;
