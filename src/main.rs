@@ -378,87 +378,38 @@ fn sequence(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> anyhow
         }
         Ok(s)
     };
-    // Stage times, for the summary: the render (submit to fence) and the PNG encode and write.
-    let render_ms = std::sync::Mutex::new(Vec::new());
-    let encode_ms = std::sync::Mutex::new(Vec::new());
-    let save = |i: usize, frame: ashade::Frame| -> ashade::Result<()> {
-        let t = std::time::Instant::now();
-        frame.save_png(&frame_path(&pattern, frames[i])?)?;
-        if let Ok(mut v) = encode_ms.lock() {
-            v.push(t.elapsed().as_secs_f64() * 1e3);
-        }
-        report();
-        Ok(())
+    let options = ashade::sequence::WriteOptions {
+        serial: args.serial,
+        ..Default::default()
     };
-    let workers = if args.serial {
-        0
-    } else {
-        std::thread::available_parallelism().map_or(2, |n| n.get()).min(4)
-    };
-    if args.serial {
-        for i in 0..frames.len() {
-            renderer.update(&mut prepared, &scene_at(i)?)?;
-            let frame = renderer.draw(&prepared)?;
-            if let Ok(mut v) = render_ms.lock() {
-                v.push(frame.gpu_wall.as_secs_f64() * 1e3);
-            }
-            save(i, frame)?;
-        }
-    } else {
-        // Frames go from the renderer to encoding workers through a channel of bounded
-        // capacity: memory holds at most the frames in flight, the channel and one per worker.
-        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, ashade::Frame)>(workers);
-        let rx = std::sync::Mutex::new(rx);
-        let failed: std::sync::Mutex<Option<ashade::Error>> = std::sync::Mutex::new(None);
-        let rendered = std::thread::scope(|s| {
-            for _ in 0..workers {
-                s.spawn(|| loop {
-                    let job = rx.lock().ok().and_then(|r| r.recv().ok());
-                    let Some((i, frame)) = job else { break };
-                    if let Err(e) = save(i, frame) {
-                        if let Ok(mut f) = failed.lock() {
-                            f.get_or_insert(e);
-                        }
-                    }
-                });
-            }
-            let result =
-                renderer.render_sequence(&mut prepared, frames.len(), &mut |i| scene_at(i), &mut |i, frame| {
-                    if let Ok(mut v) = render_ms.lock() {
-                        v.push(frame.gpu_wall.as_secs_f64() * 1e3);
-                    }
-                    if failed.lock().map(|f| f.is_some()).unwrap_or(false) {
-                        return Err(ashade::Error::Unsupported("an encoding worker failed".into()));
-                    }
-                    tx.send((i, frame))
-                        .map_err(|_| ashade::Error::Unsupported("encoding workers stopped".into()))
-                });
-            drop(tx);
-            result
-        });
-        if let Some(e) = failed.into_inner().ok().flatten() {
-            return Err(e.into());
-        }
-        rendered?;
-    }
+    let path_of = |i: usize| frame_path(&pattern, frames[i]);
+    let result = ashade::sequence::write_frames(
+        renderer,
+        &mut prepared,
+        frames.len(),
+        &scene_at,
+        &path_of,
+        options,
+        &report,
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let median = |v: &std::sync::Mutex<Vec<f64>>| {
-        let mut v = v.lock().map(|v| v.clone()).unwrap_or_default();
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-    };
-    let secs = started.elapsed().as_secs_f64();
+    let r = result?;
     println!(
-        "wrote {} frames ({pattern}, shard {}/{}) in {secs:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
-        frames.len(),
+        "wrote {} frames ({pattern}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
+        r.frames,
         shard.index,
         shard.count,
-        frames.len() as f64 / secs,
-        if args.serial { "serial".to_string() } else { format!("{FRAMES} frames in flight, {workers} encoding workers", FRAMES = ashade::FRAMES_IN_FLIGHT) },
-        median(&render_ms),
-        median(&encode_ms),
+        r.seconds,
+        r.frames as f64 / r.seconds,
+        if r.workers == 0 {
+            "serial".to_string()
+        } else {
+            format!("{} frames in flight, {} encoding workers", ashade::FRAMES_IN_FLIGHT, r.workers)
+        },
+        r.render_ms,
+        r.encode_ms,
     );
     Ok(())
 }

@@ -97,3 +97,122 @@ mod tests {
         assert_eq!(all, (0..10).collect::<Vec<_>>());
     }
 }
+
+/// How [`write_frames`] runs.
+#[derive(Clone, Copy, Debug)]
+pub struct WriteOptions {
+    /// Render, read back and encode each frame before the next (no frames in flight, no
+    /// workers), for comparison.
+    pub serial: bool,
+    /// Encoding threads when not serial (at least 1).
+    pub workers: usize,
+}
+
+impl Default for WriteOptions {
+    fn default() -> WriteOptions {
+        let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(4);
+        WriteOptions { serial: false, workers }
+    }
+}
+
+/// What [`write_frames`] did.
+#[derive(Clone, Debug)]
+pub struct WriteReport {
+    /// Frames written.
+    pub frames: usize,
+    /// Wall time of the whole sequence.
+    pub seconds: f64,
+    /// Median submit-to-fence time of a frame, ms.
+    pub render_ms: f64,
+    /// Median PNG encode + write time of a frame, ms.
+    pub encode_ms: f64,
+    /// Encoding threads used (0: serial).
+    pub workers: usize,
+}
+
+fn median(v: &std::sync::Mutex<Vec<f64>>) -> f64 {
+    let mut v = v.lock().map(|v| v.clone()).unwrap_or_default();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Renders frame `i` of `count` from the prepared scene (uniforms from `scene_at(i)`) and
+/// writes it as a PNG to `path_of(i)`, atomically. By default two frames are in flight and PNG
+/// encoding runs on worker threads fed through a channel of bounded capacity, so host memory
+/// holds at most the frames in flight, the channel's and one frame per worker. `done` is called
+/// after each file is written (from a worker thread). On an error — from `scene_at` (an
+/// interruption, say), the device or a write — the frames already rendered are still written,
+/// then the first error is returned.
+pub fn write_frames(
+    renderer: &mut crate::Renderer,
+    prepared: &mut crate::Prepared,
+    count: usize,
+    scene_at: &(dyn Fn(usize) -> Result<crate::Scene> + Sync),
+    path_of: &(dyn Fn(usize) -> Result<PathBuf> + Sync),
+    options: WriteOptions,
+    done: &(dyn Fn() + Sync),
+) -> Result<WriteReport> {
+    use std::sync::Mutex;
+    let started = std::time::Instant::now();
+    let (render_ms, encode_ms) = (Mutex::new(Vec::new()), Mutex::new(Vec::new()));
+    let save = |i: usize, frame: crate::Frame| -> Result<()> {
+        let t = std::time::Instant::now();
+        frame.save_png(&path_of(i)?)?;
+        if let Ok(mut v) = encode_ms.lock() {
+            v.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        done();
+        Ok(())
+    };
+    let workers = if options.serial { 0 } else { options.workers.max(1) };
+    if options.serial {
+        for i in 0..count {
+            renderer.update(prepared, &scene_at(i)?)?;
+            let frame = renderer.draw(prepared)?;
+            if let Ok(mut v) = render_ms.lock() {
+                v.push(frame.gpu_wall.as_secs_f64() * 1e3);
+            }
+            save(i, frame)?;
+        }
+    } else {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, crate::Frame)>(workers);
+        let rx = Mutex::new(rx);
+        let failed: Mutex<Option<Error>> = Mutex::new(None);
+        let rendered = std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(|| loop {
+                    let job = rx.lock().ok().and_then(|r| r.recv().ok());
+                    let Some((i, frame)) = job else { break };
+                    if let Err(e) = save(i, frame) {
+                        if let Ok(mut f) = failed.lock() {
+                            f.get_or_insert(e);
+                        }
+                    }
+                });
+            }
+            let result = renderer.render_sequence(prepared, count, &mut |i| scene_at(i), &mut |i, frame| {
+                if let Ok(mut v) = render_ms.lock() {
+                    v.push(frame.gpu_wall.as_secs_f64() * 1e3);
+                }
+                if failed.lock().map(|f| f.is_some()).unwrap_or(false) {
+                    return Err(Error::Unsupported("an encoding worker failed".into()));
+                }
+                tx.send((i, frame))
+                    .map_err(|_| Error::Unsupported("encoding workers stopped".into()))
+            });
+            drop(tx);
+            result
+        });
+        if let Some(e) = failed.into_inner().ok().flatten() {
+            return Err(e);
+        }
+        rendered?;
+    }
+    Ok(WriteReport {
+        frames: count,
+        seconds: started.elapsed().as_secs_f64(),
+        render_ms: median(&render_ms),
+        encode_ms: median(&encode_ms),
+        workers,
+    })
+}
