@@ -62,25 +62,10 @@ fn shape_scene(shape: &str) -> Scene {
 }
 
 fn lights(scene: &Scene) -> [(&'static str, Light); 2] {
-    // The point light sits up and to the right of the target, at twice the eye's distance.
+    // The point light sits up, right and in front of the target, each offset the eye's distance.
     let target = scene.camera.target;
     let d = (scene.camera.eye - target).length();
-    [
-        (
-            "directional",
-            Light::Directional {
-                direction: DVec3::ONE.normalize(),
-                color: [0.8; 3],
-            },
-        ),
-        (
-            "point",
-            Light::Point {
-                position: target + DVec3::new(1.0, 1.0, 1.0) * d,
-                color: [0.8; 3],
-            },
-        ),
-    ]
+    common::both_lights(target + DVec3::new(1.0, 1.0, 1.0) * d)
 }
 
 fn run_matrix(r: &mut Renderer, shape: &str) {

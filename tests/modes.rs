@@ -4,7 +4,6 @@
 
 mod common;
 
-use ashade::scene::Light;
 use ashade::shading::{Interpolation, Preset};
 use ashade::Scene;
 use common::{assert_clean, compare_with_reference, renderer};
@@ -19,22 +18,7 @@ fn canonical(stacks: u32) -> Scene {
 #[test]
 fn every_preset_matches_the_reference_with_both_lights() {
     let mut r = renderer();
-    let lights = [
-        (
-            "directional",
-            Light::Directional {
-                direction: DVec3::ONE.normalize(),
-                color: [0.8; 3],
-            },
-        ),
-        (
-            "point",
-            Light::Point {
-                position: DVec3::new(2.0, 2.0, 2.0),
-                color: [0.8; 3],
-            },
-        ),
-    ];
+    let lights = common::both_lights(DVec3::new(2.0, 2.0, 2.0));
     for (light_name, light) in lights {
         for preset in Preset::ALL {
             let mut scene = canonical(24);

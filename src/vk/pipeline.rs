@@ -639,20 +639,26 @@ impl Commands {
             let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             d.begin_command_buffer(cmd, &begin)
                 .map_err(Error::vk("vkBeginCommandBuffer"))?;
-            let to_dst = barrier(
+            // One layout transition with its stages: the copy waits for nothing, the fragment
+            // shaders wait for the copy.
+            let transition = |old, new, src_access, dst_access, src_stage, dst_stage| {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    src_stage,
+                    dst_stage,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[barrier(old, new, src_access, dst_access)],
+                )
+            };
+            transition(
                 vk::ImageLayout::UNDEFINED,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 vk::AccessFlags::empty(),
                 vk::AccessFlags::TRANSFER_WRITE,
-            );
-            d.cmd_pipeline_barrier(
-                cmd,
                 vk::PipelineStageFlags::TOP_OF_PIPE,
                 vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_dst],
             );
             let region = vk::BufferImageCopy::default()
                 .image_subresource(vk::ImageSubresourceLayers {
@@ -673,20 +679,13 @@ impl Commands {
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 &[region],
             );
-            let to_read = barrier(
+            transition(
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 vk::AccessFlags::TRANSFER_WRITE,
                 vk::AccessFlags::SHADER_READ,
-            );
-            d.cmd_pipeline_barrier(
-                cmd,
                 vk::PipelineStageFlags::TRANSFER,
                 vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_read],
             );
             d.end_command_buffer(cmd).map_err(Error::vk("vkEndCommandBuffer"))?;
         }

@@ -181,3 +181,25 @@ pub fn crc32(data: &[u8]) -> u32 {
     }
     !crc
 }
+
+/// The two lights the mode tests sweep: the canonical distant light toward normalize(1, 1, 1),
+/// and a point light of the same colour at `point`.
+pub fn both_lights(point: glam::DVec3) -> [(&'static str, ashade::scene::Light); 2] {
+    use ashade::scene::Light;
+    [
+        (
+            "directional",
+            Light::Directional {
+                direction: glam::DVec3::ONE.normalize(),
+                color: [0.8; 3],
+            },
+        ),
+        (
+            "point",
+            Light::Point {
+                position: point,
+                color: [0.8; 3],
+            },
+        ),
+    ]
+}
