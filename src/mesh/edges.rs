@@ -41,16 +41,8 @@ impl Edge {
 
 /// The edges of `mesh`, in a deterministic order.
 pub fn edges(mesh: &Mesh) -> Vec<Edge> {
-    let mut weld: HashMap<[u32; 3], usize> = HashMap::new();
-    let id: Vec<usize> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let next = weld.len();
-            // +0.0 and -0.0 are one point.
-            *weld.entry(p.map(|c| (c + 0.0).to_bits())).or_insert(next)
-        })
-        .collect();
+    let (id, welded) = super::topology::weld_ids(mesh);
+    let id: Vec<usize> = id.into_iter().map(|i| i as usize).collect();
     let mut faces_of: HashMap<(usize, usize), Vec<(usize, DVec3)>> = HashMap::new();
     let mut order: Vec<(usize, usize)> = Vec::new();
     for t in 0..mesh.triangle_count() {
@@ -67,7 +59,7 @@ pub fn edges(mesh: &Mesh) -> Vec<Edge> {
         }
     }
     // The representative vertex index of each welded id.
-    let mut vertex_of = vec![0usize; weld.len()];
+    let mut vertex_of = vec![0usize; welded];
     for (v, &w) in id.iter().enumerate().rev() {
         vertex_of[w] = v;
     }

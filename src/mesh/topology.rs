@@ -1,0 +1,370 @@
+//! Whether a mesh is a closed, consistently wound surface: what back-face culling may rely on.
+//!
+//! Vertices are welded by exact position, as the silhouette adjacency welds them (see
+//! [`super::edges`]), so texture seams and the duplicated pole and seam vertices of the
+//! procedural meshes do not open the surface. Degenerate triangles (no normal) are left out:
+//! they cover no pixel, so they neither close nor open anything.
+//!
+//! A mesh is closed when every welded edge is used by exactly two triangles that traverse it
+//! in opposite directions. Such a surface bounds a volume whose signed size tells which way it
+//! is wound: positive when the counter-clockwise sides face outward (the renderer's front
+//! faces), negative when the whole mesh is wound inside out. Seen from outside that volume,
+//! the first surface a ray meets is always a face turned toward the ray's origin, so the faces
+//! turned away can be culled without changing a pixel.
+
+use rustc_hash::FxHashMap;
+
+use super::Mesh;
+
+/// What the topology of a mesh allows the rasteriser to skip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Closure {
+    /// Closed and consistently wound: counter-clockwise faces point out of the volume when
+    /// `outward`, into it otherwise.
+    Closed {
+        /// Whether the counter-clockwise side faces outward (signed volume > 0).
+        outward: bool,
+    },
+    /// Some edge has one triangle (a hole or a rim): `edges` of them.
+    Boundary {
+        /// How many welded edges are used by one triangle only.
+        edges: usize,
+    },
+    /// Some edge is used by more than two triangles.
+    NonManifold {
+        /// How many welded edges are used by three or more triangles.
+        edges: usize,
+    },
+    /// Two triangles traverse some edge in the same direction (their windings disagree).
+    Inconsistent {
+        /// How many welded edges are traversed twice the same way.
+        edges: usize,
+    },
+    /// Closed, but some piece encloses no volume to tell outside from inside (a flat, folded
+    /// sheet).
+    NoVolume,
+    /// Closed, but some pieces are wound outward and others inside out.
+    MixedOrientation,
+}
+
+impl Closure {
+    /// Whether back-face (or, wound inside out, front-face) culling is exact for this mesh
+    /// seen from outside.
+    pub fn is_closed(self) -> bool {
+        matches!(self, Closure::Closed { .. })
+    }
+}
+
+impl std::fmt::Display for Closure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Closure::Closed { outward: true } => write!(f, "closed, wound outward"),
+            Closure::Closed { outward: false } => write!(f, "closed, wound inside out"),
+            Closure::Boundary { edges } => write!(f, "open ({edges} boundary edges)"),
+            Closure::NonManifold { edges } => write!(f, "non-manifold ({edges} edges shared by 3+ faces)"),
+            Closure::Inconsistent { edges } => {
+                write!(f, "inconsistently wound ({edges} edges traversed twice one way)")
+            }
+            Closure::NoVolume => write!(f, "closed but encloses no volume"),
+            Closure::MixedOrientation => write!(f, "closed, but some pieces are wound inside out"),
+        }
+    }
+}
+
+/// One welded id per vertex: vertices at bit-identical positions share an id (+0.0 and −0.0
+/// count as one). Ids are dense, in order of first appearance.
+pub(crate) fn weld_ids(mesh: &Mesh) -> (Vec<u32>, usize) {
+    let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    weld.reserve(mesh.positions.len());
+    let ids = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let next = weld.len() as u32;
+            *weld.entry(p.map(|c| (c + 0.0).to_bits())).or_insert(next)
+        })
+        .collect();
+    (ids, weld.len())
+}
+
+/// Directed edges grouped by their first vertex (compressed rows): `targets[start[v]..start[v + 1]]`
+/// are the vertices `v` has an edge to, one entry per triangle traversing it.
+struct Adjacency {
+    start: Vec<u32>,
+    targets: Vec<u32>,
+}
+
+impl Adjacency {
+    /// The edges of `triangles` (vertex ids below `n`).
+    fn new(n: usize, triangles: &[[u32; 3]]) -> Adjacency {
+        let mut start = vec![0u32; n + 1];
+        for t in triangles {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut targets = vec![0u32; 3 * triangles.len()];
+        for t in triangles {
+            for k in 0..3 {
+                let v = t[k] as usize;
+                targets[fill[v] as usize] = t[(k + 1) % 3];
+                fill[v] += 1;
+            }
+        }
+        // Sorted rows: repeated edges sit together and a reverse edge is found by a short scan.
+        for v in 0..n {
+            targets[start[v] as usize..start[v + 1] as usize].sort_unstable();
+        }
+        Adjacency { start, targets }
+    }
+
+    fn from(&self, v: u32) -> &[u32] {
+        &self.targets[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
+    }
+
+    /// How many times `v` has an edge to `w` (its row is sorted).
+    fn count(&self, v: u32, w: u32) -> usize {
+        let row = self.from(v);
+        let at = row.partition_point(|&x| x < w);
+        row[at..].iter().take_while(|&&x| x == w).count()
+    }
+
+    /// (boundary, inconsistent, non-manifold) edge counts, and the vertices of every edge that
+    /// is not traversed exactly once each way.
+    fn classify(&self, n: usize) -> ([usize; 3], Vec<u32>) {
+        let mut counts = [0usize; 3];
+        let mut bad = Vec::new();
+        for v in 0..n as u32 {
+            let row = self.from(v);
+            let mut i = 0;
+            while i < row.len() {
+                let w = row[i];
+                // The run of v→w in the sorted row.
+                let f = row[i..].iter().take_while(|&&x| x == w).count();
+                i += f;
+                let r = self.count(w, v);
+                if (f, r) == (1, 1) {
+                    continue;
+                }
+                bad.extend_from_slice(&[v, w]);
+                // Count each undirected edge once: from its smaller end, or from the only end
+                // that has it.
+                if r > 0 && v > w {
+                    continue;
+                }
+                let k = match f + r {
+                    1 => 0,
+                    2 => 1,
+                    _ => 2,
+                };
+                counts[k] += 1;
+            }
+        }
+        (counts, bad)
+    }
+}
+
+/// Union-find root of `v`, halving the path on the way.
+fn root(parent: &mut [u32], mut v: u32) -> u32 {
+    while parent[v as usize] != v {
+        let up = parent[parent[v as usize] as usize];
+        parent[v as usize] = up;
+        v = up;
+    }
+    v
+}
+
+/// How `mesh` closes (see the module docs).
+///
+/// Edges are first matched by vertex index; welding by position is needed only where that
+/// leaves an edge unmatched (texture seams, duplicated poles), so only those vertices are
+/// looked up by position. Each connected piece must enclose a volume of the same sign: a mesh
+/// with one piece inside out and another not cannot be culled on one side.
+pub fn closure(mesh: &Mesh) -> Closure {
+    let n = mesh.positions.len();
+    let triangles: Vec<[u32; 3]> = (0..mesh.triangle_count())
+        .filter(|&t| mesh.face_normal(t).is_some())
+        .map(|t| mesh.triangle(t).map(|i| i as u32))
+        .collect();
+    if triangles.is_empty() {
+        return Closure::NoVolume;
+    }
+    let adjacency = Adjacency::new(n, &triangles);
+    let (mut counts, bad) = adjacency.classify(n);
+    let mut id: Option<Vec<u32>> = None;
+    if counts != [0; 3] {
+        // Weld the vertices of the unmatched edges by exact position (+0.0 and −0.0 as one).
+        let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+        let mut ids: Vec<u32> = (0..n as u32).collect();
+        let mut is_bad = vec![false; n];
+        for &v in &bad {
+            if !std::mem::replace(&mut is_bad[v as usize], true) {
+                let key = mesh.positions[v as usize].map(|c| (c + 0.0).to_bits());
+                ids[v as usize] = *weld.entry(key).or_insert(v);
+            }
+        }
+        // Only edges with an unmatched end can change: those leaving such a vertex, and the
+        // reverses arriving at it from matched vertices (an edge between two matched vertices
+        // keeps both ends, and cannot coincide with a welded one, whose end is a welded id).
+        let mut edges: Vec<u64> = Vec::new();
+        let key = |a: u32, b: u32| ((ids[a as usize] as u64) << 32) | ids[b as usize] as u64;
+        for s in (0..n as u32).filter(|&s| is_bad[s as usize]) {
+            let row = adjacency.from(s);
+            for (i, &t) in row.iter().enumerate() {
+                edges.push(key(s, t));
+                let first = i == 0 || row[i - 1] != t;
+                if first && !is_bad[t as usize] {
+                    for _ in 0..adjacency.count(t, s) {
+                        edges.push(key(t, s));
+                    }
+                }
+            }
+        }
+        if edges.iter().any(|&e| (e >> 32) as u32 == e as u32) {
+            // Welding joined the two ends of an edge of a triangle with area: two distinct
+            // vertices of one triangle share a position — a pinched surface culling cannot
+            // rely on.
+            return Closure::NonManifold { edges: 1 };
+        }
+        edges.sort_unstable();
+        counts = [0; 3];
+        let runs = |k: u64| {
+            let at = edges.partition_point(|&x| x < k);
+            edges[at..].iter().take_while(|&&x| x == k).count()
+        };
+        let mut i = 0;
+        while i < edges.len() {
+            let e = edges[i];
+            let f = runs(e);
+            i += f;
+            let (a, b) = ((e >> 32) as u32, e as u32);
+            let r = runs(((b as u64) << 32) | a as u64);
+            if (f, r) == (1, 1) || (r > 0 && a > b) {
+                continue;
+            }
+            counts[match f + r {
+                1 => 0,
+                2 => 1,
+                _ => 2,
+            }] += 1;
+        }
+        id = Some(ids);
+    }
+    match counts {
+        [b, _, _] if b > 0 => return Closure::Boundary { edges: b },
+        [_, _, m] if m > 0 => return Closure::NonManifold { edges: m },
+        [_, i, _] if i > 0 => return Closure::Inconsistent { edges: i },
+        _ => {}
+    }
+    // Orientation, piece by piece: the signed volume of each connected component.
+    let id_of = |v: u32| id.as_ref().map_or(v, |ids| ids[v as usize]);
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for t in &triangles {
+        let (a, b, c) = (
+            root(&mut parent, id_of(t[0])),
+            root(&mut parent, id_of(t[1])),
+            root(&mut parent, id_of(t[2])),
+        );
+        parent[b as usize] = a;
+        let c = root(&mut parent, c);
+        parent[c as usize] = root(&mut parent, a);
+    }
+    let mut volume6: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
+    for t in &triangles {
+        let [a, b, c] = t.map(|i| mesh.position(i as usize));
+        let r = root(&mut parent, id_of(t[0]));
+        let e = volume6.entry(r).or_insert((0.0, 0.0));
+        e.0 += a.dot(b.cross(c));
+        e.1 =
+            e.1.max(a.abs().max_element())
+                .max(b.abs().max_element())
+                .max(c.abs().max_element());
+    }
+    let mut sign = 0i8;
+    for &(v, scale) in volume6.values() {
+        if !v.is_finite() || v.abs() <= 1e-9 * scale.powi(3) {
+            return Closure::NoVolume;
+        }
+        let s = if v > 0.0 { 1 } else { -1 };
+        if sign != 0 && s != sign {
+            return Closure::MixedOrientation;
+        }
+        sign = s;
+    }
+    Closure::Closed { outward: sign > 0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{cube, plane, torus, uv_sphere, Mesh};
+
+    #[test]
+    fn procedural_solids_are_closed_and_wound_outward() {
+        for m in [
+            uv_sphere(2).unwrap(),
+            uv_sphere(37).unwrap(),
+            torus(3).unwrap(),
+            torus(16).unwrap(),
+            cube(),
+        ] {
+            assert_eq!(closure(&m), Closure::Closed { outward: true }, "{}", m.name);
+        }
+    }
+
+    #[test]
+    fn a_plane_is_open_and_a_flipped_cube_is_inside_out() {
+        assert_eq!(closure(&plane()), Closure::Boundary { edges: 4 });
+        let mut c = cube();
+        for t in c.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+        assert_eq!(closure(&c), Closure::Closed { outward: false });
+    }
+
+    #[test]
+    fn one_flipped_triangle_or_a_missing_one_opens_the_sphere() {
+        let s = uv_sphere(6).unwrap();
+        let mut flipped = s.clone();
+        flipped.indices.swap(31, 32);
+        assert_eq!(closure(&flipped), Closure::Inconsistent { edges: 3 });
+        let mut holed = s.clone();
+        holed.indices.truncate(holed.indices.len() - 3);
+        assert_eq!(closure(&holed), Closure::Boundary { edges: 3 });
+        let mut fin = s;
+        // A second copy of one triangle: each of its edges is then used by three triangles.
+        let extra: Vec<u32> = fin.indices[..3].to_vec();
+        fin.indices.extend(extra);
+        assert!(matches!(closure(&fin), Closure::NonManifold { .. }));
+    }
+
+    #[test]
+    fn two_pieces_must_be_wound_the_same_way() {
+        let (a, mut b) = (cube(), uv_sphere(4).unwrap());
+        let join = |a: &Mesh, b: &Mesh| {
+            let mut m = a.clone();
+            let base = m.positions.len() as u32;
+            m.positions.extend(b.positions.iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
+            m.normals.extend(&b.normals);
+            m.texcoords = None;
+            m.indices.extend(b.indices.iter().map(|i| i + base));
+            m
+        };
+        assert_eq!(closure(&join(&a, &b)), Closure::Closed { outward: true });
+        for t in b.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+        assert_eq!(closure(&join(&a, &b)), Closure::MixedOrientation);
+    }
+
+    #[test]
+    fn degenerate_triangles_neither_open_nor_close() {
+        let mut s = uv_sphere(6).unwrap();
+        s.indices.extend_from_slice(&[7, 7, 8, 7, 8, 8]);
+        assert_eq!(closure(&s), Closure::Closed { outward: true });
+    }
+}
