@@ -13,6 +13,8 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("mesh.vert", "mesh-uv", &["TEXCOORDS"]),
     ("mesh.vert", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
     ("mesh.frag", "mesh-uv", &["TEXCOORDS"]),
+    ("mesh.frag", "mesh-face", &["FACE_DATA"]),
+    ("mesh.frag", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
 ];
 
 fn main() {

@@ -27,6 +27,9 @@ layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
 layout(constant_id = 2) const bool RAW_OUTPUT = false;
 // How many of the MAX_LIGHTS entries are lights: part of the pipeline, never a uniform.
 layout(constant_id = 3) const int LIGHT_COUNT = 1;
+// Normals arrive octahedral-encoded in two 16-bit SNORM components (the attribute's third
+// component then reads 0) instead of three floats: a vertex format, part of the pipeline.
+layout(constant_id = 4) const bool NORMAL_OCT = false;
 #define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at

@@ -4,7 +4,13 @@
 #else
 #define VARYING in
 #endif
-VARYING vec3 vecColor; // colour lit per face or per vertex
+#ifdef FACE_DATA
+// Lit once per face: the provoking vertex (a triangle's first) carries its face's values, and
+// the fragment takes its colour unchanged (the mesh stays indexed; see render/pack.rs).
+flat VARYING vec3 vecColor;
+#else
+VARYING vec3 vecColor; // colour lit per vertex (or per face, without FACE_DATA)
+#endif
 VARYING vec3 Normal;   // interpolated normal (pixel lighting)
 VARYING vec3 FragPos;  // camera-relative world position
 #ifdef TEXCOORDS

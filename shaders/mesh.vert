@@ -1,7 +1,8 @@
 #version 330 core
-// One vertex shader for every mode. FACE_DATA: the mesh is de-indexed, aNormal is the face
-// normal and aFacePoint the face faceCentre (flat shading evaluates lighting there, once per
-// face). TEXCOORDS: the mesh carries texture coordinates.
+// One vertex shader for every mode. FACE_DATA: on each triangle's provoking vertex aNormal is
+// the face normal and aFacePoint the face centroid (flat shading evaluates lighting there, once
+// per face; the colour reaches the fragments as a flat varying). TEXCOORDS: the mesh carries
+// texture coordinates.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -17,11 +18,22 @@ layout(location = 2) in vec3 aFacePoint;
 layout(location = 3) in vec2 aTexCoord;
 #endif
 
+// The unit vector an octahedral code e in [-1, 1]^2 stands for: the octahedron |x|+|y|+|z| = 1
+// unfolded onto the square, its lower half folded over the corners (render/pack.rs encodes).
+vec3 octDecode(vec2 e) {
+    vec3 v = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+    if (v.z < 0.0) {
+        v.xy = (1.0 - abs(v.yx)) * vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return v; // normalised below, with the transform
+}
+
 void main()
 {
     vec4 world = model * vec4(aPos, 1.0);
+    vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
-    vec3 n = safeNormalize(mat3(normalMatrix) * aNormal, vec3(0.0, 0.0, 1.0));
+    vec3 n = safeNormalize(mat3(normalMatrix) * objectNormal, vec3(0.0, 0.0, 1.0));
     FragPos = world.xyz;
     Normal = n;
 #ifdef TEXCOORDS

@@ -1,9 +1,68 @@
 //! A rendered frame in host memory, and writing it as a PNG that appears whole or not at all.
 
 use std::path::Path;
-use std::time::Duration;
+use std::str::FromStr;
+use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
+
+/// How hard the PNG encoder works: a trade of encode time against file size (the README's
+/// table, from `ashade bench --png`, gives both).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngCompression {
+    /// fdeflate's fast DEFLATE with the `Up` filter: several times quicker than `default`, for
+    /// a somewhat larger file. The default.
+    #[default]
+    Fast,
+    /// zlib-style balanced DEFLATE with adaptive filtering (the encoder's own default).
+    Default,
+    /// The strongest DEFLATE level, adaptive filtering: smallest file, slowest.
+    Best,
+}
+
+impl PngCompression {
+    /// Every setting, fastest first.
+    pub const ALL: [PngCompression; 3] = [PngCompression::Fast, PngCompression::Default, PngCompression::Best];
+
+    /// The name `--png-compression` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngCompression::Fast => "fast",
+            PngCompression::Default => "default",
+            PngCompression::Best => "best",
+        }
+    }
+
+    pub(crate) fn encoder_settings(self) -> (image::codecs::png::CompressionType, image::codecs::png::FilterType) {
+        use image::codecs::png::{CompressionType as C, FilterType as F};
+        match self {
+            PngCompression::Fast => (C::Fast, F::Up),
+            PngCompression::Default => (C::Default, F::Adaptive),
+            PngCompression::Best => (C::Best, F::Adaptive),
+        }
+    }
+}
+
+impl FromStr for PngCompression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<PngCompression, String> {
+        PngCompression::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("unknown PNG compression {s:?}; expected one of: fast, default, best"))
+    }
+}
+
+/// How long writing a PNG took, by stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PngTimes {
+    /// Converting and compressing into memory.
+    pub encode: Duration,
+    /// Writing the bytes to a temporary file, syncing it and renaming it into place.
+    pub write: Duration,
+    /// Bytes written.
+    pub bytes: usize,
+}
 
 /// A rendered frame in host memory: RGBA8, row 0 at the top.
 #[derive(Clone, Debug)]
@@ -53,43 +112,68 @@ impl Frame {
         image::RgbImage::from_raw(self.width, self.height, rgb).unwrap_or_default()
     }
 
-    /// Writes the frame as an RGB PNG. The file appears complete or not at all: it is written
-    /// to a temporary file in the same folder and renamed over `path`.
-    pub fn save_png(&self, path: &Path) -> Result<()> {
+    /// The frame as RGB PNG bytes, compressed as `compression` says.
+    pub fn encode_png(&self, compression: PngCompression) -> std::result::Result<Vec<u8>, image::ImageError> {
+        use image::ImageEncoder;
         let rgb = self.to_rgb8();
-        let folder = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let io = |source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut builder = tempfile::Builder::new();
-        // tempfile creates 0600 files; an output image is an ordinary file (0644 before umask).
-        #[cfg(unix)]
-        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
-        let mut tmp = builder
-            .prefix(".ashade-")
-            .suffix(".png.part")
-            .tempfile_in(folder)
-            .map_err(io)?;
-        {
-            use image::ImageEncoder;
-            let writer = std::io::BufWriter::new(tmp.as_file_mut());
-            image::codecs::png::PngEncoder::new_with_quality(
-                writer,
-                image::codecs::png::CompressionType::Fast,
-                image::codecs::png::FilterType::Adaptive,
-            )
-            .write_image(&rgb, self.width, self.height, image::ExtendedColorType::Rgb8)
-            .map_err(|e| Error::Image {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
-        }
-        tmp.as_file().sync_all().map_err(io)?;
-        tmp.persist(path).map_err(|e| io(e.error))?;
-        Ok(())
+        let mut bytes = Vec::with_capacity(rgb.len() / 4);
+        let (c, f) = compression.encoder_settings();
+        image::codecs::png::PngEncoder::new_with_quality(&mut bytes, c, f).write_image(
+            &rgb,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+        )?;
+        Ok(bytes)
     }
+
+    /// Writes the frame as an RGB PNG with the default (fast) compression. The file appears
+    /// complete or not at all: it is written to a temporary file in the same folder and
+    /// renamed over `path`.
+    pub fn save_png(&self, path: &Path) -> Result<()> {
+        self.save_png_with(path, PngCompression::default()).map(|_| ())
+    }
+
+    /// [`Frame::save_png`] with a choice of compression; says how long each stage took.
+    pub fn save_png_with(&self, path: &Path, compression: PngCompression) -> Result<PngTimes> {
+        let started = Instant::now();
+        let bytes = self.encode_png(compression).map_err(|e| Error::Image {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let encode = started.elapsed();
+        write_whole(path, &bytes)?;
+        Ok(PngTimes {
+            encode,
+            write: started.elapsed() - encode,
+            bytes: bytes.len(),
+        })
+    }
+}
+
+/// Writes `bytes` to `path` so that the file appears complete or not at all: a temporary file
+/// in the same folder, synced, then renamed over `path`.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write as _;
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut builder = tempfile::Builder::new();
+    // tempfile creates 0600 files; an output image is an ordinary file (0644 before umask).
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
+    let mut tmp = builder
+        .prefix(".ashade-")
+        .suffix(".png.part")
+        .tempfile_in(folder)
+        .map_err(io)?;
+    tmp.as_file_mut().write_all(bytes).map_err(io)?;
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
 }

@@ -29,6 +29,9 @@ pub mod shading;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use frame::Frame;
-pub use render::{DrawOptions, Prepared, Renderer, RendererDesc, FRAMES_IN_FLIGHT};
+pub use frame::{Frame, PngCompression, PngTimes};
+pub use render::{
+    Cull, CullChoice, CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Renderer,
+    RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
+};
 pub use scene::Scene;

@@ -61,6 +61,16 @@ struct BenchArgs {
     /// (writes extremes.md).
     #[arg(long, conflicts_with = "mesh_order")]
     extremes: bool,
+    /// Instead: the A/B runs, each pair's frames interleaved — every face against back faces
+    /// culled (the sphere, torus, cube and these OBJ meshes, 1920x1080), and flat de-indexed
+    /// against indexed with Gouraud beside it (64 and 256 stacks, 512x512 and 1920x1080), and
+    /// normals as f32 against oct16 with their error (512x512); writes ab.md and
+    /// ab-culling.csv, ab-flat.csv, ab-normals.csv.
+    #[arg(long, value_name = "OBJ", num_args = 0.., conflicts_with_all = ["mesh_order", "extremes"])]
+    ab: Option<Vec<PathBuf>>,
+    /// Instead: encode time and size of the PNG settings on a 1920x1080 render (writes png.md).
+    #[arg(long, conflicts_with_all = ["mesh_order", "extremes", "ab"])]
+    png: bool,
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     device: Option<String>,
@@ -168,9 +178,21 @@ struct RenderArgs {
     #[arg(long)]
     allow_outside_paths: bool,
     /// Print the render plan — pipelines, vertex layouts, buffers and their sizes, memory in
-    /// total — instead of rendering.
+    /// total, what each object culls and why — instead of rendering.
     #[arg(long)]
     explain: bool,
+    /// PNG compression: fast (default), default or best; see the README's table for the time
+    /// and size of each.
+    #[arg(long, value_name = "LEVEL", default_value = "fast")]
+    png_compression: ashade::PngCompression,
+    /// Vertex normals as f32 (default) or oct16 (octahedral, 2x16 bits: 8 bytes less per
+    /// vertex; within 1/255 of f32 on the canonical sphere, see docs/bench/ab.md).
+    #[arg(long, value_name = "FORMAT", default_value = "f32")]
+    normals: ashade::NormalFormat,
+    /// Print how long each stage took, one line each: instance, device, pipelines, mesh build,
+    /// adjacency, upload, first frame on the device, readback, encode, write.
+    #[arg(long)]
+    timings: bool,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -231,10 +253,12 @@ fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
     desc
 }
 
-fn render(args: &RenderArgs) -> anyhow::Result<()> {
+/// The scene `args` name, with the command line's overrides applied.
+fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     let mut scene = match &args.scene {
         Some(path) => Scene::open(path, args.allow_outside_paths)?,
-        None => Scene::lecture_sphere(64)?,
+        // Built at the asked tessellation straight away, not at 64 stacks and again.
+        None => Scene::lecture_sphere(args.tessellation.unwrap_or(64))?,
     };
     if let Some(size) = args.size {
         scene.size = size;
@@ -261,17 +285,40 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(bg) = args.background {
         scene.background = bg;
     }
-    if let Some(n) = args.tessellation {
+    if let (Some(n), Some(_)) = (args.tessellation, &args.scene) {
         scene.set_tessellation(n)?;
     }
     scene.srgb |= args.srgb;
     if let Some(n) = args.samples {
         scene.samples = n;
     }
+    Ok(scene)
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    // Loading the scene and analysing its meshes is CPU work that needs no device: it runs on
+    // a second thread while the Vulkan instance and device are created. A bad scene is
+    // reported before a missing device.
+    let desc = renderer_desc(args.device.as_deref(), args.validation);
+    let (renderer, loaded) = std::thread::scope(|s| {
+        let cpu = s.spawn(|| -> anyhow::Result<_> {
+            let scene = build_scene(args)?;
+            let mesh_build = started.elapsed();
+            let analysis = ashade::SceneAnalysis::of(&scene, ashade::CullPolicy::Auto);
+            Ok((scene, mesh_build, analysis))
+        });
+        let renderer = Renderer::new(&desc);
+        let loaded = cpu
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("loading the scene panicked")));
+        (renderer, loaded)
+    });
+    let (scene, mesh_build, analysis) = loaded?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
+    let mut renderer = renderer?;
     if args.explain {
         scene.validate()?;
         let (w, h) = scene.size;
@@ -289,16 +336,30 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.turntable.is_some() || args.frames.is_some() {
-        return sequence(&mut renderer, &scene, args);
+        return sequence(&mut renderer, &scene, &analysis, args);
     }
     if args.shard.is_some() || args.serial {
         return Err(ashade::Error::limit("--shard / --serial", "given", "only with --turntable or --frames").into());
     }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
-    let frame = renderer.render(&scene)?;
-    frame.save_png(&output)?;
+    let options = ashade::PrepareOptions {
+        normals: args.normals,
+        ..Default::default()
+    };
+    let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
+    let frame = renderer.draw(&prepared)?;
+    drop(prepared);
+    let png = frame.save_png_with(&output, args.png_compression)?;
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
+    if args.timings {
+        print_timings(
+            renderer.stage_times(),
+            (mesh_build, analysis.took()),
+            &png,
+            started.elapsed(),
+        );
+    }
     drop(renderer);
     println!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
@@ -314,9 +375,49 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One line per stage of a single render, in the order they run, then the total.
+/// `beside` is the mesh build and adjacency, which ran beside instance and device creation.
+fn print_timings(
+    stages: &[(&'static str, std::time::Duration)],
+    beside: (std::time::Duration, std::time::Duration),
+    png: &ashade::PngTimes,
+    total: std::time::Duration,
+) {
+    let stage = |name: &str| stages.iter().find(|(s, _)| *s == name).map(|(_, d)| *d);
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let rows = [
+        ("instance", stage("instance")),
+        ("device", stage("device")),
+        ("pipelines", stage("pipelines")),
+        ("mesh build", Some(beside.0)),
+        ("adjacency", Some(beside.1 + stage("adjacency").unwrap_or_default())),
+        ("upload", stage("upload")),
+        ("first frame on the device", stage("frame on the device")),
+        ("readback", stage("readback")),
+        ("encode", Some(png.encode)),
+        ("write", Some(png.write)),
+    ];
+    for (name, d) in rows {
+        if let Some(d) = d {
+            let note = if matches!(name, "mesh build" | "adjacency") {
+                "  (on a second thread, beside instance and device)"
+            } else {
+                ""
+            };
+            println!("{name:>26}: {:8.1} ms{note}", ms(d));
+        }
+    }
+    println!("{:>26}: {:8.1} ms ({} B of PNG)", "total", ms(total), png.bytes);
+}
+
 /// Renders a sequence — a turntable, an animation, or both: the scene is prepared once and
 /// only its uniforms change per frame.
-fn sequence(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> anyhow::Result<()> {
+fn sequence(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    analysis: &ashade::SceneAnalysis,
+    args: &RenderArgs,
+) -> anyhow::Result<()> {
     use ashade::sequence::{frame_path, Shard};
     use std::io::IsTerminal as _;
     if args.turntable == Some(0) {
@@ -338,7 +439,11 @@ fn sequence(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> anyhow
     if let Some(parent) = frame_path(&pattern, 0)?.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     }
-    let mut prepared = renderer.prepare(scene)?;
+    let options = ashade::PrepareOptions {
+        normals: args.normals,
+        ..Default::default()
+    };
+    let mut prepared = renderer.prepare_analysed(scene, options, analysis)?;
     let started = std::time::Instant::now();
     let tty = std::io::stderr().is_terminal() && !args.quiet;
     let bar = tty.then(|| progress_bar(frames.len()));
@@ -380,6 +485,7 @@ fn sequence(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> anyhow
     };
     let options = ashade::sequence::WriteOptions {
         serial: args.serial,
+        compression: args.png_compression,
         ..Default::default()
     };
     let path_of = |i: usize| frame_path(&pattern, frames[i]);
@@ -477,13 +583,43 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         println!("{md}");
         return Ok(());
     }
+    if let Some(objs) = &args.ab {
+        let cull = bench::culling_ab(&mut renderer, objs, (1920, 1080), &cfg, &mut progress)?;
+        let flat = bench::flat_ab(
+            &mut renderer,
+            &[64, 256],
+            &[(512, 512), (1920, 1080)],
+            &cfg,
+            &mut progress,
+        )?;
+        let normals = bench::normals_ab(&mut renderer, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        write_rows(&args.out.join("ab-culling.csv"), &cull)?;
+        write_rows(&args.out.join("ab-flat.csv"), &flat)?;
+        write_rows(&args.out.join("ab-normals.csv"), &normals)?;
+        let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
+        std::fs::write(args.out.join("ab.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    if args.png {
+        let mut scene = Scene::lecture_sphere(256)?;
+        scene.size = (1920, 1080);
+        scene.set_preset(Preset::BlinnPhong);
+        let frame = renderer.render(&scene)?;
+        let rows = bench::png_settings(&frame, cfg.frames)?;
+        let md = bench::png_markdown(&rows, "The canonical sphere, 256 stacks, Blinn-Phong, 1920x1080 RGB");
+        std::fs::write(args.out.join("png.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
     if !args.mesh_order.is_empty() {
         let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
-        let csv = args.out.join("mesh-order.csv");
-        let mut w = csv::Writer::from_path(&csv)?;
+        write_rows(&args.out.join("mesh-order.csv"), &rows)?;
         let mut md = format!("Device: {device}, 1920x1080, median of {} frames.\n\n| mesh | triangles | mode | file order ms | reordered ms | speed-up | same image |\n|---|---:|---|---:|---:|---:|---|\n", cfg.frames);
         for r in &rows {
-            w.serialize(r)?;
             md += &format!(
                 "| {} | {} | {} | {:.2} | {:.2} | {:.2}x | {} |\n",
                 r.mesh,
@@ -495,7 +631,6 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
                 r.same_image
             );
         }
-        w.flush()?;
         std::fs::write(args.out.join("mesh-order.md"), &md)?;
         println!("{md}");
         return Ok(());
@@ -527,6 +662,16 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             o.mode, o.width, o.height, o.order
         );
     }
+    Ok(())
+}
+
+/// Writes `rows` as CSV with a header.
+fn write_rows<T: serde::Serialize>(path: &std::path::Path, rows: &[T]) -> anyhow::Result<()> {
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
     Ok(())
 }
 

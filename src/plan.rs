@@ -4,15 +4,19 @@
 //! so `ashade render --explain` says what a render will build and a test checks the two agree.
 //!
 //! What a scene does not use is not built: texture coordinates only for textured objects,
-//! per-face data (the face centroid; the mesh de-indexed) only for face shading, edge
-//! adjacency only with silhouettes, a texture binding only in textured pipelines, one
-//! pipeline per distinct mode, a mesh shared by objects in one layout uploaded once.
+//! per-face data (the face normal and centroid, on one provoking vertex per triangle) only
+//! for face shading, edge adjacency only with silhouettes, a texture binding only in textured
+//! pipelines, one pipeline per distinct mode and cull mode, a mesh shared by objects in one
+//! layout uploaded once — and no back face of a closed mesh seen from outside.
 
 use std::collections::HashMap;
 use std::fmt;
 use std::sync::Arc;
 
-use crate::render::{edge_layout, vertex_layout, DrawUniforms};
+use crate::render::{
+    choose_cull, edge_layout, vertex_layout, Cull, CullChoice, CullPolicy, DrawUniforms, MeshFacts, NormalFormat,
+    Provoking,
+};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::Scene;
 
@@ -51,6 +55,8 @@ pub struct Plan {
     pub targets: Vec<PlannedResource>,
     /// Descriptor sets.
     pub descriptor_sets: usize,
+    /// Per object: its name and what its draw culls, and why.
+    pub culling: Vec<(String, CullChoice)>,
 }
 
 impl Plan {
@@ -112,7 +118,7 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
             if lights == 1 { "" } else { "s" }
         )
         .to_lowercase();
-        let layout = vertex_layout(s);
+        let layout = vertex_layout(s, NormalFormat::default());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
                 name,
@@ -132,12 +138,20 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
         );
         if seen_mesh.insert(key, ()).is_none() {
             if s.interpolation == Interpolation::Face {
-                let faces = (0..mesh.triangle_count())
-                    .filter(|&t| mesh.face_normal(t).is_some())
-                    .count() as u64;
+                let p = Provoking::new(mesh);
+                let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
                 uploads.push(PlannedResource {
-                    what: format!("{}: {} de-indexed vertices × {} B", mesh.name, 3 * faces, layout.stride),
-                    bytes: 3 * faces * layout.stride as u64,
+                    what: format!(
+                        "{}: {vertices} vertices × {} B ({:.2} per triangle, a provoking vertex each; de-indexed: 3)",
+                        mesh.name,
+                        layout.stride,
+                        vertices as f64 / faces.max(1) as f64
+                    ),
+                    bytes: vertices * layout.stride as u64,
+                });
+                uploads.push(PlannedResource {
+                    what: format!("{}: {} indices × 4 B", mesh.name, p.indices.len()),
+                    bytes: p.indices.len() as u64 * 4,
                 });
             } else {
                 let n = mesh.positions.len() as u64;
@@ -182,6 +196,24 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
             }
         }
     }
+    let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+    let mut facts: HashMap<*const crate::mesh::Mesh, MeshFacts> = HashMap::new();
+    let culling = scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let f = (o.double_sided != Some(true)).then(|| {
+                *facts
+                    .entry(Arc::as_ptr(&o.mesh))
+                    .or_insert_with(|| MeshFacts::of(&o.mesh))
+            });
+            (
+                format!("object {} ({})", k + 1, o.mesh.name),
+                choose_cull(o, f.as_ref(), &scene.camera, aspect, CullPolicy::Auto),
+            )
+        })
+        .collect();
     let block = std::mem::size_of::<DrawUniforms>() as u64;
     let align = uniform_alignment.max(16);
     let stride = block.div_ceil(align) * align;
@@ -222,6 +254,7 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
         uploads,
         targets,
         descriptor_sets: sets,
+        culling,
     }
 }
 
@@ -257,6 +290,15 @@ impl fmt::Display for Plan {
             writeln!(f, "  {}: {}", r.what, size(r.bytes))?;
         }
         writeln!(f, "descriptor sets: {}", self.descriptor_sets)?;
+        writeln!(f, "culling:")?;
+        for (what, c) in &self.culling {
+            let culled = match c.cull {
+                Cull::None => "both sides drawn",
+                Cull::Back => "back faces culled",
+                Cull::Front => "front faces culled",
+            };
+            writeln!(f, "  {what}: {culled} ({})", c.reason)?;
+        }
         write!(f, "GPU memory in total: {}", size(self.total_bytes()))
     }
 }

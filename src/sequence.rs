@@ -106,12 +106,18 @@ pub struct WriteOptions {
     pub serial: bool,
     /// Encoding threads when not serial (at least 1).
     pub workers: usize,
+    /// How each PNG is compressed.
+    pub compression: crate::PngCompression,
 }
 
 impl Default for WriteOptions {
     fn default() -> WriteOptions {
         let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(4);
-        WriteOptions { serial: false, workers }
+        WriteOptions {
+            serial: false,
+            workers,
+            compression: crate::PngCompression::default(),
+        }
     }
 }
 
@@ -157,7 +163,7 @@ pub fn write_frames(
     let (render_ms, encode_ms) = (Mutex::new(Vec::new()), Mutex::new(Vec::new()));
     let save = |i: usize, frame: crate::Frame| -> Result<()> {
         let t = std::time::Instant::now();
-        frame.save_png(&path_of(i)?)?;
+        frame.save_png_with(&path_of(i)?, options.compression)?;
         if let Ok(mut v) = encode_ms.lock() {
             v.push(t.elapsed().as_secs_f64() * 1e3);
         }

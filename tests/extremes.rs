@@ -465,6 +465,7 @@ fn quad(z: f64, colour: [f32; 3]) -> Object {
         shading: shading(Interpolation::Face, Model::Lambert),
         silhouettes: None,
         spin: DVec3::ZERO,
+        double_sided: None,
     }
 }
 

@@ -126,3 +126,116 @@ fn a_selector_matching_no_device_lists_what_was_found() {
     let text = err.to_string();
     assert!(text.contains("no such device") && text.contains("found: #0"), "{text}");
 }
+
+/// Flat shading's indexed layout (a provoking vertex per triangle) against the de-indexed one
+/// it replaced: the same image, byte for byte, over procedural and real meshes, distant and
+/// point lights, textured flat and 4× MSAA. Also: far fewer vertices.
+#[test]
+fn indexed_flat_gives_the_de_indexed_image() {
+    use ashade::shading::{Interpolation, Preset};
+    use ashade::{FlatLayout, PrepareOptions};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
+    let mut scenes = vec![Scene::lecture_sphere(32).unwrap()];
+    for p in ["spot/spot.obj", "stanford-bunny.obj", "teapot.obj"] {
+        scenes.push(Scene::from_obj(&dir.join(p)).unwrap());
+    }
+    let mut r = renderer();
+    for base in scenes {
+        for variant in 0..4 {
+            let mut s = base.clone();
+            s.size = (128, 128);
+            s.set_preset(Preset::Flat);
+            match variant {
+                // A point light: lit at each face's centroid, which the provoking vertex carries.
+                1 => {
+                    s.lights = vec![Light::Point {
+                        position: DVec3::new(2.0, 3.0, 4.0),
+                        color: [0.9; 3],
+                    }]
+                }
+                // Flat × texture: positions and texture coordinates per corner, face values once.
+                2 if s.objects[0].mesh.texcoords.is_some() => {
+                    s.set_preset(Preset::Textured);
+                    s.objects[0].shading.interpolation = Interpolation::Face;
+                }
+                3 => s.samples = 4,
+                _ => {}
+            }
+            let de = r
+                .prepare_with(
+                    &s,
+                    PrepareOptions {
+                        flat: FlatLayout::DeIndexed,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+            let ix = r.prepare(&s).unwrap();
+            let name = &s.objects[0].mesh.name;
+            let triangles = de.mesh_vertices() / 3;
+            assert!(
+                ix.mesh_vertices() * 2 < de.mesh_vertices(),
+                "{name}: {} indexed vertices for {triangles} triangles",
+                ix.mesh_vertices()
+            );
+            let (a, b) = (r.draw(&de).unwrap(), r.draw(&ix).unwrap());
+            let lit = a.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count();
+            assert!(lit > 1000, "{name} variant {variant}: in view");
+            let differ = a
+                .rgba
+                .chunks_exact(4)
+                .zip(b.rgba.chunks_exact(4))
+                .filter(|(p, q)| p != q)
+                .count();
+            assert_eq!(differ, 0, "{name} variant {variant}: {differ} pixels differ");
+        }
+    }
+    assert_clean(r);
+}
+
+/// Octahedral 2×16-bit normals (a vertex format fed to the same `vec3` input, decoded by a
+/// specialization constant) stay within 1/255 of f32 normals in every untextured mode, and the
+/// validation layer accepts the two-component format for the three-component input.
+#[test]
+fn octahedral_normals_stay_within_one_step_of_f32() {
+    use ashade::shading::Preset;
+    use ashade::{NormalFormat, PrepareOptions};
+    let mut r = renderer();
+    for mode in [
+        Preset::Flat,
+        Preset::Gouraud,
+        Preset::Phong,
+        Preset::BlinnPhong,
+        Preset::Gooch,
+    ] {
+        let mut s = Scene::lecture_sphere(48).unwrap();
+        s.size = (160, 160);
+        s.set_preset(mode);
+        let frames: Vec<_> = [NormalFormat::F32, NormalFormat::Oct16]
+            .into_iter()
+            .map(|normals| {
+                let p = r
+                    .prepare_with(
+                        &s,
+                        PrepareOptions {
+                            normals,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap();
+                r.draw(&p).unwrap()
+            })
+            .collect();
+        let worst = frames[0]
+            .rgba
+            .iter()
+            .zip(&frames[1].rgba)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(worst <= 1, "{mode}: oct16 normals differ by {worst}/255");
+        let lit = frames[1].rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count();
+        assert!(lit > 5000, "{mode}: the sphere is drawn ({lit} pixels)");
+    }
+    assert_clean(r);
+}

@@ -13,10 +13,14 @@
 //! improves — and, with one sample, over the pixels both cover against the exact value at each
 //! pixel centre: the shading error alone, from which the convergence order is fitted.
 
+mod ab;
 mod extremes;
+mod png;
 mod report;
 
+pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
+pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown};
 
 use std::time::Duration;
@@ -445,18 +449,7 @@ pub fn mesh_order(
                 scene.set_preset(mode);
                 prepared.push(r.prepare(&scene)?);
             }
-            let mut samples = [Vec::new(), Vec::new()];
-            let mut images = [Vec::new(), Vec::new()];
-            for i in 0..cfg.warmup + cfg.frames.max(1) {
-                for k in 0..2 {
-                    let frame = r.draw(&prepared[k])?;
-                    if i >= cfg.warmup {
-                        samples[k].push(ms(frame.gpu_wall));
-                    }
-                    images[k] = frame.rgba;
-                }
-            }
-            let times = samples.map(|v| quartiles(v).1);
+            let (times, images) = ab::interleave(r, &prepared, cfg)?;
             rows.push(MeshOrderRow {
                 mesh: path
                     .file_name()

@@ -1,15 +1,26 @@
 //! The frame: turn a [`Scene`] into GPU buffers once ([`Renderer::prepare`]), then draw and
 //! read back as often as wanted ([`Renderer::draw`]).
 //!
-//! Design: the renderer owns the device, one command buffer and fence, the descriptor set
-//! layout, one render pass per colour format, one pipeline per (shading, format) — created
-//! the first time a scene needs it and reused afterwards — and the attachments of the last
-//! output size. A [`Prepared`] scene owns its vertex, index and uniform buffers. Nothing is
-//! created per frame in `draw` unless the output size or format changed.
+//! Design: the renderer owns the device, a command buffer and fence per frame in flight
+//! ([`FRAMES_IN_FLIGHT`]), the descriptor set layouts, one render pass per (colour format,
+//! sample count), one pipeline per (shading, light count, cull mode, pass) — created the first
+//! time a scene needs it and reused afterwards — and the attachments of the last output size
+//! per frame slot. A [`Prepared`] scene owns its vertex, index and uniform buffers, and what
+//! it learnt about each mesh (closed or not, bounds), from which each frame decides, for its
+//! camera, which faces it may cull ([`cull`]). Nothing is created per frame in `draw` unless
+//! the output size, the format or a cull decision changed.
+
+mod cull;
+mod pack;
+
+pub(crate) use cull::{choose as choose_cull, MeshFacts};
+pub use cull::{Cull, CullChoice, CullPolicy};
+pub(crate) use pack::{edge_layout, vertex_layout, Provoking};
+pub use pack::{FlatLayout, NormalFormat};
 
 use std::collections::HashMap;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
@@ -17,10 +28,12 @@ use glam::DMat4;
 
 use crate::scene::{Light, Object, Scene, Texture, MAX_LIGHTS};
 use crate::shading::{Interpolation, Shading};
+use pack::{edge_data, vertex_data};
+
 use crate::vk::{
     self as gpu, Buffer, BufferDesc, Commands, DescriptorPool, DescriptorSetLayout, Device, DeviceSelector,
     FrameRecording, Framebuffer, GraphicsPipelineDesc, Image, ImageDesc, Instance, InstanceDesc, MemoryUse, Pipeline,
-    PipelineLayout, RecordedDraw, RenderPass, Sampler, ShaderModule, ValidationLog, VertexLayout,
+    PipelineLayout, RecordedDraw, RenderPass, Sampler, ShaderModule, ValidationLog,
 };
 use crate::{Error, Frame, Result};
 
@@ -37,7 +50,9 @@ const SPIRV: &[(&str, &[u8])] = spirv!(
     "mesh-uv.vert.spv",
     "mesh-face-uv.vert.spv",
     "mesh.frag.spv",
+    "mesh-face.frag.spv",
     "mesh-uv.frag.spv",
+    "mesh-face-uv.frag.spv",
     "edge.vert.spv",
     "edge.frag.spv",
 );
@@ -51,47 +66,32 @@ type PassKey = (vk::Format, vk::SampleCountFlags);
 /// What a pipeline draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum PipelineKind {
-    /// A shaded mesh, lit by this many lights.
-    Mesh(Shading, u32),
+    /// A shaded mesh.
+    Mesh(MeshPipeline),
     /// Silhouette edges.
     Edges,
+}
+
+/// What a mesh pipeline is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct MeshPipeline {
+    shading: Shading,
+    /// Lights (a specialization constant).
+    lights: u32,
+    /// Faces culled.
+    cull: Cull,
+    /// The normal attribute's format.
+    normals: NormalFormat,
 }
 
 impl PipelineKind {
     /// Which of the renderer's two pipeline layouts it uses (1: with a texture).
     fn layout(self) -> usize {
         match self {
-            PipelineKind::Mesh(s, _) if s.textured => 1,
+            PipelineKind::Mesh(m) if m.shading.textured => 1,
             _ => 0,
         }
     }
-}
-
-/// The layout of the silhouette edge lines: position, edge midpoint, two face normals.
-pub(crate) fn edge_layout() -> VertexLayout {
-    let f3 = vk::Format::R32G32B32_SFLOAT;
-    VertexLayout {
-        stride: 48,
-        attributes: vec![(0, f3, 0), (1, f3, 12), (2, f3, 24), (3, f3, 36)],
-    }
-}
-
-/// Two vertices per edge of `mesh`, in `edge_layout()`; a boundary edge's n1 is zero.
-fn edge_data(mesh: &crate::mesh::Mesh) -> Vec<f32> {
-    let edges = crate::mesh::edges(mesh);
-    let mut data = Vec::with_capacity(edges.len() * 24);
-    for e in &edges {
-        let mid = ((e.a + e.b) * 0.5).as_vec3().to_array();
-        let n0 = e.n0.as_vec3().to_array();
-        let n1 = e.n1.unwrap_or(glam::DVec3::ZERO).as_vec3().to_array();
-        for p in [e.a, e.b] {
-            data.extend_from_slice(&p.as_vec3().to_array());
-            data.extend_from_slice(&mid);
-            data.extend_from_slice(&n0);
-            data.extend_from_slice(&n1);
-        }
-    }
-    data
 }
 
 /// How to create a renderer.
@@ -167,66 +167,6 @@ impl DrawUniforms {
     }
 }
 
-/// The interleaved vertex layout `shading` needs: position and normal always, the face
-/// centroid for face shading, texture coordinates when textured — nothing else.
-pub(crate) fn vertex_layout(shading: Shading) -> VertexLayout {
-    let f3 = vk::Format::R32G32B32_SFLOAT;
-    let mut attributes = vec![(0, f3, 0), (1, f3, 12)];
-    let mut stride = 24;
-    if shading.interpolation == Interpolation::Face {
-        attributes.push((2, f3, stride));
-        stride += 12;
-    }
-    if shading.textured {
-        attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
-        stride += 8;
-    }
-    VertexLayout { stride, attributes }
-}
-
-/// Interleaved vertex data (in `vertex_layout(shading)`) and indices for `mesh`. Face shading
-/// de-indexes the mesh so each corner carries its triangle's normal and centroid; degenerate
-/// triangles (no normal, no area) are dropped there.
-fn vertex_data(mesh: &crate::mesh::Mesh, shading: Shading) -> Result<(Vec<f32>, Option<Vec<u32>>)> {
-    let uv = if shading.textured {
-        Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
-            path: mesh.name.clone().into(),
-            line: None,
-            message: "textured shading needs texture coordinates and the mesh has none".into(),
-        })?)
-    } else {
-        None
-    };
-    let stride = vertex_layout(shading).stride;
-    let floats = stride as usize / 4;
-    if shading.interpolation == Interpolation::Face {
-        let mut data = Vec::with_capacity(mesh.indices.len() * floats);
-        for t in 0..mesh.triangle_count() {
-            let Some(n) = mesh.face_normal(t) else { continue };
-            let c = mesh.face_centroid(t);
-            for i in mesh.triangle(t) {
-                data.extend_from_slice(&mesh.positions[i]);
-                data.extend_from_slice(&n.as_vec3().to_array());
-                data.extend_from_slice(&c.as_vec3().to_array());
-                if let Some(uv) = uv {
-                    data.extend_from_slice(&uv[i]);
-                }
-            }
-        }
-        Ok((data, None))
-    } else {
-        let mut data = Vec::with_capacity(mesh.positions.len() * floats);
-        for i in 0..mesh.positions.len() {
-            data.extend_from_slice(&mesh.positions[i]);
-            data.extend_from_slice(&mesh.normals[i]);
-            if let Some(uv) = uv {
-                data.extend_from_slice(&uv[i]);
-            }
-        }
-        Ok((data, Some(mesh.indices.clone())))
-    }
-}
-
 /// One draw of a prepared scene: which pipeline, which buffers.
 struct DrawItem {
     kind: PipelineKind,
@@ -242,9 +182,77 @@ struct MeshBuffers {
     count: u32,
 }
 
+/// How [`Renderer::prepare_with`] lays a scene out: the defaults are the fast, exact choices;
+/// the others exist to measure against them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PrepareOptions {
+    /// Whether closed meshes may be culled.
+    pub culling: CullPolicy,
+    /// Flat shading's vertex layout.
+    pub flat: FlatLayout,
+    /// How normals are stored.
+    pub normals: NormalFormat,
+}
+
+/// What preparing learns about a scene's meshes on the CPU alone — whether each is closed,
+/// and its bounds — so that it can be computed while the renderer is being created (the
+/// `ashade` binary does) and handed to [`Renderer::prepare_analysed`].
+pub struct SceneAnalysis {
+    /// Per object: the mesh analysed and what was learnt (`None`: not needed).
+    objects: Vec<(Arc<crate::mesh::Mesh>, Option<MeshFacts>)>,
+    took: Duration,
+}
+
+impl SceneAnalysis {
+    /// Analyses every mesh of `scene` that `policy` may cull (each distinct mesh once).
+    pub fn of(scene: &Scene, policy: CullPolicy) -> SceneAnalysis {
+        let started = Instant::now();
+        let mut seen: HashMap<*const crate::mesh::Mesh, MeshFacts> = HashMap::new();
+        let objects = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let facts = (policy == CullPolicy::Auto && o.double_sided != Some(true)).then(|| {
+                    *seen
+                        .entry(Arc::as_ptr(&o.mesh))
+                        .or_insert_with(|| MeshFacts::of(&o.mesh))
+                });
+                (o.mesh.clone(), facts)
+            })
+            .collect();
+        SceneAnalysis {
+            objects,
+            took: started.elapsed(),
+        }
+    }
+
+    /// How long the analysis took.
+    pub fn took(&self) -> Duration {
+        self.took
+    }
+
+    /// Object `k`'s facts, if it was analysed with this very mesh; else analysed now.
+    fn facts(&self, k: usize, object: &Object, policy: CullPolicy) -> Option<MeshFacts> {
+        if policy == CullPolicy::Off || object.double_sided == Some(true) {
+            return None;
+        }
+        match self.objects.get(k) {
+            Some((mesh, Some(f))) if Arc::ptr_eq(mesh, &object.mesh) => Some(*f),
+            _ => Some(MeshFacts::of(&object.mesh)),
+        }
+    }
+}
+
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
 pub struct Prepared {
     draws: Vec<DrawItem>,
+    /// Per object: what its mesh's closure and bounds allow (`None` when culling is off).
+    facts: Vec<Option<MeshFacts>>,
+    /// Per frame-in-flight slot, per object: the faces its frame culls, and why.
+    culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
+    culling: CullPolicy,
+    /// Vertices uploaded for mesh draws (not silhouettes).
+    mesh_vertices: usize,
     meshes: Vec<MeshBuffers>,
     /// Per object: its descriptor set for each pipeline layout it is drawn with (see
     /// `PipelineKind::layout`), and its dynamic uniform offset.
@@ -274,6 +282,16 @@ impl Prepared {
     /// Triangles drawn per frame.
     pub fn triangles(&self) -> usize {
         self.triangles
+    }
+
+    /// Vertices in the scene's mesh buffers (silhouette lines not counted).
+    pub fn mesh_vertices(&self) -> usize {
+        self.mesh_vertices
+    }
+
+    /// Per object: what the last frame written culled, and why.
+    pub fn culling(&self) -> &[CullChoice] {
+        &self.culls[0]
     }
 }
 
@@ -316,6 +334,8 @@ pub struct Renderer {
     /// One command buffer and fence per frame in flight; slot 0 also uploads textures.
     commands: Vec<Commands>,
     pipelines_created: usize,
+    /// The latest duration of each stage (see [`Renderer::stage_times`]).
+    stage_times: Vec<(&'static str, Duration)>,
     device: Arc<Device>,
     log: Arc<ValidationLog>,
 }
@@ -323,10 +343,12 @@ pub struct Renderer {
 impl Renderer {
     /// Creates instance, device and the long-lived objects.
     pub fn new(desc: &RendererDesc) -> Result<Renderer> {
+        let started = Instant::now();
         let instance = Instance::new(&InstanceDesc {
             validation: desc.validation,
         })?;
         let log = instance.validation_log();
+        let instance_time = started.elapsed();
         let device = Device::new(&instance, &desc.device)?;
         let ubo = vk::DescriptorSetLayoutBinding::default()
             .binding(0)
@@ -361,9 +383,27 @@ impl Renderer {
                 .map(|_| Commands::new(&device))
                 .collect::<Result<_>>()?,
             pipelines_created: 0,
+            stage_times: vec![
+                ("instance", instance_time),
+                ("device", started.elapsed() - instance_time),
+            ],
             device,
             log,
         })
+    }
+
+    /// How long each stage of the renderer's work took the last time it ran: `instance`,
+    /// `device` (with the long-lived objects), `pipelines`, `adjacency` (closure and
+    /// silhouette edges), `upload`, `frame on the device` and `readback`.
+    pub fn stage_times(&self) -> &[(&'static str, Duration)] {
+        &self.stage_times
+    }
+
+    fn record_stage(&mut self, stage: &'static str, took: Duration) {
+        match self.stage_times.iter_mut().find(|(s, _)| *s == stage) {
+            Some(entry) => entry.1 = took,
+            None => self.stage_times.push((stage, took)),
+        }
     }
 
     /// The device in use.
@@ -464,13 +504,19 @@ impl Renderer {
         result
     }
 
+    /// Writes slot `slot`'s uniform blocks from `scene`, and decides for its camera what each
+    /// object's frame culls.
     fn write_uniforms(p: &mut Prepared, slot: usize, scene: &Scene) -> Result<()> {
+        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+        p.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object)?;
             p.uniforms.write(
                 slot as u64 * p.slot_bytes + p.uniform_stride * k as u64,
                 bytemuck::bytes_of(&u),
             )?;
+            let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect, p.culling);
+            p.culls[slot].push(choice);
         }
         Ok(())
     }
@@ -522,8 +568,13 @@ impl Renderer {
             let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1)?;
             self.passes.insert(pass_key, pass);
         }
-        let (vert, frag, layout, spec) = match kind {
-            PipelineKind::Mesh(shading, lights) => {
+        let (vert, frag, layout, spec, cull) = match kind {
+            PipelineKind::Mesh(MeshPipeline {
+                shading,
+                lights,
+                cull,
+                normals,
+            }) => {
                 let face = shading.interpolation == Interpolation::Face;
                 let vert = match (face, shading.textured) {
                     (false, false) => "mesh.vert.spv",
@@ -531,10 +582,12 @@ impl Renderer {
                     (false, true) => "mesh-uv.vert.spv",
                     (true, true) => "mesh-face-uv.vert.spv",
                 };
-                let frag = if shading.textured {
-                    "mesh-uv.frag.spv"
-                } else {
-                    "mesh.frag.spv"
+                // Face shading's colour is a `flat` input there, taken from the provoking vertex.
+                let frag = match (face, shading.textured) {
+                    (false, false) => "mesh.frag.spv",
+                    (true, false) => "mesh-face.frag.spv",
+                    (false, true) => "mesh-uv.frag.spv",
+                    (true, true) => "mesh-face-uv.frag.spv",
                 };
                 let raw = (pass_key.0 == vk::Format::R32G32B32A32_SFLOAT) as i32;
                 let spec = vec![
@@ -542,10 +595,11 @@ impl Renderer {
                     (1, shading.model.spec_constant()),
                     (2, raw),
                     (3, lights as i32),
+                    (4, (normals == NormalFormat::Oct16) as i32),
                 ];
-                (vert, frag, vertex_layout(shading), spec)
+                (vert, frag, vertex_layout(shading, normals), spec, cull)
             }
-            PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new()),
+            PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new(), Cull::None),
         };
         self.module(vert)?;
         self.module(frag)?;
@@ -571,6 +625,7 @@ impl Renderer {
                 pipeline_layout: &self.layouts[kind.layout()].0,
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
+                cull: cull.flags(),
                 samples: pass_key.1,
             },
         )?;
@@ -626,7 +681,31 @@ impl Renderer {
     /// meshes, textures and uniforms. A mesh shared by several objects in the same vertex
     /// layout, and a texture shared by several materials, is uploaded once.
     pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared> {
+        self.prepare_with(scene, PrepareOptions::default())
+    }
+
+    /// [`Renderer::prepare`] with a choice of layout and culling, to measure against.
+    pub fn prepare_with(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Prepared> {
         scene.validate()?;
+        let analysis = SceneAnalysis::of(scene, options.culling);
+        let prepared = self.prepare_analysed(scene, options, &analysis)?;
+        if let Some(entry) = self.stage_times.iter_mut().find(|(s, _)| *s == "adjacency") {
+            entry.1 += analysis.took;
+        }
+        Ok(prepared)
+    }
+
+    /// [`Renderer::prepare_with`] using an analysis made beforehand (objects whose mesh differs
+    /// from the one analysed are analysed again).
+    pub fn prepare_analysed(
+        &mut self,
+        scene: &Scene,
+        options: PrepareOptions,
+        analysis: &SceneAnalysis,
+    ) -> Result<Prepared> {
+        scene.validate()?;
+        let (mut pipeline_time, mut adjacency_time, mut upload_time) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
+        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         let (w, h) = scene.size;
         let max = self.device.max_image_dimension();
         if w > max || h > max {
@@ -660,7 +739,7 @@ impl Renderer {
         let n = scene.objects.len();
         let textured = scene.objects.iter().filter(|o| o.shading.textured).count() as u32;
 
-        let mut uniforms = Buffer::new(
+        let uniforms = Buffer::new(
             &self.device,
             &BufferDesc {
                 name: "draw uniforms",
@@ -688,6 +767,8 @@ impl Renderer {
         }
 
         let mut uploaded = uniforms.size();
+        let mut mesh_vertices = 0;
+        let mut facts: Vec<Option<MeshFacts>> = Vec::with_capacity(n);
         let mut draws = Vec::new();
         let mut meshes: Vec<MeshBuffers> = Vec::new();
         let mut mesh_index: HashMap<(*const crate::mesh::Mesh, Option<Shading>), usize> = HashMap::new();
@@ -696,13 +777,6 @@ impl Renderer {
         let mut sets = Vec::with_capacity(n);
         for (k, object) in scene.objects.iter().enumerate() {
             let offset = stride * k as u64;
-            let block_data = DrawUniforms::new(scene, object)?;
-            for slot in 0..FRAMES_IN_FLIGHT {
-                uniforms.write(
-                    offset + slot as u64 * stride * n as u64,
-                    bytemuck::bytes_of(&block_data),
-                )?;
-            }
             let plain = pool.allocate(&self.device, &self.layouts[0].1)?;
             gpu::write_uniform_descriptor(&self.device, plain, 0, &uniforms, block);
             let textured_set = if object.shading.textured {
@@ -715,8 +789,32 @@ impl Renderer {
             sets.push(([plain, textured_set], offset as u32));
 
             let shading = object.shading;
-            let kind = PipelineKind::Mesh(shading, scene.lights.len() as u32);
-            self.ensure_pipeline(kind, pass_key)?;
+            // What the mesh's topology allows, learnt once per mesh; the frame's camera decides
+            // the rest (see `write_uniforms`). The pipeline for this camera is made now.
+            let started = Instant::now();
+            let fact = analysis.facts(k, object, options.culling);
+            adjacency_time += started.elapsed();
+            let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
+            facts.push(fact);
+            let started = Instant::now();
+            let lights = scene.lights.len() as u32;
+            // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
+            let pipeline = MeshPipeline {
+                shading,
+                lights,
+                cull: Cull::None,
+                normals: options.normals,
+            };
+            let kind = PipelineKind::Mesh(pipeline);
+            self.ensure_pipeline(
+                PipelineKind::Mesh(MeshPipeline {
+                    cull: choice.cull,
+                    ..pipeline
+                }),
+                pass_key,
+            )?;
+            pipeline_time += started.elapsed();
+            let started = Instant::now();
             // Buffers are shared by meshes needing the same layout: key on what changes it.
             let layout_key = Shading {
                 model: crate::shading::Model::Lambert,
@@ -726,21 +824,22 @@ impl Renderer {
             let mesh = match mesh_index.get(&key) {
                 Some(&i) => i,
                 None => {
-                    let (data, indices) = vertex_data(&object.mesh, shading)?;
+                    let packed = vertex_data(&object.mesh, shading, options.flat, options.normals)?;
+                    mesh_vertices += packed.vertices;
                     let vertices = self.upload(
                         "vertices",
-                        bytemuck::cast_slice(&data),
+                        bytemuck::cast_slice(&packed.data),
                         vk::BufferUsageFlags::VERTEX_BUFFER,
                     )?;
                     uploaded += vertices.size();
-                    let (count, indices) = match indices {
+                    let (count, indices) = match packed.indices {
                         Some(ix) => {
                             let b =
                                 self.upload("indices", bytemuck::cast_slice(&ix), vk::BufferUsageFlags::INDEX_BUFFER)?;
                             uploaded += b.size();
                             (ix.len() as u32, Some(b))
                         }
-                        None => ((data.len() * 4 / vertex_layout(shading).stride as usize) as u32, None),
+                        None => (packed.vertices as u32, None),
                     };
                     meshes.push(MeshBuffers {
                         vertices,
@@ -751,6 +850,7 @@ impl Renderer {
                     meshes.len() - 1
                 }
             };
+            upload_time += started.elapsed();
             draws.push(DrawItem {
                 kind,
                 object: k,
@@ -766,7 +866,9 @@ impl Renderer {
                 let ti = match texture_index.get(&Arc::as_ptr(t)) {
                     Some(&i) => i,
                     None => {
+                        let started = Instant::now();
                         textures.push(self.upload_texture(t)?);
+                        upload_time += started.elapsed();
                         uploaded += t.rgba.len() as u64;
                         texture_index.insert(Arc::as_ptr(t), textures.len() - 1);
                         textures.len() - 1
@@ -788,12 +890,16 @@ impl Renderer {
                     format!("at most {widest} px on this device (wideLines / lineWidthRange)"),
                 ));
             }
+            let started = Instant::now();
             self.ensure_pipeline(PipelineKind::Edges, pass_key)?;
+            pipeline_time += started.elapsed();
             let key = (Arc::as_ptr(&object.mesh), None);
             let mesh = match mesh_index.get(&key) {
                 Some(&i) => i,
                 None => {
+                    let started = Instant::now();
                     let data = edge_data(&object.mesh);
+                    adjacency_time += started.elapsed();
                     if data.is_empty() {
                         continue;
                     }
@@ -820,8 +926,12 @@ impl Renderer {
             });
         }
         let bg = scene.background;
-        Ok(Prepared {
+        let mut prepared = Prepared {
             draws,
+            facts,
+            culls: std::array::from_fn(|_| Vec::new()),
+            culling: options.culling,
+            mesh_vertices,
             meshes,
             sets,
             uniforms,
@@ -834,7 +944,16 @@ impl Renderer {
             clear: [bg[0], bg[1], bg[2], 1.0],
             triangles: scene.triangle_count(),
             uploaded_bytes: uploaded,
-        })
+        };
+        let started = Instant::now();
+        for slot in 0..FRAMES_IN_FLIGHT {
+            Self::write_uniforms(&mut prepared, slot, scene)?;
+        }
+        upload_time += started.elapsed();
+        self.record_stage("pipelines", pipeline_time);
+        self.record_stage("adjacency", adjacency_time);
+        self.record_stage("upload", upload_time);
+        Ok(prepared)
     }
 
     fn ensure_target(&mut self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
@@ -931,7 +1050,10 @@ impl Renderer {
     /// Draws a prepared scene and reads back what `options` ask for.
     pub fn draw_with(&mut self, p: &Prepared, options: DrawOptions) -> Result<Frame> {
         let started = self.submit_frame(p, 0, options)?;
-        self.collect_frame(p, 0, options, started)
+        let frame = self.collect_frame(p, 0, options, started)?;
+        self.record_stage("frame on the device", frame.gpu_wall);
+        self.record_stage("readback", started.elapsed().saturating_sub(frame.gpu_wall));
+        Ok(frame)
     }
 
     /// Records and submits a frame of `p` in frame-in-flight `slot` (its attachments, command
@@ -952,14 +1074,30 @@ impl Renderer {
                 t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
             }
         }
+        // This frame's cull decisions pick the mesh pipelines; one not needed before (the
+        // camera moved inside a mesh, say) is created now.
+        let kinds: Vec<PipelineKind> = p
+            .draws
+            .iter()
+            .map(|d| match d.kind {
+                PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
+                    cull: p.culls[slot][d.object].cull,
+                    ..m
+                }),
+                k => k,
+            })
+            .collect();
+        for &kind in &kinds {
+            self.ensure_pipeline(kind, p.pass)?;
+        }
         let (Some(t), Some(pass)) = (self.targets[slot].as_ref(), self.passes.get(&p.pass)) else {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
-        for d in p.draws.iter().filter(|_| !options.clear_only) {
+        for (d, kind) in p.draws.iter().zip(&kinds).filter(|_| !options.clear_only) {
             let pipeline = self
                 .pipelines
-                .get(&(d.kind, p.pass))
+                .get(&(*kind, p.pass))
                 .ok_or(Error::Unsupported("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];

@@ -75,6 +75,7 @@ struct ObjectFile {
     mode: Option<Spanned<String>>,
     silhouettes: Option<SilhouettesFile>,
     material: Option<MaterialFile>,
+    double_sided: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -317,6 +318,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             shading: preset.shading(),
             silhouettes,
             spin: v3(o.spin.unwrap_or([0.0; 3])),
+            double_sided: o.double_sided,
         });
     }
     scene.fill_missing_textures();

@@ -151,6 +151,10 @@ pub struct Object {
     /// Animation: degrees per frame about the object's own X, Y and Z axes (see
     /// [`Scene::at_frame`]).
     pub spin: DVec3,
+    /// `Some(true)`: draw both sides of every face; `Some(false)`: cull the back faces even if
+    /// the mesh is not closed; `None`: cull only where it cannot change the image (a closed
+    /// mesh seen from outside).
+    pub double_sided: Option<bool>,
 }
 
 impl Object {
@@ -226,6 +230,7 @@ impl Scene {
                 shading: Preset::Flat.shading(),
                 silhouettes: None,
                 spin: DVec3::ZERO,
+                double_sided: None,
             }],
             background: [0.0; 3],
             size: (512, 512),

@@ -279,11 +279,13 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Lines instead of triangles: topology LINE_LIST, depth test GREATER_OR_EQUAL without
     /// depth writes (drawn over the surfaces), dynamic line width.
     pub lines: bool,
+    /// Which faces to cull (front faces are counter-clockwise); ignored for lines.
+    pub cull: vk::CullModeFlags,
     /// Samples per pixel (the render pass's).
     pub samples: vk::SampleCountFlags,
 }
 
-/// Creates a pipeline with reversed-Z depth, no culling, and dynamic viewport and scissor
+/// Creates a pipeline with reversed-Z depth, `desc.cull`, and dynamic viewport and scissor
 /// (and line width for lines). Triangles test GREATER and write depth.
 pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDesc) -> Result<Pipeline> {
     let data: Vec<u8> = desc.spec_constants.iter().flat_map(|(_, v)| v.to_ne_bytes()).collect();
@@ -340,7 +342,7 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .scissor_count(1);
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(vk::CullModeFlags::NONE)
+        .cull_mode(if desc.lines { vk::CullModeFlags::NONE } else { desc.cull })
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);

@@ -1,0 +1,376 @@
+//! `ashade bench --ab`: two ways of drawing the same image, timed in one process with their
+//! frames interleaved (A, B, A, B, …) so drift in the machine's speed falls on both alike.
+//!
+//! - **Culling**: every face drawn against back faces culled where the mesh is closed, over
+//!   the procedural solids and the OBJ meshes given; open meshes are listed too, and are not
+//!   culled (their ratio is noise).
+//! - **Flat layout**: flat shading de-indexed (three vertices per triangle, the former layout)
+//!   against indexed with a provoking vertex per triangle, with Gouraud timed in the same
+//!   rotation as the yardstick flat should not lose to.
+//!
+//! - **Normal format**: vertex normals as three floats against octahedral 2×16-bit, with
+//!   each one's error against the exact sphere: a trade, so both time and error are given.
+//!
+//! Each row says how many pixels differ between the variants; the point of the first two
+//! changes is that none do.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::{ms, quartiles, BenchConfig};
+use crate::reference::exact_supersampled;
+use crate::shading::Preset;
+use crate::{CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Renderer, Result, Scene};
+
+/// One scene drawn with culling off and on.
+#[derive(Clone, Debug, Serialize)]
+pub struct CullRow {
+    /// What was drawn.
+    pub scene: String,
+    /// Triangles.
+    pub triangles: usize,
+    /// Mode.
+    pub mode: String,
+    /// Output size, WxH.
+    pub size: String,
+    /// What the renderer chose with culling allowed, and why.
+    pub choice: String,
+    /// Median frame, every face drawn, ms.
+    pub off_ms: f64,
+    /// Median frame, culling allowed, ms.
+    pub on_ms: f64,
+    /// Pixels whose RGBA differs between the two.
+    pub differing_pixels: usize,
+}
+
+/// Flat shading in both layouts, and Gouraud, on one sphere.
+#[derive(Clone, Debug, Serialize)]
+pub struct FlatRow {
+    /// Sphere stacks.
+    pub stacks: u32,
+    /// Output size, WxH.
+    pub size: String,
+    /// Triangles.
+    pub triangles: usize,
+    /// Vertices uploaded de-indexed.
+    pub deindexed_vertices: usize,
+    /// Vertices uploaded indexed.
+    pub indexed_vertices: usize,
+    /// Median frame, flat de-indexed, ms.
+    pub deindexed_ms: f64,
+    /// Median frame, flat indexed, ms.
+    pub indexed_ms: f64,
+    /// Median frame, Gouraud, ms.
+    pub gouraud_ms: f64,
+    /// Pixels whose RGBA differs between the two flat layouts.
+    pub differing_pixels: usize,
+}
+
+/// One mode and tessellation with normals as f32 and as oct16.
+#[derive(Clone, Debug, Serialize)]
+pub struct NormalsRow {
+    /// Mode.
+    pub mode: String,
+    /// Sphere stacks.
+    pub stacks: u32,
+    /// Output size, WxH.
+    pub size: String,
+    /// Bytes per vertex, f32 normals.
+    pub f32_bytes: u32,
+    /// Bytes per vertex, oct16 normals.
+    pub oct16_bytes: u32,
+    /// Median frame, f32 normals, ms.
+    pub f32_ms: f64,
+    /// Median frame, oct16 normals, ms.
+    pub oct16_ms: f64,
+    /// Shading RMSE against the exact sphere at the pixel centres both cover, f32 normals.
+    pub f32_rmse: f64,
+    /// The same, oct16 normals.
+    pub oct16_rmse: f64,
+    /// Largest per-channel difference between the two renders, in 8-bit steps.
+    pub max_difference: u8,
+    /// Pixels whose RGBA differs between the two.
+    pub differing_pixels: usize,
+}
+
+/// Draws every prepared scene in turn, `cfg.warmup + cfg.frames` times; returns the median
+/// frame time of each and its last image.
+pub(super) fn interleave(
+    r: &mut Renderer,
+    prepared: &[Prepared],
+    cfg: &BenchConfig,
+) -> Result<(Vec<f64>, Vec<Vec<u8>>)> {
+    let mut times = vec![Vec::new(); prepared.len()];
+    let mut images = vec![Vec::new(); prepared.len()];
+    for i in 0..cfg.warmup + cfg.frames.max(1) {
+        for (k, p) in prepared.iter().enumerate() {
+            let frame = r.draw(p)?;
+            if i >= cfg.warmup {
+                times[k].push(ms(frame.gpu_wall));
+            }
+            images[k] = frame.rgba;
+        }
+    }
+    Ok((times.into_iter().map(|t| quartiles(t).1).collect(), images))
+}
+
+fn differing(a: &[u8], b: &[u8]) -> usize {
+    a.chunks_exact(4).zip(b.chunks_exact(4)).filter(|(p, q)| p != q).count()
+}
+
+fn size_name(size: (u32, u32)) -> String {
+    format!("{}x{}", size.0, size.1)
+}
+
+/// The culling A/B over the sphere (256 stacks), the torus (128 segments), the cube and the
+/// OBJ meshes in `objs`, at `size`, in flat and Blinn-Phong.
+pub fn culling_ab(
+    r: &mut Renderer,
+    objs: &[PathBuf],
+    size: (u32, u32),
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<CullRow>> {
+    let mut scenes: Vec<(String, Scene)> = Vec::new();
+    let mut sphere = Scene::lecture_sphere(256)?;
+    sphere.size = size;
+    let mut torus = sphere.clone();
+    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
+    torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+    let mut cube = sphere.clone();
+    cube.objects[0].mesh = std::sync::Arc::new(crate::mesh::cube());
+    cube.camera.eye = glam::DVec3::new(3.0, 2.5, 4.0);
+    scenes.push(("sphere, 256 stacks".into(), sphere));
+    scenes.push(("torus, 128 segments".into(), torus));
+    scenes.push(("cube".into(), cube));
+    for path in objs {
+        let mut s = Scene::from_obj(path)?;
+        s.size = size;
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        scenes.push((name, s));
+    }
+    let modes = [Preset::Flat, Preset::BlinnPhong];
+    let total = scenes.len() * modes.len();
+    let mut rows = Vec::new();
+    for (i, (name, scene)) in scenes.iter().enumerate() {
+        for (j, &mode) in modes.iter().enumerate() {
+            progress(i * modes.len() + j, total, &format!("culling: {name} {mode}"));
+            let mut s = scene.clone();
+            s.set_preset(mode);
+            let off = r.prepare_with(
+                &s,
+                PrepareOptions {
+                    culling: CullPolicy::Off,
+                    ..Default::default()
+                },
+            )?;
+            let on = r.prepare(&s)?;
+            let c = &on.culling()[0];
+            let choice = format!("{:?}: {}", c.cull, c.reason);
+            let (t, images) = interleave(r, &[off, on], cfg)?;
+            rows.push(CullRow {
+                scene: name.clone(),
+                triangles: s.triangle_count(),
+                mode: mode.name().into(),
+                size: size_name(size),
+                choice,
+                off_ms: t[0],
+                on_ms: t[1],
+                differing_pixels: differing(&images[0], &images[1]),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The flat-layout A/B on the canonical sphere at each of `stacks` and `sizes`.
+pub fn flat_ab(
+    r: &mut Renderer,
+    stacks: &[u32],
+    sizes: &[(u32, u32)],
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<FlatRow>> {
+    let total = stacks.len() * sizes.len();
+    let mut rows = Vec::new();
+    for (i, &size) in sizes.iter().enumerate() {
+        for (j, &n) in stacks.iter().enumerate() {
+            progress(
+                i * stacks.len() + j,
+                total,
+                &format!("flat layout: {n} stacks {}", size_name(size)),
+            );
+            let mut s = Scene::lecture_sphere(n)?;
+            s.size = size;
+            let de = r.prepare_with(
+                &s,
+                PrepareOptions {
+                    flat: FlatLayout::DeIndexed,
+                    ..Default::default()
+                },
+            )?;
+            let ix = r.prepare(&s)?;
+            s.set_preset(Preset::Gouraud);
+            let gouraud = r.prepare(&s)?;
+            let (de_v, ix_v) = (de.mesh_vertices(), ix.mesh_vertices());
+            let (t, images) = interleave(r, &[de, ix, gouraud], cfg)?;
+            rows.push(FlatRow {
+                stacks: n,
+                size: size_name(size),
+                triangles: s.triangle_count(),
+                deindexed_vertices: de_v,
+                indexed_vertices: ix_v,
+                deindexed_ms: t[0],
+                indexed_ms: t[1],
+                gouraud_ms: t[2],
+                differing_pixels: differing(&images[0], &images[1]),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The normal-format A/B on the canonical sphere at `size`, every untextured mode, at each
+/// of `stacks`.
+pub fn normals_ab(
+    r: &mut Renderer,
+    stacks: &[u32],
+    size: (u32, u32),
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<NormalsRow>> {
+    let modes = [
+        Preset::Flat,
+        Preset::Gouraud,
+        Preset::Phong,
+        Preset::BlinnPhong,
+        Preset::Gooch,
+    ];
+    let total = modes.len() * stacks.len();
+    let mut rows = Vec::new();
+    for (i, &n) in stacks.iter().enumerate() {
+        for (j, &mode) in modes.iter().enumerate() {
+            progress(i * modes.len() + j, total, &format!("normals: {mode} {n} stacks"));
+            let mut s = Scene::lecture_sphere(n)?;
+            s.size = size;
+            s.set_preset(mode);
+            // The exact surface has no silhouette lines to compare against.
+            s.set_silhouettes(None);
+            let exact = exact_supersampled(&s, 1).ok_or(crate::Error::Unsupported("exact image".into()))?;
+            let formats = [NormalFormat::F32, NormalFormat::Oct16];
+            let prepared: Vec<Prepared> = formats
+                .iter()
+                .map(|&normals| {
+                    r.prepare_with(
+                        &s,
+                        PrepareOptions {
+                            normals,
+                            ..Default::default()
+                        },
+                    )
+                })
+                .collect::<Result<_>>()?;
+            let (t, images) = interleave(r, &prepared, cfg)?;
+            let mut rmse = [0.0; 2];
+            for (k, p) in prepared.iter().enumerate() {
+                let f = r.draw_with(
+                    p,
+                    DrawOptions {
+                        coverage: true,
+                        ..Default::default()
+                    },
+                )?;
+                rmse[k] = super::frame_error(&f, &exact, &exact).1.map_or(f64::NAN, |e| e.rmse);
+            }
+            let bytes = |f| crate::render::vertex_layout(s.objects[0].shading, f).stride;
+            let max_difference = images[0]
+                .iter()
+                .zip(&images[1])
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap_or(0);
+            rows.push(NormalsRow {
+                mode: mode.name().into(),
+                stacks: n,
+                size: size_name(size),
+                f32_bytes: bytes(NormalFormat::F32),
+                oct16_bytes: bytes(NormalFormat::Oct16),
+                f32_ms: t[0],
+                oct16_ms: t[1],
+                f32_rmse: rmse[0],
+                oct16_rmse: rmse[1],
+                max_difference,
+                differing_pixels: differing(&images[0], &images[1]),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The three tables as Markdown, with the device and frame count.
+pub fn ab_markdown(
+    cull: &[CullRow],
+    flat: &[FlatRow],
+    normals: &[NormalsRow],
+    device: &str,
+    cfg: &BenchConfig,
+) -> String {
+    let mut md = format!(
+        "Device: {device}. Median of {} frames per variant after {} thrown away, the variants' frames interleaved in one process (`ashade bench --ab`).\n\n",
+        cfg.frames, cfg.warmup
+    );
+    md += "### Back-face culling\n\n| scene | triangles | mode | size | chosen | every face ms | culled ms | ratio | differing pixels |\n|---|---:|---|---|---|---:|---:|---:|---:|\n";
+    for r in cull {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} |\n",
+            r.scene,
+            r.triangles,
+            r.mode,
+            r.size,
+            r.choice,
+            r.off_ms,
+            r.on_ms,
+            r.on_ms / r.off_ms,
+            r.differing_pixels
+        );
+    }
+    md += "\n### Flat shading: de-indexed against indexed (provoking vertex), with Gouraud\n\n| stacks | size | triangles | vertices de-indexed | vertices indexed | de-indexed ms | indexed ms | Gouraud ms | indexed / de-indexed | indexed / Gouraud | differing pixels |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for r in flat {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |\n",
+            r.stacks,
+            r.size,
+            r.triangles,
+            r.deindexed_vertices,
+            r.indexed_vertices,
+            r.deindexed_ms,
+            r.indexed_ms,
+            r.gouraud_ms,
+            r.indexed_ms / r.deindexed_ms,
+            r.indexed_ms / r.gouraud_ms,
+            r.differing_pixels
+        );
+    }
+    md += "\n### Vertex normals: three floats against octahedral 2×16 bits\n\nShading RMSE: against the exact sphere at the pixel centres both cover, in [0, 1] (the 8-bit floor is about 0.0011).\n\n| mode | stacks | size | bytes/vertex f32 | bytes/vertex oct16 | f32 ms | oct16 ms | oct16 / f32 | RMSE f32 | RMSE oct16 | max difference | differing pixels |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for r in normals {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.5} | {}/255 | {} |\n",
+            r.mode,
+            r.stacks,
+            r.size,
+            r.f32_bytes,
+            r.oct16_bytes,
+            r.f32_ms,
+            r.oct16_ms,
+            r.oct16_ms / r.f32_ms,
+            r.f32_rmse,
+            r.oct16_rmse,
+            r.max_difference,
+            r.differing_pixels
+        );
+    }
+    md
+}

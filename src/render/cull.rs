@@ -1,0 +1,180 @@
+//! Back-face culling where it cannot change the image.
+//!
+//! A closed, consistently wound mesh (see [`crate::mesh::Closure`]) seen from outside shows
+//! only the faces turned toward the eye: along any ray from outside, the first surface met is
+//! one being entered. So its other faces can be culled — unless the eye is inside, or the
+//! near plane cuts the mesh open; either way a viewer could then see faces turned away. The
+//! test for that is conservative: the world-space bounds of the object must lie farther from
+//! the eye than any point of the near-plane rectangle.
+//!
+//! Which side is culled follows the winding seen on screen: counter-clockwise is front, a
+//! mesh wound inside out has its clockwise faces outward, and a transform with a negative
+//! determinant (a mirror) swaps the two again.
+
+use ash::vk;
+use glam::{DMat3, DVec3};
+
+use crate::mesh::Closure;
+use crate::scene::{Camera, Object};
+
+/// Which faces a mesh draw skips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Cull {
+    /// Both sides drawn.
+    #[default]
+    None,
+    /// Faces clockwise on screen skipped.
+    Back,
+    /// Faces counter-clockwise on screen skipped (inside-out or mirrored closed meshes).
+    Front,
+}
+
+impl Cull {
+    /// The Vulkan cull mode (front faces are counter-clockwise).
+    pub(crate) fn flags(self) -> vk::CullModeFlags {
+        match self {
+            Cull::None => vk::CullModeFlags::NONE,
+            Cull::Back => vk::CullModeFlags::BACK,
+            Cull::Front => vk::CullModeFlags::FRONT,
+        }
+    }
+}
+
+/// Whether the renderer may cull at all (an A/B switch for benchmarks and tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CullPolicy {
+    /// Cull closed meshes seen from outside, as the module docs say; `double_sided` in a
+    /// scene overrides it per object.
+    #[default]
+    Auto,
+    /// Draw every face of every mesh (the behaviour before culling existed).
+    Off,
+}
+
+/// The choice for one object, with the reason `--explain` prints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullChoice {
+    /// What is culled.
+    pub cull: Cull,
+    /// Why, in words.
+    pub reason: String,
+}
+
+/// What prepare learns once per mesh, so a frame's choice costs a few multiplications.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MeshFacts {
+    pub closure: Closure,
+    /// Object-space bounds of the positions triangles use.
+    pub bounds: (DVec3, DVec3),
+}
+
+impl MeshFacts {
+    pub fn of(mesh: &crate::mesh::Mesh) -> MeshFacts {
+        MeshFacts {
+            closure: crate::mesh::closure(mesh),
+            bounds: mesh.bounds(),
+        }
+    }
+}
+
+/// Whether any point of `object`'s world bounds is within reach of the near-plane rectangle
+/// of `camera` (or the eye is inside them).
+fn near_plane_reaches(object: &Object, bounds: (DVec3, DVec3), camera: &Camera, aspect: f64) -> bool {
+    let (lo, hi) = bounds;
+    let (mut wlo, mut whi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for k in 0..8 {
+        let corner = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let w = object.transform.transform_point3(corner);
+        wlo = wlo.min(w);
+        whi = whi.max(w);
+    }
+    let nearest = camera.eye.clamp(wlo, whi);
+    let t = (camera.fov_y_deg.to_radians() * 0.5).tan();
+    // The farthest a near-plane point lies from the eye, with a margin for rounding.
+    let reach = camera.near * (1.0 + t * t * (1.0 + aspect * aspect)).sqrt() * 1.01 + 1e-9 * camera.eye.length();
+    (nearest - camera.eye).length() <= reach
+}
+
+/// What to cull for `object` seen by `camera` (output aspect `aspect`), and why.
+pub(crate) fn choose(
+    object: &Object,
+    facts: Option<&MeshFacts>,
+    camera: &Camera,
+    aspect: f64,
+    policy: CullPolicy,
+) -> CullChoice {
+    let none = |reason: String| CullChoice {
+        cull: Cull::None,
+        reason,
+    };
+    let mirrored = DMat3::from_mat4(object.transform).determinant() < 0.0;
+    let side = |outward: bool, why: &str| {
+        // Counter-clockwise outward and unmirrored: the clockwise (back) faces are hidden.
+        let cull = if outward != mirrored { Cull::Back } else { Cull::Front };
+        let m = if mirrored {
+            ", mirrored (negative determinant)"
+        } else {
+            ""
+        };
+        CullChoice {
+            cull,
+            reason: format!("{why}{m}"),
+        }
+    };
+    if policy == CullPolicy::Off {
+        return none("culling turned off".into());
+    }
+    match (object.double_sided, facts) {
+        (Some(true), _) => none("double_sided = true".into()),
+        (Some(false), f) => {
+            let outward = !matches!(f.map(|f| f.closure), Some(Closure::Closed { outward: false }));
+            side(outward, "double_sided = false")
+        }
+        (None, None) => none("mesh not analysed".into()),
+        (None, Some(f)) => match f.closure {
+            Closure::Closed { outward } => {
+                if near_plane_reaches(object, f.bounds, camera, aspect) {
+                    none(format!("{}, but the eye or near plane reaches its bounds", f.closure))
+                } else {
+                    side(outward, &f.closure.to_string())
+                }
+            }
+            other => none(other.to_string()),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scene;
+
+    #[test]
+    fn the_canonical_sphere_is_culled_and_an_eye_inside_it_is_not() {
+        let mut s = Scene::lecture_sphere(8).unwrap();
+        let facts = MeshFacts::of(&s.objects[0].mesh);
+        let pick = |s: &Scene| choose(&s.objects[0], Some(&facts), &s.camera, 1.0, CullPolicy::Auto).cull;
+        assert_eq!(pick(&s), Cull::Back);
+        s.objects[0].transform = glam::DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
+        assert_eq!(pick(&s), Cull::Front, "a mirror swaps the sides");
+        s.objects[0].transform = glam::DMat4::IDENTITY;
+        s.camera.eye = DVec3::new(0.0, 0.0, 0.5);
+        assert_eq!(pick(&s), Cull::None, "eye inside");
+        // The near plane's corners reach past 1.0 from an eye 1.05 away.
+        s.camera.eye = DVec3::new(0.0, 0.0, 1.05);
+        s.camera.near = 0.1;
+        assert_eq!(pick(&s), Cull::None, "near plane cuts it");
+        s.camera.near = 0.01;
+        assert_eq!(pick(&s), Cull::Back);
+        s.objects[0].double_sided = Some(true);
+        assert_eq!(pick(&s), Cull::None);
+        assert_eq!(
+            choose(&s.objects[0], Some(&facts), &s.camera, 1.0, CullPolicy::Off).cull,
+            Cull::None
+        );
+    }
+}
