@@ -3,7 +3,9 @@
 #   make test     runs the whole test suite on lavapipe with validation on
 #
 # Builds go to one target directory per machine (not ./target), shared by `make render`,
-# `make test` and every clone, so shaderc's ~10-minute source build is paid once per machine.
+# `make test` and every clone, so the first build (about 3 minutes) is paid once per machine.
+# Shaders compile with Debian's glslc; ASHADE_SHADERC=crate builds the shaderc crate from
+# source instead (about 10 minutes more).
 
 CARGO_TARGET_DIR ?= $(HOME)/.cache/ashade/target
 export CARGO_TARGET_DIR
@@ -13,16 +15,31 @@ TEST_ENV := ASHADE_VALIDATION=1
 OUT ?= ashade.png
 BENCH_OUT ?= bench
 
-.PHONY: deps render test bench bench-quick criterion mutants gallery lint
+.PHONY: deps render test install check-fresh bench bench-quick criterion mutants gallery lint
+
+ifeq ($(ASHADE_SHADERC),crate)
+FEATURES := --features shaderc-crate
+endif
 
 deps:
 	@bash scripts/setup.sh
 
 render: deps
-	cargo run --quiet -- render -o $(OUT)
+	@bash scripts/build.sh
+	@$(CARGO_TARGET_DIR)/debug/ashade render -o $(OUT)
 
 test: deps
-	$(TEST_ENV) cargo test
+	@bash scripts/build.sh --tests
+	$(TEST_ENV) cargo test $(FEATURES)
+
+# A release ashade in ~/.cargo/bin (on PATH where rustup installed cargo).
+install: deps
+	@echo "install: building a release ashade (about 3 minutes the first time)" >&2
+	cargo install --path . --locked $(FEATURES)
+
+# The shader route from an empty target directory (CI runs this after `make test`).
+check-fresh: deps
+	@bash scripts/check-fresh.sh
 
 lint:
 	cargo fmt --all -- --check
@@ -34,16 +51,18 @@ mutants: deps
 
 # Regenerates the README's pictures.
 gallery: deps
-	cargo build --quiet
+	@bash scripts/build.sh
 	bash scripts/gallery.sh
 
 # The speed/accuracy table and plot (docs/bench/ holds the committed run).
 bench: deps
-	cargo run --quiet -- bench -o $(BENCH_OUT)
+	@bash scripts/build.sh
+	$(CARGO_TARGET_DIR)/debug/ashade bench -o $(BENCH_OUT)
 
 bench-quick: deps
-	cargo run --quiet -- bench --quick -o $(BENCH_OUT)
+	@bash scripts/build.sh
+	$(CARGO_TARGET_DIR)/debug/ashade bench --quick -o $(BENCH_OUT)
 
-# Criterion benchmarks, built with the same profile as everything else (no second shaderc build).
+# Criterion benchmarks, built with the same profile as everything else (no second release build).
 criterion: deps
 	cargo bench --profile dev --bench frame

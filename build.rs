@@ -1,9 +1,17 @@
 //! Compiles the GLSL in `shaders/` to SPIR-V in `OUT_DIR` with shaderc.
 //!
-//! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders are compiled once
-//! more per interface variant (see `shaders/common.glsl`). `#include` resolves inside
-//! `shaders/`. A compile error fails the build with shaderc's own message, which names the
-//! file and line.
+//! Two routes to the same compiler (the shaderc project's), chosen at build time:
+//! - default: the `glslc` command, Debian's package `glslc` (found on PATH, or named by the
+//!   `GLSLC` environment variable) — installs in seconds;
+//! - feature `shaderc-crate`: the `shaderc` crate, built from source (cmake, a C++ compiler,
+//!   python3; about 10 minutes on 2 cores, once per target directory).
+//!
+//! Both get the same options: Vulkan 1.1 target, automatic locations and bindings (GLSL 330
+//! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
+//! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
+//! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
+//! interface variant (see `shaders/common.glsl`). A compile error fails the build with the
+//! compiler's own message, which names the file and line.
 
 use std::path::{Path, PathBuf};
 
@@ -24,37 +32,102 @@ fn main() {
     }
 }
 
+/// One compilation: source, output, macros.
+struct Job {
+    source: PathBuf,
+    out: PathBuf,
+    macros: &'static [&'static str],
+}
+
 fn run() -> Result<(), String> {
     let dir = PathBuf::from("shaders");
     let out = PathBuf::from(std::env::var("OUT_DIR").map_err(|e| format!("OUT_DIR: {e}"))?);
     println!("cargo:rerun-if-changed=shaders");
+    println!("cargo:rerun-if-env-changed=GLSLC");
 
-    let compiler = shaderc::Compiler::new().map_err(|e| format!("shaderc: {e}"))?;
     let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| format!("shaders/: {e}"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     entries.sort();
+    let mut jobs = Vec::new();
     for path in &entries {
         println!("cargo:rerun-if-changed={}", path.display());
-    }
-    for path in &entries {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        if ext != "vert" && ext != "frag" {
-            continue;
+        if ext == "vert" || ext == "frag" {
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("shader");
+            jobs.push(Job {
+                source: path.clone(),
+                out: out.join(format!("{stem}.{ext}.spv")),
+                macros: &[],
+            });
         }
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("shader");
-        compile(&compiler, &dir, path, &out.join(format!("{stem}.{ext}.spv")), &[])?;
     }
     for (source, stem, macros) in VARIANTS {
         let path = dir.join(source);
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        compile(&compiler, &dir, &path, &out.join(format!("{stem}.{ext}.spv")), macros)?;
+        jobs.push(Job {
+            out: out.join(format!("{stem}.{ext}.spv")),
+            source: path,
+            macros,
+        });
+    }
+    compile_all(&dir, &jobs)
+}
+
+#[cfg(not(feature = "shaderc-crate"))]
+fn compile_all(dir: &Path, jobs: &[Job]) -> Result<(), String> {
+    let glslc = std::env::var_os("GLSLC").map_or_else(|| PathBuf::from("glslc"), PathBuf::from);
+    for job in jobs {
+        let mut cmd = std::process::Command::new(&glslc);
+        cmd.args([
+            "--target-env=vulkan1.1",
+            "-fauto-map-locations",
+            "-fauto-bind-uniforms",
+            "-O",
+            "-Werror",
+        ])
+        .arg("-I")
+        .arg(dir);
+        for m in job.macros {
+            cmd.arg(format!("-D{m}"));
+        }
+        cmd.arg("-o").arg(&job.out).arg(&job.source);
+        let output = cmd.output().map_err(|e| {
+            format!(
+                "cannot run {} ({e}): install Debian's `glslc` package (`make deps` does), set GLSLC to \
+                 shaderc's glslc, or build with `--features shaderc-crate` to compile shaderc from source",
+                glslc.display()
+            )
+        })?;
+        if !output.status.success() {
+            return Err(format!(
+                "shader compile failed ({}{}):\n{}",
+                job.source.display(),
+                if job.macros.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {}", job.macros.join(","))
+                },
+                String::from_utf8_lossy(&output.stderr)
+            ));
+        }
     }
     Ok(())
 }
 
-fn compile(compiler: &shaderc::Compiler, dir: &Path, path: &Path, out: &Path, macros: &[&str]) -> Result<(), String> {
+#[cfg(feature = "shaderc-crate")]
+fn compile_all(dir: &Path, jobs: &[Job]) -> Result<(), String> {
+    let compiler = shaderc::Compiler::new().map_err(|e| format!("shaderc: {e}"))?;
+    for job in jobs {
+        compile_with_crate(&compiler, dir, job)?;
+    }
+    Ok(())
+}
+
+#[cfg(feature = "shaderc-crate")]
+fn compile_with_crate(compiler: &shaderc::Compiler, dir: &Path, job: &Job) -> Result<(), String> {
+    let path = &job.source;
     let kind = match path.extension().and_then(|e| e.to_str()) {
         Some("vert") => shaderc::ShaderKind::Vertex,
         Some("frag") => shaderc::ShaderKind::Fragment,
@@ -63,13 +136,11 @@ fn compile(compiler: &shaderc::Compiler, dir: &Path, path: &Path, out: &Path, ma
     let source = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut options = shaderc::CompileOptions::new().map_err(|e| format!("shaderc: {e}"))?;
     options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_1 as u32);
-    // GLSL 330 has no `layout(location)` on varyings: number them in declaration order, which
-    // common.glsl makes the same in both stages.
     options.set_auto_map_locations(true);
     options.set_auto_bind_uniforms(true);
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
     options.set_warnings_as_errors();
-    for m in macros {
+    for m in job.macros {
         options.add_macro_definition(m, None);
     }
     let include_dir = dir.to_path_buf();
@@ -85,6 +156,6 @@ fn compile(compiler: &shaderc::Compiler, dir: &Path, path: &Path, out: &Path, ma
     let name = path.display().to_string();
     let spv = compiler
         .compile_into_spirv(&source, kind, &name, "main", Some(&options))
-        .map_err(|e| format!("shader compile failed ({}):\n{e}", macros.join(",")))?;
-    std::fs::write(out, spv.as_binary_u8()).map_err(|e| format!("{}: {e}", out.display()))
+        .map_err(|e| format!("shader compile failed ({}):\n{e}", job.macros.join(",")))?;
+    std::fs::write(&job.out, spv.as_binary_u8()).map_err(|e| format!("{}: {e}", job.out.display()))
 }

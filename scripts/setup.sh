@@ -4,13 +4,19 @@
 #   lavapipe (Mesa's CPU Vulkan driver) ....... mesa-vulkan-drivers
 #   the Vulkan loader ......................... libvulkan1
 #   VK_LAYER_KHRONOS_validation ............... vulkan-validationlayers
-#   building shaderc from source .............. cmake, g++, python3 (ninja-build makes it faster)
+#   the shader compiler (shaderc's glslc) ..... glslc
+#   spirv-val, to check the SPIR-V ........... spirv-tools
+# With ASHADE_SHADERC=crate (the `shaderc-crate` feature) it also installs what building
+# shaderc from source needs: cmake, g++, python3, ninja-build.
 set -euo pipefail
 
-packages=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers cmake g++ python3 ninja-build)
+packages=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers glslc spirv-tools)
+if [ "${ASHADE_SHADERC:-glslc}" = crate ]; then
+  packages+=(cmake g++ python3 ninja-build)
+fi
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
-  echo "setup: not a Debian-like system; install: Vulkan loader, lavapipe or a GPU driver, validation layers, cmake, a C++ compiler, python3" >&2
+  echo "setup: not a Debian-like system; install: the Vulkan loader, lavapipe or a GPU driver, the validation layers, and shaderc's glslc" >&2
   exit 0
 fi
 
@@ -22,7 +28,7 @@ for p in "${packages[@]}"; do
 done
 [ ${#missing[@]} -eq 0 ] && exit 0
 
-echo "setup: installing ${missing[*]}" >&2
+echo "setup: installing ${missing[*]} with apt-get (about half a minute)" >&2
 if [ "$(id -u)" -eq 0 ]; then
   sudo=()
 elif command -v sudo >/dev/null 2>&1; then
@@ -34,3 +40,4 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo[@]}" apt-get update -qq
 "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "setup: installed ${missing[*]}" >&2
