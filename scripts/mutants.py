@@ -53,7 +53,7 @@ def run(name, path, old, new):
     try:
         open(full, "w").write(original.replace(old, new, 1))
         env = dict(os.environ, ASHADE_VALIDATION="1")
-        # The same build directory as the Makefile, so shaderc is not built again.
+        # The same build directory as the Makefile, so nothing is built twice.
         env.setdefault("CARGO_TARGET_DIR", os.path.expanduser("~/.cache/ashade/target"))
         p = subprocess.run(["cargo", "test", "--no-fail-fast", *SUITES, "--", "--test-threads=2"], cwd=ROOT, env=env,
                            capture_output=True, text=True)
