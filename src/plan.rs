@@ -100,8 +100,15 @@ fn attribute_names(shading: Shading) -> Vec<&'static str> {
 }
 
 /// The plan for `scene`, with uniform blocks aligned to `uniform_alignment` bytes (the
-/// device's `minUniformBufferOffsetAlignment`).
+/// device's `minUniformBufferOffsetAlignment`), on a device that copies frames to a readback
+/// buffer.
 pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
+    plan_on(scene, uniform_alignment, false)
+}
+
+/// [`plan`] on a device that reads single-sample frames in place when `reads_in_place` (see
+/// [`crate::Readback`]): then there is no readback buffer.
+pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> Plan {
     let mut pipelines: Vec<PlannedPipeline> = Vec::new();
     let mut uploads = Vec::new();
     let mut seen_mesh: HashMap<(*const crate::mesh::Mesh, Option<Shading>), ()> = HashMap::new();
@@ -245,10 +252,14 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
             bytes: pixels * bpp,
         });
     }
-    targets.push(PlannedResource {
-        what: "readback buffer".into(),
-        bytes: pixels * bpp,
-    });
+    if reads_in_place && samples == 1 {
+        targets[0].what = "colour attachment (1 sample, linear, read by the host in place)".into();
+    } else {
+        targets.push(PlannedResource {
+            what: "readback buffer".into(),
+            bytes: pixels * bpp,
+        });
+    }
     Plan {
         pipelines,
         uploads,

@@ -17,6 +17,7 @@ pub(crate) use cull::{choose as choose_cull, MeshFacts};
 pub use cull::{Cull, CullChoice, CullPolicy};
 pub(crate) use pack::{edge_layout, vertex_layout, Provoking};
 pub use pack::{FlatLayout, NormalFormat};
+// `Readback` is defined below, beside the pass key it is part of.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -61,7 +62,21 @@ const SPIRV: &[(&str, &[u8])] = spirv!(
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
 /// What a render pass (and so a pipeline and a target) is made for: colour format, samples.
-type PassKey = (vk::Format, vk::SampleCountFlags);
+/// What a render pass (and so a pipeline and a target) is made for: colour format, samples,
+/// and whether the host reads the colour attachment in place (see [`Readback`]).
+type PassKey = (vk::Format, vk::SampleCountFlags, bool);
+
+/// How a frame's pixels reach the host.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Readback {
+    /// Where the device's memory is the host's (a CPU device such as lavapipe) and the format
+    /// allows it, a single-sample frame is rendered into a linear, mapped image the host reads
+    /// in place; elsewhere, as `Copy`.
+    #[default]
+    Auto,
+    /// The colour attachment is copied into a host-visible buffer after the pass.
+    Copy,
+}
 
 /// What a pipeline draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -190,6 +205,8 @@ pub struct PrepareOptions {
     pub culling: CullPolicy,
     /// Flat shading's vertex layout.
     pub flat: FlatLayout,
+    /// How the frame reaches the host.
+    pub readback: Readback,
     /// How normals are stored.
     pub normals: NormalFormat,
 }
@@ -289,6 +306,11 @@ impl Prepared {
         self.mesh_vertices
     }
 
+    /// Whether its frames are read from the colour image in place (see [`Readback`]).
+    pub fn reads_in_place(&self) -> bool {
+        self.pass.2
+    }
+
     /// Per object: what the last frame written culled, and why.
     pub fn culling(&self) -> &[CullChoice] {
         &self.culls[0]
@@ -305,7 +327,8 @@ struct Target {
     /// The single-sample image a multisampled colour is resolved into.
     resolve: Option<Image>,
     depth: Image,
-    readback: Buffer,
+    /// `None` when the host reads `color` in place.
+    readback: Option<Buffer>,
     /// Allocated the first time a frame asks for coverage.
     depth_readback: Option<Buffer>,
 }
@@ -322,8 +345,9 @@ pub struct DrawOptions {
 /// The offscreen renderer.
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
-    /// One set of attachments and readback buffers per frame in flight.
-    targets: [Option<Target>; FRAMES_IN_FLIGHT],
+    /// Per frame in flight, the attachments and readback buffers of the last two (size, pass)
+    /// drawn — two, so that A/B runs alternating between them do not rebuild targets per frame.
+    targets: [Vec<Target>; FRAMES_IN_FLIGHT],
     pipelines: HashMap<(PipelineKind, PassKey), Pipeline>,
     sampler: Option<Sampler>,
     passes: HashMap<PassKey, RenderPass>,
@@ -373,7 +397,7 @@ impl Renderer {
             ),
         ];
         Ok(Renderer {
-            targets: std::array::from_fn(|_| None),
+            targets: std::array::from_fn(|_| Vec::new()),
             pipelines: HashMap::new(),
             sampler: None,
             passes: HashMap::new(),
@@ -419,7 +443,12 @@ impl Renderer {
 
     /// What preparing `scene` on this device will build (see [`crate::plan`]).
     pub fn plan(&self, scene: &Scene) -> crate::plan::Plan {
-        crate::plan::plan(scene, self.device.limits.min_uniform_buffer_offset_alignment)
+        let format = output_format(scene);
+        crate::plan::plan_on(
+            scene,
+            self.device.limits.min_uniform_buffer_offset_alignment,
+            self.device.host_target(format),
+        )
     }
 
     /// Re-writes the uniforms of a prepared scene from `scene` — camera, lights, transforms
@@ -565,7 +594,7 @@ impl Renderer {
             return Ok(());
         }
         if !self.passes.contains_key(&pass_key) {
-            let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1)?;
+            let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1, pass_key.2)?;
             self.passes.insert(pass_key, pass);
         }
         let (vert, frag, layout, spec, cull) = match kind {
@@ -670,6 +699,7 @@ impl Renderer {
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 aspect: vk::ImageAspectFlags::COLOR,
                 samples: vk::SampleCountFlags::TYPE_1,
+                host_readable: false,
             },
         )?;
         let staging = self.upload("texture staging", &t.rgba, vk::BufferUsageFlags::TRANSFER_SRC)?;
@@ -715,13 +745,7 @@ impl Renderer {
                 format!("1x1 to {max}x{max} (maxImageDimension2D of this device)"),
             ));
         }
-        let format = if scene.float_output {
-            vk::Format::R32G32B32A32_SFLOAT
-        } else if scene.srgb {
-            vk::Format::R8G8B8A8_SRGB
-        } else {
-            vk::Format::R8G8B8A8_UNORM
-        };
+        let format = output_format(scene);
         let samples = sample_flags(scene.samples)
             .ok_or_else(|| Error::limit("samples (MSAA)", scene.samples, "1, 2, 4, 8, 16, 32 or 64"))?;
         let supported =
@@ -732,7 +756,10 @@ impl Renderer {
                 scene.samples
             )));
         }
-        let pass_key: PassKey = (format, samples);
+        let host_read = options.readback == Readback::Auto
+            && samples == vk::SampleCountFlags::TYPE_1
+            && self.device.host_target(format);
+        let pass_key: PassKey = (format, samples, host_read);
         let align = self.device.limits.min_uniform_buffer_offset_alignment.max(16);
         let block = std::mem::size_of::<DrawUniforms>() as u64;
         let stride = block.div_ceil(align) * align;
@@ -956,17 +983,24 @@ impl Renderer {
         Ok(prepared)
     }
 
+    /// Slot `slot`'s target for `extent` and `pass_key`, if it has one.
+    fn target(&self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Option<&Target> {
+        self.targets[slot]
+            .iter()
+            .find(|t| t.extent == extent && t.pass == pass_key)
+    }
+
+    /// Makes sure slot `slot` (idle) has a target for `extent` and `pass_key`.
     fn ensure_target(&mut self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
-        if self.targets[slot]
-            .as_ref()
-            .is_some_and(|t| t.extent == extent && t.pass == pass_key)
-        {
+        if self.target(slot, extent, pass_key).is_some() {
             return Ok(());
         }
-        self.targets[slot] = None;
-        let (format, samples) = pass_key;
+        if self.targets[slot].len() >= 2 {
+            self.targets[slot].remove(0);
+        }
+        let (format, samples, host_read) = pass_key;
         let single = samples == vk::SampleCountFlags::TYPE_1;
-        let image = |name, format, usage, aspect, samples| {
+        let image = |name, format, usage, aspect, samples, host_readable| {
             Image::new(
                 &self.device,
                 &ImageDesc {
@@ -976,6 +1010,7 @@ impl Renderer {
                     usage,
                     aspect,
                     samples,
+                    host_readable,
                 },
             )
         };
@@ -996,6 +1031,7 @@ impl Renderer {
             colour_usage | colour_extra,
             vk::ImageAspectFlags::COLOR,
             samples,
+            host_read,
         )?;
         let depth = image(
             "depth attachment",
@@ -1003,6 +1039,7 @@ impl Renderer {
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | depth_extra,
             vk::ImageAspectFlags::DEPTH,
             samples,
+            false,
         )?;
         let resolve = if single {
             None
@@ -1013,6 +1050,7 @@ impl Renderer {
                 colour_usage | readable,
                 vk::ImageAspectFlags::COLOR,
                 vk::SampleCountFlags::TYPE_1,
+                false,
             )?)
         };
         let pass = self
@@ -1020,16 +1058,20 @@ impl Renderer {
             .get(&pass_key)
             .ok_or(Error::Unsupported(format!("render pass for {pass_key:?}")))?;
         let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), extent)?;
-        let readback = Buffer::new(
-            &self.device,
-            &BufferDesc {
-                name: "readback",
-                size: extent.width as u64 * extent.height as u64 * bytes_per_pixel(format),
-                usage: vk::BufferUsageFlags::TRANSFER_DST,
-                memory: MemoryUse::Readback,
-            },
-        )?;
-        self.targets[slot] = Some(Target {
+        let readback = if host_read {
+            None
+        } else {
+            Some(Buffer::new(
+                &self.device,
+                &BufferDesc {
+                    name: "readback",
+                    size: extent.width as u64 * extent.height as u64 * bytes_per_pixel(format),
+                    usage: vk::BufferUsageFlags::TRANSFER_DST,
+                    memory: MemoryUse::Readback,
+                },
+            )?)
+        };
+        self.targets[slot].push(Target {
             extent,
             pass: pass_key,
             framebuffer,
@@ -1064,7 +1106,12 @@ impl Renderer {
             return Err(Error::Unsupported("coverage readback of a multisampled frame".into()));
         }
         if options.coverage {
-            if let Some(t) = self.targets[slot].as_mut().filter(|t| t.depth_readback.is_none()) {
+            let (extent, pass) = (p.extent, p.pass);
+            let slot_targets = &mut self.targets[slot];
+            if let Some(t) = slot_targets
+                .iter_mut()
+                .find(|t| t.extent == extent && t.pass == pass && t.depth_readback.is_none())
+            {
                 let desc = BufferDesc {
                     name: "depth readback",
                     size: t.extent.width as u64 * t.extent.height as u64 * 4,
@@ -1090,7 +1137,10 @@ impl Renderer {
         for &kind in &kinds {
             self.ensure_pipeline(kind, p.pass)?;
         }
-        let (Some(t), Some(pass)) = (self.targets[slot].as_ref(), self.passes.get(&p.pass)) else {
+        let t = self.targets[slot]
+            .iter()
+            .find(|t| t.extent == p.extent && t.pass == p.pass);
+        let (Some(t), Some(pass)) = (t, self.passes.get(&p.pass)) else {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
@@ -1118,7 +1168,7 @@ impl Renderer {
             extent: p.extent,
             clear: p.clear,
             color: t.resolve.as_ref().unwrap_or(&t.color),
-            readback: &t.readback,
+            readback: t.readback.as_ref(),
             depth: if options.coverage {
                 t.depth_readback.as_ref().map(|b| (&t.depth, b))
             } else {
@@ -1136,7 +1186,7 @@ impl Renderer {
         self.commands[slot].wait()?;
         let gpu_wall = started.elapsed();
         let gpu_time = self.commands[slot].frame_gpu_time()?;
-        let Some(t) = self.targets[slot].as_ref() else {
+        let Some(t) = self.target(slot, p.extent, p.pass) else {
             return Err(Error::Unsupported("render target".into()));
         };
         let covered = match (&t.depth_readback, options.coverage) {
@@ -1148,10 +1198,18 @@ impl Renderer {
             ),
             _ => None,
         };
+        // The pixels, from the readback buffer or, read in place, from the colour image.
+        let bytes: Vec<u8> = match &t.readback {
+            Some(b) => b.bytes().to_vec(),
+            None => t
+                .color
+                .read_pixels(bytes_per_pixel(p.pass.0) as usize)
+                .ok_or(Error::Unsupported(
+                    "an in-place readback of an image the host cannot see".into(),
+                ))?,
+        };
         let (rgba, float) = if p.pass.0 == vk::Format::R32G32B32A32_SFLOAT {
-            let raw: Vec<[f32; 4]> = t
-                .readback
-                .bytes()
+            let raw: Vec<[f32; 4]> = bytes
                 .chunks_exact(16)
                 .map(|px| {
                     std::array::from_fn(|c| {
@@ -1165,7 +1223,7 @@ impl Renderer {
                 .collect();
             (rgba, Some(raw))
         } else {
-            (t.readback.bytes().to_vec(), None)
+            (bytes, None)
         };
         Ok(Frame {
             width: p.extent.width,
@@ -1176,6 +1234,17 @@ impl Renderer {
             covered,
             float,
         })
+    }
+}
+
+/// The colour attachment's format for `scene`.
+fn output_format(scene: &Scene) -> vk::Format {
+    if scene.float_output {
+        vk::Format::R32G32B32A32_SFLOAT
+    } else if scene.srgb {
+        vk::Format::R8G8B8A8_SRGB
+    } else {
+        vk::Format::R8G8B8A8_UNORM
     }
 }
 

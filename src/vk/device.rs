@@ -171,6 +171,10 @@ pub struct Device {
     pub(crate) wide_lines: bool,
     /// Valid bits of the graphics queue's timestamps (0: no timestamps).
     pub(crate) timestamp_bits: u32,
+    /// Colour formats the renderer may render into linear, host-visible images that the host
+    /// reads in place: on a CPU device only, whose memory is the host's anyway, so the copy
+    /// to a readback buffer is pure overhead (on a GPU, linear targets are slow or absent).
+    host_targets: Vec<vk::Format>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
     // Keeps the instance alive until this device is destroyed.
@@ -237,6 +241,23 @@ impl Device {
                 instance.raw.get_physical_device_queue_family_properties(physical),
             )
         };
+        let host_targets = if props.device_type == vk::PhysicalDeviceType::CPU {
+            [
+                vk::Format::R8G8B8A8_UNORM,
+                vk::Format::R8G8B8A8_SRGB,
+                vk::Format::R32G32B32A32_SFLOAT,
+            ]
+            .into_iter()
+            .filter(|&f| {
+                // SAFETY: plain query.
+                let p = unsafe { instance.raw.get_physical_device_format_properties(physical, f) };
+                p.linear_tiling_features
+                    .contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT)
+            })
+            .collect()
+        } else {
+            Vec::new()
+        };
         let debug_utils = instance
             .validation_enabled()
             .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
@@ -248,6 +269,7 @@ impl Device {
             limits: props.limits,
             wide_lines: features.wide_lines == vk::TRUE,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
+            host_targets,
             debug_utils,
             info,
             _instance: instance.clone(),
@@ -262,6 +284,12 @@ impl Device {
     /// `maxImageDimension2D`: the largest output or texture side accepted.
     pub fn max_image_dimension(&self) -> u32 {
         self.limits.max_image_dimension2_d
+    }
+
+    /// Whether a single-sample colour target of `format` is rendered where the host reads it
+    /// (see `host_targets`).
+    pub(crate) fn host_target(&self, format: vk::Format) -> bool {
+        self.host_targets.contains(&format)
     }
 
     /// The widest line the device draws (1 without the `wideLines` feature).

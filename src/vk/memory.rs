@@ -172,15 +172,34 @@ pub struct ImageDesc<'a> {
     pub aspect: vk::ImageAspectFlags,
     /// Samples per pixel.
     pub samples: vk::SampleCountFlags,
+    /// Linear tiling in host-visible memory, mapped, so the host reads its pixels in place
+    /// (a colour target on a device whose memory is the host's: no copy to a buffer).
+    pub host_readable: bool,
 }
 
-/// A device-local 2D image with its memory and one view of the whole image.
+/// A 2D image with its memory and one view of the whole image: device-local and optimally
+/// tiled, or (`host_readable`) linear and mapped.
 pub struct Image {
     pub(crate) raw: vk::Image,
     pub(crate) view: vk::ImageView,
     memory: vk::DeviceMemory,
+    /// For a host-readable image: the mapping and the layout of its one subresource.
+    host: Option<HostView>,
     device: Arc<Device>,
 }
+
+/// Where a mapped linear image's texels lie.
+struct HostView {
+    mapped: *const u8,
+    layout: vk::SubresourceLayout,
+    extent: vk::Extent2D,
+}
+
+// SAFETY: the mapped pointer refers to memory owned by the image and is only read, through
+// `&self`; the renderer reads it only after waiting for the frame that wrote it.
+unsafe impl Send for Image {}
+// SAFETY: as above.
+unsafe impl Sync for Image {}
 
 impl Image {
     /// Creates image, memory and view. Sizes are checked against `maxImageDimension2D`.
@@ -207,7 +226,11 @@ impl Image {
             .mip_levels(1)
             .array_layers(1)
             .samples(desc.samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
+            .tiling(if desc.host_readable {
+                vk::ImageTiling::LINEAR
+            } else {
+                vk::ImageTiling::OPTIMAL
+            })
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
@@ -215,12 +238,15 @@ impl Image {
         let raw = unsafe { d.create_image(&info, None) }.map_err(Error::vk("vkCreateImage"))?;
         // SAFETY: `raw` is a live image of `d`.
         let req = unsafe { d.get_image_memory_requirements(raw) };
-        let memory = match allocate(
-            device,
-            req,
-            vk::MemoryPropertyFlags::empty(),
-            vk::MemoryPropertyFlags::DEVICE_LOCAL,
-        ) {
+        let (required, preferred) = if desc.host_readable {
+            (
+                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
+                vk::MemoryPropertyFlags::HOST_CACHED,
+            )
+        } else {
+            (vk::MemoryPropertyFlags::empty(), vk::MemoryPropertyFlags::DEVICE_LOCAL)
+        };
+        let memory = match allocate(device, req, required, preferred) {
             Ok(m) => m,
             Err(e) => {
                 // SAFETY: nothing else refers to `raw`.
@@ -232,10 +258,28 @@ impl Image {
             raw,
             view: vk::ImageView::null(),
             memory,
+            host: None,
             device: device.clone(),
         };
         // SAFETY: fresh memory of a compatible type.
         unsafe { d.bind_image_memory(raw, memory, 0) }.map_err(Error::vk("vkBindImageMemory"))?;
+        if desc.host_readable {
+            let subresource = vk::ImageSubresource {
+                aspect_mask: desc.aspect,
+                mip_level: 0,
+                array_layer: 0,
+            };
+            // SAFETY: a live linear image of `d`; plain query.
+            let layout = unsafe { d.get_image_subresource_layout(raw, subresource) };
+            // SAFETY: host-visible memory, bound above, mapped once for the image's lifetime.
+            let mapped = unsafe { d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) }
+                .map_err(Error::vk("vkMapMemory"))?;
+            image.host = Some(HostView {
+                mapped: mapped as *const u8,
+                layout,
+                extent: desc.extent,
+            });
+        }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
@@ -249,6 +293,24 @@ impl Image {
 }
 
 /// The single mip level and layer of an image with `aspect`.
+impl Image {
+    /// A host-readable image's pixels, tightly packed rows of `bytes_per_pixel` each, top row
+    /// first; `None` for an image that is not host-readable. The caller must have waited for
+    /// the work that wrote them (which left the image in GENERAL layout, visible to the host).
+    pub(crate) fn read_pixels(&self, bytes_per_pixel: usize) -> Option<Vec<u8>> {
+        let h = self.host.as_ref()?;
+        let row = h.extent.width as usize * bytes_per_pixel;
+        let mut out = Vec::with_capacity(row * h.extent.height as usize);
+        for y in 0..h.extent.height as usize {
+            let start = h.layout.offset as usize + y * h.layout.row_pitch as usize;
+            // SAFETY: the subresource layout places row y at `start`, `row` bytes long, inside
+            // the mapping, which lives as long as `self`.
+            out.extend_from_slice(unsafe { std::slice::from_raw_parts(h.mapped.add(start), row) });
+        }
+        Some(out)
+    }
+}
+
 pub(crate) fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange {
         aspect_mask: aspect,

@@ -20,13 +20,17 @@ use crate::{Error, Result};
 /// pixel. With one sample, colour and depth are stored and left in TRANSFER_SRC_OPTIMAL for
 /// readback. With several, both multisampled attachments are discarded after the pass and the
 /// colour is resolved (box filter, averaging the samples) into a third, single-sample
-/// attachment that is read back instead.
+/// attachment that is read back instead. With `host_read` (one sample, a linear host-visible
+/// colour image), colour is left in GENERAL and made visible to the host, which reads it in
+/// place.
 pub fn create_render_pass(
     device: &Arc<Device>,
     color: vk::Format,
     samples: vk::SampleCountFlags,
+    host_read: bool,
 ) -> Result<RenderPass> {
     let single = samples == vk::SampleCountFlags::TYPE_1;
+    let host_read = host_read && single;
     let attachment = |format, samples, store: bool, final_layout| {
         vk::AttachmentDescription::default()
             .format(format)
@@ -46,7 +50,12 @@ pub fn create_render_pass(
     let mut attachments = if single {
         // Depth is stored so a frame can read coverage back (depth > 0 where a surface is).
         vec![
-            attachment(color, samples, true, readable),
+            attachment(
+                color,
+                samples,
+                true,
+                if host_read { vk::ImageLayout::GENERAL } else { readable },
+            ),
             attachment(DEPTH_FORMAT, samples, true, readable),
         ]
     } else {
@@ -101,14 +110,23 @@ pub fn create_render_pass(
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
-        // This frame's colour and depth writes happen before the copies to the readback buffers.
+        // This frame's colour and depth writes happen before the copies to the readback buffers
+        // (and, read in place, before the host reads the colour).
         vk::SubpassDependency::default()
             .src_subpass(0)
             .dst_subpass(vk::SUBPASS_EXTERNAL)
             .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | fragment_tests)
             .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+            .dst_stage_mask(if host_read {
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::HOST
+            } else {
+                vk::PipelineStageFlags::TRANSFER
+            })
+            .dst_access_mask(if host_read {
+                vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::HOST_READ
+            } else {
+                vk::AccessFlags::TRANSFER_READ
+            }),
     ];
     let info = vk::RenderPassCreateInfo::default()
         .attachments(&attachments)
@@ -418,8 +436,8 @@ pub struct FrameRecording<'a> {
     pub clear: [f32; 4],
     /// Colour image to copy out after the pass.
     pub color: &'a Image,
-    /// Where the pixels go.
-    pub readback: &'a Buffer,
+    /// Where the pixels are copied; `None` when the host reads `color` in place.
+    pub readback: Option<&'a Buffer>,
     /// The depth attachment and a buffer to copy it into, when coverage is wanted.
     pub depth: Option<(&'a Image, &'a Buffer)>,
     /// The draws, in order.
@@ -570,13 +588,6 @@ impl Commands {
                     height: f.extent.height,
                     depth: 1,
                 });
-            d.cmd_copy_image_to_buffer(
-                cmd,
-                f.color.raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                f.readback.raw,
-                &[region],
-            );
             let to_host = |buffer: &Buffer| {
                 vk::BufferMemoryBarrier::default()
                     .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
@@ -587,7 +598,17 @@ impl Commands {
                     .offset(0)
                     .size(vk::WHOLE_SIZE)
             };
-            let mut barriers = vec![to_host(f.readback)];
+            let mut barriers = Vec::new();
+            if let Some(readback) = f.readback {
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    f.color.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    readback.raw,
+                    &[region],
+                );
+                barriers.push(to_host(readback));
+            }
             if let Some((depth, buffer)) = f.depth {
                 let mut depth_region = region;
                 depth_region.image_subresource.aspect_mask = vk::ImageAspectFlags::DEPTH;
@@ -600,15 +621,17 @@ impl Commands {
                 );
                 barriers.push(to_host(buffer));
             }
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &[],
-                &barriers,
-                &[],
-            );
+            if !barriers.is_empty() {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &barriers,
+                    &[],
+                );
+            }
             if let Some(q) = &self.timestamps {
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, q.raw, 1);
             }
