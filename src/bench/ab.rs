@@ -21,9 +21,11 @@ use serde::Serialize;
 use super::{ms, quartiles, BenchConfig};
 use crate::reference::exact_supersampled;
 use crate::shading::Preset;
-use crate::{CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Renderer, Result, Scene};
+use crate::{
+    CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Readback, Renderer, Result, Scene,
+};
 
-/// One scene drawn with culling off and on.
+/// One scene drawn as before this work, with culling off, and with it on.
 #[derive(Clone, Debug, Serialize)]
 pub struct CullRow {
     /// What was drawn.
@@ -36,6 +38,9 @@ pub struct CullRow {
     pub size: String,
     /// What the renderer chose with culling allowed, and why.
     pub choice: String,
+    /// Median frame as drawn before this work (every face, flat de-indexed, the colour
+    /// copied to a readback buffer), ms.
+    pub before_ms: f64,
     /// Median frame, every face drawn, ms.
     pub off_ms: f64,
     /// Median frame, culling allowed, ms.
@@ -160,6 +165,15 @@ pub fn culling_ab(
             progress(i * modes.len() + j, total, &format!("culling: {name} {mode}"));
             let mut s = scene.clone();
             s.set_preset(mode);
+            let before = r.prepare_with(
+                &s,
+                PrepareOptions {
+                    culling: CullPolicy::Off,
+                    flat: FlatLayout::DeIndexed,
+                    readback: Readback::Copy,
+                    ..Default::default()
+                },
+            )?;
             let off = r.prepare_with(
                 &s,
                 PrepareOptions {
@@ -170,13 +184,14 @@ pub fn culling_ab(
             let on = r.prepare(&s)?;
             let c = &on.culling()[0];
             let choice = format!("{:?}: {}", c.cull, c.reason);
-            let (t, images) = interleave(r, &[off, on], cfg)?;
+            let (t, images) = interleave(r, &[off, on, before], cfg)?;
             rows.push(CullRow {
                 scene: name.clone(),
                 triangles: s.triangle_count(),
                 mode: mode.name().into(),
                 size: size_name(size),
                 choice,
+                before_ms: t[2],
                 off_ms: t[0],
                 on_ms: t[1],
                 differing_pixels: differing(&images[0], &images[1]),
@@ -322,18 +337,20 @@ pub fn ab_markdown(
         "Device: {device}. Median of {} frames per variant after {} thrown away, the variants' frames interleaved in one process (`ashade bench --ab`).\n\n",
         cfg.frames, cfg.warmup
     );
-    md += "### Back-face culling\n\n| scene | triangles | mode | size | chosen | every face ms | culled ms | ratio | differing pixels |\n|---|---:|---|---|---|---:|---:|---:|---:|\n";
+    md += "### Back-face culling\n\n*before*: every face, flat de-indexed, the colour copied to a readback buffer (the renderer before this work); *every face*: today's renderer with culling off; *culled*: today's renderer. Differing pixels: every face against culled.\n\n| scene | triangles | mode | size | chosen | before ms | every face ms | culled ms | culled / every face | culled / before | differing pixels |\n|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|\n";
     for r in cull {
         md += &format!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |\n",
             r.scene,
             r.triangles,
             r.mode,
             r.size,
             r.choice,
+            r.before_ms,
             r.off_ms,
             r.on_ms,
             r.on_ms / r.off_ms,
+            r.on_ms / r.before_ms,
             r.differing_pixels
         );
     }
