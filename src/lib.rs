@@ -31,7 +31,7 @@ pub mod vk;
 pub use error::{Error, Result};
 pub use frame::{Frame, PngCompression, PngTimes};
 pub use render::{
-    Cull, CullChoice, CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Readback, Renderer,
-    RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
+    Cull, CullChoice, CullPolicy, CullReason, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared,
+    Readback, Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
 };
 pub use scene::Scene;

@@ -308,7 +308,7 @@ impl fmt::Display for Plan {
                 Cull::Back => "back faces culled",
                 Cull::Front => "front faces culled",
             };
-            writeln!(f, "  {what}: {culled} ({})", c.reason)?;
+            writeln!(f, "  {what}: {culled} ({c})")?;
         }
         write!(f, "GPU memory in total: {}", size(self.total_bytes()))
     }

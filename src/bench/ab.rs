@@ -183,7 +183,7 @@ pub fn culling_ab(
             )?;
             let on = r.prepare(&s)?;
             let c = &on.culling()[0];
-            let choice = format!("{:?}: {}", c.cull, c.reason);
+            let choice = format!("{:?}: {c}", c.cull);
             let (t, images) = interleave(r, &[off, on, before], cfg)?;
             rows.push(CullRow {
                 scene: name.clone(),

@@ -51,13 +51,48 @@ pub enum CullPolicy {
     Off,
 }
 
-/// The choice for one object, with the reason `--explain` prints.
-#[derive(Clone, Debug, PartialEq)]
+/// The choice for one object, with the reason `--explain` prints. Made per object per frame,
+/// so it allocates nothing: the reason is data, put into words by `Display`.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CullChoice {
     /// What is culled.
     pub cull: Cull,
-    /// Why, in words.
-    pub reason: String,
+    /// Why.
+    pub reason: CullReason,
+    /// Whether the object's transform mirrors it (a negative determinant), which swapped the
+    /// side culled.
+    pub mirrored: bool,
+}
+
+/// Why a [`CullChoice`] was made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CullReason {
+    /// [`CullPolicy::Off`].
+    TurnedOff,
+    /// The scene's `double_sided` key, with its value.
+    DoubleSided(bool),
+    /// No analysis of the mesh was at hand.
+    NotAnalysed,
+    /// What the mesh's topology allows (culled when closed).
+    Topology(Closure),
+    /// Closed, but the eye or the near plane reaches the mesh's bounds.
+    EyeReaches(Closure),
+}
+
+impl std::fmt::Display for CullChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.reason {
+            CullReason::TurnedOff => write!(f, "culling turned off")?,
+            CullReason::DoubleSided(v) => write!(f, "double_sided = {v}")?,
+            CullReason::NotAnalysed => write!(f, "mesh not analysed")?,
+            CullReason::Topology(c) => write!(f, "{c}")?,
+            CullReason::EyeReaches(c) => write!(f, "{c}, but the eye or near plane reaches its bounds")?,
+        }
+        if self.mirrored && self.cull != Cull::None {
+            write!(f, ", mirrored (negative determinant)")?;
+        }
+        Ok(())
+    }
 }
 
 /// What prepare learns once per mesh, so a frame's choice costs a few multiplications.
@@ -107,43 +142,37 @@ pub(crate) fn choose(
     aspect: f64,
     policy: CullPolicy,
 ) -> CullChoice {
-    let none = |reason: String| CullChoice {
+    let mirrored = DMat3::from_mat4(object.transform).determinant() < 0.0;
+    let none = |reason| CullChoice {
         cull: Cull::None,
         reason,
+        mirrored,
     };
-    let mirrored = DMat3::from_mat4(object.transform).determinant() < 0.0;
-    let side = |outward: bool, why: &str| {
+    let side = |outward: bool, reason| CullChoice {
         // Counter-clockwise outward and unmirrored: the clockwise (back) faces are hidden.
-        let cull = if outward != mirrored { Cull::Back } else { Cull::Front };
-        let m = if mirrored {
-            ", mirrored (negative determinant)"
-        } else {
-            ""
-        };
-        CullChoice {
-            cull,
-            reason: format!("{why}{m}"),
-        }
+        cull: if outward != mirrored { Cull::Back } else { Cull::Front },
+        reason,
+        mirrored,
     };
     if policy == CullPolicy::Off {
-        return none("culling turned off".into());
+        return none(CullReason::TurnedOff);
     }
     match (object.double_sided, facts) {
-        (Some(true), _) => none("double_sided = true".into()),
+        (Some(true), _) => none(CullReason::DoubleSided(true)),
         (Some(false), f) => {
             let outward = !matches!(f.map(|f| f.closure), Some(Closure::Closed { outward: false }));
-            side(outward, "double_sided = false")
+            side(outward, CullReason::DoubleSided(false))
         }
-        (None, None) => none("mesh not analysed".into()),
+        (None, None) => none(CullReason::NotAnalysed),
         (None, Some(f)) => match f.closure {
             Closure::Closed { outward } => {
                 if near_plane_reaches(object, f.bounds, camera, aspect) {
-                    none(format!("{}, but the eye or near plane reaches its bounds", f.closure))
+                    none(CullReason::EyeReaches(f.closure))
                 } else {
-                    side(outward, &f.closure.to_string())
+                    side(outward, CullReason::Topology(f.closure))
                 }
             }
-            other => none(other.to_string()),
+            other => none(CullReason::Topology(other)),
         },
     }
 }

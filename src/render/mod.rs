@@ -14,7 +14,7 @@ mod cull;
 mod pack;
 
 pub(crate) use cull::{choose as choose_cull, MeshFacts};
-pub use cull::{Cull, CullChoice, CullPolicy};
+pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
 pub(crate) use pack::{edge_layout, vertex_layout, Provoking};
 pub use pack::{FlatLayout, NormalFormat};
 // `Readback` is defined below, beside the pass key it is part of.
@@ -1123,19 +1123,15 @@ impl Renderer {
         }
         // This frame's cull decisions pick the mesh pipelines; one not needed before (the
         // camera moved inside a mesh, say) is created now.
-        let kinds: Vec<PipelineKind> = p
-            .draws
-            .iter()
-            .map(|d| match d.kind {
-                PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
-                    cull: p.culls[slot][d.object].cull,
-                    ..m
-                }),
-                k => k,
-            })
-            .collect();
-        for &kind in &kinds {
-            self.ensure_pipeline(kind, p.pass)?;
+        let kind_of = |d: &DrawItem| match d.kind {
+            PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
+                cull: p.culls[slot][d.object].cull,
+                ..m
+            }),
+            k => k,
+        };
+        for d in &p.draws {
+            self.ensure_pipeline(kind_of(d), p.pass)?;
         }
         let t = self.targets[slot]
             .iter()
@@ -1144,10 +1140,10 @@ impl Renderer {
             return Err(Error::Unsupported("render target".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
-        for (d, kind) in p.draws.iter().zip(&kinds).filter(|_| !options.clear_only) {
+        for d in p.draws.iter().filter(|_| !options.clear_only) {
             let pipeline = self
                 .pipelines
-                .get(&(*kind, p.pass))
+                .get(&(kind_of(d), p.pass))
                 .ok_or(Error::Unsupported("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];
