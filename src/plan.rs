@@ -14,8 +14,8 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::render::{
-    choose_cull, edge_layout, vertex_layout, Cull, CullChoice, CullPolicy, DrawUniforms, MeshFacts, NormalFormat,
-    Provoking,
+    choose_cull, edge_layout, vertex_layout, Cull, CullChoice, CullPolicy, DrawUniforms, NormalFormat, Provoking,
+    SceneAnalysis,
 };
 use crate::shading::{Interpolation, Model, Shading};
 use crate::Scene;
@@ -204,17 +204,14 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
         }
     }
     let aspect = scene.size.0 as f64 / scene.size.1 as f64;
-    let mut facts: HashMap<*const crate::mesh::Mesh, MeshFacts> = HashMap::new();
+    // The same analysis prepare uses, so the plan's cull choices are the renderer's.
+    let analysis = SceneAnalysis::of(scene, CullPolicy::Auto);
     let culling = scene
         .objects
         .iter()
         .enumerate()
         .map(|(k, o)| {
-            let f = (o.double_sided != Some(true)).then(|| {
-                *facts
-                    .entry(Arc::as_ptr(&o.mesh))
-                    .or_insert_with(|| MeshFacts::of(&o.mesh))
-            });
+            let f = analysis.facts(k, o, CullPolicy::Auto);
             (
                 format!("object {} ({})", k + 1, o.mesh.name),
                 choose_cull(o, f.as_ref(), &scene.camera, aspect, CullPolicy::Auto),

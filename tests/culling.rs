@@ -11,7 +11,7 @@ use std::sync::Arc;
 use ashade::mesh::{self, Closure};
 use ashade::shading::Preset;
 use ashade::{Cull, CullPolicy, Frame, PrepareOptions, Renderer, Scene};
-use common::{assert_clean, renderer};
+use common::{assert_clean, differing_pixels, lit_pixels, renderer};
 use glam::{DMat4, DVec3};
 
 fn asset(p: &str) -> std::path::PathBuf {
@@ -33,18 +33,6 @@ fn both(r: &mut Renderer, scene: &Scene) -> (Frame, Frame, Cull) {
     let on = r.prepare(scene).unwrap();
     let cull = on.culling()[0].cull;
     (r.draw(&off).unwrap(), r.draw(&on).unwrap(), cull)
-}
-
-fn differing(a: &Frame, b: &Frame) -> usize {
-    a.rgba
-        .chunks_exact(4)
-        .zip(b.rgba.chunks_exact(4))
-        .filter(|(p, q)| p != q)
-        .count()
-}
-
-fn covered(f: &Frame) -> usize {
-    f.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count()
 }
 
 /// The closed scenes: procedural solids seen from an angle, and the closed asset meshes.
@@ -96,8 +84,8 @@ fn culling_closed_meshes_changes_no_pixel_in_any_mode() {
                 Cull::Back,
                 "{name} {mode}: a closed mesh seen from outside is culled"
             );
-            assert!(covered(&on) > 500, "{name} {mode}: the mesh is in view");
-            assert_eq!(differing(&off, &on), 0, "{name} {mode}: culling changed pixels");
+            assert!(lit_pixels(&on) > 500, "{name} {mode}: the mesh is in view");
+            assert_eq!(differing_pixels(&off, &on), 0, "{name} {mode}: culling changed pixels");
         }
     }
     assert_clean(r);
@@ -112,8 +100,12 @@ fn a_mirrored_or_inside_out_mesh_culls_the_other_side() {
         mirrored.objects[0].transform = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0)) * mirrored.objects[0].transform;
         let (off, on, cull) = both(&mut r, &mirrored);
         assert_eq!(cull, Cull::Front, "{name}: a mirror swaps the winding on screen");
-        assert!(covered(&on) > 500);
-        assert_eq!(differing(&off, &on), 0, "{name} mirrored: culling changed pixels");
+        assert!(lit_pixels(&on) > 500);
+        assert_eq!(
+            differing_pixels(&off, &on),
+            0,
+            "{name} mirrored: culling changed pixels"
+        );
 
         // Every triangle wound the other way round: the whole mesh is inside out.
         let mut flipped = scene.clone();
@@ -125,7 +117,11 @@ fn a_mirrored_or_inside_out_mesh_culls_the_other_side() {
         flipped.objects[0].mesh = Arc::new(m);
         let (off, on, cull) = both(&mut r, &flipped);
         assert_eq!(cull, Cull::Front, "{name}: inside out");
-        assert_eq!(differing(&off, &on), 0, "{name} inside out: culling changed pixels");
+        assert_eq!(
+            differing_pixels(&off, &on),
+            0,
+            "{name} inside out: culling changed pixels"
+        );
     }
     assert_clean(r);
 }
@@ -144,15 +140,15 @@ fn open_meshes_and_an_eye_inside_stay_two_sided() {
     }];
     let (off, on, cull) = both(&mut r, &below);
     assert_eq!(cull, Cull::None);
-    assert!(covered(&on) > 1000, "the plane's back face is drawn");
-    assert_eq!(differing(&off, &on), 0);
+    assert!(lit_pixels(&on) > 1000, "the plane's back face is drawn");
+    assert_eq!(differing_pixels(&off, &on), 0);
 
     // The teapot is open (its lid): its inside shows through the gap, and it is not culled.
     let mut teapot = Scene::from_obj(&asset("teapot.obj")).unwrap();
     teapot.size = (96, 96);
     let (off, on, cull) = both(&mut r, &teapot);
     assert_eq!(cull, Cull::None);
-    assert_eq!(differing(&off, &on), 0);
+    assert_eq!(differing_pixels(&off, &on), 0);
 
     // The eye inside the sphere sees its inner (back) faces.
     let mut inside = Scene::lecture_sphere(16).unwrap();
@@ -160,15 +156,15 @@ fn open_meshes_and_an_eye_inside_stay_two_sided() {
     inside.camera.eye = DVec3::new(0.0, 0.0, 0.3);
     let (off, on, cull) = both(&mut r, &inside);
     assert_eq!(cull, Cull::None);
-    assert!(covered(&on) > 9000, "the inside of the sphere fills the view");
-    assert_eq!(differing(&off, &on), 0);
+    assert!(lit_pixels(&on) > 9000, "the inside of the sphere fills the view");
+    assert_eq!(differing_pixels(&off, &on), 0);
 
     // `double_sided = false` forces culling even where it is visible: the sphere from inside
     // then shows nothing. (The scene key, so a test that it is honoured.)
     inside.objects[0].double_sided = Some(false);
     let (_, on, cull) = both(&mut r, &inside);
     assert_eq!(cull, Cull::Back);
-    assert_eq!(covered(&on), 0);
+    assert_eq!(lit_pixels(&on), 0);
     assert_clean(r);
 }
 
@@ -183,7 +179,7 @@ fn a_sequence_switches_pipelines_when_the_camera_enters_the_mesh() {
     r.update(&mut p, &s).unwrap();
     assert_eq!(p.culling()[0].cull, Cull::None);
     let f = r.draw(&p).unwrap();
-    assert_eq!(covered(&f), 64 * 64, "from inside, the sphere fills the view");
+    assert_eq!(lit_pixels(&f), 64 * 64, "from inside, the sphere fills the view");
     assert_clean(r);
 }
 

@@ -179,14 +179,9 @@ fn indexed_flat_gives_the_de_indexed_image() {
                 ix.mesh_vertices()
             );
             let (a, b) = (r.draw(&de).unwrap(), r.draw(&ix).unwrap());
-            let lit = a.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count();
+            let lit = common::lit_pixels(&a);
             assert!(lit > 1000, "{name} variant {variant}: in view");
-            let differ = a
-                .rgba
-                .chunks_exact(4)
-                .zip(b.rgba.chunks_exact(4))
-                .filter(|(p, q)| p != q)
-                .count();
+            let differ = common::differing_pixels(&a, &b);
             assert_eq!(differ, 0, "{name} variant {variant}: {differ} pixels differ");
         }
     }
@@ -234,7 +229,7 @@ fn octahedral_normals_stay_within_one_step_of_f32() {
             .max()
             .unwrap();
         assert!(worst <= 1, "{mode}: oct16 normals differ by {worst}/255");
-        let lit = frames[1].rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count();
+        let lit = common::lit_pixels(&frames[1]);
         assert!(lit > 5000, "{mode}: the sphere is drawn ({lit} pixels)");
     }
     assert_clean(r);

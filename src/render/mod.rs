@@ -249,7 +249,7 @@ impl SceneAnalysis {
     }
 
     /// Object `k`'s facts, if it was analysed with this very mesh; else analysed now.
-    fn facts(&self, k: usize, object: &Object, policy: CullPolicy) -> Option<MeshFacts> {
+    pub(crate) fn facts(&self, k: usize, object: &Object, policy: CullPolicy) -> Option<MeshFacts> {
         if policy == CullPolicy::Off || object.double_sided == Some(true) {
             return None;
         }

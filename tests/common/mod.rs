@@ -35,6 +35,20 @@ pub fn assert_clean(renderer: Renderer) {
     );
 }
 
+/// Pixels whose RGBA differs between two frames of one size.
+pub fn differing_pixels(a: &ashade::Frame, b: &ashade::Frame) -> usize {
+    a.rgba
+        .chunks_exact(4)
+        .zip(b.rgba.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count()
+}
+
+/// Pixels that are not black (on a black background: what a surface covers).
+pub fn lit_pixels(f: &ashade::Frame) -> usize {
+    f.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).count()
+}
+
 /// round(255 clamp(c, 0, 1)), the value a UNORM attachment stores (±1 allowed by Vulkan).
 pub fn unorm(c: f64) -> i32 {
     (255.0 * c.clamp(0.0, 1.0)).round() as i32
