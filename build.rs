@@ -18,8 +18,14 @@ use std::path::{Path, PathBuf};
 /// Extra variants: (source, output stem, macros).
 const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("mesh.vert", "mesh-face", &["FACE_DATA"]),
+    ("mesh.vert", "mesh-face-point", &["FACE_DATA", "FACE_POINT"]),
     ("mesh.vert", "mesh-uv", &["TEXCOORDS"]),
     ("mesh.vert", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
+    (
+        "mesh.vert",
+        "mesh-face-point-uv",
+        &["FACE_DATA", "FACE_POINT", "TEXCOORDS"],
+    ),
     ("mesh.frag", "mesh-uv", &["TEXCOORDS"]),
     ("mesh.frag", "mesh-face", &["FACE_DATA"]),
     ("mesh.frag", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
@@ -72,7 +78,25 @@ fn run() -> Result<(), String> {
             macros,
         });
     }
-    compile_all(&dir, &jobs)
+    compile_all(&dir, &jobs)?;
+    write_table(&out, &jobs)
+}
+
+/// Writes `spirv.rs`: the table of every compiled file, so the renderer's list of SPIR-V is
+/// this build's and cannot drift from it.
+fn write_table(out: &Path, jobs: &[Job]) -> Result<(), String> {
+    let mut table = String::from("/// (file name, SPIR-V) of every shader and variant build.rs compiled.\n");
+    table.push_str("const SPIRV: &[(&str, &[u8])] = &[\n");
+    for job in jobs {
+        let name = job.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        table.push_str(&format!(
+            "    ({name:?}, include_bytes!({:?})),\n",
+            job.out.display().to_string()
+        ));
+    }
+    table.push_str("];\n");
+    let path = out.join("spirv.rs");
+    std::fs::write(&path, table).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(not(feature = "shaderc-crate"))]

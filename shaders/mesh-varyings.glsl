@@ -11,8 +11,11 @@ flat VARYING vec3 vecColor;
 #else
 VARYING vec3 vecColor; // colour lit per vertex (or per face, without FACE_DATA)
 #endif
+#ifndef FACE_DATA
+// Face shading needs neither: its fragments take the provoking vertex's colour.
 VARYING vec3 Normal;   // interpolated normal (pixel lighting)
 VARYING vec3 FragPos;  // camera-relative world position
+#endif
 #ifdef TEXCOORDS
 VARYING vec2 TexCoord;
 #endif

@@ -14,7 +14,8 @@ out vec4 color;
 
 void main()
 {
-    vec3 c;
+    vec3 c = vecColor;
+#ifndef FACE_DATA
     if (INTERP == INTERP_PIXEL) {
         // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
         // normal seen from this side.
@@ -23,9 +24,8 @@ void main()
         vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
         vec3 fallback = safeNormalize(cross(dFdx(FragPos), dFdy(FragPos)), toEye);
         c = shade(safeNormalize(Normal, fallback), FragPos);
-    } else {
-        c = vecColor;
     }
+#endif
 #ifdef TEXCOORDS
     c *= texture(Texture0, TexCoord).rgb;
 #endif

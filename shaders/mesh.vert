@@ -1,8 +1,9 @@
 #version 330 core
 // One vertex shader for every mode. FACE_DATA: on each triangle's provoking vertex aNormal is
-// the face normal and aFacePoint the face centroid (flat shading evaluates lighting there, once
-// per face; the colour reaches the fragments as a flat varying). TEXCOORDS: the mesh carries
-// texture coordinates.
+// the face normal (flat shading lights once per face; the colour reaches the fragments as a
+// flat varying). FACE_POINT: aFacePoint is the face centroid, where that lighting is evaluated
+// when the point matters (a point light, a highlight); without it, Lambert under distant
+// lights, the point is not used. TEXCOORDS: the mesh carries texture coordinates.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -11,7 +12,7 @@
 
 layout(location = 0) in vec3 aPos;
 layout(location = 1) in vec3 aNormal;
-#ifdef FACE_DATA
+#ifdef FACE_POINT
 layout(location = 2) in vec3 aFacePoint;
 #endif
 #ifdef TEXCOORDS
@@ -34,14 +35,16 @@ void main()
     vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
     vec3 n = safeNormalize(mat3(normalMatrix) * objectNormal, vec3(0.0, 0.0, 1.0));
+#ifndef FACE_DATA
     FragPos = world.xyz;
     Normal = n;
+#endif
 #ifdef TEXCOORDS
     TexCoord = aTexCoord;
 #endif
     vecColor = vec3(0.0);
     if (INTERP == INTERP_FACE) {
-#ifdef FACE_DATA
+#ifdef FACE_POINT
         vec3 faceCentre = (model * vec4(aFacePoint, 1.0)).xyz;
 #else
         vec3 faceCentre = world.xyz;

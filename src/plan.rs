@@ -14,10 +14,10 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::render::{
-    choose_cull, edge_layout, vertex_layout, Cull, CullChoice, CullPolicy, DrawUniforms, NormalFormat, Provoking,
-    SceneAnalysis,
+    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, DrawUniforms, NormalFormat, Provoking, SceneAnalysis,
+    VertexFormat,
 };
-use crate::shading::{Interpolation, Model, Shading};
+use crate::shading::{Interpolation, Model};
 use crate::Scene;
 
 /// One pipeline the scene needs.
@@ -81,24 +81,6 @@ fn model_name(m: Model) -> &'static str {
     }
 }
 
-fn attribute_names(shading: Shading) -> Vec<&'static str> {
-    let mut a = vec![
-        "position",
-        if shading.interpolation == Interpolation::Face {
-            "face normal"
-        } else {
-            "normal"
-        },
-    ];
-    if shading.interpolation == Interpolation::Face {
-        a.push("face centroid");
-    }
-    if shading.textured {
-        a.push("texcoord");
-    }
-    a
-}
-
 /// The plan for `scene`, with uniform blocks aligned to `uniform_alignment` bytes (the
 /// device's `minUniformBufferOffsetAlignment`), on a device that copies frames to a readback
 /// buffer.
@@ -111,7 +93,8 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
 pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> Plan {
     let mut pipelines: Vec<PlannedPipeline> = Vec::new();
     let mut uploads = Vec::new();
-    let mut seen_mesh: HashMap<(*const crate::mesh::Mesh, Option<Shading>), ()> = HashMap::new();
+    let mut seen_mesh: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), ()> = HashMap::new();
+    let point_lights = scene.has_point_light();
     let mut seen_texture: HashMap<*const crate::scene::Texture, ()> = HashMap::new();
     let lights = scene.lights.len();
     let mut sets = 0;
@@ -125,24 +108,19 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
             if lights == 1 { "" } else { "s" }
         )
         .to_lowercase();
-        let layout = vertex_layout(s, NormalFormat::default());
+        let format = VertexFormat::new(s, point_lights, NormalFormat::default());
+        let layout = format.layout();
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
                 name,
-                attributes: attribute_names(s),
+                attributes: format.attribute_names(),
                 bytes_per_vertex: layout.stride,
                 textured: s.textured,
             });
         }
         sets += 1 + s.textured as usize;
         let mesh = &object.mesh;
-        let key = (
-            Arc::as_ptr(mesh),
-            Some(Shading {
-                model: Model::Lambert,
-                ..s
-            }),
-        );
+        let key = (Arc::as_ptr(mesh), Some(format));
         if seen_mesh.insert(key, ()).is_none() {
             if s.interpolation == Interpolation::Face {
                 let p = Provoking::new(mesh);

@@ -39,8 +39,9 @@ fn every_preset_matches_the_reference_with_both_lights() {
             assert!(c.checked > least, "{preset}: only {} pixels compared", c.checked);
         }
     }
-    // One pipeline per preset, created once, whatever the light.
-    assert_eq!(r.pipelines_created(), Preset::ALL.len());
+    // One pipeline per preset, created once, whatever the light; flat has a second one for
+    // the point light, whose vertices carry the face centroid (distant light: normal only).
+    assert_eq!(r.pipelines_created(), Preset::ALL.len() + 1);
     assert_clean(r);
 }
 

@@ -300,7 +300,11 @@ pub fn normals_ab(
                 )?;
                 rmse[k] = super::frame_error(&f, &exact, &exact).1.map_or(f64::NAN, |e| e.rmse);
             }
-            let bytes = |f| crate::render::vertex_layout(s.objects[0].shading, f).stride;
+            let bytes = |f| {
+                crate::render::VertexFormat::new(s.objects[0].shading, s.has_point_light(), f)
+                    .layout()
+                    .stride
+            };
             let max_difference = images[0]
                 .iter()
                 .zip(&images[1])

@@ -15,7 +15,7 @@ mod pack;
 
 pub(crate) use cull::{choose as choose_cull, MeshFacts};
 pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
-pub(crate) use pack::{edge_layout, vertex_layout, Provoking};
+pub(crate) use pack::{edge_layout, Provoking, VertexFormat};
 pub use pack::{FlatLayout, NormalFormat};
 // `Readback` is defined below, beside the pass key it is part of.
 
@@ -28,7 +28,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
 use crate::scene::{Light, Object, Scene, Texture, MAX_LIGHTS};
-use crate::shading::{Interpolation, Shading};
+use crate::shading::Shading;
 use pack::{edge_data, vertex_data};
 
 use crate::vk::{
@@ -38,30 +38,12 @@ use crate::vk::{
 };
 use crate::{Error, Frame, Result};
 
-macro_rules! spirv {
-    ($($name:literal),* $(,)?) => {
-        &[$(($name, include_bytes!(concat!(env!("OUT_DIR"), "/", $name)) as &[u8])),*]
-    };
-}
-
-/// The SPIR-V compiled by build.rs.
-const SPIRV: &[(&str, &[u8])] = spirv!(
-    "mesh.vert.spv",
-    "mesh-face.vert.spv",
-    "mesh-uv.vert.spv",
-    "mesh-face-uv.vert.spv",
-    "mesh.frag.spv",
-    "mesh-face.frag.spv",
-    "mesh-uv.frag.spv",
-    "mesh-face-uv.frag.spv",
-    "edge.vert.spv",
-    "edge.frag.spv",
-);
+// The SPIR-V compiled by build.rs: `SPIRV`, (file name, bytes) for every stage and variant.
+include!(concat!(env!("OUT_DIR"), "/spirv.rs"));
 
 /// Frames a sequence keeps in flight: while one is read back and encoded, the next renders.
 pub const FRAMES_IN_FLIGHT: usize = 2;
 
-/// What a render pass (and so a pipeline and a target) is made for: colour format, samples.
 /// What a render pass (and so a pipeline and a target) is made for: colour format, samples,
 /// and whether the host reads the colour attachment in place (see [`Readback`]).
 type PassKey = (vk::Format, vk::SampleCountFlags, bool);
@@ -95,8 +77,8 @@ struct MeshPipeline {
     lights: u32,
     /// Faces culled.
     cull: Cull,
-    /// The normal attribute's format.
-    normals: NormalFormat,
+    /// What each vertex carries (attributes, shader variant).
+    format: VertexFormat,
 }
 
 impl PipelineKind {
@@ -602,31 +584,18 @@ impl Renderer {
                 shading,
                 lights,
                 cull,
-                normals,
+                format,
             }) => {
-                let face = shading.interpolation == Interpolation::Face;
-                let vert = match (face, shading.textured) {
-                    (false, false) => "mesh.vert.spv",
-                    (true, false) => "mesh-face.vert.spv",
-                    (false, true) => "mesh-uv.vert.spv",
-                    (true, true) => "mesh-face-uv.vert.spv",
-                };
-                // Face shading's colour is a `flat` input there, taken from the provoking vertex.
-                let frag = match (face, shading.textured) {
-                    (false, false) => "mesh.frag.spv",
-                    (true, false) => "mesh-face.frag.spv",
-                    (false, true) => "mesh-uv.frag.spv",
-                    (true, true) => "mesh-face-uv.frag.spv",
-                };
+                let (vert, frag) = format.shaders();
                 let raw = (pass_key.0 == vk::Format::R32G32B32A32_SFLOAT) as i32;
                 let spec = vec![
                     (0, shading.interpolation.spec_constant()),
                     (1, shading.model.spec_constant()),
                     (2, raw),
                     (3, lights as i32),
-                    (4, (normals == NormalFormat::Oct16) as i32),
+                    (4, (format.normals == NormalFormat::Oct16) as i32),
                 ];
-                (vert, frag, vertex_layout(shading, normals), spec, cull)
+                (vert, frag, format.layout(), spec, cull)
             }
             PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new(), Cull::None),
         };
@@ -798,7 +767,8 @@ impl Renderer {
         let mut facts: Vec<Option<MeshFacts>> = Vec::with_capacity(n);
         let mut draws = Vec::new();
         let mut meshes: Vec<MeshBuffers> = Vec::new();
-        let mut mesh_index: HashMap<(*const crate::mesh::Mesh, Option<Shading>), usize> = HashMap::new();
+        let mut mesh_index: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), usize> = HashMap::new();
+        let point_lights = scene.has_point_light();
         let mut textures: Vec<Image> = Vec::new();
         let mut texture_index: HashMap<*const Texture, usize> = HashMap::new();
         let mut sets = Vec::with_capacity(n);
@@ -825,12 +795,13 @@ impl Renderer {
             facts.push(fact);
             let started = Instant::now();
             let lights = scene.lights.len() as u32;
+            let format = VertexFormat::new(shading, point_lights, options.normals);
             // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
             let pipeline = MeshPipeline {
                 shading,
                 lights,
                 cull: Cull::None,
-                normals: options.normals,
+                format,
             };
             let kind = PipelineKind::Mesh(pipeline);
             self.ensure_pipeline(
@@ -842,16 +813,12 @@ impl Renderer {
             )?;
             pipeline_time += started.elapsed();
             let started = Instant::now();
-            // Buffers are shared by meshes needing the same layout: key on what changes it.
-            let layout_key = Shading {
-                model: crate::shading::Model::Lambert,
-                ..shading
-            };
-            let key = (Arc::as_ptr(&object.mesh), Some(layout_key));
+            // Buffers are shared by meshes needing the same vertex format.
+            let key = (Arc::as_ptr(&object.mesh), Some(format));
             let mesh = match mesh_index.get(&key) {
                 Some(&i) => i,
                 None => {
-                    let packed = vertex_data(&object.mesh, shading, options.flat, options.normals)?;
+                    let packed = vertex_data(&object.mesh, format, options.flat)?;
                     mesh_vertices += packed.vertices;
                     let vertices = self.upload(
                         "vertices",
@@ -1255,5 +1222,32 @@ fn bytes_per_pixel(format: vk::Format) -> u64 {
         16
     } else {
         4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_vertex_format_names_shaders_that_build_rs_compiled() {
+        for face in [false, true] {
+            for face_point in [false, face] {
+                for textured in [false, true] {
+                    for normals in [NormalFormat::F32, NormalFormat::Oct16] {
+                        let f = VertexFormat {
+                            face,
+                            face_point,
+                            textured,
+                            normals,
+                        };
+                        let (vert, frag) = f.shaders();
+                        for name in [vert, frag] {
+                            assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -1,7 +1,8 @@
 //! Vertex packing: what each pipeline's vertex buffer holds, and how a mesh is laid into it.
 //!
-//! Only what the shading needs is packed: position and normal always, the face centroid for
-//! face shading, texture coordinates when textured.
+//! Only what the shading needs is packed ([`VertexFormat`]): position and normal always, the
+//! face centroid for face shading that depends on the lit point, texture coordinates when
+//! textured.
 //!
 //! Face (flat) shading stays indexed. Each triangle gets a *provoking vertex* — its first
 //! corner, whose outputs a `flat` varying takes — that no other triangle provokes, and that
@@ -15,7 +16,7 @@
 use ash::vk;
 
 use crate::mesh::Mesh;
-use crate::shading::{Interpolation, Shading};
+use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::VertexLayout;
 use crate::{Error, Result};
 
@@ -93,30 +94,93 @@ pub(crate) fn edge_data(mesh: &Mesh) -> Vec<f32> {
     data
 }
 
-/// The interleaved vertex layout `shading` needs: position and normal always, the face
-/// centroid for face shading, texture coordinates when textured — nothing else.
-pub(crate) fn vertex_layout(shading: Shading, normals: NormalFormat) -> VertexLayout {
-    let f3 = vk::Format::R32G32B32_SFLOAT;
-    let (format, bytes) = match normals {
-        NormalFormat::F32 => (f3, 12),
-        NormalFormat::Oct16 => (vk::Format::R16G16_SNORM, 4),
-    };
-    let mut attributes = vec![(0, f3, 0), (1, format, 12)];
-    let mut stride = 12 + bytes;
-    if shading.interpolation == Interpolation::Face {
-        attributes.push((2, f3, stride));
-        stride += 12;
+/// What one vertex of a mesh's buffer carries: the one rule that decides a mesh pipeline's
+/// vertex attributes, its shader variant and the packing of its vertex buffer (the plan
+/// reports it too). Meshes share a buffer when their formats are equal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct VertexFormat {
+    /// Face shading: a provoking vertex per triangle carries the face normal (`FACE_DATA`).
+    pub face: bool,
+    /// Face shading whose colour depends on the lit point — a point light, or a model with
+    /// a highlight (the eye direction): the provoking vertex carries the face centroid too
+    /// (`FACE_POINT`). Lambert under distant lights needs only the normal.
+    pub face_point: bool,
+    /// Texture coordinates (`TEXCOORDS`).
+    pub textured: bool,
+    /// How the normal is stored.
+    pub normals: NormalFormat,
+}
+
+impl VertexFormat {
+    /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
+    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
+        let face = shading.interpolation == Interpolation::Face;
+        VertexFormat {
+            face,
+            face_point: face && (point_lights || shading.model != Model::Lambert),
+            textured: shading.textured,
+            normals,
+        }
     }
-    if shading.textured {
-        attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
-        stride += 8;
+
+    /// The interleaved layout: position and normal always, then the face centroid and the
+    /// texture coordinates where the format has them — nothing else.
+    pub fn layout(self) -> VertexLayout {
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        let (format, bytes) = match self.normals {
+            NormalFormat::F32 => (f3, 12),
+            NormalFormat::Oct16 => (vk::Format::R16G16_SNORM, 4),
+        };
+        let mut attributes = vec![(0, f3, 0), (1, format, 12)];
+        let mut stride = 12 + bytes;
+        if self.face_point {
+            attributes.push((2, f3, stride));
+            stride += 12;
+        }
+        if self.textured {
+            attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
+            stride += 8;
+        }
+        VertexLayout { stride, attributes }
     }
-    VertexLayout { stride, attributes }
+
+    /// The attributes' names, as `--explain` lists them.
+    pub fn attribute_names(self) -> Vec<&'static str> {
+        let mut a = vec!["position", if self.face { "face normal" } else { "normal" }];
+        if self.face_point {
+            a.push("face centroid");
+        }
+        if self.textured {
+            a.push("texcoord");
+        }
+        a
+    }
+
+    /// The SPIR-V of the vertex and fragment stages (build.rs compiles each variant).
+    pub fn shaders(self) -> (&'static str, &'static str) {
+        let vert = match (self.face, self.face_point, self.textured) {
+            (false, _, false) => "mesh.vert.spv",
+            (false, _, true) => "mesh-uv.vert.spv",
+            (true, false, false) => "mesh-face.vert.spv",
+            (true, false, true) => "mesh-face-uv.vert.spv",
+            (true, true, false) => "mesh-face-point.vert.spv",
+            (true, true, true) => "mesh-face-point-uv.vert.spv",
+        };
+        // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
+        // centroid never reaches the fragment stage.
+        let frag = match (self.face, self.textured) {
+            (false, false) => "mesh.frag.spv",
+            (false, true) => "mesh-uv.frag.spv",
+            (true, false) => "mesh-face.frag.spv",
+            (true, true) => "mesh-face-uv.frag.spv",
+        };
+        (vert, frag)
+    }
 }
 
 /// A mesh laid out for one pipeline.
 pub(crate) struct Packed {
-    /// Interleaved vertices in `vertex_layout(shading)`.
+    /// Interleaved vertices in the format's layout.
     pub data: Vec<f32>,
     /// Three indices per triangle; `None` for a de-indexed mesh (draw `vertices` in order).
     pub indices: Option<Vec<u32>>,
@@ -170,9 +234,9 @@ impl Provoking {
     }
 }
 
-/// Lays `mesh` out for `shading` (see the module docs), its normals in `normals`.
-pub(crate) fn vertex_data(mesh: &Mesh, shading: Shading, flat: FlatLayout, normals: NormalFormat) -> Result<Packed> {
-    let uv = if shading.textured {
+/// Lays `mesh` out in `format` (see the module docs).
+pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat, flat: FlatLayout) -> Result<Packed> {
+    let uv = if format.textured {
         Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
             path: mesh.name.clone().into(),
             line: None,
@@ -181,7 +245,8 @@ pub(crate) fn vertex_data(mesh: &Mesh, shading: Shading, flat: FlatLayout, norma
     } else {
         None
     };
-    let floats = vertex_layout(shading, normals).stride as usize / 4;
+    let floats = format.layout().stride as usize / 4;
+    let normals = format.normals;
     let face_values = |t: usize| -> Option<([f32; 3], [f32; 3])> {
         let n = mesh.face_normal(t)?;
         Some((n.as_vec3().to_array(), mesh.face_centroid(t).as_vec3().to_array()))
@@ -195,14 +260,14 @@ pub(crate) fn vertex_data(mesh: &Mesh, shading: Shading, flat: FlatLayout, norma
             // little-endian (as every Vulkan host ashade builds for).
             NormalFormat::Oct16 => data.push(f32::from_bits(oct16(*normal).to_le())),
         }
-        if let Some(c) = face {
+        if let (true, Some(c)) = (format.face_point, face) {
             data.extend_from_slice(c);
         }
         if let Some(uv) = uv {
             data.extend_from_slice(&uv[i]);
         }
     };
-    if shading.interpolation != Interpolation::Face {
+    if !format.face {
         data.reserve(mesh.positions.len() * floats);
         for i in 0..mesh.positions.len() {
             push(&mut data, i, &mesh.normals[i], None);
@@ -320,19 +385,49 @@ mod tests {
     fn indexed_flat_packs_the_same_face_values_as_de_indexed() {
         let m = uv_sphere(8).unwrap();
         let s = Preset::Flat.shading();
-        let (a, b) = (
-            vertex_data(&m, s, FlatLayout::Indexed, NormalFormat::F32).unwrap(),
-            vertex_data(&m, s, FlatLayout::DeIndexed, NormalFormat::F32).unwrap(),
-        );
-        let floats = vertex_layout(s, NormalFormat::F32).stride as usize / 4;
-        let ix = a.indices.unwrap();
-        for (k, &v) in ix.iter().enumerate().step_by(3) {
-            let provoking = &a.data[v as usize * floats..(v as usize + 1) * floats];
-            // The de-indexed triangle k/3: any corner carries the face values (floats 3..9).
-            let t = k / 3;
-            let de = &b.data[3 * t * floats..(3 * t + 1) * floats];
-            assert_eq!(provoking[3..9], de[3..9], "triangle {t}");
+        // With a point light the provoking vertex carries the face normal and centroid
+        // (floats 3..9); under distant lights only the normal (floats 3..6).
+        for (point, face_floats) in [(true, 3..9), (false, 3..6)] {
+            let format = VertexFormat::new(s, point, NormalFormat::F32);
+            assert_eq!(format.face_point, point);
+            let (a, b) = (
+                vertex_data(&m, format, FlatLayout::Indexed).unwrap(),
+                vertex_data(&m, format, FlatLayout::DeIndexed).unwrap(),
+            );
+            let floats = format.layout().stride as usize / 4;
+            assert_eq!(floats, face_floats.end);
+            let ix = a.indices.unwrap();
+            for (k, &v) in ix.iter().enumerate().step_by(3) {
+                let provoking = &a.data[v as usize * floats..(v as usize + 1) * floats];
+                // The de-indexed triangle k/3: any corner carries the face values.
+                let t = k / 3;
+                let de = &b.data[3 * t * floats..(3 * t + 1) * floats];
+                assert_eq!(provoking[face_floats.clone()], de[face_floats.clone()], "triangle {t}");
+                let n = m.face_normal(t).unwrap().as_vec3().to_array();
+                assert_eq!(provoking[3..6], n, "triangle {t}");
+            }
+            assert_eq!(b.vertices, 3 * m.triangle_count());
         }
-        assert_eq!(b.vertices, 3 * m.triangle_count());
+    }
+
+    #[test]
+    fn the_centroid_is_packed_only_where_the_lit_point_matters() {
+        let flat = Preset::Flat.shading();
+        let f32n = NormalFormat::F32;
+        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
+        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
+        // A highlight needs the eye direction from the centroid even under distant lights.
+        let face_phong = Shading {
+            model: Model::Phong,
+            ..flat
+        };
+        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
+        // Vertex and pixel shading never carry it.
+        let gouraud = Preset::Gouraud.shading();
+        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
+        assert_eq!(
+            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
+            16
+        );
     }
 }

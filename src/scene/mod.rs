@@ -368,6 +368,11 @@ impl Scene {
         Ok(())
     }
 
+    /// Whether any light is a point light (then face shading needs the face centroids).
+    pub fn has_point_light(&self) -> bool {
+        self.lights.iter().any(|l| matches!(l, Light::Point { .. }))
+    }
+
     /// Total triangles over all objects.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
