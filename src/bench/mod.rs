@@ -2,9 +2,12 @@
 //! output size, on the canonical sphere against the exact ground truth.
 //!
 //! For every configuration: prepare (upload, and pipeline creation the first time a mode and
-//! sample count appear — lavapipe compiles shaders there), one first frame, `warmup` frames
-//! thrown away, then `frames` timed frames, of which the median and quartiles of the
-//! submit-to-fence wall time are kept, and of the GPU timestamps where the queue has them. A
+//! sample count appear — lavapipe compiles shaders there) and one first frame. Then, for each
+//! tessellation, size and sample count, every mode's frames are interleaved: `warmup` rounds
+//! thrown away, then `frames` timed rounds of one frame per mode, so the modes' times are
+//! taken under the same machine load and compare. Of each mode's frames the median and
+//! quartiles of the submit-to-fence wall time are kept, and of the GPU timestamps where the
+//! queue has them. A
 //! clear-only frame of the same size (the same pass, copy and readback, no draws) is timed
 //! the same way, so the cost of drawing is what lies above it.
 //!
@@ -179,26 +182,48 @@ fn time_frames(
     frames: usize,
     options: DrawOptions,
 ) -> Result<Timed> {
+    let mut timed = time_interleaved(r, &[p], warmup, frames, options)?;
+    timed.pop().ok_or(crate::Error::Unsupported("no frame".into()))
+}
+
+/// Times `frames` rounds after `warmup` rounds, each round one frame of every prepared scene
+/// in turn, so that whatever the machine does meanwhile falls on all of them alike.
+fn time_interleaved(
+    r: &mut Renderer,
+    prepared: &[&crate::Prepared],
+    warmup: usize,
+    frames: usize,
+    options: DrawOptions,
+) -> Result<Vec<Timed>> {
     for _ in 0..warmup {
-        r.draw_with(p, options)?;
-    }
-    let (mut wall, mut gpu) = (Vec::new(), Vec::new());
-    let mut last = None;
-    for _ in 0..frames.max(1) {
-        let f = r.draw_with(p, options)?;
-        wall.push(ms(f.gpu_wall));
-        if let Some(t) = f.gpu_time {
-            gpu.push(ms(t));
+        for p in prepared {
+            r.draw_with(p, options)?;
         }
-        last = Some(f);
     }
-    let gpu_median = (!gpu.is_empty()).then(|| quartiles(gpu).1);
-    let frame = last.ok_or(crate::Error::Unsupported("no frame".into()))?;
-    Ok(Timed {
-        wall: quartiles(wall),
-        gpu: gpu_median,
-        last: frame,
-    })
+    let n = prepared.len();
+    let (mut wall, mut gpu) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+    let mut last: Vec<Option<crate::Frame>> = (0..n).map(|_| None).collect();
+    for _ in 0..frames.max(1) {
+        for (k, p) in prepared.iter().enumerate() {
+            let f = r.draw_with(p, options)?;
+            wall[k].push(ms(f.gpu_wall));
+            if let Some(t) = f.gpu_time {
+                gpu[k].push(ms(t));
+            }
+            last[k] = Some(f);
+        }
+    }
+    wall.into_iter()
+        .zip(gpu)
+        .zip(last)
+        .map(|((wall, gpu), last)| {
+            Ok(Timed {
+                wall: quartiles(wall),
+                gpu: (!gpu.is_empty()).then(|| quartiles(gpu).1),
+                last: last.ok_or(crate::Error::Unsupported("no frame".into()))?,
+            })
+        })
+        .collect()
 }
 
 /// The canonical scene for one configuration.
@@ -237,7 +262,7 @@ pub fn run(
     progress: &mut dyn FnMut(usize, usize, &str),
     skipped: &mut dyn FnMut(String),
 ) -> Result<Vec<BenchRow>> {
-    let total = cfg.sizes.len() * cfg.samples.len() * (1 + cfg.presets.len() * cfg.tessellations.len());
+    let total = cfg.sizes.len() * cfg.samples.len() * (1 + cfg.tessellations.len());
     let mut done = 0;
     let mut rows = Vec::new();
     let supported = r.supported_sample_counts();
@@ -250,7 +275,7 @@ pub fn run(
                     "{samples} samples at {}x{}: not supported by this device",
                     size.0, size.1
                 ));
-                done += 1 + cfg.presets.len() * cfg.tessellations.len();
+                done += 1 + cfg.tessellations.len();
                 continue;
             }
             progress(done, total, &format!("clear-only {}x{} {samples}x", size.0, size.1));
@@ -290,19 +315,20 @@ pub fn run(
                 only_render: None,
                 only_exact: None,
             });
-            for &preset in &cfg.presets {
-                for &stacks in &cfg.tessellations {
-                    progress(
-                        done,
-                        total,
-                        &format!("{preset} {stacks} stacks {}x{} {samples}x", size.0, size.1),
-                    );
-                    done += 1;
+            // Every mode's frames of one tessellation interleaved, so their times compare.
+            for &stacks in &cfg.tessellations {
+                progress(
+                    done,
+                    total,
+                    &format!("every mode, {stacks} stacks {}x{} {samples}x", size.0, size.1),
+                );
+                done += 1;
+                let mut cell = Vec::with_capacity(cfg.presets.len());
+                for &preset in &cfg.presets {
                     let scene = scene_for(preset, stacks, samples, size)?;
-                    let shading = scene.objects[0].shading;
                     let key = crate::shading::Shading {
                         interpolation: crate::shading::Interpolation::Pixel,
-                        ..shading
+                        ..scene.objects[0].shading
                     };
                     if !exact_cache.iter().any(|(k, _, _)| *k == key) {
                         let boxed = exact_supersampled(&scene, cfg.supersample)
@@ -317,20 +343,21 @@ pub fn run(
                     let t1 = std::time::Instant::now();
                     r.draw(&prepared)?;
                     let first_frame_ms = ms(t1.elapsed());
-                    let options = DrawOptions {
-                        coverage: samples == 1,
-                        ..DrawOptions::default()
-                    };
-                    let Timed {
-                        wall: (q1, median, q3),
-                        gpu,
-                        last: frame,
-                    } = time_frames(r, &prepared, cfg.warmup, cfg.frames, options)?;
+                    cell.push((preset, key, prepared, prepare_ms, first_frame_ms, r.pipelines_created()));
+                }
+                let options = DrawOptions {
+                    coverage: samples == 1,
+                    ..DrawOptions::default()
+                };
+                let refs: Vec<&crate::Prepared> = cell.iter().map(|c| &c.2).collect();
+                let timed = time_interleaved(r, &refs, cfg.warmup, cfg.frames, options)?;
+                for ((preset, key, prepared, prepare_ms, first_frame_ms, pipelines), t) in cell.into_iter().zip(timed) {
                     let (_, boxed, centre) = exact_cache
                         .iter()
                         .find(|(k, _, _)| *k == key)
                         .ok_or(crate::Error::Unsupported("exact image".into()))?;
-                    let (all, interior) = frame_error(&frame, boxed, centre);
+                    let (all, interior) = frame_error(&t.last, boxed, centre);
+                    let (q1, median, q3) = t.wall;
                     rows.push(BenchRow {
                         mode: preset.name().into(),
                         stacks,
@@ -338,14 +365,14 @@ pub fn run(
                         width: size.0,
                         height: size.1,
                         triangles: prepared.triangles(),
-                        pipelines: r.pipelines_created(),
+                        pipelines,
                         uploaded_bytes: prepared.uploaded_bytes(),
                         prepare_ms,
                         first_frame_ms,
                         median_ms: median,
                         q1_ms: q1,
                         q3_ms: q3,
-                        gpu_median_ms: gpu,
+                        gpu_median_ms: t.gpu,
                         clear_only_ms: clear_median,
                         rmse: all.rmse,
                         max_error: all.max,
@@ -359,6 +386,15 @@ pub fn run(
             }
         }
     }
+    // Rows mode by mode, as the tables and plots list them.
+    let rank = |r: &BenchRow| {
+        let size = cfg.sizes.iter().position(|s| *s == (r.width, r.height));
+        let samples = cfg.samples.iter().position(|&s| s == r.samples);
+        let mode = cfg.presets.iter().position(|p| p.name() == r.mode).map_or(0, |i| i + 1);
+        let stacks = cfg.tessellations.iter().position(|&s| s == r.stacks);
+        (size, samples, mode, stacks)
+    };
+    rows.sort_by_key(rank);
     progress(total, total, "done");
     Ok(rows)
 }
