@@ -70,14 +70,21 @@ impl Mesh {
 
     /// Axis-aligned bounds (min, max) of the positions used by triangles.
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        // Each used vertex once, in f32 (widening to f64 keeps the order, so the result is
+        // the same as comparing in f64).
+        let mut used = vec![false; self.positions.len()];
         for &i in &self.indices {
-            let p = self.position(i as usize);
-            lo = lo.min(p);
-            hi = hi.max(p);
+            used[i as usize] = true;
         }
-        (lo, hi)
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for (p, _) in self.positions.iter().zip(&used).filter(|(_, &u)| u) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let wide = |v: [f32; 3]| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64);
+        (wide(lo), wide(hi))
     }
 
     /// Reorders triangles for the post-transform vertex cache and vertices for fetch locality

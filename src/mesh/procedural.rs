@@ -30,14 +30,20 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
     // Positions are computed from (i, j mod slices), with the poles exact, so the seam column
     // and the pole rows repeat their positions bit for bit: welding by position (silhouette
     // adjacency) then sees a closed surface, not a seam or a fan of boundary edges.
+    // The angles' sines and cosines once per stack and per slice (the same f64 values a
+    // per-vertex evaluation gives, so the positions are bit for bit the same).
+    let theta: Vec<(f64, f64)> = (0..=stacks)
+        .map(|i| (PI * i as f64 / stacks as f64).sin_cos())
+        .collect();
+    let phi: Vec<(f64, f64)> = (0..slices)
+        .map(|j| (2.0 * PI * j as f64 / slices as f64).sin_cos())
+        .collect();
     let point = |i: u32, j: u32| -> [f32; 3] {
         if i == 0 || i == stacks {
             return [0.0, if i == 0 { 1.0 } else { -1.0 }, 0.0];
         }
-        let theta = PI * i as f64 / stacks as f64;
-        let phi = 2.0 * PI * (j % slices) as f64 / slices as f64;
-        let (st, ct) = theta.sin_cos();
-        let (sp, cp) = phi.sin_cos();
+        let (st, ct) = theta[i as usize];
+        let (sp, cp) = phi[(j % slices) as usize];
         [(st * sp) as f32, ct as f32, (st * cp) as f32]
     };
     for i in 0..=stacks {
@@ -172,6 +178,30 @@ pub fn plane() -> Mesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sphere_positions_are_the_per_vertex_formula_bit_for_bit() {
+        for stacks in [2, 7, 64] {
+            let m = uv_sphere(stacks).unwrap();
+            let slices = 2 * stacks;
+            for (k, p) in m.positions.iter().enumerate() {
+                let (i, j) = (k as u32 / (slices + 1), k as u32 % (slices + 1));
+                if i == 0 || i == stacks {
+                    continue;
+                }
+                let theta = PI * i as f64 / stacks as f64;
+                let phi = 2.0 * PI * (j % slices) as f64 / slices as f64;
+                let (st, ct) = theta.sin_cos();
+                let (sp, cp) = phi.sin_cos();
+                let want = [(st * sp) as f32, ct as f32, (st * cp) as f32];
+                assert_eq!(
+                    p.map(f32::to_bits),
+                    want.map(f32::to_bits),
+                    "stacks {stacks}, vertex {k}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn sphere_counts_and_outward_winding() {

@@ -87,81 +87,67 @@ pub(crate) fn weld_ids(mesh: &Mesh) -> (Vec<u32>, usize) {
     (ids, weld.len())
 }
 
-/// Directed edges grouped by their first vertex (compressed rows): `targets[start[v]..start[v + 1]]`
-/// are the vertices `v` has an edge to, one entry per triangle traversing it.
-struct Adjacency {
+/// The edges of a mesh grouped by their lower vertex (compressed rows): row `v` holds, for each
+/// traversal of an edge {v, w} with w > v, the entry `w << 1 | d`, where d = 0 when the
+/// triangle runs v→w and 1 when it runs w→v. Rows are sorted, so the traversals of one edge
+/// sit together and each edge is judged from its row alone.
+struct Pairs {
     start: Vec<u32>,
-    targets: Vec<u32>,
+    entries: Vec<u32>,
 }
 
-impl Adjacency {
-    /// The edges of `triangles` (vertex ids below `n`).
-    fn new(n: usize, triangles: &[[u32; 3]]) -> Adjacency {
+impl Pairs {
+    /// The edges of `triangles` (vertex ids below `n`, which is below 2^31; no triangle
+    /// repeats a vertex).
+    fn new(n: usize, triangles: &[[u32; 3]]) -> Pairs {
         let mut start = vec![0u32; n + 1];
         for t in triangles {
-            for &v in t {
-                start[v as usize + 1] += 1;
+            for k in 0..3 {
+                start[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
             }
         }
         for v in 0..n {
             start[v + 1] += start[v];
         }
         let mut fill = start.clone();
-        let mut targets = vec![0u32; 3 * triangles.len()];
+        let mut entries = vec![0u32; 3 * triangles.len()];
         for t in triangles {
             for k in 0..3 {
-                let v = t[k] as usize;
-                targets[fill[v] as usize] = t[(k + 1) % 3];
-                fill[v] += 1;
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let (lo, entry) = if a < b { (a, b << 1) } else { (b, a << 1 | 1) };
+                entries[fill[lo as usize] as usize] = entry;
+                fill[lo as usize] += 1;
             }
         }
-        // Sorted rows: repeated edges sit together and a reverse edge is found by a short scan.
         for v in 0..n {
-            targets[start[v] as usize..start[v + 1] as usize].sort_unstable();
+            entries[start[v] as usize..start[v + 1] as usize].sort_unstable();
         }
-        Adjacency { start, targets }
+        Pairs { start, entries }
     }
 
-    fn from(&self, v: u32) -> &[u32] {
-        &self.targets[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
-    }
-
-    /// How many times `v` has an edge to `w` (its row is sorted).
-    fn count(&self, v: u32, w: u32) -> usize {
-        let row = self.from(v);
-        let at = row.partition_point(|&x| x < w);
-        row[at..].iter().take_while(|&&x| x == w).count()
-    }
-
-    /// (boundary, inconsistent, non-manifold) edge counts, and the vertices of every edge that
-    /// is not traversed exactly once each way.
+    /// (boundary, inconsistent, non-manifold) edge counts, and the ends of every edge that is
+    /// not traversed exactly once each way.
     fn classify(&self, n: usize) -> ([usize; 3], Vec<u32>) {
         let mut counts = [0usize; 3];
         let mut bad = Vec::new();
-        for v in 0..n as u32 {
-            let row = self.from(v);
+        for v in 0..n {
+            let row = &self.entries[self.start[v] as usize..self.start[v + 1] as usize];
             let mut i = 0;
             while i < row.len() {
-                let w = row[i];
-                // The run of v→w in the sorted row.
-                let f = row[i..].iter().take_while(|&&x| x == w).count();
-                i += f;
-                let r = self.count(w, v);
-                if (f, r) == (1, 1) {
+                let w = row[i] >> 1;
+                let run = row[i..].iter().take_while(|&&e| e >> 1 == w).count();
+                // Sorted: the v→w traversals (d = 0) come first.
+                let up = row[i..i + run].iter().take_while(|&&e| e & 1 == 0).count();
+                i += run;
+                if (up, run - up) == (1, 1) {
                     continue;
                 }
-                bad.extend_from_slice(&[v, w]);
-                // Count each undirected edge once: from its smaller end, or from the only end
-                // that has it.
-                if r > 0 && v > w {
-                    continue;
-                }
-                let k = match f + r {
+                bad.extend_from_slice(&[v as u32, w]);
+                counts[match run {
                     1 => 0,
                     2 => 1,
                     _ => 2,
-                };
-                counts[k] += 1;
+                }] += 1;
             }
         }
         (counts, bad)
@@ -186,15 +172,34 @@ fn root(parent: &mut [u32], mut v: u32) -> u32 {
 /// with one piece inside out and another not cannot be culled on one side.
 pub fn closure(mesh: &Mesh) -> Closure {
     let n = mesh.positions.len();
-    let triangles: Vec<[u32; 3]> = (0..mesh.triangle_count())
-        .filter(|&t| mesh.face_normal(t).is_some())
-        .map(|t| mesh.triangle(t).map(|i| i as u32))
-        .collect();
+    if n >= 1 << 31 {
+        return Closure::NonManifold { edges: 0 };
+    }
+    // The triangles with area, and per vertex the signed volumes (six times) and the largest
+    // coordinate of the triangles it starts, summed per piece once the pieces are known.
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.triangle_count());
+    let mut volume6 = vec![(0.0f64, f64::NAN); n];
+    for t in 0..mesh.triangle_count() {
+        let tri = mesh.triangle(t);
+        let [a, b, c] = tri.map(|i| mesh.position(i));
+        if super::face_normal(a, b, c).is_none() {
+            continue;
+        }
+        let e = &mut volume6[tri[0]];
+        e.0 += a.dot(b.cross(c));
+        e.1 = a
+            .abs()
+            .max_element()
+            .max(b.abs().max_element())
+            .max(c.abs().max_element())
+            .max(e.1.max(0.0));
+        triangles.push(tri.map(|i| i as u32));
+    }
     if triangles.is_empty() {
         return Closure::NoVolume;
     }
-    let adjacency = Adjacency::new(n, &triangles);
-    let (mut counts, bad) = adjacency.classify(n);
+    let pairs = Pairs::new(n, &triangles);
+    let (mut counts, bad) = pairs.classify(n);
     let mut id: Option<Vec<u32>> = None;
     if counts != [0; 3] {
         // Weld the vertices of the unmatched edges by exact position (+0.0 and −0.0 as one).
@@ -207,20 +212,16 @@ pub fn closure(mesh: &Mesh) -> Closure {
                 ids[v as usize] = *weld.entry(key).or_insert(v);
             }
         }
-        // Only edges with an unmatched end can change: those leaving such a vertex, and the
-        // reverses arriving at it from matched vertices (an edge between two matched vertices
-        // keeps both ends, and cannot coincide with a welded one, whose end is a welded id).
+        // Only edges with an unmatched end can change (an edge between two matched vertices
+        // keeps both ends, and cannot coincide with a welded one, whose end is a welded id):
+        // every traversal touching such a vertex, as welded ids.
         let mut edges: Vec<u64> = Vec::new();
         let key = |a: u32, b: u32| ((ids[a as usize] as u64) << 32) | ids[b as usize] as u64;
-        for s in (0..n as u32).filter(|&s| is_bad[s as usize]) {
-            let row = adjacency.from(s);
-            for (i, &t) in row.iter().enumerate() {
-                edges.push(key(s, t));
-                let first = i == 0 || row[i - 1] != t;
-                if first && !is_bad[t as usize] {
-                    for _ in 0..adjacency.count(t, s) {
-                        edges.push(key(t, s));
-                    }
+        for t in &triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if is_bad[a as usize] || is_bad[b as usize] {
+                    edges.push(key(a, b));
                 }
             }
         }
@@ -273,19 +274,20 @@ pub fn closure(mesh: &Mesh) -> Closure {
         let c = root(&mut parent, c);
         parent[c as usize] = root(&mut parent, a);
     }
-    let mut volume6: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
-    for t in &triangles {
-        let [a, b, c] = t.map(|i| mesh.position(i as usize));
-        let r = root(&mut parent, id_of(t[0]));
-        let e = volume6.entry(r).or_insert((0.0, 0.0));
-        e.0 += a.dot(b.cross(c));
-        e.1 =
-            e.1.max(a.abs().max_element())
-                .max(b.abs().max_element())
-                .max(c.abs().max_element());
+    // Each vertex's sums to its piece's root; a root that received none has no scale (NaN).
+    let mut pieces = vec![(0.0f64, f64::NAN); n];
+    for (v, &(vol, scale)) in volume6.iter().enumerate() {
+        if scale.is_nan() {
+            continue;
+        }
+        let r = root(&mut parent, id_of(v as u32)) as usize;
+        pieces[r].0 += vol;
+        pieces[r].1 = scale.max(pieces[r].1.max(0.0));
     }
+    let volume6 = pieces;
     let mut sign = 0i8;
-    for &(v, scale) in volume6.values() {
+    // A root that received no triangle has no scale (NaN) and is no piece.
+    for &(v, scale) in volume6.iter().filter(|(_, scale)| !scale.is_nan()) {
         if !v.is_finite() || v.abs() <= 1e-9 * scale.powi(3) {
             return Closure::NoVolume;
         }
@@ -366,5 +368,26 @@ mod tests {
         let mut s = uv_sphere(6).unwrap();
         s.indices.extend_from_slice(&[7, 7, 8, 7, 8, 8]);
         assert_eq!(closure(&s), Closure::Closed { outward: true });
+    }
+
+    #[test]
+    fn an_index_shared_tetrahedron_is_judged_without_welding() {
+        let tet = Mesh {
+            name: "tetrahedron".into(),
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            texcoords: None,
+            indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
+        };
+        assert_eq!(closure(&tet), Closure::Closed { outward: true });
+        let mut flipped = tet.clone();
+        flipped.indices.swap(1, 2);
+        assert_eq!(closure(&flipped), Closure::Inconsistent { edges: 3 });
+        let mut holed = tet.clone();
+        holed.indices.truncate(9);
+        assert_eq!(closure(&holed), Closure::Boundary { edges: 3 });
+        let mut fin = tet;
+        fin.indices.extend_from_slice(&[0, 2, 1]);
+        assert_eq!(closure(&fin), Closure::NonManifold { edges: 3 });
     }
 }
