@@ -16,17 +16,19 @@
 use std::path::{Path, PathBuf};
 
 /// Extra variants: (source, output stem, macros).
+#[rustfmt::skip]
 const VARIANTS: &[(&str, &str, &[&str])] = &[
-    ("mesh.vert", "mesh-face", &["FACE_DATA"]),
-    ("mesh.vert", "mesh-face-point", &["FACE_DATA", "FACE_POINT"]),
+    // The stages as they are light per pixel; these light per vertex or per face.
     ("mesh.vert", "mesh-uv", &["TEXCOORDS"]),
+    ("mesh.vert", "mesh-vertex", &["VERTEX_COLOR"]),
+    ("mesh.vert", "mesh-vertex-uv", &["VERTEX_COLOR", "TEXCOORDS"]),
+    ("mesh.vert", "mesh-face", &["FACE_DATA"]),
     ("mesh.vert", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
-    (
-        "mesh.vert",
-        "mesh-face-point-uv",
-        &["FACE_DATA", "FACE_POINT", "TEXCOORDS"],
-    ),
+    ("mesh.vert", "mesh-face-point", &["FACE_DATA", "FACE_POINT"]),
+    ("mesh.vert", "mesh-face-point-uv", &["FACE_DATA", "FACE_POINT", "TEXCOORDS"]),
     ("mesh.frag", "mesh-uv", &["TEXCOORDS"]),
+    ("mesh.frag", "mesh-vertex", &["VERTEX_COLOR"]),
+    ("mesh.frag", "mesh-vertex-uv", &["VERTEX_COLOR", "TEXCOORDS"]),
     ("mesh.frag", "mesh-face", &["FACE_DATA"]),
     ("mesh.frag", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
 ];

@@ -1,18 +1,14 @@
 // Shared by every shader: the per-draw uniform block, the specialization constants and the
 // lighting equations of the lecture. The mesh shaders' varyings are in mesh-varyings.glsl.
 //
-// Variants: what changes the *interface* of a stage (which vertex attributes exist, whether a
-// sampler is bound) is chosen by build.rs with a macro (FACE_DATA, TEXCOORDS), because an
-// attribute or descriptor that appears in the SPIR-V must be provided by the pipeline. What
-// changes only the *computation* (where lighting is evaluated, which model) is a
-// specialization constant, so one SPIR-V serves every mode and each mode gets its own
-// VkPipeline. A mode is never a uniform: lavapipe recompiles a shader per distinct value of a
-// uniform that controls a branch.
-
-// Where lighting is evaluated.
-const int INTERP_FACE = 0;
-const int INTERP_VERTEX = 1;
-const int INTERP_PIXEL = 2;
+// Variants: what changes the *interface* of a stage (which vertex attributes and varyings
+// exist, whether a sampler is bound) is chosen by build.rs with a macro: where lighting is
+// evaluated (FACE_DATA per face, VERTEX_COLOR per vertex, neither per pixel), FACE_POINT,
+// TEXCOORDS. An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
+// varying the fragments never read still costs the rasteriser its setup per triangle. What
+// changes only the *computation* (which model, how many lights) is a specialization constant,
+// so one SPIR-V serves many modes and each mode gets its own VkPipeline. A mode is never a
+// uniform: lavapipe recompiles a shader per distinct value of a uniform that controls a branch.
 
 // Which lighting model.
 const int MODEL_LAMBERT = 0;     // c = c_r (c_a + c_l max(0, n.l))
@@ -21,7 +17,7 @@ const int MODEL_BLINN_PHONG = 2; // + c_l (h.n)^p,        h = (e + l) / |e + l|
 const int MODEL_GOOCH = 3;       // cool-to-warm blend by t = (1 + n.l) / 2, + highlight
 const int MODEL_LECTURE = 4;     // the lecture's example fragment shader (slides 19-20)
 
-layout(constant_id = 0) const int INTERP = INTERP_PIXEL;
+// (constant_id 0 chose the interpolation before it became a variant; it is not reused.)
 layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
 // A float attachment receives c unclamped, so tests can see any NaN or Inf the shading makes.
 layout(constant_id = 2) const bool RAW_OUTPUT = false;

@@ -4,16 +4,17 @@
 #else
 #define VARYING in
 #endif
-#ifdef FACE_DATA
-// Lit once per face: the provoking vertex (a triangle's first) carries its face's values, and
-// the fragment takes its colour unchanged (the mesh stays indexed; see render/pack.rs).
+// Each interpolation passes only what its fragments read (build.rs compiles one variant each):
+#if defined(FACE_DATA)
+// lit once per face: the provoking vertex (a triangle's first) carries its face's values, and
+// the fragment takes its colour unchanged (the mesh stays indexed; see render/pack.rs);
 flat VARYING vec3 vecColor;
+#elif defined(VERTEX_COLOR)
+// lit per vertex, the colour interpolated (Gouraud);
+VARYING vec3 vecColor;
 #else
-VARYING vec3 vecColor; // colour lit per vertex (or per face, without FACE_DATA)
-#endif
-#ifndef FACE_DATA
-// Face shading needs neither: its fragments take the provoking vertex's colour.
-VARYING vec3 Normal;   // interpolated normal (pixel lighting)
+// lit per pixel, from the interpolated normal at the interpolated point.
+VARYING vec3 Normal;   // interpolated normal
 VARYING vec3 FragPos;  // camera-relative world position
 #endif
 #ifdef TEXCOORDS

@@ -1,6 +1,7 @@
 #version 330 core
-// One fragment shader for every mode: per-face and per-vertex modes pass the interpolated
-// colour through; per-pixel modes renormalise the interpolated normal and light here.
+// One fragment shader for every mode, compiled per interpolation (see mesh-varyings.glsl):
+// per-face and per-vertex modes pass their colour through; per-pixel modes renormalise the
+// interpolated normal and light here.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #include "common.glsl"
@@ -14,17 +15,16 @@ out vec4 color;
 
 void main()
 {
+#if defined(FACE_DATA) || defined(VERTEX_COLOR)
     vec3 c = vecColor;
-#ifndef FACE_DATA
-    if (INTERP == INTERP_PIXEL) {
-        // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
-        // normal seen from this side.
-        // The screen-space derivatives can vanish too (a triangle seen edge-on): then face
-        // the eye.
-        vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
-        vec3 fallback = safeNormalize(cross(dFdx(FragPos), dFdy(FragPos)), toEye);
-        c = shade(safeNormalize(Normal, fallback), FragPos);
-    }
+#else
+    // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
+    // normal seen from this side.
+    // The screen-space derivatives can vanish too (a triangle seen edge-on): then face
+    // the eye.
+    vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
+    vec3 fallback = safeNormalize(cross(dFdx(FragPos), dFdy(FragPos)), toEye);
+    vec3 c = shade(safeNormalize(Normal, fallback), FragPos);
 #endif
 #ifdef TEXCOORDS
     c *= texture(Texture0, TexCoord).rgb;

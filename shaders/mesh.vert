@@ -1,7 +1,8 @@
 #version 330 core
-// One vertex shader for every mode. FACE_DATA: on each triangle's provoking vertex aNormal is
-// the face normal (flat shading lights once per face; the colour reaches the fragments as a
-// flat varying). FACE_POINT: aFacePoint is the face centroid, where that lighting is evaluated
+// One vertex shader for every mode, compiled per interpolation (see mesh-varyings.glsl).
+// Pixel shading (no macro) passes the normal and point on. VERTEX_COLOR: lit here, per vertex.
+// FACE_DATA: on each triangle's provoking vertex aNormal is the face normal (flat shading
+// lights once per face; the colour reaches the fragments as a flat varying). FACE_POINT: aFacePoint is the face centroid, where that lighting is evaluated
 // when the point matters (a point light, a highlight); without it, Lambert under distant
 // lights, the point is not used. TEXCOORDS: the mesh carries texture coordinates.
 #extension GL_GOOGLE_include_directive : require
@@ -35,23 +36,21 @@ void main()
     vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
     vec3 n = safeNormalize(mat3(normalMatrix) * objectNormal, vec3(0.0, 0.0, 1.0));
-#ifndef FACE_DATA
-    FragPos = world.xyz;
-    Normal = n;
-#endif
 #ifdef TEXCOORDS
     TexCoord = aTexCoord;
 #endif
-    vecColor = vec3(0.0);
-    if (INTERP == INTERP_FACE) {
+#if defined(FACE_DATA)
 #ifdef FACE_POINT
-        vec3 faceCentre = (model * vec4(aFacePoint, 1.0)).xyz;
+    vec3 faceCentre = (model * vec4(aFacePoint, 1.0)).xyz;
 #else
-        vec3 faceCentre = world.xyz;
+    vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
-        vecColor = shade(n, faceCentre);
-    } else if (INTERP == INTERP_VERTEX) {
-        vecColor = shade(n, world.xyz);
-    }
+    vecColor = shade(n, faceCentre);
+#elif defined(VERTEX_COLOR)
+    vecColor = shade(n, world.xyz);
+#else
+    FragPos = world.xyz;
+    Normal = n;
+#endif
     gl_Position = viewProj * world;
 }

@@ -1,8 +1,8 @@
 //! The shading model as data: where lighting is evaluated × which lighting model, plus the
 //! lecture's presets.
 //!
-//! Each distinct [`Shading`] becomes one `VkPipeline`; its fields reach the shaders as
-//! specialization constants (`INTERP`, `MODEL`), never as uniforms.
+//! Each distinct [`Shading`] becomes one `VkPipeline`: its interpolation picks the shader
+//! variant, its model the `MODEL` specialization constant — never a uniform.
 
 use std::fmt;
 use std::str::FromStr;
@@ -32,13 +32,6 @@ pub enum Model {
     Gooch,
     /// The lecture's example fragment shader: (0.1 c_l + max(n·l,0) c_l + 0.5 max(e·r,0)^32 c_l).
     Lecture,
-}
-
-impl Interpolation {
-    /// The value of the `INTERP` specialization constant.
-    pub fn spec_constant(self) -> i32 {
-        self as i32
-    }
 }
 
 impl Model {

@@ -586,10 +586,9 @@ impl Renderer {
                 cull,
                 format,
             }) => {
-                let (vert, frag) = format.shaders();
+                let (vert, frag) = format.shaders(shading.interpolation);
                 let raw = (pass_key.0 == vk::Format::R32G32B32A32_SFLOAT) as i32;
                 let spec = vec![
-                    (0, shading.interpolation.spec_constant()),
                     (1, shading.model.spec_constant()),
                     (2, raw),
                     (3, lights as i32),
@@ -1231,7 +1230,9 @@ mod tests {
 
     #[test]
     fn every_vertex_format_names_shaders_that_build_rs_compiled() {
-        for face in [false, true] {
+        use crate::shading::Interpolation;
+        for interpolation in [Interpolation::Face, Interpolation::Vertex, Interpolation::Pixel] {
+            let face = interpolation == Interpolation::Face;
             for face_point in [false, face] {
                 for textured in [false, true] {
                     for normals in [NormalFormat::F32, NormalFormat::Oct16] {
@@ -1241,7 +1242,7 @@ mod tests {
                             textured,
                             normals,
                         };
-                        let (vert, frag) = f.shaders();
+                        let (vert, frag) = f.shaders(interpolation);
                         for name in [vert, frag] {
                             assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
                         }

@@ -156,23 +156,29 @@ impl VertexFormat {
         a
     }
 
-    /// The SPIR-V of the vertex and fragment stages (build.rs compiles each variant).
-    pub fn shaders(self) -> (&'static str, &'static str) {
-        let vert = match (self.face, self.face_point, self.textured) {
-            (false, _, false) => "mesh.vert.spv",
-            (false, _, true) => "mesh-uv.vert.spv",
-            (true, false, false) => "mesh-face.vert.spv",
-            (true, false, true) => "mesh-face-uv.vert.spv",
-            (true, true, false) => "mesh-face-point.vert.spv",
-            (true, true, true) => "mesh-face-point-uv.vert.spv",
+    /// The SPIR-V of the vertex and fragment stages for lighting evaluated per
+    /// `interpolation` (face shading always has the face format). build.rs compiles each
+    /// variant; each passes only the varyings its fragments read.
+    pub fn shaders(self, interpolation: Interpolation) -> (&'static str, &'static str) {
+        let vert = match (interpolation, self.face_point, self.textured) {
+            (Interpolation::Pixel, _, false) => "mesh.vert.spv",
+            (Interpolation::Pixel, _, true) => "mesh-uv.vert.spv",
+            (Interpolation::Vertex, _, false) => "mesh-vertex.vert.spv",
+            (Interpolation::Vertex, _, true) => "mesh-vertex-uv.vert.spv",
+            (Interpolation::Face, false, false) => "mesh-face.vert.spv",
+            (Interpolation::Face, false, true) => "mesh-face-uv.vert.spv",
+            (Interpolation::Face, true, false) => "mesh-face-point.vert.spv",
+            (Interpolation::Face, true, true) => "mesh-face-point-uv.vert.spv",
         };
         // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
         // centroid never reaches the fragment stage.
-        let frag = match (self.face, self.textured) {
-            (false, false) => "mesh.frag.spv",
-            (false, true) => "mesh-uv.frag.spv",
-            (true, false) => "mesh-face.frag.spv",
-            (true, true) => "mesh-face-uv.frag.spv",
+        let frag = match (interpolation, self.textured) {
+            (Interpolation::Pixel, false) => "mesh.frag.spv",
+            (Interpolation::Pixel, true) => "mesh-uv.frag.spv",
+            (Interpolation::Vertex, false) => "mesh-vertex.frag.spv",
+            (Interpolation::Vertex, true) => "mesh-vertex-uv.frag.spv",
+            (Interpolation::Face, false) => "mesh-face.frag.spv",
+            (Interpolation::Face, true) => "mesh-face-uv.frag.spv",
         };
         (vert, frag)
     }
