@@ -108,7 +108,7 @@ impl Frame {
 
     /// The frame as an 8-bit RGB image.
     pub fn to_rgb8(&self) -> image::RgbImage {
-        let rgb = self.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let rgb = crate::metrics::rgba_to_rgb(&self.rgba);
         image::RgbImage::from_raw(self.width, self.height, rgb).unwrap_or_default()
     }
 

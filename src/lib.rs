@@ -20,16 +20,15 @@ mod frame;
 pub mod mesh;
 pub mod metrics;
 pub mod paths;
-pub mod plan;
 pub mod reference;
 mod render;
 pub mod scene;
-pub mod sequence;
 pub mod shading;
 pub mod vk;
 
 pub use error::{Error, Result};
 pub use frame::{Frame, PngCompression, PngTimes};
+pub use render::{plan, sequence};
 pub use render::{
     Cull, CullChoice, CullPolicy, CullReason, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared,
     Readback, Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,

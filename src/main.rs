@@ -713,7 +713,7 @@ const DIFFERENT: u8 = 3;
 
 fn load_png(path: &std::path::Path) -> Result<image::RgbImage, ashade::Error> {
     ashade::scene::Texture::load(path).map(|t| {
-        let rgb = t.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let rgb = ashade::metrics::rgba_to_rgb(&t.rgba);
         image::RgbImage::from_raw(t.width, t.height, rgb).unwrap_or_default()
     })
 }

@@ -57,12 +57,19 @@ pub fn to_linear(img: &RgbImage) -> Vec<DVec3> {
         .collect()
 }
 
-/// Linear colour → 8-bit image, round(255 clamp(c, 0, 1)).
+/// One channel as a UNORM attachment stores it: round(255 clamp(v, 0, 1)).
+pub fn unorm8(v: f64) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// The RGB bytes of RGBA pixels (alpha dropped).
+pub fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
+    rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+/// Linear colour → 8-bit image, [`unorm8`] per channel.
 pub fn to_rgb8(width: u32, height: u32, color: &[DVec3]) -> RgbImage {
-    let data = color
-        .iter()
-        .flat_map(|c| c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
-        .collect();
+    let data = color.iter().flat_map(|c| c.to_array().map(unorm8)).collect();
     RgbImage::from_raw(width, height, data).unwrap_or_else(|| RgbImage::new(width, height))
 }
 

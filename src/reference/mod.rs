@@ -205,12 +205,7 @@ pub struct RefImage {
 impl RefImage {
     /// The image as a UNORM attachment would store it: round(255 c) per channel.
     pub fn to_rgb8(&self) -> image::RgbImage {
-        let data = self
-            .color
-            .iter()
-            .flat_map(|c| c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
-            .collect();
-        image::RgbImage::from_raw(self.width, self.height, data).unwrap_or_default()
+        crate::metrics::to_rgb8(self.width, self.height, &self.color)
     }
 }
 

@@ -15,8 +15,8 @@
 
 use ash::vk;
 
+use super::program::VertexFormat;
 use crate::mesh::Mesh;
-use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::VertexLayout;
 use crate::{Error, Result};
 
@@ -92,96 +92,6 @@ pub(crate) fn edge_data(mesh: &Mesh) -> Vec<f32> {
         }
     }
     data
-}
-
-/// What one vertex of a mesh's buffer carries: the one rule that decides a mesh pipeline's
-/// vertex attributes, its shader variant and the packing of its vertex buffer (the plan
-/// reports it too). Meshes share a buffer when their formats are equal.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub(crate) struct VertexFormat {
-    /// Face shading: a provoking vertex per triangle carries the face normal (`FACE_DATA`).
-    pub face: bool,
-    /// Face shading whose colour depends on the lit point — a point light, or a model with
-    /// a highlight (the eye direction): the provoking vertex carries the face centroid too
-    /// (`FACE_POINT`). Lambert under distant lights needs only the normal.
-    pub face_point: bool,
-    /// Texture coordinates (`TEXCOORDS`).
-    pub textured: bool,
-    /// How the normal is stored.
-    pub normals: NormalFormat,
-}
-
-impl VertexFormat {
-    /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
-    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
-        let face = shading.interpolation == Interpolation::Face;
-        VertexFormat {
-            face,
-            face_point: face && (point_lights || shading.model != Model::Lambert),
-            textured: shading.textured,
-            normals,
-        }
-    }
-
-    /// The interleaved layout: position and normal always, then the face centroid and the
-    /// texture coordinates where the format has them — nothing else.
-    pub fn layout(self) -> VertexLayout {
-        let f3 = vk::Format::R32G32B32_SFLOAT;
-        let (format, bytes) = match self.normals {
-            NormalFormat::F32 => (f3, 12),
-            NormalFormat::Oct16 => (vk::Format::R16G16_SNORM, 4),
-        };
-        let mut attributes = vec![(0, f3, 0), (1, format, 12)];
-        let mut stride = 12 + bytes;
-        if self.face_point {
-            attributes.push((2, f3, stride));
-            stride += 12;
-        }
-        if self.textured {
-            attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
-            stride += 8;
-        }
-        VertexLayout { stride, attributes }
-    }
-
-    /// The attributes' names, as `--explain` lists them.
-    pub fn attribute_names(self) -> Vec<&'static str> {
-        let mut a = vec!["position", if self.face { "face normal" } else { "normal" }];
-        if self.face_point {
-            a.push("face centroid");
-        }
-        if self.textured {
-            a.push("texcoord");
-        }
-        a
-    }
-
-    /// The SPIR-V of the vertex and fragment stages for lighting evaluated per
-    /// `interpolation` (face shading always has the face format). build.rs compiles each
-    /// variant; each passes only the varyings its fragments read.
-    pub fn shaders(self, interpolation: Interpolation) -> (&'static str, &'static str) {
-        let vert = match (interpolation, self.face_point, self.textured) {
-            (Interpolation::Pixel, _, false) => "mesh.vert.spv",
-            (Interpolation::Pixel, _, true) => "mesh-uv.vert.spv",
-            (Interpolation::Vertex, _, false) => "mesh-vertex.vert.spv",
-            (Interpolation::Vertex, _, true) => "mesh-vertex-uv.vert.spv",
-            (Interpolation::Face, false, false) => "mesh-face.vert.spv",
-            (Interpolation::Face, false, true) => "mesh-face-uv.vert.spv",
-            (Interpolation::Face, true, false) => "mesh-face-point.vert.spv",
-            (Interpolation::Face, true, true) => "mesh-face-point-uv.vert.spv",
-        };
-        // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
-        // centroid never reaches the fragment stage.
-        let frag = match (interpolation, self.textured) {
-            (Interpolation::Pixel, false) => "mesh.frag.spv",
-            (Interpolation::Pixel, true) => "mesh-uv.frag.spv",
-            (Interpolation::Vertex, false) => "mesh-vertex.frag.spv",
-            (Interpolation::Vertex, true) => "mesh-vertex-uv.frag.spv",
-            (Interpolation::Face, false) => "mesh-face.frag.spv",
-            (Interpolation::Face, true) => "mesh-face-uv.frag.spv",
-        };
-        (vert, frag)
-    }
 }
 
 /// A mesh laid out for one pipeline.
@@ -414,26 +324,5 @@ mod tests {
             }
             assert_eq!(b.vertices, 3 * m.triangle_count());
         }
-    }
-
-    #[test]
-    fn the_centroid_is_packed_only_where_the_lit_point_matters() {
-        let flat = Preset::Flat.shading();
-        let f32n = NormalFormat::F32;
-        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
-        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
-        // A highlight needs the eye direction from the centroid even under distant lights.
-        let face_phong = Shading {
-            model: Model::Phong,
-            ..flat
-        };
-        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
-        // Vertex and pixel shading never carry it.
-        let gouraud = Preset::Gouraud.shading();
-        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
-        assert_eq!(
-            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
-            16
-        );
     }
 }

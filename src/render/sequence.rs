@@ -6,8 +6,10 @@
 //! cover a sequence with no coordinator.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
-use crate::{Error, Result};
+use crate::render::{DrawOptions, Prepared, Renderer, FRAMES_IN_FLIGHT};
+use crate::{Error, Frame, Result, Scene};
 
 /// Which frames of a sequence this process renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -221,4 +223,70 @@ pub fn write_frames(
         encode_ms: median(&encode_ms),
         workers,
     })
+}
+
+impl Renderer {
+    /// Renders `count` frames of `p`, frame k with the uniforms of `scene_for(k)` (which must
+    /// have the objects `p` was prepared from), keeping [`FRAMES_IN_FLIGHT`] frames in flight:
+    /// frame k+1 renders while frame k is read back and handed to `on_frame`, in order. Host
+    /// memory holds at most one frame per slot. On an error every submitted frame is waited for
+    /// before it is returned.
+    pub fn render_sequence(
+        &mut self,
+        p: &mut Prepared,
+        count: usize,
+        scene_for: &mut dyn FnMut(usize) -> Result<Scene>,
+        on_frame: &mut dyn FnMut(usize, Frame) -> Result<()>,
+    ) -> Result<()> {
+        let mut pending: [Option<(usize, Instant)>; FRAMES_IN_FLIGHT] = [None; FRAMES_IN_FLIGHT];
+        let options = DrawOptions::default();
+        let mut run = |r: &mut Renderer, pending: &mut [Option<(usize, Instant)>; FRAMES_IN_FLIGHT]| -> Result<()> {
+            // An error from `scene_for` (an interruption, say) stops submitting; the frames
+            // already submitted are still delivered before it is returned.
+            let mut stopped = None;
+            for k in 0..count {
+                let slot = k % FRAMES_IN_FLIGHT;
+                if let Some((j, started)) = pending[slot].take() {
+                    let frame = r.collect_frame(p, slot, options, started)?;
+                    on_frame(j, frame)?;
+                }
+                let scene = match scene_for(k) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        stopped = Some(e);
+                        break;
+                    }
+                };
+                if scene.objects.len() != p.sets.len() {
+                    return Err(Error::Scene {
+                        path: None,
+                        message: format!("frame {k}: the objects differ from the prepared scene"),
+                    });
+                }
+                Self::write_uniforms(p, slot, &scene)?;
+                pending[slot] = Some((k, r.submit_frame(p, slot, options)?));
+            }
+            // The rest, oldest first.
+            let mut rest: Vec<(usize, usize, Instant)> = pending
+                .iter_mut()
+                .enumerate()
+                .filter_map(|(slot, job)| job.take().map(|(j, t)| (j, slot, t)))
+                .collect();
+            rest.sort_by_key(|r| r.0);
+            for (j, slot, started) in rest {
+                let frame = r.collect_frame(p, slot, options, started)?;
+                on_frame(j, frame)?;
+            }
+            stopped.map_or(Ok(()), Err)
+        };
+        let result = run(self, &mut pending);
+        if result.is_err() {
+            for (slot, job) in pending.iter().enumerate() {
+                if job.is_some() {
+                    let _ = self.commands[slot].wait();
+                }
+            }
+        }
+        result
+    }
 }

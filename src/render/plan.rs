@@ -1,6 +1,7 @@
 //! The render plan: from a scene, exactly what the GPU must be given — pipelines (mode × light
 //! count × pass), the vertex layout each needs, buffers and their sizes, textures, descriptor
-//! sets, attachments — derived once, with the same rules [`crate::Renderer::prepare`] follows,
+//! sets, attachments — derived from the rules [`crate::Renderer::prepare`] itself follows (the
+//! vertex format, uniform stride and colour format of `program`, the cull choice of `cull`),
 //! so `ashade render --explain` says what a render will build and a test checks the two agree.
 //!
 //! What a scene does not use is not built: texture coordinates only for textured objects,
@@ -13,10 +14,8 @@ use std::collections::HashMap;
 use std::fmt;
 use std::sync::Arc;
 
-use crate::render::{
-    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, DrawUniforms, NormalFormat, Provoking, SceneAnalysis,
-    VertexFormat,
-};
+use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
+use super::{choose_cull, edge_layout, Cull, CullChoice, CullPolicy, NormalFormat, Provoking, SceneAnalysis};
 use crate::shading::{Interpolation, Model};
 use crate::Scene;
 
@@ -196,10 +195,8 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
             )
         })
         .collect();
-    let block = std::mem::size_of::<DrawUniforms>() as u64;
-    let align = uniform_alignment.max(16);
-    let stride = block.div_ceil(align) * align;
-    let slots = crate::FRAMES_IN_FLIGHT as u64;
+    let stride = uniform_stride(uniform_alignment);
+    let slots = super::FRAMES_IN_FLIGHT as u64;
     uploads.push(PlannedResource {
         what: format!(
             "uniforms: {} objects × {stride} B × {slots} frames in flight",
@@ -210,7 +207,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let (w, h) = scene.size;
     let pixels = w as u64 * h as u64;
     let samples = scene.samples.max(1) as u64;
-    let bpp = if scene.float_output { 16 } else { 4 };
+    let bpp = bytes_per_pixel(output_format(scene));
     let mut targets = vec![
         PlannedResource {
             what: format!("colour attachment ({samples} sample)"),

@@ -1,0 +1,388 @@
+//! What one mode means on the GPU, in one place: the shader variant and vertex layout a
+//! [`Shading`] needs ([`VertexFormat`]), the specialization constants it sets (their ids named
+//! here as in `shaders/common.glsl`), its cull mode, the per-draw uniform block, the colour
+//! format and the pipeline cache. `prepare`, the draw and the plan all read these rules here.
+
+use std::collections::HashMap;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::DMat4;
+
+use super::pack::edge_layout;
+use super::{Cull, NormalFormat, Renderer};
+use crate::scene::{Light, Object, Scene, MAX_LIGHTS};
+use crate::shading::{Interpolation, Model, Shading};
+use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
+use crate::{Error, Result};
+
+// The SPIR-V compiled by build.rs: `SPIRV`, (file name, bytes) for every stage and variant.
+include!(concat!(env!("OUT_DIR"), "/spirv.rs"));
+
+/// The specialization constants of `shaders/common.glsl`, by `constant_id`.
+pub(crate) mod spec {
+    /// `MODEL`: which lighting equation ([`crate::shading::Model`]).
+    pub const MODEL: u32 = 1;
+    /// `RAW_OUTPUT`: a float attachment receives c unclamped.
+    pub const RAW_OUTPUT: u32 = 2;
+    /// `LIGHT_COUNT`: how many of the uniform block's lights are lights.
+    pub const LIGHT_COUNT: u32 = 3;
+    /// `NORMAL_OCT`: normals arrive octahedral-encoded.
+    pub const NORMAL_OCT: u32 = 4;
+}
+
+/// What a render pass (and so a pipeline and a target) is made for: colour format, samples,
+/// and whether the host reads the colour attachment in place (see [`Readback`]).
+pub(crate) type PassKey = (vk::Format, vk::SampleCountFlags, bool);
+
+/// What a pipeline draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum PipelineKind {
+    /// A shaded mesh.
+    Mesh(MeshPipeline),
+    /// Silhouette edges.
+    Edges,
+}
+
+/// What a mesh pipeline is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct MeshPipeline {
+    pub(crate) shading: Shading,
+    /// Lights (a specialization constant).
+    pub(crate) lights: u32,
+    /// Faces culled.
+    pub(crate) cull: Cull,
+    /// What each vertex carries (attributes, shader variant).
+    pub(crate) format: VertexFormat,
+}
+
+impl PipelineKind {
+    /// Which of the renderer's two pipeline layouts it uses (1: with a texture).
+    pub(crate) fn layout(self) -> usize {
+        match self {
+            PipelineKind::Mesh(m) if m.shading.textured => 1,
+            _ => 0,
+        }
+    }
+}
+
+/// What one vertex of a mesh's buffer carries: the one rule that decides a mesh pipeline's
+/// vertex attributes, its shader variant and the packing of its vertex buffer (the plan
+/// reports it too). Meshes share a buffer when their formats are equal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct VertexFormat {
+    /// Face shading: a provoking vertex per triangle carries the face normal (`FACE_DATA`).
+    pub face: bool,
+    /// Face shading whose colour depends on the lit point — a point light, or a model with
+    /// a highlight (the eye direction): the provoking vertex carries the face centroid too
+    /// (`FACE_POINT`). Lambert under distant lights needs only the normal.
+    pub face_point: bool,
+    /// Texture coordinates (`TEXCOORDS`).
+    pub textured: bool,
+    /// How the normal is stored.
+    pub normals: NormalFormat,
+}
+
+impl VertexFormat {
+    /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
+    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
+        let face = shading.interpolation == Interpolation::Face;
+        VertexFormat {
+            face,
+            face_point: face && (point_lights || shading.model != Model::Lambert),
+            textured: shading.textured,
+            normals,
+        }
+    }
+
+    /// The interleaved layout: position and normal always, then the face centroid and the
+    /// texture coordinates where the format has them — nothing else.
+    pub fn layout(self) -> VertexLayout {
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        let (format, bytes) = match self.normals {
+            NormalFormat::F32 => (f3, 12),
+            NormalFormat::Oct16 => (vk::Format::R16G16_SNORM, 4),
+        };
+        let mut attributes = vec![(0, f3, 0), (1, format, 12)];
+        let mut stride = 12 + bytes;
+        if self.face_point {
+            attributes.push((2, f3, stride));
+            stride += 12;
+        }
+        if self.textured {
+            attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
+            stride += 8;
+        }
+        VertexLayout { stride, attributes }
+    }
+
+    /// The attributes' names, as `--explain` lists them.
+    pub fn attribute_names(self) -> Vec<&'static str> {
+        let mut a = vec!["position", if self.face { "face normal" } else { "normal" }];
+        if self.face_point {
+            a.push("face centroid");
+        }
+        if self.textured {
+            a.push("texcoord");
+        }
+        a
+    }
+
+    /// The SPIR-V of the vertex and fragment stages for lighting evaluated per
+    /// `interpolation` (face shading always has the face format). build.rs compiles each
+    /// variant; each passes only the varyings its fragments read.
+    pub fn shaders(self, interpolation: Interpolation) -> (&'static str, &'static str) {
+        let vert = match (interpolation, self.face_point, self.textured) {
+            (Interpolation::Pixel, _, false) => "mesh.vert.spv",
+            (Interpolation::Pixel, _, true) => "mesh-uv.vert.spv",
+            (Interpolation::Vertex, _, false) => "mesh-vertex.vert.spv",
+            (Interpolation::Vertex, _, true) => "mesh-vertex-uv.vert.spv",
+            (Interpolation::Face, false, false) => "mesh-face.vert.spv",
+            (Interpolation::Face, false, true) => "mesh-face-uv.vert.spv",
+            (Interpolation::Face, true, false) => "mesh-face-point.vert.spv",
+            (Interpolation::Face, true, true) => "mesh-face-point-uv.vert.spv",
+        };
+        // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
+        // centroid never reaches the fragment stage.
+        let frag = match (interpolation, self.textured) {
+            (Interpolation::Pixel, false) => "mesh.frag.spv",
+            (Interpolation::Pixel, true) => "mesh-uv.frag.spv",
+            (Interpolation::Vertex, false) => "mesh-vertex.frag.spv",
+            (Interpolation::Vertex, true) => "mesh-vertex-uv.frag.spv",
+            (Interpolation::Face, false) => "mesh-face.frag.spv",
+            (Interpolation::Face, true) => "mesh-face-uv.frag.spv",
+        };
+        (vert, frag)
+    }
+}
+
+impl PipelineKind {
+    /// The shaders, vertex layout, specialization constants and cull mode of this pipeline in
+    /// a pass with colour format `format`.
+    fn program(self, format: vk::Format) -> (&'static str, &'static str, VertexLayout, Vec<(u32, i32)>, Cull) {
+        match self {
+            PipelineKind::Mesh(MeshPipeline {
+                shading,
+                lights,
+                cull,
+                format: vertex,
+            }) => {
+                let (vert, frag) = vertex.shaders(shading.interpolation);
+                let spec = vec![
+                    (spec::MODEL, shading.model.spec_constant()),
+                    (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
+                    (spec::LIGHT_COUNT, lights as i32),
+                    (spec::NORMAL_OCT, (vertex.normals == NormalFormat::Oct16) as i32),
+                ];
+                (vert, frag, vertex.layout(), spec, cull)
+            }
+            PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new(), Cull::None),
+        }
+    }
+}
+
+/// Per-draw uniform block; mirrors `Draw` in shaders/common.glsl (std140, vec4/mat4 only).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct DrawUniforms {
+    model: [f32; 16],
+    view_proj: [f32; 16],
+    normal_matrix: [f32; 16],
+    light_vec: [[f32; 4]; MAX_LIGHTS],
+    light_color: [[f32; 4]; MAX_LIGHTS],
+    ambient: [f32; 4],
+    albedo: [f32; 4],
+    specular: [f32; 4],
+    gooch: [f32; 4],
+    edge_color: [f32; 4],
+}
+
+fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
+    [c[0], c[1], c[2], w]
+}
+
+impl DrawUniforms {
+    pub(super) fn new(scene: &Scene, object: &Object) -> Result<DrawUniforms> {
+        let cam = &scene.camera;
+        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+        // Camera-relative in f64: subtract the eye before anything becomes f32.
+        let model = DMat4::from_translation(-cam.eye) * object.transform;
+        let normal = DMat4::from_mat3(object.normal_matrix()?);
+        let (mut light_vec, mut light_color) = ([[0.0; 4]; MAX_LIGHTS], [[0.0; 4]; MAX_LIGHTS]);
+        for (k, light) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
+            light_vec[k] = match *light {
+                Light::Directional { direction, .. } => direction.extend(0.0),
+                Light::Point { position, .. } => (position - cam.eye).extend(1.0),
+            }
+            .as_vec4()
+            .to_array();
+            light_color[k] = rgb1(light.color(), 0.0);
+        }
+        let m = &object.material;
+        let f32m = |m: DMat4| m.as_mat4().to_cols_array();
+        Ok(DrawUniforms {
+            model: f32m(model),
+            view_proj: f32m(cam.view_projection(aspect)),
+            normal_matrix: f32m(normal),
+            light_vec,
+            light_color,
+            ambient: rgb1(scene.ambient, 0.0),
+            albedo: rgb1(m.color, 1.0),
+            specular: rgb1(m.specular, m.shininess),
+            gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
+            edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
+        })
+    }
+}
+
+/// Bytes between consecutive objects' uniform blocks, on a device whose
+/// `minUniformBufferOffsetAlignment` is `alignment`.
+pub(crate) fn uniform_stride(alignment: u64) -> u64 {
+    let align = alignment.max(16);
+    (std::mem::size_of::<DrawUniforms>() as u64).div_ceil(align) * align
+}
+
+/// The float colour format: unclamped shading, read back for the tests.
+pub(crate) const FLOAT_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// The colour attachment's format for `scene`.
+pub(crate) fn output_format(scene: &Scene) -> vk::Format {
+    if scene.float_output {
+        FLOAT_FORMAT
+    } else if scene.srgb {
+        vk::Format::R8G8B8A8_SRGB
+    } else {
+        vk::Format::R8G8B8A8_UNORM
+    }
+}
+
+/// The Vulkan flag for `n` samples per pixel, if `n` is a power of two up to 64.
+pub(crate) fn sample_flags(n: u32) -> Option<vk::SampleCountFlags> {
+    (n.is_power_of_two() && n <= 64).then(|| vk::SampleCountFlags::from_raw(n))
+}
+
+/// Bytes per texel of the colour formats the renderer reads back.
+pub(crate) fn bytes_per_pixel(format: vk::Format) -> u64 {
+    if format == FLOAT_FORMAT {
+        16
+    } else {
+        4
+    }
+}
+
+impl Renderer {
+    pub(super) fn module(&mut self, name: &'static str) -> Result<vk::ShaderModule> {
+        if let Some(m) = self.modules.get(name) {
+            return Ok(m.raw);
+        }
+        let spv = SPIRV
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, b)| *b)
+            .ok_or(Error::Shader {
+                name,
+                message: "not embedded".into(),
+            })?;
+        let m = ShaderModule::new(&self.device, name, spv)?;
+        let raw = m.raw;
+        self.modules.insert(name, m);
+        Ok(raw)
+    }
+
+    /// Creates the pipeline `kind` in `pass_key`'s render pass, once per renderer.
+    pub(super) fn ensure_pipeline(&mut self, kind: PipelineKind, pass_key: PassKey) -> Result<()> {
+        if self.pipelines.contains_key(&(kind, pass_key)) {
+            return Ok(());
+        }
+        if !self.passes.contains_key(&pass_key) {
+            let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1, pass_key.2)?;
+            self.passes.insert(pass_key, pass);
+        }
+        let (vert, frag, layout, spec, cull) = kind.program(pass_key.0);
+        self.module(vert)?;
+        self.module(frag)?;
+        let (Some(vm), Some(fm), Some(pass)) = (
+            self.modules.get(vert),
+            self.modules.get(frag),
+            self.passes.get(&pass_key),
+        ) else {
+            return Err(Error::Shader {
+                name: "mesh",
+                message: "module missing".into(),
+            });
+        };
+        let name = format!("pipeline {kind:?} {pass_key:?}");
+        let pipeline = gpu::create_graphics_pipeline(
+            &self.device,
+            &GraphicsPipelineDesc {
+                name: &name,
+                vertex: vm,
+                fragment: fm,
+                spec_constants: &spec,
+                layout: &layout,
+                pipeline_layout: &self.layouts[kind.layout()].0,
+                render_pass: pass,
+                lines: kind == PipelineKind::Edges,
+                cull: cull.flags(),
+                samples: pass_key.1,
+            },
+        )?;
+        self.pipelines.insert((kind, pass_key), pipeline);
+        self.pipelines_created += 1;
+        Ok(())
+    }
+}
+
+/// The shader modules a renderer has loaded, by file name.
+pub(crate) type Modules = HashMap<&'static str, ShaderModule>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shading::Preset;
+
+    #[test]
+    fn every_vertex_format_names_shaders_that_build_rs_compiled() {
+        use crate::shading::Interpolation;
+        for interpolation in [Interpolation::Face, Interpolation::Vertex, Interpolation::Pixel] {
+            let face = interpolation == Interpolation::Face;
+            for face_point in [false, face] {
+                for textured in [false, true] {
+                    for normals in [NormalFormat::F32, NormalFormat::Oct16] {
+                        let f = VertexFormat {
+                            face,
+                            face_point,
+                            textured,
+                            normals,
+                        };
+                        let (vert, frag) = f.shaders(interpolation);
+                        for name in [vert, frag] {
+                            assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_centroid_is_packed_only_where_the_lit_point_matters() {
+        let flat = Preset::Flat.shading();
+        let f32n = NormalFormat::F32;
+        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
+        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
+        // A highlight needs the eye direction from the centroid even under distant lights.
+        let face_phong = Shading {
+            model: Model::Phong,
+            ..flat
+        };
+        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
+        // Vertex and pixel shading never carry it.
+        let gouraud = Preset::Gouraud.shading();
+        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
+        assert_eq!(
+            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
+            16
+        );
+    }
+}
