@@ -13,6 +13,11 @@
 //! ```
 
 #![warn(missing_docs, unsafe_op_in_unsafe_fn)]
+// Every `unsafe` lives in the Vulkan layer, each block with its SAFETY line; library code
+// reports errors instead of unwrapping them (tests may unwrap).
+#![deny(unsafe_code)]
+#![warn(clippy::undocumented_unsafe_blocks)]
+#![cfg_attr(not(test), warn(clippy::unwrap_used))]
 
 pub mod bench;
 mod error;
@@ -24,6 +29,7 @@ pub mod reference;
 mod render;
 pub mod scene;
 pub mod shading;
+#[allow(unsafe_code)]
 pub mod vk;
 
 pub use error::{Error, Result};

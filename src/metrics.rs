@@ -122,18 +122,11 @@ pub fn error_stats(
 /// Mean FLIP error of `test` against `reference` (same size), at the default viewing
 /// distance (67 pixels per degree).
 pub fn flip_mean(test: &RgbImage, reference: &RgbImage) -> f64 {
-    flip_map(test, reference).0
-}
-
-/// FLIP mean and the error map coloured with the magma palette.
-pub fn flip_map(test: &RgbImage, reference: &RgbImage) -> (f64, RgbImage) {
     let (w, h) = reference.dimensions();
     let r = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
     let t = nv_flip::FlipImageRgb8::with_data(w, h, test.as_raw());
     let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    let mean = nv_flip::FlipPool::from_image(&err).mean() as f64;
-    let map = RgbImage::from_raw(w, h, err.apply_color_lut(&nv_flip::magma_lut()).to_vec()).unwrap_or_default();
-    (mean, map)
+    nv_flip::FlipPool::from_image(&err).mean() as f64
 }
 
 /// The outcome of [`threshold_compare`].

@@ -87,6 +87,34 @@ fn the_pipelined_sequence_gives_the_same_frames_in_order() {
         }
     });
     assert!(err.is_err());
+    // Each frame's scene is checked as `update` checks it: a resized or non-finite scene is
+    // refused, naming the frame, before anything is drawn from it.
+    for bad in [
+        Scene {
+            size: (40, 40),
+            ..base.clone()
+        },
+        {
+            let mut s = base.clone();
+            s.camera.eye.x = f64::NAN;
+            s
+        },
+    ] {
+        let mut frames = 0;
+        let err = r
+            .render_sequence(
+                &mut prepared,
+                4,
+                &mut |k| Ok(if k == 2 { bad.clone() } else { base.clone() }),
+                &mut |_, _| {
+                    frames += 1;
+                    Ok(())
+                },
+            )
+            .expect_err("a bad frame is refused");
+        assert_eq!(frames, 2, "the frames before it are delivered: {err}");
+        assert!(r.update(&mut prepared, &bad).is_err());
+    }
     r.render(&scene).unwrap();
     assert_clean(r);
 }

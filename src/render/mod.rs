@@ -197,15 +197,22 @@ impl Renderer {
     /// animation or a turntable changes between frames. `scene` must have the objects `p` was
     /// prepared from (same count, same meshes and modes).
     pub fn update(&mut self, p: &mut Prepared, scene: &Scene) -> Result<()> {
+        Self::check_update(p, scene)?;
+        for slot in 0..FRAMES_IN_FLIGHT {
+            Self::write_uniforms(p, slot, scene)?;
+        }
+        Ok(())
+    }
+
+    /// What `update` and each frame of a sequence require of a new `scene` for `p`: valid
+    /// numbers, the same objects and the same output size.
+    fn check_update(p: &Prepared, scene: &Scene) -> Result<()> {
         scene.validate()?;
         if scene.objects.len() != p.sets.len() || (scene.size.0, scene.size.1) != (p.extent.width, p.extent.height) {
             return Err(Error::Scene {
                 path: None,
                 message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
             });
-        }
-        for slot in 0..FRAMES_IN_FLIGHT {
-            Self::write_uniforms(p, slot, scene)?;
         }
         Ok(())
     }

@@ -250,19 +250,25 @@ impl Renderer {
                     let frame = r.collect_frame(p, slot, options, started)?;
                     on_frame(j, frame)?;
                 }
-                let scene = match scene_for(k) {
+                // A frame's scene is checked as `update` checks it; a bad one stops the
+                // sequence like an interruption.
+                let checked = scene_for(k).and_then(|scene| {
+                    Self::check_update(p, &scene).map_err(|e| match e {
+                        Error::Scene { path, message } => Error::Scene {
+                            path,
+                            message: format!("frame {k}: {message}"),
+                        },
+                        e => e,
+                    })?;
+                    Ok(scene)
+                });
+                let scene = match checked {
                     Ok(s) => s,
                     Err(e) => {
                         stopped = Some(e);
                         break;
                     }
                 };
-                if scene.objects.len() != p.sets.len() {
-                    return Err(Error::Scene {
-                        path: None,
-                        message: format!("frame {k}: the objects differ from the prepared scene"),
-                    });
-                }
                 Self::write_uniforms(p, slot, &scene)?;
                 pending[slot] = Some((k, r.submit_frame(p, slot, options)?));
             }

@@ -53,8 +53,6 @@ pub struct DeviceInfo {
     pub kind: vk::PhysicalDeviceType,
     /// `apiVersion`, as major.minor.patch.
     pub api: String,
-    /// `driverVersion`, raw.
-    pub driver_version: u32,
     /// `None` when usable, else why not.
     pub unusable: Option<String>,
 }
@@ -154,7 +152,6 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
                     .unwrap_or_default(),
                 kind: p.device_type,
                 api: version(p.api_version),
-                driver_version: p.driver_version,
                 unusable: check(&instance.raw, pd).err(),
             }
         })
@@ -328,12 +325,6 @@ impl Device {
             .find(|&i| ok(i, required | preferred))
             .or_else(|| (0..types.len()).find(|&i| ok(i, required)))
             .map(|i| i as u32)
-    }
-
-    /// Waits until the device has finished all work.
-    pub fn wait_idle(&self) -> Result<()> {
-        // SAFETY: no other thread submits to this device while we wait (queue is not shared).
-        unsafe { self.raw.device_wait_idle() }.map_err(Error::vk("vkDeviceWaitIdle"))
     }
 }
 

@@ -4,21 +4,25 @@
 //! `Arc<Device>` (which holds an `Arc<Instance>`), so destruction order is always children,
 //! device, messenger, instance. See `instance.rs` for how validation messages are counted.
 
+mod commands;
+mod descriptor;
 mod device;
 mod handles;
 mod instance;
 mod memory;
 mod pipeline;
+mod render_pass;
 
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
-pub use handles::{
-    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout, RenderPass,
-    Sampler, ShaderModule,
-};
 pub use instance::{Instance, InstanceDesc, ValidationLog};
-pub use memory::{Buffer, BufferDesc, Image, ImageDesc, MemoryUse};
-pub use pipeline::{
-    create_graphics_pipeline, create_render_pass, Commands, FrameRecording, GraphicsPipelineDesc, RecordedDraw,
-    VertexLayout,
+
+// The renderer's building blocks: crate-internal, so the public surface is the device and
+// instance alone.
+pub(crate) use commands::{Commands, FrameRecording, RecordedDraw};
+pub(crate) use descriptor::{write_texture_descriptor, write_uniform_descriptor};
+pub(crate) use handles::{
+    DescriptorPool, DescriptorSetLayout, Framebuffer, Pipeline, PipelineLayout, RenderPass, Sampler, ShaderModule,
 };
-pub(crate) use pipeline::{write_texture_descriptor, write_uniform_descriptor};
+pub(crate) use memory::{Buffer, BufferDesc, Image, ImageDesc, MemoryUse};
+pub(crate) use pipeline::{create_graphics_pipeline, GraphicsPipelineDesc, VertexLayout};
+pub(crate) use render_pass::create_render_pass;

@@ -1,0 +1,397 @@
+//! The command buffer of a frame in flight: recording a frame, uploading a texture, submitting,
+//! waiting, and the frame's GPU time.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::handles::{CommandPool, Fence, Framebuffer, Pipeline, PipelineLayout, QueryPool, RenderPass};
+use super::memory::{Buffer, Image};
+use crate::{Error, Result};
+
+/// One command pool, one primary command buffer and one fence: record, submit, wait.
+pub struct Commands {
+    // Field order is drop order: the buffer is freed with its pool.
+    /// Two timestamps around each frame, when the queue has valid timestamp bits.
+    timestamps: Option<QueryPool>,
+    fence: Fence,
+    _pool: CommandPool,
+    cmd: vk::CommandBuffer,
+    device: Arc<Device>,
+}
+
+/// The draws of a frame, as the renderer hands them to [`Commands::record_frame`].
+pub struct FrameRecording<'a> {
+    /// The pass to begin.
+    pub render_pass: &'a RenderPass,
+    /// Its framebuffer.
+    pub framebuffer: &'a Framebuffer,
+    /// Output size.
+    pub extent: vk::Extent2D,
+    /// Clear colour (linear).
+    pub clear: [f32; 4],
+    /// Colour image to copy out after the pass.
+    pub color: &'a Image,
+    /// Where the pixels are copied; `None` when the host reads `color` in place.
+    pub readback: Option<&'a Buffer>,
+    /// The depth attachment and a buffer to copy it into, when coverage is wanted.
+    pub depth: Option<(&'a Image, &'a Buffer)>,
+    /// The draws, in order.
+    pub draws: Vec<RecordedDraw<'a>>,
+}
+
+/// One draw call of a frame.
+pub struct RecordedDraw<'a> {
+    /// The pipeline.
+    pub pipeline: &'a Pipeline,
+    /// The pipeline's layout.
+    pub layout: &'a PipelineLayout,
+    /// Its descriptor set, bound with `uniform_offset` as the dynamic offset.
+    pub set: vk::DescriptorSet,
+    /// Dynamic offset into the uniform buffer.
+    pub uniform_offset: u32,
+    /// Vertex buffer (binding 0).
+    pub vertices: &'a Buffer,
+    /// Index buffer (u32), or none for a non-indexed draw.
+    pub indices: Option<&'a Buffer>,
+    /// Vertices or indices to draw.
+    pub count: u32,
+    /// Line width for line pipelines.
+    pub line_width: Option<f32>,
+}
+
+impl Commands {
+    /// Creates the pool (resettable buffers), the command buffer and the fence.
+    pub fn new(device: &Arc<Device>) -> Result<Commands> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)
+            .queue_family_index(device.queue_family);
+        // SAFETY: plain creation.
+        let raw = unsafe { device.raw.create_command_pool(&info, None) }.map_err(Error::vk("vkCreateCommandPool"))?;
+        let pool = CommandPool::from_raw(device, raw, "command pool");
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool.raw)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is live.
+        let cmd =
+            unsafe { device.raw.allocate_command_buffers(&alloc) }.map_err(Error::vk("vkAllocateCommandBuffers"))?;
+        let cmd = cmd.into_iter().next().ok_or(Error::Vulkan {
+            call: "vkAllocateCommandBuffers",
+            result: vk::Result::ERROR_UNKNOWN,
+        })?;
+        let fence = Fence::new(device, "frame fence")?;
+        let timestamps = if device.timestamp_bits > 0 {
+            let info = vk::QueryPoolCreateInfo::default()
+                .query_type(vk::QueryType::TIMESTAMP)
+                .query_count(2);
+            // SAFETY: plain creation.
+            let raw = unsafe { device.raw.create_query_pool(&info, None) }.map_err(Error::vk("vkCreateQueryPool"))?;
+            Some(QueryPool::from_raw(device, raw, "frame timestamps"))
+        } else {
+            None
+        };
+        Ok(Commands {
+            timestamps,
+            fence,
+            _pool: pool,
+            cmd,
+            device: device.clone(),
+        })
+    }
+
+    /// Records a whole frame: clear, draws, copy to the readback buffer, host barrier.
+    pub fn record_frame(&mut self, f: &FrameRecording) -> Result<()> {
+        self.begin()?;
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        if let Some(q) = &self.timestamps {
+            // SAFETY: recording; the pool is live and has two queries.
+            unsafe {
+                d.cmd_reset_query_pool(cmd, q.raw, 0, 2);
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q.raw, 0);
+            }
+        }
+        self.begin_pass(f);
+        let mut bound = vk::Pipeline::null();
+        for draw in &f.draws {
+            self.draw(draw, draw.pipeline.raw != bound);
+            bound = draw.pipeline.raw;
+        }
+        // SAFETY: recording, inside the pass begun above.
+        unsafe { d.cmd_end_render_pass(cmd) };
+        self.copy_to_host(f);
+        if let Some(q) = &self.timestamps {
+            // SAFETY: recording; query 1 of the live pool.
+            unsafe { d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, q.raw, 1) };
+        }
+        self.end()
+    }
+
+    /// Resets the command buffer and begins a one-time recording.
+    fn begin(&self) -> Result<()> {
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the command buffer is not pending: every submit is fence-waited before the
+        // next recording.
+        unsafe {
+            self.device
+                .raw
+                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(Error::vk("vkResetCommandBuffer"))?;
+            self.device
+                .raw
+                .begin_command_buffer(self.cmd, &begin)
+                .map_err(Error::vk("vkBeginCommandBuffer"))
+        }
+    }
+
+    /// Ends the recording.
+    fn end(&self) -> Result<()> {
+        // SAFETY: the buffer is recording, outside any render pass.
+        unsafe { self.device.raw.end_command_buffer(self.cmd) }.map_err(Error::vk("vkEndCommandBuffer"))
+    }
+
+    /// Begins `f`'s pass, clearing colour to `f.clear` and depth to the far plane, with the
+    /// viewport and scissor over the whole extent.
+    fn begin_pass(&self, f: &FrameRecording) {
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue { float32: f.clear },
+            },
+            // Reversed-Z: the far plane is 0.
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
+            },
+        ];
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: f.extent,
+        };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(f.render_pass.raw)
+            .framebuffer(f.framebuffer.raw)
+            .render_area(area)
+            .clear_values(&clears);
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: f.extent.width as f32,
+            height: f.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        // SAFETY: recording, outside a pass; the pass and framebuffer are live and compatible.
+        unsafe {
+            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            d.cmd_set_viewport(cmd, 0, &[viewport]);
+            d.cmd_set_scissor(cmd, 0, &[area]);
+        }
+    }
+
+    /// One draw: its pipeline (unless `bind` is false: it is bound already), line width,
+    /// uniform set and buffers.
+    fn draw(&self, draw: &RecordedDraw, bind: bool) {
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        // SAFETY: recording, inside the pass; every handle in `draw` is live until the submit
+        // completes, and the pipeline was made for this pass and the set's layout.
+        unsafe {
+            if bind {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline.raw);
+            }
+            if let Some(w) = draw.line_width {
+                d.cmd_set_line_width(cmd, w);
+            }
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                draw.layout.raw,
+                0,
+                &[draw.set],
+                &[draw.uniform_offset],
+            );
+            d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertices.raw], &[0]);
+            match draw.indices {
+                Some(ib) => {
+                    d.cmd_bind_index_buffer(cmd, ib.raw, 0, vk::IndexType::UINT32);
+                    d.cmd_draw_indexed(cmd, draw.count, 1, 0, 0, 0);
+                }
+                None => d.cmd_draw(cmd, draw.count, 1, 0, 0),
+            }
+        }
+    }
+
+    /// After the pass: copies colour (and depth, for coverage) into their readback buffers and
+    /// makes the copies visible to the host.
+    fn copy_to_host(&self, f: &FrameRecording) {
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        let to_host = |buffer: &Buffer| {
+            vk::BufferMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .buffer(buffer.raw)
+                .offset(0)
+                .size(vk::WHOLE_SIZE)
+        };
+        let copies = [
+            f.readback.map(|b| (f.color, b, vk::ImageAspectFlags::COLOR)),
+            f.depth.map(|(image, b)| (image, b, vk::ImageAspectFlags::DEPTH)),
+        ];
+        let mut barriers = Vec::new();
+        for (image, buffer, aspect) in copies.into_iter().flatten() {
+            let region = copy_region(f.extent, aspect);
+            // SAFETY: recording, outside the pass, which left both attachments in
+            // TRANSFER_SRC_OPTIMAL; the buffer holds the whole extent.
+            unsafe {
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    buffer.raw,
+                    &[region],
+                )
+            };
+            barriers.push(to_host(buffer));
+        }
+        if !barriers.is_empty() {
+            // SAFETY: recording, outside the pass; the barriers name live buffers.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &barriers,
+                    &[],
+                )
+            };
+        }
+    }
+
+    /// Copies `staging` (tightly packed RGBA8) into all of `image` and leaves the image in
+    /// SHADER_READ_ONLY_OPTIMAL for fragment shaders; submits and waits.
+    pub fn upload_image(&mut self, staging: &Buffer, image: &Image, extent: vk::Extent2D) -> Result<()> {
+        self.begin()?;
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        // One layout transition with its stages: the copy waits for nothing, the fragment
+        // shaders wait for the copy.
+        let transition = |old, new, src_access, dst_access, src_stage, dst_stage| {
+            let barrier = vk::ImageMemoryBarrier::default()
+                .old_layout(old)
+                .new_layout(new)
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image.raw)
+                .subresource_range(super::memory::subresource_range(vk::ImageAspectFlags::COLOR));
+            // SAFETY: recording; the image is live.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    src_stage,
+                    dst_stage,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[barrier],
+                )
+            }
+        };
+        transition(
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::TRANSFER,
+        );
+        let region = copy_region(extent, vk::ImageAspectFlags::COLOR);
+        // SAFETY: recording; buffer and image are live, the image is in TRANSFER_DST_OPTIMAL,
+        // and the region lies inside both (the caller sized `staging` for `extent`).
+        unsafe {
+            d.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+        transition(
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::AccessFlags::SHADER_READ,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+        );
+        self.end()?;
+        self.submit_and_wait()
+    }
+
+    /// The device time between the last recorded frame's first and last command, from GPU
+    /// timestamps, when the queue has them. Call after [`Commands::submit_and_wait`].
+    pub fn frame_gpu_time(&self) -> Result<Option<std::time::Duration>> {
+        let Some(q) = &self.timestamps else { return Ok(None) };
+        let mut ticks = [0u64; 2];
+        // SAFETY: both queries were written by the fence-waited submission.
+        unsafe {
+            self.device.raw.get_query_pool_results(
+                q.raw,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .map_err(Error::vk("vkGetQueryPoolResults"))?;
+        let bits = self.device.timestamp_bits;
+        let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
+        let delta = ticks[1].wrapping_sub(ticks[0]) & mask;
+        let ns = delta as f64 * self.device.limits.timestamp_period as f64;
+        Ok(Some(std::time::Duration::from_nanos(ns as u64)))
+    }
+
+    /// Submits the recorded buffer and waits for it to finish.
+    pub fn submit_and_wait(&self) -> Result<()> {
+        self.submit()?;
+        self.wait()
+    }
+
+    /// Waits for the last submission to finish (and resets the fence for the next).
+    pub fn wait(&self) -> Result<()> {
+        self.fence.wait_and_reset()
+    }
+
+    /// Submits the recorded buffer without waiting; [`Commands::wait`] before recording again.
+    pub fn submit(&self) -> Result<()> {
+        let cmds = [self.cmd];
+        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+        // SAFETY: the buffer was recorded; the queue is used by this thread only.
+        unsafe {
+            self.device
+                .raw
+                .queue_submit(self.device.queue, &[submit], self.fence.raw)
+        }
+        .map_err(Error::vk("vkQueueSubmit"))
+    }
+}
+
+/// The copy region of a whole single-layer image of `extent`, one aspect, tightly packed.
+fn copy_region(extent: vk::Extent2D, aspect: vk::ImageAspectFlags) -> vk::BufferImageCopy {
+    vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: aspect,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+        .image_extent(vk::Extent3D {
+            width: extent.width,
+            height: extent.height,
+            depth: 1,
+        })
+}
