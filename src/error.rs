@@ -93,6 +93,11 @@ pub enum Error {
     #[error("interrupted: {0}")]
     Interrupted(String),
 
+    /// A state the renderer should never reach (a bug, never user input or the device), or
+    /// a measurement that failed its own check (the soak's memory growth).
+    #[error("internal: {0}")]
+    Internal(String),
+
     /// An embedded SPIR-V blob is unreadable (a build problem, never user input).
     #[error("embedded shader {name} is not valid SPIR-V: {message}")]
     Shader {

@@ -3,6 +3,9 @@
 //! Exit codes: 0 success; 2 bad usage or bad input (a file, a value); 1 a device or system
 //! failure.
 
+#![deny(unsafe_code)]
+#![warn(clippy::unwrap_used)]
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -255,43 +258,25 @@ fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
 
 /// The scene `args` name, with the command line's overrides applied.
 fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
+    let mut overrides = ashade::scene::Overrides {
+        size: args.size,
+        mode: args.mode,
+        interpolation: args.interpolation,
+        model: args.model,
+        silhouettes: args.silhouettes,
+        silhouette_width: args.silhouette_width,
+        no_silhouettes: args.no_silhouettes,
+        background: args.background,
+        tessellation: args.tessellation,
+        srgb: args.srgb,
+        samples: args.samples,
+    };
     let mut scene = match &args.scene {
         Some(path) => Scene::open(path, args.allow_outside_paths)?,
         // Built at the asked tessellation straight away, not at 64 stacks and again.
-        None => Scene::lecture_sphere(args.tessellation.unwrap_or(64))?,
+        None => Scene::lecture_sphere(overrides.tessellation.take().unwrap_or(64))?,
     };
-    if let Some(size) = args.size {
-        scene.size = size;
-    }
-    if let Some(mode) = args.mode {
-        scene.set_preset(mode);
-    }
-    if args.interpolation.is_some() || args.model.is_some() {
-        for o in &mut scene.objects {
-            o.shading.interpolation = args.interpolation.unwrap_or(o.shading.interpolation);
-            o.shading.model = args.model.unwrap_or(o.shading.model);
-        }
-    }
-    if args.silhouettes || args.silhouette_width.is_some() {
-        for o in &mut scene.objects {
-            let mut s = o.silhouettes.unwrap_or_default();
-            s.width = args.silhouette_width.unwrap_or(s.width);
-            o.silhouettes = Some(s);
-        }
-    }
-    if args.no_silhouettes {
-        scene.set_silhouettes(None);
-    }
-    if let Some(bg) = args.background {
-        scene.background = bg;
-    }
-    if let (Some(n), Some(_)) = (args.tessellation, &args.scene) {
-        scene.set_tessellation(n)?;
-    }
-    scene.srgb |= args.srgb;
-    if let Some(n) = args.samples {
-        scene.samples = n;
-    }
+    scene.apply(&overrides)?;
     Ok(scene)
 }
 
@@ -418,49 +403,25 @@ fn sequence(
     analysis: &ashade::SceneAnalysis,
     args: &RenderArgs,
 ) -> anyhow::Result<()> {
-    use ashade::sequence::{frame_path, Shard};
-    use std::io::IsTerminal as _;
-    if args.turntable == Some(0) {
-        return Err(ashade::Error::limit("turntable frames", 0, "at least 1").into());
-    }
-    let (first, end) = args.frames.unwrap_or((0, args.turntable.unwrap_or(1)));
-    let orbit = args.turntable;
-    let pattern = args
-        .output
-        .as_ref()
-        .map_or("frame-{:04}.png".to_string(), |p| p.display().to_string());
-    frame_path(&pattern, 0)?;
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s)?,
-        None => Shard::ALL,
-    };
-    let all: Vec<u32> = (first..end).collect();
-    let frames: Vec<u32> = shard.frames(all.len() as u32).map(|i| all[i as usize]).collect();
-    if let Some(parent) = frame_path(&pattern, 0)?.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
-    }
+    let plan = ashade::sequence::SequencePlan::new(
+        args.turntable,
+        args.frames,
+        args.output.as_ref().map(|p| p.display().to_string()),
+        args.shard.as_deref(),
+    )?;
+    plan.create_folder()?;
+    let frames = &plan.frames;
     let options = ashade::PrepareOptions {
         normals: args.normals,
         ..Default::default()
     };
     let mut prepared = renderer.prepare_analysed(scene, options, analysis)?;
-    let started = std::time::Instant::now();
-    let tty = std::io::stderr().is_terminal() && !args.quiet;
-    let bar = tty.then(|| progress_bar(frames.len()));
-    let last_line = std::sync::Mutex::new(std::time::Instant::now());
+    let progress = Progress::new(args.quiet);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let report = || {
         let d = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-        let fps = d as f64 / started.elapsed().as_secs_f64();
-        if let Some(b) = &bar {
-            b.set_position(d as u64);
-            b.set_message(format!("{fps:.1} frames/s"));
-        } else if let Ok(mut last) = last_line.lock() {
-            if !args.quiet && (last.elapsed().as_secs() >= 10 || d == frames.len()) {
-                eprintln!("{d}/{} frames, {fps:.1} frames/s", frames.len());
-                *last = std::time::Instant::now();
-            }
-        }
+        let fps = d as f64 / progress.seconds();
+        progress.update(d, frames.len(), &format!("frames, {fps:.1} frames/s"));
     };
     // Ctrl-C or SIGTERM: stop submitting, let the frames already rendered be written whole,
     // and exit non-zero; no temporary file is left behind.
@@ -477,18 +438,14 @@ fn sequence(
                 frames[i]
             )));
         }
-        let mut s = scene.at_frame(frames[i]);
-        if let Some(n) = orbit {
-            s.camera = scene.camera.orbit(frames[i], n);
-        }
-        Ok(s)
+        Ok(plan.scene_at(scene, i))
     };
     let options = ashade::sequence::WriteOptions {
         serial: args.serial,
         compression: args.png_compression,
         ..Default::default()
     };
-    let path_of = |i: usize| frame_path(&pattern, frames[i]);
+    let path_of = |i: usize| plan.path_of(i);
     let result = ashade::sequence::write_frames(
         renderer,
         &mut prepared,
@@ -498,15 +455,14 @@ fn sequence(
         options,
         &report,
     );
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    progress.finish();
     let r = result?;
     println!(
-        "wrote {} frames ({pattern}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
+        "wrote {} frames ({}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
         r.frames,
-        shard.index,
-        shard.count,
+        plan.pattern,
+        plan.shard.index,
+        plan.shard.count,
         r.seconds,
         r.frames as f64 / r.seconds,
         if r.workers == 0 {
@@ -534,19 +490,68 @@ fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn progress_bar(total: usize) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(total as u64);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} eta {eta} {msg}")
-    {
-        bar.set_style(style.progress_chars("=> "));
+/// The one progress reporter of the binary: a bar on a terminal, else a plain line every 10 s
+/// (and at the first and last step); nothing at all when quiet. Shared by threads.
+struct Progress {
+    bar: std::sync::OnceLock<indicatif::ProgressBar>,
+    tty: bool,
+    quiet: bool,
+    started: std::time::Instant,
+    last_line: std::sync::Mutex<Option<std::time::Instant>>,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Progress {
+        use std::io::IsTerminal as _;
+        Progress {
+            bar: std::sync::OnceLock::new(),
+            tty: std::io::stderr().is_terminal(),
+            quiet,
+            started: std::time::Instant::now(),
+            last_line: std::sync::Mutex::new(None),
+        }
     }
-    bar
+
+    /// Seconds since the reporter was made.
+    fn seconds(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// `done` of `total` steps, the current one described by `what`.
+    fn update(&self, done: usize, total: usize, what: &str) {
+        if self.quiet {
+            return;
+        }
+        if self.tty {
+            let bar = self.bar.get_or_init(|| {
+                let bar = indicatif::ProgressBar::new(total as u64);
+                if let Ok(style) =
+                    indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} eta {eta} {msg}")
+                {
+                    bar.set_style(style.progress_chars("=> "));
+                }
+                bar
+            });
+            bar.set_position(done as u64);
+            bar.set_message(what.to_string());
+        } else if let Ok(mut last) = self.last_line.lock() {
+            if last.is_none_or(|t| t.elapsed().as_secs() >= 10) || done == total {
+                eprintln!("[{:>5.0} s] {done}/{total} {what}", self.seconds());
+                *last = Some(std::time::Instant::now());
+            }
+        }
+    }
+
+    /// Clears the bar, if one was drawn.
+    fn finish(&self) {
+        if let Some(bar) = self.bar.get() {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     use ashade::bench::{self, BenchConfig};
-    use std::io::IsTerminal as _;
     let mut cfg = if args.quick {
         BenchConfig::quick()
     } else {
@@ -558,23 +563,18 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
     let device = renderer.device().info().name.clone();
-    let tty = std::io::stderr().is_terminal();
-    let mut bar: Option<indicatif::ProgressBar> = None;
+    let reporter = Progress::new(false);
     let started = std::time::Instant::now();
-    let mut last_line = std::time::Instant::now();
-    let mut progress = |done: usize, total: usize, what: &str| {
-        if tty {
-            let b = bar.get_or_insert_with(|| progress_bar(total));
-            b.set_position(done as u64);
-            b.set_message(what.to_string());
-        } else if last_line.elapsed().as_secs() >= 10 || done == 0 || done == total {
-            // Not a terminal: a plain line every 10 s.
-            eprintln!("[{:>5.0} s] {done}/{total} {what}", started.elapsed().as_secs_f64());
-            last_line = std::time::Instant::now();
-        }
-    };
+    let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
     if let Some(frames) = args.soak {
-        return soak(&mut renderer, frames);
+        let r = bench::soak(&mut renderer, frames, &mut |i, rss| {
+            println!("frame {i:>6}: resident {rss:.1} MiB")
+        })?;
+        println!(
+            "after frame 100: {:.1} MiB; peak over {frames} frames: {:.1} MiB",
+            r.settled, r.peak
+        );
+        return Ok(());
     }
     if args.extremes {
         let rows = bench::extremes(&mut renderer)?;
@@ -593,12 +593,10 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             &mut progress,
         )?;
         let normals = bench::normals_ab(&mut renderer, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        write_rows(&args.out.join("ab-culling.csv"), &cull)?;
-        write_rows(&args.out.join("ab-flat.csv"), &flat)?;
-        write_rows(&args.out.join("ab-normals.csv"), &normals)?;
+        reporter.finish();
+        bench::write_rows(&args.out.join("ab-culling.csv"), &cull)?;
+        bench::write_rows(&args.out.join("ab-flat.csv"), &flat)?;
+        bench::write_rows(&args.out.join("ab-normals.csv"), &normals)?;
         let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
         std::fs::write(args.out.join("ab.md"), &md)?;
         println!("{md}");
@@ -617,20 +615,8 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     }
     if !args.mesh_order.is_empty() {
         let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
-        write_rows(&args.out.join("mesh-order.csv"), &rows)?;
-        let mut md = format!("Device: {device}, 1920x1080, median of {} frames.\n\n| mesh | triangles | mode | file order ms | reordered ms | speed-up | same image |\n|---|---:|---|---:|---:|---:|---|\n", cfg.frames);
-        for r in &rows {
-            md += &format!(
-                "| {} | {} | {} | {:.2} | {:.2} | {:.2}x | {} |\n",
-                r.mesh,
-                r.triangles,
-                r.mode,
-                r.file_order_ms,
-                r.optimized_ms,
-                r.file_order_ms / r.optimized_ms,
-                r.same_image
-            );
-        }
+        bench::write_rows(&args.out.join("mesh-order.csv"), &rows)?;
+        let md = bench::mesh_order_markdown(&rows, &device, cfg.frames);
         std::fs::write(args.out.join("mesh-order.md"), &md)?;
         println!("{md}");
         return Ok(());
@@ -638,9 +624,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let rows = bench::run(&mut renderer, &cfg, &mut progress, &mut |line| {
         eprintln!("skipped: {line}")
     })?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    reporter.finish();
     let orders = bench::convergence(&rows);
     bench::write_csv(&args.out.join("bench.csv"), &rows)?;
     bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, &device)?;
@@ -661,49 +645,6 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             "convergence order of {} at {}x{}: {:.2}",
             o.mode, o.width, o.height, o.order
         );
-    }
-    Ok(())
-}
-
-/// Writes `rows` as CSV with a header.
-fn write_rows<T: serde::Serialize>(path: &std::path::Path, rows: &[T]) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    Ok(())
-}
-
-fn resident_mib() -> f64 {
-    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    let pages: f64 = statm
-        .split_whitespace()
-        .nth(1)
-        .and_then(|p| p.parse().ok())
-        .unwrap_or(0.0);
-    pages * 4096.0 / (1 << 20) as f64
-}
-
-fn soak(renderer: &mut Renderer, frames: usize) -> anyhow::Result<()> {
-    let mut scene = Scene::lecture_sphere(64)?;
-    scene.set_preset(Preset::Gooch);
-    let prepared = renderer.prepare(&scene)?;
-    let (mut base, mut peak) = (0.0f64, 0.0f64);
-    for i in 1..=frames {
-        renderer.draw(&prepared)?;
-        let rss = resident_mib();
-        peak = peak.max(rss);
-        if i == 100.min(frames) {
-            base = rss;
-        }
-        if i % 100 == 0 || i == frames {
-            println!("frame {i:>6}: resident {rss:.1} MiB");
-        }
-    }
-    println!("after frame 100: {base:.1} MiB; peak over {frames} frames: {peak:.1} MiB");
-    if peak > base + 16.0 {
-        anyhow::bail!("resident memory grew by {:.1} MiB after frame 100", peak - base);
     }
     Ok(())
 }

@@ -274,7 +274,8 @@ pub fn normals_ab(
             s.set_preset(mode);
             // The exact surface has no silhouette lines to compare against.
             s.set_silhouettes(None);
-            let exact = exact_supersampled(&s, 1).ok_or(crate::Error::Unsupported("exact image".into()))?;
+            let exact =
+                exact_supersampled(&s, 1).ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
             let formats = [NormalFormat::F32, NormalFormat::Oct16];
             let prepared: Vec<Prepared> = formats
                 .iter()

@@ -18,13 +18,17 @@
 
 mod ab;
 mod extremes;
+mod mesh_order;
 mod png;
 mod report;
+mod soak;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
+pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
 pub use png::{png_markdown, png_settings, PngRow};
-pub use report::{plot, write_csv, write_markdown};
+pub use report::{plot, write_csv, write_markdown, write_rows};
+pub use soak::{soak, SoakReport};
 
 use std::time::Duration;
 
@@ -183,7 +187,7 @@ fn time_frames(
     options: DrawOptions,
 ) -> Result<Timed> {
     let mut timed = time_interleaved(r, &[p], warmup, frames, options)?;
-    timed.pop().ok_or(crate::Error::Unsupported("no frame".into()))
+    timed.pop().ok_or(crate::Error::Internal("no frame timed".into()))
 }
 
 /// Times `frames` rounds after `warmup` rounds, each round one frame of every prepared scene
@@ -220,7 +224,7 @@ fn time_interleaved(
             Ok(Timed {
                 wall: quartiles(wall),
                 gpu: (!gpu.is_empty()).then(|| quartiles(gpu).1),
-                last: last.ok_or(crate::Error::Unsupported("no frame".into()))?,
+                last: last.ok_or(crate::Error::Internal("no frame timed".into()))?,
             })
         })
         .collect()
@@ -332,9 +336,9 @@ pub fn run(
                     };
                     if !exact_cache.iter().any(|(k, _, _)| *k == key) {
                         let boxed = exact_supersampled(&scene, cfg.supersample)
-                            .ok_or(crate::Error::Unsupported("exact image".into()))?;
-                        let centre =
-                            exact_supersampled(&scene, 1).ok_or(crate::Error::Unsupported("exact image".into()))?;
+                            .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
+                        let centre = exact_supersampled(&scene, 1)
+                            .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
                         exact_cache.push((key, boxed, centre));
                     }
                     let t0 = std::time::Instant::now();
@@ -355,7 +359,7 @@ pub fn run(
                     let (_, boxed, centre) = exact_cache
                         .iter()
                         .find(|(k, _, _)| *k == key)
-                        .ok_or(crate::Error::Unsupported("exact image".into()))?;
+                        .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
                     let (all, interior) = frame_error(&t.last, boxed, centre);
                     let (q1, median, q3) = t.wall;
                     rows.push(BenchRow {
@@ -439,66 +443,4 @@ pub fn convergence(rows: &[BenchRow]) -> Vec<Convergence> {
         });
     }
     out
-}
-
-/// One mesh drawn in file order and reordered (see [`crate::mesh::Mesh::optimize`]).
-#[derive(Clone, Debug, Serialize)]
-pub struct MeshOrderRow {
-    /// The OBJ file.
-    pub mesh: String,
-    /// Triangles.
-    pub triangles: usize,
-    /// Mode.
-    pub mode: String,
-    /// Median frame time in file order, ms.
-    pub file_order_ms: f64,
-    /// Median frame time reordered, ms.
-    pub optimized_ms: f64,
-    /// Whether both orders gave the same image (they should: only the order differs).
-    pub same_image: bool,
-}
-
-/// Times each OBJ in file order and reordered, at `size`, in flat and Phong shading.
-pub fn mesh_order(
-    r: &mut Renderer,
-    paths: &[std::path::PathBuf],
-    size: (u32, u32),
-    cfg: &BenchConfig,
-    progress: &mut dyn FnMut(usize, usize, &str),
-) -> Result<Vec<MeshOrderRow>> {
-    let modes = [Preset::Flat, Preset::Phong];
-    let total = paths.len() * modes.len();
-    let mut rows = Vec::new();
-    for (i, path) in paths.iter().enumerate() {
-        for (j, &mode) in modes.iter().enumerate() {
-            progress(i * modes.len() + j, total, &format!("{} {mode}", path.display()));
-            // Both orders prepared, then their frames alternated, so drift in the machine's
-            // speed falls on both alike.
-            let mut prepared = Vec::new();
-            let mut triangles = 0;
-            for optimize in [false, true] {
-                let mut scene = Scene::from_obj(path)?;
-                let (mesh, _, _) = crate::mesh::load_obj_ordered(path, Some(optimize))?;
-                triangles = mesh.triangle_count();
-                scene.objects[0].mesh = std::sync::Arc::new(mesh);
-                scene.size = size;
-                scene.set_preset(mode);
-                prepared.push(r.prepare(&scene)?);
-            }
-            let (times, images) = ab::interleave(r, &prepared, cfg)?;
-            rows.push(MeshOrderRow {
-                mesh: path
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default(),
-                triangles,
-                mode: mode.name().into(),
-                file_order_ms: times[0],
-                optimized_ms: times[1],
-                same_image: images[0] == images[1],
-            });
-        }
-    }
-    progress(total, total, "done");
-    Ok(rows)
 }

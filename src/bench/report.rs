@@ -17,6 +17,11 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 
 /// Writes every row as CSV.
 pub fn write_csv(path: &Path, rows: &[BenchRow]) -> Result<()> {
+    write_rows(path, rows)
+}
+
+/// Writes `rows` as CSV with a header.
+pub fn write_rows<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let mut w = csv::Writer::from_path(path).map_err(|e| Error::Image {
         path: path.into(),
         message: e.to_string(),

@@ -51,14 +51,14 @@ impl Renderer {
             .iter()
             .find(|t| t.extent == p.extent && t.pass == p.pass);
         let (Some(t), Some(pass)) = (t, self.passes.get(&p.pass)) else {
-            return Err(Error::Unsupported("render target".into()));
+            return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
         for d in p.draws.iter().filter(|_| !options.clear_only) {
             let pipeline = self
                 .pipelines
                 .get(&(kind_of(d), p.pass))
-                .ok_or(Error::Unsupported("a scene prepared by another renderer".into()))?;
+                .ok_or(Error::Internal("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];
             draws.push(RecordedDraw {
@@ -103,7 +103,7 @@ impl Renderer {
         let gpu_wall = started.elapsed();
         let gpu_time = self.commands[slot].frame_gpu_time()?;
         let Some(t) = self.target(slot, p.extent, p.pass) else {
-            return Err(Error::Unsupported("render target".into()));
+            return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         let covered = match (&t.depth_readback, options.coverage) {
             (Some(b), true) => Some(
@@ -120,7 +120,7 @@ impl Renderer {
             None => t
                 .color
                 .read_pixels(bytes_per_pixel(p.pass.0) as usize)
-                .ok_or(Error::Unsupported(
+                .ok_or(Error::Internal(
                     "an in-place readback of an image the host cannot see".into(),
                 ))?,
         };

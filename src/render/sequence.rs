@@ -74,9 +74,96 @@ pub fn frame_path(pattern: &str, k: u32) -> Result<PathBuf> {
     )))
 }
 
+/// A sequence as the command line asks for it: which frames this process renders (a
+/// turntable's, an animation's range, one shard of them), where each is written, and how the
+/// camera moves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SequencePlan {
+    /// The frame numbers this process renders, in order.
+    pub frames: Vec<u32>,
+    /// The output pattern (see [`frame_path`]).
+    pub pattern: String,
+    /// The turntable's period: frame k orbits the camera by k/N of a turn.
+    pub orbit: Option<u32>,
+    /// This process's share.
+    pub shard: Shard,
+}
+
+impl SequencePlan {
+    /// The frames `range` (A..B, B excluded; default 0..N), of a `turntable` of N frames
+    /// (none: the scene's animation alone), of `shard` (`i/n`, default all), written to
+    /// `pattern` (default `frame-{:04}.png`). Checks the pattern and the numbers.
+    pub fn new(
+        turntable: Option<u32>,
+        range: Option<(u32, u32)>,
+        pattern: Option<String>,
+        shard: Option<&str>,
+    ) -> Result<SequencePlan> {
+        if turntable == Some(0) {
+            return Err(Error::limit("turntable frames", 0, "at least 1"));
+        }
+        let (first, end) = range.unwrap_or((0, turntable.unwrap_or(1)));
+        let pattern = pattern.unwrap_or_else(|| "frame-{:04}.png".into());
+        frame_path(&pattern, 0)?;
+        let shard = shard.map_or(Ok(Shard::ALL), Shard::parse)?;
+        let all: Vec<u32> = (first..end).collect();
+        let frames = shard.frames(all.len() as u32).map(|i| all[i as usize]).collect();
+        Ok(SequencePlan {
+            frames,
+            pattern,
+            orbit: turntable,
+            shard,
+        })
+    }
+
+    /// The scene of the `i`-th frame of this plan: `scene`'s animation at that frame, and the
+    /// camera orbited for a turntable.
+    pub fn scene_at(&self, scene: &Scene, i: usize) -> Scene {
+        let k = self.frames[i];
+        let mut s = scene.at_frame(k);
+        if let Some(n) = self.orbit {
+            s.camera = scene.camera.orbit(k, n);
+        }
+        s
+    }
+
+    /// Where the `i`-th frame of this plan goes.
+    pub fn path_of(&self, i: usize) -> Result<PathBuf> {
+        frame_path(&self.pattern, self.frames[i])
+    }
+
+    /// Creates the folder the frames go to.
+    pub fn create_folder(&self) -> Result<()> {
+        match frame_path(&self.pattern, 0)?.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => {
+                std::fs::create_dir_all(parent).map_err(|source| Error::Io {
+                    path: parent.to_path_buf(),
+                    source,
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_plan_takes_its_shard_of_the_range_and_orbits_per_frame() {
+        let p = SequencePlan::new(Some(8), Some((2, 8)), Some("t/{}.png".into()), Some("1/2")).unwrap();
+        assert_eq!(p.frames, vec![3, 5, 7]);
+        assert_eq!(p.path_of(1).unwrap(), PathBuf::from("t/5.png"));
+        let scene = Scene::lecture_sphere(4).unwrap();
+        assert_eq!(p.scene_at(&scene, 0).camera, scene.camera.orbit(3, 8));
+        assert_eq!(
+            SequencePlan::new(Some(3), None, None, None).unwrap().frames,
+            vec![0, 1, 2]
+        );
+        assert!(SequencePlan::new(Some(0), None, None, None).is_err());
+        assert!(SequencePlan::new(Some(3), None, Some("no-placeholder.png".into()), None).is_err());
+    }
 
     #[test]
     fn patterns_and_shards() {
@@ -203,10 +290,10 @@ pub fn write_frames(
                     v.push(frame.gpu_wall.as_secs_f64() * 1e3);
                 }
                 if failed.lock().map(|f| f.is_some()).unwrap_or(false) {
-                    return Err(Error::Unsupported("an encoding worker failed".into()));
+                    return Err(Error::Internal("an encoding worker failed".into()));
                 }
                 tx.send((i, frame))
-                    .map_err(|_| Error::Unsupported("encoding workers stopped".into()))
+                    .map_err(|_| Error::Internal("encoding workers stopped".into()))
             });
             drop(tx);
             result

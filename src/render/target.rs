@@ -110,7 +110,7 @@ impl Renderer {
         let pass = self
             .passes
             .get(&pass_key)
-            .ok_or(Error::Unsupported(format!("render pass for {pass_key:?}")))?;
+            .ok_or(Error::Internal(format!("no render pass for {pass_key:?}")))?;
         let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), extent)?;
         let readback = if host_read {
             None

@@ -6,9 +6,11 @@
 
 mod camera;
 mod file;
+mod overrides;
 mod texture;
 
 pub use camera::Camera;
+pub use overrides::Overrides;
 pub use texture::Texture;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,114 @@
+//! What the command line may change in a scene, applied in one place and one order.
+
+use super::Scene;
+use crate::shading::{Interpolation, Model, Preset};
+use crate::Result;
+
+/// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Output size.
+    pub size: Option<(u32, u32)>,
+    /// A shading preset for every object.
+    pub mode: Option<Preset>,
+    /// Where lighting is evaluated, for every object (after `mode`).
+    pub interpolation: Option<Interpolation>,
+    /// Which lighting model, for every object (after `mode`).
+    pub model: Option<Model>,
+    /// Silhouettes on for every object.
+    pub silhouettes: bool,
+    /// Silhouette width for every object (turns them on).
+    pub silhouette_width: Option<f32>,
+    /// Silhouettes off for every object (wins over the two above).
+    pub no_silhouettes: bool,
+    /// Clear colour.
+    pub background: Option<[f32; 3]>,
+    /// Stacks of every procedural sphere and segments of every torus.
+    pub tessellation: Option<u32>,
+    /// sRGB output.
+    pub srgb: bool,
+    /// MSAA samples per pixel.
+    pub samples: Option<u32>,
+}
+
+impl Scene {
+    /// Applies `o`: size, then the mode and its parts, silhouettes, background, tessellation,
+    /// sRGB and samples. A tessellation out of range is an error that names it.
+    pub fn apply(&mut self, o: &Overrides) -> Result<()> {
+        if let Some(size) = o.size {
+            self.size = size;
+        }
+        if let Some(mode) = o.mode {
+            self.set_preset(mode);
+        }
+        if o.interpolation.is_some() || o.model.is_some() {
+            for object in &mut self.objects {
+                object.shading.interpolation = o.interpolation.unwrap_or(object.shading.interpolation);
+                object.shading.model = o.model.unwrap_or(object.shading.model);
+            }
+        }
+        if o.silhouettes || o.silhouette_width.is_some() {
+            for object in &mut self.objects {
+                let mut s = object.silhouettes.unwrap_or_default();
+                s.width = o.silhouette_width.unwrap_or(s.width);
+                object.silhouettes = Some(s);
+            }
+        }
+        if o.no_silhouettes {
+            self.set_silhouettes(None);
+        }
+        if let Some(bg) = o.background {
+            self.background = bg;
+        }
+        if let Some(n) = o.tessellation {
+            self.set_tessellation(n)?;
+        }
+        self.srgb |= o.srgb;
+        if let Some(n) = o.samples {
+            self.samples = n;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_change_only_what_they_name() {
+        let base = Scene::lecture_sphere(8).unwrap();
+        let mut s = base.clone();
+        s.apply(&Overrides::default()).unwrap();
+        assert_eq!(s.size, base.size);
+        assert_eq!(s.objects[0].shading, base.objects[0].shading);
+        s.apply(&Overrides {
+            size: Some((64, 32)),
+            mode: Some(Preset::Phong),
+            model: Some(Model::BlinnPhong),
+            silhouette_width: Some(3.0),
+            tessellation: Some(16),
+            samples: Some(4),
+            ..Overrides::default()
+        })
+        .unwrap();
+        assert_eq!(s.size, (64, 32));
+        assert_eq!(s.objects[0].shading.interpolation, Interpolation::Pixel);
+        assert_eq!(s.objects[0].shading.model, Model::BlinnPhong);
+        assert_eq!(s.objects[0].silhouettes.map(|x| x.width), Some(3.0));
+        assert_eq!(s.objects[0].mesh.triangle_count(), 4 * 16 * 15);
+        assert_eq!(s.samples, 4);
+        s.apply(&Overrides {
+            no_silhouettes: true,
+            ..Overrides::default()
+        })
+        .unwrap();
+        assert!(s.objects[0].silhouettes.is_none());
+        assert!(s
+            .apply(&Overrides {
+                tessellation: Some(1),
+                ..Overrides::default()
+            })
+            .is_err());
+    }
+}
