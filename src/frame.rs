@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
 
-/// How hard the PNG encoder works: a trade of encode time against file size (the README's
+/// How hard the PNG encoder works: a trade of encode time against file size (docs/bench/README.md,
 /// table, from `ashade bench --png`, gives both).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngCompression {

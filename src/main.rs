@@ -184,7 +184,7 @@ struct RenderArgs {
     /// total, what each object culls and why — instead of rendering.
     #[arg(long)]
     explain: bool,
-    /// PNG compression: fast (default), default or best; see the README's table for the time
+    /// PNG compression: fast (default), default or best; see docs/bench/README.md for the time
     /// and size of each.
     #[arg(long, value_name = "LEVEL", default_value = "fast")]
     png_compression: ashade::PngCompression,

@@ -13,7 +13,7 @@
 //!   across a checker edge, on textured modes.
 //! - FLIP mean below 0.01: wgpu's image tests accept 0.02–0.05 for whole-image comparisons;
 //!   a correct render here measures around 0.001, and every mutation of the shaders tried so
-//!   far gives more than 0.02 (see the README).
+//!   far gives more than 0.02 (see docs/testing.md).
 
 mod common;
 
