@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
 
-/// How hard the PNG encoder works: a trade of encode time against file size (docs/bench/README.md,
-/// table, from `ashade bench --png`, gives both).
+/// How hard the PNG encoder works: a trade of encode time against file size (the table in
+/// docs/bench/README.md, from `ashade bench --png`, gives both).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngCompression {
     /// fdeflate's fast DEFLATE with the `Up` filter: several times quicker than `default`, for
