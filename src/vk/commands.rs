@@ -16,7 +16,7 @@ pub struct Commands {
     /// Two timestamps around each frame, when the queue has valid timestamp bits.
     timestamps: Option<QueryPool>,
     fence: Fence,
-    _pool: CommandPool,
+    pool: CommandPool,
     cmd: vk::CommandBuffer,
     device: Arc<Device>,
 }
@@ -62,11 +62,10 @@ pub struct RecordedDraw<'a> {
 }
 
 impl Commands {
-    /// Creates the pool (resettable buffers), the command buffer and the fence.
+    /// Creates the pool, its one command buffer and the fence. The pool, not the buffer, is
+    /// reset before each recording (what Best Practices asks of a pool with one buffer).
     pub fn new(device: &Arc<Device>) -> Result<Commands> {
-        let info = vk::CommandPoolCreateInfo::default()
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER)
-            .queue_family_index(device.queue_family);
+        let info = vk::CommandPoolCreateInfo::default().queue_family_index(device.queue_family);
         // SAFETY: plain creation.
         let raw = unsafe { device.raw.create_command_pool(&info, None) }.map_err(Error::vk("vkCreateCommandPool"))?;
         let pool = CommandPool::from_raw(device, raw, "command pool");
@@ -95,7 +94,7 @@ impl Commands {
         Ok(Commands {
             timestamps,
             fence,
-            _pool: pool,
+            pool,
             cmd,
             device: device.clone(),
         })
@@ -128,7 +127,7 @@ impl Commands {
         self.end()
     }
 
-    /// Resets the command buffer and begins a one-time recording.
+    /// Resets the pool (and so its one buffer) and begins a one-time recording.
     fn begin(&self) -> Result<()> {
         let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the command buffer is not pending: every submit is fence-waited before the
@@ -136,8 +135,8 @@ impl Commands {
         unsafe {
             self.device
                 .raw
-                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(Error::vk("vkResetCommandBuffer"))?;
+                .reset_command_pool(self.pool.raw, vk::CommandPoolResetFlags::empty())
+                .map_err(Error::vk("vkResetCommandPool"))?;
             self.device
                 .raw
                 .begin_command_buffer(self.cmd, &begin)

@@ -163,7 +163,6 @@ pub struct Device {
     pub(crate) raw: ash::Device,
     pub(crate) queue: vk::Queue,
     pub(crate) queue_family: u32,
-    pub(crate) memory: vk::PhysicalDeviceMemoryProperties,
     pub(crate) limits: vk::PhysicalDeviceLimits,
     pub(crate) wide_lines: bool,
     /// Valid bits of the graphics queue's timestamps (0: no timestamps).
@@ -174,6 +173,10 @@ pub struct Device {
     host_targets: Vec<vk::Format>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
+    /// Sub-allocates every buffer's and image's memory from a few large blocks
+    /// (`gpu-allocator`), instead of one `vkAllocateMemory` each: `maxMemoryAllocationCount`
+    /// is 4096 on many GPUs. `None` only while the device is being destroyed.
+    pub(crate) allocator: std::sync::Mutex<Option<gpu_allocator::vulkan::Allocator>>,
     // Keeps the instance alive until this device is destroyed.
     _instance: Arc<Instance>,
 }
@@ -231,9 +234,8 @@ impl Device {
         // SAFETY: the family and index 0 were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
         // SAFETY: plain queries.
-        let (memory, props, families) = unsafe {
+        let (props, families) = unsafe {
             (
-                instance.raw.get_physical_device_memory_properties(physical),
                 instance.raw.get_physical_device_properties(physical),
                 instance.raw.get_physical_device_queue_family_properties(physical),
             )
@@ -258,17 +260,33 @@ impl Device {
         let debug_utils = instance
             .validation_enabled()
             .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let allocator = gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: nothing was created from `raw` yet.
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::Internal(format!("creating the memory allocator: {e}")));
+            }
+        };
         Ok(Arc::new(Device {
             raw,
             queue,
             queue_family,
-            memory,
             limits: props.limits,
             wide_lines: features.wide_lines == vk::TRUE,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
             debug_utils,
             info,
+            allocator: std::sync::Mutex::new(Some(allocator)),
             _instance: instance.clone(),
         }))
     }
@@ -298,6 +316,16 @@ impl Device {
         }
     }
 
+    /// How many `VkDeviceMemory` blocks the allocator holds now (every buffer and image lives
+    /// in one of them).
+    pub fn memory_blocks(&self) -> usize {
+        self.allocator
+            .lock()
+            .ok()
+            .and_then(|a| a.as_ref().map(|a| a.generate_report().blocks.len()))
+            .unwrap_or(0)
+    }
+
     /// Gives `handle` a debug name, when validation (and so debug utils) is on.
     pub(crate) fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
         let Some(du) = &self.debug_utils else { return };
@@ -308,33 +336,18 @@ impl Device {
         // SAFETY: `handle` is a live object of this device; naming failure is harmless.
         let _ = unsafe { du.set_debug_utils_object_name(&info) };
     }
-
-    /// Finds a memory type allowed by `type_bits` having all of `required`, preferring ones
-    /// that also have `preferred`.
-    pub(crate) fn memory_type(
-        &self,
-        type_bits: u32,
-        required: vk::MemoryPropertyFlags,
-        preferred: vk::MemoryPropertyFlags,
-    ) -> Option<u32> {
-        let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
-        let ok = |i: usize, flags: vk::MemoryPropertyFlags| {
-            type_bits & (1 << i) != 0 && types[i].property_flags.contains(flags)
-        };
-        (0..types.len())
-            .find(|&i| ok(i, required | preferred))
-            .or_else(|| (0..types.len()).find(|&i| ok(i, required)))
-            .map(|i| i as u32)
-    }
 }
 
 impl Drop for Device {
     fn drop(&mut self) {
         // SAFETY: every child object holds an `Arc<Device>`, so none is alive; waiting first
         // makes sure no submitted work still uses them.
-        unsafe {
-            let _ = self.raw.device_wait_idle();
-            self.raw.destroy_device(None);
+        let _ = unsafe { self.raw.device_wait_idle() };
+        // The allocator's blocks are freed (vkFreeMemory) before the device goes.
+        if let Ok(mut allocator) = self.allocator.lock() {
+            drop(allocator.take());
         }
+        // SAFETY: as above; the allocator's memory is freed.
+        unsafe { self.raw.destroy_device(None) };
     }
 }

@@ -1,8 +1,9 @@
 //! The Vulkan instance, the validation layer and the debug-utils messenger.
 //!
 //! Design: [`Instance`] owns the `ash::Entry` (the dynamically loaded loader), the
-//! `VkInstance` and, when validation is on, a `VkDebugUtilsMessengerEXT`. The messenger counts
-//! every ERROR and WARNING message into a [`ValidationLog`] that callers hold through an `Arc`,
+//! `VkInstance` and, when validation is on (with synchronization validation and Best
+//! Practices), a `VkDebugUtilsMessengerEXT`. The messenger counts every ERROR and WARNING
+//! message (but those allow-listed by id in [`ALLOWED_MESSAGES`]) into a [`ValidationLog`] that callers hold through an `Arc`,
 //! so it can be read *after* the device and instance are gone: leaks are reported by the
 //! layer at `vkDestroyDevice`, and a test must see those too.
 //!
@@ -19,11 +20,20 @@ use crate::{Error, Result};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
+/// Best Practices messages kept on purpose, by message id, with the reason. They are counted
+/// apart ([`ValidationLog::allowed`]) and never fail a test; every other warning does.
+pub const ALLOWED_MESSAGES: &[(&str, &str)] = &[(
+    "UNASSIGNED-BestPractices-vkCreateInstance-specialuse-extension-debugging",
+    "VK_EXT_debug_utils is a debugging extension: it is enabled only with validation, to count \
+     the layer's messages",
+)];
+
 /// How many messages of each severity the validation layer sent, and the last few texts.
 #[derive(Debug, Default)]
 pub struct ValidationLog {
     errors: AtomicU32,
     warnings: AtomicU32,
+    allowed: AtomicU32,
     messages: Mutex<Vec<String>>,
 }
 
@@ -38,12 +48,21 @@ impl ValidationLog {
         self.warnings.load(Ordering::SeqCst)
     }
 
+    /// Number of messages whose id is in [`ALLOWED_MESSAGES`], counted in neither of the above.
+    pub fn allowed(&self) -> u32 {
+        self.allowed.load(Ordering::SeqCst)
+    }
+
     /// The texts of the error and warning messages (at most the first 64).
     pub fn messages(&self) -> Vec<String> {
         self.messages.lock().map(|m| m.clone()).unwrap_or_default()
     }
 
-    fn record(&self, severity: vk::DebugUtilsMessageSeverityFlagsEXT, text: String) {
+    fn record(&self, severity: vk::DebugUtilsMessageSeverityFlagsEXT, id: &str, text: String) {
+        if ALLOWED_MESSAGES.iter().any(|(allowed, _)| *allowed == id) {
+            self.allowed.fetch_add(1, Ordering::SeqCst);
+            return;
+        }
         if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
             self.errors.fetch_add(1, Ordering::SeqCst);
         } else {
@@ -66,17 +85,24 @@ unsafe extern "system" fn on_message(
 ) -> vk::Bool32 {
     // SAFETY: the layer passes a valid callback-data struct for the duration of the call, and
     // `user` is the `ValidationLog` kept alive by `Instance` until the messenger is destroyed.
-    let (text, log) = unsafe {
+    let (text, id, log) = unsafe {
         let text = if data.is_null() || (*data).p_message.is_null() {
             String::from("(no message)")
         } else {
             CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
         };
-        (text, &*(user as *const ValidationLog))
+        let id = if data.is_null() || (*data).p_message_id_name.is_null() {
+            String::new()
+        } else {
+            CStr::from_ptr((*data).p_message_id_name).to_string_lossy().into_owned()
+        };
+        (text, id, &*(user as *const ValidationLog))
     };
     let line = format!("[vulkan {severity:?} {kind:?}] {text}");
-    eprintln!("{line}");
-    log.record(severity, line);
+    if !ALLOWED_MESSAGES.iter().any(|(allowed, _)| *allowed == id) {
+        eprintln!("{line}");
+    }
+    log.record(severity, &id, line);
     vk::FALSE
 }
 
@@ -141,8 +167,12 @@ impl Instance {
             )
             .pfn_user_callback(Some(on_message))
             .user_data(Arc::as_ptr(&log) as *mut c_void);
-        // Synchronization validation catches missing barriers, which plain validation does not.
-        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        // Synchronization validation catches missing barriers, which plain validation does not;
+        // Best Practices flags what is legal but wasteful (small allocations, say).
+        let enables = [
+            vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION,
+            vk::ValidationFeatureEnableEXT::BEST_PRACTICES,
+        ];
         let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
 
         let mut info = vk::InstanceCreateInfo::default()

@@ -1,33 +1,62 @@
-//! Buffers and images, each with its own dedicated memory.
+//! Buffers and images, their memory sub-allocated by `gpu-allocator` from a few large
+//! `VkDeviceMemory` blocks (see [`Device::memory_blocks`]).
 //!
-//! Design: the renderer holds a handful of long-lived resources (vertex/index buffers per
-//! mesh, one uniform buffer, the attachments and one readback buffer), created when a scene is
-//! prepared, never per frame. That is far below `maxMemoryAllocationCount`, so each resource
-//! gets one `vkAllocateMemory` of its own; a sub-allocator would add code and buy nothing here.
-//!
-//! Host-visible memory is always chosen HOST_COHERENT, so no flush or invalidate is needed.
+//! Host-visible memory is always chosen HOST_COHERENT, so no flush or invalidate is needed;
+//! the allocator keeps host-visible blocks mapped, and a buffer's mapping is its slice of one.
 
 use std::sync::Arc;
 
 use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use crate::{Error, Result};
 
+/// Memory for `req` at `location` from the device's allocator (`linear`: a buffer or a
+/// linear image, which the allocator keeps apart from tiled images on a granularity
+/// boundary).
 fn allocate(
     device: &Device,
+    name: &str,
     req: vk::MemoryRequirements,
-    required: vk::MemoryPropertyFlags,
-    preferred: vk::MemoryPropertyFlags,
-) -> Result<vk::DeviceMemory> {
-    let ty = device
-        .memory_type(req.memory_type_bits, required, preferred)
-        .ok_or_else(|| Error::Unsupported(format!("a memory type with {required:?}")))?;
-    let info = vk::MemoryAllocateInfo::default()
-        .allocation_size(req.size)
-        .memory_type_index(ty);
-    // SAFETY: plain allocation on a live device.
-    unsafe { device.raw.allocate_memory(&info, None) }.map_err(Error::vk("vkAllocateMemory"))
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation> {
+    let mut guard = device
+        .allocator
+        .lock()
+        .map_err(|_| Error::Internal("the memory allocator's lock is poisoned".into()))?;
+    let allocator = guard
+        .as_mut()
+        .ok_or_else(|| Error::Internal("the memory allocator is gone".into()))?;
+    allocator
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements: req,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| match e {
+            gpu_allocator::AllocationError::OutOfMemory => Error::Vulkan {
+                call: "vkAllocateMemory",
+                result: vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
+            },
+            gpu_allocator::AllocationError::NoCompatibleMemoryTypeFound => {
+                Error::Unsupported(format!("a memory type for {name} ({location:?})"))
+            }
+            e => Error::Internal(format!("allocating {name}: {e}")),
+        })
+}
+
+/// Returns `allocation` to the device's allocator (after its buffer or image is destroyed).
+fn free(device: &Device, allocation: Allocation) {
+    if let Ok(mut guard) = device.allocator.lock() {
+        if let Some(allocator) = guard.as_mut() {
+            let _ = allocator.free(allocation);
+        }
+    }
 }
 
 /// Where a buffer's memory should live.
@@ -56,13 +85,14 @@ pub struct BufferDesc<'a> {
 /// A host-visible buffer with its memory, persistently mapped.
 pub struct Buffer {
     pub(crate) raw: vk::Buffer,
-    memory: vk::DeviceMemory,
+    /// Taken back to the allocator on drop.
+    allocation: Option<Allocation>,
     mapped: *mut u8,
     size: u64,
     device: Arc<Device>,
 }
 
-// SAFETY: the mapped pointer refers to device memory owned by this struct; access to it goes
+// SAFETY: the mapped pointer refers to device memory this struct's allocation owns; access goes
 // through `&self`/`&mut self` methods, so the usual borrow rules serialise it.
 unsafe impl Send for Buffer {}
 // SAFETY: as above; `&self` methods only read the mapping.
@@ -87,33 +117,37 @@ impl Buffer {
         let raw = unsafe { d.create_buffer(&info, None) }.map_err(Error::vk("vkCreateBuffer"))?;
         // SAFETY: `raw` is a live buffer of `d`.
         let req = unsafe { d.get_buffer_memory_requirements(raw) };
-        let host = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
-        let preferred = match desc.memory {
-            MemoryUse::Upload => vk::MemoryPropertyFlags::DEVICE_LOCAL,
-            MemoryUse::Readback => vk::MemoryPropertyFlags::HOST_CACHED,
+        let location = match desc.memory {
+            MemoryUse::Upload => MemoryLocation::CpuToGpu,
+            MemoryUse::Readback => MemoryLocation::GpuToCpu,
         };
-        let memory = match allocate(device, req, host, preferred) {
-            Ok(m) => m,
+        let allocation = match allocate(device, desc.name, req, location, true) {
+            Ok(a) => a,
             Err(e) => {
                 // SAFETY: `raw` has no memory bound and is used by nothing.
                 unsafe { d.destroy_buffer(raw, None) };
                 return Err(e);
             }
         };
-        let mut buffer = Buffer {
+        let (memory, offset) = (memory_of(&allocation), allocation.offset());
+        let mapped = allocation.mapped_ptr().map(|p| p.as_ptr() as *mut u8);
+        let buffer = Buffer {
             raw,
-            memory,
-            mapped: std::ptr::null_mut(),
+            allocation: Some(allocation),
+            mapped: mapped.unwrap_or(std::ptr::null_mut()),
             size: desc.size,
             device: device.clone(),
         };
         // From here on `buffer`'s Drop cleans up on error.
-        // SAFETY: fresh memory of a compatible type, offset 0 satisfies any alignment.
-        unsafe { d.bind_buffer_memory(raw, memory, 0) }.map_err(Error::vk("vkBindBufferMemory"))?;
-        // SAFETY: host-visible memory, mapped once for the buffer's lifetime.
-        let mapped = unsafe { d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) }
-            .map_err(Error::vk("vkMapMemory"))?;
-        buffer.mapped = mapped as *mut u8;
+        if mapped.is_none() {
+            return Err(Error::Internal(format!(
+                "buffer {}: host-visible memory is not mapped",
+                desc.name
+            )));
+        }
+        // SAFETY: the allocation is of a compatible type, `offset` meets `req.alignment`, and
+        // nothing else is bound to this range.
+        unsafe { d.bind_buffer_memory(raw, memory, offset) }.map_err(Error::vk("vkBindBufferMemory"))?;
         device.set_name(raw, desc.name);
         Ok(buffer)
     }
@@ -149,12 +183,18 @@ impl Buffer {
 impl Drop for Buffer {
     fn drop(&mut self) {
         // SAFETY: the renderer waits on its fence before dropping resources, so the GPU no
-        // longer uses this buffer; unmapping is implicit in vkFreeMemory.
-        unsafe {
-            self.device.raw.destroy_buffer(self.raw, None);
-            self.device.raw.free_memory(self.memory, None);
+        // longer uses this buffer.
+        unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            free(&self.device, a);
         }
     }
+}
+
+/// The block an allocation lies in.
+fn memory_of(allocation: &Allocation) -> vk::DeviceMemory {
+    // SAFETY: the handle is only bound to a resource, never freed here: the allocator owns it.
+    unsafe { allocation.memory() }
 }
 
 /// What to create a 2D image with.
@@ -182,7 +222,8 @@ pub struct ImageDesc<'a> {
 pub struct Image {
     pub(crate) raw: vk::Image,
     pub(crate) view: vk::ImageView,
-    memory: vk::DeviceMemory,
+    /// Taken back to the allocator on drop.
+    allocation: Option<Allocation>,
     /// For a host-readable image: the mapping and the layout of its one subresource.
     host: Option<HostView>,
     device: Arc<Device>,
@@ -195,7 +236,7 @@ struct HostView {
     extent: vk::Extent2D,
 }
 
-// SAFETY: the mapped pointer refers to memory owned by the image and is only read, through
+// SAFETY: the mapped pointer refers to memory the image's allocation owns and is only read, through
 // `&self`; the renderer reads it only after waiting for the frame that wrote it.
 unsafe impl Send for Image {}
 // SAFETY: as above.
@@ -238,32 +279,34 @@ impl Image {
         let raw = unsafe { d.create_image(&info, None) }.map_err(Error::vk("vkCreateImage"))?;
         // SAFETY: `raw` is a live image of `d`.
         let req = unsafe { d.get_image_memory_requirements(raw) };
-        let (required, preferred) = if desc.host_readable {
-            (
-                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
-                vk::MemoryPropertyFlags::HOST_CACHED,
-            )
+        let location = if desc.host_readable {
+            MemoryLocation::GpuToCpu
         } else {
-            (vk::MemoryPropertyFlags::empty(), vk::MemoryPropertyFlags::DEVICE_LOCAL)
+            MemoryLocation::GpuOnly
         };
-        let memory = match allocate(device, req, required, preferred) {
-            Ok(m) => m,
+        let allocation = match allocate(device, desc.name, req, location, desc.host_readable) {
+            Ok(a) => a,
             Err(e) => {
                 // SAFETY: nothing else refers to `raw`.
                 unsafe { d.destroy_image(raw, None) };
                 return Err(e);
             }
         };
+        let (memory, offset) = (memory_of(&allocation), allocation.offset());
+        let mapped = allocation.mapped_ptr().map(|p| p.as_ptr() as *const u8);
         let mut image = Image {
             raw,
             view: vk::ImageView::null(),
-            memory,
+            allocation: Some(allocation),
             host: None,
             device: device.clone(),
         };
-        // SAFETY: fresh memory of a compatible type.
-        unsafe { d.bind_image_memory(raw, memory, 0) }.map_err(Error::vk("vkBindImageMemory"))?;
+        // SAFETY: the allocation is of a compatible type, `offset` meets `req.alignment`, and
+        // nothing else is bound to this range.
+        unsafe { d.bind_image_memory(raw, memory, offset) }.map_err(Error::vk("vkBindImageMemory"))?;
         if desc.host_readable {
+            let mapped = mapped
+                .ok_or_else(|| Error::Internal(format!("image {}: host-visible memory is not mapped", desc.name)))?;
             let subresource = vk::ImageSubresource {
                 aspect_mask: desc.aspect,
                 mip_level: 0,
@@ -271,11 +314,8 @@ impl Image {
             };
             // SAFETY: a live linear image of `d`; plain query.
             let layout = unsafe { d.get_image_subresource_layout(raw, subresource) };
-            // SAFETY: host-visible memory, bound above, mapped once for the image's lifetime.
-            let mapped = unsafe { d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()) }
-                .map_err(Error::vk("vkMapMemory"))?;
             image.host = Some(HostView {
-                mapped: mapped as *const u8,
+                mapped,
                 layout,
                 extent: desc.extent,
             });
@@ -327,7 +367,9 @@ impl Drop for Image {
         unsafe {
             self.device.raw.destroy_image_view(self.view, None);
             self.device.raw.destroy_image(self.raw, None);
-            self.device.raw.free_memory(self.memory, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            free(&self.device, a);
         }
     }
 }
