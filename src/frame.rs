@@ -80,7 +80,7 @@ pub struct Frame {
     /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
     /// drawn with [`DrawOptions::coverage`].
     pub covered: Option<Vec<bool>>,
-    /// The raw RGBA values, for scenes with [`Scene::float_output`] (`rgba` then holds them
+    /// The raw RGBA values, for scenes with [`crate::scene::OutputFormat::Float`] (`rgba` then holds them
     /// clamped and rounded to 8 bits).
     pub float: Option<Vec<[f32; 4]>>,
 }

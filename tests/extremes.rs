@@ -1,6 +1,6 @@
 //! Every case of shared/extremes.md, named after its number, with the behaviour that is
 //! right. Renders go to a 32-bit float attachment with the final clamp off
-//! (`Scene::float_output`), so any NaN or Inf the shading makes is seen, and each one is
+//! (`OutputFormat::Float`), so any NaN or Inf the shading makes is seen, and each one is
 //! checked for it; where a reference exists the image is compared with it.
 
 mod common;
@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use ashade::mesh::{self, Mesh};
 use ashade::reference::rasterize;
-use ashade::scene::{Light, MeshSource, Object, Texture};
+use ashade::scene::{Light, MeshSource, Object, OutputFormat, Texture};
 use ashade::shading::{Interpolation, Model, Preset, Shading};
 use ashade::{Frame, Renderer, Scene};
 use common::{assert_clean, assert_matches, png_header, renderer};
@@ -43,7 +43,7 @@ fn obj_error(name: &str, text: &str) -> String {
 /// Renders `scene` to the float attachment and checks every value is finite.
 fn render_finite(r: &mut Renderer, scene: &Scene) -> Frame {
     let mut s = scene.clone();
-    s.float_output = true;
+    s.output = OutputFormat::Float;
     let f = r.render(&s).unwrap();
     let raw = f.float.as_ref().expect("float readback");
     let bad = raw.iter().position(|p| p.iter().any(|v| !v.is_finite()));
@@ -568,7 +568,7 @@ fn case_24_overbright_light_and_ambient_are_clamped() {
     let f = render_finite(&mut r, &s);
     // The raw values exceed 1; the stored 8-bit image is clamp(c, 0, 1), as the reference.
     assert!(f.float.as_ref().unwrap().iter().any(|v| v[0] > 1.0));
-    s.float_output = false;
+    s.output = OutputFormat::Unorm;
     let stored = r.render(&s).unwrap();
     assert_matches("case24", &stored.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
     assert_clean(r);

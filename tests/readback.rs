@@ -4,6 +4,7 @@
 
 mod common;
 
+use ashade::scene::OutputFormat;
 use ashade::shading::Preset;
 use ashade::{DrawOptions, PrepareOptions, Readback, Scene};
 use common::{assert_clean, renderer};
@@ -12,12 +13,11 @@ use common::{assert_clean, renderer};
 fn in_place_and_copied_readback_agree_byte_for_byte() {
     let mut r = renderer();
     let cpu = r.device().info().kind == ash::vk::PhysicalDeviceType::CPU;
-    for (float, srgb) in [(false, false), (false, true), (true, false)] {
+    for output in [OutputFormat::Unorm, OutputFormat::Srgb, OutputFormat::Float] {
         let mut s = Scene::lecture_sphere(24).unwrap();
         s.size = (97, 61);
         s.set_preset(Preset::BlinnPhong);
-        s.float_output = float;
-        s.srgb = srgb;
+        s.output = output;
         let copy = r
             .prepare_with(
                 &s,
@@ -39,7 +39,7 @@ fn in_place_and_copied_readback_agree_byte_for_byte() {
             r.draw_with(&auto, options).unwrap(),
         );
         assert_eq!(a.rgba.len(), 97 * 61 * 4);
-        assert!(a.rgba == b.rgba, "float {float} srgb {srgb}: the pixels differ");
+        assert!(a.rgba == b.rgba, "{output:?}: the pixels differ");
         assert_eq!(a.float, b.float);
         assert_eq!(a.covered, b.covered);
         let lit = b.covered.as_ref().unwrap().iter().filter(|&&c| c).count();

@@ -35,7 +35,7 @@ fn base() -> Result<Scene> {
     let mut s = Scene::lecture_sphere(64)?;
     s.size = (128, 128);
     s.set_preset(Preset::Phong);
-    s.float_output = true;
+    s.output = crate::scene::OutputFormat::Float;
     Ok(s)
 }
 

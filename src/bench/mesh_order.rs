@@ -44,7 +44,7 @@ pub fn mesh_order(
             let mut triangles = 0;
             for optimize in [false, true] {
                 let mut scene = Scene::from_obj(path)?;
-                let (mesh, _, _) = crate::mesh::load_obj_ordered(path, Some(optimize))?;
+                let mesh = crate::mesh::load_obj_ordered(path, Some(optimize))?.mesh;
                 triangles = mesh.triangle_count();
                 scene.objects[0].mesh = std::sync::Arc::new(mesh);
                 scene.size = size;

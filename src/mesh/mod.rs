@@ -14,7 +14,7 @@ mod procedural;
 mod topology;
 
 pub use edges::{edges, Edge};
-pub use obj::{load_obj, load_obj_ordered, load_obj_with, ObjMaterial, REORDER_FROM_TRIANGLES};
+pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 pub use topology::{closure, Closure};
 

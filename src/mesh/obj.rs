@@ -130,11 +130,22 @@ fn prescan(path: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
+/// What loading an OBJ gives.
+#[derive(Clone, Debug)]
+pub struct LoadedObj {
+    /// The triangles, all groups merged.
+    pub mesh: Mesh,
+    /// The material of the first group, from its MTL, if it has one.
+    pub material: Option<ObjMaterial>,
+    /// Problems worth telling the user (a missing MTL, say), never silently ignored.
+    pub warnings: Vec<String>,
+}
+
 /// Loads an OBJ file as one triangle mesh (all its groups merged), with vertex normals from
 /// the file where every face gives them and computed as averaged face normals otherwise, and
 /// the material of its first group (MTL problems are reported as warnings through the
 /// returned list, never silently ignored).
-pub fn load_obj(path: &Path) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
+pub fn load_obj(path: &Path) -> Result<LoadedObj> {
     load_obj_with(path, None, &PathPolicy::confined_to_folder_of(path))
 }
 
@@ -146,16 +157,12 @@ pub const REORDER_FROM_TRIANGLES: usize = 20_000;
 /// [`load_obj`], choosing whether the mesh is reordered for the vertex cache and fetch
 /// (`Some(true)`), kept in file order (`Some(false)`, to measure what the reorder buys), or
 /// reordered from [`REORDER_FROM_TRIANGLES`] up (`None`).
-pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
+pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<LoadedObj> {
     load_obj_with(path, optimize, &PathPolicy::confined_to_folder_of(path))
 }
 
 /// [`load_obj_ordered`] with the rule for where its `mtllib` may point.
-pub fn load_obj_with(
-    path: &Path,
-    optimize: Option<bool>,
-    policy: &PathPolicy,
-) -> Result<(Mesh, Option<ObjMaterial>, Vec<String>)> {
+pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -> Result<LoadedObj> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -309,7 +316,11 @@ pub fn load_obj_with(
         shininess: m.shininess,
         diffuse_texture: m.diffuse_texture.as_ref().map(PathBuf::from),
     });
-    Ok((mesh, material, warnings))
+    Ok(LoadedObj {
+        mesh,
+        material,
+        warnings,
+    })
 }
 
 #[cfg(test)]
@@ -321,7 +332,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join(format!("t{}.obj", text.len()));
         std::fs::write(&p, text).unwrap();
-        load_obj(&p).map(|(m, _, _)| m)
+        load_obj(&p).map(|o| o.mesh)
     }
 
     const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
@@ -371,7 +382,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("quad.obj");
         std::fs::write(&p, text).unwrap();
-        let m = load_obj_ordered(&p, Some(true)).unwrap().0;
+        let m = load_obj_ordered(&p, Some(true)).unwrap().mesh;
         assert_eq!(m.triangle_count(), 2);
         assert_eq!(m.positions.len(), 4, "the unused vertex is dropped");
         let mut tris: Vec<[[i32; 3]; 3]> = (0..2)

@@ -11,7 +11,7 @@ use glam::DMat4;
 
 use super::pack::edge_layout;
 use super::{Cull, NormalFormat, Renderer};
-use crate::scene::{Light, Object, Scene, MAX_LIGHTS};
+use crate::scene::{Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
 use crate::{Error, Result};
@@ -247,12 +247,10 @@ pub(crate) const FLOAT_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// The colour attachment's format for `scene`.
 pub(crate) fn output_format(scene: &Scene) -> vk::Format {
-    if scene.float_output {
-        FLOAT_FORMAT
-    } else if scene.srgb {
-        vk::Format::R8G8B8A8_SRGB
-    } else {
-        vk::Format::R8G8B8A8_UNORM
+    match scene.output {
+        OutputFormat::Unorm => vk::Format::R8G8B8A8_UNORM,
+        OutputFormat::Srgb => vk::Format::R8G8B8A8_SRGB,
+        OutputFormat::Float => FLOAT_FORMAT,
     }
 }
 

@@ -10,7 +10,7 @@ use glam::{DMat4, DQuat, DVec3, EulerRot};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, Scene, Texture};
+use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, OutputFormat, Scene, Texture};
 use crate::mesh;
 use crate::paths::PathPolicy;
 use crate::shading::{Preset, Silhouettes};
@@ -183,7 +183,9 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     if let Some(b) = file.output.background {
         scene.background = b;
     }
-    scene.srgb = file.output.srgb.unwrap_or(false);
+    if file.output.srgb.unwrap_or(false) {
+        scene.output = OutputFormat::Srgb;
+    }
     scene.samples = file.output.samples.unwrap_or(1);
     if file.light.len() > super::MAX_LIGHTS {
         return Err(err(format!(
@@ -256,7 +258,11 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             None => {
                 let (m, mtl) = match &source {
                     MeshSource::Obj(p) => {
-                        let (m, mtl, warnings) = mesh::load_obj_with(p, None, policy)
+                        let mesh::LoadedObj {
+                            mesh: m,
+                            material: mtl,
+                            warnings,
+                        } = mesh::load_obj_with(p, None, policy)
                             .map_err(|e| at(o.mesh.span(), format!("{which}: {e}")))?;
                         scene.warnings.extend(warnings);
                         if let Some(mtl) = &mtl {

@@ -27,6 +27,19 @@ use crate::{Error, Result};
 /// block; the count itself is a specialization constant).
 pub const MAX_LIGHTS: usize = 8;
 
+/// What the colour attachment stores.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum OutputFormat {
+    /// 8-bit UNORM: a pixel holds round(255 clamp(c, 0, 1)), the lecture's c itself.
+    #[default]
+    Unorm,
+    /// 8-bit sRGB: c encoded for display.
+    Srgb,
+    /// 32-bit float with the final clamp off, so the raw shaded values (any NaN or Inf
+    /// among them) can be read back in [`crate::Frame::float`] (the tests use it).
+    Float,
+}
+
 /// A light source.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Light {
@@ -194,13 +207,11 @@ pub struct Scene {
     pub background: [f32; 3],
     /// Output width and height in pixels.
     pub size: (u32, u32),
-    /// Encode the output as sRGB instead of writing the lecture's linear c directly.
-    pub srgb: bool,
+    /// What a pixel holds: the lecture's c (UNORM, the default), its sRGB encoding, or the
+    /// raw float.
+    pub output: OutputFormat,
     /// Samples per pixel (MSAA); 1 is none.
     pub samples: u32,
-    /// Render into a 32-bit float attachment with the final clamp off, so the raw shaded
-    /// values (any NaN or Inf among them) can be read back in [`crate::Frame::float`].
-    pub float_output: bool,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
 }
@@ -236,9 +247,8 @@ impl Scene {
             }],
             background: [0.0; 3],
             size: (512, 512),
-            srgb: false,
+            output: OutputFormat::Unorm,
             samples: 1,
-            float_output: false,
             warnings: Vec::new(),
         })
     }
@@ -253,7 +263,11 @@ impl Scene {
     /// [`Scene::from_obj`] with the rule for paths the OBJ and MTL name.
     pub fn from_obj_with(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         let mut scene = Scene::lecture_sphere(2)?;
-        let (mesh, mtl, warnings) = mesh::load_obj_with(path, None, policy)?;
+        let mesh::LoadedObj {
+            mesh,
+            material: mtl,
+            warnings,
+        } = mesh::load_obj_with(path, None, policy)?;
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
         let object = &mut scene.objects[0];
@@ -484,7 +498,7 @@ pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
         MeshSource::Torus { segments } => mesh::torus(*segments),
         MeshSource::Cube => Ok(mesh::cube()),
         MeshSource::Plane => Ok(mesh::plane()),
-        MeshSource::Obj(path) => Ok(mesh::load_obj(path)?.0),
+        MeshSource::Obj(path) => Ok(mesh::load_obj(path)?.mesh),
     }
 }
 
@@ -537,7 +551,7 @@ mod tests {
         assert_eq!(s.size, (512, 512));
         assert_eq!(s.ambient, [0.1; 3]);
         assert_eq!(s.background, [0.0; 3]);
-        assert!(!s.srgb);
+        assert_eq!(s.output, OutputFormat::Unorm);
         assert_eq!(
             s.lights[0],
             Light::Directional {

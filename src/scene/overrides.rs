@@ -63,7 +63,9 @@ impl Scene {
         if let Some(n) = o.tessellation {
             self.set_tessellation(n)?;
         }
-        self.srgb |= o.srgb;
+        if o.srgb {
+            self.output = super::OutputFormat::Srgb;
+        }
         if let Some(n) = o.samples {
             self.samples = n;
         }
