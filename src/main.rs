@@ -430,31 +430,13 @@ fn sequence(
         let flag = interrupted.clone();
         let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
     }
-    let stop = || interrupted.load(std::sync::atomic::Ordering::SeqCst);
-    let scene_at = |i: usize| -> ashade::Result<Scene> {
-        if stop() {
-            return Err(ashade::Error::Interrupted(format!(
-                "stopped before frame {}; the frames before it are written",
-                frames[i]
-            )));
-        }
-        Ok(plan.scene_at(scene, i))
-    };
     let options = ashade::sequence::WriteOptions {
         serial: args.serial,
         compression: args.png_compression,
+        stop: Some(&interrupted),
         ..Default::default()
     };
-    let path_of = |i: usize| plan.path_of(i);
-    let result = ashade::sequence::write_frames(
-        renderer,
-        &mut prepared,
-        frames.len(),
-        &scene_at,
-        &path_of,
-        options,
-        &report,
-    );
+    let result = ashade::sequence::write_frames(renderer, &mut prepared, &plan, scene, options, &report);
     progress.finish();
     let r = result?;
     println!(

@@ -189,7 +189,7 @@ mod tests {
 
 /// How [`write_frames`] runs.
 #[derive(Clone, Copy, Debug)]
-pub struct WriteOptions {
+pub struct WriteOptions<'a> {
     /// Render, read back and encode each frame before the next (no frames in flight, no
     /// workers), for comparison.
     pub serial: bool,
@@ -197,15 +197,19 @@ pub struct WriteOptions {
     pub workers: usize,
     /// How each PNG is compressed.
     pub compression: crate::PngCompression,
+    /// Set (by a Ctrl-C handler, say) to stop before the next frame: the frames already
+    /// rendered are still written whole, and the run ends with [`Error::Interrupted`].
+    pub stop: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
-impl Default for WriteOptions {
-    fn default() -> WriteOptions {
+impl Default for WriteOptions<'_> {
+    fn default() -> Self {
         let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(4);
         WriteOptions {
             serial: false,
             workers,
             compression: crate::PngCompression::default(),
+            stop: None,
         }
     }
 }
@@ -231,22 +235,35 @@ fn median(v: &std::sync::Mutex<Vec<f64>>) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-/// Renders frame `i` of `count` from the prepared scene (uniforms from `scene_at(i)`) and
-/// writes it as a PNG to `path_of(i)`, atomically. By default two frames are in flight and PNG
-/// encoding runs on worker threads fed through a channel of bounded capacity, so host memory
-/// holds at most the frames in flight, the channel's and one frame per worker. `done` is called
-/// after each file is written (from a worker thread). On an error — from `scene_at` (an
-/// interruption, say), the device or a write — the frames already rendered are still written,
-/// then the first error is returned.
+/// Renders the frames of `plan` from the prepared scene (uniforms from `plan.scene_at(scene,
+/// i)`) and writes each as a PNG to `plan.path_of(i)`, atomically. By default two frames are
+/// in flight and PNG encoding runs on worker threads fed through a channel of bounded
+/// capacity, so host memory holds at most the frames in flight, the channel's and one frame
+/// per worker. `done` is called after each file is written (from a worker thread). On an
+/// error — an interruption (`options.stop`), the device or a write — the frames already
+/// rendered are still written, then the first error is returned.
 pub fn write_frames(
     renderer: &mut crate::Renderer,
     prepared: &mut crate::Prepared,
-    count: usize,
-    scene_at: &(dyn Fn(usize) -> Result<crate::Scene> + Sync),
-    path_of: &(dyn Fn(usize) -> Result<PathBuf> + Sync),
+    plan: &SequencePlan,
+    scene: &Scene,
     options: WriteOptions,
     done: &(dyn Fn() + Sync),
 ) -> Result<WriteReport> {
+    let count = plan.frames.len();
+    let scene_at = |i: usize| -> Result<Scene> {
+        if options
+            .stop
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst))
+        {
+            return Err(Error::Interrupted(format!(
+                "stopped before frame {}; the frames before it are written",
+                plan.frames[i]
+            )));
+        }
+        Ok(plan.scene_at(scene, i))
+    };
+    let path_of = |i: usize| plan.path_of(i);
     use std::sync::Mutex;
     let started = std::time::Instant::now();
     let (render_ms, encode_ms) = (Mutex::new(Vec::new()), Mutex::new(Vec::new()));
