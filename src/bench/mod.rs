@@ -272,7 +272,7 @@ pub fn run(
     let supported = r.supported_sample_counts();
     for &size in &cfg.sizes {
         // Exact images depend on the lighting model (and texture), not on tessellation.
-        let mut exact_cache: Vec<(crate::shading::Shading, RefImage, RefImage)> = Vec::new();
+        let mut exact = ExactCache::default();
         for &samples in &cfg.samples {
             if !supported.contains(&samples) {
                 skipped(format!(
@@ -284,41 +284,9 @@ pub fn run(
             }
             progress(done, total, &format!("clear-only {}x{} {samples}x", size.0, size.1));
             done += 1;
-            let base = scene_for(Preset::Flat, 4, samples, size)?;
-            let prepared = r.prepare(&base)?;
-            let clear = DrawOptions {
-                clear_only: true,
-                ..DrawOptions::default()
-            };
-            let Timed {
-                wall: (q1, clear_median, q3),
-                gpu: clear_gpu,
-                ..
-            } = time_frames(r, &prepared, cfg.warmup, cfg.frames, clear)?;
-            rows.push(BenchRow {
-                mode: "clear-only".into(),
-                stacks: 0,
-                samples,
-                width: size.0,
-                height: size.1,
-                triangles: 0,
-                pipelines: r.pipelines_created(),
-                uploaded_bytes: 0,
-                prepare_ms: 0.0,
-                first_frame_ms: 0.0,
-                median_ms: clear_median,
-                q1_ms: q1,
-                q3_ms: q3,
-                gpu_median_ms: clear_gpu,
-                clear_only_ms: clear_median,
-                rmse: f64::NAN,
-                max_error: f64::NAN,
-                psnr: f64::NAN,
-                flip_mean: f64::NAN,
-                shading_rmse: None,
-                only_render: None,
-                only_exact: None,
-            });
+            let clear = clear_row(r, cfg, size, samples)?;
+            let clear_ms = clear.median_ms;
+            rows.push(clear);
             // Every mode's frames of one tessellation interleaved, so their times compare.
             for &stacks in &cfg.tessellations {
                 progress(
@@ -327,66 +295,7 @@ pub fn run(
                     &format!("every mode, {stacks} stacks {}x{} {samples}x", size.0, size.1),
                 );
                 done += 1;
-                let mut cell = Vec::with_capacity(cfg.presets.len());
-                for &preset in &cfg.presets {
-                    let scene = scene_for(preset, stacks, samples, size)?;
-                    let key = crate::shading::Shading {
-                        interpolation: crate::shading::Interpolation::Pixel,
-                        ..scene.objects[0].shading
-                    };
-                    if !exact_cache.iter().any(|(k, _, _)| *k == key) {
-                        let boxed = exact_supersampled(&scene, cfg.supersample)
-                            .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
-                        let centre = exact_supersampled(&scene, 1)
-                            .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
-                        exact_cache.push((key, boxed, centre));
-                    }
-                    let t0 = std::time::Instant::now();
-                    let prepared = r.prepare(&scene)?;
-                    let prepare_ms = ms(t0.elapsed());
-                    let t1 = std::time::Instant::now();
-                    r.draw(&prepared)?;
-                    let first_frame_ms = ms(t1.elapsed());
-                    cell.push((preset, key, prepared, prepare_ms, first_frame_ms, r.pipelines_created()));
-                }
-                let options = DrawOptions {
-                    coverage: samples == 1,
-                    ..DrawOptions::default()
-                };
-                let refs: Vec<&crate::Prepared> = cell.iter().map(|c| &c.2).collect();
-                let timed = time_interleaved(r, &refs, cfg.warmup, cfg.frames, options)?;
-                for ((preset, key, prepared, prepare_ms, first_frame_ms, pipelines), t) in cell.into_iter().zip(timed) {
-                    let (_, boxed, centre) = exact_cache
-                        .iter()
-                        .find(|(k, _, _)| *k == key)
-                        .ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
-                    let (all, interior) = frame_error(&t.last, boxed, centre);
-                    let (q1, median, q3) = t.wall;
-                    rows.push(BenchRow {
-                        mode: preset.name().into(),
-                        stacks,
-                        samples,
-                        width: size.0,
-                        height: size.1,
-                        triangles: prepared.triangles(),
-                        pipelines,
-                        uploaded_bytes: prepared.uploaded_bytes(),
-                        prepare_ms,
-                        first_frame_ms,
-                        median_ms: median,
-                        q1_ms: q1,
-                        q3_ms: q3,
-                        gpu_median_ms: t.gpu,
-                        clear_only_ms: clear_median,
-                        rmse: all.rmse,
-                        max_error: all.max,
-                        psnr: all.psnr,
-                        flip_mean: all.flip_mean,
-                        shading_rmse: interior.map(|s| s.rmse),
-                        only_render: interior.map(|s| s.only_actual),
-                        only_exact: interior.map(|s| s.only_expected),
-                    });
-                }
+                rows.extend(cell_rows(r, cfg, &mut exact, (stacks, samples, size), clear_ms)?);
             }
         }
     }
@@ -400,6 +309,136 @@ pub fn run(
     };
     rows.sort_by_key(rank);
     progress(total, total, "done");
+    Ok(rows)
+}
+
+/// The exact images of one output size, per lighting model (box-filtered and at pixel
+/// centres): they do not depend on tessellation or samples.
+#[derive(Default)]
+struct ExactCache(Vec<(crate::shading::Shading, RefImage, RefImage)>);
+
+impl ExactCache {
+    /// The exact images for `scene`'s lighting model, computed the first time.
+    fn get(&mut self, scene: &Scene, supersample: u32) -> Result<(&RefImage, &RefImage)> {
+        let key = crate::shading::Shading {
+            interpolation: crate::shading::Interpolation::Pixel,
+            ..scene.objects[0].shading
+        };
+        let missing = || crate::Error::Internal("no exact image for the bench scene".into());
+        let i = match self.0.iter().position(|(k, _, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let boxed = exact_supersampled(scene, supersample).ok_or_else(missing)?;
+                let centre = exact_supersampled(scene, 1).ok_or_else(missing)?;
+                self.0.push((key, boxed, centre));
+                self.0.len() - 1
+            }
+        };
+        let (_, boxed, centre) = &self.0[i];
+        Ok((boxed, centre))
+    }
+}
+
+/// The clear-only frame of `size` at `samples`: the pass, copy and readback with no draws.
+fn clear_row(r: &mut Renderer, cfg: &BenchConfig, size: (u32, u32), samples: u32) -> Result<BenchRow> {
+    let base = scene_for(Preset::Flat, 4, samples, size)?;
+    let prepared = r.prepare(&base)?;
+    let clear = DrawOptions {
+        clear_only: true,
+        ..DrawOptions::default()
+    };
+    let t = time_frames(r, &prepared, cfg.warmup, cfg.frames, clear)?;
+    let (q1, median, q3) = t.wall;
+    Ok(BenchRow {
+        mode: "clear-only".into(),
+        stacks: 0,
+        samples,
+        width: size.0,
+        height: size.1,
+        triangles: 0,
+        pipelines: r.pipelines_created(),
+        uploaded_bytes: 0,
+        prepare_ms: 0.0,
+        first_frame_ms: 0.0,
+        median_ms: median,
+        q1_ms: q1,
+        q3_ms: q3,
+        gpu_median_ms: t.gpu,
+        clear_only_ms: median,
+        rmse: f64::NAN,
+        max_error: f64::NAN,
+        psnr: f64::NAN,
+        flip_mean: f64::NAN,
+        shading_rmse: None,
+        only_render: None,
+        only_exact: None,
+    })
+}
+
+/// Every mode at one (stacks, samples, size): each prepared and drawn once, then their frames
+/// interleaved, then each last frame measured against the exact images.
+fn cell_rows(
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    exact: &mut ExactCache,
+    (stacks, samples, size): (u32, u32, (u32, u32)),
+    clear_ms: f64,
+) -> Result<Vec<BenchRow>> {
+    let mut cell = Vec::with_capacity(cfg.presets.len());
+    for &preset in &cfg.presets {
+        let scene = scene_for(preset, stacks, samples, size)?;
+        exact.get(&scene, cfg.supersample)?;
+        let t0 = std::time::Instant::now();
+        let prepared = r.prepare(&scene)?;
+        let prepare_ms = ms(t0.elapsed());
+        let t1 = std::time::Instant::now();
+        r.draw(&prepared)?;
+        let first_frame_ms = ms(t1.elapsed());
+        cell.push((
+            preset,
+            scene,
+            prepared,
+            prepare_ms,
+            first_frame_ms,
+            r.pipelines_created(),
+        ));
+    }
+    let options = DrawOptions {
+        coverage: samples == 1,
+        ..DrawOptions::default()
+    };
+    let refs: Vec<&crate::Prepared> = cell.iter().map(|c| &c.2).collect();
+    let timed = time_interleaved(r, &refs, cfg.warmup, cfg.frames, options)?;
+    let mut rows = Vec::with_capacity(cell.len());
+    for ((preset, scene, prepared, prepare_ms, first_frame_ms, pipelines), t) in cell.into_iter().zip(timed) {
+        let (boxed, centre) = exact.get(&scene, cfg.supersample)?;
+        let (all, interior) = frame_error(&t.last, boxed, centre);
+        let (q1, median, q3) = t.wall;
+        rows.push(BenchRow {
+            mode: preset.name().into(),
+            stacks,
+            samples,
+            width: size.0,
+            height: size.1,
+            triangles: prepared.triangles(),
+            pipelines,
+            uploaded_bytes: prepared.uploaded_bytes(),
+            prepare_ms,
+            first_frame_ms,
+            median_ms: median,
+            q1_ms: q1,
+            q3_ms: q3,
+            gpu_median_ms: t.gpu,
+            clear_only_ms: clear_ms,
+            rmse: all.rmse,
+            max_error: all.max,
+            psnr: all.psnr,
+            flip_mean: all.flip_mean,
+            shading_rmse: interior.map(|s| s.rmse),
+            only_render: interior.map(|s| s.only_actual),
+            only_exact: interior.map(|s| s.only_expected),
+        });
+    }
     Ok(rows)
 }
 

@@ -10,13 +10,13 @@
 //! pipelines, one pipeline per distinct mode and cull mode, a mesh shared by objects in one
 //! layout uploaded once — and no back face of a closed mesh seen from outside.
 
-use std::collections::HashMap;
+use std::collections::HashSet;
 use std::fmt;
 use std::sync::Arc;
 
 use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
 use super::{choose_cull, edge_layout, Cull, CullChoice, CullPolicy, NormalFormat, Provoking, SceneAnalysis};
-use crate::shading::{Interpolation, Model};
+use crate::shading::{Model, Shading};
 use crate::Scene;
 
 /// One pipeline the scene needs.
@@ -92,71 +92,31 @@ pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
 pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> Plan {
     let mut pipelines: Vec<PlannedPipeline> = Vec::new();
     let mut uploads = Vec::new();
-    let mut seen_mesh: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), ()> = HashMap::new();
-    let point_lights = scene.has_point_light();
-    let mut seen_texture: HashMap<*const crate::scene::Texture, ()> = HashMap::new();
-    let lights = scene.lights.len();
+    let mut seen_mesh: HashSet<(*const crate::mesh::Mesh, Option<VertexFormat>)> = HashSet::new();
+    let mut seen_texture: HashSet<*const crate::scene::Texture> = HashSet::new();
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        let name = format!(
-            "{:?} × {}{}, {lights} light{}",
-            s.interpolation,
-            model_name(s.model),
-            if s.textured { " × texture" } else { "" },
-            if lights == 1 { "" } else { "s" }
-        )
-        .to_lowercase();
-        let format = VertexFormat::new(s, point_lights, NormalFormat::default());
-        let layout = format.layout();
+        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default());
+        let name = pipeline_name(s, scene.lights.len());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
                 name,
                 attributes: format.attribute_names(),
-                bytes_per_vertex: layout.stride,
+                bytes_per_vertex: format.layout().stride,
                 textured: s.textured,
             });
         }
         sets += 1 + s.textured as usize;
-        let mesh = &object.mesh;
-        let key = (Arc::as_ptr(mesh), Some(format));
-        if seen_mesh.insert(key, ()).is_none() {
-            if s.interpolation == Interpolation::Face {
-                let p = Provoking::new(mesh);
-                let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
-                uploads.push(PlannedResource {
-                    what: format!(
-                        "{}: {vertices} vertices × {} B ({:.2} per triangle, a provoking vertex each; de-indexed: 3)",
-                        mesh.name,
-                        layout.stride,
-                        vertices as f64 / faces.max(1) as f64
-                    ),
-                    bytes: vertices * layout.stride as u64,
-                });
-                uploads.push(PlannedResource {
-                    what: format!("{}: {} indices × 4 B", mesh.name, p.indices.len()),
-                    bytes: p.indices.len() as u64 * 4,
-                });
-            } else {
-                let n = mesh.positions.len() as u64;
-                uploads.push(PlannedResource {
-                    what: format!("{}: {n} vertices × {} B", mesh.name, layout.stride),
-                    bytes: n * layout.stride as u64,
-                });
-                uploads.push(PlannedResource {
-                    what: format!("{}: {} indices × 4 B", mesh.name, mesh.indices.len()),
-                    bytes: mesh.indices.len() as u64 * 4,
-                });
-            }
+        if seen_mesh.insert((Arc::as_ptr(&object.mesh), Some(format))) {
+            uploads.extend(mesh_uploads(&object.mesh, format));
         }
-        if s.textured {
-            if let Some(t) = &object.material.texture {
-                if seen_texture.insert(Arc::as_ptr(t), ()).is_none() {
-                    uploads.push(PlannedResource {
-                        what: format!("texture {} ({}x{} RGBA8)", t.name, t.width, t.height),
-                        bytes: t.width as u64 * t.height as u64 * 4,
-                    });
-                }
+        if let (true, Some(t)) = (s.textured, &object.material.texture) {
+            if seen_texture.insert(Arc::as_ptr(t)) {
+                uploads.push(PlannedResource {
+                    what: format!("texture {} ({}x{} RGBA8)", t.name, t.width, t.height),
+                    bytes: t.width as u64 * t.height as u64 * 4,
+                });
             }
         }
     }
@@ -170,7 +130,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
                 textured: false,
             });
         }
-        if seen_mesh.insert((Arc::as_ptr(&object.mesh), None), ()).is_none() {
+        if seen_mesh.insert((Arc::as_ptr(&object.mesh), None)) {
             let edges = crate::mesh::edges(&object.mesh).len() as u64;
             if edges > 0 {
                 uploads.push(PlannedResource {
@@ -180,10 +140,67 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
             }
         }
     }
+    let stride = uniform_stride(uniform_alignment);
+    let slots = super::FRAMES_IN_FLIGHT as u64;
+    uploads.push(PlannedResource {
+        what: format!(
+            "uniforms: {} objects × {stride} B × {slots} frames in flight",
+            scene.objects.len()
+        ),
+        bytes: stride * scene.objects.len() as u64 * slots,
+    });
+    Plan {
+        pipelines,
+        uploads,
+        targets: targets(scene, reads_in_place),
+        descriptor_sets: sets,
+        culling: culling(scene),
+    }
+}
+
+/// A mesh pipeline's name in the plan, e.g. `face × lambert, 1 light`.
+fn pipeline_name(s: Shading, lights: usize) -> String {
+    format!(
+        "{:?} × {}{}, {lights} light{}",
+        s.interpolation,
+        model_name(s.model),
+        if s.textured { " × texture" } else { "" },
+        if lights == 1 { "" } else { "s" }
+    )
+    .to_lowercase()
+}
+
+/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them.
+fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResource; 2] {
+    let stride = format.layout().stride as u64;
+    let (vertices, indices, per_triangle) = if format.face {
+        let p = Provoking::new(mesh);
+        let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
+        let note = format!(
+            " ({:.2} per triangle, a provoking vertex each; de-indexed: 3)",
+            vertices as f64 / faces.max(1) as f64
+        );
+        (vertices, p.indices.len() as u64, note)
+    } else {
+        (mesh.positions.len() as u64, mesh.indices.len() as u64, String::new())
+    };
+    [
+        PlannedResource {
+            what: format!("{}: {vertices} vertices × {stride} B{per_triangle}", mesh.name),
+            bytes: vertices * stride,
+        },
+        PlannedResource {
+            what: format!("{}: {indices} indices × 4 B", mesh.name),
+            bytes: indices * 4,
+        },
+    ]
+}
+
+/// Per object, what its draw culls and why, from the same analysis `prepare` uses.
+fn culling(scene: &Scene) -> Vec<(String, CullChoice)> {
     let aspect = scene.size.0 as f64 / scene.size.1 as f64;
-    // The same analysis prepare uses, so the plan's cull choices are the renderer's.
     let analysis = SceneAnalysis::of(scene, CullPolicy::Auto);
-    let culling = scene
+    scene
         .objects
         .iter()
         .enumerate()
@@ -194,16 +211,11 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
                 choose_cull(o, f.as_ref(), &scene.camera, aspect, CullPolicy::Auto),
             )
         })
-        .collect();
-    let stride = uniform_stride(uniform_alignment);
-    let slots = super::FRAMES_IN_FLIGHT as u64;
-    uploads.push(PlannedResource {
-        what: format!(
-            "uniforms: {} objects × {stride} B × {slots} frames in flight",
-            scene.objects.len()
-        ),
-        bytes: stride * scene.objects.len() as u64 * slots,
-    });
+        .collect()
+}
+
+/// The attachments (and readback buffer) of one output size and format.
+fn targets(scene: &Scene, reads_in_place: bool) -> Vec<PlannedResource> {
     let (w, h) = scene.size;
     let pixels = w as u64 * h as u64;
     let samples = scene.samples.max(1) as u64;
@@ -232,13 +244,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
             bytes: pixels * bpp,
         });
     }
-    Plan {
-        pipelines,
-        uploads,
-        targets,
-        descriptor_sets: sets,
-        culling,
-    }
+    targets
 }
 
 fn size(bytes: u64) -> String {
