@@ -585,9 +585,7 @@ fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.png {
-        let mut scene = Scene::lecture_sphere(256)?;
-        scene.size = (1920, 1080);
-        scene.set_preset(Preset::BlinnPhong);
+        let scene = bench::scene_for(Preset::BlinnPhong, 256, 1, (1920, 1080))?;
         let frame = renderer.render(&scene)?;
         let rows = bench::png_settings(&frame, cfg.frames)?;
         let md = bench::png_markdown(&rows, "The canonical sphere, 256 stacks, Blinn-Phong, 1920x1080 RGB");

@@ -218,8 +218,7 @@ pub fn flat_ab(
                 total,
                 &format!("flat layout: {n} stacks {}", size_name(size)),
             );
-            let mut s = Scene::lecture_sphere(n)?;
-            s.size = size;
+            let mut s = super::scene_for(Preset::Flat, n, 1, size)?;
             let de = r.prepare_with(
                 &s,
                 PrepareOptions {
@@ -269,11 +268,8 @@ pub fn normals_ab(
     for (i, &n) in stacks.iter().enumerate() {
         for (j, &mode) in modes.iter().enumerate() {
             progress(i * modes.len() + j, total, &format!("normals: {mode} {n} stacks"));
-            let mut s = Scene::lecture_sphere(n)?;
-            s.size = size;
-            s.set_preset(mode);
-            // The exact surface has no silhouette lines to compare against.
-            s.set_silhouettes(None);
+            // Without silhouettes: the exact surface has no lines to compare against.
+            let s = super::scene_for(mode, n, 1, size)?;
             let exact =
                 exact_supersampled(&s, 1).ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
             let formats = [NormalFormat::F32, NormalFormat::Oct16];

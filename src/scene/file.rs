@@ -128,34 +128,20 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         path: path.to_path_buf(),
         source,
     })?;
-    let err = |message: String| Error::Scene {
-        path: Some(path.to_path_buf()),
-        message,
-    };
-    // An error about a value, located at the value in the file.
-    let at = |span: std::ops::Range<usize>, message: String| {
-        let (l, c) = line_col(&text, span.start);
-        err(format!("line {l}, column {c}: {message}"))
+    let l = Loader {
+        path,
+        text: &text,
+        policy,
     };
     let file: SceneFile = toml::from_str(&text).map_err(|e| {
         let located = e.span().map(|s| line_col(&text, s.start));
         let msg = e.message().trim().replace('\n', " ");
-        err(match located {
-            Some((l, c)) => format!("line {l}, column {c}: {msg}"),
+        l.err(match located {
+            Some((line, col)) => format!("line {line}, column {col}: {msg}"),
             None => msg,
         })
     })?;
-    let mode = |m: Option<(&str, std::ops::Range<usize>)>, default: Preset| -> Result<Preset> {
-        match m {
-            Some((s, span)) => s.parse::<Preset>().map_err(|e| at(span, e)),
-            None => Ok(default),
-        }
-    };
-    let scene_mode = mode(
-        file.mode.as_ref().map(|m| (m.get_ref().as_str(), m.span())),
-        Preset::Flat,
-    )?;
-
+    let scene_mode = l.mode(file.mode.as_ref(), Preset::Flat)?;
     let mut scene = Scene::lecture_sphere(2)?;
     scene.objects.clear();
     let c = &file.camera;
@@ -170,58 +156,109 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     if let Some(a) = file.ambient {
         scene.ambient = a;
     }
-    if let Some(size) = &file.output.size {
-        let [w, h] = *size.get_ref();
-        if w == 0 || h == 0 {
-            return Err(at(
-                size.span(),
-                format!("output size {w}x{h}: width and height must be at least 1"),
-            ));
-        }
-        scene.size = (w, h);
-    }
-    if let Some(b) = file.output.background {
-        scene.background = b;
-    }
-    if file.output.srgb.unwrap_or(false) {
-        scene.output = OutputFormat::Srgb;
-    }
-    scene.samples = file.output.samples.unwrap_or(1);
-    if file.light.len() > super::MAX_LIGHTS {
-        return Err(err(format!(
-            "{} lights given; at most {} are supported",
-            file.light.len(),
-            super::MAX_LIGHTS
-        )));
-    }
+    l.output(&file.output, &mut scene)?;
     if !file.light.is_empty() {
-        scene.lights.clear();
+        scene.lights = l.lights(&file.light)?;
     }
-    for (k, one) in file.light.iter().enumerate() {
-        scene.lights.push(match one {
-            LightFile::Directional { direction, color } => {
-                let d = v3(*direction);
-                let n = d
-                    .try_normalize()
-                    .ok_or_else(|| err(format!("light {}: direction {direction:?} has no length", k + 1)))?;
-                Light::Directional {
-                    direction: n,
-                    color: color.unwrap_or([0.8; 3]),
-                }
-            }
-            LightFile::Point { position, color } => Light::Point {
-                position: v3(*position),
-                color: color.unwrap_or([0.8; 3]),
-            },
-        });
-    }
-
     // Objects naming the same mesh share one copy (uploaded once).
     let mut meshes: Vec<(MeshSource, Arc<mesh::Mesh>, Option<mesh::ObjMaterial>)> = Vec::new();
     for (k, o) in file.object.iter().enumerate() {
-        let which = format!("object {}", k + 1);
+        let object = l.object(k, o, scene_mode, &mut meshes, &mut scene.warnings)?;
+        scene.objects.push(object);
+    }
+    scene.fill_missing_textures();
+    scene.validate().map_err(|e| match e {
+        Error::Scene { path: None, message } => l.err(message),
+        e => e,
+    })?;
+    Ok(scene)
+}
+
+/// One scene file being read: its path, text (for line and column) and path policy.
+struct Loader<'a> {
+    path: &'a Path,
+    text: &'a str,
+    policy: &'a PathPolicy,
+}
+
+impl Loader<'_> {
+    /// An error about the file.
+    fn err(&self, message: String) -> Error {
+        Error::Scene {
+            path: Some(self.path.to_path_buf()),
+            message,
+        }
+    }
+
+    /// An error about a value, located at the value in the file.
+    fn at(&self, span: std::ops::Range<usize>, message: String) -> Error {
+        let (l, c) = line_col(self.text, span.start);
+        self.err(format!("line {l}, column {c}: {message}"))
+    }
+
+    /// A `mode` key's preset, or `default` without one.
+    fn mode(&self, m: Option<&Spanned<String>>, default: Preset) -> Result<Preset> {
+        match m {
+            Some(m) => m.get_ref().parse::<Preset>().map_err(|e| self.at(m.span(), e)),
+            None => Ok(default),
+        }
+    }
+
+    /// The `[output]` table: size, background, sRGB, samples.
+    fn output(&self, out: &OutputFile, scene: &mut Scene) -> Result<()> {
+        if let Some(size) = &out.size {
+            let [w, h] = *size.get_ref();
+            if w == 0 || h == 0 {
+                return Err(self.at(
+                    size.span(),
+                    format!("output size {w}x{h}: width and height must be at least 1"),
+                ));
+            }
+            scene.size = (w, h);
+        }
+        if let Some(b) = out.background {
+            scene.background = b;
+        }
+        if out.srgb.unwrap_or(false) {
+            scene.output = OutputFormat::Srgb;
+        }
+        scene.samples = out.samples.unwrap_or(1);
+        Ok(())
+    }
+
+    /// The `[[light]]` tables, at most `MAX_LIGHTS`, directions normalised.
+    fn lights(&self, lights: &[LightFile]) -> Result<Vec<Light>> {
+        if lights.len() > super::MAX_LIGHTS {
+            return Err(self.err(format!(
+                "{} lights given; at most {} are supported",
+                lights.len(),
+                super::MAX_LIGHTS
+            )));
+        }
+        lights
+            .iter()
+            .enumerate()
+            .map(|(k, one)| match one {
+                LightFile::Directional { direction, color } => {
+                    let n = v3(*direction)
+                        .try_normalize()
+                        .ok_or_else(|| self.err(format!("light {}: direction {direction:?} has no length", k + 1)))?;
+                    Ok(Light::Directional {
+                        direction: n,
+                        color: color.unwrap_or([0.8; 3]),
+                    })
+                }
+                LightFile::Point { position, color } => Ok(Light::Point {
+                    position: v3(*position),
+                    color: color.unwrap_or([0.8; 3]),
+                }),
+            })
+            .collect()
+    }
+
+    /// What object `which`'s `mesh` (and `stacks`) names.
+    fn source(&self, o: &ObjectFile, which: &str) -> Result<MeshSource> {
         let stacks = o.stacks.as_ref().map(|s| *s.get_ref());
-        let stacks_span = o.stacks.as_ref().map_or_else(|| o.mesh.span(), |s| s.span());
         let source = match o.mesh.get_ref().as_str() {
             "sphere" => MeshSource::Sphere {
                 stacks: stacks.unwrap_or(64),
@@ -231,49 +268,65 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             },
             "cube" => MeshSource::Cube,
             "plane" => MeshSource::Plane,
-            p if p.to_ascii_lowercase().ends_with(".obj") => {
-                MeshSource::Obj(policy.resolve(path, p).map_err(|e| at(o.mesh.span(), e.to_string()))?)
-            }
+            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(
+                self.policy
+                    .resolve(self.path, p)
+                    .map_err(|e| self.at(o.mesh.span(), e.to_string()))?,
+            ),
             other => {
-                return Err(at(
+                return Err(self.at(
                     o.mesh.span(),
                     format!("{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"),
                 ))
             }
         };
-        if stacks.is_some() && !matches!(source, MeshSource::Sphere { .. } | MeshSource::Torus { .. }) {
-            return Err(at(
-                stacks_span.clone(),
+        if let (Some(s), false) = (
+            &o.stacks,
+            matches!(source, MeshSource::Sphere { .. } | MeshSource::Torus { .. }),
+        ) {
+            return Err(self.at(
+                s.span(),
                 format!("{which}: `stacks` applies only to mesh = \"sphere\" or \"torus\""),
             ));
         }
+        Ok(source)
+    }
+
+    /// Object `k`: its mesh (shared through `meshes` with every object naming the same one),
+    /// material (the OBJ's MTL, then the file's keys), mode, silhouettes and transform.
+    fn object(
+        &self,
+        k: usize,
+        o: &ObjectFile,
+        scene_mode: Preset,
+        meshes: &mut Vec<(MeshSource, Arc<mesh::Mesh>, Option<mesh::ObjMaterial>)>,
+        warnings: &mut Vec<String>,
+    ) -> Result<Object> {
+        let which = format!("object {}", k + 1);
+        let source = self.source(o, &which)?;
         let mut material = Material::default();
         let mesh = match meshes.iter().find(|(src, _, _)| *src == source) {
             Some((_, m, mtl)) => {
                 if let (Some(mtl), MeshSource::Obj(p)) = (mtl, &source) {
-                    apply_mtl(&mut material, mtl, p, policy, &mut scene.warnings)?;
+                    apply_mtl(&mut material, mtl, p, self.policy, warnings)?;
                 }
                 m.clone()
             }
             None => {
                 let (m, mtl) = match &source {
                     MeshSource::Obj(p) => {
-                        let mesh::LoadedObj {
-                            mesh: m,
-                            material: mtl,
-                            warnings,
-                        } = mesh::load_obj_with(p, None, policy)
-                            .map_err(|e| at(o.mesh.span(), format!("{which}: {e}")))?;
-                        scene.warnings.extend(warnings);
-                        if let Some(mtl) = &mtl {
-                            apply_mtl(&mut material, mtl, p, policy, &mut scene.warnings)?;
+                        let loaded = mesh::load_obj_with(p, None, self.policy)
+                            .map_err(|e| self.at(o.mesh.span(), format!("{which}: {e}")))?;
+                        warnings.extend(loaded.warnings);
+                        if let Some(mtl) = &loaded.material {
+                            apply_mtl(&mut material, mtl, p, self.policy, warnings)?;
                         }
-                        (m, mtl)
+                        (loaded.mesh, loaded.material)
                     }
-                    s => (
-                        build_mesh(s).map_err(|e| at(stacks_span.clone(), format!("{which}: {e}")))?,
-                        None,
-                    ),
+                    s => {
+                        let span = o.stacks.as_ref().map_or_else(|| o.mesh.span(), |s| s.span());
+                        (build_mesh(s).map_err(|e| self.at(span, format!("{which}: {e}")))?, None)
+                    }
                 };
                 let m = Arc::new(m);
                 meshes.push((source.clone(), m.clone(), mtl));
@@ -281,24 +334,9 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             }
         };
         if let Some(m) = &o.material {
-            material.color = m.color.unwrap_or(material.color);
-            material.specular = m.specular.unwrap_or(material.specular);
-            material.shininess = m.shininess.unwrap_or(material.shininess);
-            if let Some(t) = &m.texture {
-                // Named by the user: unreadable is an error, not a fallback.
-                material.texture = Some(Arc::new(Texture::load(&policy.resolve(path, t)?)?));
-            }
-            if let Some(g) = &m.gooch {
-                let d = Gooch::default();
-                material.gooch = Gooch {
-                    b: g.b.unwrap_or(d.b),
-                    y: g.y.unwrap_or(d.y),
-                    alpha: g.alpha.unwrap_or(d.alpha),
-                    beta: g.beta.unwrap_or(d.beta),
-                };
-            }
+            self.material(m, &mut material)?;
         }
-        let preset = mode(o.mode.as_ref().map(|m| (m.get_ref().as_str(), m.span())), scene_mode)?;
+        let preset = self.mode(o.mode.as_ref(), scene_mode)?;
         let silhouettes = match &o.silhouettes {
             None => preset.silhouettes().then(Silhouettes::default),
             Some(SilhouettesFile::On(on)) => on.then(Silhouettes::default),
@@ -316,7 +354,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
             v3(o.translate.unwrap_or([0.0; 3])),
         );
-        scene.objects.push(Object {
+        Ok(Object {
             source,
             mesh,
             transform,
@@ -325,12 +363,27 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
             silhouettes,
             spin: v3(o.spin.unwrap_or([0.0; 3])),
             double_sided: o.double_sided,
-        });
+        })
     }
-    scene.fill_missing_textures();
-    scene.validate().map_err(|e| match e {
-        Error::Scene { path: None, message } => err(message),
-        e => e,
-    })?;
-    Ok(scene)
+
+    /// An object's `[object.material]` keys over what it had (defaults, or its MTL's).
+    fn material(&self, m: &MaterialFile, material: &mut Material) -> Result<()> {
+        material.color = m.color.unwrap_or(material.color);
+        material.specular = m.specular.unwrap_or(material.specular);
+        material.shininess = m.shininess.unwrap_or(material.shininess);
+        if let Some(t) = &m.texture {
+            // Named by the user: unreadable is an error, not a fallback.
+            material.texture = Some(Arc::new(Texture::load(&self.policy.resolve(self.path, t)?)?));
+        }
+        if let Some(g) = &m.gooch {
+            let d = Gooch::default();
+            material.gooch = Gooch {
+                b: g.b.unwrap_or(d.b),
+                y: g.y.unwrap_or(d.y),
+                alpha: g.alpha.unwrap_or(d.alpha),
+                beta: g.beta.unwrap_or(d.beta),
+            };
+        }
+        Ok(())
+    }
 }

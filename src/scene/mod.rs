@@ -491,14 +491,18 @@ impl Scene {
     }
 }
 
-/// Builds the mesh a procedural source names (OBJ sources are loaded by the caller).
+/// Builds the mesh a procedural source names. An OBJ source is loaded with its material by
+/// the scene loader, never built here: asking is an internal error.
 pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
     match source {
         MeshSource::Sphere { stacks } => mesh::uv_sphere(*stacks),
         MeshSource::Torus { segments } => mesh::torus(*segments),
         MeshSource::Cube => Ok(mesh::cube()),
         MeshSource::Plane => Ok(mesh::plane()),
-        MeshSource::Obj(path) => Ok(mesh::load_obj(path)?.mesh),
+        MeshSource::Obj(path) => Err(Error::Internal(format!(
+            "{}: an OBJ is loaded with its material, not built",
+            path.display()
+        ))),
     }
 }
 
