@@ -1,0 +1,238 @@
+//! The command line, as clap parses it: every option's `--help` text is its doc comment.
+
+use std::path::PathBuf;
+
+use ashade::shading::{Interpolation, Model, Preset};
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "ashade",
+    version,
+    about = "Offscreen Vulkan renderer for the classic shading models (flat, Gouraud, Phong, Blinn-Phong, textured, Gooch)"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene file, an OBJ, or the built-in canonical sphere to a PNG.
+    Render(RenderArgs),
+    /// List the Vulkan devices and whether each can be used.
+    Devices(DeviceArgs),
+    /// Compare two PNGs: max, RMSE, PSNR, FLIP mean; exit 3 when past a threshold.
+    Compare(CompareArgs),
+    /// Measure time and error of every mode over tessellation, MSAA and output size against
+    /// the exact sphere; writes bench.csv, bench.md and bench-<size>.png.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// A subset that finishes in a couple of minutes on lavapipe (512x512; 4, 16, 64, 256
+    /// stacks; 1 and 4 samples).
+    #[arg(long)]
+    pub quick: bool,
+    /// Folder for the outputs.
+    #[arg(short, long, default_value = "bench")]
+    pub out: PathBuf,
+    /// Timed frames per configuration (default 15, quick 7).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Instead: time each OBJ here in file order and reordered for the vertex cache, at
+    /// 1920x1080 (writes mesh-order.csv and .md).
+    #[arg(long, value_name = "OBJ", num_args = 1..)]
+    pub mesh_order: Vec<PathBuf>,
+    /// Instead: draw N frames of the canonical scene and report resident memory every 100
+    /// frames; exits 1 if it grew by more than 16 MiB after the first 100.
+    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["mesh_order", "extremes"])]
+    pub soak: Option<usize>,
+    /// Instead: the precision report — max error against the f64 reference as the Phong
+    /// exponent, light angle, distance from the origin and far/near ratio go to extremes
+    /// (writes extremes.md).
+    #[arg(long, conflicts_with = "mesh_order")]
+    pub extremes: bool,
+    /// Instead: the A/B runs, each pair's frames interleaved — every face against back faces
+    /// culled (the sphere, torus, cube and these OBJ meshes, 1920x1080), and flat de-indexed
+    /// against indexed with Gouraud beside it (64 and 256 stacks, 512x512 and 1920x1080), and
+    /// normals as f32 against oct16 with their error (512x512); writes ab.md and
+    /// ab-culling.csv, ab-flat.csv, ab-normals.csv.
+    #[arg(long, value_name = "OBJ", num_args = 0.., conflicts_with_all = ["mesh_order", "extremes"])]
+    pub ab: Option<Vec<PathBuf>>,
+    /// Instead: encode time and size of the PNG settings on a 1920x1080 render (writes png.md).
+    #[arg(long, conflicts_with_all = ["mesh_order", "extremes", "ab"])]
+    pub png: bool,
+    /// Vulkan device: an index or a name substring.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Turn on the validation layer (slows every frame; off by default here).
+    #[arg(long)]
+    pub validation: bool,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// The image under test.
+    pub actual: PathBuf,
+    /// The reference image.
+    pub expected: PathBuf,
+    /// Largest per-channel difference allowed, in 8-bit steps, after the position deviation;
+    /// past it (any pixel) the command exits 3.
+    #[arg(long, value_name = "STEPS")]
+    pub threshold: Option<u8>,
+    /// With --threshold: how many pixels a feature may move (VK-GL-CTS position deviation).
+    #[arg(long, default_value_t = 1, value_name = "PX")]
+    pub deviation: u32,
+    /// Largest FLIP mean allowed; past it the command exits 3.
+    #[arg(long, value_name = "MEAN")]
+    pub flip: Option<f64>,
+    /// Write the difference image (failed pixels red) here.
+    #[arg(long, value_name = "PNG")]
+    pub diff: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct DeviceArgs {
+    /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1).
+    #[arg(long)]
+    pub validation: bool,
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// A scene file (.toml) or a mesh (.obj, framed automatically). Without it: the built-in
+    /// canonical scene (unit sphere, 64 stacks, 512x512).
+    pub scene: Option<PathBuf>,
+    /// Where to write the PNG (default ashade.png); with --turntable a pattern with one {} or
+    /// {:0N} for the frame number (default frame-{:04}.png).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Render N frames with the camera orbiting the target about its up axis.
+    #[arg(long, value_name = "N")]
+    pub turntable: Option<u32>,
+    /// Render the frames A..B (B excluded) of the scene's animation (objects' `spin`), with
+    /// --turntable also orbiting the camera (period N); -o then takes a frame pattern.
+    #[arg(long, value_name = "A..B", value_parser = parse_range)]
+    pub frames: Option<(u32, u32)>,
+    /// With --turntable or --frames: render only every n-th frame, starting at the i-th (for
+    /// array jobs).
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
+    /// No progress output.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// With --turntable or --frames: render, read back and encode each frame before the next
+    /// (no frames in flight, no encoding workers) — to compare with the default pipeline.
+    #[arg(long)]
+    pub serial: bool,
+    /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Shading preset for every object: flat, gouraud, phong, blinn-phong, textured, gooch
+    /// (default: the scene's; flat for OBJ files).
+    #[arg(long)]
+    pub mode: Option<Preset>,
+    /// Where lighting is evaluated, overriding the mode's: face, vertex or pixel.
+    #[arg(long)]
+    pub interpolation: Option<Interpolation>,
+    /// Lighting model, overriding the mode's: lambert, phong, blinn-phong, gooch, lecture.
+    #[arg(long)]
+    pub model: Option<Model>,
+    /// Draw silhouette edges ((e·n0)(e·n1) <= 0) over any mode.
+    #[arg(long, conflicts_with = "no_silhouettes")]
+    pub silhouettes: bool,
+    /// Draw no silhouette edges, even in gooch mode.
+    #[arg(long)]
+    pub no_silhouettes: bool,
+    /// Silhouette line width in pixels.
+    #[arg(long, value_name = "PX")]
+    pub silhouette_width: Option<f32>,
+    /// Background colour as R,G,B in [0, 1] (default: the scene's; black).
+    #[arg(long, value_parser = parse_rgb, value_name = "R,G,B")]
+    pub background: Option<[f32; 3]>,
+    /// Stacks of every procedural sphere (slices are twice this).
+    #[arg(long, value_name = "N")]
+    pub tessellation: Option<u32>,
+    /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u32>,
+    /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
+    #[arg(long)]
+    pub srgb: bool,
+    /// Vulkan device: an index or a name substring (see `ashade devices`).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1).
+    #[arg(long)]
+    pub validation: bool,
+    /// Let a scene, OBJ or MTL name files outside its own folder.
+    #[arg(long)]
+    pub allow_outside_paths: bool,
+    /// Print the render plan — pipelines, vertex layouts, buffers and their sizes, memory in
+    /// total, what each object culls and why — instead of rendering.
+    #[arg(long)]
+    pub explain: bool,
+    /// PNG compression: fast (default), default or best; see docs/bench/README.md for the time
+    /// and size of each.
+    #[arg(long, value_name = "LEVEL", default_value = "fast")]
+    pub png_compression: ashade::PngCompression,
+    /// Vertex normals as f32 (default) or oct16 (octahedral, 2x16 bits: 8 bytes less per
+    /// vertex; within 1/255 of f32 on the canonical sphere, see docs/bench/ab.md).
+    #[arg(long, value_name = "FORMAT", default_value = "f32")]
+    pub normals: ashade::NormalFormat,
+    /// Print how long each stage took, one line each: instance, device, pipelines, mesh build,
+    /// adjacency, upload, first frame on the device, readback, encode, write.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a whole number of pixels"))
+    };
+    let (w, h) = (n(w)?, n(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("{s:?}: width and height must be at least 1"));
+    }
+    Ok((w, h))
+}
+
+pub fn parse_range(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?} is not A..B"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a frame number"))
+    };
+    let (a, b) = (n(a)?, n(b)?);
+    if b <= a {
+        return Err(format!("{s:?}: the range is empty (B must exceed A)"));
+    }
+    Ok((a, b))
+}
+
+pub fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("{s:?} is not R,G,B"));
+    }
+    let mut c = [0.0f32; 3];
+    for (k, p) in parts.iter().enumerate() {
+        let v: f32 = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("{p:?} in {s:?} is not a number"))?;
+        if !(0.0..=1.0).contains(&v) {
+            return Err(format!("{v} in {s:?} is outside [0, 1]"));
+        }
+        c[k] = v;
+    }
+    Ok(c)
+}

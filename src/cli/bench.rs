@@ -1,0 +1,107 @@
+//! `ashade bench` and its variants: the full run, --quick, --ab, --png, --mesh-order,
+//! --extremes, --soak.
+
+use anyhow::Context as _;
+use ashade::shading::Preset;
+use ashade::Renderer;
+
+use super::args::BenchArgs;
+use super::progress::Progress;
+use super::render::renderer_desc;
+
+pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
+    use ashade::bench::{self, BenchConfig};
+    let mut cfg = if args.quick {
+        BenchConfig::quick()
+    } else {
+        BenchConfig::full()
+    };
+    if let Some(n) = args.frames {
+        cfg.frames = n.max(1);
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
+    let device = renderer.device().info().name.clone();
+    let reporter = Progress::new(false);
+    let started = std::time::Instant::now();
+    let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
+    if let Some(frames) = args.soak {
+        let r = bench::soak(&mut renderer, frames, &mut |i, rss| {
+            println!("frame {i:>6}: resident {rss:.1} MiB")
+        })?;
+        println!(
+            "after frame 100: {:.1} MiB; peak over {frames} frames: {:.1} MiB",
+            r.settled, r.peak
+        );
+        return Ok(());
+    }
+    if args.extremes {
+        let rows = bench::extremes(&mut renderer)?;
+        let md = bench::extremes_markdown(&rows, &device);
+        std::fs::write(args.out.join("extremes.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    if let Some(objs) = &args.ab {
+        let cull = bench::culling_ab(&mut renderer, objs, (1920, 1080), &cfg, &mut progress)?;
+        let flat = bench::flat_ab(
+            &mut renderer,
+            &[64, 256],
+            &[(512, 512), (1920, 1080)],
+            &cfg,
+            &mut progress,
+        )?;
+        let normals = bench::normals_ab(&mut renderer, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
+        reporter.finish();
+        bench::write_rows(&args.out.join("ab-culling.csv"), &cull)?;
+        bench::write_rows(&args.out.join("ab-flat.csv"), &flat)?;
+        bench::write_rows(&args.out.join("ab-normals.csv"), &normals)?;
+        let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
+        std::fs::write(args.out.join("ab.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    if args.png {
+        let scene = bench::scene_for(Preset::BlinnPhong, 256, 1, (1920, 1080))?;
+        let frame = renderer.render(&scene)?;
+        let rows = bench::png_settings(&frame, cfg.frames)?;
+        let md = bench::png_markdown(&rows, "The canonical sphere, 256 stacks, Blinn-Phong, 1920x1080 RGB");
+        std::fs::write(args.out.join("png.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    if !args.mesh_order.is_empty() {
+        let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
+        bench::write_rows(&args.out.join("mesh-order.csv"), &rows)?;
+        let md = bench::mesh_order_markdown(&rows, &device, cfg.frames);
+        std::fs::write(args.out.join("mesh-order.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
+    let rows = bench::run(&mut renderer, &cfg, &mut progress, &mut |line| {
+        eprintln!("skipped: {line}")
+    })?;
+    reporter.finish();
+    let orders = bench::convergence(&rows);
+    bench::write_csv(&args.out.join("bench.csv"), &rows)?;
+    bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, &device)?;
+    for &(w, h) in &cfg.sizes {
+        let path = args.out.join(format!("bench-{w}x{h}.png"));
+        if let Err(e) = bench::plot(&path, &rows, (w, h), &device) {
+            eprintln!("warning: no plot for {w}x{h}: {e}");
+        }
+    }
+    println!(
+        "{} configurations in {:.0} s on {device}; wrote {}/bench.csv, bench.md and the plots",
+        rows.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    for o in &orders {
+        println!(
+            "convergence order of {} at {}x{}: {:.2}",
+            o.mode, o.width, o.height, o.order
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,235 @@
+//! `ashade render` (one image or a sequence) and `ashade devices`.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use ashade::vk::DeviceSelector;
+use ashade::{Renderer, RendererDesc, Scene};
+
+use super::args::{DeviceArgs, RenderArgs};
+use super::progress::Progress;
+
+pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
+    let mut desc = RendererDesc::from_env();
+    desc.validation |= validation;
+    if let Some(d) = device {
+        desc.device = DeviceSelector::parse(d);
+    }
+    desc
+}
+
+/// The scene `args` name, with the command line's overrides applied.
+fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
+    let mut overrides = ashade::scene::Overrides {
+        size: args.size,
+        mode: args.mode,
+        interpolation: args.interpolation,
+        model: args.model,
+        silhouettes: args.silhouettes,
+        silhouette_width: args.silhouette_width,
+        no_silhouettes: args.no_silhouettes,
+        background: args.background,
+        tessellation: args.tessellation,
+        srgb: args.srgb,
+        samples: args.samples,
+    };
+    let mut scene = match &args.scene {
+        Some(path) => Scene::open(path, args.allow_outside_paths)?,
+        // Built at the asked tessellation straight away, not at 64 stacks and again.
+        None => Scene::lecture_sphere(overrides.tessellation.take().unwrap_or(64))?,
+    };
+    scene.apply(&overrides)?;
+    Ok(scene)
+}
+
+pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    // Loading the scene and analysing its meshes is CPU work that needs no device: it runs on
+    // a second thread while the Vulkan instance and device are created. A bad scene is
+    // reported before a missing device.
+    let desc = renderer_desc(args.device.as_deref(), args.validation);
+    let (renderer, loaded) = std::thread::scope(|s| {
+        let cpu = s.spawn(|| -> anyhow::Result<_> {
+            let scene = build_scene(args)?;
+            let mesh_build = started.elapsed();
+            let analysis = ashade::SceneAnalysis::of(&scene, ashade::CullPolicy::Auto);
+            Ok((scene, mesh_build, analysis))
+        });
+        let renderer = Renderer::new(&desc);
+        let loaded = cpu
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("loading the scene panicked")));
+        (renderer, loaded)
+    });
+    let (scene, mesh_build, analysis) = loaded?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mut renderer = renderer?;
+    if args.explain {
+        scene.validate()?;
+        let (w, h) = scene.size;
+        let what = args
+            .scene
+            .as_ref()
+            .map_or("the canonical scene".into(), |p| p.display().to_string());
+        println!(
+            "plan for {what}: {w}x{h}, {} sample(s), {} object(s), {} light(s)",
+            scene.samples,
+            scene.objects.len(),
+            scene.lights.len()
+        );
+        println!("{}", renderer.plan(&scene));
+        return Ok(());
+    }
+    if args.turntable.is_some() || args.frames.is_some() {
+        return sequence(&mut renderer, &scene, &analysis, args);
+    }
+    if args.shard.is_some() || args.serial {
+        return Err(ashade::Error::limit("--shard / --serial", "given", "only with --turntable or --frames").into());
+    }
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
+    let options = ashade::PrepareOptions {
+        normals: args.normals,
+        ..Default::default()
+    };
+    let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
+    let frame = renderer.draw(&prepared)?;
+    drop(prepared);
+    let png = frame.save_png_with(&output, args.png_compression)?;
+    let log = renderer.validation_log();
+    let device = renderer.device().info().name.clone();
+    if args.timings {
+        print_timings(
+            renderer.stage_times(),
+            (mesh_build, analysis.took()),
+            &png,
+            started.elapsed(),
+        );
+    }
+    drop(renderer);
+    println!(
+        "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
+        output.display(),
+        frame.width,
+        frame.height,
+        scene.triangle_count(),
+        frame.gpu_wall.as_secs_f64() * 1e3
+    );
+    if log.errors() > 0 {
+        anyhow::bail!("the validation layer reported {} errors", log.errors());
+    }
+    Ok(())
+}
+
+/// One line per stage of a single render, in the order they run, then the total.
+/// `beside` is the mesh build and adjacency, which ran beside instance and device creation.
+fn print_timings(
+    stages: &[(&'static str, std::time::Duration)],
+    beside: (std::time::Duration, std::time::Duration),
+    png: &ashade::PngTimes,
+    total: std::time::Duration,
+) {
+    let stage = |name: &str| stages.iter().find(|(s, _)| *s == name).map(|(_, d)| *d);
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let rows = [
+        ("instance", stage("instance")),
+        ("device", stage("device")),
+        ("pipelines", stage("pipelines")),
+        ("mesh build", Some(beside.0)),
+        ("adjacency", Some(beside.1 + stage("adjacency").unwrap_or_default())),
+        ("upload", stage("upload")),
+        ("first frame on the device", stage("frame on the device")),
+        ("readback", stage("readback")),
+        ("encode", Some(png.encode)),
+        ("write", Some(png.write)),
+    ];
+    for (name, d) in rows {
+        if let Some(d) = d {
+            let note = if matches!(name, "mesh build" | "adjacency") {
+                "  (on a second thread, beside instance and device)"
+            } else {
+                ""
+            };
+            println!("{name:>26}: {:8.1} ms{note}", ms(d));
+        }
+    }
+    println!("{:>26}: {:8.1} ms ({} B of PNG)", "total", ms(total), png.bytes);
+}
+
+/// Renders a sequence — a turntable, an animation, or both: the scene is prepared once and
+/// only its uniforms change per frame.
+fn sequence(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    analysis: &ashade::SceneAnalysis,
+    args: &RenderArgs,
+) -> anyhow::Result<()> {
+    let plan = ashade::sequence::SequencePlan::new(
+        args.turntable,
+        args.frames,
+        args.output.as_ref().map(|p| p.display().to_string()),
+        args.shard.as_deref(),
+    )?;
+    plan.create_folder()?;
+    let frames = &plan.frames;
+    let options = ashade::PrepareOptions {
+        normals: args.normals,
+        ..Default::default()
+    };
+    let mut prepared = renderer.prepare_analysed(scene, options, analysis)?;
+    let progress = Progress::new(args.quiet);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let report = || {
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        let fps = d as f64 / progress.seconds();
+        progress.update(d, frames.len(), &format!("frames, {fps:.1} frames/s"));
+    };
+    // Ctrl-C or SIGTERM: stop submitting, let the frames already rendered be written whole,
+    // and exit non-zero; no temporary file is left behind.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
+    let options = ashade::sequence::WriteOptions {
+        serial: args.serial,
+        compression: args.png_compression,
+        stop: Some(&interrupted),
+        ..Default::default()
+    };
+    let result = ashade::sequence::write_frames(renderer, &mut prepared, &plan, scene, options, &report);
+    progress.finish();
+    let r = result?;
+    println!(
+        "wrote {} frames ({}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
+        r.frames,
+        plan.pattern,
+        plan.shard.index,
+        plan.shard.count,
+        r.seconds,
+        r.frames as f64 / r.seconds,
+        if r.workers == 0 {
+            "serial".to_string()
+        } else {
+            format!("{} frames in flight, {} encoding workers", ashade::FRAMES_IN_FLIGHT, r.workers)
+        },
+        r.render_ms,
+        r.encode_ms,
+    );
+    Ok(())
+}
+
+pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
+    let instance = ashade::vk::Instance::new(&ashade::vk::InstanceDesc {
+        validation: args.validation || RendererDesc::from_env().validation,
+    })?;
+    let list = ashade::vk::enumerate(&instance).context("listing devices")?;
+    if list.is_empty() {
+        println!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
+    }
+    for d in list {
+        println!("{d}");
+    }
+    Ok(())
+}
