@@ -168,6 +168,31 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
         source,
     })?;
     prescan(path, &text)?;
+    let (models, materials, warnings) = parse(path, &text, policy)?;
+    let (mut mesh, material_id) = merge(path, &models)?;
+    // Scanned meshes come in file order, which is slow to rasterise on lavapipe (see the
+    // mesh-order measurements in docs/bench/); the reorder changes no pixel.
+    if optimize.unwrap_or(mesh.triangle_count() >= REORDER_FROM_TRIANGLES) {
+        mesh.optimize();
+    }
+    mesh.validate()?;
+    let material = material_id.and_then(|id| materials.get(id)).map(|m| ObjMaterial {
+        name: m.name.clone(),
+        diffuse: m.diffuse,
+        specular: m.specular,
+        shininess: m.shininess,
+        diffuse_texture: m.diffuse_texture.as_ref().map(PathBuf::from),
+    });
+    Ok(LoadedObj {
+        mesh,
+        material,
+        warnings,
+    })
+}
+
+/// tobj's models and materials of `text` (prescanned), with a warning for a material library
+/// that cannot be read. A library outside the allowed folder is an error.
+fn parse(path: &Path, text: &str, policy: &PathPolicy) -> Result<(Vec<tobj::Model>, Vec<tobj::Material>, Vec<String>)> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -200,7 +225,6 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
         line: None,
         message: format!("cannot parse: {e}"),
     })?;
-
     if let Some(e) = refused.into_inner() {
         return Err(e);
     }
@@ -222,8 +246,13 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
             Vec::new()
         }
     };
+    Ok((models, materials, warnings))
+}
 
-    // Merge all models, giving each distinct (position, texcoord, normal) triple one vertex.
+/// All `models` merged into one mesh, each distinct (position, texcoord, normal) triple one
+/// vertex, with the file's normals where every face has them and averaged face normals
+/// elsewhere; and the first model's material id.
+fn merge(path: &Path, models: &[tobj::Model]) -> Result<(Mesh, Option<usize>)> {
     let mut mesh = Mesh {
         name: path.display().to_string(),
         ..Mesh::default()
@@ -234,10 +263,9 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
     // indices, and the lecture's average runs over every triangle meeting at the point.
     let mut point_of: Vec<usize> = Vec::new();
     let mut first_at: HashMap<[u32; 3], usize> = HashMap::new();
-    let mut all_have_normals = true;
-    let mut all_have_uv = true;
+    let (mut all_have_normals, mut all_have_uv) = (true, true);
     let mut material_id = None;
-    for model in &models {
+    for model in models {
         let m = &model.mesh;
         if m.indices.is_empty() {
             continue;
@@ -302,25 +330,7 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
         averaged
     };
     mesh.texcoords = all_have_uv.then_some(texcoords);
-    // Scanned meshes come in file order, which is slow to rasterise on lavapipe (see the
-    // README's mesh-order measurements); the reorder changes no pixel.
-    if optimize.unwrap_or(mesh.triangle_count() >= REORDER_FROM_TRIANGLES) {
-        mesh.optimize();
-    }
-    mesh.validate()?;
-
-    let material = material_id.and_then(|id| materials.get(id)).map(|m| ObjMaterial {
-        name: m.name.clone(),
-        diffuse: m.diffuse,
-        specular: m.specular,
-        shininess: m.shininess,
-        diffuse_texture: m.diffuse_texture.as_ref().map(PathBuf::from),
-    });
-    Ok(LoadedObj {
-        mesh,
-        material,
-        warnings,
-    })
+    Ok((mesh, material_id))
 }
 
 #[cfg(test)]

@@ -175,10 +175,35 @@ pub fn closure(mesh: &Mesh) -> Closure {
     if n >= 1 << 31 {
         return Closure::NonManifold { edges: 0 };
     }
-    // The triangles with area, and per vertex the signed volumes (six times) and the largest
-    // coordinate of the triangles it starts, summed per piece once the pieces are known.
+    let (triangles, volume6) = faces(mesh);
+    if triangles.is_empty() {
+        return Closure::NoVolume;
+    }
+    let (mut counts, bad) = Pairs::new(n, &triangles).classify(n);
+    let mut id: Option<Vec<u32>> = None;
+    if counts != [0; 3] {
+        match weld_unmatched(mesh, &triangles, &bad) {
+            Ok((welded, ids)) => {
+                counts = welded;
+                id = Some(ids);
+            }
+            Err(pinched) => return pinched,
+        }
+    }
+    match counts {
+        [b, _, _] if b > 0 => return Closure::Boundary { edges: b },
+        [_, _, m] if m > 0 => return Closure::NonManifold { edges: m },
+        [_, i, _] if i > 0 => return Closure::Inconsistent { edges: i },
+        _ => {}
+    }
+    orientation(&triangles, volume6, id.as_deref())
+}
+
+/// The triangles with area, and per vertex the signed volumes (six times) and the largest
+/// coordinate of the triangles it starts, summed per piece once the pieces are known.
+fn faces(mesh: &Mesh) -> (Vec<[u32; 3]>, Vec<(f64, f64)>) {
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.triangle_count());
-    let mut volume6 = vec![(0.0f64, f64::NAN); n];
+    let mut volume6 = vec![(0.0f64, f64::NAN); mesh.positions.len()];
     for t in 0..mesh.triangle_count() {
         let tri = mesh.triangle(t);
         let [a, b, c] = tri.map(|i| mesh.position(i));
@@ -195,76 +220,76 @@ pub fn closure(mesh: &Mesh) -> Closure {
             .max(e.1.max(0.0));
         triangles.push(tri.map(|i| i as u32));
     }
-    if triangles.is_empty() {
-        return Closure::NoVolume;
+    (triangles, volume6)
+}
+
+/// The (boundary, inconsistent, non-manifold) counts once the ends of the unmatched edges
+/// `bad` are welded by exact position, with the welded id of every vertex; `Err` with the
+/// verdict when welding pinches a triangle.
+fn weld_unmatched(mesh: &Mesh, triangles: &[[u32; 3]], bad: &[u32]) -> Result<([usize; 3], Vec<u32>), Closure> {
+    let n = mesh.positions.len();
+    // Weld the vertices of the unmatched edges by exact position (+0.0 and −0.0 as one).
+    let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    let mut ids: Vec<u32> = (0..n as u32).collect();
+    let mut is_bad = vec![false; n];
+    for &v in bad {
+        if !std::mem::replace(&mut is_bad[v as usize], true) {
+            let key = mesh.positions[v as usize].map(|c| (c + 0.0).to_bits());
+            ids[v as usize] = *weld.entry(key).or_insert(v);
+        }
     }
-    let pairs = Pairs::new(n, &triangles);
-    let (mut counts, bad) = pairs.classify(n);
-    let mut id: Option<Vec<u32>> = None;
-    if counts != [0; 3] {
-        // Weld the vertices of the unmatched edges by exact position (+0.0 and −0.0 as one).
-        let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-        let mut ids: Vec<u32> = (0..n as u32).collect();
-        let mut is_bad = vec![false; n];
-        for &v in &bad {
-            if !std::mem::replace(&mut is_bad[v as usize], true) {
-                let key = mesh.positions[v as usize].map(|c| (c + 0.0).to_bits());
-                ids[v as usize] = *weld.entry(key).or_insert(v);
+    // Only edges with an unmatched end can change (an edge between two matched vertices
+    // keeps both ends, and cannot coincide with a welded one, whose end is a welded id):
+    // every traversal touching such a vertex, as welded ids.
+    let mut edges: Vec<u64> = Vec::new();
+    let key = |a: u32, b: u32| ((ids[a as usize] as u64) << 32) | ids[b as usize] as u64;
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if is_bad[a as usize] || is_bad[b as usize] {
+                edges.push(key(a, b));
             }
         }
-        // Only edges with an unmatched end can change (an edge between two matched vertices
-        // keeps both ends, and cannot coincide with a welded one, whose end is a welded id):
-        // every traversal touching such a vertex, as welded ids.
-        let mut edges: Vec<u64> = Vec::new();
-        let key = |a: u32, b: u32| ((ids[a as usize] as u64) << 32) | ids[b as usize] as u64;
-        for t in &triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if is_bad[a as usize] || is_bad[b as usize] {
-                    edges.push(key(a, b));
-                }
-            }
-        }
-        if edges.iter().any(|&e| (e >> 32) as u32 == e as u32) {
-            // Welding joined the two ends of an edge of a triangle with area: two distinct
-            // vertices of one triangle share a position — a pinched surface culling cannot
-            // rely on.
-            return Closure::NonManifold { edges: 1 };
-        }
-        edges.sort_unstable();
-        counts = [0; 3];
-        let runs = |k: u64| {
-            let at = edges.partition_point(|&x| x < k);
-            edges[at..].iter().take_while(|&&x| x == k).count()
-        };
-        let mut i = 0;
-        while i < edges.len() {
-            let e = edges[i];
-            let f = runs(e);
-            i += f;
-            let (a, b) = ((e >> 32) as u32, e as u32);
-            let r = runs(((b as u64) << 32) | a as u64);
-            if (f, r) == (1, 1) || (r > 0 && a > b) {
-                continue;
-            }
-            counts[match f + r {
-                1 => 0,
-                2 => 1,
-                _ => 2,
-            }] += 1;
-        }
-        id = Some(ids);
     }
-    match counts {
-        [b, _, _] if b > 0 => return Closure::Boundary { edges: b },
-        [_, _, m] if m > 0 => return Closure::NonManifold { edges: m },
-        [_, i, _] if i > 0 => return Closure::Inconsistent { edges: i },
-        _ => {}
+    if edges.iter().any(|&e| (e >> 32) as u32 == e as u32) {
+        // Welding joined the two ends of an edge of a triangle with area: two distinct
+        // vertices of one triangle share a position — a pinched surface culling cannot
+        // rely on.
+        return Err(Closure::NonManifold { edges: 1 });
     }
+    edges.sort_unstable();
+    let mut counts = [0; 3];
+    let runs = |k: u64| {
+        let at = edges.partition_point(|&x| x < k);
+        edges[at..].iter().take_while(|&&x| x == k).count()
+    };
+    let mut i = 0;
+    while i < edges.len() {
+        let e = edges[i];
+        let f = runs(e);
+        i += f;
+        let (a, b) = ((e >> 32) as u32, e as u32);
+        let r = runs(((b as u64) << 32) | a as u64);
+        if (f, r) == (1, 1) || (r > 0 && a > b) {
+            continue;
+        }
+        counts[match f + r {
+            1 => 0,
+            2 => 1,
+            _ => 2,
+        }] += 1;
+    }
+    Ok((counts, ids))
+}
+
+/// Closed (outward or inside out) when every piece encloses a volume of one sign; `id` maps
+/// vertices to their welded ids, where welding was needed.
+fn orientation(triangles: &[[u32; 3]], volume6: Vec<(f64, f64)>, id: Option<&[u32]>) -> Closure {
+    let n = volume6.len();
     // Orientation, piece by piece: the signed volume of each connected component.
-    let id_of = |v: u32| id.as_ref().map_or(v, |ids| ids[v as usize]);
+    let id_of = |v: u32| id.map_or(v, |ids| ids[v as usize]);
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    for t in &triangles {
+    for t in triangles {
         let (a, b, c) = (
             root(&mut parent, id_of(t[0])),
             root(&mut parent, id_of(t[1])),
