@@ -78,7 +78,7 @@ pub struct Frame {
     /// Device time of the frame from GPU timestamps, where the queue supports them.
     pub gpu_time: Option<Duration>,
     /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
-    /// drawn with [`DrawOptions::coverage`].
+    /// drawn with [`crate::DrawOptions::coverage`].
     pub covered: Option<Vec<bool>>,
     /// The raw RGBA values, for scenes with [`crate::scene::OutputFormat::Float`] (`rgba` then holds them
     /// clamped and rounded to 8 bits).

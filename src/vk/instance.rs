@@ -3,9 +3,9 @@
 //! Design: [`Instance`] owns the `ash::Entry` (the dynamically loaded loader), the
 //! `VkInstance` and, when validation is on (with synchronization validation and Best
 //! Practices), a `VkDebugUtilsMessengerEXT`. The messenger counts every ERROR and WARNING
-//! message (but those allow-listed by id in [`ALLOWED_MESSAGES`]) into a [`ValidationLog`] that callers hold through an `Arc`,
-//! so it can be read *after* the device and instance are gone: leaks are reported by the
-//! layer at `vkDestroyDevice`, and a test must see those too.
+//! message (but those allow-listed by id in [`ALLOWED_MESSAGES`]) into a [`ValidationLog`]
+//! that callers hold through an `Arc`, so it can be read *after* the device and instance are
+//! gone: leaks are reported by the layer at `vkDestroyDevice`, and a test must see those too.
 //!
 //! Invariant: the messenger's user-data pointer points into the `Arc<ValidationLog>` this
 //! struct keeps alive until after `vkDestroyDebugUtilsMessengerEXT`.

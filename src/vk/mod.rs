@@ -14,7 +14,7 @@ mod pipeline;
 mod render_pass;
 
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
-pub use instance::{Instance, InstanceDesc, ValidationLog};
+pub use instance::{Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES};
 
 // The renderer's building blocks: crate-internal, so the public surface is the device and
 // instance alone.
