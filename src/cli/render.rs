@@ -96,18 +96,19 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
     let frame = renderer.draw(&prepared)?;
     drop(prepared);
-    let png = frame.save_png_with(&output, args.png_compression)?;
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
+    let stages = renderer.stage_times().to_vec();
+    // The frame is the host's now: the renderer is torn down (every Vulkan object destroyed,
+    // the layer's leak reports counted in `log`) on a second thread while this one encodes
+    // and writes the PNG.
+    let png = std::thread::scope(|s| {
+        s.spawn(move || drop(renderer));
+        frame.save_png_with(&output, args.png_compression)
+    })?;
     if args.timings {
-        print_timings(
-            renderer.stage_times(),
-            (mesh_build, analysis.took()),
-            &png,
-            started.elapsed(),
-        );
+        print_timings(&stages, (mesh_build, analysis.took()), &png, started.elapsed());
     }
-    drop(renderer);
     println!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
         output.display(),
