@@ -19,6 +19,7 @@
 mod ab;
 mod extremes;
 mod mesh_order;
+mod model;
 mod png;
 mod report;
 mod soak;
@@ -26,6 +27,7 @@ mod soak;
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
 pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
+pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View};
 pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown, write_rows};
 pub use soak::{soak, SoakReport};
@@ -86,7 +88,7 @@ impl BenchConfig {
 }
 
 /// One measured configuration; the columns of bench.csv.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct BenchRow {
     /// Mode (preset name), or `clear-only`.
     pub mode: String,

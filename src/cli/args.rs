@@ -67,6 +67,10 @@ pub struct BenchArgs {
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     pub device: Option<String>,
+    /// Instead: fit the error model to a bench.csv (from `ashade bench`) and write
+    /// error-model.md (its form, constants and fit) to --out; needs no device
+    #[arg(long, value_name = "CSV")]
+    pub fit: Option<PathBuf>,
     /// Turn on the validation layer (slows every frame; off by default here).
     #[arg(long)]
     pub validation: bool,

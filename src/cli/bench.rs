@@ -19,6 +19,21 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(n) = args.frames {
         cfg.frames = n.max(1);
     }
+    if let Some(csv) = &args.fit {
+        let rows = read_rows(csv)?;
+        let model = bench::ErrorModel::fit(&rows);
+        if model.modes.is_empty() {
+            anyhow::bail!(
+                "{}: no mode could be fitted (a bench.csv from `ashade bench`?)",
+                csv.display()
+            );
+        }
+        std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+        let md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
+        std::fs::write(args.out.join("error-model.md"), &md)?;
+        println!("{md}");
+        return Ok(());
+    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
     let device = renderer.device().info().name.clone();
@@ -85,6 +100,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let orders = bench::convergence(&rows);
     bench::write_csv(&args.out.join("bench.csv"), &rows)?;
     bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, &device)?;
+    let model = bench::ErrorModel::fit(&rows);
+    let source = format!("{}/bench.csv", args.out.display());
+    std::fs::write(
+        args.out.join("error-model.md"),
+        bench::error_model_markdown(&model, &rows, &source),
+    )?;
     for &(w, h) in &cfg.sizes {
         let path = args.out.join(format!("bench-{w}x{h}.png"));
         if let Err(e) = bench::plot(&path, &rows, (w, h), &device) {
@@ -104,4 +125,17 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The rows of a bench.csv, with the file named in any error.
+fn read_rows(path: &std::path::Path) -> anyhow::Result<Vec<ashade::bench::BenchRow>> {
+    let mut reader = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    reader
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .map_err(|e| ashade::Error::Scene {
+            path: Some(path.to_path_buf()),
+            message: format!("not a bench.csv: {e}"),
+        })
+        .map_err(Into::into)
 }
