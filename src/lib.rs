@@ -20,6 +20,7 @@
 #![cfg_attr(not(test), warn(clippy::unwrap_used))]
 
 pub mod bench;
+pub mod budget;
 mod error;
 mod frame;
 pub mod mesh;

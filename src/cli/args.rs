@@ -156,9 +156,16 @@ pub struct RenderArgs {
     /// Background colour as R,G,B in [0, 1] (default: the scene's; black).
     #[arg(long, value_parser = parse_rgb, value_name = "R,G,B")]
     pub background: Option<[f32; 3]>,
-    /// Stacks of every procedural sphere (slices are twice this).
-    #[arg(long, value_name = "N")]
-    pub tessellation: Option<u32>,
+    /// Stacks of every procedural sphere (slices are twice this) and segments of every torus;
+    /// `auto`: the fewest that the error model predicts within the default budget
+    /// (RMSE 0.006; see docs/bench/error-model.md).
+    #[arg(long, value_name = "N|auto", value_parser = parse_tessellation)]
+    pub tessellation: Option<Tessellation>,
+    /// An error budget, RMSE in [0, 1] against the exact surface: renders at the cheapest
+    /// tessellation and sample count the error model predicts within it (says so when the
+    /// device cannot reach it); --explain shows the choice.
+    #[arg(long, value_name = "E", conflicts_with = "samples")]
+    pub max_error: Option<f64>,
     /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
@@ -190,6 +197,24 @@ pub struct RenderArgs {
     /// adjacency, upload, first frame on the device, readback, encode, write.
     #[arg(long)]
     pub timings: bool,
+}
+
+/// A fixed tessellation, or one chosen by the error budget.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tessellation {
+    /// This many stacks (sphere) or segments (torus).
+    Stacks(u32),
+    /// The fewest within the budget.
+    Auto,
+}
+
+pub fn parse_tessellation(s: &str) -> Result<Tessellation, String> {
+    if s == "auto" {
+        return Ok(Tessellation::Auto);
+    }
+    s.parse()
+        .map(Tessellation::Stacks)
+        .map_err(|_| format!("{s:?} is neither a number of stacks nor `auto`"))
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {

@@ -6,7 +6,7 @@ use anyhow::Context as _;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
-use super::args::{DeviceArgs, RenderArgs};
+use super::args::{DeviceArgs, RenderArgs, Tessellation};
 use super::progress::Progress;
 
 pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
@@ -29,7 +29,10 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
         silhouette_width: args.silhouette_width,
         no_silhouettes: args.no_silhouettes,
         background: args.background,
-        tessellation: args.tessellation,
+        tessellation: match args.tessellation {
+            Some(Tessellation::Stacks(n)) => Some(n),
+            _ => None,
+        },
         srgb: args.srgb,
         samples: args.samples,
     };
@@ -61,11 +64,12 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|_| Err(anyhow::anyhow!("loading the scene panicked")));
         (renderer, loaded)
     });
-    let (scene, mesh_build, analysis) = loaded?;
+    let (mut scene, mesh_build, analysis) = loaded?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
     let mut renderer = renderer?;
+    let choice = budget_choice(args, &mut scene, &renderer)?;
     if args.explain {
         scene.validate()?;
         let (w, h) = scene.size;
@@ -79,6 +83,9 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             scene.objects.len(),
             scene.lights.len()
         );
+        if let Some(c) = &choice {
+            print!("{c}");
+        }
         println!("{}", renderer.plan(&scene));
         return Ok(());
     }
@@ -233,4 +240,36 @@ pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
         println!("{d}");
     }
     Ok(())
+}
+
+/// With `--max-error E` (or `--tessellation auto`, the default budget): the cheapest
+/// tessellation per object and, with `--max-error`, sample count the error model predicts
+/// within the budget, applied to `scene`. One line on stderr when the budget is out of reach.
+fn budget_choice(
+    args: &RenderArgs,
+    scene: &mut Scene,
+    renderer: &Renderer,
+) -> anyhow::Result<Option<ashade::budget::Choice>> {
+    let (max_error, samples) = match (args.max_error, args.tessellation) {
+        (Some(_), Some(Tessellation::Stacks(n))) => {
+            return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into())
+        }
+        (Some(e), _) => {
+            if !(e.is_finite() && e > 0.0) {
+                return Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into());
+            }
+            (e, renderer.supported_sample_counts())
+        }
+        (None, Some(Tessellation::Auto)) => (ashade::budget::DEFAULT_MAX_ERROR, vec![scene.samples]),
+        _ => return Ok(None),
+    };
+    let choice = ashade::budget::choose(scene, max_error, &samples);
+    if !choice.reachable {
+        eprintln!(
+            "ashade: the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
+            choice.predicted
+        );
+    }
+    ashade::budget::apply(scene, &choice)?;
+    Ok(Some(choice))
 }
