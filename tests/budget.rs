@@ -41,3 +41,23 @@ fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
     println!("{}", report.join("\n"));
     assert_clean(r);
 }
+
+#[test]
+fn a_scene_file_may_ask_for_a_budget_and_a_bad_one_names_its_line() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("budget-scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = |max_error: &str| {
+        let path = dir.join("s.toml");
+        std::fs::write(
+            &path,
+            format!(
+                "[output]\nmax_error = {max_error}\n[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 0]\n[[object]]\nmesh = \"sphere\"\n"
+            ),
+        )
+        .unwrap();
+        ashade::Scene::load(&path)
+    };
+    assert_eq!(scene("0.006").unwrap().max_error, Some(0.006));
+    let e = scene("-2").unwrap_err().to_string();
+    assert!(e.contains("line 2") && e.contains("max_error"), "{e}");
+}

@@ -250,7 +250,7 @@ fn budget_choice(
     scene: &mut Scene,
     renderer: &Renderer,
 ) -> anyhow::Result<Option<ashade::budget::Choice>> {
-    let (max_error, samples) = match (args.max_error, args.tessellation) {
+    let (max_error, samples) = match (args.max_error.or(scene.max_error), args.tessellation) {
         (Some(_), Some(Tessellation::Stacks(n))) => {
             return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into())
         }

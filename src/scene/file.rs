@@ -37,6 +37,7 @@ struct OutputFile {
     background: Option<[f32; 3]>,
     srgb: Option<bool>,
     samples: Option<u32>,
+    max_error: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -223,6 +224,13 @@ impl Loader<'_> {
             scene.output = OutputFormat::Srgb;
         }
         scene.samples = out.samples.unwrap_or(1);
+        if let Some(e) = &out.max_error {
+            let v = *e.get_ref();
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.at(e.span(), format!("max_error = {v}: a positive RMSE, e.g. 0.006")));
+            }
+            scene.max_error = Some(v);
+        }
         Ok(())
     }
 

@@ -212,6 +212,9 @@ pub struct Scene {
     pub output: OutputFormat,
     /// Samples per pixel (MSAA); 1 is none.
     pub samples: u32,
+    /// An error budget (RMSE against the exact surface) the scene asks to be rendered within
+    /// (`max_error` in `[output]`); see [`crate::budget`].
+    pub max_error: Option<f64>,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
 }
@@ -249,6 +252,7 @@ impl Scene {
             size: (512, 512),
             output: OutputFormat::Unorm,
             samples: 1,
+            max_error: None,
             warnings: Vec::new(),
         })
     }
