@@ -17,6 +17,7 @@
 //! pixel centre: the shading error alone, from which the convergence order is fitted.
 
 mod ab;
+mod budget;
 mod extremes;
 mod mesh_order;
 mod model;
@@ -25,6 +26,7 @@ mod report;
 mod soak;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
+pub use budget::{budget_grid, budget_markdown, BudgetRow, BUDGETS};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
 pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
 pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View};

@@ -67,6 +67,11 @@ pub struct BenchArgs {
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     pub device: Option<String>,
+    /// Instead: check the error budget over a grid (sphere and torus, every mode, 3 sizes, 3
+    /// camera distances, 3 budgets): the chosen configuration's measured error against the
+    /// budget, and its time against the cheapest one that meets it (writes budget.md, budget.csv)
+    #[arg(long)]
+    pub budget: bool,
     /// Instead: fit the error model to a bench.csv (from `ashade bench`) and write
     /// error-model.md (its form, constants and fit) to --out; needs no device
     #[arg(long, value_name = "CSV")]

@@ -76,6 +76,16 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         println!("{md}");
         return Ok(());
     }
+    if args.budget {
+        cfg.frames = args.frames.unwrap_or(5).max(1);
+        let rows = bench::budget_grid(&mut renderer, &cfg, &mut progress)?;
+        reporter.finish();
+        bench::write_rows(&args.out.join("budget.csv"), &rows)?;
+        let md = bench::budget_markdown(&rows, &device);
+        std::fs::write(args.out.join("budget.md"), &md)?;
+        println!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
+        return Ok(());
+    }
     if args.png {
         let scene = bench::scene_for(Preset::BlinnPhong, 256, 1, (1920, 1080))?;
         let frame = renderer.render(&scene)?;
