@@ -31,7 +31,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
         let md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
         std::fs::write(args.out.join("error-model.md"), &md)?;
-        println!("{md}");
+        say!("{md}");
         return Ok(());
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -42,11 +42,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
     if let Some(frames) = args.soak {
         let r = bench::soak(&mut renderer, frames, &mut |i, rss| {
-            println!("frame {i:>6}: resident {rss:.1} MiB")
+            say!("frame {i:>6}: resident {rss:.1} MiB")
         })?;
-        println!(
+        say!(
             "after frame 100: {:.1} MiB; peak over {frames} frames: {:.1} MiB",
-            r.settled, r.peak
+            r.settled,
+            r.peak
         );
         return Ok(());
     }
@@ -54,7 +55,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         let rows = bench::extremes(&mut renderer)?;
         let md = bench::extremes_markdown(&rows, &device);
         std::fs::write(args.out.join("extremes.md"), &md)?;
-        println!("{md}");
+        say!("{md}");
         return Ok(());
     }
     if let Some(objs) = &args.ab {
@@ -73,7 +74,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         bench::write_rows(&args.out.join("ab-normals.csv"), &normals)?;
         let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
         std::fs::write(args.out.join("ab.md"), &md)?;
-        println!("{md}");
+        say!("{md}");
         return Ok(());
     }
     if args.budget {
@@ -83,7 +84,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         bench::write_rows(&args.out.join("budget.csv"), &rows)?;
         let md = bench::budget_markdown(&rows, &device);
         std::fs::write(args.out.join("budget.md"), &md)?;
-        println!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
+        say!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
         return Ok(());
     }
     if args.png {
@@ -92,7 +93,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         let rows = bench::png_settings(&frame, cfg.frames)?;
         let md = bench::png_markdown(&rows, "The canonical sphere, 256 stacks, Blinn-Phong, 1920x1080 RGB");
         std::fs::write(args.out.join("png.md"), &md)?;
-        println!("{md}");
+        say!("{md}");
         return Ok(());
     }
     if !args.mesh_order.is_empty() {
@@ -100,7 +101,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         bench::write_rows(&args.out.join("mesh-order.csv"), &rows)?;
         let md = bench::mesh_order_markdown(&rows, &device, cfg.frames);
         std::fs::write(args.out.join("mesh-order.md"), &md)?;
-        println!("{md}");
+        say!("{md}");
         return Ok(());
     }
     let rows = bench::run(&mut renderer, &cfg, &mut progress, &mut |line| {
@@ -122,16 +123,19 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
             eprintln!("warning: no plot for {w}x{h}: {e}");
         }
     }
-    println!(
+    say!(
         "{} configurations in {:.0} s on {device}; wrote {}/bench.csv, bench.md and the plots",
         rows.len(),
         started.elapsed().as_secs_f64(),
         args.out.display()
     );
     for o in &orders {
-        println!(
+        say!(
             "convergence order of {} at {}x{}: {:.2}",
-            o.mode, o.width, o.height, o.order
+            o.mode,
+            o.width,
+            o.height,
+            o.order
         );
     }
     Ok(())

@@ -34,13 +34,14 @@ pub fn compare(args: &CompareArgs) -> anyhow::Result<u8> {
         &metrics::to_linear(&e),
         None,
     );
-    println!("{stats}");
+    say!("{stats}");
     let mut different = false;
     if let Some(t) = args.threshold {
         let r = metrics::threshold_compare(&a, &e, t, args.deviation);
-        println!(
+        say!(
             "{} pixels differ by more than {t}/255 within {} px",
-            r.failed, args.deviation
+            r.failed,
+            args.deviation
         );
         if let Some(path) = &args.diff {
             ashade::Frame::from_rgb8(&r.difference).save_png(path)?;

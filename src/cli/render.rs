@@ -77,16 +77,16 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .scene
             .as_ref()
             .map_or("the canonical scene".into(), |p| p.display().to_string());
-        println!(
+        say!(
             "plan for {what}: {w}x{h}, {} sample(s), {} object(s), {} light(s)",
             scene.samples,
             scene.objects.len(),
             scene.lights.len()
         );
         if let Some(c) = &choice {
-            print!("{c}");
+            say_part!("{c}");
         }
-        println!("{}", renderer.plan(&scene));
+        say!("{}", renderer.plan(&scene));
         return Ok(());
     }
     if args.turntable.is_some() || args.frames.is_some() {
@@ -116,7 +116,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if args.timings {
         print_timings(&stages, (mesh_build, analysis.took()), &png, started.elapsed());
     }
-    println!(
+    say!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
         output.display(),
         frame.width,
@@ -159,10 +159,10 @@ fn print_timings(
             } else {
                 ""
             };
-            println!("{name:>26}: {:8.1} ms{note}", ms(d));
+            say!("{name:>26}: {:8.1} ms{note}", ms(d));
         }
     }
-    println!("{:>26}: {:8.1} ms ({} B of PNG)", "total", ms(total), png.bytes);
+    say!("{:>26}: {:8.1} ms ({} B of PNG)", "total", ms(total), png.bytes);
 }
 
 /// Renders a sequence — a turntable, an animation, or both: the scene is prepared once and
@@ -209,7 +209,7 @@ fn sequence(
     let result = ashade::sequence::write_frames(renderer, &mut prepared, &plan, scene, options, &report);
     progress.finish();
     let r = result?;
-    println!(
+    say!(
         "wrote {} frames ({}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
         r.frames,
         plan.pattern,
@@ -234,10 +234,10 @@ pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     })?;
     let list = ashade::vk::enumerate(&instance).context("listing devices")?;
     if list.is_empty() {
-        println!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
+        say!("no Vulkan devices (install mesa-vulkan-drivers for lavapipe)");
     }
     for d in list {
-        println!("{d}");
+        say!("{d}");
     }
     Ok(())
 }
