@@ -188,8 +188,6 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
             (view, model.mode(preset_name(o)).or(fallback))
         })
         .collect();
-    // An object's share of the MSE: its prediction less the floor, which the image has once.
-    let share = |m: &ModeModel, n: u32, s: u32, v: View| (m.predict(n, s, v).powi(2) - floor2).max(0.0);
     let mut best: Option<Choice> = None;
     let mut most_accurate: Option<Choice> = None;
     let samples: Vec<u32> = if supported.is_empty() {
@@ -210,45 +208,12 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
         let mut fine = true;
         for (k, (o, (view, m))) in scene.objects.iter().zip(&views).enumerate() {
             let Some(m) = m else { continue };
-            let tessellable = matches!(o.source, MeshSource::Sphere { .. } | MeshSource::Torus { .. });
             let allowed = budget2 * view.radius_px * view.radius_px / area;
-            let (n, part) = if tessellable {
-                let pick = TESSELLATIONS
-                    .iter()
-                    .map(|&n| (n, share(m, n, s, *view)))
-                    .find(|&(_, e)| e <= allowed);
-                match pick {
-                    Some(p) => p,
-                    None => {
-                        fine = false;
-                        let n = *TESSELLATIONS.last().unwrap_or(&256);
-                        (n, share(m, n, s, *view))
-                    }
-                }
-            } else {
-                // A mesh keeps its triangles: only its outline's aliasing is counted.
-                let (_, outline) = view_fractions(*view);
-                let edge = m
-                    .edge
-                    .iter()
-                    .filter(|e| e.0 <= s)
-                    .max_by_key(|e| e.0)
-                    .map_or(0.0, |e| e.1);
-                (0, outline * edge * (view.radius_px / m.r0).powf(-m.edge_power))
-            };
-            mse += part;
-            let tris = if tessellable {
-                triangles(&o.source, n)
-            } else {
-                o.mesh.triangle_count() as f64
-            };
-            cost += per_tri * tris / 1e6;
-            objects.push(ObjectChoice {
-                object: k,
-                tessellation: tessellable.then_some(n),
-                predicted_mse: part,
-                radius_px: view.radius_px,
-            });
+            let (pick, met) = pick_for(o, m, s, *view, allowed);
+            fine &= met;
+            mse += pick.predicted_mse;
+            cost += per_tri * pick_triangles(o, pick.tessellation) / 1e6;
+            objects.push(ObjectChoice { object: k, ..pick });
         }
         let predicted = mse.sqrt();
         let reachable = fine && predicted <= max_error * (1.0 + 1e-9);
@@ -275,6 +240,58 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
         cost: 0.0,
         reachable: false,
     })
+}
+
+/// An object's share of the image's MSE at `n` stacks and `s` samples: its prediction less
+/// the floor, which the image has once.
+fn share(m: &ModeModel, n: u32, s: u32, v: View) -> f64 {
+    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
+    (m.predict(n, s, v).powi(2) - floor2).max(0.0)
+}
+
+/// The fewest stacks (segments) of `o` whose share at `s` samples is within `allowed`, and
+/// whether any is; a mesh that is not procedural keeps its triangles, and only its outline's
+/// aliasing counts.
+fn pick_for(o: &Object, m: &ModeModel, s: u32, view: View, allowed: f64) -> (ObjectChoice, bool) {
+    let tessellable = matches!(o.source, MeshSource::Sphere { .. } | MeshSource::Torus { .. });
+    let choice = |tessellation, predicted_mse| ObjectChoice {
+        object: 0,
+        tessellation,
+        predicted_mse,
+        radius_px: view.radius_px,
+    };
+    if !tessellable {
+        let (_, outline) = view_fractions(view);
+        let edge = m
+            .edge
+            .iter()
+            .filter(|e| e.0 <= s)
+            .max_by_key(|e| e.0)
+            .map_or(0.0, |e| e.1);
+        return (
+            choice(None, outline * edge * (view.radius_px / m.r0).powf(-m.edge_power)),
+            true,
+        );
+    }
+    match TESSELLATIONS
+        .iter()
+        .map(|&n| (n, share(m, n, s, view)))
+        .find(|&(_, e)| e <= allowed)
+    {
+        Some((n, e)) => (choice(Some(n), e), true),
+        None => {
+            let n = TESSELLATIONS[TESSELLATIONS.len() - 1];
+            (choice(Some(n), share(m, n, s, view)), false)
+        }
+    }
+}
+
+/// The triangles `o` is drawn with at tessellation `n` (its own for a mesh that keeps them).
+fn pick_triangles(o: &Object, n: Option<u32>) -> f64 {
+    match n {
+        Some(n) => triangles(&o.source, n),
+        None => o.mesh.triangle_count() as f64,
+    }
 }
 
 fn view_fractions(v: View) -> (f64, f64) {

@@ -74,7 +74,7 @@ pub fn budget_grid(
     let supported = r.supported_sample_counts();
     let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
     let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
-    let mut built: HashMap<(&str, u32), Arc<Mesh>> = HashMap::new();
+    let mut built: HashMap<(&'static str, u32), Arc<Mesh>> = HashMap::new();
     let mut rows = Vec::new();
     let mut done = 0;
     for mesh in meshes {
@@ -94,49 +94,8 @@ pub fn budget_grid(
                         glam::DVec3::Z
                     };
                     base.camera.eye = dir * distance;
-                    let at = |n: u32, s: u32, built: &mut HashMap<(&str, u32), Arc<Mesh>>| -> Result<crate::Scene> {
-                        let mut scene = base.clone();
-                        let source = if mesh == "torus" {
-                            MeshSource::Torus { segments: n }
-                        } else {
-                            MeshSource::Sphere { stacks: n }
-                        };
-                        let m = match built.get(&(mesh, n)) {
-                            Some(m) => m.clone(),
-                            None => {
-                                let m = Arc::new(crate::scene::build_mesh(&source)?);
-                                built.insert((mesh, n), m.clone());
-                                m
-                            }
-                        };
-                        scene.objects[0].source = source;
-                        scene.objects[0].mesh = m;
-                        scene.samples = s;
-                        Ok(scene)
-                    };
-                    let probe = at(8, 1, &mut built)?;
-                    let missing = || crate::Error::Internal("no exact image for the budget scene".into());
-                    let boxed = exact_supersampled(&probe, 4).ok_or_else(missing)?;
-                    let centre = exact_supersampled(&probe, 1).ok_or_else(missing)?;
-                    // Every configuration the chooser can pick: measured error and time.
-                    let mut measured: Vec<(u32, u32, f64, f64)> = Vec::new();
-                    for &n in &TESSELLATIONS {
-                        for &s in &samples {
-                            let scene = at(n, s, &mut built)?;
-                            let p = r.prepare(&scene)?;
-                            r.draw(&p)?;
-                            let mut times = Vec::new();
-                            let mut last = None;
-                            for _ in 0..cfg.frames.max(1) {
-                                let f = r.draw_with(&p, DrawOptions::default())?;
-                                times.push(ms(f.gpu_wall));
-                                last = Some(f);
-                            }
-                            let frame = last.ok_or_else(|| crate::Error::Internal("no frame".into()))?;
-                            let (all, _) = frame_error(&frame, &boxed, &centre);
-                            measured.push((n, s, all.rmse, quartiles(times).1));
-                        }
-                    }
+                    let probe = case_scene(&base, mesh, 8, 1, &mut built)?;
+                    let measured = measure_grid(r, cfg, &base, mesh, &samples, &mut built)?;
                     for budget_e in BUDGETS {
                         let choice = budget::choose(&probe, budget_e, &samples);
                         let n = choice.objects.first().and_then(|o| o.tessellation).unwrap_or(8);
@@ -173,6 +132,70 @@ pub fn budget_grid(
     }
     progress(total, total, "done");
     Ok(rows)
+}
+
+/// `base` with `mesh` (`sphere` or `torus`) at `n` stacks (segments) and `s` samples; meshes
+/// are built once per tessellation and shared through `built`.
+fn case_scene(
+    base: &crate::Scene,
+    mesh: &'static str,
+    n: u32,
+    s: u32,
+    built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
+) -> Result<crate::Scene> {
+    let mut scene = base.clone();
+    let source = if mesh == "torus" {
+        MeshSource::Torus { segments: n }
+    } else {
+        MeshSource::Sphere { stacks: n }
+    };
+    let m = match built.get(&(mesh, n)) {
+        Some(m) => m.clone(),
+        None => {
+            let m = Arc::new(crate::scene::build_mesh(&source)?);
+            built.insert((mesh, n), m.clone());
+            m
+        }
+    };
+    scene.objects[0].source = source;
+    scene.objects[0].mesh = m;
+    scene.samples = s;
+    Ok(scene)
+}
+
+/// Every configuration the chooser can pick for `base`: (stacks, samples, measured RMSE
+/// against the exact surface, median frame ms).
+fn measure_grid(
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    base: &crate::Scene,
+    mesh: &'static str,
+    samples: &[u32],
+    built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
+) -> Result<Vec<(u32, u32, f64, f64)>> {
+    let missing = || crate::Error::Internal("no exact image for the budget scene".into());
+    let probe = case_scene(base, mesh, 8, 1, built)?;
+    let boxed = exact_supersampled(&probe, 4).ok_or_else(missing)?;
+    let centre = exact_supersampled(&probe, 1).ok_or_else(missing)?;
+    let mut measured = Vec::new();
+    for &n in &TESSELLATIONS {
+        for &s in samples {
+            let scene = case_scene(base, mesh, n, s, built)?;
+            let p = r.prepare(&scene)?;
+            r.draw(&p)?;
+            let mut times = Vec::new();
+            let mut last = None;
+            for _ in 0..cfg.frames.max(1) {
+                let f = r.draw_with(&p, DrawOptions::default())?;
+                times.push(ms(f.gpu_wall));
+                last = Some(f);
+            }
+            let frame = last.ok_or_else(|| crate::Error::Internal("no frame".into()))?;
+            let (all, _) = frame_error(&frame, &boxed, &centre);
+            measured.push((n, s, all.rmse, quartiles(times).1));
+        }
+    }
+    Ok(measured)
 }
 
 /// The summary and the table, as Markdown.

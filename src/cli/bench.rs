@@ -2,6 +2,7 @@
 //! --extremes, --soak.
 
 use anyhow::Context as _;
+use ashade::bench::{self, BenchConfig};
 use ashade::shading::Preset;
 use ashade::Renderer;
 
@@ -9,8 +10,8 @@ use super::args::BenchArgs;
 use super::progress::Progress;
 use super::render::renderer_desc;
 
+/// `ashade bench`: one of its variants, by the options given.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
-    use ashade::bench::{self, BenchConfig};
     let mut cfg = if args.quick {
         BenchConfig::quick()
     } else {
@@ -19,98 +20,97 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     if let Some(n) = args.frames {
         cfg.frames = n.max(1);
     }
-    if let Some(csv) = &args.fit {
-        let rows = read_rows(csv)?;
-        let model = bench::ErrorModel::fit(&rows);
-        if model.modes.is_empty() {
-            anyhow::bail!(
-                "{}: no mode could be fitted (a bench.csv from `ashade bench`?)",
-                csv.display()
-            );
-        }
-        std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-        let md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
-        std::fs::write(args.out.join("error-model.md"), &md)?;
-        say!("{md}");
-        return Ok(());
-    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    if let Some(csv) = &args.fit {
+        return fit(args, csv);
+    }
     let mut renderer = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
     let device = renderer.device().info().name.clone();
     let reporter = Progress::new(false);
-    let started = std::time::Instant::now();
     let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
+    let write = |name: &str, md: &str| -> anyhow::Result<()> {
+        std::fs::write(args.out.join(name), md).with_context(|| format!("writing {name}"))
+    };
+    let r = &mut renderer;
     if let Some(frames) = args.soak {
-        let r = bench::soak(&mut renderer, frames, &mut |i, rss| {
-            say!("frame {i:>6}: resident {rss:.1} MiB")
-        })?;
+        let s = bench::soak(r, frames, &mut |i, rss| say!("frame {i:>6}: resident {rss:.1} MiB"))?;
         say!(
             "after frame 100: {:.1} MiB; peak over {frames} frames: {:.1} MiB",
-            r.settled,
-            r.peak
+            s.settled,
+            s.peak
         );
-        return Ok(());
-    }
-    if args.extremes {
-        let rows = bench::extremes(&mut renderer)?;
-        let md = bench::extremes_markdown(&rows, &device);
-        std::fs::write(args.out.join("extremes.md"), &md)?;
+    } else if args.extremes {
+        let md = bench::extremes_markdown(&bench::extremes(r)?, &device);
+        write("extremes.md", &md)?;
         say!("{md}");
-        return Ok(());
-    }
-    if let Some(objs) = &args.ab {
-        let cull = bench::culling_ab(&mut renderer, objs, (1920, 1080), &cfg, &mut progress)?;
-        let flat = bench::flat_ab(
-            &mut renderer,
-            &[64, 256],
-            &[(512, 512), (1920, 1080)],
-            &cfg,
-            &mut progress,
-        )?;
-        let normals = bench::normals_ab(&mut renderer, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
+    } else if let Some(objs) = &args.ab {
+        let cull = bench::culling_ab(r, objs, (1920, 1080), &cfg, &mut progress)?;
+        let flat = bench::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], &cfg, &mut progress)?;
+        let normals = bench::normals_ab(r, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("ab-culling.csv"), &cull)?;
         bench::write_rows(&args.out.join("ab-flat.csv"), &flat)?;
         bench::write_rows(&args.out.join("ab-normals.csv"), &normals)?;
         let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
-        std::fs::write(args.out.join("ab.md"), &md)?;
+        write("ab.md", &md)?;
         say!("{md}");
-        return Ok(());
-    }
-    if args.budget {
+    } else if args.budget {
         cfg.frames = args.frames.unwrap_or(5).max(1);
-        let rows = bench::budget_grid(&mut renderer, &cfg, &mut progress)?;
+        let rows = bench::budget_grid(r, &cfg, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("budget.csv"), &rows)?;
         let md = bench::budget_markdown(&rows, &device);
-        std::fs::write(args.out.join("budget.md"), &md)?;
+        write("budget.md", &md)?;
         say!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
-        return Ok(());
-    }
-    if args.png {
+    } else if args.png {
         let scene = bench::scene_for(Preset::BlinnPhong, 256, 1, (1920, 1080))?;
-        let frame = renderer.render(&scene)?;
-        let rows = bench::png_settings(&frame, cfg.frames)?;
+        let rows = bench::png_settings(&r.render(&scene)?, cfg.frames)?;
         let md = bench::png_markdown(&rows, "The canonical sphere, 256 stacks, Blinn-Phong, 1920x1080 RGB");
-        std::fs::write(args.out.join("png.md"), &md)?;
+        write("png.md", &md)?;
         say!("{md}");
-        return Ok(());
-    }
-    if !args.mesh_order.is_empty() {
-        let rows = bench::mesh_order(&mut renderer, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
+    } else if !args.mesh_order.is_empty() {
+        let rows = bench::mesh_order(r, &args.mesh_order, (1920, 1080), &cfg, &mut progress)?;
         bench::write_rows(&args.out.join("mesh-order.csv"), &rows)?;
         let md = bench::mesh_order_markdown(&rows, &device, cfg.frames);
-        std::fs::write(args.out.join("mesh-order.md"), &md)?;
+        write("mesh-order.md", &md)?;
         say!("{md}");
-        return Ok(());
+    } else {
+        full(args, r, &cfg, &device, &reporter)?;
     }
-    let rows = bench::run(&mut renderer, &cfg, &mut progress, &mut |line| {
-        eprintln!("skipped: {line}")
-    })?;
+    Ok(())
+}
+
+/// `--fit CSV`: the error model of a bench run, without a device.
+fn fit(args: &BenchArgs, csv: &std::path::Path) -> anyhow::Result<()> {
+    let rows = read_rows(csv)?;
+    let model = bench::ErrorModel::fit(&rows);
+    if model.modes.is_empty() {
+        anyhow::bail!(
+            "{}: no mode could be fitted (a bench.csv from `ashade bench`?)",
+            csv.display()
+        );
+    }
+    let md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
+    std::fs::write(args.out.join("error-model.md"), &md)?;
+    say!("{md}");
+    Ok(())
+}
+
+/// The full bench (or `--quick`): every configuration, the tables, the error model, the plots.
+fn full(
+    args: &BenchArgs,
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    device: &str,
+    reporter: &Progress,
+) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
+    let rows = bench::run(r, cfg, &mut progress, &mut |line| eprintln!("skipped: {line}"))?;
     reporter.finish();
     let orders = bench::convergence(&rows);
     bench::write_csv(&args.out.join("bench.csv"), &rows)?;
-    bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, &device)?;
+    bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, device)?;
     let model = bench::ErrorModel::fit(&rows);
     let source = format!("{}/bench.csv", args.out.display());
     std::fs::write(
@@ -119,7 +119,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     )?;
     for &(w, h) in &cfg.sizes {
         let path = args.out.join(format!("bench-{w}x{h}.png"));
-        if let Err(e) = bench::plot(&path, &rows, (w, h), &device) {
+        if let Err(e) = bench::plot(&path, &rows, (w, h), device) {
             eprintln!("warning: no plot for {w}x{h}: {e}");
         }
     }
