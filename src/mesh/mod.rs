@@ -93,25 +93,45 @@ impl Mesh {
     pub fn optimize(&mut self) {
         let n = self.positions.len();
         let indices = meshopt::optimize_vertex_cache(&self.indices, n);
-        let remap = meshopt::optimize_vertex_fetch_remap(&indices, n);
-        let used = remap
-            .iter()
-            .filter(|&&r| r != u32::MAX)
-            .map(|&r| r as usize + 1)
-            .max()
-            .unwrap_or(0);
-        let mut positions = meshopt::remap_vertex_buffer(&self.positions, n, &remap);
-        let mut normals = meshopt::remap_vertex_buffer(&self.normals, n, &remap);
-        positions.truncate(used);
-        normals.truncate(used);
-        self.texcoords = self.texcoords.as_ref().map(|t| {
-            let mut t = meshopt::remap_vertex_buffer(t, n, &remap);
-            t.truncate(used);
-            t
-        });
-        self.indices = meshopt::remap_index_buffer(Some(&indices), n, &remap);
-        self.positions = positions;
-        self.normals = normals;
+        // Vertices renumbered in order of first use, unused ones dropped (what meshoptimizer's
+        // optimizeVertexFetchRemap computes; the Rust binding truncates that table when some
+        // vertex is unused, so it is built here).
+        let mut remap = vec![u32::MAX; n];
+        let mut order: Vec<usize> = Vec::with_capacity(n);
+        for &i in &indices {
+            if remap[i as usize] == u32::MAX {
+                remap[i as usize] = order.len() as u32;
+                order.push(i as usize);
+            }
+        }
+        self.positions = order.iter().map(|&i| self.positions[i]).collect();
+        self.normals = order.iter().map(|&i| self.normals[i]).collect();
+        self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
+        self.indices = indices.iter().map(|&i| remap[i as usize]).collect();
+    }
+
+    /// A level of detail: as few triangles as meshoptimizer's simplifier can keep while no
+    /// surface point moves more than `target_error` times the mesh's extent, with the open
+    /// boundary locked in place and texture seams kept (the simplifier collapses along a seam,
+    /// never across it). Returns the mesh, compacted and reordered, and the error reached (same
+    /// units). Vertex normals are the original vertices'.
+    pub fn simplified(&self, target_error: f32) -> (Mesh, f32) {
+        let mut reached = 0.0f32;
+        let indices = meshopt::simplify_decoder(
+            &self.indices,
+            &self.positions,
+            0,
+            target_error,
+            meshopt::SimplifyOptions::LockBorder,
+            Some(&mut reached),
+        );
+        let mut lod = Mesh {
+            name: format!("{} (LOD {target_error})", self.name),
+            indices,
+            ..self.clone()
+        };
+        lod.optimize();
+        (lod, reached)
     }
 
     /// Checks the invariants in the module docs.

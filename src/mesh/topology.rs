@@ -415,4 +415,56 @@ mod tests {
         fin.indices.extend_from_slice(&[0, 2, 1]);
         assert_eq!(closure(&fin), Closure::NonManifold { edges: 3 });
     }
+
+    #[test]
+    fn a_level_of_detail_keeps_its_boundary_and_its_texture_seam() {
+        // The upper half of a fine sphere: an open rim at the equator, and the texture seam
+        // (u = 0 and u = 1 at the same points) running down one side.
+        let full = uv_sphere(48).unwrap();
+        let mut half = full.clone();
+        half.indices = full
+            .indices
+            .chunks_exact(3)
+            .filter(|t| t.iter().all(|&i| full.positions[i as usize][1] >= -1e-6))
+            .flatten()
+            .copied()
+            .collect();
+        half.optimize();
+        let Closure::Boundary { edges: rim } = closure(&half) else {
+            panic!("the half sphere is open")
+        };
+        let (lod, reached) = half.simplified(0.02);
+        assert!(
+            lod.triangle_count() * 3 < half.triangle_count(),
+            "{} triangles",
+            lod.triangle_count()
+        );
+        assert!(reached <= 0.02, "reached {reached}");
+        // The rim is locked: as many boundary edges, every one of them still on the equator.
+        assert_eq!(closure(&lod), Closure::Boundary { edges: rim });
+        let (ids, _) = weld_ids(&lod);
+        let mut uses: FxHashMap<(u32, u32), i32> = FxHashMap::default();
+        for t in lod.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
+                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        let position_of: FxHashMap<u32, [f32; 3]> =
+            (0..lod.positions.len()).map(|i| (ids[i], lod.positions[i])).collect();
+        for ((a, b), n) in uses {
+            if n == 1 {
+                for v in [a, b] {
+                    assert!(position_of[&v][1].abs() < 1e-6, "a boundary vertex left the rim");
+                }
+            }
+        }
+        // The seam is kept: no triangle's texture coordinates span it (u from ~0 to ~1).
+        let uv = lod.texcoords.as_ref().unwrap();
+        for t in lod.indices.chunks_exact(3) {
+            let us: Vec<f32> = t.iter().map(|&i| uv[i as usize][0]).collect();
+            let span = us.iter().copied().fold(f32::MIN, f32::max) - us.iter().copied().fold(f32::MAX, f32::min);
+            assert!(span < 0.5, "a triangle crosses the texture seam: u {us:?}");
+        }
+    }
 }
