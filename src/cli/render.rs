@@ -53,10 +53,18 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let desc = renderer_desc(args.device.as_deref(), args.validation);
     let (renderer, loaded) = std::thread::scope(|s| {
         let cpu = s.spawn(|| -> anyhow::Result<_> {
-            let scene = build_scene(args)?;
+            let mut scene = build_scene(args)?;
+            // A budget that keeps the sample count needs no device: chosen here, so the meshes
+            // are built and analysed once, at the chosen tessellation.
+            let asked = budget_asked(args, &scene)?;
+            let mut choice = None;
+            if let Some((e, false)) = asked {
+                let samples = [scene.samples];
+                choice = Some(apply_budget(&mut scene, e, &samples)?);
+            }
             let mesh_build = started.elapsed();
             let analysis = ashade::SceneAnalysis::of(&scene, ashade::CullPolicy::Auto);
-            Ok((scene, mesh_build, analysis))
+            Ok((scene, mesh_build, analysis, asked, choice))
         });
         let renderer = Renderer::new(&desc);
         let loaded = cpu
@@ -64,12 +72,16 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|_| Err(anyhow::anyhow!("loading the scene panicked")));
         (renderer, loaded)
     });
-    let (mut scene, mesh_build, analysis) = loaded?;
+    let (mut scene, mesh_build, analysis, asked, mut choice) = loaded?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
     let mut renderer = renderer?;
-    let choice = budget_choice(args, &mut scene, &renderer)?;
+    // A budget that chooses the sample count too needs the device's counts (the objects whose
+    // mesh changes are analysed again in prepare).
+    if let Some((e, true)) = asked {
+        choice = Some(apply_budget(&mut scene, e, &renderer.supported_sample_counts())?);
+    }
     if args.explain {
         scene.validate()?;
         let (w, h) = scene.size;
@@ -242,28 +254,27 @@ pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// With `--max-error E` (or `--tessellation auto`, the default budget): the cheapest
-/// tessellation per object and, with `--max-error`, sample count the error model predicts
-/// within the budget, applied to `scene`. One line on stderr when the budget is out of reach.
-fn budget_choice(
-    args: &RenderArgs,
-    scene: &mut Scene,
-    renderer: &Renderer,
-) -> anyhow::Result<Option<ashade::budget::Choice>> {
-    let (max_error, samples) = match (args.max_error.or(scene.max_error), args.tessellation) {
+/// The error budget asked for, if any (`--max-error`, the scene's `max_error`, or the default
+/// with `--tessellation auto`), and whether the sample count is chosen too (then among the
+/// device's; with `--tessellation auto` alone the scene's count stays).
+fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64, bool)>> {
+    match (args.max_error.or(scene.max_error), args.tessellation) {
         (Some(_), Some(Tessellation::Stacks(n))) => {
-            return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into())
+            Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into())
         }
-        (Some(e), _) => {
-            if !(e.is_finite() && e > 0.0) {
-                return Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into());
-            }
-            (e, renderer.supported_sample_counts())
+        (Some(e), _) if !(e.is_finite() && e > 0.0) => {
+            Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into())
         }
-        (None, Some(Tessellation::Auto)) => (ashade::budget::DEFAULT_MAX_ERROR, vec![scene.samples]),
-        _ => return Ok(None),
-    };
-    let choice = ashade::budget::choose(scene, max_error, &samples);
+        (Some(e), _) => Ok(Some((e, true))),
+        (None, Some(Tessellation::Auto)) => Ok(Some((ashade::budget::DEFAULT_MAX_ERROR, false))),
+        _ => Ok(None),
+    }
+}
+
+/// The cheapest configuration within `max_error` with a sample count among `samples`,
+/// applied to `scene`; one line on stderr when the budget is out of reach.
+fn apply_budget(scene: &mut Scene, max_error: f64, samples: &[u32]) -> anyhow::Result<ashade::budget::Choice> {
+    let choice = ashade::budget::choose(scene, max_error, samples);
     if !choice.reachable {
         eprintln!(
             "ashade: the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
@@ -271,5 +282,5 @@ fn budget_choice(
         );
     }
     ashade::budget::apply(scene, &choice)?;
-    Ok(Some(choice))
+    Ok(choice)
 }
