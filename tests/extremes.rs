@@ -542,6 +542,7 @@ fn case_23_interpolated_normals_that_cancel_make_no_nan() {
         normals: vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
         texcoords: None,
         indices: vec![0, 1, 2],
+        known_closure: None,
     };
     let mut s = Scene::lecture_sphere(4).unwrap();
     s.size = (64, 64);

@@ -16,7 +16,7 @@ mod topology;
 pub use edges::{edges, Edge};
 pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
-pub use topology::{closure, Closure};
+pub use topology::{closure, Closure, KnownClosure};
 
 use glam::DVec3;
 
@@ -35,6 +35,11 @@ pub struct Mesh {
     pub texcoords: Option<Vec<[f32; 2]>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
+    /// How the mesh closes, where whoever built it knows (the procedural meshes, by
+    /// construction, which a test checks against [`closure`]); `None`: analysed when needed.
+    /// The claim holds only for the positions and indices it was made for: after any edit
+    /// it is ignored and the mesh analysed again.
+    pub known_closure: Option<KnownClosure>,
 }
 
 impl Mesh {
@@ -91,6 +96,8 @@ impl Mesh {
     /// (meshoptimizer), dropping vertices no triangle uses. The triangles and their corners are
     /// unchanged, so every image is too; only the order differs.
     pub fn optimize(&mut self) {
+        // The same surface, renumbered: a claim about its closure still holds.
+        let known = self.known_closure.and_then(|k| k.of(self));
         let n = self.positions.len();
         let indices = meshopt::optimize_vertex_cache(&self.indices, n);
         // Vertices renumbered in order of first use, unused ones dropped (what meshoptimizer's
@@ -108,6 +115,7 @@ impl Mesh {
         self.normals = order.iter().map(|&i| self.normals[i]).collect();
         self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
         self.indices = indices.iter().map(|&i| remap[i as usize]).collect();
+        self.known_closure = known.map(|c| KnownClosure::claim(self, c));
     }
 
     /// A level of detail: as few triangles as meshoptimizer's simplifier can keep while no
@@ -128,6 +136,8 @@ impl Mesh {
         let mut lod = Mesh {
             name: format!("{} (LOD {target_error})", self.name),
             indices,
+            // Collapses may pinch a closed surface: analysed again when needed.
+            known_closure: None,
             ..self.clone()
         };
         lod.optimize();

@@ -6,7 +6,7 @@
 
 use std::f64::consts::PI;
 
-use super::Mesh;
+use super::{Closure, KnownClosure, Mesh};
 use crate::{Error, Result};
 
 /// Largest accepted sphere tessellation: 16384 stacks is 2^30 triangles, past any device.
@@ -74,13 +74,17 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
             }
         }
     }
-    Ok(Mesh {
-        name: format!("sphere({stacks} stacks)"),
-        positions,
-        normals,
-        texcoords: Some(texcoords),
-        indices,
-    })
+    Ok(claim(
+        Mesh {
+            name: format!("sphere({stacks} stacks)"),
+            positions,
+            normals,
+            texcoords: Some(texcoords),
+            indices,
+            known_closure: None,
+        },
+        Closure::Closed { outward: true },
+    ))
 }
 
 /// Major radius of the procedural torus (centre of the tube to the axis).
@@ -129,7 +133,7 @@ pub fn torus(segments: u32) -> Result<Mesh> {
             m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
         }
     }
-    Ok(m)
+    Ok(claim(m, Closure::Closed { outward: true }))
 }
 
 /// A cube of side 2 centred at the origin: 24 vertices (4 per face, with that face's normal),
@@ -161,7 +165,13 @@ pub fn cube() -> Mesh {
         m.indices
             .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
     }
-    m
+    claim(m, Closure::Closed { outward: true })
+}
+
+/// `mesh` with the closure its construction guarantees recorded.
+fn claim(mut mesh: Mesh, closure: Closure) -> Mesh {
+    mesh.known_closure = Some(KnownClosure::claim(&mesh, closure));
+    mesh
 }
 
 /// A square of side 2 in the XZ plane at y = 0, facing +Y: 4 vertices, 2 triangles.
@@ -172,6 +182,7 @@ pub fn plane() -> Mesh {
         normals: vec![[0., 1., 0.]; 4],
         texcoords: Some(vec![[0., 1.], [1., 1.], [1., 0.], [0., 0.]]),
         indices: vec![0, 1, 2, 0, 2, 3],
+        known_closure: None,
     }
 }
 

@@ -71,6 +71,42 @@ impl std::fmt::Display for Closure {
     }
 }
 
+/// A mesh's closure as whoever built it knows it, tied to the exact positions and indices it
+/// was claimed for by a fingerprint: once either is edited the claim no longer applies and
+/// the mesh is analysed again, so a stale claim cannot cull the wrong side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnownClosure {
+    closure: Closure,
+    fingerprint: u64,
+}
+
+impl KnownClosure {
+    /// Records `closure` for `mesh` as it is now.
+    pub fn claim(mesh: &Mesh, closure: Closure) -> KnownClosure {
+        KnownClosure {
+            closure,
+            fingerprint: fingerprint(mesh),
+        }
+    }
+
+    /// The claimed closure, if `mesh` still has the positions and indices it was made for.
+    pub fn of(&self, mesh: &Mesh) -> Option<Closure> {
+        (fingerprint(mesh) == self.fingerprint).then_some(self.closure)
+    }
+}
+
+/// A hash of every position bit and index (a few milliseconds for a million triangles, against
+/// tens for the analysis).
+fn fingerprint(mesh: &Mesh) -> u64 {
+    use std::hash::Hasher;
+    let mut h = rustc_hash::FxHasher::default();
+    h.write_usize(mesh.positions.len());
+    h.write(bytemuck::cast_slice(&mesh.positions));
+    h.write_usize(mesh.indices.len());
+    h.write(bytemuck::cast_slice(&mesh.indices));
+    h.finish()
+}
+
 /// One welded id per vertex: vertices at bit-identical positions share an id (+0.0 and −0.0
 /// count as one). Ids are dense, in order of first appearance.
 pub(crate) fn weld_ids(mesh: &Mesh) -> (Vec<u32>, usize) {
@@ -330,17 +366,51 @@ mod tests {
     use super::*;
     use crate::mesh::{cube, plane, torus, uv_sphere, Mesh};
 
+    /// What the renderer relies on: the builder's claim while it applies, else the analysis.
+    fn known_or_analysed(mesh: &Mesh) -> Closure {
+        mesh.known_closure
+            .and_then(|k| k.of(mesh))
+            .unwrap_or_else(|| closure(mesh))
+    }
+
     #[test]
-    fn procedural_solids_are_closed_and_wound_outward() {
-        for m in [
-            uv_sphere(2).unwrap(),
-            uv_sphere(37).unwrap(),
-            torus(3).unwrap(),
-            torus(16).unwrap(),
-            cube(),
-        ] {
+    fn procedural_solids_are_closed_and_wound_outward_as_their_builders_claim() {
+        let meshes = (2..=40)
+            .chain([63, 64, 127, 256])
+            .map(|n| uv_sphere(n).unwrap())
+            .chain((3..=40).chain([64, 128]).map(|n| torus(n).unwrap()))
+            .chain([cube()]);
+        for m in meshes {
             assert_eq!(closure(&m), Closure::Closed { outward: true }, "{}", m.name);
+            let claim = m.known_closure.expect("procedural solids claim their closure");
+            assert_eq!(claim.of(&m), Some(closure(&m)), "{}", m.name);
         }
+    }
+
+    #[test]
+    fn a_claimed_closure_no_longer_applies_once_the_mesh_is_edited() {
+        let m = uv_sphere(8).unwrap();
+        assert_eq!(known_or_analysed(&m), Closure::Closed { outward: true });
+        // Wound inside out: the claim would cull the wrong side, so it must be dropped.
+        let mut flipped = m.clone();
+        for t in flipped.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+        assert_eq!(flipped.known_closure.and_then(|k| k.of(&flipped)), None);
+        assert_eq!(known_or_analysed(&flipped), Closure::Closed { outward: false });
+        // Moved (a mirror of the positions turns it inside out too).
+        let mut mirrored = m.clone();
+        mirrored.positions.iter_mut().for_each(|p| p[0] = -p[0]);
+        assert_eq!(known_or_analysed(&mirrored), Closure::Closed { outward: false });
+        // Opened.
+        let mut opened = m.clone();
+        opened.indices.truncate(opened.indices.len() - 3);
+        assert_eq!(known_or_analysed(&opened), Closure::Boundary { edges: 3 });
+        // Renumbered by `optimize`: the same surface, and the claim is carried over.
+        let mut optimized = m.clone();
+        optimized.optimize();
+        assert_ne!(optimized.indices, m.indices);
+        assert!(optimized.known_closure.and_then(|k| k.of(&optimized)).is_some());
     }
 
     #[test]
@@ -403,6 +473,7 @@ mod tests {
             normals: vec![[0.0, 0.0, 1.0]; 4],
             texcoords: None,
             indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
+            known_closure: None,
         };
         assert_eq!(closure(&tet), Closure::Closed { outward: true });
         let mut flipped = tet.clone();

@@ -73,8 +73,10 @@ pub enum CullReason {
     DoubleSided(bool),
     /// No analysis of the mesh was at hand.
     NotAnalysed,
-    /// What the mesh's topology allows (culled when closed).
+    /// What the mesh's topology allows (culled when closed), as analysed.
     Topology(Closure),
+    /// Closed, as the mesh's builder claims (the procedural solids; not analysed again).
+    Built(Closure),
     /// Closed, but the eye or the near plane reaches the mesh's bounds.
     EyeReaches(Closure),
 }
@@ -86,6 +88,7 @@ impl std::fmt::Display for CullChoice {
             CullReason::DoubleSided(v) => write!(f, "double_sided = {v}")?,
             CullReason::NotAnalysed => write!(f, "mesh not analysed")?,
             CullReason::Topology(c) => write!(f, "{c}")?,
+            CullReason::Built(c) => write!(f, "{c}, by construction")?,
             CullReason::EyeReaches(c) => write!(f, "{c}, but the eye or near plane reaches its bounds")?,
         }
         if self.mirrored && self.cull != Cull::None {
@@ -99,14 +102,18 @@ impl std::fmt::Display for CullChoice {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct MeshFacts {
     pub closure: Closure,
+    /// Whether `closure` is the mesh builder's claim rather than an analysis.
+    pub claimed: bool,
     /// Object-space bounds of the positions triangles use.
     pub bounds: (DVec3, DVec3),
 }
 
 impl MeshFacts {
     pub fn of(mesh: &crate::mesh::Mesh) -> MeshFacts {
+        let claim = mesh.known_closure.and_then(|k| k.of(mesh));
         MeshFacts {
-            closure: crate::mesh::closure(mesh),
+            closure: claim.unwrap_or_else(|| crate::mesh::closure(mesh)),
+            claimed: claim.is_some(),
             bounds: mesh.bounds(),
         }
     }
@@ -169,7 +176,12 @@ pub(crate) fn choose(
                 if near_plane_reaches(object, f.bounds, camera, aspect) {
                     none(CullReason::EyeReaches(f.closure))
                 } else {
-                    side(outward, CullReason::Topology(f.closure))
+                    let why = if f.claimed {
+                        CullReason::Built
+                    } else {
+                        CullReason::Topology
+                    };
+                    side(outward, why(f.closure))
                 }
             }
             other => none(CullReason::Topology(other)),
