@@ -22,6 +22,17 @@ use glam::DVec3;
 
 use crate::{Error, Result};
 
+/// How much a level of detail's normals count against its positions in
+/// [`Mesh::simplified`]: a normal turned by δ (radians, for small δ) weighs as a surface
+/// moved by 0.5·δ of the mesh's extent, so at a target of 1/1024 normals turn by about a
+/// tenth of a degree at most. The shading then follows the target on scanned meshes too:
+/// with 0.05 the bunny's levels erred 1.5 to 3 times what the teapot and fandisk calibrate
+/// (`ashade bench --budget`), with 0.5 1.1 to 2 times. At 1/1024 the bunny keeps 25 301 of
+/// its 69 451 triangles (13 477 by position alone), Spot 5 284 of 5 856, fandisk 2 604 of
+/// 12 946 (596 by position alone: its large flat triangles took normals averaged over the
+/// creases).
+pub const LOD_NORMAL_WEIGHT: f32 = 0.5;
+
 /// A triangle mesh as uploaded to the GPU.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
@@ -121,13 +132,23 @@ impl Mesh {
     /// A level of detail: as few triangles as meshoptimizer's simplifier can keep while no
     /// surface point moves more than `target_error` times the mesh's extent, with the open
     /// boundary locked in place and texture seams kept (the simplifier collapses along a seam,
-    /// never across it). Returns the mesh, compacted and reordered, and the error reached (same
-    /// units). Vertex normals are the original vertices'.
+    /// never across it). The vertex normals count too, weighted by [`LOD_NORMAL_WEIGHT`]: a
+    /// collapse that would turn a normal by δ costs that weight times δ of the error, so a
+    /// large flat triangle cannot inherit a normal averaged over a crease (what a position-only
+    /// simplifier does to a CAD part like fandisk) and a scan keeps the bumps its highlights
+    /// show. Returns the mesh, compacted and reordered,
+    /// and the error reached (same units). Vertex normals are the original vertices'.
     pub fn simplified(&self, target_error: f32) -> (Mesh, f32) {
         let mut reached = 0.0f32;
-        let indices = meshopt::simplify_decoder(
+        let normals: Vec<f32> = self.normals.iter().flatten().copied().collect();
+        let unlocked = vec![false; self.positions.len()];
+        let indices = meshopt::simplify_with_attributes_and_locks_decoder(
             &self.indices,
             &self.positions,
+            &normals,
+            &[LOD_NORMAL_WEIGHT; 3],
+            std::mem::size_of::<[f32; 3]>(),
+            &unlocked,
             0,
             target_error,
             meshopt::SimplifyOptions::LockBorder,
