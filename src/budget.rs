@@ -1,25 +1,50 @@
-//! An error budget: the cheapest tessellation and sample count whose predicted image error
-//! (RMSE against the exact surface, [`crate::bench::ErrorModel`]) is within a given E.
+//! An error budget: the cheapest tessellation, level of detail and sample count whose
+//! predicted image error (RMSE, [`crate::bench::ErrorModel`]) is within a given E.
 //!
 //! The model is fitted, when first needed, to the bench run committed in
 //! `docs/bench/bench.csv` (embedded at build time), so the choice and
-//! `docs/bench/error-model.md` always rest on the same constants. What it covers: the
-//! procedural sphere and torus (their stacks or segments are chosen per object) and the MSAA
-//! sample count (one per image, among those the device offers). Other meshes keep their
-//! triangles; their outline still counts toward the image's error and the sample count.
+//! `docs/bench/error-model.md` always rest on the same constants. What it chooses:
+//! - the stacks (segments) of each procedural sphere and torus, against the exact surface;
+//! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`Mesh::simplified`]),
+//!   against the full mesh, predicted by [`LodModel`]: the full mesh's outline aliasing (the
+//!   sphere's term, for the mesh's own silhouette length) plus the level's own error, a power
+//!   law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius) calibrated on
+//!   other meshes than those `ashade bench --budget` checks it on;
+//! - the MSAA sample count, one per image, among those the device offers.
+//!
+//! Each object gets a share of the budget's squared error in proportion to its projected
+//! area, and takes its coarsest level within that share. The choice is then made monotone: a
+//! smaller budget never takes fewer samples nor a coarser level for any object than a larger
+//! one does (see [`choose`]).
 //!
 //! Cost is predicted as pixels × samples plus triangles, with the two weights fitted to the
-//! same bench run: only the order of the candidates matters.
+//! same bench run: only the order of the candidates matters. A level of detail's triangle count
+//! is estimated from one simplification of the mesh (triangles ∝ 1/ε, as for the sphere).
 
 use std::sync::OnceLock;
 
 use glam::DVec3;
 
-use crate::bench::{BenchRow, ErrorModel, ModeModel, View};
+use crate::bench::{BenchRow, ErrorModel, LodModel, ModeModel, View};
+use crate::mesh::Mesh;
 use crate::scene::{MeshSource, Object, Scene};
 
 /// The stacks (or torus segments) a budget chooses from.
 pub const TESSELLATIONS: [u32; 13] = [4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
+
+/// The levels of detail a budget chooses from for an OBJ mesh, coarsest first: how far (as a
+/// fraction of the mesh's extent, meshoptimizer's unit) the simplified surface may lie from
+/// the full one. Finer than the last, the full mesh is drawn.
+pub const LOD_ERRORS: [f32; 8] = [
+    1.0 / 64.0,
+    1.0 / 128.0,
+    1.0 / 256.0,
+    1.0 / 512.0,
+    1.0 / 1024.0,
+    1.0 / 2048.0,
+    1.0 / 4096.0,
+    1.0 / 8192.0,
+];
 
 /// The budget `--tessellation auto` uses: at 512² one sample reaches it from 64 stacks on,
 /// where every mode's error stops falling (see docs/bench/).
@@ -42,17 +67,39 @@ pub fn model() -> &'static ErrorModel {
     MODEL.get_or_init(|| ErrorModel::fit(committed_rows()))
 }
 
+/// The level-of-detail model fitted to the committed calibration run
+/// (`docs/bench/lod.csv`, from `ashade bench --lod-fit`: the teapot and fandisk).
+pub fn lod_models() -> &'static [LodModel] {
+    static MODELS: OnceLock<Vec<LodModel>> = OnceLock::new();
+    MODELS.get_or_init(|| {
+        let text = include_str!("../docs/bench/lod.csv");
+        let rows: Vec<crate::bench::LodRow> = csv::Reader::from_reader(text.as_bytes())
+            .deserialize()
+            .filter_map(|r| r.ok())
+            .collect();
+        LodModel::fit(&rows, model())
+    })
+}
+
 /// What the budget chose for one object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectChoice {
     /// Object index in the scene.
     pub object: usize,
-    /// The stacks (sphere) or segments (torus) chosen; `None` for a mesh that keeps its own.
+    /// The stacks (sphere) or segments (torus) chosen; `None` for any other mesh.
     pub tessellation: Option<u32>,
+    /// For an OBJ mesh, the level of detail chosen ([`LOD_ERRORS`]); `None`: the full mesh
+    /// (or not an OBJ mesh).
+    pub lod: Option<f32>,
+    /// The triangles it is drawn with (estimated for a level of detail until applied).
+    pub triangles: f64,
     /// Its predicted share of the image's mean squared error.
     pub predicted_mse: f64,
     /// Its projected radius, pixels.
     pub radius_px: f64,
+    /// Its silhouette's projected length against the circle of that radius (1 for the
+    /// procedural solids).
+    pub outline_scale: f64,
 }
 
 /// What a budget chose for a scene.
@@ -87,21 +134,27 @@ impl std::fmt::Display for Choice {
             }
         )?;
         for o in &self.objects {
-            match o.tessellation {
-                Some(n) => writeln!(
-                    f,
-                    "  object {}: {n} stacks (projected radius {:.0} px, predicted share of MSE {:.2e})",
-                    o.object + 1,
-                    o.radius_px,
-                    o.predicted_mse
-                )?,
-                None => writeln!(
-                    f,
-                    "  object {}: its own mesh (projected radius {:.0} px)",
-                    o.object + 1,
-                    o.radius_px
-                )?,
-            }
+            let what = match (o.tessellation, o.lod) {
+                (Some(n), _) => format!("{n} stacks"),
+                (None, Some(e)) => format!(
+                    "level of detail within 1/{:.0} of its extent, {:.0} triangles",
+                    1.0 / e,
+                    o.triangles
+                ),
+                (None, None) => format!("its own mesh, {:.0} triangles", o.triangles),
+            };
+            let outline = if o.outline_scale > 1.0 {
+                format!(", silhouette {:.1}× its circle", o.outline_scale)
+            } else {
+                String::new()
+            };
+            writeln!(
+                f,
+                "  object {}: {what} (projected radius {:.0} px{outline}, predicted share of MSE {:.2e})",
+                o.object + 1,
+                o.radius_px,
+                o.predicted_mse
+            )?;
         }
         Ok(())
     }
@@ -109,11 +162,7 @@ impl std::fmt::Display for Choice {
 
 /// An object's projected radius in pixels: its world bounding sphere seen from the camera.
 pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
-    let (lo, hi) = object.mesh.bounds();
-    let middle = (lo + hi) * 0.5;
-    let reach = (0..object.mesh.positions.len())
-        .map(|i| (object.mesh.position(i) - middle).length())
-        .fold(0.0f64, f64::max);
+    let (middle, reach) = bounding_sphere(&object.mesh);
     let centre = object.transform.transform_point3(middle);
     let scale = [DVec3::X, DVec3::Y, DVec3::Z]
         .iter()
@@ -127,6 +176,16 @@ pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
     }
     let angular = (radius / distance).asin();
     0.5 * scene.size.1 as f64 * angular.tan() / half_fov
+}
+
+/// The centre of a mesh's bounds and the farthest vertex from it (object space).
+pub(crate) fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
+    let (lo, hi) = mesh.bounds();
+    let middle = (lo + hi) * 0.5;
+    let reach = (0..mesh.positions.len())
+        .map(|i| (mesh.position(i) - middle).length())
+        .fold(0.0f64, f64::max);
+    (middle, reach)
 }
 
 /// Cost weights (ms per megapixel-sample, ms per million triangles) fitted to the bench.
@@ -168,138 +227,331 @@ fn triangles(source: &MeshSource, n: u32) -> f64 {
     }
 }
 
-/// The cheapest configuration of `scene` whose predicted RMSE is within `max_error`, with
-/// the sample count among `supported` (ascending). Where none is, the best reachable.
-pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
-    let model = model();
+/// One thing the chooser may pick for an object, coarsest first in [`Options::levels`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Level {
+    tessellation: Option<u32>,
+    lod: Option<f32>,
+    triangles: f64,
+}
+
+/// An object's levels and, per level and sample count, its predicted share of the image's
+/// MSE.
+struct Options {
+    radius_px: f64,
+    outline_scale: f64,
+    levels: Vec<Level>,
+    /// `share[level][k]`: at the `k`-th supported sample count.
+    share: Vec<Vec<f64>>,
+}
+
+/// Triangles of a level of detail at `e`, estimated as `k / e` (capped at the full mesh),
+/// with `k` from one simplification of the mesh at 1/1024, remembered per mesh.
+fn lod_triangle_constant(mesh: &Mesh) -> f64 {
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    /// (vertices, indices, name) of a mesh: enough to tell the meshes of one process apart
+    /// for an estimate.
+    type Key = (usize, usize, String);
+    static K: OnceLock<Mutex<HashMap<Key, f64>>> = OnceLock::new();
+    let key = (mesh.positions.len(), mesh.indices.len(), mesh.name.clone());
+    let cache = K.get_or_init(Default::default);
+    if let Some(&k) = cache.lock().ok().and_then(|c| c.get(&key).copied()).as_ref() {
+        return k;
+    }
+    let anchor = 1.0 / 1024.0;
+    let (lod, _) = mesh.simplified(anchor);
+    let k = lod.triangle_count() as f64 * anchor as f64;
+    if let Ok(mut c) = cache.lock() {
+        c.insert(key, k);
+    }
+    k
+}
+
+/// The projected length, in pixels, of the silhouette edges of `o`'s mesh seen from the
+/// camera of `scene` ((e·n0)(e·n1) ≤ 0, boundaries included; hidden ones too, so it errs
+/// long): where a mesh's image has edges to alias, which for anything but a convex solid is
+/// more than its bounding circle.
+pub fn silhouette_px(scene: &Scene, o: &Object) -> f64 {
     let (w, h) = scene.size;
-    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
-    let (per_px, per_tri) = cost_weights();
-    let fallback = model.modes.first();
-    let views: Vec<(View, Option<&ModeModel>)> = scene
-        .objects
-        .iter()
-        .map(|o| {
-            let view = View {
-                width: w,
-                height: h,
-                radius_px: projected_radius(scene, o),
-            };
-            (view, model.mode(preset_name(o)).or(fallback))
-        })
-        .collect();
-    let mut best: Option<Choice> = None;
-    let mut most_accurate: Option<Choice> = None;
-    let samples: Vec<u32> = if supported.is_empty() {
-        vec![1]
-    } else {
-        supported.to_vec()
+    let vp = scene.camera.view_projection(w as f64 / h as f64);
+    let eye = o.transform.inverse().transform_point3(scene.camera.eye);
+    let screen = |p: DVec3| -> Option<glam::DVec2> {
+        let c = vp * (o.transform.transform_point3(p) - scene.camera.eye).extend(1.0);
+        (c.w > 1e-9).then(|| glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w as f64, (c.y / c.w + 1.0) * 0.5 * h as f64))
     };
-    for &s in &samples {
-        let budget2 = (max_error * max_error - floor2).max(0.0);
-        let area: f64 = views
+    crate::mesh::edges(&o.mesh)
+        .iter()
+        .filter(|e| e.is_silhouette(eye))
+        .filter_map(|e| Some((screen(e.a)? - screen(e.b)?).length()))
+        .sum()
+}
+
+/// How much the colour differences of `o`'s image weigh against those the models were fitted
+/// on (the lecture's material on black): Σ(c_r − background)² over the channels against
+/// Σ c_lecture². Edges alias, and levels of detail err, in proportion to the colours they
+/// separate.
+fn contrast(o: &Object, background: [f32; 3]) -> f64 {
+    let lecture = crate::scene::Material::default().color;
+    let sq = |c: [f32; 3], bg: [f32; 3]| (0..3).map(|i| (c[i] as f64 - bg[i] as f64).powi(2)).sum::<f64>();
+    (sq(o.material.color, background) / sq(lecture, [0.0; 3])).max(1e-3)
+}
+
+/// The levels of `o` seen in `view` and their shares at each of `samples`. `outline_scale`
+/// is its silhouette's length against the circle of its projected radius (1 for the
+/// procedural solids, whose model was fitted with their own outline).
+fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], outline_scale: f64) -> Options {
+    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
+    let above = |rmse: f64| (rmse * rmse - floor2).max(0.0);
+    let full = o.mesh.triangle_count() as f64;
+    let (levels, share): (Vec<Level>, Vec<Vec<f64>>) = match &o.source {
+        MeshSource::Sphere { .. } | MeshSource::Torus { .. } => TESSELLATIONS
             .iter()
-            .map(|(v, _)| v.radius_px * v.radius_px)
+            .map(|&n| {
+                let level = Level {
+                    tessellation: Some(n),
+                    lod: None,
+                    triangles: triangles(&o.source, n),
+                };
+                (level, samples.iter().map(|&s| above(m.predict(n, s, view))).collect())
+            })
+            .unzip(),
+        MeshSource::Obj(_) => {
+            let (lo, hi) = o.mesh.bounds();
+            let extent = (hi - lo).max_element();
+            let (_, reach) = bounding_sphere(&o.mesh);
+            let k = lod_triangle_constant(&o.mesh);
+            let lod_model = lod_models().iter().find(|l| l.mode == m.mode);
+            // A level's share, at relative error `rel` (ε·D/ρ; 0 for the full mesh): the
+            // calibrated model, or where a mode has none, the sphere whose chord sag is the same
+            // fraction of its radius.
+            let share_at = |rel: f64, s: u32| match lod_model {
+                Some(l) => l.share(m, rel, s, view, outline_scale),
+                None => {
+                    let stacks = if rel > 0.0 {
+                        std::f64::consts::PI / (2.0 * (1.0 - rel.min(1.0)).acos().max(1e-9))
+                    } else {
+                        f64::INFINITY
+                    };
+                    above(m.predict_surface(stacks, rel * view.radius_px, s, view, outline_scale))
+                }
+            };
+            let mut levels: Vec<(Level, Vec<f64>)> = LOD_ERRORS
+                .iter()
+                .map(|&e| {
+                    let rel = e as f64 * extent / reach.max(1e-30);
+                    let level = Level {
+                        tessellation: None,
+                        lod: Some(e),
+                        triangles: (k / e as f64).min(full),
+                    };
+                    (level, samples.iter().map(|&s| share_at(rel, s)).collect())
+                })
+                .collect();
+            levels.push((
+                Level {
+                    tessellation: None,
+                    lod: None,
+                    triangles: full,
+                },
+                samples.iter().map(|&s| share_at(0.0, s)).collect(),
+            ));
+            levels.into_iter().unzip()
+        }
+        // The cube and the plane are exact: only their outline's aliasing counts.
+        _ => (
+            vec![Level {
+                tessellation: None,
+                lod: None,
+                triangles: full,
+            }],
+            vec![samples
+                .iter()
+                .map(|&s| above(m.predict_surface(f64::INFINITY, 0.0, s, view, outline_scale)))
+                .collect()],
+        ),
+    };
+    Options {
+        radius_px: view.radius_px,
+        outline_scale,
+        levels,
+        share,
+    }
+}
+
+/// Everything the choice needs, computed once per scene.
+struct Setup {
+    samples: Vec<u32>,
+    objects: Vec<(usize, Options)>,
+    /// Σ R² over the objects: each gets the budget's share in proportion to its R².
+    area: f64,
+    pixels: f64,
+    weights: (f64, f64),
+    floor2: f64,
+}
+
+impl Setup {
+    fn new(scene: &Scene, supported: &[u32]) -> Setup {
+        let model = model();
+        let (w, h) = scene.size;
+        let samples: Vec<u32> = if supported.is_empty() {
+            vec![1]
+        } else {
+            supported.to_vec()
+        };
+        let fallback = model.modes.first();
+        let objects: Vec<(usize, Options)> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .filter_map(|(k, o)| {
+                let m = model.mode(preset_name(o)).or(fallback)?;
+                let view = View {
+                    width: w,
+                    height: h,
+                    radius_px: projected_radius(scene, o),
+                };
+                let outline_scale = match o.source {
+                    MeshSource::Sphere { .. } | MeshSource::Torus { .. } => 1.0,
+                    _ => (silhouette_px(scene, o) / (2.0 * std::f64::consts::PI * view.radius_px).max(1e-9)).max(1.0),
+                };
+                let mut options = options(o, m, view, &samples, outline_scale);
+                let contrast = contrast(o, scene.background);
+                options.share.iter_mut().flatten().for_each(|x| *x *= contrast);
+                Some((k, options))
+            })
+            .collect();
+        let area = objects
+            .iter()
+            .map(|(_, o)| o.radius_px * o.radius_px)
             .sum::<f64>()
             .max(1e-9);
-        let mut objects = Vec::new();
-        let mut mse = floor2;
-        let mut cost = per_px * (w as f64 * h as f64 * s as f64) / 1e6;
-        let mut fine = true;
-        for (k, (o, (view, m))) in scene.objects.iter().zip(&views).enumerate() {
-            let Some(m) = m else { continue };
-            let allowed = budget2 * view.radius_px * view.radius_px / area;
-            let (pick, met) = pick_for(o, m, s, *view, allowed);
-            fine &= met;
-            mse += pick.predicted_mse;
-            cost += per_tri * pick_triangles(o, pick.tessellation) / 1e6;
-            objects.push(ObjectChoice { object: k, ..pick });
+        let floor = crate::bench::EIGHT_BIT_FLOOR;
+        Setup {
+            samples,
+            objects,
+            area,
+            pixels: w as f64 * h as f64,
+            weights: cost_weights(),
+            floor2: floor * floor,
         }
+    }
+
+    /// The choice with sample count `samples[k]` and level `levels[i]` for object `i`.
+    fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], fine: bool) -> Choice {
+        let (per_px, per_tri) = self.weights;
+        let mut mse = self.floor2;
+        let mut cost = per_px * self.pixels * self.samples[k] as f64 / 1e6;
+        let objects = self
+            .objects
+            .iter()
+            .zip(levels)
+            .map(|((object, o), &i)| {
+                let level = o.levels[i];
+                mse += o.share[i][k];
+                cost += per_tri * level.triangles / 1e6;
+                ObjectChoice {
+                    object: *object,
+                    tessellation: level.tessellation,
+                    lod: level.lod,
+                    triangles: level.triangles,
+                    predicted_mse: o.share[i][k],
+                    radius_px: o.radius_px,
+                    outline_scale: o.outline_scale,
+                }
+            })
+            .collect();
         let predicted = mse.sqrt();
-        let reachable = fine && predicted <= max_error * (1.0 + 1e-9);
-        let c = Choice {
+        Choice {
             max_error,
-            samples: s,
+            samples: self.samples[k],
             objects,
             predicted,
             cost,
-            reachable,
-        };
-        if reachable && best.as_ref().is_none_or(|b| c.cost < b.cost) {
-            best = Some(c.clone());
-        }
-        if most_accurate.as_ref().is_none_or(|b| c.predicted < b.predicted) {
-            most_accurate = Some(c);
+            reachable: fine && predicted <= max_error * (1.0 + 1e-9),
         }
     }
-    best.or(most_accurate).unwrap_or(Choice {
-        max_error,
-        samples: 1,
-        objects: Vec::new(),
-        predicted: f64::NAN,
-        cost: 0.0,
-        reachable: false,
-    })
-}
 
-/// An object's share of the image's MSE at `n` stacks and `s` samples: its prediction less
-/// the floor, which the image has once.
-fn share(m: &ModeModel, n: u32, s: u32, v: View) -> f64 {
-    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
-    (m.predict(n, s, v).powi(2) - floor2).max(0.0)
-}
+    /// The cheapest choice whose every object is within its share of `max_error` (or, where
+    /// no sample count allows that, the most accurate), as (sample index, levels, choice).
+    fn cheapest(&self, max_error: f64) -> (usize, Vec<usize>, Choice) {
+        let budget2 = (max_error * max_error - self.floor2).max(0.0);
+        let mut best: Option<(usize, Vec<usize>, Choice)> = None;
+        let mut most_accurate: Option<(usize, Vec<usize>, Choice)> = None;
+        for k in 0..self.samples.len() {
+            let mut fine = true;
+            let levels: Vec<usize> = self
+                .objects
+                .iter()
+                .map(|(_, o)| {
+                    let allowed = budget2 * o.radius_px * o.radius_px / self.area;
+                    match o.share.iter().position(|per_s| per_s[k] <= allowed) {
+                        Some(i) => i,
+                        None => {
+                            fine = false;
+                            o.levels.len() - 1
+                        }
+                    }
+                })
+                .collect();
+            let c = self.evaluate(max_error, k, &levels, fine);
+            if c.reachable && best.as_ref().is_none_or(|b| c.cost < b.2.cost) {
+                best = Some((k, levels.clone(), c.clone()));
+            }
+            if most_accurate.as_ref().is_none_or(|b| c.predicted < b.2.predicted) {
+                most_accurate = Some((k, levels, c));
+            }
+        }
+        best.or(most_accurate)
+            .unwrap_or_else(|| (0, vec![0; self.objects.len()], self.evaluate(max_error, 0, &[], false)))
+    }
 
-/// The fewest stacks (segments) of `o` whose share at `s` samples is within `allowed`, and
-/// whether any is; a mesh that is not procedural keeps its triangles, and only its outline's
-/// aliasing counts.
-fn pick_for(o: &Object, m: &ModeModel, s: u32, view: View, allowed: f64) -> (ObjectChoice, bool) {
-    let tessellable = matches!(o.source, MeshSource::Sphere { .. } | MeshSource::Torus { .. });
-    let choice = |tessellation, predicted_mse| ObjectChoice {
-        object: 0,
-        tessellation,
-        predicted_mse,
-        radius_px: view.radius_px,
-    };
-    if !tessellable {
-        let (_, outline) = view_fractions(view);
-        let edge = m
-            .edge
+    /// The budgets at which [`Setup::cheapest`] can change its mind: where some object's
+    /// level at some sample count just fits its share.
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut b: Vec<f64> = self
+            .objects
             .iter()
-            .filter(|e| e.0 <= s)
-            .max_by_key(|e| e.0)
-            .map_or(0.0, |e| e.1);
-        return (
-            choice(None, outline * edge * (view.radius_px / m.r0).powf(-m.edge_power)),
-            true,
-        );
+            .flat_map(|(_, o)| {
+                let scale = self.area / (o.radius_px * o.radius_px).max(1e-30);
+                o.share
+                    .iter()
+                    .flatten()
+                    // Nudged up, so rounding cannot leave the level just outside its share.
+                    .map(move |&share| (self.floor2 + share * scale).sqrt() * (1.0 + 1e-9))
+            })
+            .filter(|e| e.is_finite())
+            .collect();
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
     }
-    match TESSELLATIONS
-        .iter()
-        .map(|&n| (n, share(m, n, s, view)))
-        .find(|&(_, e)| e <= allowed)
-    {
-        Some((n, e)) => (choice(Some(n), e), true),
-        None => {
-            let n = TESSELLATIONS[TESSELLATIONS.len() - 1];
-            (choice(Some(n), share(m, n, s, view)), false)
+}
+
+/// The configuration of `scene` to render within `max_error`, with the sample count among
+/// `supported` (ascending). Where none is predicted within it, the best reachable.
+///
+/// The cheapest configuration is taken, then raised to be monotone: its sample count and each
+/// object's level become the largest (finest) that the cheapest configuration at any larger
+/// budget takes. The cheapest choice changes only where some level just fits its share, so
+/// that maximum is over finitely many budgets, and a smaller budget can never end with fewer
+/// samples or a coarser level than a larger one. Raising either lowers the predicted error,
+/// so the result still meets the budget.
+pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
+    let setup = Setup::new(scene, supported);
+    let (k0, levels0, first) = setup.cheapest(max_error);
+    let (mut k, mut levels) = (k0, levels0.clone());
+    for b in setup.breakpoints().into_iter().filter(|&b| b > max_error) {
+        let (bk, blevels, _) = setup.cheapest(b);
+        k = k.max(bk);
+        for (l, bl) in levels.iter_mut().zip(blevels) {
+            *l = (*l).max(bl);
         }
     }
-}
-
-/// The triangles `o` is drawn with at tessellation `n` (its own for a mesh that keeps them).
-fn pick_triangles(o: &Object, n: Option<u32>) -> f64 {
-    match n {
-        Some(n) => triangles(&o.source, n),
-        None => o.mesh.triangle_count() as f64,
+    if (k, &levels) == (k0, &levels0) {
+        return first;
     }
-}
-
-fn view_fractions(v: View) -> (f64, f64) {
-    let area = v.width as f64 * v.height as f64;
-    (
-        std::f64::consts::PI * v.radius_px * v.radius_px / area,
-        2.0 * std::f64::consts::PI * v.radius_px / area,
-    )
+    setup.evaluate(max_error, k, &levels, first.reachable)
 }
 
 /// The preset whose fitted model stands for `o`'s shading.
@@ -318,21 +570,31 @@ fn preset_name(o: &Object) -> &'static str {
     }
 }
 
-/// Applies `choice` to `scene`: each chosen object's mesh rebuilt at its tessellation, and
-/// the sample count.
-pub fn apply(scene: &mut Scene, choice: &Choice) -> crate::Result<()> {
-    for c in &choice.objects {
-        let (Some(n), Some(o)) = (c.tessellation, scene.objects.get_mut(c.object)) else {
+/// Applies `choice` to `scene`: each procedural object's mesh rebuilt at its tessellation,
+/// each OBJ mesh simplified to its level of detail (the choice's triangle counts then become
+/// the real ones), and the sample count.
+pub fn apply(scene: &mut Scene, choice: &mut Choice) -> crate::Result<()> {
+    for c in &mut choice.objects {
+        let Some(o) = scene.objects.get_mut(c.object) else {
             continue;
         };
-        let source = match o.source {
-            MeshSource::Sphere { .. } => MeshSource::Sphere { stacks: n },
-            MeshSource::Torus { .. } => MeshSource::Torus { segments: n },
-            _ => continue,
-        };
-        if o.source != source {
-            o.mesh = std::sync::Arc::new(crate::scene::build_mesh(&source)?);
-            o.source = source;
+        match (c.tessellation, c.lod, &o.source) {
+            (Some(n), _, MeshSource::Sphere { .. } | MeshSource::Torus { .. }) => {
+                let source = match o.source {
+                    MeshSource::Torus { .. } => MeshSource::Torus { segments: n },
+                    _ => MeshSource::Sphere { stacks: n },
+                };
+                if o.source != source {
+                    o.mesh = std::sync::Arc::new(crate::scene::build_mesh(&source)?);
+                    o.source = source;
+                }
+            }
+            (None, Some(e), MeshSource::Obj(_)) => {
+                let (lod, _) = o.mesh.simplified(e);
+                c.triangles = lod.triangle_count() as f64;
+                o.mesh = std::sync::Arc::new(lod);
+            }
+            _ => {}
         }
     }
     scene.samples = choice.samples;
@@ -351,23 +613,66 @@ mod tests {
         s
     }
 
+    /// (samples, every object's level as an ordered fineness) of `c`.
+    fn fineness(c: &Choice) -> (u32, Vec<(u32, u32)>) {
+        let levels = c
+            .objects
+            .iter()
+            .map(|o| {
+                let lod = o.lod.map_or(u32::MAX, |e| (1.0 / e) as u32);
+                (o.tessellation.unwrap_or(0), lod)
+            })
+            .collect();
+        (c.samples, levels)
+    }
+
+    fn assert_monotone(name: &str, s: &Scene, samples: &[u32]) {
+        let mut last: Option<(u32, Vec<(u32, u32)>)> = None;
+        let budgets = (0..60).map(|i| 0.05 * 0.93f64.powi(i));
+        for e in budgets {
+            let c = choose(s, e, samples);
+            if c.reachable {
+                assert!(c.predicted <= e * (1.0 + 1e-9), "{name} {e}: {c}");
+            }
+            let now = fineness(&c);
+            if let Some(last) = &last {
+                assert!(
+                    now.0 >= last.0,
+                    "{name}: budget {e} chose fewer samples: {now:?} after {last:?}"
+                );
+                for (a, b) in now.1.iter().zip(&last.1) {
+                    assert!(
+                        a.0 >= b.0 && a.1 >= b.1,
+                        "{name}: budget {e} chose a coarser level: {now:?} after {last:?}"
+                    );
+                }
+            }
+            last = Some(now);
+        }
+    }
+
     #[test]
-    fn a_smaller_budget_never_chooses_fewer_samples_nor_less_tessellation_at_the_same_samples() {
-        // Weaker than the issue's "never less tessellation": where a smaller budget moves to
-        // more samples, the cheapest choice may take fewer stacks (Gouraud at 512²: 1×64 at
-        // 0.006, 4×48 at 0.004). Left open in issue 14.
+    fn a_smaller_budget_never_chooses_fewer_samples_nor_a_coarser_level() {
+        // Gouraud at 512² once took 1×64 at 0.006 and 4×48 at 0.004: fewer stacks for more
+        // samples. Every mode, one object and several, with 1/4 and 1/2/4/8 samples.
         for preset in Preset::ALL {
             let s = canonical(preset);
-            let mut last = (0, 0);
-            for e in [0.05, 0.02, 0.01, 0.008, 0.006, 0.004, 0.003, 0.002] {
-                let c = choose(&s, e, &[1, 4]);
-                let now = (c.samples, c.objects[0].tessellation.unwrap_or(0));
-                assert!(
-                    now.0 >= last.0 && (now.0 > last.0 || now.1 >= last.1),
-                    "{preset}: budget {e} chose {now:?} after {last:?}"
-                );
-                last = now;
-            }
+            assert_monotone(preset.name(), &s, &[1, 4]);
+            assert_monotone(preset.name(), &s, &[1, 2, 4, 8]);
+            let mut two = s.clone();
+            let mut far = two.objects[0].clone();
+            far.source = MeshSource::Torus { segments: 8 };
+            far.mesh = std::sync::Arc::new(crate::mesh::torus(8).unwrap());
+            far.transform = glam::DMat4::from_translation(DVec3::new(1.5, 0.0, -4.0));
+            two.objects.push(far);
+            assert_monotone(preset.name(), &two, &[1, 4]);
+        }
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models/spot/spot.obj");
+        for preset in [Preset::Flat, Preset::Phong, Preset::Textured] {
+            let mut spot = Scene::from_obj(std::path::Path::new(path)).unwrap();
+            spot.set_preset(preset);
+            spot.set_silhouettes(None);
+            assert_monotone("spot", &spot, &[1, 4]);
         }
     }
 
@@ -381,6 +686,17 @@ mod tests {
         assert!(c.to_string().contains("below what this device can reach"));
         let met = choose(&s, 0.006, &[1, 4]);
         assert!(met.reachable && met.predicted <= 0.006);
+    }
+
+    #[test]
+    fn every_mode_has_a_level_of_detail_model_whose_error_grows_with_the_level() {
+        let lods = lod_models();
+        for preset in Preset::ALL {
+            let l = lods.iter().find(|l| l.mode == preset.name()).expect("fitted");
+            println!("{l:?}");
+            assert!(l.points >= 20, "{l:?}");
+            assert!(l.power > 0.5 && l.gain > 0.0 && l.outline_gain > 0.0, "{l:?}");
+        }
     }
 
     #[test]

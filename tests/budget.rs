@@ -23,9 +23,9 @@ fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
     ] {
         for max_error in [0.02, 0.008, 0.006] {
             let mut scene = scene_for(preset, 8, 1, size).unwrap();
-            let choice = budget::choose(&scene, max_error, &supported);
+            let mut choice = budget::choose(&scene, max_error, &supported);
             assert!(choice.reachable, "{preset} {max_error}: {choice}");
-            budget::apply(&mut scene, &choice).unwrap();
+            budget::apply(&mut scene, &mut choice).unwrap();
             let exact = exact_supersampled(&scene, 4).unwrap();
             let centre = exact_supersampled(&scene, 1).unwrap();
             let p = r.prepare(&scene).unwrap();
@@ -60,4 +60,63 @@ fn a_scene_file_may_ask_for_a_budget_and_a_bad_one_names_its_line() {
     assert_eq!(scene("0.006").unwrap().max_error, Some(0.006));
     let e = scene("-2").unwrap_err().to_string();
     assert!(e.contains("line 2") && e.contains("max_error"), "{e}");
+}
+
+#[test]
+fn a_budget_below_the_floor_renders_the_best_it_can_and_says_so() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("budget-floor");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("x.png");
+    let _ = std::fs::remove_file(&png);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .env("ASHADE_VALIDATION", "1")
+        .args(["render", "--max-error", "0.0001", "--size", "128x128", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("below what this device reaches"), "{stderr}");
+    assert_eq!(
+        stderr.lines().filter(|l| l.contains("below what")).count(),
+        1,
+        "{stderr}"
+    );
+    assert!(png.exists());
+}
+
+#[test]
+fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mesh() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let mut r = renderer();
+    let supported = r.supported_sample_counts();
+    let mut report = Vec::new();
+    for (preset, max_error) in [(Preset::Phong, 0.02), (Preset::Flat, 0.03), (Preset::Gouraud, 0.02)] {
+        let mut scene = ashade::Scene::from_obj(&path).unwrap();
+        scene.size = (256, 256);
+        scene.set_preset(preset);
+        scene.set_silhouettes(None);
+        let full = scene.objects[0].mesh.triangle_count();
+        let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+        let mut choice = budget::choose(&scene, max_error, &supported);
+        assert!(choice.reachable, "{preset} {max_error}: {choice}");
+        assert!(
+            choice.objects[0].lod.is_some(),
+            "{preset} {max_error}: a level of detail: {choice}"
+        );
+        budget::apply(&mut scene, &mut choice).unwrap();
+        let kept = scene.objects[0].mesh.triangle_count();
+        assert!(kept < full, "{preset}: {kept} of {full} triangles");
+        assert_eq!(choice.objects[0].triangles, kept as f64, "apply reports the real count");
+        let p = r.prepare(&scene).unwrap();
+        let frame = r.draw_with(&p, DrawOptions::default()).unwrap();
+        let (all, _) = frame_error(&frame, &boxed, &centre);
+        report.push(format!(
+            "{preset} budget {max_error}: {kept} of {full} triangles, {} samples, predicted {:.5}, measured {:.5}",
+            choice.samples, choice.predicted, all.rmse
+        ));
+        assert!(all.rmse <= 1.5 * max_error, "{}", report.last().unwrap());
+    }
+    println!("{}", report.join("\n"));
+    assert_clean(r);
 }

@@ -201,7 +201,10 @@ fn the_scene_key_double_sided_reaches_the_object_and_the_plan() {
     let plan = ashade::plan::plan(&forced, 256).to_string();
     assert!(plan.contains("both sides drawn (double_sided = true)"), "{plan}");
     let auto = ashade::plan::plan(&scene_with("").unwrap(), 256).to_string();
-    assert!(auto.contains("back faces culled (closed, wound outward, by construction)"), "{auto}");
+    assert!(
+        auto.contains("back faces culled (closed, wound outward, by construction)"),
+        "{auto}"
+    );
     let err = scene_with("double_sided = \"yes\"").unwrap_err().to_string();
     assert!(err.contains("line 6"), "{err}");
 }

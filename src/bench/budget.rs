@@ -1,8 +1,10 @@
 //! `ashade bench --budget`: does the error budget choose well? Over a grid of cases (mesh,
 //! mode, output size, camera distance) every configuration the chooser could pick is rendered
-//! and measured against the exact surface; for each budget the chosen configuration's
-//! measured error is checked against the budget, and its time against the cheapest measured
-//! configuration that meets it (found by brute force over the same grid).
+//! and measured — the sphere and the torus against their exact surface, OBJ meshes against
+//! the full mesh drawn at 4×4 the resolution and box-filtered (16 samples a pixel, as the
+//! exact image has); for each budget the chosen configuration's measured error is checked
+//! against the budget, and its time against the cheapest measured configuration that meets
+//! it (found by brute force over the same grid).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -10,17 +12,17 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::{frame_error, ms, quartiles, scene_for, BenchConfig};
-use crate::budget::{self, TESSELLATIONS};
+use crate::budget::{self, LOD_ERRORS, TESSELLATIONS};
 use crate::mesh::Mesh;
-use crate::reference::exact_supersampled;
-use crate::scene::MeshSource;
+use crate::reference::{exact_supersampled, RefImage};
+use crate::scene::{MeshSource, OutputFormat, Scene};
 use crate::shading::Preset;
 use crate::{DrawOptions, Renderer, Result};
 
 /// One case and budget.
 #[derive(Clone, Debug, Serialize)]
 pub struct BudgetRow {
-    /// `sphere` or `torus`.
+    /// `sphere`, `torus` or an OBJ mesh's name (`spot`, `bunny`).
     pub mesh: String,
     /// Mode.
     pub mode: String,
@@ -32,8 +34,11 @@ pub struct BudgetRow {
     pub distance: f64,
     /// The budget (RMSE).
     pub budget: f64,
-    /// What the chooser picked: stacks (segments) and samples.
+    /// What the chooser picked: stacks (segments; 0 for an OBJ mesh), level of detail (its
+    /// error as a fraction of the extent; 0 for the full mesh or a procedural one) and samples.
     pub chosen_stacks: u32,
+    /// Level of detail chosen.
+    pub chosen_lod: f64,
     /// Samples chosen.
     pub chosen_samples: u32,
     /// Its predicted RMSE.
@@ -42,9 +47,11 @@ pub struct BudgetRow {
     pub measured: f64,
     /// Its median frame time, ms.
     pub chosen_ms: f64,
-    /// The cheapest measured configuration within the budget: stacks, samples, ms (0 when none
-    /// in the grid meets the budget).
+    /// The cheapest measured configuration within the budget: stacks, level of detail, samples,
+    /// ms (0 when none in the grid meets the budget).
     pub cheapest_stacks: u32,
+    /// Level of detail of the cheapest.
+    pub cheapest_lod: f64,
     /// Samples of the cheapest.
     pub cheapest_samples: u32,
     /// Its median frame time, ms.
@@ -58,80 +65,370 @@ impl BudgetRow {
     }
 }
 
-/// The grid `--budget` runs: 3 sizes × 3 distances × every mode × the sphere and the torus,
-/// with `budgets` per case.
+/// The meshes `--budget` runs by default: the two procedural ones and two real OBJ meshes
+/// (Spot, closed and textured; the Stanford bunny, open, without texture coordinates, so it
+/// has no textured case).
+pub const BUDGET_MESHES: [&str; 4] = ["sphere", "torus", "spot", "bunny"];
+
+/// The budgets of each case.
 pub const BUDGETS: [f64; 3] = [0.02, 0.01, 0.006];
 
-/// Runs the grid (see the module docs).
+/// One configuration of a case: stacks (0 for an OBJ mesh), level of detail (0: full or
+/// procedural), samples, measured RMSE, median frame ms.
+type Measured = (u32, f32, u32, f64, f64);
+
+/// Runs the grid (see the module docs): 3 sizes × 3 distances × every mode × `meshes` (names
+/// from [`BUDGET_MESHES`]), with [`BUDGETS`] per case.
 pub fn budget_grid(
     r: &mut Renderer,
     cfg: &BenchConfig,
+    meshes: &[&str],
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<Vec<BudgetRow>> {
     let sizes = [(256, 256), (512, 512), (960, 540)];
     let distances = [2.5, 3.5, 6.0];
-    let meshes = ["sphere", "torus"];
     let supported = r.supported_sample_counts();
     let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
     let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
     let mut built: HashMap<(&'static str, u32), Arc<Mesh>> = HashMap::new();
+    let mut lods: HashMap<(String, u32), Arc<Mesh>> = HashMap::new();
     let mut rows = Vec::new();
     let mut done = 0;
-    for mesh in meshes {
-        for preset in Preset::ALL {
-            for size in sizes {
-                for distance in distances {
-                    progress(
-                        done,
-                        total,
-                        &format!("budget: {mesh} {preset} {}x{} at {distance}", size.0, size.1),
-                    );
-                    done += 1;
-                    let mut base = scene_for(preset, 8, 1, size)?;
-                    let dir = if mesh == "torus" {
-                        glam::DVec3::new(0.0, 0.5, 1.0).normalize()
-                    } else {
-                        glam::DVec3::Z
-                    };
-                    base.camera.eye = dir * distance;
+    for &mesh in meshes {
+        let obj = obj_scene(mesh)?;
+        for (preset, size, distance) in views(&sizes, &distances) {
+            progress(
+                done,
+                total,
+                &format!("budget: {mesh} {preset} {}x{} at {distance}", size.0, size.1),
+            );
+            done += 1;
+            let mut base = scene_for(preset, 8, 1, size)?;
+            let dir = if mesh == "torus" {
+                glam::DVec3::new(0.0, 0.5, 1.0).normalize()
+            } else {
+                glam::DVec3::Z
+            };
+            base.camera.eye = dir * distance;
+            let (probe, measured) = match &obj {
+                None => {
+                    let mesh = if mesh == "torus" { "torus" } else { "sphere" };
                     let probe = case_scene(&base, mesh, 8, 1, &mut built)?;
-                    let measured = measure_grid(r, cfg, &base, mesh, &samples, &mut built)?;
-                    for budget_e in BUDGETS {
-                        let choice = budget::choose(&probe, budget_e, &samples);
-                        let n = choice.objects.first().and_then(|o| o.tessellation).unwrap_or(8);
-                        let s = choice.samples;
-                        let Some(&(_, _, error, time)) = measured.iter().find(|m| m.0 == n && m.1 == s) else {
-                            continue;
-                        };
-                        let cheapest = measured
-                            .iter()
-                            .filter(|m| m.2 <= budget_e)
-                            .min_by(|a, b| a.3.total_cmp(&b.3))
-                            .copied()
-                            .unwrap_or((0, 0, f64::NAN, 0.0));
-                        rows.push(BudgetRow {
-                            mesh: mesh.into(),
-                            mode: preset.name().into(),
-                            width: size.0,
-                            height: size.1,
-                            distance,
-                            budget: budget_e,
-                            chosen_stacks: n,
-                            chosen_samples: s,
-                            predicted: choice.predicted,
-                            measured: error,
-                            chosen_ms: time,
-                            cheapest_stacks: cheapest.0,
-                            cheapest_samples: cheapest.1,
-                            cheapest_ms: cheapest.3,
-                        });
-                    }
+                    (probe, measure_grid(r, cfg, &base, mesh, &samples, &mut built)?)
                 }
+                Some(o) => {
+                    if preset == Preset::Textured && o.objects[0].mesh.texcoords.is_none() {
+                        continue;
+                    }
+                    let probe = on_camera(o, &base, preset);
+                    let measured = measure_lods(r, cfg, &probe, mesh, &samples, &mut lods)?;
+                    (probe, measured)
+                }
+            };
+            for budget_e in BUDGETS {
+                let choice = budget::choose(&probe, budget_e, &samples);
+                let picked = choice.objects.first();
+                let n = picked.and_then(|o| o.tessellation).unwrap_or(0);
+                let lod = picked.and_then(|o| o.lod).unwrap_or(0.0);
+                let n = if obj.is_none() && n == 0 { 8 } else { n };
+                let s = choice.samples;
+                let Some(&(_, _, _, error, time)) = measured.iter().find(|m| m.0 == n && m.1 == lod && m.2 == s) else {
+                    continue;
+                };
+                let cheapest = measured
+                    .iter()
+                    .filter(|m| m.3 <= budget_e)
+                    .min_by(|a, b| a.4.total_cmp(&b.4))
+                    .copied()
+                    .unwrap_or((0, 0.0, 0, f64::NAN, 0.0));
+                rows.push(BudgetRow {
+                    mesh: mesh.into(),
+                    mode: preset.name().into(),
+                    width: size.0,
+                    height: size.1,
+                    distance,
+                    budget: budget_e,
+                    chosen_stacks: n,
+                    chosen_lod: lod as f64,
+                    chosen_samples: s,
+                    predicted: choice.predicted,
+                    measured: error,
+                    chosen_ms: time,
+                    cheapest_stacks: cheapest.0,
+                    cheapest_lod: cheapest.1 as f64,
+                    cheapest_samples: cheapest.2,
+                    cheapest_ms: cheapest.4,
+                });
             }
         }
     }
     progress(total, total, "done");
     Ok(rows)
+}
+
+/// The meshes the level-of-detail model is calibrated on (`ashade bench --lod-fit`): others
+/// than those `--budget` verifies it on, so that check is out of sample.
+pub const CALIBRATION_MESHES: [&str; 2] = ["teapot", "fandisk"];
+
+/// One measured level of detail of a calibration mesh: the columns of lod.csv.
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
+pub struct LodRow {
+    /// Mesh name.
+    pub mesh: String,
+    /// Mode.
+    pub mode: String,
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// Camera distance from the mesh's centre (its bounding sphere has radius 1).
+    pub distance: f64,
+    /// Projected radius, pixels.
+    pub radius_px: f64,
+    /// Silhouette length against the circle of that radius ([`budget::silhouette_px`]).
+    pub outline_scale: f64,
+    /// The level's error as a fraction of the mesh's extent (0: the full mesh).
+    pub lod: f64,
+    /// That error as a fraction of the bounding radius, ε·D/ρ.
+    pub relative: f64,
+    /// Samples per pixel.
+    pub samples: u32,
+    /// RMSE against the full mesh at 16 samples a pixel.
+    pub rmse: f64,
+}
+
+/// Measures every level of detail of [`CALIBRATION_MESHES`] in every mode, at 2 sizes and 2
+/// distances, against the full mesh: the data [`crate::bench::LodModel`] is fitted to.
+/// Meshes without texture coordinates get spherical ones (and the built-in checker) for the
+/// textured mode.
+pub fn lod_calibration(
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<LodRow>> {
+    let sizes = [(256, 256), (960, 540)];
+    let distances = [2.5, 6.0];
+    let supported = r.supported_sample_counts();
+    let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
+    let total = CALIBRATION_MESHES.len() * Preset::ALL.len() * sizes.len() * distances.len();
+    let mut lods: HashMap<(String, u32), Arc<Mesh>> = HashMap::new();
+    let mut rows = Vec::new();
+    let mut done = 0;
+    for mesh in CALIBRATION_MESHES {
+        let mut obj = obj_scene(mesh)?.ok_or_else(|| crate::Error::Internal("not an OBJ mesh".into()))?;
+        if obj.objects[0].mesh.texcoords.is_none() {
+            let mut m = (*obj.objects[0].mesh).clone();
+            m.texcoords = Some(spherical_uvs(&m));
+            obj.objects[0].mesh = Arc::new(m);
+        }
+        if obj.objects[0].material.texture.is_none() {
+            obj.objects[0].material.texture = Some(crate::scene::Texture::checker());
+        }
+        for (preset, size, distance) in views(&sizes, &distances) {
+            progress(
+                done,
+                total,
+                &format!("lod: {mesh} {preset} {}x{} at {distance}", size.0, size.1),
+            );
+            done += 1;
+            let mut base = scene_for(preset, 8, 1, size)?;
+            base.camera.eye = glam::DVec3::Z * distance;
+            let scene = on_camera(&obj, &base, preset);
+            let o = &scene.objects[0];
+            let radius_px = budget::projected_radius(&scene, o);
+            let outline_scale = (budget::silhouette_px(&scene, o) / (2.0 * std::f64::consts::PI * radius_px)).max(1.0);
+            let (lo, hi) = o.mesh.bounds();
+            let extent = (hi - lo).max_element();
+            let (_, reach) = budget::bounding_sphere(&o.mesh);
+            for (_, lod, s, rmse, _) in measure_lods(r, cfg, &scene, mesh, &samples, &mut lods)? {
+                rows.push(LodRow {
+                    mesh: mesh.into(),
+                    mode: preset.name().into(),
+                    width: size.0,
+                    height: size.1,
+                    distance,
+                    radius_px,
+                    outline_scale,
+                    lod: lod as f64,
+                    relative: lod as f64 * extent / reach.max(1e-30),
+                    samples: s,
+                    rmse,
+                });
+            }
+        }
+    }
+    progress(total, total, "done");
+    Ok(rows)
+}
+
+/// Texture coordinates from the direction of each vertex from the centre of the bounds.
+fn spherical_uvs(m: &Mesh) -> Vec<[f32; 2]> {
+    let (lo, hi) = m.bounds();
+    let middle = (lo + hi) * 0.5;
+    (0..m.positions.len())
+        .map(|i| {
+            let d = (m.position(i) - middle).normalize_or(glam::DVec3::Y);
+            let u = d.z.atan2(d.x) / std::f64::consts::TAU + 0.5;
+            let v = d.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
+            [u as f32, v as f32]
+        })
+        .collect()
+}
+
+/// Every (mode, output size, camera distance) of a grid, modes outermost.
+fn views<'a>(sizes: &'a [(u32, u32)], distances: &'a [f64]) -> impl Iterator<Item = (Preset, (u32, u32), f64)> + 'a {
+    Preset::ALL.into_iter().flat_map(move |p| {
+        sizes
+            .iter()
+            .flat_map(move |&s| distances.iter().map(move |&d| (p, s, d)))
+    })
+}
+
+/// The OBJ scene of `mesh` (`spot`, `bunny`, `teapot` or `fandisk`, from `assets/models`), or
+/// `None` for a procedural one.
+fn obj_scene(mesh: &str) -> Result<Option<Scene>> {
+    let file = match mesh {
+        "sphere" | "torus" => return Ok(None),
+        "spot" => "spot/spot.obj",
+        "bunny" => "stanford-bunny.obj",
+        "teapot" => "teapot.obj",
+        "fandisk" => "fandisk.obj",
+        other => {
+            return Err(crate::Error::limit(
+                "--budget-meshes",
+                other,
+                "sphere, torus, spot, bunny, teapot or fandisk",
+            ))
+        }
+    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/models")
+        .join(file);
+    Scene::from_obj(&path).map(Some)
+}
+
+/// `obj`'s mesh (with its material) in `base`'s place, scaled and moved so that its bounding
+/// sphere is the canonical unit sphere, shaded by `preset`.
+fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
+    let mut scene = base.clone();
+    let mut object = obj.objects[0].clone();
+    let (middle, reach) = budget::bounding_sphere(&object.mesh);
+    let reach = reach.max(1e-30);
+    object.transform =
+        glam::DMat4::from_scale(glam::DVec3::splat(1.0 / reach)) * glam::DMat4::from_translation(-middle);
+    scene.objects = vec![object];
+    scene.set_preset(preset);
+    scene.set_silhouettes(None);
+    scene.warnings.clear();
+    scene
+}
+
+/// The full mesh of `scene` drawn at 4×4 its resolution in float, clamped to [0, 1] per
+/// sample like a UNORM target and box-filtered back: the reference an OBJ's levels of detail
+/// are measured against. Also the full mesh at the pixel centres, with its coverage.
+pub fn full_mesh_reference(r: &mut Renderer, scene: &Scene) -> Result<(RefImage, RefImage)> {
+    let (w, h) = scene.size;
+    let mut float = |size: (u32, u32)| -> Result<crate::Frame> {
+        let mut s = scene.clone();
+        s.size = size;
+        s.samples = 1;
+        s.output = OutputFormat::Float;
+        let p = r.prepare(&s)?;
+        r.draw_with(
+            &p,
+            DrawOptions {
+                coverage: true,
+                ..Default::default()
+            },
+        )
+    };
+    let missing = || crate::Error::Internal("no float readback for the full-mesh reference".into());
+    let colour = |v: [f32; 4]| {
+        glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64).clamp(glam::DVec3::ZERO, glam::DVec3::ONE)
+    };
+    let big = float((4 * w, 4 * h))?;
+    let big_px = big.float.as_ref().ok_or_else(missing)?;
+    let mut boxed = Vec::with_capacity(w as usize * h as usize);
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let mut sum = glam::DVec3::ZERO;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    sum += colour(big_px[(4 * y + sy) * 4 * w as usize + 4 * x + sx]);
+                }
+            }
+            boxed.push(sum / 16.0);
+        }
+    }
+    let small = float((w, h))?;
+    let centre = RefImage {
+        width: w,
+        height: h,
+        color: small
+            .float
+            .as_ref()
+            .ok_or_else(missing)?
+            .iter()
+            .map(|&v| colour(v))
+            .collect(),
+        covered: small.covered.clone().ok_or_else(missing)?,
+    };
+    let boxed = RefImage {
+        width: w,
+        height: h,
+        color: boxed,
+        covered: centre.covered.clone(),
+    };
+    Ok((boxed, centre))
+}
+
+/// Median frame ms of `scene` and its last frame.
+fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, crate::Frame)> {
+    let p = r.prepare(scene)?;
+    r.draw(&p)?;
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..cfg.frames.max(1) {
+        let f = r.draw_with(&p, DrawOptions::default())?;
+        times.push(ms(f.gpu_wall));
+        last = Some(f);
+    }
+    let frame = last.ok_or_else(|| crate::Error::Internal("no frame".into()))?;
+    Ok((quartiles(times).1, frame))
+}
+
+/// Every level of detail the chooser can pick for `scene`'s OBJ mesh, and the full mesh, at
+/// each of `samples`, measured against the full mesh's reference. Levels are simplified once
+/// per mesh and shared through `lods`.
+fn measure_lods(
+    r: &mut Renderer,
+    cfg: &BenchConfig,
+    scene: &Scene,
+    name: &str,
+    samples: &[u32],
+    lods: &mut HashMap<(String, u32), Arc<Mesh>>,
+) -> Result<Vec<Measured>> {
+    let (boxed, centre) = full_mesh_reference(r, scene)?;
+    let full = scene.objects[0].mesh.clone();
+    let mut measured = Vec::new();
+    for lod in LOD_ERRORS.iter().map(|&e| Some(e)).chain([None]) {
+        let mesh = match lod {
+            None => full.clone(),
+            Some(e) => lods
+                .entry((name.to_string(), e.to_bits()))
+                .or_insert_with(|| Arc::new(full.simplified(e).0))
+                .clone(),
+        };
+        for &s in samples {
+            let mut case = scene.clone();
+            case.objects[0].mesh = mesh.clone();
+            case.samples = s;
+            let (time, frame) = timed(r, cfg, &case)?;
+            let (all, _) = frame_error(&frame, &boxed, &centre);
+            measured.push((0, lod.unwrap_or(0.0), s, all.rmse, time));
+        }
+    }
+    Ok(measured)
 }
 
 /// `base` with `mesh` (`sphere` or `torus`) at `n` stacks (segments) and `s` samples; meshes
@@ -163,8 +460,7 @@ fn case_scene(
     Ok(scene)
 }
 
-/// Every configuration the chooser can pick for `base`: (stacks, samples, measured RMSE
-/// against the exact surface, median frame ms).
+/// Every configuration the chooser can pick for `base`, measured against the exact surface.
 fn measure_grid(
     r: &mut Renderer,
     cfg: &BenchConfig,
@@ -172,7 +468,7 @@ fn measure_grid(
     mesh: &'static str,
     samples: &[u32],
     built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
-) -> Result<Vec<(u32, u32, f64, f64)>> {
+) -> Result<Vec<Measured>> {
     let missing = || crate::Error::Internal("no exact image for the budget scene".into());
     let probe = case_scene(base, mesh, 8, 1, built)?;
     let boxed = exact_supersampled(&probe, 4).ok_or_else(missing)?;
@@ -181,27 +477,58 @@ fn measure_grid(
     for &n in &TESSELLATIONS {
         for &s in samples {
             let scene = case_scene(base, mesh, n, s, built)?;
-            let p = r.prepare(&scene)?;
-            r.draw(&p)?;
-            let mut times = Vec::new();
-            let mut last = None;
-            for _ in 0..cfg.frames.max(1) {
-                let f = r.draw_with(&p, DrawOptions::default())?;
-                times.push(ms(f.gpu_wall));
-                last = Some(f);
-            }
-            let frame = last.ok_or_else(|| crate::Error::Internal("no frame".into()))?;
+            let (time, frame) = timed(r, cfg, &scene)?;
             let (all, _) = frame_error(&frame, &boxed, &centre);
-            measured.push((n, s, all.rmse, quartiles(times).1));
+            measured.push((n, 0.0, s, all.rmse, time));
         }
     }
     Ok(measured)
+}
+
+/// A configuration as the table writes it: `64×4` (stacks × samples), `LOD 1/1024×4` or
+/// `full×4` (an OBJ mesh's level of detail or the full mesh).
+fn config(stacks: u32, lod: f64, samples: u32) -> String {
+    match (stacks, lod) {
+        (0, l) if l > 0.0 => format!("LOD 1/{:.0}×{samples}", 1.0 / l),
+        (0, _) => format!("full×{samples}"),
+        (n, _) => format!("{n}×{samples}"),
+    }
+}
+
+/// Per mesh: (cases, within budget, within 1.5×, median chosen/cheapest time).
+fn per_mesh(rows: &[BudgetRow]) -> Vec<(String, usize, usize, usize, f64)> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.mesh.as_str()) {
+            names.push(&r.mesh);
+        }
+    }
+    names
+        .into_iter()
+        .map(|m| {
+            let of: Vec<&BudgetRow> = rows.iter().filter(|r| r.mesh == m).collect();
+            let mut ratios: Vec<f64> = of
+                .iter()
+                .filter(|r| r.cheapest_ms > 0.0)
+                .map(|r| r.chosen_ms / r.cheapest_ms)
+                .collect();
+            ratios.sort_by(f64::total_cmp);
+            (
+                m.to_string(),
+                of.len(),
+                of.iter().filter(|r| r.within()).count(),
+                of.iter().filter(|r| r.measured <= 1.5 * r.budget).count(),
+                ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
+            )
+        })
+        .collect()
 }
 
 /// The summary and the table, as Markdown.
 pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
     let within = rows.iter().filter(|r| r.within()).count();
     let within_15 = rows.iter().filter(|r| r.measured <= 1.5 * r.budget).count();
+    let worst = rows.iter().map(|r| r.measured / r.budget).fold(0.0f64, f64::max);
     let mut ratios: Vec<f64> = rows
         .iter()
         .filter(|r| r.cheapest_ms > 0.0)
@@ -211,33 +538,38 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
     let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
     let mut md = format!(
         "Device: {device}. `ashade bench --budget`: for each case the chooser's configuration, \
-         rendered and measured against the exact surface (RMSE over the image, box-filtered), \
+         rendered and measured (RMSE over the image, box-filtered: against the exact surface for \
+         the sphere and the torus, against the full mesh at 16 samples a pixel for OBJ meshes), \
          and the cheapest configuration of the grid whose measured error meets the budget.\n\n\
-         - cases within their budget: {within} of {} ({:.1}%); within 1.5× of it: {within_15}\n\
+         - cases within their budget: {within} of {} ({:.1}%); within 1.5× of it: {within_15}; \
+         worst measured / budget: {worst:.2}\n\
          - chosen time / cheapest time meeting the budget: median {median:.2} over {} cases\n\n",
         rows.len(),
         100.0 * within as f64 / rows.len().max(1) as f64,
         ratios.len()
     );
-    md += "| mesh | mode | size | distance | budget | chosen | predicted | measured | chosen ms | cheapest | cheapest ms |\n\
+    md += "| mesh | cases | within budget | within 1.5× | median chosen / cheapest time |\n|---|---:|---:|---:|---:|\n";
+    for (m, n, w, w15, r) in per_mesh(rows) {
+        md += &format!("| {m} | {n} | {w} | {w15} | {r:.2} |\n");
+    }
+    md += "\n| mesh | mode | size | distance | budget | chosen | predicted | measured | chosen ms | cheapest | cheapest ms |\n\
            |---|---|---|---:|---:|---|---:|---:|---:|---|---:|\n";
     for r in rows {
         md += &format!(
-            "| {} | {} | {}x{} | {} | {} | {}×{} | {:.5} | {:.5}{} | {:.2} | {} | {} |\n",
+            "| {} | {} | {}x{} | {} | {} | {} | {:.5} | {:.5}{} | {:.2} | {} | {} |\n",
             r.mesh,
             r.mode,
             r.width,
             r.height,
             r.distance,
             r.budget,
-            r.chosen_stacks,
-            r.chosen_samples,
+            config(r.chosen_stacks, r.chosen_lod, r.chosen_samples),
             r.predicted,
             r.measured,
             if r.within() { "" } else { " (over)" },
             r.chosen_ms,
             if r.cheapest_ms > 0.0 {
-                format!("{}×{}", r.cheapest_stacks, r.cheapest_samples)
+                config(r.cheapest_stacks, r.cheapest_lod, r.cheapest_samples)
             } else {
                 "none".into()
             },

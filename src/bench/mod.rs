@@ -26,10 +26,13 @@ mod report;
 mod soak;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
-pub use budget::{budget_grid, budget_markdown, BudgetRow, BUDGETS};
+pub use budget::{
+    budget_grid, budget_markdown, full_mesh_reference, lod_calibration, BudgetRow, LodRow, BUDGETS, BUDGET_MESHES,
+    CALIBRATION_MESHES,
+};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
 pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
-pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View};
+pub use model::{canonical_radius_px, error_model_markdown, lod_model_markdown, ErrorModel, LodModel, ModeModel, View};
 pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown, write_rows};
 pub use soak::{soak, SoakReport};

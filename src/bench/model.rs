@@ -112,9 +112,29 @@ fn sag(radius_px: f64, stacks: u32) -> f64 {
 impl ModeModel {
     /// The predicted RMSE of `stacks` stacks at `samples` per pixel in `view`.
     pub fn predict(&self, stacks: u32, samples: u32, view: View) -> f64 {
+        self.predict_surface(stacks as f64, sag(view.radius_px, stacks), samples, view, 1.0)
+    }
+
+    /// The predicted RMSE of a surface that shades as a sphere of `stacks` stacks (any
+    /// positive value; infinite for the reference surface itself) and whose outline lies up
+    /// to `deviation_px` pixels off the reference's, with `outline_scale` times the outline
+    /// of the sphere of its projected radius: the form [`ModeModel::predict`] gives the
+    /// sphere, applied to a level of detail of a mesh (see `crate::budget`).
+    pub fn predict_surface(&self, stacks: f64, deviation_px: f64, samples: u32, view: View, outline_scale: f64) -> f64 {
         let (inside, outline) = view.fractions();
-        let shading = self.a * (stacks as f64).powf(-self.order);
-        // A sample count between two measured ones takes the nearer-below's edge term.
+        let outline = outline * outline_scale;
+        let shading = self.a * stacks.powf(-self.order);
+        let edge = self.edge_term(samples, view);
+        let polygon = self.sag_gain * deviation_px.max(0.0).powf(self.sag_power);
+        let mse = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR + inside * shading * shading + outline * (edge + polygon);
+        mse.max(0.0).sqrt()
+    }
+}
+
+impl ModeModel {
+    /// The outline's aliasing per outline pixel at `samples` in `view`, E_s (R/R0)^-β; a
+    /// sample count between two measured ones takes the nearer-below's E_s.
+    pub fn edge_term(&self, samples: u32, view: View) -> f64 {
         let edge = self
             .edge
             .iter()
@@ -122,10 +142,114 @@ impl ModeModel {
             .max_by_key(|(s, _)| *s)
             .or(self.edge.first())
             .map_or(0.0, |e| e.1);
-        let edge = edge * (view.radius_px / self.r0).powf(-self.edge_power);
-        let polygon = self.sag_gain * sag(view.radius_px, stacks).powf(self.sag_power);
-        let mse = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR + inside * shading * shading + outline * (edge + polygon);
-        mse.max(0.0).sqrt()
+        edge * (view.radius_px / self.r0).powf(-self.edge_power)
+    }
+}
+
+/// How a mode's levels of detail of a real mesh err against its full mesh (`crate::budget`
+/// uses it for OBJ meshes), fitted to `ashade bench --lod-fit` data (lod.csv):
+///
+/// ```text
+/// RMSE² = F² + (L/WH)·γ·E_s (R/R0)^-β + (πR²/WH)·c·x^p
+/// ```
+///
+/// L is the silhouette's projected length (the sphere's 2πR scaled by the mesh's outline
+/// scale), E_s, R0 and β the sphere model's, and x = ε·D/ρ the level's error as a fraction of
+/// the mesh's bounding radius (0 for the full mesh). γ is the median, over the full-mesh rows,
+/// of what the outline carries against the sphere's prediction for that length (hidden and
+/// low-contrast silhouette edges make it below 1, a texture's own aliasing above); c and p are a
+/// log-log fit of each level's MSE above the full mesh's in the same view, raised to the
+/// 75th percentile of the fit's residuals so that most levels are predicted at or above what
+/// they measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct LodModel {
+    /// Mode (preset name).
+    pub mode: String,
+    /// γ.
+    pub outline_gain: f64,
+    /// c.
+    pub gain: f64,
+    /// p.
+    pub power: f64,
+    /// Levels the fit used.
+    pub points: usize,
+}
+
+impl LodModel {
+    /// Fits every mode of `rows`, with `sphere`'s outline terms.
+    pub fn fit(rows: &[super::LodRow], sphere: &ErrorModel) -> Vec<LodModel> {
+        let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
+        let mut modes: Vec<&str> = Vec::new();
+        for r in rows {
+            if !modes.contains(&r.mode.as_str()) {
+                modes.push(&r.mode);
+            }
+        }
+        let view = |r: &super::LodRow| View {
+            width: r.width,
+            height: r.height,
+            radius_px: r.radius_px,
+        };
+        modes
+            .into_iter()
+            .filter_map(|mode| {
+                let m = sphere.mode(mode)?;
+                let mine: Vec<&super::LodRow> = rows.iter().filter(|r| r.mode == mode).collect();
+                let full = |r: &super::LodRow| {
+                    mine.iter()
+                        .find(|f| {
+                            f.lod == 0.0
+                                && (f.mesh.as_str(), f.width, f.height, f.samples)
+                                    == (r.mesh.as_str(), r.width, r.height, r.samples)
+                                && f.distance == r.distance
+                        })
+                        .map(|f| f.rmse)
+                };
+                let gains: Vec<f64> = mine
+                    .iter()
+                    .filter(|r| r.lod == 0.0)
+                    .map(|r| {
+                        let (_, outline) = view(r).fractions();
+                        (r.rmse * r.rmse - floor2).max(0.0)
+                            / (outline * r.outline_scale * m.edge_term(r.samples, view(r))).max(1e-30)
+                    })
+                    .collect();
+                let outline_gain = median(gains)?;
+                let points: Vec<(f64, f64)> = mine
+                    .iter()
+                    .filter(|r| r.lod > 0.0)
+                    .filter_map(|r| {
+                        let above = r.rmse * r.rmse - full(r)?.powi(2);
+                        let (inside, _) = view(r).fractions();
+                        (above > 0.0 && r.relative > 0.0).then(|| (r.relative.ln(), (above / inside).ln()))
+                    })
+                    .collect();
+                let (ln_c, power) = line_fit(&points)?;
+                let mut residuals: Vec<f64> = points.iter().map(|&(x, y)| y - (ln_c + power * x)).collect();
+                residuals.sort_by(f64::total_cmp);
+                let lift = residuals.get(residuals.len() * 3 / 4).copied().unwrap_or(0.0).max(0.0);
+                Some(LodModel {
+                    mode: mode.to_string(),
+                    outline_gain,
+                    gain: (ln_c + lift).exp(),
+                    power,
+                    points: points.len(),
+                })
+            })
+            .collect()
+    }
+
+    /// This level's share of the image's MSE above the floor: the outline's aliasing at
+    /// `samples` (with `sphere`'s terms) plus the level's own, at relative error `relative`.
+    pub fn share(&self, sphere: &ModeModel, relative: f64, samples: u32, view: View, outline_scale: f64) -> f64 {
+        let (inside, outline) = view.fractions();
+        let aliasing = outline * outline_scale * self.outline_gain * sphere.edge_term(samples, view);
+        let own = if relative > 0.0 {
+            inside * self.gain * relative.powf(self.power)
+        } else {
+            0.0
+        };
+        aliasing + own
     }
 }
 
@@ -244,6 +368,12 @@ pub fn error_model_markdown(model: &ErrorModel, rows: &[BenchRow], source: &str)
          sag = R (1 − cos(π/2n)),   F = 1/(255·√12)\n\
          ```\n\n",
     );
+    md += "A level of detail of an OBJ mesh (meshoptimizer's simplifier, its surface within ε of \
+           the mesh's largest extent D of the full one) is predicted against the full mesh by the \
+           same form: its outline term at sag = ε·D·R/ρ pixels (ρ: the distance from the centre \
+           of the mesh's bounds to its farthest vertex, the radius R is the projection of), and \
+           its shading term at the stacks n of the sphere whose chord sag is the same fraction \
+           of its radius, 1 − cos(π/2n) = ε·D/ρ. The full mesh has only the outline's aliasing.\n\n";
     md += &format!("Fitted to {source} (`ashade bench --fit`).\n\n");
     md += "| mode | A | q | R0 px | E_1 | E_4 | β | G | k |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for m in &model.modes {
@@ -298,6 +428,58 @@ pub fn error_model_markdown(model: &ErrorModel, rows: &[BenchRow], source: &str)
             ratios.len()
         );
     }
+    md
+}
+
+/// The level-of-detail model's section of error-model.md: its form, constants and how it
+/// reproduces the calibration rows it was fitted to.
+pub fn lod_model_markdown(lods: &[LodModel], sphere: &ErrorModel, rows: &[super::LodRow], source: &str) -> String {
+    let mut md = format!(
+        "\n## Levels of detail of OBJ meshes\n\n\
+         Predicted RMSE against the full mesh (at 16 samples a pixel) of a level of detail whose \
+         surface lies within ε of the mesh's largest extent D of the full one:\n\n\
+         ```text\n\
+         RMSE² = F² + k·[(L/WH)·γ·E_s (R/R0)^-β + (πR²/WH)·c·x^p],   x = ε·D/ρ\n\
+         ```\n\n\
+         L: the projected length of the mesh's silhouette edges ((e·n0)(e·n1) ≤ 0, hidden ones \
+         included); E_s, R0, β: the sphere's terms above; ρ: the distance from the centre of the \
+         bounds to the farthest vertex; k: the material's contrast against the background, \
+         Σ(c_r − bg)² against the lecture material's on black. Fitted to {source} (`ashade bench \
+         --lod-fit`: the teapot and fandisk, every mode, 2 sizes, 2 distances, every level and 1 \
+         and 4 samples; meshes other than the two `ashade bench --budget` checks it on). γ is the \
+         median of the full mesh's outline error against the sphere's; c and p a log-log fit of \
+         each level's MSE above the full mesh's, c raised to the fit's 75th percentile.\n\n\
+         | mode | γ | c | p | levels fitted |\n|---|---:|---:|---:|---:|\n"
+    );
+    for l in lods {
+        md += &format!(
+            "| {} | {:.3} | {:.3} | {:.3} | {} |\n",
+            l.mode, l.outline_gain, l.gain, l.power, l.points
+        );
+    }
+    let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
+    let ratios: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| {
+            let l = lods.iter().find(|l| l.mode == r.mode)?;
+            let m = sphere.mode(&r.mode)?;
+            let view = View {
+                width: r.width,
+                height: r.height,
+                radius_px: r.radius_px,
+            };
+            let predicted = (floor2 + l.share(m, r.relative, r.samples, view, r.outline_scale)).sqrt();
+            Some(predicted / r.rmse)
+        })
+        .collect();
+    let within = ratios.iter().filter(|&&x| x > 1.0 / 1.5 && x < 1.5).count();
+    let above = ratios.iter().filter(|&&x| x >= 1.0).count();
+    md += &format!(
+        "\nAgainst the {} rows it was fitted on: predicted/measured median {:.3}, {above} predicted at \
+         or above what they measured, {within} within 1.5× either way.\n",
+        ratios.len(),
+        median(ratios.clone()).unwrap_or(f64::NAN)
+    );
     md
 }
 

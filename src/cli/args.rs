@@ -67,11 +67,20 @@ pub struct BenchArgs {
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     pub device: Option<String>,
-    /// Instead: check the error budget over a grid (sphere and torus, every mode, 3 sizes, 3
-    /// camera distances, 3 budgets): the chosen configuration's measured error against the
-    /// budget, and its time against the cheapest one that meets it (writes budget.md, budget.csv)
+    /// Instead: check the error budget over a grid (sphere, torus, Spot and the bunny, every
+    /// mode, 3 sizes, 3 camera distances, 3 budgets): the chosen configuration's measured error
+    /// against the budget, and its time against the cheapest one that meets it (writes
+    /// budget.md, budget.csv; about 25 minutes on lavapipe, 2 cores)
     #[arg(long)]
     pub budget: bool,
+    /// Instead: measure every level of detail of the calibration meshes (teapot, fandisk) in
+    /// every mode against their full mesh (writes lod.csv, what the budget's level-of-detail
+    /// model is fitted to; about 3 minutes)
+    #[arg(long, conflicts_with = "budget")]
+    pub lod_fit: bool,
+    /// With --budget: only these meshes (sphere, torus, spot, bunny).
+    #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "budget")]
+    pub budget_meshes: Option<Vec<String>>,
     /// Instead: fit the error model to a bench.csv (from `ashade bench`) and write
     /// error-model.md (its form, constants and fit) to --out; needs no device
     #[arg(long, value_name = "CSV")]
@@ -166,9 +175,10 @@ pub struct RenderArgs {
     /// (RMSE 0.006; see docs/bench/error-model.md).
     #[arg(long, value_name = "N|auto", value_parser = parse_tessellation)]
     pub tessellation: Option<Tessellation>,
-    /// An error budget, RMSE in [0, 1] against the exact surface: renders at the cheapest
-    /// tessellation and sample count the error model predicts within it (says so when the
-    /// device cannot reach it); --explain shows the choice.
+    /// An error budget, RMSE in [0, 1] against the exact surface (for an OBJ mesh, its full
+    /// mesh): renders at the cheapest tessellation, level of detail and sample count the error
+    /// model predicts within it (says so when the device cannot reach it); --explain shows the
+    /// choice.
     #[arg(long, value_name = "E", conflicts_with = "samples")]
     pub max_error: Option<f64>,
     /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.

@@ -56,12 +56,26 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         say!("{md}");
     } else if args.budget {
         cfg.frames = args.frames.unwrap_or(5).max(1);
-        let rows = bench::budget_grid(r, &cfg, &mut progress)?;
+        let meshes: Vec<&str> = match &args.budget_meshes {
+            Some(m) => m.iter().map(String::as_str).collect(),
+            None => bench::BUDGET_MESHES.to_vec(),
+        };
+        let rows = bench::budget_grid(r, &cfg, &meshes, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("budget.csv"), &rows)?;
         let md = bench::budget_markdown(&rows, &device);
         write("budget.md", &md)?;
         say!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
+    } else if args.lod_fit {
+        cfg.frames = 1;
+        let rows = bench::lod_calibration(r, &cfg, &mut progress)?;
+        reporter.finish();
+        bench::write_rows(&args.out.join("lod.csv"), &rows)?;
+        say!(
+            "wrote {} ({} levels measured)",
+            args.out.join("lod.csv").display(),
+            rows.len()
+        );
     } else if args.png {
         let scene = bench::scene_for(Preset::BlinnPhong, 256, 1, (1920, 1080))?;
         let rows = bench::png_settings(&r.render(&scene)?, cfg.frames)?;
@@ -82,7 +96,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
 
 /// `--fit CSV`: the error model of a bench run, without a device.
 fn fit(args: &BenchArgs, csv: &std::path::Path) -> anyhow::Result<()> {
-    let rows = read_rows(csv)?;
+    let rows: Vec<bench::BenchRow> = read_rows(csv)?;
     let model = bench::ErrorModel::fit(&rows);
     if model.modes.is_empty() {
         anyhow::bail!(
@@ -90,7 +104,14 @@ fn fit(args: &BenchArgs, csv: &std::path::Path) -> anyhow::Result<()> {
             csv.display()
         );
     }
-    let md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
+    let mut md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
+    // The level-of-detail calibration, where `ashade bench --lod-fit` left one beside it.
+    let lod_csv = csv.with_file_name("lod.csv");
+    if lod_csv.exists() {
+        let lod_rows: Vec<bench::LodRow> = read_rows(&lod_csv)?;
+        let lods = bench::LodModel::fit(&lod_rows, &model);
+        md += &bench::lod_model_markdown(&lods, &model, &lod_rows, &lod_csv.display().to_string());
+    }
     std::fs::write(args.out.join("error-model.md"), &md)?;
     say!("{md}");
     Ok(())
@@ -142,14 +163,14 @@ fn full(
 }
 
 /// The rows of a bench.csv, with the file named in any error.
-fn read_rows(path: &std::path::Path) -> anyhow::Result<Vec<ashade::bench::BenchRow>> {
+fn read_rows<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> anyhow::Result<Vec<T>> {
     let mut reader = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     reader
         .deserialize()
         .collect::<Result<_, _>>()
         .map_err(|e| ashade::Error::Scene {
             path: Some(path.to_path_buf()),
-            message: format!("not a bench.csv: {e}"),
+            message: format!("not a CSV from `ashade bench`: {e}"),
         })
         .map_err(Into::into)
 }

@@ -274,13 +274,13 @@ fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64,
 /// The cheapest configuration within `max_error` with a sample count among `samples`,
 /// applied to `scene`; one line on stderr when the budget is out of reach.
 fn apply_budget(scene: &mut Scene, max_error: f64, samples: &[u32]) -> anyhow::Result<ashade::budget::Choice> {
-    let choice = ashade::budget::choose(scene, max_error, samples);
+    let mut choice = ashade::budget::choose(scene, max_error, samples);
     if !choice.reachable {
         eprintln!(
             "ashade: the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
             choice.predicted
         );
     }
-    ashade::budget::apply(scene, &choice)?;
+    ashade::budget::apply(scene, &mut choice)?;
     Ok(choice)
 }
