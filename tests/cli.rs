@@ -280,3 +280,42 @@ fn a_failed_render_leaves_the_previous_file_untouched() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
+
+#[test]
+fn a_validation_error_at_teardown_fails_a_render_and_a_sequence() {
+    // ASHADE_FAULT injects one ERROR as the instance is destroyed, after every device: a path
+    // that read the log before tearing down (as the sequence path once did) would miss it.
+    let dir = out_dir("cli-fault");
+    let single = dir.join("one.png");
+    let pattern = dir.join("seq-{}.png");
+    let (single, pattern) = (single.to_str().unwrap(), pattern.to_str().unwrap());
+    let base = ["render", "--size", "48x48"];
+    for extra in [
+        vec!["-o", single],
+        vec!["--turntable", "2", "-o", pattern],
+        vec!["--turntable", "2", "--serial", "-o", pattern],
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(extra).collect();
+        let clean = ashade().args(&args).output().unwrap();
+        assert!(
+            clean.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&clean.stderr)
+        );
+        let faulty = ashade()
+            .env("ASHADE_FAULT", "validation-error-at-exit")
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&faulty.stderr);
+        assert_eq!(faulty.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("the validation layer reported 1 errors"),
+            "{args:?}: {stderr}"
+        );
+        assert!(
+            stderr.contains("injected at instance destruction"),
+            "{args:?}: {stderr}"
+        );
+    }
+}

@@ -180,6 +180,7 @@ fn a_sequence_switches_pipelines_when_the_camera_enters_the_mesh() {
     assert_eq!(p.culling()[0].cull, Cull::None);
     let f = r.draw(&p).unwrap();
     assert_eq!(lit_pixels(&f), 64 * 64, "from inside, the sphere fills the view");
+    drop(p);
     assert_clean(r);
 }
 

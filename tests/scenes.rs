@@ -49,6 +49,7 @@ fn a_matte_scene_plans_one_pipeline_and_position_normal_vertices() {
     let prepared = r.prepare(&scene).unwrap();
     assert_eq!(r.pipelines_created(), 1);
     assert_eq!(prepared.uploaded_bytes(), plan.upload_bytes(), "{plan}");
+    drop(prepared);
     assert_clean(r);
 }
 
@@ -99,6 +100,7 @@ fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
     // Preparing again creates no pipeline.
     r.prepare(&scene).unwrap();
     assert_eq!(r.pipelines_created(), plan.pipelines.len());
+    drop(prepared);
     assert_clean(r);
 }
 

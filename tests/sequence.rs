@@ -41,6 +41,7 @@ fn turntable_frames_equal_single_renders_at_the_same_camera() {
     let mut other = scene.clone();
     other.objects.push(other.objects[0].clone());
     assert!(r.update(&mut prepared, &other).is_err());
+    drop(prepared);
     assert_clean(r);
 }
 
@@ -116,6 +117,7 @@ fn the_pipelined_sequence_gives_the_same_frames_in_order() {
         assert!(r.update(&mut prepared, &bad).is_err());
     }
     r.render(&scene).unwrap();
+    drop(prepared);
     assert_clean(r);
 }
 

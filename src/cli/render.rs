@@ -102,7 +102,12 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.turntable.is_some() || args.frames.is_some() {
-        return sequence(&mut renderer, &scene, &analysis, args);
+        let log = renderer.validation_log();
+        let result = sequence(&mut renderer, &scene, &analysis, args);
+        // Every Vulkan object destroyed before the log is read: leak reports arrive last.
+        drop(renderer);
+        result?;
+        return validation_clean(&log);
     }
     if args.shard.is_some() || args.serial {
         return Err(ashade::Error::limit("--shard / --serial", "given", "only with --turntable or --frames").into());
@@ -136,6 +141,11 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         scene.triangle_count(),
         frame.gpu_wall.as_secs_f64() * 1e3
     );
+    validation_clean(&log)
+}
+
+/// An error when the validation layer reported any (read once the renderer is gone).
+fn validation_clean(log: &ashade::vk::ValidationLog) -> anyhow::Result<()> {
     if log.errors() > 0 {
         anyhow::bail!("the validation layer reported {} errors", log.errors());
     }

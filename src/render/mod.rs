@@ -176,6 +176,13 @@ impl Renderer {
         &self.device
     }
 
+    /// A weak handle on the device: it stops upgrading once the renderer and everything made
+    /// from it (a [`Prepared`] holds the device) are dropped and the device destroyed — for a
+    /// check that must read the validation log after the layer's leak reports.
+    pub fn device_watch(&self) -> std::sync::Weak<Device> {
+        Arc::downgrade(&self.device)
+    }
+
     /// Validation counters; stay readable after the renderer is dropped, and then include
     /// what the layer reported while the device was destroyed (leaks).
     pub fn validation_log(&self) -> Arc<ValidationLog> {

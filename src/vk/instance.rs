@@ -223,11 +223,27 @@ impl Instance {
     }
 }
 
+/// `ASHADE_FAULT=validation-error-at-exit`: the messenger receives one ERROR message as the
+/// instance is destroyed, after every device — what a leak report at teardown looks like, for
+/// the tests that check a path counts the messages that arrive last.
+pub const FAULT_ENV: &str = "ASHADE_FAULT";
+
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: every child (devices) holds an `Arc<Instance>`, so none is alive here.
         unsafe {
             if let Some((loader, messenger)) = self.debug_utils.take() {
+                if std::env::var(FAULT_ENV).is_ok_and(|v| v == "validation-error-at-exit") {
+                    let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
+                        .message_id_name(c"ashade-injected-fault")
+                        .message(c"an error injected at instance destruction (ASHADE_FAULT)");
+                    // SAFETY: `data` borrows two static strings; the messenger is still alive.
+                    loader.submit_debug_utils_message(
+                        vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                        vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+                        &data,
+                    );
+                }
                 loader.destroy_debug_utils_messenger(messenger, None);
             }
             self.raw.destroy_instance(None);

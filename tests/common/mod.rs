@@ -23,10 +23,16 @@ pub fn renderer() -> Renderer {
 }
 
 /// Drops the renderer, then asserts the layer sent no error and no warning, destruction
-/// (leak reports) included.
+/// (leak reports) included. Fails when something made by the renderer (a `Prepared`) still
+/// holds the device: its destruction, and the reports it brings, would come after the check.
 pub fn assert_clean(renderer: Renderer) {
     let log: Arc<ValidationLog> = renderer.validation_log();
+    let device = renderer.device_watch();
     drop(renderer);
+    assert!(
+        device.upgrade().is_none(),
+        "the device outlives the renderer (a Prepared still alive?): drop it before assert_clean"
+    );
     assert_eq!(
         (log.errors(), log.warnings()),
         (0, 0),
