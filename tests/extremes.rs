@@ -148,11 +148,32 @@ fn case_07_empty_obj_or_no_faces_is_nothing_to_render() {
 fn case_08_degenerate_triangles_make_no_nan_and_no_silhouette() {
     let clean = mesh::uv_sphere(16).unwrap();
     let mut dirty = clean.clone();
-    // Zero-area (repeated vertex), collinear (three points of one meridian) and a sliver.
-    let row = 33u32;
-    dirty
-        .indices
-        .extend_from_slice(&[40, 40, 41, 5, 5 + row, 5 + 2 * row, 60, 61, 60]);
+    // In front of the sphere, where any area would show: three distinct vertices exactly on
+    // one line (y = 0, z = 1.05), two distinct vertices at one bit-identical point with a
+    // third, and a repeated index.
+    let base = dirty.positions.len() as u32;
+    let points = [
+        [-0.2, 0.0, 1.05],
+        [0.0, 0.0, 1.05],
+        [0.2, 0.0, 1.05],
+        [0.1, 0.1, 1.05],
+        [0.1, 0.1, 1.05],
+        [0.3, -0.1, 1.05],
+    ];
+    for p in points {
+        dirty.positions.push(p);
+        dirty.normals.push([0.0, 0.0, 1.0]);
+        if let Some(t) = dirty.texcoords.as_mut() {
+            t.push([0.5, 0.5]);
+        }
+    }
+    let [a, b, c, d, e, f] = std::array::from_fn(|k| base + k as u32);
+    dirty.indices.extend_from_slice(&[a, c, b, d, e, f, 40, 40, 41]);
+    // Each once, so that their edges would be open boundaries, always drawn as silhouettes,
+    // were they not left out.
+    for t in dirty.triangle_count() - 3..dirty.triangle_count() {
+        assert!(dirty.face_normal(t).is_none(), "triangle {t} is truly degenerate");
+    }
     let mut r = renderer();
     for preset in Preset::ALL {
         let mut a = Scene::lecture_sphere(16).unwrap();
@@ -163,7 +184,8 @@ fn case_08_degenerate_triangles_make_no_nan_and_no_silhouette() {
         b.objects[0].mesh = Arc::new(dirty.clone());
         let fa = render_finite(&mut r, &a);
         let fb = render_finite(&mut r, &b);
-        assert_eq!(fa.rgba, fb.rgba, "{preset}: degenerate triangles changed the image");
+        let changed = common::differing_pixels(&fa, &fb);
+        assert_eq!(changed, 0, "{preset}: degenerate triangles changed {changed} pixels");
     }
     assert_clean(r);
 }
@@ -336,7 +358,14 @@ fn case_16_light_exactly_behind_gives_ambient_only() {
             );
             let f = render_finite(&mut r, &s);
             let want = [0.8f32 * 0.1, 0.3 * 0.1, 0.2 * 0.1];
-            for v in covered_values(&s, &f) {
+            let values = covered_values(&s, &f);
+            // The plane fills most of the 64×64 view: a check over no pixel would pass anything.
+            assert!(
+                values.len() > 2000,
+                "{model:?}/{interp:?}: only {} pixels covered",
+                values.len()
+            );
+            for v in values {
                 for c in 0..3 {
                     assert!(
                         (v[c] - want[c]).abs() < 1e-6,
@@ -620,14 +649,17 @@ fn case_26_every_mode_under_validation_reports_nothing() {
     assert_clean(r);
 }
 
+/// The process's resident set (VmRSS), KiB. Panics when /proc cannot tell: a memory check
+/// that read 0 twice would pass without measuring anything.
 fn resident_kib() -> u64 {
-    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    statm
-        .split_whitespace()
-        .nth(1)
-        .and_then(|p| p.parse::<u64>().ok())
-        .unwrap_or(0)
-        * 4
+    let status = std::fs::read_to_string("/proc/self/status").expect("case 27 needs /proc/self/status");
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().strip_suffix("kB"))
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&kib| kib > 0)
+        .expect("no VmRSS line in /proc/self/status")
 }
 
 #[test]
