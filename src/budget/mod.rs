@@ -5,7 +5,7 @@
 //! `docs/bench/bench.csv` (embedded at build time), so the choice and
 //! `docs/bench/error-model.md` always rest on the same constants. What it chooses:
 //! - the stacks (segments) of each procedural sphere and torus, against the exact surface;
-//! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`Mesh::simplified`]),
+//! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`crate::mesh::Mesh::simplified`]),
 //!   against the full mesh, predicted by [`LodModel`]: the full mesh's outline aliasing (the
 //!   sphere's term, for the mesh's own silhouette length) plus the level's own error, a power
 //!   law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius) calibrated on
@@ -21,13 +21,15 @@
 //! same bench run: only the order of the candidates matters. A level of detail's triangle count
 //! is estimated from one simplification of the mesh (triangles ∝ 1/ε, as for the sphere).
 
+mod levels;
+
 use std::sync::OnceLock;
 
-use glam::DVec3;
-
-use crate::bench::{BenchRow, ErrorModel, LodModel, ModeModel, View};
-use crate::mesh::Mesh;
-use crate::scene::{MeshSource, Object, Scene};
+use crate::bench::{BenchRow, ErrorModel, LodModel, View};
+use crate::scene::{MeshSource, Scene};
+pub(crate) use levels::bounding_sphere;
+use levels::{contrast, cost_weights, options, preset_name, Options};
+pub use levels::{projected_radius, silhouette_px};
 
 /// The stacks (or torus segments) a budget chooses from.
 pub const TESSELLATIONS: [u32; 13] = [4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
@@ -53,7 +55,7 @@ pub const DEFAULT_MAX_ERROR: f64 = 0.006;
 fn committed_rows() -> &'static [BenchRow] {
     static ROWS: OnceLock<Vec<BenchRow>> = OnceLock::new();
     ROWS.get_or_init(|| {
-        let text = include_str!("../docs/bench/bench.csv");
+        let text = include_str!("../../docs/bench/bench.csv");
         csv::Reader::from_reader(text.as_bytes())
             .deserialize()
             .filter_map(|r| r.ok())
@@ -72,7 +74,7 @@ pub fn model() -> &'static ErrorModel {
 pub fn lod_models() -> &'static [LodModel] {
     static MODELS: OnceLock<Vec<LodModel>> = OnceLock::new();
     MODELS.get_or_init(|| {
-        let text = include_str!("../docs/bench/lod.csv");
+        let text = include_str!("../../docs/bench/lod.csv");
         let rows: Vec<crate::bench::LodRow> = csv::Reader::from_reader(text.as_bytes())
             .deserialize()
             .filter_map(|r| r.ok())
@@ -157,225 +159,6 @@ impl std::fmt::Display for Choice {
             )?;
         }
         Ok(())
-    }
-}
-
-/// An object's projected radius in pixels: its world bounding sphere seen from the camera.
-pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
-    let (middle, reach) = bounding_sphere(&object.mesh);
-    let centre = object.transform.transform_point3(middle);
-    let scale = [DVec3::X, DVec3::Y, DVec3::Z]
-        .iter()
-        .map(|&a| object.transform.transform_vector3(a).length())
-        .fold(0.0f64, f64::max);
-    let radius = reach * scale;
-    let distance = (centre - scene.camera.eye).length();
-    let half_fov = (scene.camera.fov_y_deg.to_radians() * 0.5).tan();
-    if distance <= radius {
-        return scene.size.1 as f64; // the eye is inside: the object fills the view
-    }
-    let angular = (radius / distance).asin();
-    0.5 * scene.size.1 as f64 * angular.tan() / half_fov
-}
-
-/// The centre of a mesh's bounds and the farthest vertex from it (object space).
-pub(crate) fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
-    let (lo, hi) = mesh.bounds();
-    let middle = (lo + hi) * 0.5;
-    let reach = (0..mesh.positions.len())
-        .map(|i| (mesh.position(i) - middle).length())
-        .fold(0.0f64, f64::max);
-    (middle, reach)
-}
-
-/// Cost weights (ms per megapixel-sample, ms per million triangles) fitted to the bench.
-fn cost_weights() -> (f64, f64) {
-    static W: OnceLock<(f64, f64)> = OnceLock::new();
-    *W.get_or_init(|| {
-        // Least squares of median_ms = a·(pixels·samples/1e6) + b·(triangles/1e6) over the
-        // committed rows.
-        let rows: Vec<(f64, f64, f64)> = committed_rows()
-            .iter()
-            .filter(|r| r.stacks > 0 && r.median_ms.is_finite())
-            .map(|r| {
-                let px = r.width as f64 * r.height as f64 * r.samples as f64 / 1e6;
-                (px, r.triangles as f64 / 1e6, r.median_ms)
-            })
-            .collect();
-        let (mut sxx, mut sxy, mut syy, mut sxt, mut syt) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(x, y, t) in &rows {
-            sxx += x * x;
-            sxy += x * y;
-            syy += y * y;
-            sxt += x * t;
-            syt += y * t;
-        }
-        let det = sxx * syy - sxy * sxy;
-        if det.abs() < 1e-12 {
-            return (10.0, 80.0);
-        }
-        let a = (sxt * syy - syt * sxy) / det;
-        let b = (syt * sxx - sxt * sxy) / det;
-        (a.max(1e-3), b.max(1e-3))
-    })
-}
-
-fn triangles(source: &MeshSource, n: u32) -> f64 {
-    match source {
-        MeshSource::Torus { .. } => 4.0 * n as f64 * n as f64,
-        _ => 4.0 * n as f64 * (n as f64 - 1.0),
-    }
-}
-
-/// One thing the chooser may pick for an object, coarsest first in [`Options::levels`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Level {
-    tessellation: Option<u32>,
-    lod: Option<f32>,
-    triangles: f64,
-}
-
-/// An object's levels and, per level and sample count, its predicted share of the image's
-/// MSE.
-struct Options {
-    radius_px: f64,
-    outline_scale: f64,
-    levels: Vec<Level>,
-    /// `share[level][k]`: at the `k`-th supported sample count.
-    share: Vec<Vec<f64>>,
-}
-
-/// Triangles of a level of detail at `e`, estimated as `k / e` (capped at the full mesh),
-/// with `k` from one simplification of the mesh at 1/1024, remembered per mesh.
-fn lod_triangle_constant(mesh: &Mesh) -> f64 {
-    use std::collections::HashMap;
-    use std::sync::Mutex;
-    /// (vertices, indices, name) of a mesh: enough to tell the meshes of one process apart
-    /// for an estimate.
-    type Key = (usize, usize, String);
-    static K: OnceLock<Mutex<HashMap<Key, f64>>> = OnceLock::new();
-    let key = (mesh.positions.len(), mesh.indices.len(), mesh.name.clone());
-    let cache = K.get_or_init(Default::default);
-    if let Some(&k) = cache.lock().ok().and_then(|c| c.get(&key).copied()).as_ref() {
-        return k;
-    }
-    let anchor = 1.0 / 1024.0;
-    let (lod, _) = mesh.simplified(anchor);
-    let k = lod.triangle_count() as f64 * anchor as f64;
-    if let Ok(mut c) = cache.lock() {
-        c.insert(key, k);
-    }
-    k
-}
-
-/// The projected length, in pixels, of the silhouette edges of `o`'s mesh seen from the
-/// camera of `scene` ((e·n0)(e·n1) ≤ 0, boundaries included; hidden ones too, so it errs
-/// long): where a mesh's image has edges to alias, which for anything but a convex solid is
-/// more than its bounding circle.
-pub fn silhouette_px(scene: &Scene, o: &Object) -> f64 {
-    let (w, h) = scene.size;
-    let vp = scene.camera.view_projection(w as f64 / h as f64);
-    let eye = o.transform.inverse().transform_point3(scene.camera.eye);
-    let screen = |p: DVec3| -> Option<glam::DVec2> {
-        let c = vp * (o.transform.transform_point3(p) - scene.camera.eye).extend(1.0);
-        (c.w > 1e-9).then(|| glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w as f64, (c.y / c.w + 1.0) * 0.5 * h as f64))
-    };
-    crate::mesh::edges(&o.mesh)
-        .iter()
-        .filter(|e| e.is_silhouette(eye))
-        .filter_map(|e| Some((screen(e.a)? - screen(e.b)?).length()))
-        .sum()
-}
-
-/// How much the colour differences of `o`'s image weigh against those the models were fitted
-/// on (the lecture's material on black): Σ(c_r − background)² over the channels against
-/// Σ c_lecture². Edges alias, and levels of detail err, in proportion to the colours they
-/// separate.
-fn contrast(o: &Object, background: [f32; 3]) -> f64 {
-    let lecture = crate::scene::Material::default().color;
-    let sq = |c: [f32; 3], bg: [f32; 3]| (0..3).map(|i| (c[i] as f64 - bg[i] as f64).powi(2)).sum::<f64>();
-    (sq(o.material.color, background) / sq(lecture, [0.0; 3])).max(1e-3)
-}
-
-/// The levels of `o` seen in `view` and their shares at each of `samples`. `outline_scale`
-/// is its silhouette's length against the circle of its projected radius (1 for the
-/// procedural solids, whose model was fitted with their own outline).
-fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], outline_scale: f64) -> Options {
-    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
-    let above = |rmse: f64| (rmse * rmse - floor2).max(0.0);
-    let full = o.mesh.triangle_count() as f64;
-    let (levels, share): (Vec<Level>, Vec<Vec<f64>>) = match &o.source {
-        MeshSource::Sphere { .. } | MeshSource::Torus { .. } => TESSELLATIONS
-            .iter()
-            .map(|&n| {
-                let level = Level {
-                    tessellation: Some(n),
-                    lod: None,
-                    triangles: triangles(&o.source, n),
-                };
-                (level, samples.iter().map(|&s| above(m.predict(n, s, view))).collect())
-            })
-            .unzip(),
-        MeshSource::Obj(_) => {
-            let (lo, hi) = o.mesh.bounds();
-            let extent = (hi - lo).max_element();
-            let (_, reach) = bounding_sphere(&o.mesh);
-            let k = lod_triangle_constant(&o.mesh);
-            let lod_model = lod_models().iter().find(|l| l.mode == m.mode);
-            // A level's share, at relative error `rel` (ε·D/ρ; 0 for the full mesh): the
-            // calibrated model, or where a mode has none, the sphere whose chord sag is the same
-            // fraction of its radius.
-            let share_at = |rel: f64, s: u32| match lod_model {
-                Some(l) => l.share(m, rel, s, view, outline_scale),
-                None => {
-                    let stacks = if rel > 0.0 {
-                        std::f64::consts::PI / (2.0 * (1.0 - rel.min(1.0)).acos().max(1e-9))
-                    } else {
-                        f64::INFINITY
-                    };
-                    above(m.predict_surface(stacks, rel * view.radius_px, s, view, outline_scale))
-                }
-            };
-            let mut levels: Vec<(Level, Vec<f64>)> = LOD_ERRORS
-                .iter()
-                .map(|&e| {
-                    let rel = e as f64 * extent / reach.max(1e-30);
-                    let level = Level {
-                        tessellation: None,
-                        lod: Some(e),
-                        triangles: (k / e as f64).min(full),
-                    };
-                    (level, samples.iter().map(|&s| share_at(rel, s)).collect())
-                })
-                .collect();
-            levels.push((
-                Level {
-                    tessellation: None,
-                    lod: None,
-                    triangles: full,
-                },
-                samples.iter().map(|&s| share_at(0.0, s)).collect(),
-            ));
-            levels.into_iter().unzip()
-        }
-        // The cube and the plane are exact: only their outline's aliasing counts.
-        _ => (
-            vec![Level {
-                tessellation: None,
-                lod: None,
-                triangles: full,
-            }],
-            vec![samples
-                .iter()
-                .map(|&s| above(m.predict_surface(f64::INFINITY, 0.0, s, view, outline_scale)))
-                .collect()],
-        ),
-    };
-    Options {
-        radius_px: view.radius_px,
-        outline_scale,
-        levels,
-        share,
     }
 }
 
@@ -554,22 +337,6 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
     setup.evaluate(max_error, k, &levels, first.reachable)
 }
 
-/// The preset whose fitted model stands for `o`'s shading.
-fn preset_name(o: &Object) -> &'static str {
-    use crate::shading::{Interpolation, Model};
-    let s = o.shading;
-    if s.textured {
-        return "textured";
-    }
-    match (s.interpolation, s.model) {
-        (Interpolation::Face, _) => "flat",
-        (Interpolation::Vertex, _) => "gouraud",
-        (_, Model::Phong) | (_, Model::Lecture) => "phong",
-        (_, Model::BlinnPhong) | (_, Model::Lambert) => "blinn-phong",
-        (_, Model::Gooch) => "gooch",
-    }
-}
-
 /// Applies `choice` to `scene`: each procedural object's mesh rebuilt at its tessellation,
 /// each OBJ mesh simplified to its level of detail (the choice's triangle counts then become
 /// the real ones), and the sample count.
@@ -663,7 +430,7 @@ mod tests {
             let mut far = two.objects[0].clone();
             far.source = MeshSource::Torus { segments: 8 };
             far.mesh = std::sync::Arc::new(crate::mesh::torus(8).unwrap());
-            far.transform = glam::DMat4::from_translation(DVec3::new(1.5, 0.0, -4.0));
+            far.transform = glam::DMat4::from_translation(glam::DVec3::new(1.5, 0.0, -4.0));
             two.objects.push(far);
             assert_monotone(preset.name(), &two, &[1, 4]);
         }
