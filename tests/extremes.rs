@@ -382,14 +382,26 @@ fn case_16_light_exactly_behind_gives_ambient_only() {
 fn case_17_viewer_exactly_opposite_the_light() {
     let mut r = renderer();
     let mut s = Scene::lecture_sphere(24).unwrap();
-    s.size = (64, 64);
+    // An odd size puts pixel (32, 32)'s centre exactly on the axis: its ray is exactly −Z, so
+    // the point it sees has e = +Z = −l exactly and e + l is the zero vector.
+    s.size = (65, 65);
     s.set_preset(Preset::BlinnPhong);
+    assert_eq!(s.camera.ray_direction(32.5, 32.5, 65, 65), -DVec3::Z);
     // The eye is on +Z, the light straight behind the sphere: e = −l along the axis.
     s.set_light(Light::Directional {
         direction: -DVec3::Z,
         color: [0.8; 3],
     });
     let f = render_finite(&mut r, &s);
+    // There the surface faces away from the light: ambient alone, and no NaN from h.
+    let centre = f.float.as_ref().unwrap()[32 * 65 + 32];
+    let ambient = [0.8f32 * 0.1, 0.3 * 0.1, 0.2 * 0.1];
+    for c in 0..3 {
+        assert!(
+            (centre[c] - ambient[c]).abs() < 1e-6,
+            "centre {centre:?}, want {ambient:?}"
+        );
+    }
     assert_matches("case17", &f.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
     assert_clean(r);
 }
