@@ -661,17 +661,12 @@ fn case_26_every_mode_under_validation_reports_nothing() {
     assert_clean(r);
 }
 
-/// The process's resident set (VmRSS), KiB. Panics when /proc cannot tell: a memory check
-/// that read 0 twice would pass without measuring anything.
+/// The process's resident memory, KiB (the soak bench's reader). Panics when /proc cannot
+/// tell: a memory check that read nothing would pass without measuring anything.
 fn resident_kib() -> u64 {
-    let status = std::fs::read_to_string("/proc/self/status").expect("case 27 needs /proc/self/status");
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
-        .and_then(|v| v.trim().strip_suffix("kB"))
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .filter(|&kib| kib > 0)
-        .expect("no VmRSS line in /proc/self/status")
+    let mib = ashade::bench::resident_mib().expect("case 27 needs /proc/self/statm");
+    assert!(mib > 0.0, "resident memory read as {mib} MiB");
+    (mib * 1024.0) as u64
 }
 
 #[test]

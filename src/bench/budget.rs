@@ -495,6 +495,17 @@ fn config(stacks: u32, lod: f64, samples: u32) -> String {
     }
 }
 
+/// The median of chosen / cheapest frame time over `rows` whose budget some configuration
+/// met, and how many those are.
+fn median_time_ratio<'a>(rows: impl Iterator<Item = &'a BudgetRow>) -> (f64, usize) {
+    let mut ratios: Vec<f64> = rows
+        .filter(|r| r.cheapest_ms > 0.0)
+        .map(|r| r.chosen_ms / r.cheapest_ms)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    (ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN), ratios.len())
+}
+
 /// Per mesh: (cases, within budget, within 1.5×, median chosen/cheapest time).
 fn per_mesh(rows: &[BudgetRow]) -> Vec<(String, usize, usize, usize, f64)> {
     let mut names: Vec<&str> = Vec::new();
@@ -507,18 +518,12 @@ fn per_mesh(rows: &[BudgetRow]) -> Vec<(String, usize, usize, usize, f64)> {
         .into_iter()
         .map(|m| {
             let of: Vec<&BudgetRow> = rows.iter().filter(|r| r.mesh == m).collect();
-            let mut ratios: Vec<f64> = of
-                .iter()
-                .filter(|r| r.cheapest_ms > 0.0)
-                .map(|r| r.chosen_ms / r.cheapest_ms)
-                .collect();
-            ratios.sort_by(f64::total_cmp);
             (
                 m.to_string(),
                 of.len(),
                 of.iter().filter(|r| r.within()).count(),
                 of.iter().filter(|r| r.measured <= 1.5 * r.budget).count(),
-                ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
+                median_time_ratio(of.iter().copied()).0,
             )
         })
         .collect()
@@ -529,13 +534,7 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
     let within = rows.iter().filter(|r| r.within()).count();
     let within_15 = rows.iter().filter(|r| r.measured <= 1.5 * r.budget).count();
     let worst = rows.iter().map(|r| r.measured / r.budget).fold(0.0f64, f64::max);
-    let mut ratios: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.cheapest_ms > 0.0)
-        .map(|r| r.chosen_ms / r.cheapest_ms)
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
+    let (median, cases) = median_time_ratio(rows.iter());
     let mut md = format!(
         "Device: {device}. `ashade bench --budget`: for each case the chooser's configuration, \
          rendered and measured (RMSE over the image, box-filtered: against the exact surface for \
@@ -546,7 +545,7 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
          - chosen time / cheapest time meeting the budget: median {median:.2} over {} cases\n\n",
         rows.len(),
         100.0 * within as f64 / rows.len().max(1) as f64,
-        ratios.len()
+        cases
     );
     md += "| mesh | cases | within budget | within 1.5× | median chosen / cheapest time |\n|---|---:|---:|---:|---:|\n";
     for (m, n, w, w15, r) in per_mesh(rows) {

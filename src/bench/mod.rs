@@ -35,7 +35,7 @@ pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
 pub use model::{canonical_radius_px, error_model_markdown, lod_model_markdown, ErrorModel, LodModel, ModeModel, View};
 pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown, write_rows};
-pub use soak::{soak, SoakReport};
+pub use soak::{resident_mib, soak, SoakReport};
 
 use std::time::Duration;
 

@@ -13,8 +13,8 @@ pub struct SoakReport {
 }
 
 /// The process's resident memory in MiB, from `/proc/self/statm`; an error where it cannot
-/// be read (the soak then has nothing to measure).
-fn resident_mib() -> Result<f64> {
+/// be read (the soak, or case 27 of the extremes, then has nothing to measure).
+pub fn resident_mib() -> Result<f64> {
     let path = std::path::Path::new("/proc/self/statm");
     let statm = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.into(),
