@@ -19,16 +19,18 @@ void main()
     vec3 c = vecColor;
 #else
     // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
-    // normal seen from this side, and where the screen-space derivatives vanish too (a
-    // triangle seen edge-on), to the eye. The derivatives are taken here, in uniform control
-    // flow; the rest of the fallback only where a normal has cancelled.
+    // normal turned toward the eye (the side being seen), and where the screen-space
+    // derivatives vanish too (a triangle seen edge-on), to the eye. The derivatives are taken
+    // here, in uniform control flow; the rest of the fallback only where a normal has
+    // cancelled. (cross(dFdx, dFdy) alone faces away: framebuffer y runs down.)
     vec3 geometric = cross(dFdx(FragPos), dFdy(FragPos));
     float len2 = dot(Normal, Normal);
     vec3 n;
     if (len2 > 1e-30) {
         n = Normal * inversesqrt(len2);
     } else {
-        n = safeNormalize(geometric, safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0)));
+        vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
+        n = safeNormalize(dot(geometric, toEye) < 0.0 ? -geometric : geometric, toEye);
     }
     vec3 c = shade(n, FragPos);
 #endif

@@ -510,17 +510,18 @@ fn quad(z: f64, colour: [f32; 3]) -> Object {
     }
 }
 
-/// Case 21. Two planes 1e-3 apart at distance 1e4 are one f32 step apart in position
-/// (the spacing of f32 at 1e4 is 2^-10 ≈ 0.98e-3), and n/w then differs by about 1.3 steps of
-/// f32 depth: resolvable only if nothing between the vertex and the depth test rounds. On
-/// lavapipe the plane drawn second loses that race, whatever the far plane. So the order is
-/// checked in both draw orders 1e-2 apart (ten f32 steps), and 1e-3 apart with the nearer
-/// plane drawn first; whether the 1e-3 second-drawn case resolves is printed (it does not on
-/// lavapipe).
+/// Case 21. Two planes 1e-3 apart at distance 1e4 are one f32 step apart in position (the
+/// spacing of f32 at 1e4 is 2^-10 ≈ 0.98e-3). The test works out, in f32 as the vertex
+/// stage does, the depth n/w each plane gets, and counts the f32 steps between them:
+/// reversed-Z keeps 1e-3 at one step, 2e-3 at two, 1e-2 at eleven. Vulkan fixes the depth
+/// compare (GREATER, strict) but not how depth is interpolated, so a one-step gap may go
+/// either way when the nearer plane is drawn second; from two steps on, the nearer plane
+/// must win in both draw orders. At zero steps (coincident planes) the strict compare keeps
+/// the plane drawn first, which is what a renderer that lost the gap would show.
 #[test]
 fn case_21_planes_near_ten_thousand_keep_their_order_to_the_f32_limit() {
     let mut r = renderer();
-    let mut centre = |gap: f64, far: f64, near_first: bool| {
+    let scene = |gap: f64, far: f64, near_first: bool| {
         let mut s = Scene::lecture_sphere(4).unwrap();
         s.size = (32, 32);
         s.camera.near = 1e-4;
@@ -534,20 +535,38 @@ fn case_21_planes_near_ten_thousand_keep_their_order_to_the_f32_limit() {
         s.ambient = [0.0; 3];
         let (near, far) = (quad(-1e4, [1.0, 0.0, 0.0]), quad(-1e4 - gap, [0.0, 1.0, 0.0]));
         s.objects = if near_first { vec![near, far] } else { vec![far, near] };
-        let f = render_finite(&mut r, &s);
-        f.pixel(16, 16)[..3] == [255, 0, 0]
+        s
     };
+    // The depth of each plane's first corner, through the f32 uniforms the renderer uploads
+    // (model camera-relative, then view-projection), divided by w as the rasteriser does.
+    let depth = |s: &Scene, object: usize| -> f32 {
+        let o = &s.objects[object];
+        let model = (DMat4::from_translation(-s.camera.eye) * o.transform).as_mat4();
+        let vp = s.camera.view_projection(1.0).as_mat4();
+        let p = o.mesh.positions[0];
+        let clip = vp * (model * glam::Vec4::new(p[0], p[1], p[2], 1.0));
+        clip.z / clip.w
+    };
+    let steps = |s: &Scene| {
+        let (a, b) = (depth(s, 0), depth(s, 1));
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    };
+    let red = |r: &mut Renderer, s: &Scene| render_finite(r, s).pixel(16, 16)[..3] == [255, 0, 0];
     for far in [1e7, f64::INFINITY] {
-        assert!(
-            centre(1e-2, far, true) && centre(1e-2, far, false),
-            "1e-2 apart, far {far}"
-        );
-        assert!(centre(1e-3, far, true), "1e-3 apart, nearer first, far {far}");
+        for (gap, want_steps) in [(0.0, 0), (1e-3, 1), (2e-3, 2), (1e-2, 11)] {
+            let (first, second) = (scene(gap, far, true), scene(gap, far, false));
+            assert_eq!(steps(&first), want_steps, "gap {gap}, far {far}: f32 depth steps");
+            let (near_first, near_second) = (red(&mut r, &first), red(&mut r, &second));
+            match want_steps {
+                0 => assert!(near_first && !near_second, "coincident: the plane drawn first stays"),
+                1 => {
+                    assert!(near_first, "1e-3 apart, nearer first, far {far}");
+                    println!("1e-3 apart (one f32 step), nearer drawn second, far {far}: resolved = {near_second}");
+                }
+                _ => assert!(near_first && near_second, "{gap} apart ({want_steps} steps), far {far}"),
+            }
+        }
     }
-    println!(
-        "1e-3 apart, nearer drawn second: resolved = {}",
-        centre(1e-3, f64::INFINITY, false)
-    );
     assert_clean(r);
 }
 
@@ -575,23 +594,85 @@ fn case_22_scene_and_camera_at_1e7_render_as_at_the_origin() {
     assert_clean(r);
 }
 
+/// Case 23. The vertex stage renormalises each corner's normal, so the interpolated sum of
+/// unit normals can vanish only on a line, never over an area (a linear function of the
+/// barycentrics is zero on a line, a point, or everywhere). Two checks:
+/// - opposite normals meeting at an edge midpoint, in every mode: no NaN anywhere;
+/// - a triangle whose apex has +X and whose base corners have -X, so n = (2α - 1) X is zero
+///   on the line α = 1/2. The view is laid out so that this line runs exactly along a row of
+///   pixel centres, with every coordinate and every plane-equation step a power of two, and
+///   the interpolated normal there is exactly zero. That row takes the fallback, and must
+///   show what the surface's own normal (+Z, toward the eye) gives, not a NaN and not the
+///   back side. The test fails if the row does not cancel, so it cannot pass without
+///   reaching its case.
 #[test]
 fn case_23_interpolated_normals_that_cancel_make_no_nan() {
-    let m = Mesh {
+    let triangle = |positions: Vec<[f32; 3]>, normals: Vec<[f32; 3]>| Mesh {
         name: "cancelling".into(),
-        positions: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
-        normals: vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        positions,
+        normals,
         texcoords: None,
         indices: vec![0, 1, 2],
         known_closure: None,
     };
     let mut s = Scene::lecture_sphere(4).unwrap();
     s.size = (64, 64);
-    s.objects[0].mesh = Arc::new(m);
     let mut r = renderer();
-    for preset in [Preset::Phong, Preset::BlinnPhong, Preset::Gooch, Preset::Gouraud] {
+    let presets = [Preset::Phong, Preset::BlinnPhong, Preset::Gooch, Preset::Gouraud];
+    let corners = vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+    s.objects[0].mesh = Arc::new(triangle(
+        corners,
+        vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+    ));
+    for preset in presets {
         s.set_preset(preset);
         render_finite(&mut r, &s);
+    }
+
+    // Eye at 2 on +Z, 90° field of view: world (x, y, 0) lands at pixel (32 + 16x, 32 - 16y).
+    // Apex y = 31/32 is pixel row 16.5, base y = -33/32 is row 48.5: α = 1/2 on row 32.5.
+    s.camera.eye = DVec3::new(0.0, 0.0, 2.0);
+    s.camera.target = DVec3::ZERO;
+    s.camera.up = DVec3::Y;
+    s.camera.fov_y_deg = 90.0;
+    s.set_light(Light::Directional {
+        direction: DVec3::new(1.0, 0.0, 2.0).normalize(),
+        color: [0.8; 3],
+    });
+    let corners = vec![
+        [0.0, 31.0 / 32.0, 0.0],
+        [-1.0, -33.0 / 32.0, 0.0],
+        [1.0, -33.0 / 32.0, 0.0],
+    ];
+    let cancelling = Arc::new(triangle(
+        corners.clone(),
+        vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
+    ));
+    let facing = Arc::new(triangle(corners, vec![[0.0, 0.0, 1.0]; 3]));
+    for preset in [Preset::Phong, Preset::BlinnPhong, Preset::Gooch] {
+        s.set_preset(preset);
+        s.objects[0].mesh = cancelling.clone();
+        let got = render_finite(&mut r, &s).float.unwrap();
+        s.objects[0].mesh = facing.clone();
+        let want = render_finite(&mut r, &s).float.unwrap();
+        let row = |img: &[[f32; 4]]| img[32 * 64..33 * 64].to_vec();
+        let (got, want) = (row(&got), row(&want));
+        let background = want[0];
+        let covered: Vec<usize> = (0..64).filter(|&x| want[x] != background).collect();
+        assert!(
+            covered.len() >= 12,
+            "{preset:?}: only {} pixels on the row",
+            covered.len()
+        );
+        for x in covered {
+            let off = (0..3).map(|c| (got[x][c] - want[x][c]).abs()).fold(0.0, f32::max);
+            assert!(
+                off <= 1.0 / 255.0,
+                "{preset:?}: pixel ({x}, 32) is {:?} where the normal cancels; the surface's own normal gives {:?}",
+                got[x],
+                want[x]
+            );
+        }
     }
     assert_clean(r);
 }

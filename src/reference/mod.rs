@@ -173,7 +173,19 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
         Interpolation::Pixel => {
             let n: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * vertex_n(i)).sum();
             let p: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * point(i)).sum();
-            shade(scene, object, model, n.try_normalize().unwrap_or(DVec3::Z), p)
+            // Normals that cancel fall back, as the GPU's do, to the triangle's own normal
+            // turned toward the eye, and to the eye itself for a triangle seen edge-on.
+            let n = n.try_normalize().unwrap_or_else(|| {
+                let to_eye = (scene.camera.eye - p).try_normalize().unwrap_or(DVec3::Z);
+                let [a, b, c] = corners.map(point);
+                let g = (b - a).cross(c - a).try_normalize().unwrap_or(to_eye);
+                if g.dot(to_eye) < 0.0 {
+                    -g
+                } else {
+                    g
+                }
+            });
+            shade(scene, object, model, n, p)
         }
     };
     if object.shading.textured {
