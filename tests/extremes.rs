@@ -246,6 +246,55 @@ fn case_10_paths_escaping_the_folder_are_refused() {
     assert!(Scene::open(&p, true).is_ok());
 }
 
+/// Case 10, by symbolic link: a name that stays inside the folder but is a link to a file
+/// outside it is refused like `../`; a link to a file inside is followed.
+#[test]
+fn case_10_a_symbolic_link_out_of_the_folder_is_refused() {
+    use std::os::unix::fs::symlink;
+    let d = dir("c10-link");
+    let (inside, outside) = (d.join("scene"), d.join("private"));
+    for f in [&inside, &outside] {
+        std::fs::create_dir_all(f).unwrap();
+    }
+    write(&outside, "secret.mtl", "newmtl m\nKd 1 0 0\n");
+    write(&inside, "real.mtl", "newmtl m\nKd 0 1 0\n");
+    for (link, to) in [
+        ("leak.mtl", outside.join("secret.mtl")),
+        ("alias.mtl", inside.join("real.mtl")),
+    ] {
+        let l = inside.join(link);
+        let _ = std::fs::remove_file(&l);
+        symlink(to, &l).unwrap();
+    }
+    let obj = |name: &str, mtl: &str| write(&inside, name, &format!("mtllib {mtl}\nusemtl m\n{TRI}f 1 2 3\n"));
+    let e = Scene::from_obj(&obj("leak.obj", "leak.mtl")).unwrap_err();
+    let msg = e.to_string();
+    assert!(e.is_input(), "{msg}");
+    assert!(
+        msg.contains("leak.mtl") && msg.contains("outside") && msg.contains("--allow-outside-paths"),
+        "{msg}"
+    );
+    let s = Scene::from_obj(&obj("alias.obj", "alias.mtl")).unwrap();
+    assert_eq!(
+        s.objects[0].material.color,
+        [0.0, 1.0, 0.0],
+        "the link inside is followed"
+    );
+    // And from the command line: exit 2, the reason on one line, no image written.
+    let out = inside.join("leak.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .arg("render")
+        .arg(inside.join("leak.obj"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("outside"), "{stderr}");
+    assert!(!out.exists(), "no image for a refused scene");
+}
+
 #[test]
 fn case_11_mtl_shininess_range() {
     let d = dir("c11");

@@ -1,0 +1,188 @@
+//! What the output options do to the pixels: MSAA against a supersampled exact image, sRGB
+//! encoding against its formula, and the vertex-cache reorder of an OBJ changing nothing.
+
+mod common;
+
+use ashade::reference::exact_supersampled;
+use ashade::scene::OutputFormat;
+use ashade::shading::Preset;
+use ashade::{Renderer, Scene};
+use common::{assert_clean, renderer};
+use glam::DVec3;
+
+fn float_image(r: &mut Renderer, s: &Scene) -> Vec<DVec3> {
+    let mut s = s.clone();
+    s.output = OutputFormat::Float;
+    let f = r.render(&s).unwrap();
+    f.float
+        .unwrap()
+        .iter()
+        .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64).clamp(DVec3::ZERO, DVec3::ONE))
+        .collect()
+}
+
+fn errors(a: &[DVec3], b: &[DVec3]) -> (f64, f64) {
+    let (mut sum, mut max) = (0.0, 0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        let d = (*x - *y).abs();
+        sum += d.length_squared();
+        max = max.max(d.max_element());
+    }
+    ((sum / (3 * a.len()) as f64).sqrt(), max)
+}
+
+/// 4× MSAA against the exact sphere box-filtered over 8 × 8 points per pixel.
+/// - Inside the outline MSAA shades once per pixel, at its centre, as 1× does, so there it
+///   is held to the exact image at the centres: the error is the tessellation's, below one
+///   8-bit step.
+/// - On the outline a pixel's coverage becomes k/4 instead of 0 or 1. The error of a
+///   straight edge's coverage over N well-spread samples falls as 1/√N on average, so the
+///   image RMSE must fall to at most half of 1×'s. The worst pixel (coverage off by up to
+///   about half a pixel where the edge runs along the sample pattern) must fall to at most
+///   0.6 of 1×'s worst, which is a whole pixel's contrast.
+#[test]
+fn msaa_4x_converges_toward_the_supersampled_exact_image() {
+    let mut r = renderer();
+    assert!(
+        r.supported_sample_counts().contains(&4),
+        "every Vulkan device offers 4x colour and depth"
+    );
+    for preset in [Preset::Phong, Preset::BlinnPhong, Preset::Gooch] {
+        let mut s = Scene::lecture_sphere(128).unwrap();
+        s.size = (96, 96);
+        s.set_preset(preset);
+        let truth = exact_supersampled(&s, 8).unwrap();
+        let centres = exact_supersampled(&s, 1).unwrap().color;
+        let (w, h) = (96usize, 96usize);
+        // Pixels whose 3 × 3 neighbourhood the exact surface covers at every centre.
+        let interior: Vec<bool> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                (-1..=1).all(|dy| {
+                    (-1..=1).all(|dx| {
+                        let (u, v) = (x + dx, y + dy);
+                        u >= 0 && v >= 0 && u < w as i64 && v < h as i64 && truth.covered[v as usize * w + u as usize]
+                    })
+                })
+            })
+            .collect();
+        assert!(interior.iter().filter(|&&c| c).count() > 2000);
+        let mut stats = Vec::new();
+        for samples in [1, 4] {
+            s.samples = samples;
+            let img = float_image(&mut r, &s);
+            let (rmse, max) = errors(&img, &truth.color);
+            let inside = img
+                .iter()
+                .zip(&centres)
+                .zip(&interior)
+                .filter(|(_, &i)| i)
+                .map(|((a, b), _)| (*a - *b).abs().max_element())
+                .fold(0.0, f64::max);
+            println!("{preset:?} {samples}x: RMSE {rmse:.5}, worst {max:.4}, worst inside {inside:.5}");
+            assert!(
+                inside <= 1.0 / 255.0,
+                "{preset:?} {samples}x: {inside} inside the outline"
+            );
+            stats.push((rmse, max));
+        }
+        let [(rmse1, max1), (rmse4, max4)] = stats[..] else {
+            unreachable!()
+        };
+        assert!(
+            rmse4 <= 0.5 * rmse1,
+            "{preset:?}: RMSE {rmse4} at 4x against {rmse1} at 1x"
+        );
+        assert!(
+            max4 <= 0.6 * max1,
+            "{preset:?}: worst {max4} at 4x against {max1} at 1x"
+        );
+    }
+    assert_clean(r);
+}
+
+/// The sRGB transfer function of IEC 61966-2-1, linear [0, 1] to encoded [0, 1].
+fn srgb_encode(c: f64) -> f64 {
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// `--srgb` stores round(255 srgb(clamp(c))) of the very colour the float attachment holds.
+/// Vulkan leaves the encoder's rounding to the device within its precision rules, so one
+/// step either way is allowed; the test also checks that the encoding really happened
+/// (mid-tones move by many steps from the UNORM image).
+#[test]
+fn srgb_output_is_the_srgb_formula_of_the_linear_colour() {
+    let mut r = renderer();
+    let mut s = Scene::lecture_sphere(48).unwrap();
+    s.size = (80, 64);
+    s.set_preset(Preset::BlinnPhong);
+    s.background = [0.2, 0.02, 0.5];
+    let linear = float_image(&mut r, &s);
+    s.output = OutputFormat::Srgb;
+    let srgb = r.render(&s).unwrap().to_rgb8();
+    s.output = OutputFormat::Unorm;
+    let unorm = r.render(&s).unwrap().to_rgb8();
+    let (mut worst, mut moved) = (0i32, 0usize);
+    for (i, c) in linear.iter().enumerate() {
+        let (x, y) = ((i % 80) as u32, (i / 80) as u32);
+        for k in 0..3 {
+            let want = (255.0 * srgb_encode(c[k])).round() as i32;
+            let got = srgb.get_pixel(x, y)[k] as i32;
+            worst = worst.max((got - want).abs());
+            moved += (got - unorm.get_pixel(x, y)[k] as i32 > 20) as usize;
+        }
+    }
+    assert!(worst <= 1, "an sRGB value {worst} steps from the formula");
+    assert!(
+        moved > 1000,
+        "only {moved} channels brighter than UNORM by 20 steps: not encoded?"
+    );
+    assert_clean(r);
+}
+
+/// The vertex-cache and fetch reorder renumbers vertices and reorders triangles, but keeps
+/// each triangle's corners in order and every value bit for bit: each pixel centre is still
+/// covered by the same triangle with the same plane equations. So file order and reordered
+/// give the same bytes, in every mode, with silhouettes, and at 4× MSAA.
+#[test]
+fn reordered_and_file_order_obj_renders_are_byte_identical() {
+    let mut r = renderer();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
+    for name in ["fandisk.obj", "spot/spot.obj", "teapot.obj"] {
+        let path = root.join(name);
+        let base = Scene::from_obj(&path).unwrap();
+        let [file_order, reordered] = [false, true].map(|optimize| {
+            let mut s = base.clone();
+            let mesh = ashade::mesh::load_obj_ordered(&path, Some(optimize)).unwrap().mesh;
+            s.objects[0].mesh = std::sync::Arc::new(mesh);
+            s.size = (160, 120);
+            s
+        });
+        assert_ne!(
+            file_order.objects[0].mesh.indices, reordered.objects[0].mesh.indices,
+            "{name}"
+        );
+        for preset in Preset::ALL {
+            if preset == Preset::Textured && base.objects[0].mesh.texcoords.is_none() {
+                continue;
+            }
+            for samples in [1, 4] {
+                let mut frame = |s: &Scene| {
+                    let mut s = s.clone();
+                    s.set_preset(preset);
+                    s.set_silhouettes(Some(Default::default()));
+                    s.samples = samples;
+                    r.render(&s).unwrap().rgba
+                };
+                let (a, b) = (frame(&file_order), frame(&reordered));
+                let differ = a.chunks(4).zip(b.chunks(4)).filter(|(p, q)| p != q).count();
+                assert_eq!(differ, 0, "{name} {preset:?} {samples}x: {differ} pixels differ");
+            }
+        }
+    }
+    assert_clean(r);
+}
