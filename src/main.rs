@@ -29,12 +29,15 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Tests only: ASHADE_FAULT=vk-call:K makes the K-th fallible Vulkan call fail.
+    ashade::vk::faults::arm_from_env();
     let result = match &cli.command {
         Command::Render(a) => cli::render::render(a).map(|()| 0),
         Command::Devices(a) => cli::render::devices(a).map(|()| 0),
         Command::Compare(a) => cli::compare::compare(a),
         Command::Bench(a) => cli::bench::bench(a).map(|()| 0),
     };
+    ashade::vk::faults::report_to_env_file();
     match result {
         Ok(code) => ExitCode::from(code),
         Err(e) => {

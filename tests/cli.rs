@@ -319,3 +319,95 @@ fn a_validation_error_at_teardown_fails_a_render_and_a_sequence() {
         );
     }
 }
+
+#[test]
+fn every_fallible_vulkan_call_failed_in_turn_exits_1_with_one_line_and_no_partial_file() {
+    // ASHADE_FAULT=vk-call:K fails the K-th hooked call of the process (renderer creation
+    // included) and ASHADE_FAULT_REPORT names the file where the process says which it was.
+    let dir = out_dir("cli-vk-faults");
+    let report = dir.join("report.txt");
+    let run = |k: u64, args: &[&str]| {
+        let _ = std::fs::remove_file(&report);
+        let out = ashade()
+            .env("ASHADE_FAULT", format!("vk-call:{k}"))
+            .env("ASHADE_FAULT_REPORT", &report)
+            .args(args)
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(&report).unwrap_or_else(|_| panic!("{args:?} k={k}: no fault report"));
+        let field = |name: &str| {
+            text.split_whitespace()
+                .find_map(|f| f.strip_prefix(name))
+                .unwrap_or_else(|| panic!("{text}"))
+                .to_string()
+        };
+        (out, field("calls=").parse::<u64>().unwrap(), field("failed="))
+    };
+    let single = dir.join("one.png");
+    let pattern = dir.join("seq-{}.png");
+    let common = [
+        "render",
+        "--size",
+        "40x40",
+        "--mode",
+        "phong",
+        "--silhouettes",
+        "--validation",
+        "-q",
+    ];
+    let mut swept = 0;
+    for extra in [
+        vec!["--samples", "4", "-o", single.to_str().unwrap()],
+        vec!["--turntable", "3", "-o", pattern.to_str().unwrap()],
+    ] {
+        let args: Vec<&str> = common.iter().copied().chain(extra.iter().copied()).collect();
+        let (clean, total, none) = run(0, &args);
+        assert!(clean.status.success() && none == "-", "{args:?}: {clean:?}");
+        assert!(total > 20, "{args:?}: only {total} hooked calls");
+        for k in 1..=total {
+            for f in std::fs::read_dir(&dir).unwrap().flatten() {
+                if f.path().extension().is_some_and(|e| e == "png") {
+                    std::fs::remove_file(f.path()).unwrap();
+                }
+            }
+            let (out, _, failed) = run(k, &args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!stderr.contains("panicked"), "{args:?} k={k}: {stderr}");
+            let pngs: Vec<PathBuf> = std::fs::read_dir(&dir)
+                .unwrap()
+                .flatten()
+                .map(|f| f.path())
+                .filter(|p| p.file_name().is_some_and(|n| n != "report.txt"))
+                .collect();
+            // Whatever was written is a whole image, under its final name; nothing else.
+            for p in &pngs {
+                assert!(p.extension().is_some_and(|e| e == "png"), "{args:?} k={k}: left {p:?}");
+                image::open(p).unwrap_or_else(|e| panic!("{args:?} k={k}: {p:?} is not a whole PNG: {e}"));
+            }
+            if out.status.success() {
+                // gpu-allocator's one fallback (see tests/faults.rs): a recovered allocation.
+                assert!(
+                    ["vkAllocateMemory", "vkMapMemory"].contains(&failed.as_str()),
+                    "k={k}: {failed}"
+                );
+                continue;
+            }
+            assert_eq!(out.status.code(), Some(1), "{args:?} k={k} ({failed}): {stderr}");
+            let lines: Vec<&str> = stderr.lines().collect();
+            assert_eq!(
+                lines.len(),
+                1,
+                "{args:?} k={k} ({failed}): one line, no validation message: {stderr}"
+            );
+            assert!(
+                lines[0].starts_with(&format!("ashade: error: Vulkan call {failed} failed")),
+                "{args:?} k={k}: {stderr}"
+            );
+            if extra.contains(&"-o") && !extra.contains(&"--turntable") {
+                assert!(pngs.is_empty(), "{args:?} k={k}: an image was written");
+            }
+            swept += 1;
+        }
+    }
+    println!("{swept} failed calls, each exit 1 with one line");
+}

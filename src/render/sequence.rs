@@ -376,14 +376,16 @@ impl Renderer {
                 Self::write_uniforms(p, slot, &scene)?;
                 pending[slot] = Some((k, r.submit_frame(p, slot, options)?));
             }
-            // The rest, oldest first.
-            let mut rest: Vec<(usize, usize, Instant)> = pending
-                .iter_mut()
-                .enumerate()
-                .filter_map(|(slot, job)| job.take().map(|(j, t)| (j, slot, t)))
+            // The rest, oldest first; each stays pending until it is collected, so that an
+            // error on the way still waits for the ones behind it.
+            let mut rest: Vec<(usize, usize)> = (pending.iter().enumerate())
+                .filter_map(|(slot, job)| job.map(|(j, _)| (j, slot)))
                 .collect();
-            rest.sort_by_key(|r| r.0);
-            for (j, slot, started) in rest {
+            rest.sort();
+            for (j, slot) in rest {
+                let Some((_, started)) = pending[slot].take() else {
+                    continue;
+                };
                 let frame = r.collect_frame(p, slot, options, started)?;
                 on_frame(j, frame)?;
             }

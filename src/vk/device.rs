@@ -229,8 +229,11 @@ impl Device {
             .queue_create_infos(&queues)
             .enabled_features(&features);
         // SAFETY: `create` borrows locals that outlive the call; `physical` is from this instance.
-        let raw =
+        let created =
             unsafe { instance.raw.create_device(physical, &create, None) }.map_err(Error::vk("vkCreateDevice"))?;
+        // SAFETY: the device was just created from this instance. The table is ash's own,
+        // with the fault hooks in place only when a test enabled them (see `faults`).
+        let raw = unsafe { super::faults::load_device(&instance.raw, created.handle()) };
         // SAFETY: the family and index 0 were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
         // SAFETY: plain queries.

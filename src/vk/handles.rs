@@ -110,8 +110,15 @@ impl Fence {
         // SAFETY: the fence is live; waiting and resetting are externally synchronised by
         // `&self` being the only user.
         unsafe {
-            d.wait_for_fences(&[self.raw], true, u64::MAX)
-                .map_err(Error::vk("vkWaitForFences"))?;
+            if let Err(e) = d.wait_for_fences(&[self.raw], true, u64::MAX) {
+                // The submission may still be running (or, on a lost device, never report):
+                // wait for the whole device before anything it uses can be destroyed on the
+                // error path, and leave the fence unsignaled for the next submission. Both
+                // are best effort; the wait's error is the one reported.
+                let _ = d.device_wait_idle();
+                let _ = d.reset_fences(&[self.raw]);
+                return Err(Error::vk("vkWaitForFences")(e));
+            }
             d.reset_fences(&[self.raw]).map_err(Error::vk("vkResetFences"))
         }
     }

@@ -28,6 +28,16 @@ pub const ALLOWED_MESSAGES: &[(&str, &str)] = &[(
      the layer's messages",
 )];
 
+/// Error and warning messages (not allow-listed) from every instance of this process.
+static PROCESS_MESSAGES: AtomicU32 = AtomicU32::new(0);
+
+/// How many error and warning messages (not allow-listed) the validation layer has sent to
+/// any instance of this process: what a test reads when the renderer, and with it its own
+/// [`ValidationLog`], never came to be (a failure inside `Renderer::new`).
+pub fn process_validation_messages() -> u32 {
+    PROCESS_MESSAGES.load(Ordering::SeqCst)
+}
+
 /// How many messages of each severity the validation layer sent, and the last few texts.
 #[derive(Debug, Default)]
 pub struct ValidationLog {
@@ -63,6 +73,7 @@ impl ValidationLog {
             self.allowed.fetch_add(1, Ordering::SeqCst);
             return;
         }
+        PROCESS_MESSAGES.fetch_add(1, Ordering::SeqCst);
         if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
             self.errors.fetch_add(1, Ordering::SeqCst);
         } else {

@@ -43,6 +43,10 @@ fn allocate(
                 call: "vkAllocateMemory",
                 result: vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
             },
+            gpu_allocator::AllocationError::FailedToMap(_) => Error::Vulkan {
+                call: "vkMapMemory",
+                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
+            },
             gpu_allocator::AllocationError::NoCompatibleMemoryTypeFound => {
                 Error::Unsupported(format!("a memory type for {name} ({location:?})"))
             }
