@@ -209,3 +209,106 @@ fn the_textured_asset_renders_with_its_mtl_texture() {
     assert!(c.checked > 300, "only {} pixels", c.checked);
     assert_clean(r);
 }
+
+/// Highlight values and a two-light sum at a point where every angle is known in closed form,
+/// derived here from the lecture's equations, not from any code of the crate.
+///
+/// The eye is on +Z and the image is 65 × 65, so the centre pixel's ray meets the unit sphere
+/// at (0, 0, 1), where n = e = +Z. Light 1 comes from +Z (c₁ = 0.25): n·l = e·r = h·n = 1, the
+/// peak of every highlight. Light 2 comes from (1, 0, 1)/√2 (c₂ = 0.2): n·l = 1/√2; r = −l +
+/// 2(n·l)n = (−1, 0, 1)/√2, so e·r = 1/√2; h bisects the 45° between e and l, so h·n =
+/// cos(π/8). With c_r = (0.4, 0.3, 0.2), c_a = 0.1, p = 20 and the Gooch defaults:
+/// - Phong: c_r(c_a + c₁ + c₂/√2) + c₁ + c₂ (1/√2)^p
+/// - Blinn-Phong: c_r(c_a + c₁ + c₂/√2) + c₁ + c₂ cos(π/8)^p
+/// - Gooch: t = (1 + n·l₁)/2 = 1, so the warm colour (y, y, 0) + β c_r, plus the highlights
+///   c₁ + c₂ (1/√2)^p
+/// - the lecture's shader: Σ 0.1 cᵢ + (n·lᵢ) cᵢ + 0.5 (e·rᵢ)^32 cᵢ
+///
+/// Every value stays below 1, so no clamp is involved. The GPU (256 stacks, float output)
+/// must match within 1.5e-3 (the highlight's
+/// slope is zero at its peak, so the tessellation barely shows). The exact reference must
+/// match within 1e-9, and the rasterised reference within 1e-3.
+#[test]
+fn highlights_and_a_two_light_sum_match_closed_forms_at_the_sphere_pole() {
+    use ashade::reference::{exact, rasterize};
+    use ashade::scene::{Light, OutputFormat};
+    use ashade::shading::{Model, Shading};
+    let mut r = renderer();
+    let mut s = Scene::lecture_sphere(256).unwrap();
+    s.size = (65, 65);
+    s.camera.eye = DVec3::new(0.0, 0.0, 3.0);
+    s.camera.target = DVec3::ZERO;
+    s.camera.up = DVec3::Y;
+    s.ambient = [0.1; 3];
+    s.output = OutputFormat::Float;
+    // The scene holds colours as f32: the closed forms take those very values.
+    let f = |x: f64| x as f32 as f64;
+    let (c1, c2) = (0.25, f(0.2));
+    s.lights = vec![
+        Light::Directional {
+            direction: DVec3::Z,
+            color: [c1 as f32; 3],
+        },
+        Light::Directional {
+            direction: DVec3::new(1.0, 0.0, 1.0).normalize(),
+            color: [c2 as f32; 3],
+        },
+    ];
+    let cr = [0.4, 0.3, 0.2].map(f);
+    let p = 20.0;
+    {
+        let m = &mut s.objects[0].material;
+        m.color = cr.map(|c| c as f32);
+        m.specular = [1.0; 3];
+        m.shininess = p as f32;
+    }
+    let g = s.objects[0].material.gooch;
+    let (ca, rt2) = (f(0.1), std::f64::consts::SQRT_2);
+    let cos8 = (std::f64::consts::PI / 8.0).cos();
+    let lambert = |k: usize| cr[k] * (ca + c1 + c2 / rt2);
+    let cases: [(Model, [f64; 3]); 4] = [
+        (
+            Model::Phong,
+            [0, 1, 2].map(|k| lambert(k) + c1 + c2 * (1.0 / rt2).powf(p)),
+        ),
+        (
+            Model::BlinnPhong,
+            [0, 1, 2].map(|k| lambert(k) + c1 + c2 * cos8.powf(p)),
+        ),
+        (Model::Gooch, {
+            let warm = [g.y as f64, g.y as f64, 0.0];
+            [0, 1, 2].map(|k| warm[k] + g.beta as f64 * cr[k] + c1 + c2 * (1.0 / rt2).powf(p))
+        }),
+        (Model::Lecture, {
+            let v = 0.1 * (c1 + c2) + c1 + c2 / rt2 + 0.5 * (c1 + c2 * (1.0 / rt2).powi(32));
+            [v; 3]
+        }),
+    ];
+    for (model, want) in cases {
+        assert!(want.iter().all(|&v| v < 1.0), "{model:?}: {want:?} would be clamped");
+        s.set_shading(Shading {
+            interpolation: Interpolation::Pixel,
+            model,
+            textured: false,
+        });
+        s.set_silhouettes(None);
+        let gpu = r.render(&s).unwrap().float.unwrap()[32 * 65 + 32];
+        let exact = exact(&s).unwrap().color[32 * 65 + 32];
+        let raster = rasterize(&s).color[32 * 65 + 32];
+        for k in 0..3 {
+            assert!(
+                (gpu[k] as f64 - want[k]).abs() < 1.5e-3,
+                "{model:?} GPU {gpu:?}, closed form {want:?}"
+            );
+            assert!(
+                (exact[k] - want[k]).abs() < 1e-9,
+                "{model:?} exact {exact:?}, closed form {want:?}"
+            );
+            assert!(
+                (raster[k] - want[k]).abs() < 1e-3,
+                "{model:?} raster {raster:?}, closed form {want:?}"
+            );
+        }
+    }
+    assert_clean(r);
+}

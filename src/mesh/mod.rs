@@ -247,3 +247,52 @@ pub fn vertex_normals(positions: &[[f32; 3]], indices: &[u32], same_point: &[usi
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Kept shared with the reference on purpose (a loader's averaged normals are the mesh's
+    /// input to both), so checked here against values worked out by hand.
+    #[test]
+    fn vertex_normals_are_the_normalised_average_of_the_face_normals() {
+        // A roof: two unit right triangles meeting at 90° along the ridge x = 0, z = 1.
+        // The left face's normal is (-1, 0, 1)/√2 and the right's (1, 0, 1)/√2, so a ridge
+        // vertex gets their normalised sum (0, 0, 1), and an eave vertex its own face's.
+        let positions = vec![
+            [0.0, 0.0, 1.0],  // 0 ridge
+            [0.0, 1.0, 1.0],  // 1 ridge
+            [-1.0, 0.0, 0.0], // 2 left eave
+            [1.0, 0.0, 0.0],  // 3 right eave
+            [0.0, 0.0, 1.0],  // 4 ridge again: a texture-seam copy of 0
+        ];
+        let indices = vec![0, 1, 2, 4, 3, 1];
+        let same_point = vec![0, 1, 2, 3, 0];
+        let n = vertex_normals(&positions, &indices, &same_point);
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        let close = |a: [f32; 3], b: [f32; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-6);
+        for (i, want) in [(0, [0.0, 0.0, 1.0]), (1, [0.0, 0.0, 1.0]), (4, [0.0, 0.0, 1.0])] {
+            assert!(close(n[i], want), "ridge vertex {i}: {:?}", n[i]);
+        }
+        assert!(close(n[2], [-h, 0.0, h]), "left eave {:?}", n[2]);
+        assert!(close(n[3], [h, 0.0, h]), "right eave {:?}", n[3]);
+        // Opposite faces cancel: the vertex takes its first face's normal, still unit length.
+        let flat = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let n = vertex_normals(&flat, &[0, 1, 2, 0, 2, 1], &[0, 1, 2]);
+        assert!(close(n[0], [0.0, 0.0, 1.0]), "{:?}", n[0]);
+    }
+
+    #[test]
+    fn face_centroid_and_normal_of_a_known_triangle() {
+        let m = Mesh {
+            name: "t".into(),
+            positions: vec![[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 6.0, 0.0]],
+            normals: vec![[0.0, 0.0, 1.0]; 3],
+            texcoords: None,
+            indices: vec![0, 1, 2],
+            known_closure: None,
+        };
+        assert_eq!(m.face_centroid(0), DVec3::new(1.0, 2.0, 0.0));
+        assert_eq!(m.face_normal(0), Some(DVec3::Z));
+    }
+}

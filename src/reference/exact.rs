@@ -134,7 +134,8 @@ fn intersect(object: &Object, surface: Implicit, o: DVec3, d: DVec3) -> Option<E
         Implicit::Mesh => {
             let mesh = &object.mesh;
             let hit = ray_cast(mesh, &glam::DMat4::IDENTITY, o, d)?;
-            let n = mesh.face_normal(hit.triangle)?;
+            let [a, b, c] = super::geometry::corners(mesh, hit.triangle);
+            let n = super::geometry::face_normal(a, b, c)?;
             let corners = mesh.triangle(hit.triangle);
             let point: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * mesh.position(i)).sum();
             let uv = mesh.texcoords.as_ref().map(|uv| {
@@ -168,10 +169,11 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     let normal_matrices: Vec<_> = scene
         .objects
         .iter()
-        .map(|o| o.normal_matrix().ok())
+        .map(|o| super::geometry::normal_matrix(&o.transform))
         .collect::<Option<_>>()?;
     let (w, h) = scene.size;
     let cam = &scene.camera;
+    let view = super::geometry::View::new(cam, w, h);
     let bg = DVec3::new(
         scene.background[0] as f64,
         scene.background[1] as f64,
@@ -205,7 +207,7 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     };
     for y in 0..h {
         for x in 0..w {
-            let centre = shade_ray(cam.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h));
+            let centre = shade_ray(view.ray(x as f64 + 0.5, y as f64 + 0.5, w, h));
             covered.push(centre.is_some());
             if n == 1 {
                 color.push(centre.unwrap_or(bg));
@@ -215,7 +217,7 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
             for sy in 0..n {
                 for sx in 0..n {
                     let (fx, fy) = ((sx as f64 + 0.5) / n as f64, (sy as f64 + 0.5) / n as f64);
-                    sum += shade_ray(cam.ray_direction(x as f64 + fx, y as f64 + fy, w, h)).unwrap_or(bg);
+                    sum += shade_ray(view.ray(x as f64 + fx, y as f64 + fy, w, h)).unwrap_or(bg);
                 }
             }
             color.push(sum / (n * n) as f64);

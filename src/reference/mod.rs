@@ -1,6 +1,10 @@
 //! The CPU reference: the lecture's equations evaluated in f64, independently of the shaders.
 //!
-//! Nothing here is shared with the GPU path but the scene data.
+//! Nothing here is shared with the GPU path but the scene data: the transforms, the camera's
+//! projection and rays, face normals, centroids and silhouette adjacency are the reference's
+//! own (`geometry`), computed from the scene's raw numbers. What stays shared on purpose is
+//! the mesh data itself, vertex normals included (a loader's averaged normals are the mesh's
+//! input here, as in the lecture; `mesh::vertex_normals` has its own hand-derived tests).
 //! - [`rasterize`] is a rasteriser that follows Vulkan's rules (pixel centres at +0.5, a
 //!   top-left fill rule, near/far clipping, perspective-correct interpolation, the reversed-Z
 //!   GREATER depth test, strict wide lines for silhouettes) and shades every covered pixel in
@@ -12,6 +16,7 @@
 //!   the corners then interpolated, pixel modes with the interpolated, renormalised normal.
 
 mod exact;
+mod geometry;
 mod raster;
 
 pub use exact::{exact, exact_supersampled, exact_surface, Implicit};
@@ -145,7 +150,7 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
     };
     let mesh = &object.mesh;
     let m = object.transform;
-    let nm: DMat3 = object.normal_matrix().unwrap_or(DMat3::IDENTITY);
+    let nm: DMat3 = geometry::normal_matrix(&m).unwrap_or(DMat3::IDENTITY);
     let corners = mesh.triangle(hit.triangle);
     let world_n = |n: DVec3| (nm * n).try_normalize().unwrap_or(DVec3::Z);
     let vertex_n = |i: usize| {
@@ -156,14 +161,9 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
     let model = object.shading.model;
     let mut c = match object.shading.interpolation {
         Interpolation::Face => {
-            let n = mesh.face_normal(hit.triangle).map(world_n).unwrap_or(DVec3::Z);
-            shade(
-                scene,
-                object,
-                model,
-                n,
-                m.transform_point3(mesh.face_centroid(hit.triangle)),
-            )
+            let [a, b, c] = geometry::corners(mesh, hit.triangle);
+            let n = geometry::face_normal(a, b, c).map(world_n).unwrap_or(DVec3::Z);
+            shade(scene, object, model, n, m.transform_point3((a + b + c) / 3.0))
         }
         Interpolation::Vertex => corners
             .iter()
@@ -224,7 +224,7 @@ impl RefImage {
 /// What the reference sees at the centre of pixel (x, y): the nearest object's hit, if any.
 pub fn trace_pixel(scene: &Scene, x: u32, y: u32) -> Option<(usize, Hit)> {
     let (w, h) = scene.size;
-    let dir = scene.camera.ray_direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
+    let dir = geometry::View::new(&scene.camera, w, h).ray(x as f64 + 0.5, y as f64 + 0.5, w, h);
     trace(scene, scene.camera.eye, dir)
 }
 

@@ -13,10 +13,10 @@
 //! centred on the segment) after all surfaces, tested GREATER_OR_EQUAL without writing depth,
 //! with the endpoints pulled 1% toward the eye as edge.vert does.
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DVec3, DVec4};
 
+use super::geometry::{corners, edges, face_normal, View};
 use super::{shade_fragment, RefImage};
-use crate::mesh::edges;
 use crate::scene::Scene;
 use crate::shading::Interpolation;
 
@@ -134,22 +134,20 @@ fn raster_triangle(v: [ScreenVertex; 3], width: u32, height: u32, mut emit: impl
 pub fn rasterize(scene: &Scene) -> RefImage {
     let (w, h) = scene.size;
     let n = w as usize * h as usize;
-    let cam = &scene.camera;
-    let vp = cam.view_projection(w as f64 / h as f64);
+    let view = View::new(&scene.camera, w, h);
     let mut depth = vec![0.0f64; n];
     let mut frag: Vec<Option<(usize, usize, [f64; 3])>> = vec![None; n];
     for (k, object) in scene.objects.iter().enumerate() {
-        let mvp = vp * DMat4::from_translation(-cam.eye) * object.transform;
         let mesh = &object.mesh;
         let face = object.shading.interpolation == Interpolation::Face;
-        for t in 0..mesh.triangle_count() {
-            if face && mesh.face_normal(t).is_none() {
+        for t in 0..mesh.indices.len() / 3 {
+            let c = corners(mesh, t);
+            if face && face_normal(c[0], c[1], c[2]).is_none() {
                 continue;
             }
-            let corners = mesh.triangle(t);
             let poly: Vec<ClipVertex> = (0..3)
                 .map(|i| ClipVertex {
-                    clip: mvp * mesh.position(corners[i]).extend(1.0),
+                    clip: view.clip(object.transform.transform_point3(c[i])),
                     bary: DVec3::AXES[i],
                 })
                 .collect();
@@ -182,7 +180,7 @@ pub fn rasterize(scene: &Scene) -> RefImage {
         })
         .collect();
     let covered = frag.iter().map(Option::is_some).collect();
-    draw_silhouettes(scene, &vp, &depth, &mut color);
+    draw_silhouettes(scene, &view, &depth, &mut color);
     RefImage {
         width: w,
         height: h,
@@ -191,7 +189,7 @@ pub fn rasterize(scene: &Scene) -> RefImage {
     }
 }
 
-fn draw_silhouettes(scene: &Scene, vp: &DMat4, depth: &[f64], color: &mut [DVec3]) {
+fn draw_silhouettes(scene: &Scene, view: &View, depth: &[f64], color: &mut [DVec3]) {
     let (w, h) = scene.size;
     let cam = &scene.camera;
     for object in &scene.objects {
@@ -199,14 +197,13 @@ fn draw_silhouettes(scene: &Scene, vp: &DMat4, depth: &[f64], color: &mut [DVec3
         let line_color = DVec3::new(style.color[0] as f64, style.color[1] as f64, style.color[2] as f64);
         let to_object = object.transform.inverse();
         let eye_object = to_object.transform_point3(cam.eye);
-        let model_rel = DMat4::from_translation(-cam.eye) * object.transform;
         let half = style.width as f64 * 0.5;
         for e in edges(&object.mesh) {
             if !e.is_silhouette(eye_object) {
                 continue;
             }
-            // Camera-relative, pulled 1% toward the eye (edge.vert).
-            let pull = |p: DVec3| vp * (model_rel.transform_point3(p) * (1.0 - 1e-2)).extend(1.0);
+            // Pulled 1% of its distance toward the eye (edge.vert).
+            let pull = |p: DVec3| view.clip(cam.eye + (object.transform.transform_point3(p) - cam.eye) * (1.0 - 1e-2));
             let (mut a, mut b) = (pull(e.a), pull(e.b));
             // Clip the segment to near and far.
             for d in [|c: DVec4| c.w - c.z, |c: DVec4| c.z] {
