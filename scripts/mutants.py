@@ -1,57 +1,88 @@
 #!/usr/bin/env python3
-"""Mutation check of the test suite: breaks one shading term at a time in the shaders,
-rebuilds, runs the GPU suites, and reports which tests caught it. Every file is restored
-afterwards, also on Ctrl-C.
+"""Mutation check of the test suite: breaks one thing at a time (a shading term, a shared
+constant, a piece of geometry, the viewport), rebuilds, runs the suites, and reports which
+tests caught it. Every file is restored afterwards, also on Ctrl-C. The table of a full run
+is written to docs/testing/mutants.md, with the commit it ran on; that file is the committed
+run. Exit 1 when any mutation survives.
 
-    python3 scripts/mutants.py            # all mutations (a few minutes)
-    python3 scripts/mutants.py ambient    # those whose name contains 'ambient'
+    python3 scripts/mutants.py            # all mutations (about half an hour on 2 cores)
+    python3 scripts/mutants.py ambient    # those whose name contains 'ambient' (no table)
 """
+import datetime
 import os
 import re
 import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# (name, [(file, text, replacement), ...]): every edit of a mutation is applied together.
 MUTATIONS = [
-    ("drop ambient", "shaders/common.glsl",
+    ("drop ambient", [("shaders/common.glsl",
      "vec3 c = albedo.rgb * (ambient.rgb + diffuse);",
-     "vec3 c = albedo.rgb * diffuse;"),
-    ("swap e and l", "shaders/common.glsl",
+     "vec3 c = albedo.rgb * diffuse;")]),
+    ("swap e and l", [("shaders/common.glsl",
      "vec3 l = safeNormalize(lightVec[i].xyz - lightVec[i].w * pos, n);",
-     "vec3 l = e; e = safeNormalize(lightVec[i].xyz - lightVec[i].w * pos, n);"),
-    ("skip renormalisation of the interpolated normal", "shaders/mesh.frag",
+     "vec3 l = e; e = safeNormalize(lightVec[i].xyz - lightVec[i].w * pos, n);")]),
+    ("skip renormalisation of the interpolated normal", [("shaders/mesh.frag",
      "n = Normal * inversesqrt(len2);",
-     "n = Normal;"),
-    ("wrong sign in r (phong)", "shaders/common.glsl",
-     "vec3 r = -l + 2.0 * nl * n;", "vec3 r = l + 2.0 * nl * n;"),
-    ("wrong Gooch blend direction", "shaders/common.glsl",
-     "mix(cool, warm, goochT)", "mix(warm, cool, goochT)"),
-    ("Blinn half vector e - l", "shaders/common.glsl",
-     "vec3 h = safeNormalize(e + l, n);", "vec3 h = safeNormalize(e - l, n);"),
-    ("lecture specular strength 1.0", "shaders/common.glsl",
-     "lecture += 0.5 * specPow", "lecture += 1.0 * specPow"),
-    ("flat lit at the vertex, not the centroid", "shaders/mesh.vert",
-     "vecColor = shade(n, faceCentre);", "vecColor = shade(n, world.xyz);"),
-    ("silhouette test sign flipped", "shaders/edge.vert",
-     "if (facing > 0.0) {", "if (facing < 0.0) {"),
-    ("point-lit flat without its centroid variant", "src/render/program.rs",
+     "n = Normal;")]),
+    ("wrong sign in r (phong)", [("shaders/common.glsl",
+     "vec3 r = -l + 2.0 * nl * n;", "vec3 r = l + 2.0 * nl * n;")]),
+    ("wrong Gooch blend direction", [("shaders/common.glsl",
+     "mix(cool, warm, goochT)", "mix(warm, cool, goochT)")]),
+    ("Blinn half vector e - l", [("shaders/common.glsl",
+     "vec3 h = safeNormalize(e + l, n);", "vec3 h = safeNormalize(e - l, n);")]),
+    ("lecture specular strength 1.0", [("shaders/common.glsl",
+     "lecture += 0.5 * specPow", "lecture += 1.0 * specPow")]),
+    ("flat lit at the vertex, not the centroid", [("shaders/mesh.vert",
+     "vecColor = shade(n, faceCentre);", "vecColor = shade(n, world.xyz);")]),
+    ("silhouette test sign flipped", [("shaders/edge.vert",
+     "if (facing > 0.0) {", "if (facing < 0.0) {")]),
+    ("point-lit flat without its centroid variant", [("src/render/program.rs",
      '(Interpolation::Face, true, false) => "mesh-face-point.vert.spv",',
-     '(Interpolation::Face, true, false) => "mesh-face.vert.spv",'),
-    ("Gooch default beta 0.5 (a constant shared by GPU and reference)", "src/scene/mod.rs",
-     "            alpha: 0.2,\n            beta: 0.6,", "            alpha: 0.2,\n            beta: 0.5,"),
-    ("canonical ambient 0.2 (a constant shared by GPU and reference)", "src/scene/mod.rs",
-     "ambient: [0.1; 3],", "ambient: [0.2; 3],"),
+     '(Interpolation::Face, true, false) => "mesh-face.vert.spv",')]),
+    ("Gooch default beta 0.5 (a constant shared by GPU and reference)", [("src/scene/mod.rs",
+     "            alpha: 0.2,\n            beta: 0.6,", "            alpha: 0.2,\n            beta: 0.5,")]),
+    ("canonical ambient 0.2 (a constant shared by GPU and reference)", [("src/scene/mod.rs",
+     "ambient: [0.1; 3],", "ambient: [0.2; 3],")]),
+    # Subtle ones: a near-miss of each term rather than a dropped one.
+    ("Phong exponent p scaled by 1.25", [("shaders/common.glsl",
+     "float p = specular.w;", "float p = 1.25 * specular.w;")]),
+    ("face centroid (a + a + c)/3 (shared mesh code)", [("src/mesh/mod.rs",
+     "let [a, b, c] = self.triangle(t).map(|i| self.position(i));\n        (a + b + c) / 3.0",
+     "let [a, b, c] = self.triangle(t).map(|i| self.position(i));\n        (a + a + c) / 3.0")]),
+    ("Blinn half vector not normalised", [("shaders/common.glsl",
+     "vec3 h = safeNormalize(e + l, n);", "vec3 h = e + l;")]),
+    ("lecture ambient added after the texture", [
+        ("shaders/common.glsl",
+         "lecture += 0.1 * cl + max(nl, 0.0) * cl;", "lecture += max(nl, 0.0) * cl;"),
+        ("shaders/mesh.frag",
+         "c *= texture(Texture0, TexCoord).rgb;",
+         "c = c * texture(Texture0, TexCoord).rgb"
+         " + (MODEL == MODEL_LECTURE ? 0.1 * lightColor[0].rgb : vec3(0.0));"),
+    ]),
+    ("Gooch t from n.e instead of n.l", [("shaders/common.glsl",
+     "goochT = (1.0 + nl) * 0.5;", "goochT = (1.0 + dot(n, e)) * 0.5;")]),
+    ("viewport shifted one pixel right", [("src/vk/commands.rs",
+     "        let viewport = vk::Viewport {\n            x: 0.0,",
+     "        let viewport = vk::Viewport {\n            x: 1.0,")]),
 ]
-SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat"]
+SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat", "--test", "extremes",
+          "--test", "outputs"]
+TABLE = os.path.join(ROOT, "docs", "testing", "mutants.md")
 
 
-def run(name, path, old, new):
-    full = os.path.join(ROOT, path)
-    original = open(full).read()
-    if old not in original:
-        return f"NOT APPLIED (pattern not found in {path})"
+def run(name, edits):
+    originals = {}
     try:
-        open(full, "w").write(original.replace(old, new, 1))
+        for path, old, new in edits:
+            full = os.path.join(ROOT, path)
+            text = originals.get(full) or open(full).read()
+            originals.setdefault(full, text)
+            current = open(full).read()
+            if old not in current:
+                return f"NOT APPLIED (pattern not found in {path})"
+            open(full, "w").write(current.replace(old, new, 1))
         env = dict(os.environ, ASHADE_VALIDATION="1")
         # The same build directory as the Makefile, so nothing is built twice.
         env.setdefault("CARGO_TARGET_DIR", os.path.expanduser("~/.cache/ashade/target"))
@@ -62,21 +93,35 @@ def run(name, path, old, new):
             return "BUILD OR RUN ERROR: " + (p.stderr.strip().splitlines() or ["?"])[-1]
         return ", ".join(failed) if failed else "SURVIVED (no test failed)"
     finally:
-        open(full, "w").write(original)
+        for full, text in originals.items():
+            open(full, "w").write(text)
 
 
 def main():
     pick = sys.argv[1] if len(sys.argv) > 1 else ""
     rows = []
-    for m in MUTATIONS:
-        if pick in m[0]:
-            result = run(*m)
-            rows.append((m[0], result))
-            print(f"{m[0]}: {result}", flush=True)
-    print("\n| mutation | caught by |\n|---|---|")
-    for name, result in rows:
-        print(f"| {name} | {result} |")
+    for name, edits in MUTATIONS:
+        if pick in name:
+            result = run(name, edits)
+            rows.append((name, result))
+            print(f"{name}: {result}", flush=True)
+    table = "| mutation | caught by |\n|---|---|\n" + "".join(f"| {n} | {r} |\n" for n, r in rows)
+    print("\n" + table)
     survived = [r for r in rows if not r[1] or r[1].startswith(("SURVIVED", "NOT APPLIED", "BUILD"))]
+    if not pick:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                                text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True).stdout.strip()
+        os.makedirs(os.path.dirname(TABLE), exist_ok=True)
+        with open(TABLE, "w") as f:
+            f.write("# Mutation run\n\n")
+            f.write(f"Written by `make mutants` (scripts/mutants.py) on {datetime.date.today()}, at commit "
+                    f"{commit}{' with local changes' if dirty else ''}. Each row is one mutation, applied alone; "
+                    f"the suites run are `cargo test {' '.join(SUITES)}`. ")
+            f.write(f"{len(rows) - len(survived)} of {len(rows)} caught.\n\n")
+            f.write(table)
+        print(f"wrote {os.path.relpath(TABLE, ROOT)}")
     sys.exit(1 if survived else 0)
 
 
