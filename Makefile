@@ -45,7 +45,7 @@ lint:
 	cargo fmt --all -- --check
 	cargo clippy --all-targets -- -D warnings
 
-# Breaks one shading term at a time and reports which tests catch it (a few minutes).
+# Breaks one thing at a time, reports which tests catch it, and writes docs/testing/mutants.md (about half an hour).
 mutants: deps
 	python3 scripts/mutants.py
 
