@@ -144,6 +144,28 @@ pub struct ThresholdResult {
 /// `actual` — so a feature missing from either image fails. The deviation absorbs edges that
 /// fall on the other side of a pixel centre; the threshold absorbs rounding.
 pub fn threshold_compare(actual: &RgbImage, expected: &RgbImage, threshold: u8, deviation: u32) -> ThresholdResult {
+    threshold_compare_at_edges(actual, expected, None, threshold, deviation)
+}
+
+/// Where a device's rasteriser may legitimately differ from the reference at edges
+/// (`reference::rasterize_with_margin`): per pixel, the 8-bit colours it may show where an
+/// edge within the sub-pixel margin puts it in doubt; empty where nothing is.
+pub struct EdgeLeeway<'a> {
+    /// Per pixel, row by row.
+    pub alternatives: &'a [Vec<[u8; 3]>],
+}
+
+/// [`threshold_compare`], with edge leeway. An actual pixel also passes when it matches one
+/// of its pixel's alternatives (a centre the device's snapped edges assign to another
+/// triangle or to the background). An expected pixel in doubt need not be found in `actual`:
+/// the actual pixel there is still checked, against its neighbours or the alternatives.
+pub fn threshold_compare_at_edges(
+    actual: &RgbImage,
+    expected: &RgbImage,
+    leeway: Option<EdgeLeeway<'_>>,
+    threshold: u8,
+    deviation: u32,
+) -> ThresholdResult {
     let (w, h) = actual.dimensions();
     let d = deviation as i64;
     let close = |a: &image::Rgb<u8>, b: &image::Rgb<u8>| (0..3).all(|c| a[c].abs_diff(b[c]) <= threshold);
@@ -160,7 +182,11 @@ pub fn threshold_compare(actual: &RgbImage, expected: &RgbImage, threshold: u8, 
     let mut difference = RgbImage::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            let ok = matched(actual, expected, x, y) && matched(expected, actual, x, y);
+            let i = y as usize * w as usize + x as usize;
+            let doubt: &[[u8; 3]] = leeway.as_ref().map_or(&[], |l| &l.alternatives[i]);
+            let alternative = doubt.iter().any(|c| close(actual.get_pixel(x, y), &image::Rgb(*c)));
+            let ok = (matched(actual, expected, x, y) || alternative)
+                && (!doubt.is_empty() || matched(expected, actual, x, y));
             let a = actual.get_pixel(x, y);
             difference.put_pixel(
                 x,

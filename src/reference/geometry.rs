@@ -90,11 +90,17 @@ impl View {
         }
     }
 
-    /// Clip coordinates of world point `p`: x right, y down, w the distance in front, and
-    /// depth z/w = near/distance (1 at the near plane), or for a finite far plane the affine
-    /// map that is 1 at near and 0 at far.
-    pub(super) fn clip(&self, p: DVec3) -> DVec4 {
-        let d = p - self.eye;
+    /// Where `transform` puts object point `p`, relative to the eye. The translation and the
+    /// eye are subtracted first, so a scene far from the origin (1e7) keeps its precision:
+    /// forming the world point first would round it at 1e7's spacing.
+    pub(super) fn relative(&self, transform: &DMat4, p: DVec3) -> DVec3 {
+        transform.transform_vector3(p) + (transform.w_axis.truncate() - self.eye)
+    }
+
+    /// Clip coordinates of the point `d` away from the eye: x right, y down, w the distance
+    /// in front, and depth z/w = near/distance (1 at the near plane), or for a finite far
+    /// plane the affine map that is 1 at near and 0 at far.
+    pub(super) fn clip(&self, d: DVec3) -> DVec4 {
         let (x, y, z) = (d.dot(self.right), d.dot(self.up), d.dot(self.back));
         let ahead = -z;
         let depth = if self.far.is_infinite() {
@@ -206,14 +212,15 @@ mod tests {
         s.camera.fov_y_deg = 90.0;
         s.camera.far = f64::INFINITY;
         let v = View::new(&s.camera, 200, 100);
-        let c = v.clip(DVec3::ZERO);
+        let at = |p: DVec3| v.clip(v.relative(&DMat4::IDENTITY, p));
+        let c = at(DVec3::ZERO);
         assert_eq!((c.x, c.y, c.w), (0.0, 0.0, 4.0));
         assert!((c.z / c.w - s.camera.near / 4.0).abs() < 1e-15);
         // 90°: a point at height 4 at distance 4 is the top edge (y = -1 after the flip); at
         // aspect 2, x = 8 is the right edge.
-        let top = v.clip(DVec3::new(0.0, 4.0, 0.0));
+        let top = at(DVec3::new(0.0, 4.0, 0.0));
         assert!((top.y / top.w + 1.0).abs() < 1e-12);
-        let right = v.clip(DVec3::new(8.0, 0.0, 0.0));
+        let right = at(DVec3::new(8.0, 0.0, 0.0));
         assert!((right.x / right.w - 1.0).abs() < 1e-12);
         // The ray through the image centre looks at the target; through the top-left corner,
         // along (-tan·aspect, tan, -1).

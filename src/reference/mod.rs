@@ -20,7 +20,7 @@ mod geometry;
 mod raster;
 
 pub use exact::{exact, exact_supersampled, exact_surface, Implicit};
-pub use raster::rasterize;
+pub use raster::{rasterize, rasterize_with_margin, MarginImage};
 
 use glam::{DMat3, DVec2, DVec3};
 

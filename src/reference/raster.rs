@@ -80,63 +80,104 @@ fn top_left(a: (f64, f64), b: (f64, f64), sign: f64) -> bool {
     nx > 0.0 || (nx == 0.0 && ny > 0.0)
 }
 
-/// One covered pixel centre: (pixel index, depth, perspective-correct corner weights).
-type Fragment = (usize, f64, [f64; 3]);
+/// One pixel centre a triangle covers: (pixel index, depth, perspective-correct corner
+/// weights, how it covers it).
+type Fragment = (usize, f64, [f64; 3], Cover);
 
-fn raster_triangle(v: [ScreenVertex; 3], width: u32, height: u32, mut emit: impl FnMut(Fragment)) {
+/// How a triangle covers a pixel centre, given a margin of `m` pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Cover {
+    /// Inside by the fill rule, and more than `m` from every edge.
+    Inside,
+    /// Inside by the fill rule, but within `m` of an edge: snapped to a coarser sub-pixel
+    /// grid, the edge could pass on the other side.
+    NearEdge,
+    /// Outside by the fill rule, but within `m` of the triangle: it could be covered.
+    Margin,
+}
+
+fn raster_triangle(v: [ScreenVertex; 3], width: u32, height: u32, margin: f64, mut emit: impl FnMut(Fragment)) {
     let p = v.map(|s| (s.x, s.y));
     let area = edge(p[0], p[1], p[2]);
     if area == 0.0 || !area.is_finite() {
         return;
     }
     let sign = area.signum();
-    let x0 = p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
-    let x1 = p
-        .iter()
-        .map(|q| q.0)
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(width as f64) as i64;
-    let y0 = p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min).floor().max(0.0) as i64;
-    let y1 = p
-        .iter()
-        .map(|q| q.1)
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(height as f64) as i64;
+    let lo = |k: usize| {
+        p.iter()
+            .map(|q| if k == 0 { q.0 } else { q.1 })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let hi = |k: usize| {
+        p.iter()
+            .map(|q| if k == 0 { q.0 } else { q.1 })
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let x0 = (lo(0) - margin).floor().max(0.0) as i64;
+    let x1 = (hi(0) + margin).ceil().min(width as f64) as i64;
+    let y0 = (lo(1) - margin).floor().max(0.0) as i64;
+    let y1 = (hi(1) + margin).ceil().min(height as f64) as i64;
     let edges = [(1, 2, 0), (2, 0, 1), (0, 1, 2)]; // (a, b, the corner opposite)
     let tl = edges.map(|(a, b, _)| top_left(p[a], p[b], sign));
+    let length = edges.map(|(a, b, _)| ((p[b].0 - p[a].0).powi(2) + (p[b].1 - p[a].1).powi(2)).sqrt());
     for y in y0..y1 {
         for x in x0..x1 {
             let c = (x as f64 + 0.5, y as f64 + 0.5);
             let mut lambda = [0.0; 3];
-            let mut inside = true;
+            let (mut inside, mut nearest) = (true, f64::INFINITY);
             for (k, &(a, b, opposite)) in edges.iter().enumerate() {
                 let e = edge(p[a], p[b], c) * sign;
-                if e < 0.0 || (e == 0.0 && !tl[k]) {
-                    inside = false;
-                    break;
-                }
+                inside &= e > 0.0 || (e == 0.0 && tl[k]);
+                // The centre's signed distance from the edge, in pixels (positive inside).
+                nearest = nearest.min(e / length[k]);
                 lambda[opposite] = e / (area * sign);
             }
-            if !inside {
-                continue;
-            }
+            let cover = match (inside, nearest >= margin) {
+                (true, true) => Cover::Inside,
+                (true, false) => Cover::NearEdge,
+                (false, _) if nearest >= -margin && margin > 0.0 => Cover::Margin,
+                (false, _) => continue,
+            };
             let z: f64 = (0..3).map(|i| lambda[i] * v[i].z).sum();
             let q: f64 = (0..3).map(|i| lambda[i] * v[i].inv_w).sum();
             let b: DVec3 = (0..3).map(|i| lambda[i] * v[i].bary_w).sum::<DVec3>() / q;
-            emit((y as usize * width as usize + x as usize, z, b.to_array()));
+            emit((y as usize * width as usize + x as usize, z, b.to_array(), cover));
         }
     }
 }
 
 /// Rasterises and shades `scene` on the CPU.
 pub fn rasterize(scene: &Scene) -> RefImage {
+    rasterize_with_margin(scene, 0.0).strict
+}
+
+/// The reference with the looseness a GPU's sub-pixel snapping allows at edges.
+#[derive(Clone, Debug)]
+pub struct MarginImage {
+    /// The image by the exact fill rule (what [`rasterize`] gives).
+    pub strict: RefImage,
+    /// Per pixel, where an edge within the margin makes it ambiguous: every colour the pixel
+    /// may legitimately show. Walking the pixel's fragments from the nearest, each one within
+    /// the margin of its triangle's edge (inside or out) may or may not be there, so each is a
+    /// candidate and the walk goes on behind it; it stops at the first fragment covered by
+    /// more than the margin, or else reaches the background. Empty where nothing is in doubt.
+    pub alternatives: Vec<Vec<DVec3>>,
+}
+
+/// One fragment of a pixel's stack: depth, object, triangle, corner weights, how it covers.
+type Layer = (f64, usize, usize, [f64; 3], Cover);
+
+/// [`rasterize`], also telling which pixels an edge `margin` pixels away could flip, and to
+/// what. Vertices snapped to 2^-subPixelPrecisionBits of a pixel move each edge by less than
+/// that much, so that is the margin a device's own rasteriser may take.
+pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
     let (w, h) = scene.size;
     let n = w as usize * h as usize;
     let view = View::new(&scene.camera, w, h);
-    let mut depth = vec![0.0f64; n];
-    let mut frag: Vec<Option<(usize, usize, [f64; 3])>> = vec![None; n];
+    type Winner = Option<(usize, usize, [f64; 3])>;
+    let (mut depth, mut frag): (Vec<f64>, Vec<Winner>) = (vec![0.0; n], vec![None; n]);
+    // Every fragment of every pixel with an edge within the margin somewhere in its stack.
+    let mut stacks: Vec<Vec<Layer>> = vec![Vec::new(); n];
     for (k, object) in scene.objects.iter().enumerate() {
         let mesh = &object.mesh;
         let face = object.shading.interpolation == Interpolation::Face;
@@ -147,7 +188,7 @@ pub fn rasterize(scene: &Scene) -> RefImage {
             }
             let poly: Vec<ClipVertex> = (0..3)
                 .map(|i| ClipVertex {
-                    clip: view.clip(object.transform.transform_point3(c[i])),
+                    clip: view.clip(view.relative(&object.transform, c[i])),
                     bary: DVec3::AXES[i],
                 })
                 .collect();
@@ -158,10 +199,13 @@ pub fn rasterize(scene: &Scene) -> RefImage {
             }
             let s: Vec<ScreenVertex> = poly.iter().map(|v| to_screen(v, w, h)).collect();
             for i in 1..s.len() - 1 {
-                raster_triangle([s[0], s[i], s[i + 1]], w, h, |(pixel, z, bary)| {
-                    if z > depth[pixel] {
+                raster_triangle([s[0], s[i], s[i + 1]], w, h, margin, |(pixel, z, bary, cover)| {
+                    if cover != Cover::Margin && z > depth[pixel] {
                         depth[pixel] = z;
                         frag[pixel] = Some((k, t, bary));
+                    }
+                    if margin > 0.0 {
+                        stacks[pixel].push((z, k, t, bary, cover));
                     }
                 });
             }
@@ -181,11 +225,36 @@ pub fn rasterize(scene: &Scene) -> RefImage {
         .collect();
     let covered = frag.iter().map(Option::is_some).collect();
     draw_silhouettes(scene, &view, &depth, &mut color);
-    RefImage {
-        width: w,
-        height: h,
-        color,
-        covered,
+    let alternatives = stacks
+        .into_iter()
+        .map(|mut stack| {
+            if stack.iter().all(|f| f.4 == Cover::Inside) {
+                return Vec::new();
+            }
+            stack.sort_by(|a, b| b.0.total_cmp(&a.0)); // nearest first (reversed-Z)
+            let mut out = Vec::new();
+            let mut certain = false;
+            for (_, k, t, bary, cover) in stack {
+                out.push(shade_fragment(scene, &scene.objects[k], t, bary));
+                if cover == Cover::Inside {
+                    certain = true;
+                    break;
+                }
+            }
+            if !certain {
+                out.push(bg);
+            }
+            out
+        })
+        .collect();
+    MarginImage {
+        strict: RefImage {
+            width: w,
+            height: h,
+            color,
+            covered,
+        },
+        alternatives,
     }
 }
 
@@ -203,7 +272,7 @@ fn draw_silhouettes(scene: &Scene, view: &View, depth: &[f64], color: &mut [DVec
                 continue;
             }
             // Pulled 1% of its distance toward the eye (edge.vert).
-            let pull = |p: DVec3| view.clip(cam.eye + (object.transform.transform_point3(p) - cam.eye) * (1.0 - 1e-2));
+            let pull = |p: DVec3| view.clip(view.relative(&object.transform, p) * (1.0 - 1e-2));
             let (mut a, mut b) = (pull(e.a), pull(e.b));
             // Clip the segment to near and far.
             for d in [|c: DVec4| c.w - c.z, |c: DVec4| c.z] {
