@@ -21,6 +21,7 @@
 
 pub mod bench;
 pub mod budget;
+pub mod conform;
 mod error;
 mod frame;
 pub mod mesh;

@@ -36,6 +36,7 @@ fn main() -> ExitCode {
         Command::Devices(a) => cli::render::devices(a).map(|()| 0),
         Command::Compare(a) => cli::compare::compare(a),
         Command::Bench(a) => cli::bench::bench(a).map(|()| 0),
+        Command::Conform(a) => cli::conform::conform(a),
     };
     ashade::vk::faults::report_to_env_file();
     match result {

@@ -411,3 +411,125 @@ fn every_fallible_vulkan_call_failed_in_turn_exits_1_with_one_line_and_no_partia
     }
     println!("{swept} failed calls, each exit 1 with one line");
 }
+
+/// Counts the elements of a JUnit report by name, parsing it as XML (quick-xml): testcase,
+/// failure and skipped.
+fn junit_counts(path: &Path) -> (usize, usize, usize) {
+    use quick_xml::events::Event;
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let (mut cases, mut failures, mut skipped) = (0, 0, 0);
+    loop {
+        match reader
+            .read_event()
+            .unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()))
+        {
+            Event::Start(e) | Event::Empty(e) => match e.name().as_ref() {
+                b"testcase" => cases += 1,
+                b"failure" => failures += 1,
+                b"skipped" => skipped += 1,
+                _ => {}
+            },
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    (cases, failures, skipped)
+}
+
+#[test]
+fn conform_lists_the_library_cases_runs_them_all_and_writes_junit() {
+    let want: Vec<String> = ashade::conform::cases().into_iter().map(|c| c.name).collect();
+    let list = ashade().args(["conform", "--list"]).output().unwrap();
+    assert!(list.status.success());
+    let listed: Vec<String> = String::from_utf8_lossy(&list.stdout)
+        .lines()
+        .map(String::from)
+        .collect();
+    assert_eq!(listed, want, "ashade conform --list and the library's list differ");
+    let some = ashade()
+        .args(["conform", "--list", "--filter", "matrix.phong.*.point.1x"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&some.stdout).lines().count(),
+        4,
+        "one per shape"
+    );
+
+    let dir = out_dir("conform-all");
+    let junit = dir.join("report.xml");
+    let run = ashade()
+        .args(["conform", "--junit"])
+        .arg(&junit)
+        .arg("--out")
+        .arg(dir.join("failures"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}{}", String::from_utf8_lossy(&run.stderr));
+    let lines: Vec<&str> = stdout.lines().filter(|l| l.contains(" ... ")).collect();
+    assert_eq!(lines.len(), want.len());
+    for (line, name) in lines.iter().zip(&want) {
+        assert!(line.starts_with(&format!("{name} ... ")), "{line}");
+        assert!(
+            line.contains(" ... Pass (") || line.contains(" ... NotSupported ("),
+            "{line}"
+        );
+    }
+    let not_supported = lines.iter().filter(|l| l.contains("NotSupported")).count();
+    assert!(stdout.contains(&format!(
+        "{} cases: {} Pass, 0 Fail, {not_supported} NotSupported",
+        want.len(),
+        want.len() - not_supported
+    )));
+    assert!(
+        stdout.starts_with("device: "),
+        "the report opens with the device and its limits"
+    );
+    assert_eq!(junit_counts(&junit), (want.len(), 0, not_supported));
+}
+
+#[test]
+fn conform_on_a_broken_renderer_exits_3_and_writes_each_failures_images() {
+    // ASHADE_FAULT=shading-ambient-x2 doubles the ambient term the GPU path uploads: a shading
+    // defect the reference does not share.
+    let dir = out_dir("conform-broken");
+    let _ = std::fs::remove_dir_all(&dir);
+    let junit = dir.join("report.xml");
+    let run = ashade()
+        .env("ASHADE_FAULT", "shading-ambient-x2")
+        .args(["conform", "--filter", "matrix.*.sphere.distant.1x", "--junit"])
+        .arg(&junit)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert_eq!(run.status.code(), Some(3), "{stdout}");
+    let failed: Vec<&str> = stdout
+        .lines()
+        .filter_map(|l| l.split_once(" ... Fail (").map(|(name, _)| name))
+        .collect();
+    // Flat, Gouraud, Phong and Blinn-Phong use c_a; Gooch and the lecture's shader do not.
+    assert_eq!(failed.len(), 4, "{stdout}");
+    for name in &failed {
+        for suffix in ["expected", "actual", "difference"] {
+            let p = dir.join(format!("{name}-{suffix}.png"));
+            image::open(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
+    }
+    let (cases, failures, _) = junit_counts(&junit);
+    assert_eq!((cases, failures), (6, failed.len()));
+}
+
+#[test]
+fn conform_refuses_a_filter_that_selects_nothing_or_is_no_glob() {
+    for filter in ["no-such-case", "[oops"] {
+        let run = ashade().args(["conform", "--filter", filter]).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{filter}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains("--filter"), "{stderr}");
+    }
+}

@@ -1,12 +1,15 @@
-//! The conformance-style matrix: every preset × {sphere, torus, cube, a shipped OBJ with MTL}
-//! × {distant, point light}, GPU against the f64 reference rasteriser; golden images; and the
-//! exact ground truth that tessellated renders converge to.
+//! The conformance suite: the library's case list (`ashade::conform::cases`, the very list
+//! `ashade conform` runs) — every preset × {sphere, torus, cube, Spot (OBJ + MTL + texture)} ×
+//! {distant, point, two lights}, MSAA at each sample count the device offers, UNORM and sRGB
+//! outputs, and the extremes with a reference image; golden images; and the exact ground truth
+//! that tessellated renders converge to.
 //!
-//! Tolerances, and what bounds them:
+//! Tolerances, and what bounds them (stated again in `ashade::conform`, docs/conformance.md):
 //! - 4/255 per channel within 1 px, both ways (VK-GL-CTS `intThresholdPositionDeviationCompare`
-//!   settings). The 1 px covers pixel centres that fall on the other side of an edge in f32
-//!   than in f64 (the rasteriser's sub-pixel precision is 8 bits here: `subPixelPrecisionBits`),
-//!   and line ends, which Vulkan leaves loosely specified. The 4/255: ±1 from float → UNORM
+//!   settings), plus edge leeway: a pixel centre within 2^-subPixelPrecisionBits + 2^-10 px of
+//!   an edge may show either side (the device snaps vertices to that grid), so the reference
+//!   lists what each such pixel may show. The 1 px covers line ends, which Vulkan leaves
+//!   loosely specified, and features that move by a pixel. The 4/255: ±1 from float → UNORM
 //!   rounding (either way is allowed), ±1 from f32 pow/normalize (exp2/log2 within 3 ULP,
 //!   inversesqrt 2 ULP, amplified near a p = 32 highlight), and bilinear filtering with 8 bits
 //!   of sub-texel precision (`subTexelPrecisionBits`), up to (255 − 128)/256 ≈ 0.5 of a step
@@ -19,95 +22,85 @@ mod common;
 
 use std::path::Path;
 
-use ashade::reference::{exact, rasterize};
-use ashade::scene::{Light, MeshSource};
+use ashade::conform::{self, Shape, Status};
+use ashade::reference::exact;
 use ashade::shading::Preset;
-use ashade::{Renderer, Scene};
+use ashade::Scene;
 use common::{assert_clean, assert_matches, renderer};
-use glam::{DMat4, DQuat, DVec3, EulerRot};
 
 const SIZE: (u32, u32) = (128, 128);
 
-fn asset(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(rel)
-}
-
-/// The canonical scene with its sphere replaced by `shape`.
+/// The library's scene for a matrix shape (128², the canonical camera).
 fn shape_scene(shape: &str) -> Scene {
-    let mut scene = match shape {
-        "spot" => Scene::from_obj(&asset("models/spot/spot.obj")).unwrap(),
-        _ => Scene::lecture_sphere(24).unwrap(),
+    let shape = match shape {
+        "sphere" => Shape::Sphere,
+        "torus" => Shape::Torus,
+        "cube" => Shape::Cube,
+        _ => Shape::Spot,
     };
-    scene.size = SIZE;
-    let o = &mut scene.objects[0];
-    match shape {
-        "torus" => {
-            o.source = MeshSource::Torus { segments: 16 };
-            o.mesh = std::sync::Arc::new(ashade::mesh::torus(16).unwrap());
-            // Scaled to stay inside the frame: the position deviation cannot look past the
-            // image border, where a sliver of a facet covered in f32 but not in f64 has no
-            // neighbour to match.
-            let r = DQuat::from_rotation_x(40f64.to_radians());
-            o.transform = DMat4::from_scale_rotation_translation(DVec3::splat(0.8), r, DVec3::ZERO);
-        }
-        "cube" => {
-            o.source = MeshSource::Cube;
-            o.mesh = std::sync::Arc::new(ashade::mesh::cube());
-            let r = DQuat::from_euler(EulerRot::ZYX, 0.0, 35f64.to_radians(), 25f64.to_radians());
-            o.transform = DMat4::from_scale_rotation_translation(DVec3::splat(0.7), r, DVec3::ZERO);
-        }
-        _ => {}
-    }
-    scene
+    conform::shape_scene(shape).unwrap()
 }
 
-fn lights(scene: &Scene) -> [(&'static str, Light); 2] {
-    // The point light sits up, right and in front of the target, each offset the eye's distance.
-    let target = scene.camera.target;
-    let d = (scene.camera.eye - target).length();
-    common::both_lights(target + DVec3::new(1.0, 1.0, 1.0) * d)
+/// Runs the library's cases whose names `select` picks (the same list as `ashade conform`)
+/// and fails on any Fail, with its images written as every comparison failure's are.
+fn run_cases(select: impl Fn(&str) -> bool) {
+    let mut r = renderer();
+    let (mut ran, mut failures) = (0, Vec::new());
+    for case in conform::cases().into_iter().filter(|c| select(&c.name)) {
+        let o = case.run(&mut r).unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        println!("{} ... {:?} ({})", case.name, o.status, o.detail);
+        if let (Status::Fail, Some([expected, actual, difference])) = (&o.status, &o.images) {
+            let images = common::write_failure(&case.name, expected, actual, difference);
+            failures.push(format!("{}: {} ({}); {images}", case.name, o.detail, case.tolerance()));
+        }
+        ran += 1;
+    }
+    assert!(ran > 0, "no case selected");
+    assert!(failures.is_empty(), "failed:\n{}", failures.join("\n"));
+    assert_clean(r);
 }
 
-fn run_matrix(r: &mut Renderer, shape: &str) {
-    for preset in Preset::ALL {
-        for (light_name, light) in lights(&shape_scene(shape)) {
-            let mut scene = shape_scene(shape);
-            scene.set_light(light);
-            scene.set_preset(preset);
-            let frame = r.render(&scene).unwrap();
-            let reference = rasterize(&scene).to_rgb8();
-            let name = format!("{shape}-{preset}-{light_name}");
-            assert_matches(&name, &frame.to_rgb8(), &reference, 4, 1, 0.01);
-        }
-    }
+fn in_matrix(shape: &'static str) -> impl Fn(&str) -> bool {
+    move |name| name.starts_with("matrix.") && name.split('.').nth(2) == Some(shape)
 }
 
 #[test]
 fn matrix_sphere() {
-    let mut r = renderer();
-    run_matrix(&mut r, "sphere");
-    assert_clean(r);
+    run_cases(in_matrix("sphere"));
 }
 
 #[test]
 fn matrix_torus() {
-    let mut r = renderer();
-    run_matrix(&mut r, "torus");
-    assert_clean(r);
+    run_cases(in_matrix("torus"));
 }
 
 #[test]
 fn matrix_cube() {
-    let mut r = renderer();
-    run_matrix(&mut r, "cube");
-    assert_clean(r);
+    run_cases(in_matrix("cube"));
 }
 
 #[test]
 fn matrix_obj_with_mtl() {
-    let mut r = renderer();
-    run_matrix(&mut r, "spot");
-    assert_clean(r);
+    run_cases(in_matrix("spot"));
+}
+
+#[test]
+fn msaa_outputs_and_extremes() {
+    run_cases(|name| !name.starts_with("matrix."));
+}
+
+#[test]
+fn the_tests_above_run_every_case_of_the_list() {
+    let shapes = ["sphere", "torus", "cube", "spot"];
+    for case in conform::cases() {
+        let n = &case.name;
+        let matrix = shapes.iter().filter(|s| in_matrix(s)(n)).count();
+        assert_eq!(
+            matrix + !n.starts_with("matrix.") as usize,
+            1,
+            "{n}: in no test, or in two"
+        );
+    }
 }
 
 /// Golden images: a handful of renders kept in tests/golden/. `ASHADE_BLESS=1 cargo test

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use ashade::scene::Light;
 use ashade::shading::Preset;
-use ashade::vk::{faults, process_validation_messages, DeviceSelector};
+use ashade::vk::{faults, process_validation_messages};
 use ashade::{Error, Renderer, RendererDesc, Scene};
 use common::assert_clean;
 use glam::DVec3;
@@ -61,7 +61,7 @@ fn scenario(r: &mut Renderer) -> ashade::Result<Vec<Vec<u8>>> {
 /// Returns the renderer too when it came to be, to check its log once it is dropped.
 fn run() -> (ashade::Result<Vec<Vec<u8>>>, Option<Renderer>) {
     let desc = RendererDesc {
-        device: DeviceSelector::Best,
+        device: RendererDesc::from_env().device,
         validation: true,
     };
     match Renderer::new(&desc) {

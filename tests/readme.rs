@@ -30,6 +30,7 @@ fn the_readme_stays_short_and_links_every_moved_page() {
         "docs/errors-and-limits.md",
         "docs/extremes.md",
         "docs/testing.md",
+        "docs/conformance.md",
         "docs/modes.md",
         "docs/bench/README.md",
     ] {

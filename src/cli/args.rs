@@ -27,6 +27,37 @@ pub enum Command {
     /// Measure time and error of every mode over tessellation, MSAA and output size against
     /// the exact sphere; writes bench.csv, bench.md and bench-<size>.png.
     Bench(BenchArgs),
+    /// Run the conformance suite on a Vulkan device against the f64 reference: one line per
+    /// case (Pass, Fail, NotSupported), the images of each failure, a JUnit report; exit 3
+    /// when a case fails.
+    Conform(ConformArgs),
+}
+
+#[derive(Args)]
+pub struct ConformArgs {
+    /// Vulkan device: an index or a name substring (see `ashade devices`; also ASHADE_DEVICE).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// List the selected cases' names, one per line, and run nothing.
+    #[arg(long)]
+    pub list: bool,
+    /// Only the cases whose name matches this shell glob, e.g. 'matrix.phong.*' or
+    /// '*.torus.*'.
+    #[arg(long, value_name = "GLOB")]
+    pub filter: Option<String>,
+    /// Folder for each failure's expected, actual and difference PNGs.
+    #[arg(long, default_value = "conform-failures", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also write a JUnit XML report here (one testcase per case; NotSupported as skipped).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Only the cases drawn at these sample counts (1 for the single-sample cases; the MSAA
+    /// cases list 2, 4, 8 and 16).
+    #[arg(long, value_name = "N", num_args = 1..)]
+    pub samples: Vec<u32>,
+    /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1); any error fails the run.
+    #[arg(long)]
+    pub validation: bool,
 }
 
 #[derive(Args)]

@@ -1,5 +1,5 @@
 //! The `ashade` binary's parts: the arguments (`args`), the commands (`render`, `bench`,
-//! `compare`) and the one progress reporter. Everything they compute is the library's; these
+//! `compare`, `conform`) and the one progress reporter. Everything they compute is the library's; these
 //! parse, call, print and pick exit codes.
 
 /// `println!` that gives up quietly when stdout is closed (`ashade … | head`), as Unix
@@ -22,5 +22,6 @@ macro_rules! say_part {
 pub mod args;
 pub mod bench;
 pub mod compare;
+pub mod conform;
 pub mod progress;
 pub mod render;

@@ -145,7 +145,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
 }
 
 /// An error when the validation layer reported any (read once the renderer is gone).
-fn validation_clean(log: &ashade::vk::ValidationLog) -> anyhow::Result<()> {
+pub(super) fn validation_clean(log: &ashade::vk::ValidationLog) -> anyhow::Result<()> {
     if log.errors() > 0 {
         anyhow::bail!("the validation layer reported {} errors", log.errors());
     }

@@ -65,10 +65,15 @@ pub struct RendererDesc {
 }
 
 impl RendererDesc {
-    /// The default device, with validation when `ASHADE_VALIDATION=1`.
+    /// The device `ASHADE_DEVICE` names (an index or a name substring; the best one when
+    /// unset), with validation when `ASHADE_VALIDATION=1`. The tests' renderers and the
+    /// binary's (unless `--device` is given) come from here.
     pub fn from_env() -> RendererDesc {
         RendererDesc {
-            device: DeviceSelector::Best,
+            device: std::env::var("ASHADE_DEVICE")
+                .ok()
+                .filter(|d| !d.trim().is_empty())
+                .map_or(DeviceSelector::Best, |d| DeviceSelector::parse(d.trim())),
             validation: std::env::var("ASHADE_VALIDATION").is_ok_and(|v| v == "1"),
         }
     }

@@ -197,6 +197,17 @@ pub(crate) struct DrawUniforms {
     edge_color: [f32; 4],
 }
 
+/// `ASHADE_FAULT=shading-ambient-x2`: the GPU path uploads twice the ambient term, a
+/// shading defect the reference does not share. It exists so that a test can show `ashade
+/// conform` failing, with its images, on a deliberately broken renderer. 1 otherwise.
+fn ambient_fault() -> f32 {
+    static FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
+    *FACTOR.get_or_init(|| match std::env::var(crate::vk::FAULT_ENV) {
+        Ok(v) if v == "shading-ambient-x2" => 2.0,
+        _ => 1.0,
+    })
+}
+
 fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
     [c[0], c[1], c[2], w]
 }
@@ -226,7 +237,7 @@ impl DrawUniforms {
             normal_matrix: f32m(normal),
             light_vec,
             light_color,
-            ambient: rgb1(scene.ambient, 0.0),
+            ambient: rgb1(scene.ambient.map(|a| a * ambient_fault()), 0.0),
             albedo: rgb1(m.color, 1.0),
             specular: rgb1(m.specular, m.shininess),
             gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],

@@ -299,6 +299,11 @@ impl Device {
         &self.info
     }
 
+    /// The device's limits (what `ashade conform` reports its tolerances against).
+    pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
+        &self.limits
+    }
+
     /// `maxImageDimension2D`: the largest output or texture side accepted.
     pub fn max_image_dimension(&self) -> u32 {
         self.limits.max_image_dimension2_d

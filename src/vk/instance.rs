@@ -234,9 +234,13 @@ impl Instance {
     }
 }
 
-/// `ASHADE_FAULT=validation-error-at-exit`: the messenger receives one ERROR message as the
-/// instance is destroyed, after every device — what a leak report at teardown looks like, for
-/// the tests that check a path counts the messages that arrive last.
+/// The tests' fault switch, `ASHADE_FAULT`:
+/// - `validation-error-at-exit`: the messenger receives one ERROR message as the instance is
+///   destroyed, after every device — what a leak report at teardown looks like, for the tests
+///   that check a path counts the messages that arrive last;
+/// - `vk-call:K`: the K-th fallible Vulkan call fails (`vk::faults`);
+/// - `shading-ambient-x2`: the GPU path uploads twice the ambient term (`ashade conform`'s
+///   broken-renderer test).
 pub const FAULT_ENV: &str = "ASHADE_FAULT";
 
 impl Drop for Instance {

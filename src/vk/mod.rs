@@ -15,7 +15,7 @@ mod pipeline;
 mod render_pass;
 
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
-pub use instance::{process_validation_messages, Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES};
+pub use instance::{process_validation_messages, Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES, FAULT_ENV};
 
 // The renderer's building blocks: crate-internal, so the public surface is the device and
 // instance alone.

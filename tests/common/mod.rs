@@ -4,15 +4,16 @@
 
 use std::sync::Arc;
 
-use ashade::vk::{DeviceSelector, ValidationLog};
+use ashade::vk::ValidationLog;
 use ashade::{Renderer, RendererDesc};
 
-/// A renderer on the default device with the validation layer on. Panics — failing the
-/// test — when there is no Vulkan device or no validation layer: a test never passes by
-/// finding nothing to test.
+/// A renderer on the device `ASHADE_DEVICE` names (an index or a name substring; the best
+/// one when unset) with the validation layer on. Panics — failing the test — when there is
+/// no such Vulkan device or no validation layer: a test never passes by finding nothing to
+/// test.
 pub fn renderer() -> Renderer {
     match Renderer::new(&RendererDesc {
-        device: DeviceSelector::Best,
+        device: RendererDesc::from_env().device,
         validation: true,
     }) {
         Ok(r) => r,

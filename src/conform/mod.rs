@@ -1,0 +1,515 @@
+//! The conformance suite as a library: one list of cases that `tests/conformance.rs` and
+//! `ashade conform` both run, so the two cannot drift.
+//!
+//! Every case renders on the device and compares with the f64 reference (`crate::reference`)
+//! under a stated tolerance; each gives [`Status::Pass`], [`Status::Fail`] (with the expected,
+//! actual and difference images) or [`Status::NotSupported`] naming what the device lacks.
+//! The cases, by name:
+//! - `matrix.<mode>.<shape>.<lights>.1x`: every mode × {sphere, torus, cube, spot (OBJ + MTL +
+//!   texture)} × {distant, point, two lights}, against the reference rasteriser;
+//! - `msaa.<mode>.sphere.distant.<N>x`: N = 2, 4, 8, 16, against the exact sphere box-filtered
+//!   over 8 × 8 points per pixel;
+//! - `output.<unorm|srgb>.sphere.blinn-phong.1x`: the two 8-bit encodings;
+//! - `extremes.<n>-<what>.1x`: the cases of shared/extremes.md that have a reference image.
+//!
+//! Tolerances, and the Vulkan rules they rest on ([`Tolerance`], docs/conformance.md):
+//! - 4/255 per channel: ±1 from float → UNORM rounding (either way is allowed), ±1 from f32
+//!   pow/normalize (exp2/log2 within 3 ULP, inversesqrt 2 ULP, amplified near a p = 32
+//!   highlight), and bilinear filtering with `subTexelPrecisionBits` ≥ 4 (up to half a step
+//!   across a checker edge) on textured modes.
+//! - within 1 px (VK-GL-CTS position deviation, both ways): vertices snap to
+//!   2^-subPixelPrecisionBits of a pixel (≥ 4 bits), so a pixel centre within that distance of
+//!   an edge may fall on either side; the edge moves by less than one pixel.
+//! - FLIP mean ≤ 0.01: a correct render measures about 0.001 and every shading mutation
+//!   tried gives more than 0.02.
+
+mod spot;
+
+use std::time::{Duration, Instant};
+
+use glam::{DMat4, DQuat, DVec3, EulerRot};
+use image::RgbImage;
+
+use crate::metrics::{error_stats, threshold_compare, threshold_compare_at_edges, to_linear, EdgeLeeway};
+use crate::reference::{exact_supersampled, rasterize_with_margin};
+use crate::scene::{Light, MeshSource, OutputFormat};
+use crate::shading::Preset;
+use crate::{Renderer, Result, Scene};
+
+/// What a case must meet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerance {
+    /// Largest per-channel difference, in 8-bit steps, after the position deviation.
+    pub threshold: u8,
+    /// How far, in pixels, a feature may move (Chebyshev, both ways).
+    pub deviation: u32,
+    /// Largest FLIP mean over the image.
+    pub flip: f64,
+}
+
+/// The matrix's, outputs' and extremes' tolerance (see the module's documentation).
+pub const IMAGE_TOLERANCE: Tolerance = Tolerance {
+    threshold: 4,
+    deviation: 1,
+    flip: 0.01,
+};
+
+/// The mesh a matrix case draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// The canonical unit sphere, 24 stacks.
+    Sphere,
+    /// The torus, 16 segments, tilted 40°.
+    Torus,
+    /// The cube, turned to show three faces.
+    Cube,
+    /// Spot (Keenan Crane, CC0): an OBJ with an MTL and its texture, built into the binary.
+    Spot,
+}
+
+impl Shape {
+    const ALL: [Shape; 4] = [Shape::Sphere, Shape::Torus, Shape::Cube, Shape::Spot];
+
+    fn name(self) -> &'static str {
+        match self {
+            Shape::Sphere => "sphere",
+            Shape::Torus => "torus",
+            Shape::Cube => "cube",
+            Shape::Spot => "spot",
+        }
+    }
+}
+
+/// The lights a case shines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lights {
+    /// The canonical distant light toward normalize(1, 1, 1), colour 0.8.
+    Distant,
+    /// A point light up, right and in front of the target, colour 0.8.
+    Point,
+    /// Both, colour 0.5 each: the sum over lights.
+    Two,
+}
+
+impl Lights {
+    const ALL: [Lights; 3] = [Lights::Distant, Lights::Point, Lights::Two];
+
+    fn name(self) -> &'static str {
+        match self {
+            Lights::Distant => "distant",
+            Lights::Point => "point",
+            Lights::Two => "two",
+        }
+    }
+
+    fn of(self, scene: &Scene) -> Vec<Light> {
+        let target = scene.camera.target;
+        let d = (scene.camera.eye - target).length();
+        let distant = |c: f32| Light::Directional {
+            direction: DVec3::ONE.normalize(),
+            color: [c; 3],
+        };
+        let point = |c: f32| Light::Point {
+            position: target + DVec3::ONE * d,
+            color: [c; 3],
+        };
+        match self {
+            Lights::Distant => vec![distant(0.8)],
+            Lights::Point => vec![point(0.8)],
+            Lights::Two => vec![distant(0.5), point(0.5)],
+        }
+    }
+}
+
+/// An extreme case of shared/extremes.md with a reference image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Extreme {
+    /// 20: scale (1, 1, 0.001): normals by the inverse-transpose.
+    NonUniformScale,
+    /// 22: the object and the camera both 1e7 from the origin.
+    FarFromOrigin,
+    /// 24: light colour 5 and ambient 2: the documented clamp.
+    Overbright,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Spec {
+    Matrix {
+        preset: Preset,
+        shape: Shape,
+        lights: Lights,
+    },
+    Msaa {
+        preset: Preset,
+        samples: u32,
+    },
+    Output {
+        format: OutputFormat,
+    },
+    Extreme(Extreme),
+}
+
+/// One conformance case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    /// Its name, as listed and reported: `group.mode.shape.lights.Nx`.
+    pub name: String,
+    spec: Spec,
+}
+
+/// The MSAA sample counts listed (those a device lacks are NotSupported).
+pub const MSAA_COUNTS: [u32; 4] = [2, 4, 8, 16];
+
+/// Every case, in a fixed order.
+pub fn cases() -> Vec<Case> {
+    let mut out = Vec::new();
+    for preset in Preset::ALL {
+        for shape in Shape::ALL {
+            for lights in Lights::ALL {
+                out.push(Case {
+                    name: format!("matrix.{}.{}.{}.1x", preset.name(), shape.name(), lights.name()),
+                    spec: Spec::Matrix { preset, shape, lights },
+                });
+            }
+        }
+    }
+    for preset in [Preset::Phong, Preset::Gooch] {
+        for samples in MSAA_COUNTS {
+            out.push(Case {
+                name: format!("msaa.{}.sphere.distant.{samples}x", preset.name()),
+                spec: Spec::Msaa { preset, samples },
+            });
+        }
+    }
+    for (name, format) in [("unorm", OutputFormat::Unorm), ("srgb", OutputFormat::Srgb)] {
+        out.push(Case {
+            name: format!("output.{name}.sphere.blinn-phong.1x"),
+            spec: Spec::Output { format },
+        });
+    }
+    for (name, e) in [
+        ("20-non-uniform-scale", Extreme::NonUniformScale),
+        ("22-far-from-origin", Extreme::FarFromOrigin),
+        ("24-overbright", Extreme::Overbright),
+    ] {
+        out.push(Case {
+            name: format!("extremes.{name}.1x"),
+            spec: Spec::Extreme(e),
+        });
+    }
+    out
+}
+
+impl Case {
+    /// Samples per pixel the case renders with.
+    pub fn samples(&self) -> u32 {
+        match self.spec {
+            Spec::Msaa { samples, .. } => samples,
+            _ => 1,
+        }
+    }
+
+    /// The tolerance the case is held to, in words (for the report).
+    pub fn tolerance(&self) -> String {
+        match self.spec {
+            Spec::Msaa { samples, .. } => format!(
+                "inside the outline {}/255 of the exact centres; image RMSE at most 1.25/√{samples} of a \
+                 perfect one-sample image's, plus 0.001",
+                MSAA_INSIDE_STEPS
+            ),
+            _ => {
+                let t = IMAGE_TOLERANCE;
+                format!("{}/255 within {} px, FLIP mean ≤ {}", t.threshold, t.deviation, t.flip)
+            }
+        }
+    }
+
+    /// Renders the case on `r` and compares it with its reference.
+    pub fn run(&self, r: &mut Renderer) -> Result<Outcome> {
+        let start = Instant::now();
+        let samples = self.samples();
+        if !r.supported_sample_counts().contains(&samples) {
+            let offered: Vec<String> = r.supported_sample_counts().iter().map(|n| n.to_string()).collect();
+            return Ok(Outcome::not_supported(
+                format!(
+                    "{samples} samples: not in framebufferColorSampleCounts ∩ framebufferDepthSampleCounts \
+                     (the device offers {})",
+                    offered.join(", ")
+                ),
+                start,
+            ));
+        }
+        let mut outcome = match &self.spec {
+            Spec::Matrix { preset, shape, lights } => {
+                let mut s = shape_scene(*shape)?;
+                s.lights = lights.of(&s);
+                s.set_preset(*preset);
+                compare_with_raster(r, &s)?
+            }
+            Spec::Output { format } => {
+                let mut s = shape_scene(Shape::Sphere)?;
+                s.set_preset(Preset::BlinnPhong);
+                s.output = *format;
+                compare_with_raster(r, &s)?
+            }
+            Spec::Msaa { preset, samples } => msaa(r, *preset, *samples)?,
+            Spec::Extreme(e) => compare_with_raster(r, &extreme_scene(*e)?)?,
+        };
+        outcome.time = start.elapsed();
+        Ok(outcome)
+    }
+}
+
+/// A case's result.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Within its tolerance.
+    Pass,
+    /// Past it.
+    Fail,
+    /// The device lacks what the case needs (named in the outcome's detail).
+    NotSupported,
+}
+
+/// What a case gave.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Pass, Fail or NotSupported.
+    pub status: Status,
+    /// The figures (`max 2/255, 0 px beyond, FLIP 0.0012`), or what the device lacks.
+    pub detail: String,
+    /// Expected, actual and difference (failed pixels red), for a failure.
+    pub images: Option<[RgbImage; 3]>,
+    /// Wall time of the case, render and reference.
+    pub time: Duration,
+}
+
+impl Outcome {
+    fn not_supported(detail: String, start: Instant) -> Outcome {
+        Outcome {
+            status: Status::NotSupported,
+            detail,
+            images: None,
+            time: start.elapsed(),
+        }
+    }
+}
+
+fn asset_transform(scale: f64, rotation: DQuat) -> DMat4 {
+    DMat4::from_scale_rotation_translation(DVec3::splat(scale), rotation, DVec3::ZERO)
+}
+
+/// The canonical scene at 128² with its sphere replaced by `shape` (what the matrix draws,
+/// before its lights and mode are set).
+pub fn shape_scene(shape: Shape) -> Result<Scene> {
+    let mut scene = match shape {
+        Shape::Spot => spot::scene()?,
+        _ => Scene::lecture_sphere(24)?,
+    };
+    scene.size = (128, 128);
+    let o = &mut scene.objects[0];
+    match shape {
+        Shape::Torus => {
+            o.source = MeshSource::Torus { segments: 16 };
+            o.mesh = std::sync::Arc::new(crate::mesh::torus(16)?);
+            // Scaled to stay inside the frame: the position deviation cannot look past the
+            // image border, where a sliver covered in f32 but not in f64 has no neighbour.
+            o.transform = asset_transform(0.8, DQuat::from_rotation_x(40f64.to_radians()));
+        }
+        Shape::Cube => {
+            o.source = MeshSource::Cube;
+            o.mesh = std::sync::Arc::new(crate::mesh::cube());
+            let r = DQuat::from_euler(EulerRot::ZYX, 0.0, 35f64.to_radians(), 25f64.to_radians());
+            o.transform = asset_transform(0.7, r);
+        }
+        Shape::Sphere | Shape::Spot => {}
+    }
+    Ok(scene)
+}
+
+fn extreme_scene(e: Extreme) -> Result<Scene> {
+    let mut s = Scene::lecture_sphere(32)?;
+    s.size = (96, 96);
+    match e {
+        Extreme::NonUniformScale => {
+            s.set_preset(Preset::Phong);
+            s.objects[0].transform = DMat4::from_scale(DVec3::new(1.0, 1.0, 0.001));
+        }
+        Extreme::FarFromOrigin => {
+            s.set_preset(Preset::BlinnPhong);
+            let offset = DVec3::splat(1e7);
+            s.camera.eye += offset;
+            s.camera.target += offset;
+            s.objects[0].transform = DMat4::from_translation(offset);
+            s.lights = vec![Light::Point {
+                position: DVec3::new(2.0, 2.0, 2.0) + offset,
+                color: [0.8; 3],
+            }];
+        }
+        Extreme::Overbright => {
+            s.set_preset(Preset::Phong);
+            s.lights = vec![Light::Directional {
+                direction: DVec3::ONE.normalize(),
+                color: [5.0; 3],
+            }];
+            s.ambient = [2.0; 3];
+        }
+    }
+    Ok(s)
+}
+
+/// The 8-bit image of a reference colour in `format` (sRGB: IEC 61966-2-1).
+fn encode(width: u32, height: u32, color: &[DVec3], format: OutputFormat) -> RgbImage {
+    let srgb = |c: f64| {
+        let c = c.clamp(0.0, 1.0);
+        if c <= 0.0031308 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    let encoded: Vec<DVec3> = match format {
+        OutputFormat::Srgb => color
+            .iter()
+            .map(|c| DVec3::new(srgb(c.x), srgb(c.y), srgb(c.z)))
+            .collect(),
+        _ => color.to_vec(),
+    };
+    crate::metrics::to_rgb8(width, height, &encoded)
+}
+
+/// How far, in pixels, a device's edge may sit from the exact one: vertices snap to
+/// 2^-subPixelPrecisionBits of a pixel, and the f32 vertex transform adds well under 2^-10.
+pub fn edge_margin(sub_pixel_precision_bits: u32) -> f64 {
+    0.5f64.powi(sub_pixel_precision_bits.min(16) as i32) + 0.5f64.powi(10)
+}
+
+fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
+    let margin = edge_margin(r.device().limits().sub_pixel_precision_bits);
+    let actual = r.render(s)?.to_rgb8();
+    let reference = rasterize_with_margin(s, margin);
+    let (w, h) = s.size;
+    let expected = encode(w, h, &reference.strict.color, s.output);
+    let alternatives: Vec<Vec<[u8; 3]>> = reference
+        .alternatives
+        .iter()
+        .map(|cs| {
+            let img = encode(cs.len() as u32, 1, cs, s.output);
+            img.pixels().map(|p| p.0).collect()
+        })
+        .collect();
+    let leeway = EdgeLeeway {
+        alternatives: &alternatives,
+    };
+    Ok(judge(&actual, &expected, Some(leeway), IMAGE_TOLERANCE))
+}
+
+/// Threshold comparison with position deviation and edge leeway, the largest plain
+/// difference, and FLIP.
+fn judge(actual: &RgbImage, expected: &RgbImage, leeway: Option<EdgeLeeway<'_>>, t: Tolerance) -> Outcome {
+    let (w, h) = actual.dimensions();
+    let cmp = threshold_compare_at_edges(actual, expected, leeway, t.threshold, t.deviation);
+    let stats = error_stats(w, h, &to_linear(actual), &to_linear(expected), None);
+    let max = actual
+        .pixels()
+        .zip(expected.pixels())
+        .map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0))
+        .max()
+        .unwrap_or(0);
+    let pass = cmp.failed == 0 && stats.flip_mean <= t.flip;
+    Outcome {
+        status: if pass { Status::Pass } else { Status::Fail },
+        detail: format!(
+            "max {max}/255, {} px beyond {}/255 within {} px, FLIP {:.4}",
+            cmp.failed, t.threshold, t.deviation, stats.flip_mean
+        ),
+        images: (!pass).then(|| [expected.clone(), actual.clone(), cmp.difference]),
+        time: Duration::ZERO,
+    }
+}
+
+/// Inside the outline an MSAA pixel is shaded once, at its centre: held to the exact centres.
+const MSAA_INSIDE_STEPS: u32 = 2;
+
+/// N-sample MSAA against the exact sphere box-filtered over 8 × 8 points per pixel.
+/// - Inside the outline (pixels whose 3 × 3 neighbourhood the surface covers at every
+///   centre), within 2/255 of the exact image at the centres: the tessellation's error.
+/// - Over the image, RMSE at most 1.25/√N of what a perfect one-sample image (the exact
+///   centres) scores, plus 0.001: coverage from N well-spread samples errs as 1/√N.
+fn msaa(r: &mut Renderer, preset: Preset, samples: u32) -> Result<Outcome> {
+    let mut s = Scene::lecture_sphere(128)?;
+    s.size = (96, 96);
+    s.set_preset(preset);
+    s.set_silhouettes(None);
+    s.samples = samples;
+    s.output = OutputFormat::Float;
+    let frame = r.render(&s)?;
+    let got: Vec<DVec3> = frame
+        .float
+        .as_ref()
+        .map(|f| {
+            f.iter()
+                .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64).clamp(DVec3::ZERO, DVec3::ONE))
+                .collect()
+        })
+        .unwrap_or_default();
+    let (Some(boxed), Some(centres)) = (exact_supersampled(&s, 8), exact_supersampled(&s, 1)) else {
+        return Err(crate::Error::Internal("the sphere has no exact surface".into()));
+    };
+    let (w, h) = (s.size.0 as usize, s.size.1 as usize);
+    let inside = |i: usize| {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let (u, v) = (x + dx, y + dy);
+                u >= 0 && v >= 0 && u < w as i64 && v < h as i64 && boxed.covered[v as usize * w + u as usize]
+            })
+        })
+    };
+    let rmse = |a: &[DVec3], b: &[DVec3]| {
+        let sum: f64 = a.iter().zip(b).map(|(x, y)| (*x - *y).length_squared()).sum();
+        (sum / (3 * a.len().max(1)) as f64).sqrt()
+    };
+    let worst_inside = (0..w * h)
+        .filter(|&i| inside(i))
+        .map(|i| (got[i] - centres.color[i]).abs().max_element())
+        .fold(0.0, f64::max);
+    let (rmse_gpu, rmse_one) = (rmse(&got, &boxed.color), rmse(&centres.color, &boxed.color));
+    let bound = 1.25 * rmse_one / (samples as f64).sqrt() + 0.001;
+    let pass = got.len() == w * h && worst_inside <= MSAA_INSIDE_STEPS as f64 / 255.0 && rmse_gpu <= bound;
+    let to8 = |c: &[DVec3]| crate::metrics::to_rgb8(s.size.0, s.size.1, c);
+    let images = (!pass).then(|| {
+        let (expected, actual) = (to8(&boxed.color), to8(&got));
+        let difference = threshold_compare(&actual, &expected, 4, 1).difference;
+        [expected, actual, difference]
+    });
+    Ok(Outcome {
+        status: if pass { Status::Pass } else { Status::Fail },
+        detail: format!(
+            "inside max {:.1}/255, RMSE {rmse_gpu:.5} (bound {bound:.5}; one sample {rmse_one:.5})",
+            255.0 * worst_inside
+        ),
+        images,
+        time: Duration::ZERO,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_list_has_unique_names_and_every_group() {
+        let c = cases();
+        let mut names: Vec<&str> = c.iter().map(|c| c.name.as_str()).collect();
+        let n = names.len();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), n, "duplicate case names");
+        assert_eq!(c.iter().filter(|c| c.name.starts_with("matrix.")).count(), 6 * 4 * 3);
+        for group in ["msaa.", "output.srgb", "output.unorm", "extremes."] {
+            assert!(c.iter().any(|c| c.name.starts_with(group)), "{group}");
+        }
+        assert!(names.contains(&"matrix.phong.torus.point.1x"));
+    }
+}
