@@ -239,21 +239,39 @@ impl Case {
                 start,
             ));
         }
-        let mut outcome = match &self.spec {
+        let scene = match &self.spec {
             Spec::Matrix { preset, shape, lights } => {
                 let mut s = shape_scene(*shape)?;
                 s.lights = lights.of(&s);
                 s.set_preset(*preset);
-                compare_with_raster(r, &s)?
+                Some(s)
             }
             Spec::Output { format } => {
                 let mut s = shape_scene(Shape::Sphere)?;
                 s.set_preset(Preset::BlinnPhong);
                 s.output = *format;
-                compare_with_raster(r, &s)?
+                Some(s)
             }
-            Spec::Msaa { preset, samples } => msaa(r, *preset, *samples)?,
-            Spec::Extreme(e) => compare_with_raster(r, &extreme_scene(*e)?)?,
+            Spec::Msaa { .. } => None,
+            Spec::Extreme(e) => Some(extreme_scene(*e)?),
+        };
+        // Silhouettes wider than 1 px need the wideLines feature.
+        let widest = r.device().max_line_width();
+        let wide = scene
+            .iter()
+            .flat_map(|s| &s.objects)
+            .filter_map(|o| o.silhouettes)
+            .map(|l| l.width);
+        if let Some(width) = wide.into_iter().find(|&w| w > widest) {
+            return Ok(Outcome::not_supported(
+                format!("wideLines: silhouettes {width} px wide, the device draws at most {widest} px"),
+                start,
+            ));
+        }
+        let mut outcome = match (&self.spec, scene) {
+            (Spec::Msaa { preset, samples }, _) => msaa(r, *preset, *samples)?,
+            (_, Some(s)) => compare_with_raster(r, &s)?,
+            (_, None) => return Err(crate::Error::Internal(format!("case {} has no scene", self.name))),
         };
         outcome.time = start.elapsed();
         Ok(outcome)
