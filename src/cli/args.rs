@@ -52,7 +52,7 @@ pub struct ConformArgs {
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
     /// Only the cases drawn at these sample counts (1 for the single-sample cases; the MSAA
-    /// cases list 2, 4, 8 and 16).
+    /// cases list 2, 4, 8, 16, 32 and 64).
     #[arg(long, value_name = "N", num_args = 1..)]
     pub samples: Vec<u32>,
     /// Turn on the Vulkan validation layer (also ASHADE_VALIDATION=1); any error fails the run.

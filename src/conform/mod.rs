@@ -7,7 +7,7 @@
 //! The cases, by name:
 //! - `matrix.<mode>.<shape>.<lights>.1x`: every mode × {sphere, torus, cube, spot (OBJ + MTL +
 //!   texture)} × {distant, point, two lights}, against the reference rasteriser;
-//! - `msaa.<mode>.sphere.distant.<N>x`: N = 2, 4, 8, 16, against the exact sphere box-filtered
+//! - `msaa.<mode>.sphere.distant.<N>x`: N = 2, 4, …, 64, against the exact sphere box-filtered
 //!   over 8 × 8 points per pixel;
 //! - `output.<unorm|srgb>.sphere.blinn-phong.1x`: the two 8-bit encodings;
 //! - `extremes.<n>-<what>.1x`: the cases of shared/extremes.md that have a reference image.
@@ -157,8 +157,9 @@ pub struct Case {
     spec: Spec,
 }
 
-/// The MSAA sample counts listed (those a device lacks are NotSupported).
-pub const MSAA_COUNTS: [u32; 4] = [2, 4, 8, 16];
+/// The MSAA sample counts listed: every count Vulkan defines (those a device lacks are
+/// NotSupported).
+pub const MSAA_COUNTS: [u32; 6] = [2, 4, 8, 16, 32, 64];
 
 /// Every case, in a fixed order.
 pub fn cases() -> Vec<Case> {
