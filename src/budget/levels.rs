@@ -39,35 +39,83 @@ pub(crate) fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
     (middle, reach)
 }
 
-/// Cost weights (ms per megapixel-sample, ms per million triangles) fitted to the bench.
-pub(super) fn cost_weights() -> (f64, f64) {
-    static W: OnceLock<(f64, f64)> = OnceLock::new();
+/// The predicted frame time, in the bench's milliseconds on its device:
+/// `fixed + per_px · pixels·samples + per_tri · triangles + per_tri_sample · triangles·samples`
+/// (pixels and triangles in millions). The last term is there because a triangle costs more
+/// to rasterise at more samples: on lavapipe about 80 ns at 1× and 113 ns at 4×.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct CostModel {
+    pub fixed: f64,
+    pub per_px: f64,
+    pub per_tri: f64,
+    pub per_tri_sample: f64,
+}
+
+impl CostModel {
+    pub fn frame_ms(&self, pixels: f64, samples: f64, triangles: f64) -> f64 {
+        let (px, tri) = (pixels / 1e6, triangles / 1e6);
+        self.fixed + self.per_px * px * samples + self.per_tri * tri + self.per_tri_sample * tri * samples
+    }
+}
+
+/// Solves the 4 × 4 system `a x = b` by Gaussian elimination with partial pivoting.
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
+    for c in 0..4 {
+        let p = (c..4).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..4 {
+            let f = a[r][c] / a[c][c];
+            for k in c..4 {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 4];
+    for c in (0..4).rev() {
+        x[c] = (b[c] - (c + 1..4).map(|k| a[c][k] * x[k]).sum::<f64>()) / a[c][c];
+    }
+    Some(x)
+}
+
+/// The cost model, fitted by least squares of the median frame times over the committed
+/// bench rows (every mode, size, tessellation and sample count).
+pub(super) fn cost_model() -> CostModel {
+    static W: OnceLock<CostModel> = OnceLock::new();
     *W.get_or_init(|| {
-        // Least squares of median_ms = a·(pixels·samples/1e6) + b·(triangles/1e6) over the
-        // committed rows.
-        let rows: Vec<(f64, f64, f64)> = committed_rows()
+        let rows: Vec<([f64; 4], f64)> = committed_rows()
             .iter()
             .filter(|r| r.stacks > 0 && r.median_ms.is_finite())
             .map(|r| {
-                let px = r.width as f64 * r.height as f64 * r.samples as f64 / 1e6;
-                (px, r.triangles as f64 / 1e6, r.median_ms)
+                let (px, s, tri) = (r.width as f64 * r.height as f64 / 1e6, r.samples as f64, r.triangles as f64 / 1e6);
+                ([1.0, px * s, tri, tri * s], r.median_ms)
             })
             .collect();
-        let (mut sxx, mut sxy, mut syy, mut sxt, mut syt) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(x, y, t) in &rows {
-            sxx += x * x;
-            sxy += x * y;
-            syy += y * y;
-            sxt += x * t;
-            syt += y * t;
+        let (mut ata, mut atb) = ([[0.0; 4]; 4], [0.0; 4]);
+        for (x, t) in &rows {
+            for i in 0..4 {
+                atb[i] += x[i] * t;
+                for j in 0..4 {
+                    ata[i][j] += x[i] * x[j];
+                }
+            }
         }
-        let det = sxx * syy - sxy * sxy;
-        if det.abs() < 1e-12 {
-            return (10.0, 80.0);
-        }
-        let a = (sxt * syy - syt * sxy) / det;
-        let b = (syt * sxx - sxt * sxy) / det;
-        (a.max(1e-3), b.max(1e-3))
+        let fallback = CostModel {
+            fixed: 1.0,
+            per_px: 10.0,
+            per_tri: 80.0,
+            per_tri_sample: 0.0,
+        };
+        solve4(ata, atb).map_or(fallback, |[fixed, per_px, per_tri, per_tri_sample]| CostModel {
+            fixed: fixed.max(0.0),
+            per_px: per_px.max(1e-3),
+            per_tri: per_tri.max(1e-3),
+            per_tri_sample: per_tri_sample.max(0.0),
+        })
     })
 }
 

@@ -17,7 +17,8 @@
 //! smaller budget never takes fewer samples nor a coarser level for any object than a larger
 //! one does (see [`choose`]).
 //!
-//! Cost is predicted as pixels × samples plus triangles, with the two weights fitted to the
+//! Cost is predicted as a fixed part, pixels × samples, triangles, and triangles × samples
+//! (a triangle costs more to rasterise at more samples), with the four weights fitted to the
 //! same bench run: only the order of the candidates matters. A level of detail's triangle count
 //! is estimated from one simplification of the mesh (triangles ∝ 1/ε, as for the sphere).
 
@@ -28,7 +29,7 @@ use std::sync::OnceLock;
 use crate::bench::{BenchRow, ErrorModel, LodModel, View};
 use crate::scene::{MeshSource, Scene};
 pub(crate) use levels::bounding_sphere;
-use levels::{contrast, cost_weights, options, preset_name, Options};
+use levels::{contrast, cost_model, options, preset_name, CostModel, Options};
 pub use levels::{projected_radius, silhouette_px};
 
 /// The stacks (or torus segments) a budget chooses from.
@@ -169,7 +170,7 @@ struct Setup {
     /// Σ R² over the objects: each gets the budget's share in proportion to its R².
     area: f64,
     pixels: f64,
-    weights: (f64, f64),
+    costs: CostModel,
     floor2: f64,
 }
 
@@ -215,16 +216,16 @@ impl Setup {
             objects,
             area,
             pixels: w as f64 * h as f64,
-            weights: cost_weights(),
+            costs: cost_model(),
             floor2: floor * floor,
         }
     }
 
     /// The choice with sample count `samples[k]` and level `levels[i]` for object `i`.
     fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], fine: bool) -> Choice {
-        let (per_px, per_tri) = self.weights;
+        let samples = self.samples[k] as f64;
         let mut mse = self.floor2;
-        let mut cost = per_px * self.pixels * self.samples[k] as f64 / 1e6;
+        let mut cost = self.costs.frame_ms(self.pixels, samples, 0.0);
         let objects = self
             .objects
             .iter()
@@ -232,7 +233,7 @@ impl Setup {
             .map(|((object, o), &i)| {
                 let level = o.levels[i];
                 mse += o.share[i][k];
-                cost += per_tri * level.triangles / 1e6;
+                cost += self.costs.frame_ms(0.0, samples, level.triangles) - self.costs.fixed;
                 ObjectChoice {
                     object: *object,
                     tessellation: level.tessellation,
