@@ -91,7 +91,11 @@ pub(super) fn cost_model() -> CostModel {
             .iter()
             .filter(|r| r.stacks > 0 && r.median_ms.is_finite())
             .map(|r| {
-                let (px, s, tri) = (r.width as f64 * r.height as f64 / 1e6, r.samples as f64, r.triangles as f64 / 1e6);
+                let (px, s, tri) = (
+                    r.width as f64 * r.height as f64 / 1e6,
+                    r.samples as f64,
+                    r.triangles as f64 / 1e6,
+                );
                 ([1.0, px * s, tri, tri * s], r.median_ms)
             })
             .collect();
