@@ -58,30 +58,6 @@ impl CostModel {
     }
 }
 
-/// Solves the 4 × 4 system `a x = b` by Gaussian elimination with partial pivoting.
-fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
-    for c in 0..4 {
-        let p = (c..4).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() < 1e-12 {
-            return None;
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        for r in c + 1..4 {
-            let f = a[r][c] / a[c][c];
-            for k in c..4 {
-                a[r][k] -= f * a[c][k];
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = [0.0; 4];
-    for c in (0..4).rev() {
-        x[c] = (b[c] - (c + 1..4).map(|k| a[c][k] * x[k]).sum::<f64>()) / a[c][c];
-    }
-    Some(x)
-}
-
 /// The cost model, fitted by least squares of the median frame times over the committed
 /// bench rows (every mode, size, tessellation and sample count).
 pub(super) fn cost_model() -> CostModel {
@@ -114,7 +90,10 @@ pub(super) fn cost_model() -> CostModel {
             per_tri: 80.0,
             per_tri_sample: 0.0,
         };
-        solve4(ata, atb).map_or(fallback, |[fixed, per_px, per_tri, per_tri_sample]| CostModel {
+        // The normal equations are symmetric, so row- or column-major reads the same.
+        let m = glam::DMat4::from_cols_array_2d(&ata);
+        let solved = (m.determinant().abs() > 1e-12).then(|| (m.inverse() * glam::DVec4::from_array(atb)).to_array());
+        solved.map_or(fallback, |[fixed, per_px, per_tri, per_tri_sample]| CostModel {
             fixed: fixed.max(0.0),
             per_px: per_px.max(1e-3),
             per_tri: per_tri.max(1e-3),
