@@ -27,10 +27,17 @@ fn selected(args: &ConformArgs) -> anyhow::Result<Vec<Case>> {
         .filter(|c| args.samples.is_empty() || args.samples.contains(&c.samples()))
         .collect();
     if chosen.is_empty() {
+        let mut given = Vec::new();
+        if let Some(f) = &args.filter {
+            given.push(format!("--filter {f:?}"));
+        }
+        if !args.samples.is_empty() {
+            given.push(format!("--samples {:?}", args.samples));
+        }
         return Err(ashade::Error::limit(
-            "--filter / --samples",
-            "what was given",
-            "a selection of at least one case (see ashade conform --list)",
+            "the case selection",
+            given.join(" "),
+            "at least one case; none matches (see ashade conform --list)",
         )
         .into());
     }
