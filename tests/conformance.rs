@@ -25,21 +25,9 @@ use std::path::Path;
 use ashade::conform::{self, Shape, Status};
 use ashade::reference::exact;
 use ashade::shading::Preset;
-use ashade::Scene;
 use common::{assert_clean, assert_matches, renderer};
 
 const SIZE: (u32, u32) = (128, 128);
-
-/// The library's scene for a matrix shape (128², the canonical camera).
-fn shape_scene(shape: &str) -> Scene {
-    let shape = match shape {
-        "sphere" => Shape::Sphere,
-        "torus" => Shape::Torus,
-        "cube" => Shape::Cube,
-        _ => Shape::Spot,
-    };
-    conform::shape_scene(shape).unwrap()
-}
 
 /// Runs the library's cases whose names `select` picks (the same list as `ashade conform`)
 /// and fails on any Fail, with its images written as every comparison failure's are.
@@ -110,15 +98,15 @@ fn golden_images() {
     let bless = std::env::var("ASHADE_BLESS").is_ok_and(|v| v == "1");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
     let mut r = renderer();
-    let cases: [(&str, &str, Preset); 5] = [
-        ("sphere-flat", "sphere", Preset::Flat),
-        ("sphere-phong", "sphere", Preset::Phong),
-        ("sphere-gooch", "sphere", Preset::Gooch),
-        ("torus-blinn-phong", "torus", Preset::BlinnPhong),
-        ("spot-textured", "spot", Preset::Textured),
+    let cases: [(&str, Shape, Preset); 5] = [
+        ("sphere-flat", Shape::Sphere, Preset::Flat),
+        ("sphere-phong", Shape::Sphere, Preset::Phong),
+        ("sphere-gooch", Shape::Sphere, Preset::Gooch),
+        ("torus-blinn-phong", Shape::Torus, Preset::BlinnPhong),
+        ("spot-textured", Shape::Spot, Preset::Textured),
     ];
     for (name, shape, preset) in cases {
-        let mut scene = shape_scene(shape);
+        let mut scene = conform::shape_scene(shape).unwrap();
         scene.set_preset(preset);
         let actual = r.render(&scene).unwrap().to_rgb8();
         let path = dir.join(format!("{name}.png"));
@@ -153,7 +141,7 @@ fn tessellated_renders_converge_to_the_exact_surface() {
         let mut last = f64::INFINITY;
         let mut figures = Vec::new();
         for stacks in [8, 32, 128] {
-            let mut scene = shape_scene("sphere");
+            let mut scene = conform::shape_scene(Shape::Sphere).unwrap();
             scene.set_preset(preset);
             scene.set_silhouettes(None);
             scene.set_tessellation(stacks).unwrap();
@@ -185,7 +173,7 @@ fn tessellated_renders_converge_to_the_exact_surface() {
             assert!(last < 1.0 / 255.0, "{preset} at 128 stacks: RMSE {last}");
         }
     }
-    let mut torus = shape_scene("torus");
+    let mut torus = conform::shape_scene(Shape::Torus).unwrap();
     torus.set_preset(Preset::Phong);
     torus.set_tessellation(96).unwrap();
     let truth = exact(&torus).unwrap();

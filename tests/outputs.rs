@@ -3,6 +3,7 @@
 
 mod common;
 
+use ashade::metrics::{srgb_encode, unorm8};
 use ashade::reference::exact_supersampled;
 use ashade::scene::OutputFormat;
 use ashade::shading::Preset;
@@ -101,15 +102,6 @@ fn msaa_4x_converges_toward_the_supersampled_exact_image() {
     assert_clean(r);
 }
 
-/// The sRGB transfer function of IEC 61966-2-1, linear [0, 1] to encoded [0, 1].
-fn srgb_encode(c: f64) -> f64 {
-    if c <= 0.0031308 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
-
 /// `--srgb` stores round(255 srgb(clamp(c))) of the very colour the float attachment holds.
 /// Vulkan leaves the encoder's rounding to the device within its precision rules, so one
 /// step either way is allowed; the test also checks that the encoding really happened
@@ -130,7 +122,7 @@ fn srgb_output_is_the_srgb_formula_of_the_linear_colour() {
     for (i, c) in linear.iter().enumerate() {
         let (x, y) = ((i % 80) as u32, (i / 80) as u32);
         for k in 0..3 {
-            let want = (255.0 * srgb_encode(c[k])).round() as i32;
+            let want = unorm8(srgb_encode(c[k])) as i32;
             let got = srgb.get_pixel(x, y)[k] as i32;
             worst = worst.max((got - want).abs());
             moved += (got - unorm.get_pixel(x, y)[k] as i32 > 20) as usize;

@@ -106,12 +106,13 @@ pub fn conform(args: &ConformArgs) -> anyhow::Result<u8> {
 fn header(r: &Renderer) -> String {
     let info = r.device().info();
     let l = r.device().limits();
+    let t = ashade::conform::IMAGE_TOLERANCE;
     let samples: Vec<String> = r.supported_sample_counts().iter().map(|n| n.to_string()).collect();
     format!(
         "device: {info}\nlimits: subPixelPrecisionBits {}, subTexelPrecisionBits {}, \
          mipmapPrecisionBits {}, viewportSubPixelBits {}, sample counts {} (standardSampleLocations \
-         {}), strictLines {}, lineWidthRange {:?}\ntolerances: 4/255 within 1 px and FLIP mean <= \
-         0.01 against the f64 reference (MSAA: against the exact sphere; see docs/conformance.md)",
+         {}), strictLines {}, lineWidthRange {:?}\ntolerances: {}/255 within {} px and FLIP mean <= \
+         {} against the f64 reference (MSAA: against the exact sphere; see docs/conformance.md)",
         l.sub_pixel_precision_bits,
         l.sub_texel_precision_bits,
         l.mipmap_precision_bits,
@@ -120,6 +121,9 @@ fn header(r: &Renderer) -> String {
         l.standard_sample_locations != 0,
         l.strict_lines != 0,
         l.line_width_range,
+        t.threshold,
+        t.deviation,
+        t.flip,
     )
 }
 

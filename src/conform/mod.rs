@@ -30,7 +30,9 @@ use std::time::{Duration, Instant};
 use glam::{DMat4, DQuat, DVec3, EulerRot};
 use image::RgbImage;
 
-use crate::metrics::{error_stats, threshold_compare, threshold_compare_at_edges, to_linear, EdgeLeeway};
+use crate::metrics::{
+    error_stats, srgb_encode, threshold_compare, threshold_compare_at_edges, to_linear, unorm8, EdgeLeeway,
+};
 use crate::reference::{exact_supersampled, rasterize_with_margin};
 use crate::scene::{Light, MeshSource, OutputFormat};
 use crate::shading::Preset;
@@ -377,24 +379,16 @@ fn extreme_scene(e: Extreme) -> Result<Scene> {
     Ok(s)
 }
 
-/// The 8-bit image of a reference colour in `format` (sRGB: IEC 61966-2-1).
-fn encode(width: u32, height: u32, color: &[DVec3], format: OutputFormat) -> RgbImage {
-    let srgb = |c: f64| {
-        let c = c.clamp(0.0, 1.0);
-        if c <= 0.0031308 {
-            12.92 * c
+/// The 8 bits `format` stores for reference colour `c` (sRGB: IEC 61966-2-1).
+fn encode(c: DVec3, format: OutputFormat) -> [u8; 3] {
+    let f = |v: f64| {
+        if format == OutputFormat::Srgb {
+            srgb_encode(v)
         } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
+            v
         }
     };
-    let encoded: Vec<DVec3> = match format {
-        OutputFormat::Srgb => color
-            .iter()
-            .map(|c| DVec3::new(srgb(c.x), srgb(c.y), srgb(c.z)))
-            .collect(),
-        _ => color.to_vec(),
-    };
-    crate::metrics::to_rgb8(width, height, &encoded)
+    [unorm8(f(c.x)), unorm8(f(c.y)), unorm8(f(c.z))]
 }
 
 /// How far, in pixels, a device's edge may sit from the exact one: vertices snap to
@@ -408,14 +402,11 @@ fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
     let actual = r.render(s)?.to_rgb8();
     let reference = rasterize_with_margin(s, margin);
     let (w, h) = s.size;
-    let expected = encode(w, h, &reference.strict.color, s.output);
-    let alternatives: Vec<Vec<[u8; 3]>> = reference
-        .alternatives
-        .iter()
-        .map(|cs| {
-            let img = encode(cs.len() as u32, 1, cs, s.output);
-            img.pixels().map(|p| p.0).collect()
-        })
+    let expected = RgbImage::from_fn(w, h, |x, y| {
+        image::Rgb(encode(reference.strict.color[(y * w + x) as usize], s.output))
+    });
+    let alternatives: Vec<Vec<[u8; 3]>> = (reference.alternatives.iter())
+        .map(|cs| cs.iter().map(|&c| encode(c, s.output)).collect())
         .collect();
     let leeway = EdgeLeeway {
         alternatives: &alternatives,
