@@ -39,6 +39,6 @@ pub use frame::{Frame, PngCompression, PngTimes};
 pub use render::{plan, sequence};
 pub use render::{
     Cull, CullChoice, CullPolicy, CullReason, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared,
-    Readback, Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
+    Readback, Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT, STRIPS_MAX_PER_TRIANGLE,
 };
 pub use scene::Scene;

@@ -127,11 +127,12 @@ fn a_selector_matching_no_device_lists_what_was_found() {
     assert!(text.contains("no such device") && text.contains("found: #0"), "{text}");
 }
 
-/// Flat shading's indexed layout (a provoking vertex per triangle) against the de-indexed one
-/// it replaced: the same image, byte for byte, over procedural and real meshes, distant and
-/// point lights, textured flat and 4× MSAA. Also: far fewer vertices.
+/// Flat shading's strips and indexed list (a provoking vertex per triangle in both) against
+/// the de-indexed layout they replaced: the same image, byte for byte, over procedural and
+/// real meshes, distant and point lights, textured flat and 4× MSAA, with each mesh's
+/// automatic choice among them. Also: far fewer vertices.
 #[test]
-fn indexed_flat_gives_the_de_indexed_image() {
+fn strips_and_indexed_flat_give_the_de_indexed_image() {
     use ashade::shading::{Interpolation, Preset};
     use ashade::{FlatLayout, PrepareOptions};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
@@ -170,19 +171,35 @@ fn indexed_flat_gives_the_de_indexed_image() {
                     },
                 )
                 .unwrap();
-            let ix = r.prepare(&s).unwrap();
             let name = &s.objects[0].mesh.name;
             let triangles = de.mesh_vertices() / 3;
-            assert!(
-                ix.mesh_vertices() * 2 < de.mesh_vertices(),
-                "{name}: {} indexed vertices for {triangles} triangles",
-                ix.mesh_vertices()
-            );
-            let (a, b) = (r.draw(&de).unwrap(), r.draw(&ix).unwrap());
+            let a = r.draw(&de).unwrap();
             let lit = common::lit_pixels(&a);
             assert!(lit > 1000, "{name} variant {variant}: in view");
-            let differ = common::differing_pixels(&a, &b);
-            assert_eq!(differ, 0, "{name} variant {variant}: {differ} pixels differ");
+            for flat in [FlatLayout::Indexed, FlatLayout::Strips, FlatLayout::Auto] {
+                let p = r
+                    .prepare_with(
+                        &s,
+                        PrepareOptions {
+                            flat,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap();
+                let v = p.mesh_vertices();
+                assert!(
+                    v * 2 < de.mesh_vertices(),
+                    "{name}: {v} vertices {flat:?} for {triangles} triangles"
+                );
+                if flat == FlatLayout::Strips && name.starts_with("sphere") {
+                    assert!(
+                        v * 100 < triangles * 105,
+                        "{name}: {v} strip vertices for {triangles} triangles"
+                    );
+                }
+                let differ = common::differing_pixels(&a, &r.draw(&p).unwrap());
+                assert_eq!(differ, 0, "{name} variant {variant} {flat:?}: {differ} pixels differ");
+            }
         }
     }
     assert_clean(r);

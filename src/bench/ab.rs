@@ -4,9 +4,10 @@
 //! - **Culling**: every face drawn against back faces culled where the mesh is closed, over
 //!   the procedural solids and the OBJ meshes given; open meshes are listed too, and are not
 //!   culled (their ratio is noise).
-//! - **Flat layout**: flat shading de-indexed (three vertices per triangle, the former layout)
-//!   against indexed with a provoking vertex per triangle, with Gouraud timed in the same
-//!   rotation as the yardstick flat should not lose to.
+//! - **Flat layout**: flat shading de-indexed (three vertices per triangle, the former layout),
+//!   as an indexed list with a provoking vertex per triangle, and as strips, with Gouraud timed
+//!   in the same rotation as the yardstick flat should not lose to; over the sphere, the torus
+//!   and the OBJ meshes given.
 //!
 //! - **Normal format**: vertex normals as three floats against octahedral 2×16-bit, with
 //!   each one's error against the exact sphere: a trade, so both time and error are given.
@@ -49,27 +50,44 @@ pub struct CullRow {
     pub differing_pixels: usize,
 }
 
-/// Flat shading in both layouts, and Gouraud, on one sphere.
+/// Flat shading in each layout, and Gouraud, on one scene.
 #[derive(Clone, Debug, Serialize)]
 pub struct FlatRow {
-    /// Sphere stacks.
-    pub stacks: u32,
+    /// What was drawn.
+    pub scene: String,
     /// Output size, WxH.
     pub size: String,
     /// Triangles.
     pub triangles: usize,
     /// Vertices uploaded de-indexed.
     pub deindexed_vertices: usize,
-    /// Vertices uploaded indexed.
+    /// Vertices uploaded as an indexed list.
     pub indexed_vertices: usize,
+    /// Vertices uploaded as strips.
+    pub strip_vertices: usize,
+    /// The layout `FlatLayout::Auto` chose.
+    pub chosen: String,
     /// Median frame, flat de-indexed, ms.
     pub deindexed_ms: f64,
-    /// Median frame, flat indexed, ms.
+    /// Median frame, flat as an indexed list, ms.
     pub indexed_ms: f64,
+    /// Median frame, flat as strips, ms.
+    pub strips_ms: f64,
     /// Median frame, Gouraud, ms.
     pub gouraud_ms: f64,
-    /// Pixels whose RGBA differs between the two flat layouts.
+    /// Pixels whose RGBA differs between de-indexed and either other layout (the larger).
     pub differing_pixels: usize,
+}
+
+impl FlatRow {
+    /// The chosen layout's median frame, ms.
+    pub fn chosen_ms(&self) -> f64 {
+        if self.chosen == "strips" {
+            self.strips_ms
+        } else {
+            self.indexed_ms
+        }
+    }
 }
 
 /// One mode and tessellation with normals as f32 and as oct16.
@@ -201,48 +219,79 @@ pub fn culling_ab(
     Ok(rows)
 }
 
-/// The flat-layout A/B on the canonical sphere at each of `stacks` and `sizes`.
+/// The flat-layout A/B: the canonical sphere at each of `stacks` and `sizes`, then the torus
+/// (128 segments) and the OBJ meshes in `objs` at the larger size.
 pub fn flat_ab(
     r: &mut Renderer,
     stacks: &[u32],
     sizes: &[(u32, u32)],
+    objs: &[PathBuf],
     cfg: &BenchConfig,
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<Vec<FlatRow>> {
-    let total = stacks.len() * sizes.len();
+    let mut scenes: Vec<(String, Scene)> = Vec::new();
+    for &size in sizes {
+        for &n in stacks {
+            scenes.push((
+                format!("sphere, {n} stacks"),
+                super::scene_for(Preset::Flat, n, 1, size)?,
+            ));
+        }
+    }
+    let big = sizes.iter().copied().max_by_key(|s| s.0 * s.1).unwrap_or((1920, 1080));
+    let mut torus = super::scene_for(Preset::Flat, 2, 1, big)?;
+    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
+    torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+    scenes.push(("torus, 128 segments".into(), torus));
+    for path in objs {
+        let mut s = Scene::from_obj(path)?;
+        s.size = big;
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        scenes.push((name, s));
+    }
+    let total = scenes.len();
     let mut rows = Vec::new();
-    for (i, &size) in sizes.iter().enumerate() {
-        for (j, &n) in stacks.iter().enumerate() {
-            progress(
-                i * stacks.len() + j,
-                total,
-                &format!("flat layout: {n} stacks {}", size_name(size)),
-            );
-            let mut s = super::scene_for(Preset::Flat, n, 1, size)?;
-            let de = r.prepare_with(
+    for (i, (name, mut s)) in scenes.into_iter().enumerate() {
+        let size = s.size;
+        progress(i, total, &format!("flat layout: {name} {}", size_name(size)));
+        s.set_preset(Preset::Flat);
+        let with = |r: &mut Renderer, flat| {
+            r.prepare_with(
                 &s,
                 PrepareOptions {
-                    flat: FlatLayout::DeIndexed,
+                    flat,
                     ..Default::default()
                 },
-            )?;
-            let ix = r.prepare(&s)?;
-            s.set_preset(Preset::Gouraud);
-            let gouraud = r.prepare(&s)?;
-            let (de_v, ix_v) = (de.mesh_vertices(), ix.mesh_vertices());
-            let (t, images) = interleave(r, &[de, ix, gouraud], cfg)?;
-            rows.push(FlatRow {
-                stacks: n,
-                size: size_name(size),
-                triangles: s.triangle_count(),
-                deindexed_vertices: de_v,
-                indexed_vertices: ix_v,
-                deindexed_ms: t[0],
-                indexed_ms: t[1],
-                gouraud_ms: t[2],
-                differing_pixels: differing(&images[0], &images[1]),
-            });
-        }
+            )
+        };
+        let de = with(r, FlatLayout::DeIndexed)?;
+        let ix = with(r, FlatLayout::Indexed)?;
+        let st = with(r, FlatLayout::Strips)?;
+        let chosen = match FlatLayout::Auto.for_mesh(None, &s.objects[0].mesh) {
+            FlatLayout::Strips => "strips",
+            _ => "indexed",
+        };
+        let mut g = s.clone();
+        g.set_preset(Preset::Gouraud);
+        let gouraud = r.prepare(&g)?;
+        let vertices = [de.mesh_vertices(), ix.mesh_vertices(), st.mesh_vertices()];
+        let (t, images) = interleave(r, &[de, ix, st, gouraud], cfg)?;
+        rows.push(FlatRow {
+            scene: name,
+            size: size_name(size),
+            triangles: s.triangle_count(),
+            deindexed_vertices: vertices[0],
+            indexed_vertices: vertices[1],
+            strip_vertices: vertices[2],
+            chosen: chosen.into(),
+            deindexed_ms: t[0],
+            indexed_ms: t[1],
+            strips_ms: t[2],
+            gouraud_ms: t[3],
+            differing_pixels: differing(&images[0], &images[1]).max(differing(&images[0], &images[2])),
+        });
     }
     Ok(rows)
 }
@@ -298,7 +347,7 @@ pub fn normals_ab(
                 rmse[k] = super::frame_error(&f, &exact, &exact).1.map_or(f64::NAN, |e| e.rmse);
             }
             let bytes = |f| {
-                crate::render::VertexFormat::new(s.objects[0].shading, s.has_point_light(), f)
+                crate::render::VertexFormat::new(s.objects[0].shading, s.has_point_light(), f, FlatLayout::default())
                     .layout()
                     .stride
             };
@@ -355,20 +404,27 @@ pub fn ab_markdown(
             r.differing_pixels
         );
     }
-    md += "\n### Flat shading: de-indexed against indexed (provoking vertex), with Gouraud\n\n| stacks | size | triangles | vertices de-indexed | vertices indexed | de-indexed ms | indexed ms | Gouraud ms | indexed / de-indexed | indexed / Gouraud | differing pixels |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    md += &format!(
+        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\nAll three layouts carry the face values on each triangle's provoking vertex. *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle). Differing pixels: de-indexed against the other two.\n\n| scene | size | triangles | vertices de-indexed | indexed | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | strips / indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+        crate::STRIPS_MAX_PER_TRIANGLE
+    );
     for r in flat {
         md += &format!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |\n",
-            r.stacks,
+            "| {} | {} | {} | {} | {} | {} ({:.2}) | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {} |\n",
+            r.scene,
             r.size,
             r.triangles,
             r.deindexed_vertices,
             r.indexed_vertices,
+            r.strip_vertices,
+            r.strip_vertices as f64 / r.triangles.max(1) as f64,
             r.deindexed_ms,
             r.indexed_ms,
+            r.strips_ms,
             r.gouraud_ms,
-            r.indexed_ms / r.deindexed_ms,
-            r.indexed_ms / r.gouraud_ms,
+            r.chosen,
+            r.chosen_ms() / r.gouraud_ms,
+            r.strips_ms / r.indexed_ms,
             r.differing_pixels
         );
     }

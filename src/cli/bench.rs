@@ -45,7 +45,7 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         say!("{md}");
     } else if let Some(objs) = &args.ab {
         let cull = bench::culling_ab(r, objs, (1920, 1080), &cfg, &mut progress)?;
-        let flat = bench::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], &cfg, &mut progress)?;
+        let flat = bench::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], objs, &cfg, &mut progress)?;
         let normals = bench::normals_ab(r, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("ab-culling.csv"), &cull)?;

@@ -14,7 +14,7 @@
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
 //!   specialization constants, uniform block, colour format — and the pipeline cache;
 //! - `prepare`: [`Prepared`], uploads, the analysis of meshes ([`SceneAnalysis`]);
-//! - `pack`: vertex and edge buffers' contents (provoking vertices, octahedral normals);
+//! - `pack`: vertex and edge buffers' contents (flat's strips, octahedral normals);
 //! - `cull`: which faces a frame may skip, and why;
 //! - `target`: attachments and readback; `draw`: recording, submitting and reading a frame;
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`];
@@ -31,8 +31,8 @@ mod target;
 
 pub(crate) use cull::choose as choose_cull;
 pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
-pub(crate) use pack::{edge_layout, Provoking};
-pub use pack::{FlatLayout, NormalFormat};
+pub(crate) use pack::{edge_layout, Provoking, Strips};
+pub use pack::{FlatLayout, NormalFormat, STRIPS_MAX_PER_TRIANGLE};
 pub use prepare::{PrepareOptions, Prepared, SceneAnalysis};
 pub(crate) use program::VertexFormat;
 pub use target::Readback;

@@ -4,14 +4,19 @@
 //! face centroid for face shading that depends on the lit point, texture coordinates when
 //! textured.
 //!
-//! Face (flat) shading stays indexed. Each triangle gets a *provoking vertex* — its first
-//! corner, whose outputs a `flat` varying takes — that no other triangle provokes, and that
-//! vertex carries the triangle's face normal and centroid. A vertex is duplicated only when
-//! every corner of a triangle already provokes another triangle. On a closed mesh, with about
-//! half as many vertices as triangles, that is about one vertex per triangle instead of the
-//! three of a de-indexed mesh. The de-indexed layout is kept, selectable, to measure against.
-//! Both give the same image: the same vertex shader computes the same colour from the same
-//! face values, and the fragment shader takes it unchanged from the provoking vertex.
+//! Face (flat) shading never needs a triangle list. Its per-face values ride on each
+//! triangle's *provoking vertex* (the one whose outputs a `flat` varying takes), and in a
+//! triangle strip the provoking vertex of the strip's k-th triangle is its k-th vertex: every
+//! position in a strip but the last two provokes exactly one triangle. So [`Strips`] walks the
+//! mesh into strips and lays one vertex per strip position, carrying the face values of the
+//! triangle it provokes; the strips are drawn with primitive restart between them. On a
+//! regular mesh that is about one vertex per triangle, each fetched and shaded once, and a
+//! quarter of the index traffic of a list. Two layouts are kept, selectable, to measure
+//! against: an indexed list with a provoking vertex of its own per triangle
+//! ([`Provoking`], about one vertex per triangle too, but three indices each), and the
+//! de-indexed list it replaced (three vertices per triangle). All three give the same image:
+//! the same vertex shader computes the same colour from the same face values, and the
+//! fragment shader takes it unchanged from the provoking vertex.
 
 use ash::vk;
 
@@ -23,9 +28,15 @@ use crate::{Error, Result};
 /// How flat (face) shading lays out its per-face values.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum FlatLayout {
-    /// Indexed, with a provoking vertex per triangle carrying its face values (about one
-    /// vertex per triangle on a closed mesh).
+    /// Per mesh: strips where they need at most [`STRIPS_MAX_PER_TRIANGLE`] vertices per
+    /// triangle, else the indexed list (see [`FlatLayout::for_mesh`]).
     #[default]
+    Auto,
+    /// Triangle strips with primitive restart, one vertex per strip position carrying the face
+    /// values of the triangle it provokes (see [`Strips`]).
+    Strips,
+    /// An indexed list, with a provoking vertex per triangle carrying its face values (about
+    /// one vertex per triangle on a closed mesh).
     Indexed,
     /// Three vertices per triangle, each carrying the face values (the former layout).
     DeIndexed,
@@ -150,8 +161,213 @@ impl Provoking {
     }
 }
 
+/// Strips are chosen while they need at most this many vertices per triangle. Every vertex of
+/// a strip is fetched and shaded once; a vertex-cache-ordered list shades about one per
+/// triangle too, with three indices each. On lavapipe (`ashade bench --ab`, and four more
+/// interleaved runs) strips took 0.85–0.97 of the list's frame on the sphere and torus
+/// (1.00–1.02 per triangle); on the teapot, fandisk, Spot and the bunny (1.10–1.26) they took
+/// 0.93–1.06 of it from run to run, no consistent gain, so those stay lists.
+pub const STRIPS_MAX_PER_TRIANGLE: f64 = 1.05;
+
+impl FlatLayout {
+    /// What `self` means for `mesh`: `Auto` becomes `Strips` or `Indexed`, the others stay.
+    /// `strips` is the mesh's walk, made here when `Auto` needs it and none was given.
+    pub(crate) fn for_mesh(self, strips: Option<&Strips>, mesh: &Mesh) -> FlatLayout {
+        match self {
+            FlatLayout::Auto => {
+                let made;
+                let s = match strips {
+                    Some(s) => s,
+                    None => {
+                        made = Strips::new(mesh);
+                        &made
+                    }
+                };
+                if s.per_triangle() <= STRIPS_MAX_PER_TRIANGLE {
+                    FlatLayout::Strips
+                } else {
+                    FlatLayout::Indexed
+                }
+            }
+            other => other,
+        }
+    }
+}
+
+/// The index that ends one strip and starts the next (primitive restart, 32-bit indices).
+pub(crate) const RESTART: u32 = u32::MAX;
+
+/// Flat shading's strip form of `mesh`: one output vertex per strip position. Degenerate
+/// triangles (no face normal) are dropped, as the other layouts drop them.
+pub(crate) struct Strips {
+    /// The draw's indices: 0, 1, 2, … with [`RESTART`] between strips.
+    pub indices: Vec<u32>,
+    /// Per output vertex: the mesh vertex whose position (and texture coordinate) it has.
+    pub source: Vec<u32>,
+    /// Per output vertex: the triangle it provokes, or `u32::MAX` (a strip's last two).
+    pub owner: Vec<u32>,
+    /// How many strips.
+    pub strips: usize,
+}
+
+impl Strips {
+    /// Vertices per triangle drawn (1 for an endless strip, 3 for strips of one triangle).
+    pub fn per_triangle(&self) -> f64 {
+        let triangles = self.source.len() - 2 * self.strips;
+        self.source.len() as f64 / triangles.max(1) as f64
+    }
+
+    /// Walks the triangles into strips. A strip continues from its k-th triangle across the
+    /// edge of its last two vertices to the neighbour there, wound the same way (it has that
+    /// edge reversed), so each triangle keeps its winding; vertices are matched by index, so
+    /// texture seams end strips. Each strip starts from an unvisited triangle with the fewest
+    /// unvisited neighbours (the one most likely to be stranded otherwise), preferring the
+    /// latest to lose a neighbour, which keeps the walk local, and from whichever of its three
+    /// edges gives the longest strip.
+    pub fn new(mesh: &Mesh) -> Strips {
+        const NONE: u32 = u32::MAX;
+        let count = mesh.triangle_count();
+        let kept: Vec<bool> = (0..count).map(|t| mesh.face_normal(t).is_some()).collect();
+        let corners: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let tri = |t: usize| corners[t];
+        // The kept triangles around each vertex (compressed rows).
+        let n = mesh.positions.len();
+        let mut start = vec![0u32; n + 1];
+        for t in (0..count).filter(|&t| kept[t]) {
+            for v in tri(t) {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        // (triangle, corner) pairs, grouped by the corner's vertex.
+        let mut fill = start.clone();
+        let mut around = vec![(0u32, 0u8); start[n] as usize];
+        for t in (0..count).filter(|&t| kept[t]) {
+            for (k, v) in tri(t).into_iter().enumerate() {
+                around[fill[v as usize] as usize] = (t as u32, k as u8);
+                fill[v as usize] += 1;
+            }
+        }
+        // neighbour[t][e]: the kept triangle across edge e (corner e to e + 1) of t that has
+        // that edge reversed, if any (on a non-manifold edge, the first).
+        let neighbour: Vec<[u32; 3]> = (0..count)
+            .map(|t| {
+                let c = tri(t);
+                std::array::from_fn(|e| {
+                    let (a, b) = (c[e], c[(e + 1) % 3]);
+                    // Around b, a triangle whose corner after b is a.
+                    let row = &around[start[b as usize] as usize..start[b as usize + 1] as usize];
+                    row.iter()
+                        .find(|&&(u, k)| u as usize != t && tri(u as usize)[(k as usize + 1) % 3] == a)
+                        .map_or(NONE, |&(u, _)| u)
+                })
+            })
+            .collect();
+        let mut visited = vec![false; count];
+        // Which trial walk last claimed a triangle (a strip may loop back to its start).
+        let mut trial = vec![u32::MAX; count];
+        let walk = |seed: usize, rotation: usize, visited: &[bool], trial: &mut [u32], id: u32| {
+            let c = tri(seed);
+            let mut strip = vec![c[rotation], c[(rotation + 1) % 3], c[(rotation + 2) % 3]];
+            let mut tris = vec![seed as u32];
+            trial[seed] = id;
+            loop {
+                let k = strip.len() - 2;
+                let (a, b) = (strip[k], strip[k + 1]);
+                let last = *tris.last().expect("a strip has a triangle") as usize;
+                let d = tri(last);
+                let Some(e) = (0..3).find(|&e| {
+                    let (p, q) = (d[e], d[(e + 1) % 3]);
+                    (p == a && q == b) || (p == b && q == a)
+                }) else {
+                    break;
+                };
+                let u = neighbour[last][e];
+                if u == NONE || visited[u as usize] || trial[u as usize] == id {
+                    break;
+                }
+                trial[u as usize] = id;
+                let third = tri(u as usize).into_iter().find(|&v| v != a && v != b);
+                let Some(x) = third else { break };
+                tris.push(u);
+                strip.push(x);
+            }
+            (strip, tris)
+        };
+        // Unvisited neighbours per triangle, and a stack of candidates per count (an entry is
+        // stale once its triangle is visited or its count has changed).
+        let mut free: Vec<u8> = (0..count)
+            .map(|t| neighbour[t].iter().filter(|&&u| u != NONE).count() as u8)
+            .collect();
+        let mut stacks: [Vec<u32>; 4] = Default::default();
+        for t in (0..count).rev().filter(|&t| kept[t]) {
+            stacks[free[t] as usize].push(t as u32);
+        }
+        let mut out = Strips {
+            indices: Vec::new(),
+            source: Vec::new(),
+            owner: Vec::new(),
+            strips: 0,
+        };
+        let mut trials = 0u32;
+        loop {
+            let mut seed = None;
+            for (k, stack) in stacks.iter_mut().enumerate() {
+                while let Some(t) = stack.pop() {
+                    if !visited[t as usize] && free[t as usize] as usize == k {
+                        seed = Some(t as usize);
+                        break;
+                    }
+                }
+                if seed.is_some() {
+                    break;
+                }
+            }
+            let Some(seed) = seed else { break };
+            let mut best: Option<(Vec<u32>, Vec<u32>)> = None;
+            for rotation in 0..3 {
+                trials += 1;
+                let w = walk(seed, rotation, &visited, &mut trial, trials);
+                if best.as_ref().is_none_or(|b| w.1.len() > b.1.len()) {
+                    best = Some(w);
+                }
+            }
+            let Some((strip, tris)) = best else { break };
+            if out.strips > 0 {
+                out.indices.push(RESTART);
+            }
+            out.strips += 1;
+            for (k, &v) in strip.iter().enumerate() {
+                out.indices.push(out.source.len() as u32);
+                out.source.push(v);
+                out.owner.push(tris.get(k).copied().unwrap_or(NONE));
+            }
+            for &t in &tris {
+                visited[t as usize] = true;
+            }
+            for &t in &tris {
+                for u in neighbour[t as usize] {
+                    if u != NONE && !visited[u as usize] {
+                        free[u as usize] -= 1;
+                        stacks[free[u as usize] as usize].push(u);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
 /// Lays `mesh` out in `format` (see the module docs).
-pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat, flat: FlatLayout) -> Result<Packed> {
+/// `strips`: the mesh's walk, if already made (else it is made here when needed).
+pub(crate) fn vertex_data(
+    mesh: &Mesh,
+    format: VertexFormat,
+    flat: FlatLayout,
+    strips: Option<&Strips>,
+) -> Result<Packed> {
     let uv = if format.textured {
         Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
             path: mesh.name.clone().into(),
@@ -194,7 +410,33 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat, flat: FlatLayout) -
             vertices: mesh.positions.len(),
         });
     }
-    match flat {
+    let layout = if format.strips {
+        FlatLayout::Strips
+    } else {
+        match flat {
+            FlatLayout::DeIndexed => FlatLayout::DeIndexed,
+            _ => FlatLayout::Indexed,
+        }
+    };
+    // One vertex per entry of `source`, carrying the face values of the triangle `owner` names.
+    // A vertex that provokes no triangle (a strip's last two) feeds no flat colour; its own
+    // normal keeps the vertex shader's arithmetic finite.
+    let provoked = |mut data: Vec<f32>, source: &[u32], owner: &[u32], indices: Vec<u32>| {
+        data.reserve(source.len() * floats);
+        for (&src, &owner) in source.iter().zip(owner) {
+            let src = src as usize;
+            match (owner != u32::MAX).then(|| face_values(owner as usize)).flatten() {
+                Some((n, c)) => push(&mut data, src, &n, Some(&c)),
+                None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
+            }
+        }
+        Packed {
+            data,
+            indices: Some(indices),
+            vertices: source.len(),
+        }
+    };
+    match layout {
         FlatLayout::DeIndexed => {
             data.reserve(mesh.indices.len() * floats);
             for t in 0..mesh.triangle_count() {
@@ -210,23 +452,20 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat, flat: FlatLayout) -
                 vertices,
             })
         }
+        FlatLayout::Auto | FlatLayout::Strips => {
+            let made;
+            let p = match strips {
+                Some(s) => s,
+                None => {
+                    made = Strips::new(mesh);
+                    &made
+                }
+            };
+            Ok(provoked(data, &p.source, &p.owner, p.indices.clone()))
+        }
         FlatLayout::Indexed => {
             let p = Provoking::new(mesh);
-            data.reserve(p.source.len() * floats);
-            for (&src, &owner) in p.source.iter().zip(&p.owner) {
-                let src = src as usize;
-                // A vertex that provokes no triangle feeds no flat colour; its own normal keeps
-                // the vertex shader's arithmetic finite.
-                match (owner != u32::MAX).then(|| face_values(owner as usize)).flatten() {
-                    Some((n, c)) => push(&mut data, src, &n, Some(&c)),
-                    None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
-                }
-            }
-            Ok(Packed {
-                data,
-                indices: Some(p.indices),
-                vertices: p.source.len(),
-            })
+            Ok(provoked(data, &p.source, &p.owner, p.indices))
         }
     }
 }
@@ -234,7 +473,7 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat, flat: FlatLayout) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{cube, uv_sphere};
+    use crate::mesh::{cube, torus, uv_sphere};
     use crate::shading::Preset;
 
     /// The decoder of shaders/mesh.vert, in f64.
@@ -297,6 +536,77 @@ mod tests {
         }
     }
 
+    /// Every kept triangle is drawn once, wound as in the mesh, by the strip position that
+    /// carries its face values; degenerate ones are not drawn.
+    #[test]
+    fn strips_draw_each_triangle_once_wound_as_the_mesh_from_its_own_vertex() {
+        let mut open = uv_sphere(8).unwrap();
+        // Cut a hole and add a degenerate triangle: strips must stop at the boundary.
+        open.indices.drain(30..60);
+        open.indices.extend_from_slice(&[0, 0, 1]);
+        for m in [uv_sphere(16).unwrap(), torus(12).unwrap(), cube(), open] {
+            let s = Strips::new(&m);
+            let mut drawn = vec![0; m.triangle_count()];
+            for strip in s.indices.split(|&i| i == RESTART) {
+                assert!(strip.len() >= 3, "{}: a strip of {} vertices", m.name, strip.len());
+                assert!(
+                    strip.windows(2).all(|w| w[1] == w[0] + 1),
+                    "{}: one vertex per position",
+                    m.name
+                );
+                for k in 0..strip.len() - 2 {
+                    // Vulkan's strip order: (k, k+1, k+2), odd k as (k, k+2, k+1).
+                    let v = if k % 2 == 0 {
+                        [strip[k], strip[k + 1], strip[k + 2]]
+                    } else {
+                        [strip[k], strip[k + 2], strip[k + 1]]
+                    };
+                    let t = s.owner[v[0] as usize];
+                    assert_ne!(t, u32::MAX, "{}: position {k} provokes nothing", m.name);
+                    drawn[t as usize] += 1;
+                    let corners = v.map(|i| s.source[i as usize] as usize);
+                    let orig = m.triangle(t as usize);
+                    let r = (0..3)
+                        .find(|&r| orig[r] == corners[0])
+                        .expect("a corner of its triangle");
+                    assert_eq!(
+                        corners,
+                        [orig[r], orig[(r + 1) % 3], orig[(r + 2) % 3]],
+                        "{}: triangle {t}",
+                        m.name
+                    );
+                }
+                // The last two positions provoke nothing.
+                assert!(strip[strip.len() - 2..]
+                    .iter()
+                    .all(|&i| s.owner[i as usize] == u32::MAX));
+            }
+            for (t, &n) in drawn.iter().enumerate() {
+                let expected = m.face_normal(t).is_some() as u32;
+                assert_eq!(n, expected, "{}: triangle {t} drawn {n} times", m.name);
+            }
+        }
+    }
+
+    /// The procedural solids walk into long strips: about one vertex per triangle, which is
+    /// why `FlatLayout::Auto` draws them as strips.
+    #[test]
+    fn procedural_solids_need_about_one_vertex_per_triangle_in_strips() {
+        for m in [uv_sphere(64).unwrap(), uv_sphere(256).unwrap(), torus(128).unwrap()] {
+            let s = Strips::new(&m);
+            assert!(
+                s.per_triangle() < 1.03,
+                "{}: {:.3} per triangle",
+                m.name,
+                s.per_triangle()
+            );
+            assert_eq!(FlatLayout::Auto.for_mesh(Some(&s), &m), FlatLayout::Strips);
+        }
+        // A cube's faces cannot chain far: it stays an indexed list.
+        let c = cube();
+        assert_eq!(FlatLayout::Auto.for_mesh(None, &c), FlatLayout::Indexed);
+    }
+
     #[test]
     fn indexed_flat_packs_the_same_face_values_as_de_indexed() {
         let m = uv_sphere(8).unwrap();
@@ -304,11 +614,11 @@ mod tests {
         // With a point light the provoking vertex carries the face normal and centroid
         // (floats 3..9); under distant lights only the normal (floats 3..6).
         for (point, face_floats) in [(true, 3..9), (false, 3..6)] {
-            let format = VertexFormat::new(s, point, NormalFormat::F32);
+            let format = VertexFormat::new(s, point, NormalFormat::F32, FlatLayout::Indexed);
             assert_eq!(format.face_point, point);
             let (a, b) = (
-                vertex_data(&m, format, FlatLayout::Indexed).unwrap(),
-                vertex_data(&m, format, FlatLayout::DeIndexed).unwrap(),
+                vertex_data(&m, format, FlatLayout::Indexed, None).unwrap(),
+                vertex_data(&m, format, FlatLayout::DeIndexed, None).unwrap(),
             );
             let floats = format.layout().stride as usize / 4;
             assert_eq!(floats, face_floats.end);

@@ -15,8 +15,11 @@ use std::fmt;
 use std::sync::Arc;
 
 use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
-use super::{choose_cull, edge_layout, Cull, CullChoice, CullPolicy, NormalFormat, Provoking, SceneAnalysis};
-use crate::shading::{Model, Shading};
+use super::{
+    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, FlatLayout, NormalFormat, Provoking, SceneAnalysis, Strips,
+    STRIPS_MAX_PER_TRIANGLE,
+};
+use crate::shading::{Interpolation, Model, Shading};
 use crate::Scene;
 
 /// One pipeline the scene needs.
@@ -97,7 +100,11 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default());
+        let flat = match s.interpolation {
+            Interpolation::Face => FlatLayout::default().for_mesh(None, &object.mesh),
+            _ => FlatLayout::default(),
+        };
+        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default(), flat);
         let name = pipeline_name(s, scene.lights.len());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
@@ -174,13 +181,25 @@ fn pipeline_name(s: Shading, lights: usize) -> String {
 fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResource; 2] {
     let stride = format.layout().stride as u64;
     let (vertices, indices, per_triangle) = if format.face {
-        let p = Provoking::new(mesh);
-        let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
-        let note = format!(
-            " ({:.2} per triangle, a provoking vertex each; de-indexed: 3)",
-            vertices as f64 / faces.max(1) as f64
-        );
-        (vertices, p.indices.len() as u64, note)
+        let strips = Strips::new(mesh);
+        if format.strips {
+            let note = format!(
+                " ({:.2} per triangle along {} strips, one provoking vertex each; de-indexed: 3)",
+                strips.per_triangle(),
+                strips.strips
+            );
+            (strips.source.len() as u64, strips.indices.len() as u64, note)
+        } else {
+            let p = Provoking::new(mesh);
+            let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
+            let note = format!(
+                " ({:.2} per triangle, a provoking vertex each, as strips would need {:.2}, over \
+                 {STRIPS_MAX_PER_TRIANGLE}; de-indexed: 3)",
+                vertices as f64 / faces.max(1) as f64,
+                strips.per_triangle()
+            );
+            (vertices, p.indices.len() as u64, note)
+        }
     } else {
         (mesh.positions.len() as u64, mesh.indices.len() as u64, String::new())
     };

@@ -9,12 +9,13 @@ use std::time::{Duration, Instant};
 use ash::vk;
 
 use super::cull::{self, MeshFacts};
-use super::pack::{edge_data, vertex_data};
+use super::pack::{edge_data, vertex_data, Strips};
 use super::program::{
     output_format, sample_flags, uniform_stride, DrawUniforms, MeshPipeline, PassKey, PipelineKind, VertexFormat,
 };
 use super::{Cull, CullChoice, CullPolicy, FlatLayout, NormalFormat, Readback, Renderer, FRAMES_IN_FLIGHT};
 use crate::scene::{Object, Scene, Texture};
+use crate::shading::Interpolation;
 use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryUse, Sampler};
 use crate::{Error, Result};
 
@@ -48,16 +49,19 @@ pub struct PrepareOptions {
 }
 
 /// What preparing learns about a scene's meshes on the CPU alone — whether each is closed,
-/// and its bounds — so that it can be computed while the renderer is being created (the
+/// its bounds, and for flat shading its strips — so that it can be computed while the renderer is being created (the
 /// `ashade` binary does) and handed to [`Renderer::prepare_analysed`].
 pub struct SceneAnalysis {
     /// Per object: the mesh analysed and what was learnt (`None`: not needed).
     pub(super) objects: Vec<(Arc<crate::mesh::Mesh>, Option<MeshFacts>)>,
+    /// Per distinct mesh drawn flat: its strips.
+    strips: Vec<(Arc<crate::mesh::Mesh>, Arc<Strips>)>,
     pub(super) took: Duration,
 }
 
 impl SceneAnalysis {
-    /// Analyses every mesh of `scene` that `policy` may cull (each distinct mesh once).
+    /// Analyses every mesh of `scene` that `policy` may cull, and walks the strips of every
+    /// mesh drawn flat (each distinct mesh once).
     pub fn of(scene: &Scene, policy: CullPolicy) -> SceneAnalysis {
         let started = Instant::now();
         let mut seen: HashMap<*const crate::mesh::Mesh, MeshFacts> = HashMap::new();
@@ -73,10 +77,30 @@ impl SceneAnalysis {
                 (o.mesh.clone(), facts)
             })
             .collect();
+        // Flat shading's strips, per distinct mesh drawn flat (the layout is chosen from them).
+        let mut strips: Vec<(Arc<crate::mesh::Mesh>, Arc<Strips>)> = Vec::new();
+        for o in scene
+            .objects
+            .iter()
+            .filter(|o| o.shading.interpolation == Interpolation::Face)
+        {
+            if !strips.iter().any(|(m, _)| Arc::ptr_eq(m, &o.mesh)) {
+                strips.push((o.mesh.clone(), Arc::new(Strips::new(&o.mesh))));
+            }
+        }
         SceneAnalysis {
             objects,
+            strips,
             took: started.elapsed(),
         }
+    }
+
+    /// The strips of `mesh`, if this analysis walked that very mesh.
+    fn strips(&self, mesh: &Arc<crate::mesh::Mesh>) -> Option<Arc<Strips>> {
+        self.strips
+            .iter()
+            .find(|(m, _)| Arc::ptr_eq(m, mesh))
+            .map(|(_, s)| Arc::clone(s))
     }
 
     /// How long the analysis took.
@@ -371,7 +395,19 @@ impl Renderer {
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
         b.facts.push(fact);
         let started = Instant::now();
-        let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals);
+        // Flat's layout is chosen per mesh, from its strips (walked once per mesh).
+        let strips = match (object.shading.interpolation, options.flat) {
+            (Interpolation::Face, FlatLayout::Auto | FlatLayout::Strips) => Some(Arc::clone(
+                b.strips.entry(Arc::as_ptr(&object.mesh)).or_insert_with(|| {
+                    analysis
+                        .strips(&object.mesh)
+                        .unwrap_or_else(|| Arc::new(Strips::new(&object.mesh)))
+                }),
+            )),
+            _ => None,
+        };
+        let flat = options.flat.for_mesh(strips.as_deref(), &object.mesh);
+        let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals, flat);
         // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
         let pipeline = MeshPipeline {
             shading: object.shading,
@@ -388,7 +424,7 @@ impl Renderer {
         let started = Instant::now();
         let key = (Arc::as_ptr(&object.mesh), Some(format));
         let mesh = shared(&mut b.mesh_index, &mut b.meshes, key, || {
-            let packed = vertex_data(&object.mesh, format, options.flat)?;
+            let packed = vertex_data(&object.mesh, format, flat, strips.as_deref())?;
             b.mesh_vertices += packed.vertices;
             let vertices = self.upload(
                 "vertices",
@@ -507,6 +543,8 @@ struct Builder {
     mesh_index: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), Option<usize>>,
     textures: Vec<Image>,
     texture_index: HashMap<*const Texture, Option<usize>>,
+    /// Flat shading's strips, per mesh.
+    strips: HashMap<*const crate::mesh::Mesh, Arc<Strips>>,
     mesh_vertices: usize,
     uploaded: u64,
     pipeline_time: Duration,

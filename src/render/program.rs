@@ -10,7 +10,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
 use super::pack::edge_layout;
-use super::{Cull, NormalFormat, Renderer};
+use super::{Cull, FlatLayout, NormalFormat, Renderer};
 use crate::scene::{Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
@@ -81,17 +81,22 @@ pub(crate) struct VertexFormat {
     pub textured: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
+    /// Face shading laid along triangle strips, drawn with primitive restart (see
+    /// `render/pack.rs`); otherwise a triangle list.
+    pub strips: bool,
 }
 
 impl VertexFormat {
     /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
-    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
+    /// Face shading is laid out as `flat` says.
+    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat, flat: FlatLayout) -> VertexFormat {
         let face = shading.interpolation == Interpolation::Face;
         VertexFormat {
             face,
             face_point: face && (point_lights || shading.model != Model::Lambert),
             textured: shading.textured,
             normals,
+            strips: face && flat == FlatLayout::Strips,
         }
     }
 
@@ -332,6 +337,7 @@ impl Renderer {
                 pipeline_layout: &self.layouts[kind.layout()].0,
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
+                strips: matches!(kind, PipelineKind::Mesh(m) if m.format.strips),
                 cull: cull.flags(),
                 samples: pass_key.1,
             },
@@ -363,6 +369,7 @@ mod tests {
                             face_point,
                             textured,
                             normals,
+                            strips: face,
                         };
                         let (vert, frag) = f.shaders(interpolation);
                         for name in [vert, frag] {
@@ -378,19 +385,31 @@ mod tests {
     fn the_centroid_is_packed_only_where_the_lit_point_matters() {
         let flat = Preset::Flat.shading();
         let f32n = NormalFormat::F32;
-        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
-        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
+        assert_eq!(
+            VertexFormat::new(flat, false, f32n, FlatLayout::default())
+                .layout()
+                .stride,
+            24
+        );
+        assert_eq!(
+            VertexFormat::new(flat, true, f32n, FlatLayout::default())
+                .layout()
+                .stride,
+            36
+        );
         // A highlight needs the eye direction from the centroid even under distant lights.
         let face_phong = Shading {
             model: Model::Phong,
             ..flat
         };
-        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
+        assert!(VertexFormat::new(face_phong, false, f32n, FlatLayout::default()).face_point);
         // Vertex and pixel shading never carry it.
         let gouraud = Preset::Gouraud.shading();
-        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
+        assert!(!VertexFormat::new(gouraud, true, f32n, FlatLayout::default()).face_point);
         assert_eq!(
-            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
+            VertexFormat::new(gouraud, true, NormalFormat::Oct16, FlatLayout::default())
+                .layout()
+                .stride,
             16
         );
     }
