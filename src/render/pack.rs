@@ -217,6 +217,93 @@ impl Strips {
         self.source.len() as f64 / triangles.max(1) as f64
     }
 
+    /// The strips of `mesh`: its triangles chained in their own order where that is within
+    /// 2% of one vertex per triangle (the procedural solids emit theirs band by band: 1.01 for
+    /// the 256-stack sphere, in a few milliseconds), else the walk ([`Strips::walk`]) where it
+    /// does better.
+    pub fn new(mesh: &Mesh) -> Strips {
+        let ordered = Strips::in_order(mesh);
+        if ordered.per_triangle() <= 1.02 {
+            return ordered;
+        }
+        let walked = Strips::walk(mesh);
+        if walked.per_triangle() < ordered.per_triangle() {
+            walked
+        } else {
+            ordered
+        }
+    }
+
+    /// Chains the kept triangles in mesh order: the next triangle continues the strip when it
+    /// has the edge of the strip's last two vertices in the direction the strip's parity needs
+    /// (then it keeps its winding), else it starts a strip, from the corner that lets the
+    /// triangle after it continue, if one does. One pass, no adjacency.
+    pub fn in_order(mesh: &Mesh) -> Strips {
+        let kept: Vec<u32> = (0..mesh.triangle_count())
+            .filter(|&t| mesh.face_normal(t).is_some())
+            .map(|t| t as u32)
+            .collect();
+        let tri = |t: u32| mesh.triangle(t as usize).map(|i| i as u32);
+        // The corner of `c` after the directed edge a -> b, if `c` has that edge.
+        let after = |c: [u32; 3], a: u32, b: u32| {
+            (0..3)
+                .find(|&k| c[k] == a && c[(k + 1) % 3] == b)
+                .map(|k| c[(k + 2) % 3])
+        };
+        let mut out = Strips {
+            indices: Vec::new(),
+            source: Vec::new(),
+            owner: Vec::new(),
+            strips: 0,
+        };
+        let mut strip: Vec<u32> = Vec::new();
+        let mut tris: Vec<u32> = Vec::new();
+        for (i, &t) in kept.iter().enumerate() {
+            let c = tri(t);
+            if !strip.is_empty() {
+                let k = strip.len() - 2;
+                let (a, b) = if k.is_multiple_of(2) {
+                    (strip[k], strip[k + 1])
+                } else {
+                    (strip[k + 1], strip[k])
+                };
+                if let Some(x) = after(c, a, b) {
+                    strip.push(x);
+                    tris.push(t);
+                    continue;
+                }
+                out.push(&strip, &tris);
+                strip.clear();
+                tris.clear();
+            }
+            // The rotation whose last edge, reversed, the next triangle has (else the first).
+            let next = kept.get(i + 1).map(|&u| tri(u));
+            let r = (0..3)
+                .find(|&r| next.is_some_and(|n| after(n, c[(r + 2) % 3], c[(r + 1) % 3]).is_some()))
+                .unwrap_or(0);
+            strip.extend([c[r], c[(r + 1) % 3], c[(r + 2) % 3]]);
+            tris.push(t);
+        }
+        out.push(&strip, &tris);
+        out
+    }
+
+    /// Appends one strip: its vertices (mesh indices) and the triangles its positions provoke.
+    fn push(&mut self, strip: &[u32], tris: &[u32]) {
+        if strip.is_empty() {
+            return;
+        }
+        if self.strips > 0 {
+            self.indices.push(RESTART);
+        }
+        self.strips += 1;
+        for (k, &v) in strip.iter().enumerate() {
+            self.indices.push(self.source.len() as u32);
+            self.source.push(v);
+            self.owner.push(tris.get(k).copied().unwrap_or(u32::MAX));
+        }
+    }
+
     /// Walks the triangles into strips. A strip continues from its k-th triangle across the
     /// edge of its last two vertices to the neighbour there, wound the same way (it has that
     /// edge reversed), so each triangle keeps its winding; vertices are matched by index, so
@@ -224,7 +311,7 @@ impl Strips {
     /// unvisited neighbours (the one most likely to be stranded otherwise), preferring the
     /// latest to lose a neighbour, which keeps the walk local, and from whichever of its three
     /// edges gives the longest strip.
-    pub fn new(mesh: &Mesh) -> Strips {
+    pub fn walk(mesh: &Mesh) -> Strips {
         const NONE: u32 = u32::MAX;
         let count = mesh.triangle_count();
         let kept: Vec<bool> = (0..count).map(|t| mesh.face_normal(t).is_some()).collect();
@@ -335,15 +422,7 @@ impl Strips {
                 }
             }
             let Some((strip, tris)) = best else { break };
-            if out.strips > 0 {
-                out.indices.push(RESTART);
-            }
-            out.strips += 1;
-            for (k, &v) in strip.iter().enumerate() {
-                out.indices.push(out.source.len() as u32);
-                out.source.push(v);
-                out.owner.push(tris.get(k).copied().unwrap_or(NONE));
-            }
+            out.push(&strip, &tris);
             for &t in &tris {
                 visited[t as usize] = true;
             }
@@ -544,8 +623,14 @@ mod tests {
         // Cut a hole and add a degenerate triangle: strips must stop at the boundary.
         open.indices.drain(30..60);
         open.indices.extend_from_slice(&[0, 0, 1]);
-        for m in [uv_sphere(16).unwrap(), torus(12).unwrap(), cube(), open] {
-            let s = Strips::new(&m);
+        // Reordered for the vertex cache, the sphere no longer chains in order: the walk's case.
+        let mut shuffled = uv_sphere(16).unwrap();
+        shuffled.optimize();
+        let meshes = [uv_sphere(16).unwrap(), torus(12).unwrap(), cube(), open, shuffled];
+        for (m, s) in meshes
+            .iter()
+            .flat_map(|m| [(m, Strips::in_order(m)), (m, Strips::walk(m)), (m, Strips::new(m))])
+        {
             let mut drawn = vec![0; m.triangle_count()];
             for strip in s.indices.split(|&i| i == RESTART) {
                 assert!(strip.len() >= 3, "{}: a strip of {} vertices", m.name, strip.len());
@@ -588,19 +673,36 @@ mod tests {
         }
     }
 
-    /// The procedural solids walk into long strips: about one vertex per triangle, which is
-    /// why `FlatLayout::Auto` draws them as strips.
+    /// The procedural solids chain into long strips in their own order, and the walk finds
+    /// them again once the order is lost: about one vertex per triangle, which is why
+    /// `FlatLayout::Auto` draws them as strips.
     #[test]
     fn procedural_solids_need_about_one_vertex_per_triangle_in_strips() {
         for m in [uv_sphere(64).unwrap(), uv_sphere(256).unwrap(), torus(128).unwrap()] {
             let s = Strips::new(&m);
             assert!(
-                s.per_triangle() < 1.03,
+                s.per_triangle() < 1.02,
                 "{}: {:.3} per triangle",
                 m.name,
                 s.per_triangle()
             );
+            assert!(Strips::in_order(&m).per_triangle() < 1.04, "{}: in order", m.name);
             assert_eq!(FlatLayout::Auto.for_mesh(Some(&s), &m), FlatLayout::Strips);
+            let mut shuffled = m.clone();
+            shuffled.optimize();
+            let (ordered, walked) = (Strips::in_order(&shuffled), Strips::walk(&shuffled));
+            assert!(
+                ordered.per_triangle() > 1.5,
+                "{}: {:.3} in order",
+                m.name,
+                ordered.per_triangle()
+            );
+            assert!(
+                walked.per_triangle() < 1.05,
+                "{}: {:.3} walked",
+                m.name,
+                walked.per_triangle()
+            );
         }
         // A cube's faces cannot chain far: it stays an indexed list.
         let c = cube();

@@ -391,10 +391,6 @@ impl Renderer {
         let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         let started = Instant::now();
         let fact = analysis.facts(k, object, options.culling);
-        b.adjacency_time += started.elapsed();
-        let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
-        b.facts.push(fact);
-        let started = Instant::now();
         // Flat's layout is chosen per mesh, from its strips (walked once per mesh).
         let strips = match (object.shading.interpolation, options.flat) {
             (Interpolation::Face, FlatLayout::Auto | FlatLayout::Strips) => Some(Arc::clone(
@@ -406,7 +402,14 @@ impl Renderer {
             )),
             _ => None,
         };
-        let flat = options.flat.for_mesh(strips.as_deref(), &object.mesh);
+        let flat = match object.shading.interpolation {
+            Interpolation::Face => options.flat.for_mesh(strips.as_deref(), &object.mesh),
+            _ => options.flat,
+        };
+        b.adjacency_time += started.elapsed();
+        let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
+        b.facts.push(fact);
+        let started = Instant::now();
         let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals, flat);
         // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
         let pipeline = MeshPipeline {
