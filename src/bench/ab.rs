@@ -75,19 +75,12 @@ pub struct FlatRow {
     pub strips_ms: f64,
     /// Median frame, Gouraud, ms.
     pub gouraud_ms: f64,
+    /// Median frame, flat as chosen, interleaved with Gouraud alone (three times the frames).
+    pub pair_flat_ms: f64,
+    /// Median frame, Gouraud, in that pair.
+    pub pair_gouraud_ms: f64,
     /// Pixels whose RGBA differs between de-indexed and either other layout (the larger).
     pub differing_pixels: usize,
-}
-
-impl FlatRow {
-    /// The chosen layout's median frame, ms.
-    pub fn chosen_ms(&self) -> f64 {
-        if self.chosen == "strips" {
-            self.strips_ms
-        } else {
-            self.indexed_ms
-        }
-    }
 }
 
 /// One mode and tessellation with normals as f32 and as oct16.
@@ -278,6 +271,14 @@ pub fn flat_ab(
         let gouraud = r.prepare(&g)?;
         let vertices = [de.mesh_vertices(), ix.mesh_vertices(), st.mesh_vertices()];
         let (t, images) = interleave(r, &[de, ix, st, gouraud], cfg)?;
+        // Flat as chosen against Gouraud, the comparison the layouts serve, in a rotation of
+        // their own and three times the frames: a few per cent is the question there.
+        let pair_cfg = BenchConfig {
+            frames: 3 * cfg.frames,
+            ..cfg.clone()
+        };
+        let pair = [with(r, FlatLayout::Auto)?, r.prepare(&g)?];
+        let (pair, _) = interleave(r, &pair, &pair_cfg)?;
         rows.push(FlatRow {
             scene: name,
             size: size_name(size),
@@ -290,6 +291,8 @@ pub fn flat_ab(
             indexed_ms: t[1],
             strips_ms: t[2],
             gouraud_ms: t[3],
+            pair_flat_ms: pair[0],
+            pair_gouraud_ms: pair[1],
             differing_pixels: differing(&images[0], &images[1]).max(differing(&images[0], &images[2])),
         });
     }
@@ -405,8 +408,9 @@ pub fn ab_markdown(
         );
     }
     md += &format!(
-        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\nAll three layouts carry the face values on each triangle's provoking vertex. *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle). Differing pixels: de-indexed against the other two.\n\n| scene | size | triangles | vertices de-indexed | indexed | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | strips / indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
-        crate::STRIPS_MAX_PER_TRIANGLE
+        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\nAll three layouts carry the face values on each triangle's provoking vertex. *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second rotation of just those two, with {} frames each. Differing pixels: de-indexed against the other two.\n\n| scene | size | triangles | vertices de-indexed | indexed | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | strips / indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+        crate::STRIPS_MAX_PER_TRIANGLE,
+        3 * cfg.frames
     );
     for r in flat {
         md += &format!(
@@ -423,7 +427,7 @@ pub fn ab_markdown(
             r.strips_ms,
             r.gouraud_ms,
             r.chosen,
-            r.chosen_ms() / r.gouraud_ms,
+            r.pair_flat_ms / r.pair_gouraud_ms,
             r.strips_ms / r.indexed_ms,
             r.differing_pixels
         );
