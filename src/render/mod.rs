@@ -14,7 +14,8 @@
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
 //!   specialization constants, uniform block, colour format — and the pipeline cache;
 //! - `prepare`: [`Prepared`], uploads, the analysis of meshes ([`SceneAnalysis`]);
-//! - `pack`: vertex and edge buffers' contents (flat's strips, octahedral normals);
+//! - `pack`: vertex and edge buffers' contents (flat's layouts, octahedral normals);
+//! - `strips`: flat shading's triangle strips (chained in order or walked);
 //! - `cull`: which faces a frame may skip, and why;
 //! - `target`: attachments and readback; `draw`: recording, submitting and reading a frame;
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`];
@@ -27,6 +28,7 @@ pub mod plan;
 mod prepare;
 mod program;
 pub mod sequence;
+mod strips;
 mod target;
 
 pub(crate) use cull::choose as choose_cull;

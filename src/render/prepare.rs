@@ -49,8 +49,9 @@ pub struct PrepareOptions {
 }
 
 /// What preparing learns about a scene's meshes on the CPU alone — whether each is closed,
-/// its bounds, and for flat shading its strips — so that it can be computed while the renderer is being created (the
-/// `ashade` binary does) and handed to [`Renderer::prepare_analysed`].
+/// its bounds, and for flat shading its strips — so that it can be computed while the
+/// renderer is being created (the `ashade` binary does) and handed to
+/// [`Renderer::prepare_analysed`].
 pub struct SceneAnalysis {
     /// Per object: the mesh analysed and what was learnt (`None`: not needed).
     pub(super) objects: Vec<(Arc<crate::mesh::Mesh>, Option<MeshFacts>)>,
