@@ -242,7 +242,9 @@ impl Strips {
             for &t in &tris {
                 for u in neighbour[t as usize] {
                     if u != NONE && !visited[u as usize] {
-                        free[u as usize] -= 1;
+                        // Saturating: on a non-manifold edge (or a duplicated triangle) u may be
+                        // t's neighbour without t being u's.
+                        free[u as usize] = free[u as usize].saturating_sub(1);
                         stacks[free[u as usize] as usize].push(u);
                     }
                 }
@@ -312,6 +314,47 @@ mod tests {
             for (t, &n) in drawn.iter().enumerate() {
                 let expected = m.face_normal(t).is_some() as u32;
                 assert_eq!(n, expected, "{}: triangle {t} drawn {n} times", m.name);
+            }
+        }
+    }
+
+    /// Meshes that are not manifold — a triangle given twice, three triangles on one edge,
+    /// a neighbour wound the other way — still give strips that draw each triangle once. (The
+    /// soups found the walk's free-neighbour count going below zero, a panic, before it
+    /// saturated.)
+    #[test]
+    fn non_manifold_meshes_strip_without_panicking() {
+        let mut m = uv_sphere(6).unwrap();
+        let first: Vec<u32> = m.indices[..3].to_vec();
+        // The first triangle twice, and a fin on its first edge, and that edge's
+        // neighbour again wound backwards.
+        let apex = m.positions.len() as u32;
+        m.positions.push([0.3, 1.4, 0.2]);
+        m.normals.push([0.0, 1.0, 0.0]);
+        m.texcoords.as_mut().expect("the sphere has texcoords").push([0.0, 0.0]);
+        m.indices.extend_from_slice(&first);
+        m.indices.extend_from_slice(&[first[0], first[1], apex]);
+        m.indices.extend_from_slice(&[first[1], first[0], apex]);
+        // And triangle soups over a few shared vertices: every edge many times, both ways.
+        let mut meshes = vec![m];
+        let mut x = 12345u64;
+        let mut next = |n: u64| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 33) % n
+        };
+        for k in 0..2000 {
+            let mut soup = cube();
+            let v = [6, 8, 12, 24][k % 4];
+            soup.indices = (0..3 * (4 + next(60))).map(|_| next(v) as u32).collect();
+            meshes.push(soup);
+        }
+        for m in &meshes {
+            for s in [Strips::in_order(m), Strips::walk(m), Strips::new(m)] {
+                let drawn = s.owner.iter().filter(|&&t| t != u32::MAX).count();
+                let kept = (0..m.triangle_count()).filter(|&t| m.face_normal(t).is_some()).count();
+                assert_eq!(drawn, kept, "{}", m.name);
+                let mut seen = std::collections::HashSet::new();
+                assert!(s.owner.iter().filter(|&&t| t != u32::MAX).all(|&t| seen.insert(t)));
             }
         }
     }
