@@ -191,6 +191,32 @@ fn case_08_degenerate_triangles_make_no_nan_and_no_silhouette() {
 }
 
 #[test]
+fn case_08_a_mesh_of_only_degenerate_triangles_renders_the_background_in_every_mode() {
+    let mut m = mesh::uv_sphere(4).unwrap();
+    // Collinear corners, a repeated index, two bit-identical points: no face has an area.
+    m.positions = vec![[-0.5, 0.0, 0.0], [0.0, 0.0, 0.0], [0.5, 0.0, 0.0]];
+    m.normals = vec![[0.0, 0.0, 1.0]; 3];
+    m.texcoords = Some(vec![[0.5, 0.5]; 3]);
+    m.indices = vec![0, 2, 1, 0, 0, 1];
+    m.known_closure = None;
+    assert!((0..m.triangle_count()).all(|t| m.face_normal(t).is_none()));
+    let mut r = renderer();
+    for preset in Preset::ALL {
+        let mut s = Scene::lecture_sphere(4).unwrap();
+        s.size = (32, 32);
+        s.set_preset(preset);
+        s.objects[0].mesh = Arc::new(m.clone());
+        let f = render_finite(&mut r, &s);
+        let background = f.rgba[..4].to_vec();
+        assert!(
+            f.rgba.chunks_exact(4).all(|p| p == background.as_slice()),
+            "{preset}: a mesh without area drew something"
+        );
+    }
+    assert_clean(r);
+}
+
+#[test]
 fn case_09_missing_mtl_or_texture() {
     let d = dir("c09");
     // A missing MTL: default material, with a warning.

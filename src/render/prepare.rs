@@ -429,6 +429,11 @@ impl Renderer {
         let key = (Arc::as_ptr(&object.mesh), Some(format));
         let mesh = shared(&mut b.mesh_index, &mut b.meshes, key, || {
             let packed = vertex_data(&object.mesh, format, flat, strips.as_deref())?;
+            // Flat shading drops degenerate triangles; a mesh of nothing else draws nothing
+            // (as its other modes draw nothing visible), with no zero-sized buffer.
+            if packed.vertices == 0 || packed.indices.as_ref().is_some_and(|ix| ix.is_empty()) {
+                return Ok(None);
+            }
             b.mesh_vertices += packed.vertices;
             let vertices = self.upload(
                 "vertices",
