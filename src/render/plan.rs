@@ -100,9 +100,11 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        let flat = match s.interpolation {
-            Interpolation::Face => FlatLayout::default().for_mesh(None, &object.mesh),
-            _ => FlatLayout::default(),
+        // Flat's layout is chosen from the mesh's strips, walked once here.
+        let strips = (s.interpolation == Interpolation::Face).then(|| Strips::new(&object.mesh));
+        let flat = match &strips {
+            Some(st) => FlatLayout::default().for_mesh(Some(st), &object.mesh),
+            None => FlatLayout::default(),
         };
         let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default(), flat);
         let name = pipeline_name(s, scene.lights.len());
@@ -116,7 +118,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
         }
         sets += 1 + s.textured as usize;
         if seen_mesh.insert((Arc::as_ptr(&object.mesh), Some(format))) {
-            uploads.extend(mesh_uploads(&object.mesh, format));
+            uploads.extend(mesh_uploads(&object.mesh, format, strips.as_ref()));
         }
         if let (true, Some(t)) = (s.textured, &object.material.texture) {
             if seen_texture.insert(Arc::as_ptr(t)) {
@@ -177,11 +179,13 @@ fn pipeline_name(s: Shading, lights: usize) -> String {
     .to_lowercase()
 }
 
-/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them.
-fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResource; 2] {
+/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them (`strips`: the
+/// mesh's, if already walked).
+fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat, strips: Option<&Strips>) -> [PlannedResource; 2] {
     let stride = format.layout().stride as u64;
     let (vertices, indices, per_triangle) = if format.face {
-        let strips = Strips::new(mesh);
+        let mut made = None;
+        let strips = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
         if format.strips {
             let note = format!(
                 " ({:.2} per triangle along {} strips, one provoking vertex each; de-indexed: 3)",
