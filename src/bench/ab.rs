@@ -139,6 +139,28 @@ fn size_name(size: (u32, u32)) -> String {
     format!("{}x{}", size.0, size.1)
 }
 
+/// `base` with its object's mesh the 128-segment torus, seen from above and in front.
+fn torus_scene(base: &Scene) -> Result<Scene> {
+    let mut torus = base.clone();
+    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
+    torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+    Ok(torus)
+}
+
+/// Each OBJ file's scene at `size`, named by its file name.
+fn obj_scenes(objs: &[PathBuf], size: (u32, u32)) -> Result<Vec<(String, Scene)>> {
+    objs.iter()
+        .map(|path| {
+            let mut s = Scene::from_obj(path)?;
+            s.size = size;
+            let name = path
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            Ok((name, s))
+        })
+        .collect()
+}
+
 /// The culling A/B over the sphere (256 stacks), the torus (128 segments), the cube and the
 /// OBJ meshes in `objs`, at `size`, in flat and Blinn-Phong.
 pub fn culling_ab(
@@ -151,23 +173,14 @@ pub fn culling_ab(
     let mut scenes: Vec<(String, Scene)> = Vec::new();
     let mut sphere = Scene::lecture_sphere(256)?;
     sphere.size = size;
-    let mut torus = sphere.clone();
-    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
-    torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+    let torus = torus_scene(&sphere)?;
     let mut cube = sphere.clone();
     cube.objects[0].mesh = std::sync::Arc::new(crate::mesh::cube());
     cube.camera.eye = glam::DVec3::new(3.0, 2.5, 4.0);
     scenes.push(("sphere, 256 stacks".into(), sphere));
     scenes.push(("torus, 128 segments".into(), torus));
     scenes.push(("cube".into(), cube));
-    for path in objs {
-        let mut s = Scene::from_obj(path)?;
-        s.size = size;
-        let name = path
-            .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        scenes.push((name, s));
-    }
+    scenes.extend(obj_scenes(objs, size)?);
     let modes = [Preset::Flat, Preset::BlinnPhong];
     let total = scenes.len() * modes.len();
     let mut rows = Vec::new();
@@ -232,18 +245,9 @@ pub fn flat_ab(
         }
     }
     let big = sizes.iter().copied().max_by_key(|s| s.0 * s.1).unwrap_or((1920, 1080));
-    let mut torus = super::scene_for(Preset::Flat, 2, 1, big)?;
-    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
-    torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+    let torus = torus_scene(&super::scene_for(Preset::Flat, 2, 1, big)?)?;
     scenes.push(("torus, 128 segments".into(), torus));
-    for path in objs {
-        let mut s = Scene::from_obj(path)?;
-        s.size = big;
-        let name = path
-            .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        scenes.push((name, s));
-    }
+    scenes.extend(obj_scenes(objs, big)?);
     let total = scenes.len();
     let mut rows = Vec::new();
     for (i, (name, mut s)) in scenes.into_iter().enumerate() {
