@@ -120,3 +120,96 @@ fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mes
     println!("{}", report.join("\n"));
     assert_clean(r);
 }
+
+/// The bunny as `ashade bench --budget` frames it: its bounding sphere the canonical unit
+/// sphere, seen from `distance` by the canonical camera, at `size`.
+fn bunny_on_camera(preset: Preset, size: (u32, u32), distance: f64) -> ashade::Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/stanford-bunny.obj");
+    let mut object = ashade::Scene::from_obj(&path).unwrap().objects[0].clone();
+    let (lo, hi) = object.mesh.bounds();
+    let middle = (lo + hi) * 0.5;
+    let reach = (0..object.mesh.positions.len())
+        .map(|i| (object.mesh.position(i) - middle).length())
+        .fold(0.0f64, f64::max);
+    object.transform =
+        glam::DMat4::from_scale(glam::DVec3::splat(1.0 / reach)) * glam::DMat4::from_translation(-middle);
+    let mut scene = scene_for(preset, 8, 1, size).unwrap();
+    scene.camera.eye = glam::DVec3::Z * distance;
+    scene.objects = vec![object];
+    scene.set_preset(preset);
+    scene.set_silhouettes(None);
+    scene
+}
+
+/// The level-of-detail model alone, fitted on smooth meshes, under-predicts the scanned
+/// bunny's levels: in `ashade bench --budget` it chose 1/512 of the extent in the first case
+/// here and measured 0.0196 against its budget of 0.01 (the second: 1/256, 0.0201 against
+/// 0.01). Measured on thumbnails first, the chosen level meets the budget itself.
+#[test]
+fn a_scanned_mesh_measured_on_thumbnails_meets_its_budget() {
+    let mut r = renderer();
+    let supported: Vec<u32> = r.supported_sample_counts().into_iter().filter(|&s| s <= 4).collect();
+    let mut report = Vec::new();
+    for (preset, size, distance, max_error) in [
+        (Preset::Phong, (256, 256), 2.5, 0.01),
+        (Preset::BlinnPhong, (512, 512), 3.5, 0.01),
+    ] {
+        let mut scene = bunny_on_camera(preset, size, distance);
+        let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+        let model_alone = budget::choose(&scene, max_error, &supported);
+        let calibration = budget::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
+        assert!(!calibration.is_empty());
+        let mut choice = budget::choose_with(&scene, max_error, &supported, &calibration);
+        assert!(choice.reachable, "{preset} {max_error}: {choice}");
+        let half = (size.0 / 2, size.1 / 2);
+        assert_eq!(choice.objects[0].measured_on, Some(half), "{choice}");
+        budget::apply_with(&mut scene, &mut choice, &calibration).unwrap();
+        let p = r.prepare(&scene).unwrap();
+        let frame = r.draw_with(&p, DrawOptions::default()).unwrap();
+        let (all, _) = frame_error(&frame, &boxed, &centre);
+        report.push(format!(
+            "{preset} {}x{} at {distance}, budget {max_error}: {:?} of the extent ({:?} by the model alone), \
+             {} triangles, {} samples, predicted {:.5}, measured {:.5}",
+            size.0,
+            size.1,
+            choice.objects[0].lod,
+            model_alone.objects[0].lod,
+            scene.objects[0].mesh.triangle_count(),
+            choice.samples,
+            choice.predicted,
+            all.rmse
+        ));
+        assert!(all.rmse <= max_error, "{}", report.last().unwrap());
+    }
+    println!("{}", report.join("\n"));
+    assert_clean(r);
+}
+
+#[test]
+fn render_measures_an_obj_meshs_levels_before_choosing_and_explain_says_so() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .env("ASHADE_VALIDATION", "1")
+        .arg("render")
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj"))
+        .args([
+            "--mode",
+            "phong",
+            "--size",
+            "320x180",
+            "--max-error",
+            "0.01",
+            "--explain",
+        ])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("measuring object 1's 8 levels of detail on a 160x90 thumbnail"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("levels measured on a 160x90 thumbnail"), "{stdout}");
+}

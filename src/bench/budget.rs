@@ -91,7 +91,6 @@ pub fn budget_grid(
     let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
     let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
     let mut built: HashMap<(&'static str, u32), Arc<Mesh>> = HashMap::new();
-    let mut lods: HashMap<(String, u32), Arc<Mesh>> = HashMap::new();
     let mut rows = Vec::new();
     let mut done = 0;
     for &mesh in meshes {
@@ -121,12 +120,18 @@ pub fn budget_grid(
                         continue;
                     }
                     let probe = on_camera(o, &base, preset);
-                    let measured = measure_lods(r, cfg, &probe, mesh, &samples, &mut lods)?;
+                    let measured = measure_lods(r, cfg, &probe, &samples)?;
                     (probe, measured)
                 }
             };
+            // The chooser measures an OBJ mesh's levels on a thumbnail first, as `render` does.
+            let calibration = if obj.is_some() {
+                budget::calibrate(r, &probe, &samples, &mut |_, _, _| {})?
+            } else {
+                budget::Calibration::default()
+            };
             for budget_e in BUDGETS {
-                let choice = budget::choose(&probe, budget_e, &samples);
+                let choice = budget::choose_with(&probe, budget_e, &samples, &calibration);
                 let picked = choice.objects.first();
                 let n = picked.and_then(|o| o.tessellation).unwrap_or(0);
                 let lod = picked.and_then(|o| o.lod).unwrap_or(0.0);
@@ -211,7 +216,6 @@ pub fn lod_calibration(
     let supported = r.supported_sample_counts();
     let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
     let total = CALIBRATION_MESHES.len() * Preset::ALL.len() * sizes.len() * distances.len();
-    let mut lods: HashMap<(String, u32), Arc<Mesh>> = HashMap::new();
     let mut rows = Vec::new();
     let mut done = 0;
     for mesh in CALIBRATION_MESHES {
@@ -240,7 +244,7 @@ pub fn lod_calibration(
             let (lo, hi) = o.mesh.bounds();
             let extent = (hi - lo).max_element();
             let (_, reach) = budget::bounding_sphere(&o.mesh);
-            for (_, lod, s, rmse, _) in measure_lods(r, cfg, &scene, mesh, &samples, &mut lods)? {
+            for (_, lod, s, rmse, _) in measure_lods(r, cfg, &scene, &samples)? {
                 rows.push(LodRow {
                     mesh: mesh.into(),
                     mode: preset.name().into(),
@@ -399,25 +403,15 @@ fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, cra
 
 /// Every level of detail the chooser can pick for `scene`'s OBJ mesh, and the full mesh, at
 /// each of `samples`, measured against the full mesh's reference. Levels are simplified once
-/// per mesh and shared through `lods`.
-fn measure_lods(
-    r: &mut Renderer,
-    cfg: &BenchConfig,
-    scene: &Scene,
-    name: &str,
-    samples: &[u32],
-    lods: &mut HashMap<(String, u32), Arc<Mesh>>,
-) -> Result<Vec<Measured>> {
+/// per mesh and process ([`budget::simplified_shared`], shared with the chooser's thumbnails).
+fn measure_lods(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene, samples: &[u32]) -> Result<Vec<Measured>> {
     let (boxed, centre) = full_mesh_reference(r, scene)?;
     let full = scene.objects[0].mesh.clone();
     let mut measured = Vec::new();
     for lod in LOD_ERRORS.iter().map(|&e| Some(e)).chain([None]) {
         let mesh = match lod {
             None => full.clone(),
-            Some(e) => lods
-                .entry((name.to_string(), e.to_bits()))
-                .or_insert_with(|| Arc::new(full.simplified(e).0))
-                .clone(),
+            Some(e) => budget::simplified_shared(&full, e),
         };
         for &s in samples {
             let mut case = scene.clone();

@@ -480,6 +480,25 @@ pub fn lod_model_markdown(lods: &[LodModel], sphere: &ErrorModel, rows: &[super:
         ratios.len(),
         median(ratios.clone()).unwrap_or(f64::NAN)
     );
+    md += &format!(
+        "\n### Measured on thumbnails before choosing\n\n\
+         The model carries over poorly from these smooth meshes to a scan: on the Stanford bunny a \
+         level measures several times the MSE it predicts (its bumps and long interior silhouettes \
+         move when simplified), though neither its simplifier distance nor its normal deviation \
+         differs from the teapot's; and a level's error does not add to the full mesh's aliasing: \
+         a coarse level of the bunny errs about as much at 192 as at 512 pixels while the full \
+         mesh's aliasing falls to a fifth. So `render --max-error` and `bench --budget` first draw \
+         each OBJ object alone at every level, its full mesh and every sample count, against the \
+         full mesh at 16 samples a pixel, on two thumbnails of the asked view (same camera and \
+         aspect, half and a quarter of its height; images at most {} pixels high at their own \
+         size). Each configuration's MSE is carried on from the larger thumbnail to the asked \
+         height at the rate the two show per doubling of the height: within 1/2 and 1 for the \
+         full mesh (its aliasing falls along the outline), within 1 and 2 for a level (its departure from the full \
+         mesh never falls: details a thumbnail blurs away show at a larger size); a coarser level \
+         is never taken to err less than a finer one. Without a device to draw them \
+         (`budget::choose`), the model alone predicts.\n",
+        crate::budget::MEASURED_UP_TO
+    );
     md
 }
 

@@ -125,6 +125,8 @@ pub(super) struct Options {
     pub levels: Vec<Level>,
     /// `share[level][k]`: at the `k`-th supported sample count.
     pub share: Vec<Vec<f64>>,
+    /// The thumbnail the shares were measured on, if they were ([`super::calibrate`]).
+    pub measured_on: Option<(u32, u32)>,
 }
 
 /// Triangles of a level of detail at `e`, estimated as `k / e` (capped at the full mesh),
@@ -258,6 +260,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], ou
         outline_scale,
         levels,
         share,
+        measured_on: None,
     }
 }
 

@@ -22,12 +22,16 @@
 //! same bench run: only the order of the candidates matters. A level of detail's triangle count
 //! is estimated from one simplification of the mesh (triangles ∝ 1/ε, as for the sphere).
 
+mod calibrate;
 mod levels;
 
 use std::sync::OnceLock;
 
 use crate::bench::{BenchRow, ErrorModel, LodModel, View};
 use crate::scene::{MeshSource, Scene};
+use calibrate::measured;
+pub(crate) use calibrate::simplified_shared;
+pub use calibrate::{calibrate, needs_calibration, Calibration, MEASURED_UP_TO};
 pub(crate) use levels::bounding_sphere;
 use levels::{contrast, cost_model, options, preset_name, CostModel, Options};
 pub use levels::{projected_radius, silhouette_px};
@@ -103,6 +107,9 @@ pub struct ObjectChoice {
     /// Its silhouette's projected length against the circle of that radius (1 for the
     /// procedural solids).
     pub outline_scale: f64,
+    /// The thumbnail its OBJ levels were measured on ([`calibrate`]); `None`: predicted by
+    /// the model alone.
+    pub measured_on: Option<(u32, u32)>,
 }
 
 /// What a budget chose for a scene.
@@ -146,11 +153,14 @@ impl std::fmt::Display for Choice {
                 ),
                 (None, None) => format!("its own mesh, {:.0} triangles", o.triangles),
             };
-            let outline = if o.outline_scale > 1.0 {
+            let mut outline = if o.outline_scale > 1.0 {
                 format!(", silhouette {:.1}× its circle", o.outline_scale)
             } else {
                 String::new()
             };
+            if let Some((w, h)) = o.measured_on {
+                outline += &format!(", levels measured on a {w}x{h} thumbnail");
+            }
             writeln!(
                 f,
                 "  object {}: {what} (projected radius {:.0} px{outline}, predicted share of MSE {:.2e})",
@@ -175,7 +185,7 @@ struct Setup {
 }
 
 impl Setup {
-    fn new(scene: &Scene, supported: &[u32]) -> Setup {
+    fn new(scene: &Scene, supported: &[u32], calibration: &Calibration) -> Setup {
         let model = model();
         let (w, h) = scene.size;
         let samples: Vec<u32> = if supported.is_empty() {
@@ -200,8 +210,13 @@ impl Setup {
                     _ => (silhouette_px(scene, o) / (2.0 * std::f64::consts::PI * view.radius_px).max(1e-9)).max(1.0),
                 };
                 let mut options = options(o, m, view, &samples, outline_scale);
-                let contrast = contrast(o, scene.background);
-                options.share.iter_mut().flatten().for_each(|x| *x *= contrast);
+                match calibration.object(k, &samples) {
+                    Some(c) => measured(&mut options, c),
+                    None => {
+                        let contrast = contrast(o, scene.background);
+                        options.share.iter_mut().flatten().for_each(|x| *x *= contrast);
+                    }
+                }
                 Some((k, options))
             })
             .collect();
@@ -242,6 +257,7 @@ impl Setup {
                     predicted_mse: o.share[i][k],
                     radius_px: o.radius_px,
                     outline_scale: o.outline_scale,
+                    measured_on: o.measured_on,
                 }
             })
             .collect();
@@ -322,7 +338,13 @@ impl Setup {
 /// samples or a coarser level than a larger one. Raising either lowers the predicted error,
 /// so the result still meets the budget.
 pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
-    let setup = Setup::new(scene, supported);
+    choose_with(scene, max_error, supported, &Calibration::default())
+}
+
+/// [`choose`], with the OBJ objects' shares as `calibration` measured them (where it measured
+/// them for `supported`) instead of as the model predicts.
+pub fn choose_with(scene: &Scene, max_error: f64, supported: &[u32], calibration: &Calibration) -> Choice {
+    let setup = Setup::new(scene, supported, calibration);
     let (k0, levels0, first) = setup.cheapest(max_error);
     let (mut k, mut levels) = (k0, levels0.clone());
     for b in setup.breakpoints().into_iter().filter(|&b| b > max_error) {
@@ -342,6 +364,12 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
 /// each OBJ mesh simplified to its level of detail (the choice's triangle counts then become
 /// the real ones), and the sample count.
 pub fn apply(scene: &mut Scene, choice: &mut Choice) -> crate::Result<()> {
+    apply_with(scene, choice, &Calibration::default())
+}
+
+/// [`apply`], taking each measured level's mesh from `calibration` instead of simplifying
+/// again.
+pub fn apply_with(scene: &mut Scene, choice: &mut Choice, calibration: &Calibration) -> crate::Result<()> {
     for c in &mut choice.objects {
         let Some(o) = scene.objects.get_mut(c.object) else {
             continue;
@@ -358,9 +386,11 @@ pub fn apply(scene: &mut Scene, choice: &mut Choice) -> crate::Result<()> {
                 }
             }
             (None, Some(e), MeshSource::Obj(_)) => {
-                let (lod, _) = o.mesh.simplified(e);
+                let lod = calibration
+                    .mesh(c.object, e)
+                    .unwrap_or_else(|| std::sync::Arc::new(o.mesh.simplified(e).0));
                 c.triangles = lod.triangle_count() as f64;
-                o.mesh = std::sync::Arc::new(lod);
+                o.mesh = lod;
             }
             _ => {}
         }

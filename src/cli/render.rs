@@ -59,8 +59,10 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             let asked = budget_asked(args, &scene)?;
             let mut choice = None;
             if let Some((e, false)) = asked {
-                let samples = [scene.samples];
-                choice = Some(apply_budget(&mut scene, e, &samples)?);
+                if !ashade::budget::needs_calibration(&scene) {
+                    let samples = [scene.samples];
+                    choice = Some(apply_budget(&mut scene, e, &samples, None, args.quiet, &mut None)?);
+                }
             }
             let mesh_build = started.elapsed();
             let analysis = ashade::SceneAnalysis::of(&scene, ashade::CullPolicy::Auto);
@@ -78,9 +80,17 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     }
     let mut renderer = renderer?;
     // A budget that chooses the sample count too needs the device's counts (the objects whose
-    // mesh changes are analysed again in prepare).
-    if let Some((e, true)) = asked {
-        choice = Some(apply_budget(&mut scene, e, &renderer.supported_sample_counts())?);
+    // mesh changes are analysed again in prepare), and so does one that measures OBJ meshes'
+    // levels of detail on thumbnails.
+    let mut measuring = None;
+    let on_device = match asked {
+        Some((e, true)) => Some((e, renderer.supported_sample_counts())),
+        Some((e, false)) if choice.is_none() => Some((e, vec![scene.samples])),
+        _ => None,
+    };
+    if let Some((e, samples)) = on_device {
+        let (r, quiet) = (Some(&mut renderer), args.quiet);
+        choice = Some(apply_budget(&mut scene, e, &samples, r, quiet, &mut measuring)?);
     }
     if args.explain {
         scene.validate()?;
@@ -131,7 +141,13 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         frame.save_png_with(&output, args.png_compression)
     })?;
     if args.timings {
-        print_timings(&stages, (mesh_build, analysis.took()), &png, started.elapsed());
+        print_timings(
+            &stages,
+            (mesh_build, analysis.took()),
+            measuring,
+            &png,
+            started.elapsed(),
+        );
     }
     say!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
@@ -153,10 +169,12 @@ pub(super) fn validation_clean(log: &ashade::vk::ValidationLog) -> anyhow::Resul
 }
 
 /// One line per stage of a single render, in the order they run, then the total.
-/// `beside` is the mesh build and adjacency, which ran beside instance and device creation.
+/// `beside` is the mesh build and adjacency, which ran beside instance and device creation;
+/// `measuring`, the error budget's thumbnails of OBJ meshes, where it drew them.
 fn print_timings(
     stages: &[(&'static str, std::time::Duration)],
     beside: (std::time::Duration, std::time::Duration),
+    measuring: Option<std::time::Duration>,
     png: &ashade::PngTimes,
     total: std::time::Duration,
 ) {
@@ -168,6 +186,7 @@ fn print_timings(
         ("pipelines", stage("pipelines")),
         ("mesh build", Some(beside.0)),
         ("adjacency", Some(beside.1 + stage("adjacency").unwrap_or_default())),
+        ("error budget's thumbnails", measuring),
         ("upload", stage("upload")),
         ("first frame on the device", stage("frame on the device")),
         ("readback", stage("readback")),
@@ -282,15 +301,45 @@ fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64,
 }
 
 /// The cheapest configuration within `max_error` with a sample count among `samples`,
-/// applied to `scene`; one line on stderr when the budget is out of reach.
-fn apply_budget(scene: &mut Scene, max_error: f64, samples: &[u32]) -> anyhow::Result<ashade::budget::Choice> {
-    let mut choice = ashade::budget::choose(scene, max_error, samples);
+/// applied to `scene`; one line on stderr when the budget is out of reach. With `renderer`,
+/// OBJ meshes' levels of detail are first measured on thumbnails (a line says so; `took`
+/// gets how long that took).
+fn apply_budget(
+    scene: &mut Scene,
+    max_error: f64,
+    samples: &[u32],
+    renderer: Option<&mut Renderer>,
+    quiet: bool,
+    took: &mut Option<std::time::Duration>,
+) -> anyhow::Result<ashade::budget::Choice> {
+    let calibration = match renderer {
+        Some(r) if ashade::budget::needs_calibration(scene) => {
+            let started = std::time::Instant::now();
+            let mut said = None;
+            let c = ashade::budget::calibrate(r, scene, samples, &mut |done, total, what| {
+                if done < total && !quiet {
+                    eprintln!("ashade: error budget: {what}");
+                }
+                said.get_or_insert(total);
+            })?;
+            *took = Some(started.elapsed());
+            if !quiet && said.is_some_and(|n| n > 0) {
+                eprintln!(
+                    "ashade: error budget: levels of detail measured in {:.2} s",
+                    started.elapsed().as_secs_f64()
+                );
+            }
+            c
+        }
+        _ => ashade::budget::Calibration::default(),
+    };
+    let mut choice = ashade::budget::choose_with(scene, max_error, samples, &calibration);
     if !choice.reachable {
         eprintln!(
             "ashade: the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
             choice.predicted
         );
     }
-    ashade::budget::apply(scene, &mut choice)?;
+    ashade::budget::apply_with(scene, &mut choice, &calibration)?;
     Ok(choice)
 }

@@ -1,0 +1,301 @@
+//! Measuring an OBJ mesh's share of the error on thumbnails, before choosing.
+//!
+//! The level-of-detail model is fitted on two smooth meshes (the teapot and fandisk). A scanned
+//! mesh breaks it: on the Stanford bunny a level errs several times the model's MSE, because
+//! its fine bumps and long interior silhouettes move when simplified, and neither the
+//! simplifier's distance nor the level's normal deviation tells that apart from the teapot's
+//! (both measured; see docs/bench/error-model.md). Nor does a level's error add to the full
+//! mesh's aliasing as the model has it: on the bunny, a coarse level errs about as much at
+//! 192 as at 512 pixels while the full mesh's aliasing falls to a fifth.
+//!
+//! So before choosing, each OBJ object is drawn alone at every level of [`LOD_ERRORS`], at its
+//! full mesh and at every sample count, against the full mesh's 16-sample reference, on two
+//! thumbnails of the asked image: the same camera and aspect, half and a quarter of its height.
+//! Each configuration's MSE is carried on from the larger thumbnail to the asked height at the
+//! rate the two show (see [`carried`]). Images at most [`MEASURED_UP_TO`] pixels high are
+//! measured at their own size instead.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use super::levels::Options;
+use super::LOD_ERRORS;
+use crate::mesh::Mesh;
+use crate::scene::{MeshSource, Scene};
+use crate::{Renderer, Result};
+
+/// Images up to this height are measured at their own size: their thumbnails would be too
+/// small to tell how the error grows.
+pub const MEASURED_UP_TO: u32 = 128;
+
+/// What the thumbnails measured, per OBJ object of a scene.
+#[derive(Clone, Debug, Default)]
+pub struct Calibration {
+    pub(super) objects: Vec<ObjectCalibration>,
+}
+
+/// One object's thumbnails.
+#[derive(Clone, Debug)]
+pub(super) struct ObjectCalibration {
+    /// Object index in the scene.
+    pub object: usize,
+    /// The larger thumbnail's size (the asked size, where that was measured).
+    pub size: (u32, u32),
+    /// The sample counts measured: those the choice is made among.
+    pub samples: Vec<u32>,
+    /// `share[level][k]`: the object's MSE above the 8-bit floor at each level of
+    /// [`LOD_ERRORS`] and then its full mesh, at `samples[k]`, carried on to the asked height.
+    pub share: Vec<Vec<f64>>,
+    /// Each level's mesh.
+    pub meshes: Vec<Arc<Mesh>>,
+}
+
+impl Calibration {
+    /// The calibration of object `k`, where it was measured for these sample counts.
+    pub(super) fn object(&self, k: usize, samples: &[u32]) -> Option<&ObjectCalibration> {
+        self.objects.iter().find(|c| c.object == k && c.samples == samples)
+    }
+
+    /// The mesh measured for object `k` at level `e`.
+    pub(super) fn mesh(&self, k: usize, e: f32) -> Option<Arc<Mesh>> {
+        let c = self.objects.iter().find(|c| c.object == k)?;
+        let i = LOD_ERRORS.iter().position(|&l| l == e)?;
+        c.meshes.get(i).cloned()
+    }
+
+    /// Whether any object was measured.
+    pub fn is_empty(&self) -> bool {
+        self.objects.is_empty()
+    }
+}
+
+/// Whether choosing for `scene` measures thumbnails first: it has an OBJ mesh.
+pub fn needs_calibration(scene: &Scene) -> bool {
+    scene.objects.iter().any(|o| matches!(o.source, MeshSource::Obj(_)))
+}
+
+/// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
+pub(crate) fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
+    use std::hash::{Hash, Hasher};
+    /// (a hash of everything the level is made of and carries, level).
+    type Key = (u64, u32);
+    static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Mesh>>>> = OnceLock::new();
+    let mut hash = std::collections::hash_map::DefaultHasher::new();
+    mesh.name.hash(&mut hash);
+    mesh.indices.hash(&mut hash);
+    for v in mesh.positions.iter().chain(&mesh.normals) {
+        v.map(f32::to_bits).hash(&mut hash);
+    }
+    for t in mesh.texcoords.iter().flatten() {
+        t.map(f32::to_bits).hash(&mut hash);
+    }
+    let key = (hash.finish(), e.to_bits());
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
+        return m;
+    }
+    let lod = Arc::new(mesh.simplified(e).0);
+    if let Ok(mut c) = cache.lock() {
+        c.insert(key, lod.clone());
+    }
+    lod
+}
+
+/// Draws `scene`'s only object at `size` against its full mesh's 16-sample reference: each
+/// of `meshes` and then the full mesh, at each of `samples`. `mse[mesh][k]`.
+fn thumbnail(
+    r: &mut Renderer,
+    scene: &Scene,
+    size: (u32, u32),
+    samples: &[u32],
+    meshes: &[Arc<Mesh>],
+) -> Result<Vec<Vec<f64>>> {
+    let mut thumb = scene.clone();
+    thumb.size = size;
+    let (boxed, centre) = crate::bench::full_mesh_reference(r, &thumb)?;
+    let full = thumb.objects[0].mesh.clone();
+    meshes
+        .iter()
+        .chain([&full])
+        .map(|m| {
+            samples
+                .iter()
+                .map(|&s| {
+                    let mut case = thumb.clone();
+                    case.objects[0].mesh = m.clone();
+                    case.samples = s;
+                    let p = r.prepare(&case)?;
+                    let frame = r.draw(&p)?;
+                    Ok(crate::bench::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The size `height` pixels high with the aspect of `size`.
+fn with_height(size: (u32, u32), height: u32) -> (u32, u32) {
+    let (w, h) = (size.0.max(1) as u64, size.1.max(1) as u64);
+    (((w * height as u64 + h / 2) / h).max(1) as u32, height.max(1))
+}
+
+/// How a configuration's MSE may change per doubling of the height, as a power of 2:
+/// the full mesh's aliasing lies along its outline and falls, at most as fast as the outline's
+/// length against the image's area (to 1/2; a scan's sparkle can fall faster, to about 1/3 on
+/// the bunny, but from thumbnails of 64 and 128 pixels a rate that fast was carried on too
+/// far); a level's MSE never falls (its own departure from the full mesh covers a fixed
+/// fraction of the image, and details a thumbnail blurs away show at a larger size) and at most
+/// doubles.
+const FULL_RATE: (f64, f64) = (-1.0, 0.0);
+const LEVEL_RATE: (f64, f64) = (0.0, 1.0);
+
+/// `mse[level][k]` measured on a thumbnail `big` pixels high and, where given, on one half as
+/// high, carried on to `asked` pixels: each configuration at the rate the two show, within
+/// [`LEVEL_RATE`] (the full mesh, last, within [`FULL_RATE`]); then made never smaller for a
+/// coarser level (what a thumbnail happens to hide at one level is not trusted to stay hidden
+/// at the asked size), and taken above the 8-bit floor.
+fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u32) -> Vec<Vec<f64>> {
+    let mut mse = at_big.to_vec();
+    let doublings = (asked as f64 / big.max(1) as f64).log2().max(0.0);
+    let full = mse.len().saturating_sub(1);
+    if let Some(at_half) = at_half {
+        for (i, (levels, smaller)) in mse.iter_mut().zip(at_half).enumerate() {
+            let (lo, hi) = if i == full { FULL_RATE } else { LEVEL_RATE };
+            for (a, &b) in levels.iter_mut().zip(smaller) {
+                if *a > 0.0 && b > 0.0 {
+                    *a *= ((*a / b).log2().clamp(lo, hi) * doublings).exp2();
+                }
+            }
+        }
+    }
+    for i in (0..full).rev() {
+        let finer = mse[i + 1].clone();
+        for (a, b) in mse[i].iter_mut().zip(finer) {
+            *a = a.max(b);
+        }
+    }
+    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
+    mse.iter()
+        .map(|l| l.iter().map(|m| (m - floor2).max(0.0)).collect())
+        .collect()
+}
+
+/// Measures every OBJ object of `scene` on its thumbnails (see the module docs), at each of
+/// `supported` sample counts (those [`super::choose_with`] will choose among), for `scene`'s
+/// own size. `progress(done, total, what)` is called before each object.
+pub fn calibrate(
+    r: &mut Renderer,
+    scene: &Scene,
+    supported: &[u32],
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Calibration> {
+    let samples: Vec<u32> = if supported.is_empty() {
+        vec![1]
+    } else {
+        supported.to_vec()
+    };
+    let h = scene.size.1.max(1);
+    let (big, half) = if h <= MEASURED_UP_TO {
+        (scene.size, None)
+    } else {
+        (with_height(scene.size, h / 2), Some(with_height(scene.size, h / 4)))
+    };
+    let objs: Vec<usize> = (0..scene.objects.len())
+        .filter(|&k| matches!(scene.objects[k].source, MeshSource::Obj(_)))
+        .collect();
+    let mut objects = Vec::new();
+    for (done, &k) in objs.iter().enumerate() {
+        progress(
+            done,
+            objs.len(),
+            &format!(
+                "measuring object {}'s {} levels of detail on a {}x{} thumbnail",
+                k + 1,
+                LOD_ERRORS.len(),
+                big.0,
+                big.1
+            ),
+        );
+        let mut alone = scene.clone();
+        alone.objects = vec![scene.objects[k].clone()];
+        let meshes: Vec<Arc<Mesh>> = LOD_ERRORS
+            .iter()
+            .map(|&e| simplified_shared(&scene.objects[k].mesh, e))
+            .collect();
+        let at_big = thumbnail(r, &alone, big, &samples, &meshes)?;
+        let at_half = match half {
+            Some(size) => Some(thumbnail(r, &alone, size, &samples, &meshes)?),
+            None => None,
+        };
+        objects.push(ObjectCalibration {
+            object: k,
+            size: big,
+            samples: samples.clone(),
+            share: carried(&at_big, at_half.as_deref(), big.1, h),
+            meshes,
+        });
+    }
+    progress(objs.len(), objs.len(), "levels of detail measured");
+    Ok(Calibration { objects })
+}
+
+/// Replaces an OBJ object's shares, `options`, by what `c` measured; its levels' triangles
+/// become the measured meshes' own.
+pub(super) fn measured(options: &mut Options, c: &ObjectCalibration) {
+    if c.share.len() == options.share.len() {
+        options.share = c.share.clone();
+    }
+    for (level, m) in options.levels.iter_mut().zip(&c.meshes) {
+        level.triangles = m.triangle_count() as f64;
+    }
+    options.measured_on = Some(c.size);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn floor2() -> f64 {
+        crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR
+    }
+
+    #[test]
+    fn each_configuration_is_carried_on_at_the_rate_two_thumbnails_show_within_bounds() {
+        // Two levels and the full mesh, one sample count, from 192 pixels to 768 (2 doublings).
+        // The first level doubles per doubling: carried on at that rate (×4). The second grows
+        // 8× per doubling: capped at 2× (×4). The full mesh falls 8× per doubling: capped at 2×
+        // (÷4).
+        let big = vec![vec![4e-4], vec![8e-4], vec![16e-4]];
+        let half = vec![vec![2e-4], vec![1e-4], vec![128e-4]];
+        let out = carried(&big, Some(&half), 192, 768);
+        let close = |a: f64, b: f64| (a - (b - floor2())).abs() < 1e-12;
+        assert!(close(out[2][0], 4e-4), "{out:?}");
+        assert!(close(out[1][0], 32e-4), "{out:?}");
+        assert!(
+            close(out[0][0], 32e-4),
+            "a coarser level never less than a finer: {out:?}"
+        );
+        // A level whose error falls is not carried down; the full mesh whose error grows is
+        // not carried up.
+        let out = carried(&[vec![4e-4], vec![4e-4]], Some(&[vec![8e-4], vec![2e-4]]), 192, 768);
+        assert!(close(out[0][0], 4e-4) && close(out[1][0], 4e-4), "{out:?}");
+        // Without a second thumbnail, or at the thumbnail's own size, as measured (levels
+        // that already err more the coarser they are).
+        let ordered = vec![vec![16e-4], vec![8e-4], vec![4e-4]];
+        let as_measured: Vec<Vec<f64>> = ordered.iter().map(|l| vec![l[0] - floor2()]).collect();
+        let near = |a: &[Vec<f64>]| a.iter().zip(&as_measured).all(|(x, y)| (x[0] - y[0]).abs() < 1e-12);
+        assert!(near(&carried(&ordered, None, 192, 768)), "{as_measured:?}");
+        assert!(near(&carried(&ordered, Some(&half), 192, 192)), "{as_measured:?}");
+    }
+
+    #[test]
+    fn a_coarser_level_never_errs_less_than_a_finer_one_nor_than_the_full_mesh() {
+        let mse = vec![vec![1.0, 0.2], vec![3.0, 0.1], vec![0.0, 0.4]];
+        let out = carried(&mse, None, 192, 192);
+        let f = floor2();
+        assert_eq!(
+            out,
+            vec![vec![3.0 - f, 0.4 - f], vec![3.0 - f, 0.4 - f], vec![0.0, 0.4 - f]]
+        );
+    }
+}
