@@ -213,3 +213,40 @@ fn render_measures_an_obj_meshs_levels_before_choosing_and_explain_says_so() {
     );
     assert!(stdout.contains("levels measured on a 160x90 thumbnail"), "{stdout}");
 }
+
+#[test]
+fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coarser_level() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let mut r = renderer();
+    let supported = r.supported_sample_counts();
+    for preset in [Preset::Flat, Preset::Phong, Preset::Textured] {
+        let mut scene = ashade::Scene::from_obj(&path).unwrap();
+        scene.size = (320, 240);
+        scene.set_preset(preset);
+        scene.set_silhouettes(None);
+        let calibration = budget::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
+        // Finer is larger: samples, then the level (the full mesh finest of all).
+        let fineness = |c: &budget::Choice| {
+            let lod = c.objects[0].lod.map_or(u32::MAX, |e| (1.0 / e) as u32);
+            (c.samples, lod)
+        };
+        let mut last: Option<(u32, u32)> = None;
+        for i in 0..40 {
+            let e = 0.05 * 0.9f64.powi(i);
+            let c = budget::choose_with(&scene, e, &supported, &calibration);
+            assert!(c.objects[0].measured_on.is_some(), "{c}");
+            if c.reachable {
+                assert!(c.predicted <= e * (1.0 + 1e-9), "{preset} {e}: {c}");
+            }
+            let now = fineness(&c);
+            if let Some(before) = last {
+                assert!(
+                    now.0 >= before.0 && now.1 >= before.1,
+                    "{preset}: budget {e} chose {now:?} after {before:?}"
+                );
+            }
+            last = Some(now);
+        }
+    }
+    assert_clean(r);
+}
