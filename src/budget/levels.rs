@@ -130,26 +130,11 @@ pub(super) struct Options {
 }
 
 /// Triangles of a level of detail at `e`, estimated as `k / e` (capped at the full mesh),
-/// with `k` from one simplification of the mesh at 1/1024, remembered per mesh.
+/// with `k` from one simplification of the mesh at 1/1024 (one of [`LOD_ERRORS`], simplified
+/// once per process and shared with the thumbnails that measure the levels).
 fn lod_triangle_constant(mesh: &Mesh) -> f64 {
-    use std::collections::HashMap;
-    use std::sync::Mutex;
-    /// (vertices, indices, name) of a mesh: enough to tell the meshes of one process apart
-    /// for an estimate.
-    type Key = (usize, usize, String);
-    static K: OnceLock<Mutex<HashMap<Key, f64>>> = OnceLock::new();
-    let key = (mesh.positions.len(), mesh.indices.len(), mesh.name.clone());
-    let cache = K.get_or_init(Default::default);
-    if let Some(&k) = cache.lock().ok().and_then(|c| c.get(&key).copied()).as_ref() {
-        return k;
-    }
     let anchor = 1.0 / 1024.0;
-    let (lod, _) = mesh.simplified(anchor);
-    let k = lod.triangle_count() as f64 * anchor as f64;
-    if let Ok(mut c) = cache.lock() {
-        c.insert(key, k);
-    }
-    k
+    super::simplified_shared(mesh, anchor).triangle_count() as f64 * anchor as f64
 }
 
 /// The projected length, in pixels, of the silhouette edges of `o`'s mesh seen from the
