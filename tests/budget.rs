@@ -250,3 +250,36 @@ fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coars
     }
     assert_clean(r);
 }
+
+/// A thumbnail that fails (here a Vulkan call made to fail on purpose) leaves the choice to the
+/// error model, says so, and the render still completes, validation-clean.
+#[test]
+fn a_failed_thumbnail_falls_back_to_the_model_and_says_so() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("budget-fault");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut fell_back = 0;
+    for k in [30, 50, 80] {
+        let png = dir.join(format!("x{k}.png"));
+        let _ = std::fs::remove_file(&png);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+            .env("ASHADE_VALIDATION", "1")
+            .env("ASHADE_FAULT", format!("vk-call:{k}"))
+            .arg("render")
+            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj"))
+            .args(["--size", "160x160", "--max-error", "0.02", "-o"])
+            .arg(&png)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if stderr.contains("could not measure the levels of detail") {
+            fell_back += 1;
+            assert!(stderr.contains("choosing by the error model alone"), "{stderr}");
+            assert!(out.status.success(), "call {k}: {stderr}");
+            assert!(png.exists(), "call {k}: no PNG; {stderr}");
+        } else {
+            // The fault landed elsewhere: a clear error and no PNG, or nothing at all.
+            assert!(out.status.success() || stderr.contains("error"), "call {k}: {stderr}");
+        }
+    }
+    assert!(fell_back > 0, "no injected fault landed in the thumbnails");
+}

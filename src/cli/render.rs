@@ -316,20 +316,30 @@ fn apply_budget(
         Some(r) if ashade::budget::needs_calibration(scene) => {
             let started = std::time::Instant::now();
             let mut said = None;
-            let c = ashade::budget::calibrate(r, scene, samples, &mut |done, total, what| {
+            let measured = ashade::budget::calibrate(r, scene, samples, &mut |done, total, what| {
                 if done < total && !quiet {
                     eprintln!("ashade: error budget: {what}");
                 }
                 said.get_or_insert(total);
-            })?;
+            });
             *took = Some(started.elapsed());
-            if !quiet && said.is_some_and(|n| n > 0) {
-                eprintln!(
-                    "ashade: error budget: levels of detail measured in {:.2} s",
-                    started.elapsed().as_secs_f64()
-                );
+            match measured {
+                Ok(c) => {
+                    if !quiet && said.is_some_and(|n| n > 0) {
+                        eprintln!(
+                            "ashade: error budget: levels of detail measured in {:.2} s",
+                            started.elapsed().as_secs_f64()
+                        );
+                    }
+                    c
+                }
+                // The model can still choose; a device that cannot draw the render itself
+                // fails below with its own error.
+                Err(e) => {
+                    eprintln!("warning: the error budget could not measure the levels of detail ({e}); choosing by the error model alone");
+                    ashade::budget::Calibration::default()
+                }
             }
-            c
         }
         _ => ashade::budget::Calibration::default(),
     };
