@@ -124,7 +124,7 @@ pub fn budget_grid(
                     (probe, measured)
                 }
             };
-            // The chooser measures an OBJ mesh's levels on a thumbnail first, as `render` does.
+            // The chooser measures an OBJ mesh's levels on thumbnails first, as `render` does.
             let calibration = if obj.is_some() {
                 budget::calibrate(r, &probe, &samples, &mut |_, _, _| {})?
             } else {

@@ -6,10 +6,12 @@
 //! `docs/bench/error-model.md` always rest on the same constants. What it chooses:
 //! - the stacks (segments) of each procedural sphere and torus, against the exact surface;
 //! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`crate::mesh::Mesh::simplified`]),
-//!   against the full mesh, predicted by [`LodModel`]: the full mesh's outline aliasing (the
-//!   sphere's term, for the mesh's own silhouette length) plus the level's own error, a power
-//!   law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius) calibrated on
-//!   other meshes than those `ashade bench --budget` checks it on;
+//!   against the full mesh. Where a device can draw them, every level is measured on two
+//!   thumbnails of the view first ([`calibrate`], [`choose_with`]): the model below fails on
+//!   scanned meshes. Without them it is predicted by [`LodModel`]: the full mesh's outline
+//!   aliasing (the sphere's term, for the mesh's own silhouette length) plus the level's own
+//!   error, a power law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius)
+//!   calibrated on other meshes than those `ashade bench --budget` checks it on;
 //! - the MSAA sample count, one per image, among those the device offers.
 //!
 //! Each object gets a share of the budget's squared error in proportion to its projected
