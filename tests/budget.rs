@@ -283,3 +283,15 @@ fn a_failed_thumbnail_falls_back_to_the_model_and_says_so() {
     }
     assert!(fell_back > 0, "no injected fault landed in the thumbnails");
 }
+
+#[test]
+fn lod_fit_names_a_mesh_it_cannot_measure() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .args(["bench", "--lod-fit", "--lod-meshes", "sphere", "-o"])
+        .arg(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("lod-meshes"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("--lod-meshes") && stderr.contains("sphere"), "{stderr}");
+}

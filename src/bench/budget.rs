@@ -202,24 +202,29 @@ pub struct LodRow {
     pub rmse: f64,
 }
 
-/// Measures every level of detail of [`CALIBRATION_MESHES`] in every mode, at 2 sizes and 2
-/// distances, against the full mesh: the data [`crate::bench::LodModel`] is fitted to.
-/// Meshes without texture coordinates get spherical ones (and the built-in checker) for the
-/// textured mode.
+/// Measures every level of detail of `meshes` ([`CALIBRATION_MESHES`] for the data
+/// [`crate::bench::LodModel`] is fitted to) in every mode, at 2 sizes and 2 distances, against
+/// the full mesh. Meshes without texture coordinates get spherical ones (and the built-in
+/// checker) for the textured mode.
 pub fn lod_calibration(
     r: &mut Renderer,
     cfg: &BenchConfig,
+    meshes: &[&str],
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<Vec<LodRow>> {
     let sizes = [(256, 256), (960, 540)];
     let distances = [2.5, 6.0];
     let supported = r.supported_sample_counts();
     let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
-    let total = CALIBRATION_MESHES.len() * Preset::ALL.len() * sizes.len() * distances.len();
+    let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
     let mut rows = Vec::new();
     let mut done = 0;
-    for mesh in CALIBRATION_MESHES {
-        let mut obj = obj_scene(mesh)?.ok_or_else(|| crate::Error::Internal("not an OBJ mesh".into()))?;
+    for &mesh in meshes {
+        let not_obj = || crate::Error::limit("--lod-meshes", mesh, "teapot, fandisk, spot or bunny");
+        if !["teapot", "fandisk", "spot", "bunny"].contains(&mesh) {
+            return Err(not_obj());
+        }
+        let mut obj = obj_scene(mesh)?.ok_or_else(not_obj)?;
         if obj.objects[0].mesh.texcoords.is_none() {
             let mut m = (*obj.objects[0].mesh).clone();
             m.texcoords = Some(spherical_uvs(&m));

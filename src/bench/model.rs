@@ -431,9 +431,41 @@ pub fn error_model_markdown(model: &ErrorModel, rows: &[BenchRow], source: &str)
     md
 }
 
+/// How `lods` predicts `rows`: (rows, median predicted/measured RMSE, how many predicted at or
+/// above what they measured, how many within 1.5× either way).
+fn lod_ratios<'a>(
+    lods: &[LodModel],
+    sphere: &ErrorModel,
+    rows: impl Iterator<Item = &'a super::LodRow>,
+) -> (usize, f64, usize, usize) {
+    let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
+    let ratios: Vec<f64> = rows
+        .filter_map(|r| {
+            let l = lods.iter().find(|l| l.mode == r.mode)?;
+            let m = sphere.mode(&r.mode)?;
+            let view = View {
+                width: r.width,
+                height: r.height,
+                radius_px: r.radius_px,
+            };
+            let predicted = (floor2 + l.share(m, r.relative, r.samples, view, r.outline_scale)).sqrt();
+            Some(predicted / r.rmse)
+        })
+        .collect();
+    let within = ratios.iter().filter(|&&x| x > 1.0 / 1.5 && x < 1.5).count();
+    let above = ratios.iter().filter(|&&x| x >= 1.0).count();
+    (ratios.len(), median(ratios).unwrap_or(f64::NAN), above, within)
+}
+
 /// The level-of-detail model's section of error-model.md: its form, constants and how it
 /// reproduces the calibration rows it was fitted to.
-pub fn lod_model_markdown(lods: &[LodModel], sphere: &ErrorModel, rows: &[super::LodRow], source: &str) -> String {
+pub fn lod_model_markdown(
+    lods: &[LodModel],
+    sphere: &ErrorModel,
+    rows: &[super::LodRow],
+    source: &str,
+    held_out: Option<(&[super::LodRow], &str)>,
+) -> String {
     let mut md = format!(
         "\n## Levels of detail of OBJ meshes\n\n\
          Predicted RMSE against the full mesh (at 16 samples a pixel) of a level of detail whose \
@@ -457,37 +489,48 @@ pub fn lod_model_markdown(lods: &[LodModel], sphere: &ErrorModel, rows: &[super:
             l.mode, l.outline_gain, l.gain, l.power, l.points
         );
     }
-    let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
-    let ratios: Vec<f64> = rows
-        .iter()
-        .filter_map(|r| {
-            let l = lods.iter().find(|l| l.mode == r.mode)?;
-            let m = sphere.mode(&r.mode)?;
-            let view = View {
-                width: r.width,
-                height: r.height,
-                radius_px: r.radius_px,
-            };
-            let predicted = (floor2 + l.share(m, r.relative, r.samples, view, r.outline_scale)).sqrt();
-            Some(predicted / r.rmse)
-        })
-        .collect();
-    let within = ratios.iter().filter(|&&x| x > 1.0 / 1.5 && x < 1.5).count();
-    let above = ratios.iter().filter(|&&x| x >= 1.0).count();
+    let (n, med, above, within) = lod_ratios(lods, sphere, rows.iter());
     md += &format!(
-        "\nAgainst the {} rows it was fitted on: predicted/measured median {:.3}, {above} predicted at \
-         or above what they measured, {within} within 1.5× either way.\n",
-        ratios.len(),
-        median(ratios.clone()).unwrap_or(f64::NAN)
+        "\nAgainst the {n} rows it was fitted on: predicted/measured median {med:.3}, {above} predicted at \
+         or above what they measured, {within} within 1.5× either way.\n"
     );
+    if let Some((held, held_source)) = held_out {
+        let mut meshes: Vec<&str> = Vec::new();
+        for r in held {
+            if !meshes.contains(&r.mesh.as_str()) {
+                meshes.push(&r.mesh);
+            }
+        }
+        md += &format!(
+            "\nAgainst meshes it was not fitted on ({held_source}, `ashade bench --lod-fit --lod-meshes`), \
+             the levels of detail alone (the full meshes' rows left out), predicted/measured RMSE:\n\n\
+             | mesh | levels | median | predicted at or above | within 1.5× | median, 1/64–1/256 | \
+             median, 1/512–1/2048 | median, 1/4096–1/8192 |\n\
+             |---|---:|---:|---:|---:|---:|---:|---:|\n"
+        );
+        for mesh in meshes {
+            let mine = |lo: f64, hi: f64| held.iter().filter(move |r| r.mesh == mesh && r.lod > lo && r.lod <= hi);
+            let (n, med, above, within) = lod_ratios(lods, sphere, mine(0.0, 1.0));
+            let band = |lo: f64, hi: f64| lod_ratios(lods, sphere, mine(lo, hi)).1;
+            md += &format!(
+                "| {mesh} | {n} | {med:.3} | {above} | {within} | {:.3} | {:.3} | {:.3} |\n",
+                band(1.0 / 300.0, 1.0),
+                band(1.0 / 3000.0, 1.0 / 300.0),
+                band(0.0, 1.0 / 3000.0)
+            );
+        }
+    }
     md += &format!(
         "\n### Measured on thumbnails before choosing\n\n\
-         The model carries over poorly from these smooth meshes to a scan: on the Stanford bunny a \
-         level measures several times the MSE it predicts (its bumps and long interior silhouettes \
-         move when simplified), though neither its simplifier distance nor its normal deviation \
-         differs from the teapot's; and a level's error does not add to the full mesh's aliasing: \
-         a coarse level of the bunny errs about as much at 192 as at 512 pixels while the full \
-         mesh's aliasing falls to a fifth. So `render --max-error` and `bench --budget` first draw \
+         The model carries over poorly to meshes it was not fitted on (the table above). Where \
+         it counts most, it is worse: the chooser takes the coarsest level predicted within a \
+         budget, which is where a prediction too low lands, and in `ashade bench --budget` the \
+         bunny's chosen levels measured 1.45–2 times their predicted RMSE (median), 57 of its 135 \
+         cases within budget. Neither the simplifier's distance nor a level's normal deviation \
+         tells the bunny apart from the teapot, and a level's error does not add to the full \
+         mesh's aliasing as the model has it: at 1/256 of the extent in Phong at distance 6 the \
+         bunny measures 0.0108 at 256² and 0.0082 at 960×540, while its full mesh falls from \
+         0.0076 to 0.0032. So `render --max-error` and `bench --budget` first draw \
          each OBJ object alone at every level, its full mesh and every sample count, against the \
          full mesh at 16 samples a pixel, on two thumbnails of the asked view (same camera and \
          aspect, half and a quarter of its height; images at most {} pixels high at their own \

@@ -1,12 +1,12 @@
 //! Measuring an OBJ mesh's share of the error on thumbnails, before choosing.
 //!
-//! The level-of-detail model is fitted on two smooth meshes (the teapot and fandisk). A scanned
-//! mesh breaks it: on the Stanford bunny a level errs several times the model's MSE, because
-//! its fine bumps and long interior silhouettes move when simplified, and neither the
-//! simplifier's distance nor the level's normal deviation tells that apart from the teapot's
-//! (both measured; see docs/bench/error-model.md). Nor does a level's error add to the full
-//! mesh's aliasing as the model has it: on the bunny, a coarse level errs about as much at
-//! 192 as at 512 pixels while the full mesh's aliasing falls to a fifth.
+//! The level-of-detail model is fitted on two smooth meshes (the teapot and fandisk). On the
+//! scanned bunny it breaks where it matters: the chooser takes the coarsest level predicted
+//! within a budget, and the bunny's chosen levels measured 1.45–2 times their predicted RMSE.
+//! Neither the simplifier's distance nor a level's normal deviation tells the bunny apart from
+//! the teapot (both measured), and a level's error does not add to the full mesh's aliasing as
+//! the model has it: at 1/256 in Phong at distance 6 the bunny measures 0.0108 at 256² and
+//! 0.0082 at 960×540 while its full mesh falls from 0.0076 to 0.0032 (docs/bench/lod-heldout.csv).
 //!
 //! So before choosing, each OBJ object is drawn alone at every level of [`LOD_ERRORS`], at its
 //! full mesh and at every sample count, against the full mesh's 16-sample reference, on two

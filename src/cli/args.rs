@@ -112,6 +112,12 @@ pub struct BenchArgs {
     /// With --budget: only these meshes (sphere, torus, spot, bunny).
     #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "budget")]
     pub budget_meshes: Option<Vec<String>>,
+    /// With --lod-fit: measure these meshes instead (teapot, fandisk, spot, bunny), e.g. the
+    /// budget's own, to see how the model carries over to meshes it was not fitted on. Write
+    /// them elsewhere than docs/bench, whose lod.csv the model is fitted to; `--fit` reports
+    /// a lod-heldout.csv found beside the bench.csv
+    #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "lod_fit")]
+    pub lod_meshes: Option<Vec<String>>,
     /// Instead: fit the error model to a bench.csv (from `ashade bench`) and write
     /// error-model.md (its form, constants and fit) to --out; needs no device
     #[arg(long, value_name = "CSV")]

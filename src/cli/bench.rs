@@ -68,7 +68,11 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         say!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
     } else if args.lod_fit {
         cfg.frames = 1;
-        let rows = bench::lod_calibration(r, &cfg, &mut progress)?;
+        let meshes: Vec<&str> = match &args.lod_meshes {
+            Some(m) => m.iter().map(String::as_str).collect(),
+            None => bench::CALIBRATION_MESHES.to_vec(),
+        };
+        let rows = bench::lod_calibration(r, &cfg, &meshes, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("lod.csv"), &rows)?;
         say!(
@@ -110,7 +114,16 @@ fn fit(args: &BenchArgs, csv: &std::path::Path) -> anyhow::Result<()> {
     if lod_csv.exists() {
         let lod_rows: Vec<bench::LodRow> = read_rows(&lod_csv)?;
         let lods = bench::LodModel::fit(&lod_rows, &model);
-        md += &bench::lod_model_markdown(&lods, &model, &lod_rows, &lod_csv.display().to_string());
+        // Meshes the model was not fitted on (`--lod-fit --lod-meshes`), where measured.
+        let held_csv = csv.with_file_name("lod-heldout.csv");
+        let held: Option<Vec<bench::LodRow>> = if held_csv.exists() {
+            Some(read_rows(&held_csv)?)
+        } else {
+            None
+        };
+        let held_source = held_csv.display().to_string();
+        let held_out = held.as_deref().map(|rows| (rows, held_source.as_str()));
+        md += &bench::lod_model_markdown(&lods, &model, &lod_rows, &lod_csv.display().to_string(), held_out);
     }
     std::fs::write(args.out.join("error-model.md"), &md)?;
     say!("{md}");
