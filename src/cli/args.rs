@@ -213,9 +213,10 @@ pub struct RenderArgs {
     #[arg(long, value_name = "N|auto", value_parser = parse_tessellation)]
     pub tessellation: Option<Tessellation>,
     /// An error budget, RMSE in [0, 1] against the exact surface (for an OBJ mesh, its full
-    /// mesh): renders at the cheapest tessellation, level of detail and sample count the error
-    /// model predicts within it (says so when the device cannot reach it); --explain shows the
-    /// choice.
+    /// mesh): renders at the cheapest tessellation, level of detail and sample count predicted
+    /// within it (says so when the device cannot reach it). Spheres and tori by the error
+    /// model; an OBJ mesh's levels are first measured on two thumbnails of the view (seconds
+    /// for a large mesh, once per render). --explain shows the choice.
     #[arg(long, value_name = "E", conflicts_with = "samples")]
     pub max_error: Option<f64>,
     /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
