@@ -125,20 +125,10 @@ fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mes
 /// sphere, seen from `distance` by the canonical camera, at `size`.
 fn bunny_on_camera(preset: Preset, size: (u32, u32), distance: f64) -> ashade::Scene {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/stanford-bunny.obj");
-    let mut object = ashade::Scene::from_obj(&path).unwrap().objects[0].clone();
-    let (lo, hi) = object.mesh.bounds();
-    let middle = (lo + hi) * 0.5;
-    let reach = (0..object.mesh.positions.len())
-        .map(|i| (object.mesh.position(i) - middle).length())
-        .fold(0.0f64, f64::max);
-    object.transform =
-        glam::DMat4::from_scale(glam::DVec3::splat(1.0 / reach)) * glam::DMat4::from_translation(-middle);
-    let mut scene = scene_for(preset, 8, 1, size).unwrap();
-    scene.camera.eye = glam::DVec3::Z * distance;
-    scene.objects = vec![object];
-    scene.set_preset(preset);
-    scene.set_silhouettes(None);
-    scene
+    let bunny = ashade::Scene::from_obj(&path).unwrap();
+    let mut base = scene_for(preset, 8, 1, size).unwrap();
+    base.camera.eye = glam::DVec3::Z * distance;
+    ashade::bench::on_camera(&bunny, &base, preset)
 }
 
 /// The level-of-detail model alone, fitted on smooth meshes, under-predicts the scanned

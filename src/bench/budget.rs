@@ -318,7 +318,7 @@ fn obj_scene(mesh: &str) -> Result<Option<Scene>> {
 
 /// `obj`'s mesh (with its material) in `base`'s place, scaled and moved so that its bounding
 /// sphere is the canonical unit sphere, shaded by `preset`.
-fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
+pub fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
     let mut scene = base.clone();
     let mut object = obj.objects[0].clone();
     let (middle, reach) = budget::bounding_sphere(&object.mesh);

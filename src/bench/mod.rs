@@ -27,8 +27,8 @@ mod soak;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
 pub use budget::{
-    budget_grid, budget_markdown, full_mesh_reference, lod_calibration, BudgetRow, LodRow, BUDGETS, BUDGET_MESHES,
-    CALIBRATION_MESHES,
+    budget_grid, budget_markdown, full_mesh_reference, lod_calibration, on_camera, BudgetRow, LodRow, BUDGETS,
+    BUDGET_MESHES, CALIBRATION_MESHES,
 };
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
 pub use mesh_order::{mesh_order, mesh_order_markdown, MeshOrderRow};
