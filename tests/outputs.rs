@@ -178,3 +178,55 @@ fn reordered_and_file_order_obj_renders_are_byte_identical() {
     }
     assert_clean(r);
 }
+
+/// The procedural solids' quads in tiles (the default) against row by row, as they were built
+/// before: the same triangles with the same corners in the same order, so the same bytes in
+/// every mode, with silhouettes and at 4× MSAA. And the tiles shade fewer vertices in
+/// lavapipe's vertex cache (see `mesh/procedural.rs`), the point of them.
+#[test]
+fn tiled_and_row_order_solids_render_byte_identical() {
+    use ashade::mesh::{torus_in, uv_sphere_in, GridOrder};
+    let mut r = renderer();
+    for solid in ["sphere", "torus"] {
+        let [rows, tiles] = [GridOrder::Rows, GridOrder::Tiles].map(|order| {
+            let mut s = Scene::lecture_sphere(2).unwrap();
+            let mesh = match solid {
+                "sphere" => uv_sphere_in(24, order).unwrap(),
+                _ => {
+                    s.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
+                    torus_in(20, order).unwrap()
+                }
+            };
+            s.objects[0].mesh = std::sync::Arc::new(mesh);
+            s.size = (160, 120);
+            s
+        });
+        let (a, b) = (&rows.objects[0].mesh, &tiles.objects[0].mesh);
+        assert_eq!(a.triangle_count(), b.triangle_count());
+        assert_ne!(a.indices, b.indices, "{solid}: the orders differ");
+        // Each triangle's corners, as positions, in the same cyclic order.
+        let corners = |m: &ashade::mesh::Mesh| {
+            let mut t: Vec<[[u32; 3]; 3]> = (0..m.triangle_count())
+                .map(|k| m.triangle(k).map(|i| m.positions[i].map(f32::to_bits)))
+                .collect();
+            t.sort();
+            t
+        };
+        assert_eq!(corners(a), corners(b), "{solid}: the same triangles");
+        for preset in Preset::ALL {
+            for samples in [1, 4] {
+                let mut frame = |s: &Scene| {
+                    let mut s = s.clone();
+                    s.set_preset(preset);
+                    s.set_silhouettes(Some(Default::default()));
+                    s.samples = samples;
+                    r.render(&s).unwrap().rgba
+                };
+                let (fa, fb) = (frame(&rows), frame(&tiles));
+                let differ = fa.chunks(4).zip(fb.chunks(4)).filter(|(p, q)| p != q).count();
+                assert_eq!(differ, 0, "{solid} {preset:?} {samples}x: {differ} pixels differ");
+            }
+        }
+    }
+    assert_clean(r);
+}

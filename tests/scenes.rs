@@ -87,7 +87,7 @@ fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
     assert_eq!(
         uploads
             .iter()
-            .filter(|u| u.starts_with("sphere(48 stacks): 4753 vertices"))
+            .filter(|u| u.starts_with("sphere(48 stacks): 4751 vertices"))
             .count(),
         1,
         "{plan}"

@@ -87,9 +87,10 @@ pub struct BenchArgs {
     pub extremes: bool,
     /// Instead: the A/B runs, each pair's frames interleaved — every face against back faces
     /// culled (the sphere, torus, cube and these OBJ meshes, 1920x1080), and flat de-indexed
-    /// against indexed with Gouraud beside it (64 and 256 stacks, 512x512 and 1920x1080), and
-    /// normals as f32 against oct16 with their error (512x512); writes ab.md and
-    /// ab-culling.csv, ab-flat.csv, ab-normals.csv.
+    /// against indexed with Gouraud beside it (64 and 256 stacks, 512x512 and 1920x1080),
+    /// normals as f32 against oct16 with their error (512x512), and the procedural solids'
+    /// quads row by row against in tiles (both sizes); writes ab.md and ab-culling.csv,
+    /// ab-flat.csv, ab-normals.csv, ab-order.csv.
     #[arg(long, value_name = "OBJ", num_args = 0.., conflicts_with_all = ["mesh_order", "extremes"])]
     pub ab: Option<Vec<PathBuf>>,
     /// Instead: encode time and size of the PNG settings on a 1920x1080 render (writes png.md).

@@ -47,11 +47,19 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         let cull = bench::culling_ab(r, objs, (1920, 1080), &cfg, &mut progress)?;
         let flat = bench::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], objs, &cfg, &mut progress)?;
         let normals = bench::normals_ab(r, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
+        let order = bench::grid_order(r, &[64, 256], &[(512, 512), (1920, 1080)], &cfg, &mut progress)?;
         reporter.finish();
         bench::write_rows(&args.out.join("ab-culling.csv"), &cull)?;
         bench::write_rows(&args.out.join("ab-flat.csv"), &flat)?;
         bench::write_rows(&args.out.join("ab-normals.csv"), &normals)?;
-        let md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
+        bench::write_rows(&args.out.join("ab-order.csv"), &order)?;
+        let mut md = bench::ab_markdown(&cull, &flat, &normals, &device, &cfg);
+        md += "\n### Vertex order of the procedural solids: row by row against tiles\n\n\
+               *File order*: the quads row by row, as the solids were built before; *reordered*: \
+               in 8 × 8 tiles, vertices numbered by first use (the default).\n\n";
+        md += bench::mesh_order_markdown(&order, &device, cfg.frames)
+            .split_once("\n\n")
+            .map_or("", |(_, t)| t);
         write("ab.md", &md)?;
         say!("{md}");
     } else if args.budget {

@@ -15,7 +15,7 @@ mod topology;
 
 pub use edges::{edges, Edge};
 pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
-pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
+pub use procedural::{cube, plane, torus, torus_in, uv_sphere, uv_sphere_in, GridOrder, TORUS_MAJOR, TORUS_MINOR};
 pub use topology::{closure, Closure, KnownClosure};
 
 use glam::DVec3;
@@ -107,16 +107,30 @@ impl Mesh {
     /// (meshoptimizer), dropping vertices no triangle uses. The triangles and their corners are
     /// unchanged, so every image is too; only the order differs.
     pub fn optimize(&mut self) {
-        // The same surface, renumbered: a claim about its closure still holds.
+        // The same surface, reordered: a claim about its closure still holds.
         let known = self.known_closure.and_then(|k| k.of(self));
+        self.indices = meshopt::optimize_vertex_cache(&self.indices, self.positions.len());
+        self.renumber(known);
+    }
+
+    /// Renumbers the vertices in the order the triangles first use them, dropping those no
+    /// triangle uses (what meshoptimizer's optimizeVertexFetchRemap computes; the Rust binding
+    /// truncates that table when some vertex is unused, so it is built here). Triangles, their
+    /// corners and their order are unchanged, so every image is too. Numbering by first use
+    /// keeps the vertices a run of triangles shares close together in memory and in index
+    /// value: lavapipe's draw module shades indexed vertices through a 256-entry cache
+    /// addressed by index modulo 256, so two vertices 256 apart evict each other.
+    pub fn number_by_first_use(&mut self) {
+        let known = self.known_closure.and_then(|k| k.of(self));
+        self.renumber(known);
+    }
+
+    /// [`Mesh::number_by_first_use`], carrying over `known` (the closure claimed before).
+    fn renumber(&mut self, known: Option<Closure>) {
         let n = self.positions.len();
-        let indices = meshopt::optimize_vertex_cache(&self.indices, n);
-        // Vertices renumbered in order of first use, unused ones dropped (what meshoptimizer's
-        // optimizeVertexFetchRemap computes; the Rust binding truncates that table when some
-        // vertex is unused, so it is built here).
         let mut remap = vec![u32::MAX; n];
         let mut order: Vec<usize> = Vec::with_capacity(n);
-        for &i in &indices {
+        for &i in &self.indices {
             if remap[i as usize] == u32::MAX {
                 remap[i as usize] = order.len() as u32;
                 order.push(i as usize);
@@ -125,7 +139,9 @@ impl Mesh {
         self.positions = order.iter().map(|&i| self.positions[i]).collect();
         self.normals = order.iter().map(|&i| self.normals[i]).collect();
         self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
-        self.indices = indices.iter().map(|&i| remap[i as usize]).collect();
+        for i in &mut self.indices {
+            *i = remap[*i as usize];
+        }
         self.known_closure = known.map(|c| KnownClosure::claim(self, c));
     }
 

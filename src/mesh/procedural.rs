@@ -16,6 +16,21 @@ pub const MAX_STACKS: u32 = 8192;
 /// longitude: `4·stacks·(stacks − 1)` triangles (single triangles at the poles, no
 /// zero-area ones). Counter-clockwise seen from outside.
 pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
+    uv_sphere_in(stacks, GridOrder::Tiles)
+}
+
+/// In which order a procedural solid's quads are emitted and its vertices numbered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridOrder {
+    /// In square tiles, the vertices numbered by first use (see [`tiled`]): the default.
+    Tiles,
+    /// Row by row, the vertices in grid order: the order before tiles, kept to measure
+    /// against (`ashade bench --ab`).
+    Rows,
+}
+
+/// [`uv_sphere`] with its quads in `order`.
+pub fn uv_sphere_in(stacks: u32, order: GridOrder) -> Result<Mesh> {
     if !(2..=MAX_STACKS).contains(&stacks) {
         return Err(Error::limit(
             "tessellation (sphere stacks)",
@@ -60,21 +75,20 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
         })
         .collect();
     let mut indices = Vec::with_capacity((6 * stacks * slices) as usize);
-    for i in 0..stacks {
-        for j in 0..slices {
-            let a = i * row + j; // (i, j)
-            let b = a + row; // (i+1, j)
-            let c = b + 1; // (i+1, j+1)
-            let d = a + 1; // (i, j+1)
-            if i != 0 {
-                indices.extend_from_slice(&[a, b, d]);
-            }
-            if i != stacks - 1 {
-                indices.extend_from_slice(&[d, b, c]);
-            }
+    tiled(stacks, slices, order, |i, j| {
+        let a = i * row + j; // (i, j)
+        let b = a + row; // (i+1, j)
+        let c = b + 1; // (i+1, j+1)
+        let d = a + 1; // (i, j+1)
+        if i != 0 {
+            indices.extend_from_slice(&[a, b, d]);
         }
-    }
-    Ok(claim(
+        if i != stacks - 1 {
+            indices.extend_from_slice(&[d, b, c]);
+        }
+    });
+    Ok(claim_numbered(
+        order,
         Mesh {
             name: format!("sphere({stacks} stacks)"),
             positions,
@@ -96,6 +110,11 @@ pub const TORUS_MINOR: f64 = 0.4;
 /// `2·segments` steps around the axis and `segments` around the tube: `4·segments²`
 /// triangles. Exact normals; u runs around the axis, v around the tube.
 pub fn torus(segments: u32) -> Result<Mesh> {
+    torus_in(segments, GridOrder::Tiles)
+}
+
+/// [`torus`] with its quads in `order`.
+pub fn torus_in(segments: u32, order: GridOrder) -> Result<Mesh> {
     if !(3..=MAX_STACKS).contains(&segments) {
         return Err(Error::limit(
             "tessellation (torus segments)",
@@ -126,14 +145,14 @@ pub fn torus(segments: u32) -> Result<Mesh> {
         }
     }
     let row = tube + 1;
-    for i in 0..around {
-        for j in 0..tube {
-            let a = i * row + j;
-            let b = a + row;
-            m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
-        }
-    }
-    Ok(claim(m, Closure::Closed { outward: true }))
+    let mut indices = Vec::with_capacity((6 * around * tube) as usize);
+    tiled(around, tube, order, |i, j| {
+        let a = i * row + j;
+        let b = a + row;
+        indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+    });
+    m.indices = indices;
+    Ok(claim_numbered(order, m, Closure::Closed { outward: true }))
 }
 
 /// A cube of side 2 centred at the origin: 24 vertices (4 per face, with that face's normal),
@@ -168,6 +187,49 @@ pub fn cube() -> Mesh {
     claim(m, Closure::Closed { outward: true })
 }
 
+/// The side, in quads, of the square tiles a grid's quads are emitted in.
+const TILE: u32 = 8;
+
+/// Calls `quad(i, j)` for every cell of a `rows` × `cols` grid of quads, in square tiles of
+/// [`TILE`] (row by row within a tile, tiles row by row), not row by row across the grid.
+///
+/// Why: a GPU shades an indexed vertex once only while it is still in its post-transform
+/// cache. lavapipe's draw module runs indexed lists in segments of 1023 indices (341
+/// triangles), each with a fresh 256-entry cache. Row by row, a segment spans rows longer than
+/// that: at 128 stacks and more, every vertex of the sphere was shaded twice, two per
+/// triangle. A tile of 8 × 8 quads has 81 vertices; with the vertices numbered in order of
+/// first use, that is about 0.62 per triangle (0.64 through a 32-entry FIFO cache). The
+/// triangles, their corners and winding are the same; only their order changes, and no image.
+/// (With [`GridOrder::Rows`], row by row across the grid.)
+fn tiled(rows: u32, cols: u32, order: GridOrder, mut quad: impl FnMut(u32, u32)) {
+    if order == GridOrder::Rows {
+        for i in 0..rows {
+            for j in 0..cols {
+                quad(i, j);
+            }
+        }
+        return;
+    }
+    for ti in (0..rows).step_by(TILE as usize) {
+        for tj in (0..cols).step_by(TILE as usize) {
+            for i in ti..(ti + TILE).min(rows) {
+                for j in tj..(tj + TILE).min(cols) {
+                    quad(i, j);
+                }
+            }
+        }
+    }
+}
+
+/// `mesh` numbered by first use ([`Mesh::number_by_first_use`]) when in tiles, with the
+/// closure its construction guarantees recorded.
+fn claim_numbered(order: GridOrder, mut mesh: Mesh, closure: Closure) -> Mesh {
+    if order == GridOrder::Tiles {
+        mesh.number_by_first_use();
+    }
+    claim(mesh, closure)
+}
+
 /// `mesh` with the closure its construction guarantees recorded.
 fn claim(mut mesh: Mesh, closure: Closure) -> Mesh {
     mesh.known_closure = Some(KnownClosure::claim(&mesh, closure));
@@ -195,8 +257,14 @@ mod tests {
         for stacks in [2, 7, 64] {
             let m = uv_sphere(stacks).unwrap();
             let slices = 2 * stacks;
+            // Vertices are numbered by first use; the texture coordinate (j/slices, i/stacks)
+            // says which grid point each one is.
+            let uv = m.texcoords.as_ref().unwrap();
+            // Each pole row has one copy no triangle uses, dropped.
+            assert_eq!(m.positions.len() as u32, (stacks + 1) * (slices + 1) - 2);
             for (k, p) in m.positions.iter().enumerate() {
-                let (i, j) = (k as u32 / (slices + 1), k as u32 % (slices + 1));
+                let [u, v] = uv[k];
+                let (i, j) = ((v * stacks as f32).round() as u32, (u * slices as f32).round() as u32);
                 if i == 0 || i == stacks {
                     continue;
                 }

@@ -30,9 +30,9 @@ impl Strips {
     }
 
     /// The strips of `mesh`: its triangles chained in their own order where that is within
-    /// 2% of one vertex per triangle (the procedural solids emit theirs band by band: 1.01 for
-    /// the 256-stack sphere, in a few milliseconds), else the walk ([`Strips::walk`]) where it
-    /// does better.
+    /// 2% of one vertex per triangle (a mesh emitted band by band: 1.01 for the 256-stack
+    /// sphere in row order, in a few milliseconds), else the walk ([`Strips::walk`]) where it
+    /// does better (the sphere's tiles of quads: 1.004 at 256 stacks, in about 50 ms).
     pub fn new(mesh: &Mesh) -> Strips {
         let ordered = Strips::in_order(mesh);
         if ordered.per_triangle() <= 1.02 {
@@ -359,9 +359,9 @@ mod tests {
         }
     }
 
-    /// The procedural solids chain into long strips in their own order, and the walk finds
-    /// them again once the order is lost: about one vertex per triangle, which is why
-    /// `FlatLayout::Auto` draws them as strips.
+    /// The procedural solids chain into long strips (their tiles of quads, walked), and the
+    /// walk finds them again once the order is lost: about one vertex per triangle, which is
+    /// why `FlatLayout::Auto` draws them as strips.
     #[test]
     fn procedural_solids_need_about_one_vertex_per_triangle_in_strips() {
         for m in [uv_sphere(64).unwrap(), uv_sphere(256).unwrap(), torus(128).unwrap()] {
@@ -372,7 +372,6 @@ mod tests {
                 m.name,
                 s.per_triangle()
             );
-            assert!(Strips::in_order(&m).per_triangle() < 1.04, "{}: in order", m.name);
             assert_eq!(FlatLayout::Auto.for_mesh(Some(&s), &m), FlatLayout::Strips);
             let mut shuffled = m.clone();
             shuffled.optimize();
