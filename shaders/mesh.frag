@@ -37,6 +37,11 @@ void main()
 #ifdef TEXCOORDS
     c *= texture(Texture0, TexCoord).rgb;
 #endif
-    // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1].
+    // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
+    // untextured face's colour arrives clamped (mesh.vert).
+#if defined(FACE_DATA) && !defined(TEXCOORDS)
+    color = vec4(c, 1.0);
+#else
     color = RAW_OUTPUT ? vec4(c, 1.0) : vec4(clamp(c, 0.0, 1.0), 1.0);
+#endif
 }

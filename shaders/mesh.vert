@@ -46,6 +46,12 @@ void main()
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
     vecColor = shade(n, faceCentre);
+#ifndef TEXCOORDS
+    // One colour for the whole face: the documented clamp (see mesh.frag) once per face here
+    // rather than once per fragment there. (Not where a texture multiplies it: clamp(c)·t is
+    // not clamp(c·t); nor for Gouraud, whose colour is interpolated between clamps.)
+    vecColor = RAW_OUTPUT ? vecColor : clamp(vecColor, 0.0, 1.0);
+#endif
 #elif defined(VERTEX_COLOR)
     vecColor = shade(n, world.xyz);
 #else

@@ -205,6 +205,60 @@ fn strips_and_indexed_flat_give_the_de_indexed_image() {
     assert_clean(r);
 }
 
+/// Under a distant light, flat faces whose normals agree within 1e-5 rad share a provoking
+/// vertex and are lit with one normal (`render/faces.rs`): the sphere's quads need one vertex
+/// where they needed two. Against every face lit with its own normal (the former renderer),
+/// a pixel moves by one 8-bit step at most, and only where its value lies within 1e-5 of a
+/// rounding boundary: a few pixels in ten thousand.
+#[test]
+fn shared_face_normals_stay_within_one_step_of_each_faces_own() {
+    use ashade::shading::Preset;
+    use ashade::{FlatLayout, PrepareOptions};
+    let mut r = renderer();
+    let (mut moved, mut lit) = (0, 0);
+    for stacks in [64, 256] {
+        for samples in [1, 4] {
+            let mut s = Scene::lecture_sphere(stacks).unwrap();
+            s.size = (256, 256);
+            s.samples = samples;
+            s.set_preset(Preset::Flat);
+            let prepare = |r: &mut ashade::Renderer, unshared_faces| {
+                r.prepare_with(
+                    &s,
+                    PrepareOptions {
+                        flat: FlatLayout::Indexed,
+                        unshared_faces,
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+            };
+            let (alone, shared) = (prepare(&mut r, true), prepare(&mut r, false));
+            // About one vertex per triangle alone; about half that shared, as Gouraud has.
+            let triangles = s.triangle_count();
+            assert!(
+                alone.mesh_vertices() >= triangles,
+                "{stacks}: {}",
+                alone.mesh_vertices()
+            );
+            assert!(
+                shared.mesh_vertices() * 100 <= triangles * 52,
+                "{stacks} stacks: {} vertices shared for {triangles} triangles",
+                shared.mesh_vertices()
+            );
+            let (a, b) = (r.draw(&alone).unwrap(), r.draw(&shared).unwrap());
+            let worst = a.rgba.iter().zip(&b.rgba).map(|(p, q)| p.abs_diff(*q)).max().unwrap();
+            assert!(worst <= 1, "{stacks} stacks {samples}x: a pixel moved {worst} steps");
+            moved += common::differing_pixels(&a, &b);
+            lit += common::lit_pixels(&a);
+        }
+    }
+    println!("shared face normals: {moved} of {lit} lit pixels moved one step");
+    assert!(lit > 100_000, "{lit} lit pixels");
+    assert!(moved * 1000 < lit, "{moved} of {lit} lit pixels moved");
+    assert_clean(r);
+}
+
 /// Octahedral 2×16-bit normals (a vertex format fed to the same `vec3` input, decoded by a
 /// specialization constant) stay within 1/255 of f32 normals in every untextured mode, and the
 /// validation layer accepts the two-component format for the three-component input.

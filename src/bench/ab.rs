@@ -61,13 +61,15 @@ pub struct FlatRow {
     pub triangles: usize,
     /// Vertices uploaded de-indexed.
     pub deindexed_vertices: usize,
+    /// Face groups sharing a provoking vertex in the list (one per face where none share).
+    pub groups: usize,
     /// Vertices uploaded as an indexed list.
     pub indexed_vertices: usize,
     /// Vertices uploaded as strips.
     pub strip_vertices: usize,
     /// The layout `FlatLayout::Auto` chose.
     pub chosen: String,
-    /// Median frame, flat de-indexed, ms.
+    /// Median frame, flat de-indexed with every face alone (the former layout), ms.
     pub deindexed_ms: f64,
     /// Median frame, flat as an indexed list, ms.
     pub indexed_ms: f64,
@@ -81,6 +83,8 @@ pub struct FlatRow {
     pub pair_gouraud_ms: f64,
     /// Pixels whose RGBA differs between de-indexed and either other layout (the larger).
     pub differing_pixels: usize,
+    /// The largest difference in any channel between them, in 8-bit steps.
+    pub max_difference: u8,
 }
 
 /// One mode and tessellation with normals as f32 and as oct16.
@@ -133,6 +137,11 @@ pub(super) fn interleave(
 
 fn differing(a: &[u8], b: &[u8]) -> usize {
     a.chunks_exact(4).zip(b.chunks_exact(4)).filter(|(p, q)| p != q).count()
+}
+
+/// The largest difference of any channel between two images, in 8-bit steps.
+fn max_step(a: &[u8], b: &[u8]) -> u8 {
+    a.iter().zip(b).map(|(p, q)| p.abs_diff(*q)).max().unwrap_or(0)
 }
 
 fn size_name(size: (u32, u32)) -> String {
@@ -263,10 +272,22 @@ pub fn flat_ab(
                 },
             )
         };
-        let de = with(r, FlatLayout::DeIndexed)?;
+        // The former layout: de-indexed, every face its own normal.
+        let de = r.prepare_with(
+            &s,
+            PrepareOptions {
+                flat: FlatLayout::DeIndexed,
+                unshared_faces: true,
+                ..Default::default()
+            },
+        )?;
         let ix = with(r, FlatLayout::Indexed)?;
         let st = with(r, FlatLayout::Strips)?;
-        let chosen = match FlatLayout::Auto.for_mesh(None, &s.objects[0].mesh) {
+        let mesh = &s.objects[0].mesh;
+        let shared = !s.has_point_light(); // Lambert: the normal is all a face's colour needs
+        let faces = crate::render::FlatFaces::new(mesh, shared);
+        let groups = faces.groups.len();
+        let chosen = match FlatLayout::Auto.for_mesh(None, &faces, mesh) {
             FlatLayout::Strips => "strips",
             _ => "indexed",
         };
@@ -298,6 +319,12 @@ pub fn flat_ab(
             pair_flat_ms: pair[0],
             pair_gouraud_ms: pair[1],
             differing_pixels: differing(&images[0], &images[1]).max(differing(&images[0], &images[2])),
+            max_difference: [1, 2]
+                .map(|k| max_step(&images[0], &images[k]))
+                .into_iter()
+                .max()
+                .unwrap_or(0),
+            groups,
         });
     }
     Ok(rows)
@@ -358,12 +385,7 @@ pub fn normals_ab(
                     .layout()
                     .stride
             };
-            let max_difference = images[0]
-                .iter()
-                .zip(&images[1])
-                .map(|(a, b)| a.abs_diff(*b))
-                .max()
-                .unwrap_or(0);
+            let max_difference = max_step(&images[0], &images[1]);
             rows.push(NormalsRow {
                 mode: mode.name().into(),
                 stacks: n,
@@ -412,18 +434,25 @@ pub fn ab_markdown(
         );
     }
     md += &format!(
-        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\nAll three layouts carry the face values on each triangle's provoking vertex. *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second rotation of just those two, with {} frames each. Differing pixels: de-indexed against the other two.\n\n| scene | size | triangles | vertices de-indexed | indexed | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | strips / indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\n*De-indexed*: the former layout, three vertices per triangle, each face lit with its own normal. The list and the strips carry the face values on each triangle's provoking vertex; under distant lights with Lambert's model, faces whose normals agree within {:.0e} rad share one (*groups* counts the vertices so shared). *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle and fewer than the list shades in lavapipe's vertex cache). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second rotation of just those two, with {} frames each. Differing pixels: de-indexed against the other two, and the largest difference in 8-bit steps.\n\n| scene | size | triangles | vertices de-indexed | indexed (groups) | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | chosen / de-indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+        crate::render::COPLANAR_RAD,
         crate::STRIPS_MAX_PER_TRIANGLE,
         3 * cfg.frames
     );
     for r in flat {
+        let chosen_ms = if r.chosen == "strips" {
+            r.strips_ms
+        } else {
+            r.indexed_ms
+        };
         md += &format!(
-            "| {} | {} | {} | {} | {} | {} ({:.2}) | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {} |\n",
+            "| {} | {} | {} | {} | {} ({}) | {} ({:.2}) | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {} (max {}) |\n",
             r.scene,
             r.size,
             r.triangles,
             r.deindexed_vertices,
             r.indexed_vertices,
+            r.groups,
             r.strip_vertices,
             r.strip_vertices as f64 / r.triangles.max(1) as f64,
             r.deindexed_ms,
@@ -432,8 +461,9 @@ pub fn ab_markdown(
             r.gouraud_ms,
             r.chosen,
             r.pair_flat_ms / r.pair_gouraud_ms,
-            r.strips_ms / r.indexed_ms,
-            r.differing_pixels
+            chosen_ms / r.deindexed_ms,
+            r.differing_pixels,
+            r.max_difference
         );
     }
     md += "\n### Vertex normals: three floats against octahedral 2×16 bits\n\nShading RMSE: against the exact sphere at the pixel centres both cover, in [0, 1] (the 8-bit floor is about 0.0011).\n\n| mode | stacks | size | bytes/vertex f32 | bytes/vertex oct16 | f32 ms | oct16 ms | oct16 / f32 | RMSE f32 | RMSE oct16 | max difference | differing pixels |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";

@@ -23,6 +23,7 @@
 
 mod cull;
 mod draw;
+mod faces;
 mod pack;
 pub mod plan;
 mod prepare;
@@ -33,7 +34,8 @@ mod target;
 
 pub(crate) use cull::choose as choose_cull;
 pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
-pub(crate) use pack::{edge_layout, Provoking, Strips};
+pub(crate) use faces::COPLANAR_RAD;
+pub(crate) use pack::{edge_layout, FlatFaces, Strips};
 pub use pack::{FlatLayout, NormalFormat, STRIPS_MAX_PER_TRIANGLE};
 pub use prepare::{PrepareOptions, Prepared, SceneAnalysis};
 pub(crate) use program::VertexFormat;

@@ -4,22 +4,27 @@
 //! face centroid for face shading that depends on the lit point, texture coordinates when
 //! textured.
 //!
-//! Face (flat) shading never needs a triangle list. Its per-face values ride on each
-//! triangle's *provoking vertex* (the one whose outputs a `flat` varying takes), and in a
-//! triangle strip the provoking vertex of the strip's k-th triangle is its k-th vertex: every
-//! position in a strip but the last two provokes exactly one triangle. So [`Strips`] walks the
-//! mesh into strips and lays one vertex per strip position, carrying the face values of the
-//! triangle it provokes; the strips are drawn with primitive restart between them. On a
-//! regular mesh that is about one vertex per triangle, each fetched and shaded once, and a
-//! quarter of the index traffic of a list. Two layouts are kept, selectable, to measure
-//! against: an indexed list with a provoking vertex of its own per triangle
-//! ([`Provoking`], about one vertex per triangle too, but three indices each), and the
-//! de-indexed list it replaced (three vertices per triangle). All three give the same image:
-//! the same vertex shader computes the same colour from the same face values, and the
+//! Face (flat) shading never needs three vertices per triangle. Its per-face values ride on
+//! each triangle's *provoking vertex* (the one whose outputs a `flat` varying takes), in one
+//! of two layouts:
+//! - an indexed list ([`Provoking`]): each triangle rotated so that its first corner is its
+//!   provoking vertex. Faces that share a corner and light alike share it
+//!   ([`FaceGroups`], `render/faces.rs`): on the procedural solids, both triangles of each
+//!   quad, so the list has as many vertices as Gouraud's; elsewhere about one per triangle.
+//! - triangle strips ([`Strips`]), drawn with primitive restart: the provoking vertex of a
+//!   strip's k-th triangle is its k-th vertex, so one vertex per strip position carries the
+//!   face values of the triangle it provokes; about one vertex per triangle, each shaded
+//!   once, and a third of a list's indices.
+//!
+//! `FlatLayout::Auto` takes whichever shades fewer vertices. The de-indexed list they replaced
+//! (three vertices per triangle) is kept, selectable, to measure against. All give the same
+//! image: the same vertex shader computes the same colour from the same face values, and the
 //! fragment shader takes it unchanged from the provoking vertex.
 
 use ash::vk;
 
+pub(crate) use super::faces::FaceGroups;
+use super::faces::{shaded_vertices, NONE};
 use super::program::VertexFormat;
 pub(crate) use super::strips::Strips;
 use crate::mesh::Mesh;
@@ -116,11 +121,12 @@ pub(crate) struct Packed {
     pub vertices: usize,
 }
 
-/// Flat shading's indexed form of `mesh`: the indices, each triangle rotated so its first
-/// corner is its own provoking vertex, and for every vertex the source vertex it copies and
-/// the triangle it provokes (`u32::MAX` for none). Vertices past the mesh's are duplicates.
-/// Degenerate triangles (no face normal, no area) are dropped, as the de-indexed layout
-/// drops them.
+/// Flat shading's indexed form of `mesh`: the indices, each triangle rotated so that its first
+/// corner is its group's provoking vertex, and for every vertex the source vertex it copies and
+/// the triangle whose face values it carries (`u32::MAX` for none). Vertices past the mesh's
+/// are copies, for the groups no corner was left for ([`FaceGroups::provoking_corners`]).
+/// Degenerate triangles (no face normal, no area) are dropped, as the de-indexed layout drops
+/// them. The triangles keep the mesh's order (its vertex-cache order).
 pub(crate) struct Provoking {
     /// Three per kept triangle.
     pub indices: Vec<u32>,
@@ -131,54 +137,105 @@ pub(crate) struct Provoking {
 }
 
 impl Provoking {
-    /// Assigns provoking vertices greedily in triangle order: the first corner not yet taken,
-    /// else a duplicate of the first corner.
-    pub fn new(mesh: &Mesh) -> Provoking {
-        const NONE: u32 = u32::MAX;
+    /// One provoking vertex per group of `groups`: a corner its faces share where the matching
+    /// found one, else a copy of such a corner.
+    pub fn new(mesh: &Mesh, groups: &FaceGroups) -> Provoking {
         let n = mesh.positions.len();
         let mut owner = vec![NONE; n];
         let mut source: Vec<u32> = (0..n as u32).collect();
+        let vertex: Vec<u32> = groups
+            .provoking_corners(n)
+            .into_iter()
+            .enumerate()
+            .map(|(g, c)| {
+                let lead = groups.lead[g];
+                if c != NONE {
+                    owner[c as usize] = lead;
+                    return c;
+                }
+                source.push(groups.shared_corner(g));
+                owner.push(lead);
+                (source.len() - 1) as u32
+            })
+            .collect();
         let mut indices = Vec::with_capacity(mesh.indices.len());
         for t in 0..mesh.triangle_count() {
-            if mesh.face_normal(t).is_none() {
+            let g = groups.group[t];
+            if g == NONE {
                 continue;
             }
+            let v = vertex[g as usize];
             let tri = mesh.triangle(t).map(|i| i as u32);
             // Rotating a triangle's corners keeps its winding.
-            let rotated = match (0..3).find(|&k| owner[tri[k] as usize] == NONE) {
-                Some(k) => {
-                    owner[tri[k] as usize] = t as u32;
-                    [tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]]
-                }
-                None => {
-                    source.push(tri[0]);
-                    owner.push(t as u32);
-                    [(source.len() - 1) as u32, tri[1], tri[2]]
-                }
-            };
-            indices.extend_from_slice(&rotated);
+            let k = (0..3).find(|&k| tri[k] == source[v as usize]);
+            debug_assert!(k.is_some(), "a group's vertex is a corner of each of its faces");
+            let k = k.unwrap_or(0);
+            indices.extend_from_slice(&[v, tri[(k + 1) % 3], tri[(k + 2) % 3]]);
         }
         Provoking { indices, source, owner }
     }
 }
 
-/// Strips are chosen while they need at most this many vertices per triangle. Every vertex of
-/// a strip is fetched and shaded once; a vertex-cache-ordered list shades about one per
-/// triangle too, with three indices each. On lavapipe (`ashade bench --ab`, and four more
-/// interleaved runs) strips took 0.85–0.97 of the list's frame on the sphere and torus
-/// (1.00–1.02 per triangle); on the teapot, fandisk, Spot and the bunny (1.10–1.26) they took
-/// 0.93–1.06 of it from run to run, no consistent gain, so those stay lists.
+/// Strips are chosen only while they need at most this many vertices per triangle (and fewer
+/// than the list shades, see [`FlatLayout::for_mesh`]). On lavapipe (`ashade bench --ab`, and
+/// four more interleaved runs) strips on the teapot, fandisk, Spot and the bunny (1.10–1.26
+/// per triangle) took 0.93–1.06 of the list's frame from run to run, no consistent gain, so
+/// those stay lists.
 pub const STRIPS_MAX_PER_TRIANGLE: f64 = 1.05;
+
+/// Flat shading's faces of one mesh, for one kind of face value: their groups and the indexed
+/// list made from them (made once per mesh, and shared by the layout choice and the packing).
+pub(crate) struct FlatFaces {
+    /// Whether faces that agree share a provoking vertex (see [`FlatFaces::new`]).
+    pub shared: bool,
+    /// Which faces share a provoking vertex and whose values they carry.
+    pub groups: FaceGroups,
+    /// The indexed list.
+    pub list: Provoking,
+    /// The list's vertex shader invocations in lavapipe's cache ([`shaded_vertices`]).
+    pub shaded: usize,
+}
+
+impl FlatFaces {
+    /// `shared`: whether faces whose normals agree may share one provoking vertex, as they may
+    /// when nothing but the normal reaches the colour (no face point); else every face alone.
+    pub fn new(mesh: &Mesh, shared: bool) -> FlatFaces {
+        let groups = if shared {
+            FaceGroups::coplanar(mesh)
+        } else {
+            FaceGroups::singles(mesh)
+        };
+        let list = Provoking::new(mesh, &groups);
+        let shaded = shaded_vertices(&list.indices);
+        FlatFaces {
+            shared,
+            groups,
+            list,
+            shaded,
+        }
+    }
+
+    /// Whether strips could shade fewer vertices than the list: they shade one per triangle
+    /// at least, so not where the list shades no more than that (then no strips are walked).
+    pub fn strips_may_win(&self) -> bool {
+        self.shaded > self.list.indices.len() / 3
+    }
+}
 
 impl FlatLayout {
     /// What `self` means for `mesh`: `Auto` becomes `Strips` or `Indexed`, the others stay.
-    /// `strips` is the mesh's walk, made here when `Auto` needs it and none was given.
-    pub(crate) fn for_mesh(self, strips: Option<&Strips>, mesh: &Mesh) -> FlatLayout {
+    /// `Auto` takes strips where they need at most [`STRIPS_MAX_PER_TRIANGLE`] vertices per
+    /// triangle and fewer than the list's shaded vertices ([`shaded_vertices`]), each strip
+    /// vertex being shaded once (none are walked where the list shades at most one per
+    /// triangle). `strips` is the mesh's walk, made here when `Auto` needs it and none was
+    /// given; `faces`, the mesh's list.
+    pub(crate) fn for_mesh(self, strips: Option<&Strips>, faces: &FlatFaces, mesh: &Mesh) -> FlatLayout {
         match self {
+            FlatLayout::Auto if !faces.strips_may_win() => FlatLayout::Indexed,
             FlatLayout::Auto => {
                 let mut made = None;
                 let s = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
-                if s.per_triangle() <= STRIPS_MAX_PER_TRIANGLE {
+                if s.per_triangle() <= STRIPS_MAX_PER_TRIANGLE && s.source.len() < faces.shaded {
                     FlatLayout::Strips
                 } else {
                     FlatLayout::Indexed
@@ -189,13 +246,15 @@ impl FlatLayout {
     }
 }
 
-/// Lays `mesh` out in `format` (see the module docs).
-/// `strips`: the mesh's walk, if already made (else it is made here when needed).
+/// Lays `mesh` out in `format` (see the module docs). `strips` and `faces`: the mesh's walk
+/// and flat faces (for `format`'s face point), if already made; else they are made here when
+/// needed.
 pub(crate) fn vertex_data(
     mesh: &Mesh,
     format: VertexFormat,
     flat: FlatLayout,
     strips: Option<&Strips>,
+    faces: Option<&FlatFaces>,
 ) -> Result<Packed> {
     let uv = if format.textured {
         Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
@@ -208,10 +267,6 @@ pub(crate) fn vertex_data(
     };
     let floats = format.layout().stride as usize / 4;
     let normals = format.normals;
-    let face_values = |t: usize| -> Option<([f32; 3], [f32; 3])> {
-        let n = mesh.face_normal(t)?;
-        Some((n.as_vec3().to_array(), mesh.face_centroid(t).as_vec3().to_array()))
-    };
     let mut data = Vec::new();
     let push = |data: &mut Vec<f32>, i: usize, normal: &[f32; 3], face: Option<&[f32; 3]>| {
         data.extend_from_slice(&mesh.positions[i]);
@@ -239,6 +294,17 @@ pub(crate) fn vertex_data(
             vertices: mesh.positions.len(),
         });
     }
+    let mut made_faces = None;
+    let faces: &FlatFaces = match faces {
+        // Faces alone suit every format; shared ones, only a format without a face point.
+        Some(f) if !(f.shared && format.face_point) => f,
+        _ => made_faces.insert(FlatFaces::new(mesh, !format.face_point)),
+    };
+    // A face's values: its group lead's normal, and its own centroid.
+    let face_values = |t: usize| -> Option<([f32; 3], [f32; 3])> {
+        let n = mesh.face_normal(faces.groups.lead_of(t)?)?;
+        Some((n.as_vec3().to_array(), mesh.face_centroid(t).as_vec3().to_array()))
+    };
     let layout = if format.strips {
         FlatLayout::Strips
     } else {
@@ -254,7 +320,7 @@ pub(crate) fn vertex_data(
         data.reserve(source.len() * floats);
         for (&src, &owner) in source.iter().zip(owner) {
             let src = src as usize;
-            match (owner != u32::MAX).then(|| face_values(owner as usize)).flatten() {
+            match (owner != NONE).then(|| face_values(owner as usize)).flatten() {
                 Some((n, c)) => push(&mut data, src, &n, Some(&c)),
                 None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
             }
@@ -287,8 +353,8 @@ pub(crate) fn vertex_data(
             Ok(provoked(data, &p.source, &p.owner, p.indices.clone()))
         }
         FlatLayout::Indexed => {
-            let p = Provoking::new(mesh);
-            Ok(provoked(data, &p.source, &p.owner, p.indices))
+            let p = &faces.list;
+            Ok(provoked(data, &p.source, &p.owner, p.indices.clone()))
         }
     }
 }
@@ -339,23 +405,38 @@ mod tests {
     }
 
     #[test]
-    fn every_triangle_provokes_its_own_vertex_with_its_face_values() {
+    fn every_group_provokes_its_own_vertex_with_its_leads_face_values() {
         for m in [uv_sphere(16).unwrap(), cube()] {
-            let p = Provoking::new(&m);
-            assert_eq!(p.indices.len(), m.indices.len());
-            let mut seen = std::collections::HashSet::new();
-            for (k, tri) in p.indices.chunks_exact(3).enumerate() {
-                assert!(seen.insert(tri[0]), "{}: vertex {} provokes twice", m.name, tri[0]);
-                assert_eq!(p.owner[tri[0] as usize], k as u32);
-                // Same corners, same winding, as the source triangle.
-                let src: Vec<u32> = tri.iter().map(|&v| p.source[v as usize]).collect();
-                let orig = &m.indices[3 * k..3 * k + 3];
-                let r = (0..3).find(|&s| orig[s] == src[0]).expect("first corner is a corner");
-                assert_eq!(src, [orig[r], orig[(r + 1) % 3], orig[(r + 2) % 3]]);
+            for shared in [false, true] {
+                let f = FlatFaces::new(&m, shared);
+                let p = &f.list;
+                assert_eq!(p.indices.len(), m.indices.len());
+                // Per provoking vertex, the group it provokes: never two.
+                let mut provokes = std::collections::HashMap::new();
+                for (k, tri) in p.indices.chunks_exact(3).enumerate() {
+                    let g = f.groups.group[k];
+                    assert_eq!(
+                        *provokes.entry(tri[0]).or_insert(g),
+                        g,
+                        "{}: vertex {} provokes two groups",
+                        m.name,
+                        tri[0]
+                    );
+                    assert_eq!(p.owner[tri[0] as usize], f.groups.lead[g as usize]);
+                    // Same corners, same winding, as the source triangle.
+                    let src: Vec<u32> = tri.iter().map(|&v| p.source[v as usize]).collect();
+                    let orig = &m.indices[3 * k..3 * k + 3];
+                    let r = (0..3).find(|&s| orig[s] == src[0]).expect("first corner is a corner");
+                    assert_eq!(src, [orig[r], orig[(r + 1) % 3], orig[(r + 2) % 3]]);
+                }
+                assert!(p.source.len() <= m.triangle_count() + m.positions.len());
+                if shared {
+                    // The quads' and the cube faces' two triangles share one: Gouraud's count.
+                    assert_eq!(p.source.len(), m.positions.len(), "{}", m.name);
+                } else {
+                    assert_eq!(f.groups.len(), m.triangle_count());
+                }
             }
-            // About one vertex per triangle on a closed mesh; never more than a de-indexed one.
-            assert!(p.source.len() <= m.triangle_count() + m.positions.len());
-            assert!(p.source.len() < 3 * m.triangle_count());
         }
     }
 
@@ -369,22 +450,30 @@ mod tests {
             let format = VertexFormat::new(s, point, NormalFormat::F32, FlatLayout::Indexed);
             assert_eq!(format.face_point, point);
             let (a, b) = (
-                vertex_data(&m, format, FlatLayout::Indexed, None).unwrap(),
-                vertex_data(&m, format, FlatLayout::DeIndexed, None).unwrap(),
+                vertex_data(&m, format, FlatLayout::Indexed, None, None).unwrap(),
+                vertex_data(&m, format, FlatLayout::DeIndexed, None, None).unwrap(),
             );
             let floats = format.layout().stride as usize / 4;
             assert_eq!(floats, face_floats.end);
             let ix = a.indices.unwrap();
+            let faces = FlatFaces::new(&m, !point);
+            let mut led = 0; // faces shaded with another face's normal
             for (k, &v) in ix.iter().enumerate().step_by(3) {
                 let provoking = &a.data[v as usize * floats..(v as usize + 1) * floats];
                 // The de-indexed triangle k/3: any corner carries the face values.
                 let t = k / 3;
                 let de = &b.data[3 * t * floats..(3 * t + 1) * floats];
                 assert_eq!(provoking[face_floats.clone()], de[face_floats.clone()], "triangle {t}");
-                let n = m.face_normal(t).unwrap().as_vec3().to_array();
+                // The face normal of its group's lead: its own where each face is alone.
+                let lead = faces.groups.lead_of(t).unwrap();
+                led += (lead != t) as usize;
+                let n = m.face_normal(lead).unwrap().as_vec3().to_array();
                 assert_eq!(provoking[3..6], n, "triangle {t}");
             }
             assert_eq!(b.vertices, 3 * m.triangle_count());
+            // A face point keeps every face alone; without one, each quad's second triangle
+            // takes its first one's normal (all but the 2·16 pole triangles of 224).
+            assert_eq!(led, if point { 0 } else { (m.triangle_count() - 32) / 2 });
         }
     }
 }

@@ -16,8 +16,7 @@ use std::sync::Arc;
 
 use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
 use super::{
-    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, FlatLayout, NormalFormat, Provoking, SceneAnalysis, Strips,
-    STRIPS_MAX_PER_TRIANGLE,
+    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, FlatFaces, FlatLayout, NormalFormat, SceneAnalysis, Strips,
 };
 use crate::shading::{Interpolation, Model, Shading};
 use crate::Scene;
@@ -100,10 +99,17 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        // Flat's layout is chosen from the mesh's strips, walked once here.
-        let strips = (s.interpolation == Interpolation::Face).then(|| Strips::new(&object.mesh));
-        let flat = match &strips {
-            Some(st) => FlatLayout::default().for_mesh(Some(st), &object.mesh),
+        // Flat's layout is chosen from the mesh's faces and, where they could do better, its
+        // strips, made once here.
+        let face = s.interpolation == Interpolation::Face;
+        let shared = !VertexFormat::face_point(s, scene.has_point_light());
+        let faces = face.then(|| FlatFaces::new(&object.mesh, shared));
+        let strips = faces
+            .as_ref()
+            .filter(|f| f.strips_may_win())
+            .map(|_| Strips::new(&object.mesh));
+        let flat = match &faces {
+            Some(f) => FlatLayout::default().for_mesh(strips.as_ref(), f, &object.mesh),
             None => FlatLayout::default(),
         };
         let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default(), flat);
@@ -118,7 +124,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
         }
         sets += 1 + s.textured as usize;
         if seen_mesh.insert((Arc::as_ptr(&object.mesh), Some(format))) {
-            uploads.extend(mesh_uploads(&object.mesh, format, strips.as_ref()));
+            uploads.extend(mesh_uploads(&object.mesh, format, strips.as_ref(), faces.as_ref()));
         }
         if let (true, Some(t)) = (s.textured, &object.material.texture) {
             if seen_texture.insert(Arc::as_ptr(t)) {
@@ -179,30 +185,43 @@ fn pipeline_name(s: Shading, lights: usize) -> String {
     .to_lowercase()
 }
 
-/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them (`strips`: the
-/// mesh's, if already walked).
-fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat, strips: Option<&Strips>) -> [PlannedResource; 2] {
+/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them (`strips` and
+/// `faces`: the mesh's, if already made).
+fn mesh_uploads(
+    mesh: &crate::mesh::Mesh,
+    format: VertexFormat,
+    strips: Option<&Strips>,
+    faces: Option<&FlatFaces>,
+) -> [PlannedResource; 2] {
     let stride = format.layout().stride as u64;
     let (vertices, indices, per_triangle) = if format.face {
         let mut made = None;
-        let strips = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
+        let faces = faces.unwrap_or_else(|| made.insert(FlatFaces::new(mesh, !format.face_point)));
+        let p = &faces.list;
+        let (triangles, list_vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
+        let list_per_triangle = list_vertices as f64 / triangles.max(1) as f64;
         if format.strips {
+            let mut made = None;
+            let strips = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
             let note = format!(
-                " ({:.2} per triangle along {} strips, one provoking vertex each; de-indexed: 3)",
+                " ({:.2} per triangle along {} strips, one provoking vertex each; as a list: \
+                 {list_per_triangle:.2}; de-indexed: 3)",
                 strips.per_triangle(),
                 strips.strips
             );
             (strips.source.len() as u64, strips.indices.len() as u64, note)
         } else {
-            let p = Provoking::new(mesh);
-            let (faces, vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
-            let note = format!(
-                " ({:.2} per triangle, a provoking vertex each, as strips would need {:.2}, over \
-                 {STRIPS_MAX_PER_TRIANGLE}; de-indexed: 3)",
-                vertices as f64 / faces.max(1) as f64,
-                strips.per_triangle()
-            );
-            (vertices, p.indices.len() as u64, note)
+            let groups = if faces.shared {
+                format!(
+                    "one provoking vertex per group of faces whose normals agree, {} groups of \
+                     {triangles} faces",
+                    faces.groups.len()
+                )
+            } else {
+                "one provoking vertex per face".into()
+            };
+            let note = format!(" ({list_per_triangle:.2} per triangle: {groups}; de-indexed: 3)");
+            (list_vertices, p.indices.len() as u64, note)
         }
     } else {
         (mesh.positions.len() as u64, mesh.indices.len() as u64, String::new())

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use ash::vk;
 
 use super::cull::{self, MeshFacts};
-use super::pack::{edge_data, vertex_data, Strips};
+use super::pack::{edge_data, vertex_data, FlatFaces, Strips};
 use super::program::{
     output_format, sample_flags, uniform_stride, DrawUniforms, MeshPipeline, PassKey, PipelineKind, VertexFormat,
 };
@@ -46,6 +46,9 @@ pub struct PrepareOptions {
     pub readback: Readback,
     /// How normals are stored.
     pub normals: NormalFormat,
+    /// Every flat face with a provoking vertex and normal of its own, as before face groups
+    /// (`render/faces.rs`): only to measure against.
+    pub unshared_faces: bool,
 }
 
 /// What preparing learns about a scene's meshes on the CPU alone — whether each is closed,
@@ -57,12 +60,15 @@ pub struct SceneAnalysis {
     pub(super) objects: Vec<(Arc<crate::mesh::Mesh>, Option<MeshFacts>)>,
     /// Per distinct mesh drawn flat: its strips.
     strips: Vec<(Arc<crate::mesh::Mesh>, Arc<Strips>)>,
+    /// Per distinct mesh drawn flat and kind of face value (shared or not): its faces.
+    faces: Vec<(Arc<crate::mesh::Mesh>, bool, Arc<FlatFaces>)>,
     pub(super) took: Duration,
 }
 
 impl SceneAnalysis {
-    /// Analyses every mesh of `scene` that `policy` may cull, and walks the strips of every
-    /// mesh drawn flat (each distinct mesh once).
+    /// Analyses every mesh of `scene` that `policy` may cull, and lays out the flat faces of
+    /// every mesh drawn flat, with its strips where they could beat the list (each distinct
+    /// mesh once).
     pub fn of(scene: &Scene, policy: CullPolicy) -> SceneAnalysis {
         let started = Instant::now();
         let mut seen: HashMap<*const crate::mesh::Mesh, MeshFacts> = HashMap::new();
@@ -78,20 +84,32 @@ impl SceneAnalysis {
                 (o.mesh.clone(), facts)
             })
             .collect();
-        // Flat shading's strips, per distinct mesh drawn flat (the layout is chosen from them).
+        // Flat shading's faces and strips, per distinct mesh drawn flat (the layout is chosen
+        // from them).
         let mut strips: Vec<(Arc<crate::mesh::Mesh>, Arc<Strips>)> = Vec::new();
+        let mut faces: Vec<(Arc<crate::mesh::Mesh>, bool, Arc<FlatFaces>)> = Vec::new();
         for o in scene
             .objects
             .iter()
             .filter(|o| o.shading.interpolation == Interpolation::Face)
         {
-            if !strips.iter().any(|(m, _)| Arc::ptr_eq(m, &o.mesh)) {
+            let shared = !VertexFormat::face_point(o.shading, scene.has_point_light());
+            let f = match faces.iter().find(|(m, s, _)| Arc::ptr_eq(m, &o.mesh) && *s == shared) {
+                Some((_, _, f)) => Arc::clone(f),
+                None => {
+                    let f = Arc::new(FlatFaces::new(&o.mesh, shared));
+                    faces.push((o.mesh.clone(), shared, Arc::clone(&f)));
+                    f
+                }
+            };
+            if f.strips_may_win() && !strips.iter().any(|(m, _)| Arc::ptr_eq(m, &o.mesh)) {
                 strips.push((o.mesh.clone(), Arc::new(Strips::new(&o.mesh))));
             }
         }
         SceneAnalysis {
             objects,
             strips,
+            faces,
             took: started.elapsed(),
         }
     }
@@ -102,6 +120,15 @@ impl SceneAnalysis {
             .iter()
             .find(|(m, _)| Arc::ptr_eq(m, mesh))
             .map(|(_, s)| Arc::clone(s))
+    }
+
+    /// The flat faces of `mesh` (`shared` as [`FlatFaces::new`] takes it), if this analysis
+    /// made them for that very mesh.
+    fn faces(&self, mesh: &Arc<crate::mesh::Mesh>, shared: bool) -> Option<Arc<FlatFaces>> {
+        self.faces
+            .iter()
+            .find(|(m, s, _)| Arc::ptr_eq(m, mesh) && *s == shared)
+            .map(|(_, _, f)| Arc::clone(f))
     }
 
     /// How long the analysis took.
@@ -392,20 +419,36 @@ impl Renderer {
         let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         let started = Instant::now();
         let fact = analysis.facts(k, object, options.culling);
-        // Flat's layout is chosen per mesh, from its strips (walked once per mesh).
-        let strips = match (object.shading.interpolation, options.flat) {
-            (Interpolation::Face, FlatLayout::Auto | FlatLayout::Strips) => Some(Arc::clone(
-                b.strips.entry(Arc::as_ptr(&object.mesh)).or_insert_with(|| {
-                    analysis
-                        .strips(&object.mesh)
-                        .unwrap_or_else(|| Arc::new(Strips::new(&object.mesh)))
-                }),
-            )),
-            _ => None,
+        // Flat's layout is chosen per mesh, from its flat faces (grouped where nothing but the
+        // normal reaches the colour) and, where they could do better, its strips (each made
+        // once per mesh).
+        let faces = (object.shading.interpolation == Interpolation::Face).then(|| {
+            let shared = !VertexFormat::face_point(object.shading, scene.has_point_light()) && !options.unshared_faces;
+            Arc::clone(
+                b.flat_faces
+                    .entry((Arc::as_ptr(&object.mesh), shared))
+                    .or_insert_with(|| {
+                        analysis
+                            .faces(&object.mesh, shared)
+                            .unwrap_or_else(|| Arc::new(FlatFaces::new(&object.mesh, shared)))
+                    }),
+            )
+        });
+        let walk = match (&faces, options.flat) {
+            (Some(_), FlatLayout::Strips) => true,
+            (Some(f), FlatLayout::Auto) => f.strips_may_win(),
+            _ => false,
         };
-        let flat = match object.shading.interpolation {
-            Interpolation::Face => options.flat.for_mesh(strips.as_deref(), &object.mesh),
-            _ => options.flat,
+        let strips = walk.then(|| {
+            Arc::clone(b.strips.entry(Arc::as_ptr(&object.mesh)).or_insert_with(|| {
+                analysis
+                    .strips(&object.mesh)
+                    .unwrap_or_else(|| Arc::new(Strips::new(&object.mesh)))
+            }))
+        });
+        let flat = match &faces {
+            Some(f) => options.flat.for_mesh(strips.as_deref(), f, &object.mesh),
+            None => options.flat,
         };
         b.adjacency_time += started.elapsed();
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
@@ -428,7 +471,7 @@ impl Renderer {
         let started = Instant::now();
         let key = (Arc::as_ptr(&object.mesh), Some(format));
         let mesh = shared(&mut b.mesh_index, &mut b.meshes, key, || {
-            let packed = vertex_data(&object.mesh, format, flat, strips.as_deref())?;
+            let packed = vertex_data(&object.mesh, format, flat, strips.as_deref(), faces.as_deref())?;
             // Flat shading drops degenerate triangles; a mesh of nothing else draws nothing
             // (as its other modes draw nothing visible), with no zero-sized buffer.
             if packed.vertices == 0 || packed.indices.as_ref().is_some_and(|ix| ix.is_empty()) {
@@ -554,6 +597,8 @@ struct Builder {
     texture_index: HashMap<*const Texture, Option<usize>>,
     /// Flat shading's strips, per mesh.
     strips: HashMap<*const crate::mesh::Mesh, Arc<Strips>>,
+    /// Flat shading's faces, per mesh and kind of face value.
+    flat_faces: HashMap<(*const crate::mesh::Mesh, bool), Arc<FlatFaces>>,
     mesh_vertices: usize,
     uploaded: u64,
     pipeline_time: Duration,

@@ -93,11 +93,17 @@ impl VertexFormat {
         let face = shading.interpolation == Interpolation::Face;
         VertexFormat {
             face,
-            face_point: face && (point_lights || shading.model != Model::Lambert),
+            face_point: VertexFormat::face_point(shading, point_lights),
             textured: shading.textured,
             normals,
             strips: face && flat == FlatLayout::Strips,
         }
+    }
+
+    /// Whether face shading `shading` needs the face point under a scene with or without point
+    /// lights (see the field): never for other interpolations.
+    pub fn face_point(shading: Shading, point_lights: bool) -> bool {
+        shading.interpolation == Interpolation::Face && (point_lights || shading.model != Model::Lambert)
     }
 
     /// The interleaved layout: position and normal always, then the face centroid and the

@@ -258,7 +258,7 @@ impl Strips {
 mod tests {
     use super::*;
     use crate::mesh::{cube, torus, uv_sphere};
-    use crate::render::FlatLayout;
+    use crate::render::{FlatFaces, FlatLayout};
 
     /// Every kept triangle is drawn once, wound as in the mesh, by the strip position that
     /// carries its face values; degenerate ones are not drawn.
@@ -360,8 +360,10 @@ mod tests {
     }
 
     /// The procedural solids chain into long strips (their tiles of quads, walked), and the
-    /// walk finds them again once the order is lost: about one vertex per triangle, which is
-    /// why `FlatLayout::Auto` draws them as strips.
+    /// walk finds them again once the order is lost: about one vertex per triangle. Under a
+    /// face point (each face alone) that is fewer shaded vertices than their list, so
+    /// `FlatLayout::Auto` draws them as strips; with their quads' triangles sharing a vertex,
+    /// the list shades fewer, and is drawn.
     #[test]
     fn procedural_solids_need_about_one_vertex_per_triangle_in_strips() {
         for m in [uv_sphere(64).unwrap(), uv_sphere(256).unwrap(), torus(128).unwrap()] {
@@ -372,7 +374,20 @@ mod tests {
                 m.name,
                 s.per_triangle()
             );
-            assert_eq!(FlatLayout::Auto.for_mesh(Some(&s), &m), FlatLayout::Strips);
+            let alone = FlatFaces::new(&m, false);
+            assert_eq!(
+                FlatLayout::Auto.for_mesh(Some(&s), &alone, &m),
+                FlatLayout::Strips,
+                "{}",
+                m.name
+            );
+            let shared = FlatFaces::new(&m, true);
+            assert_eq!(
+                FlatLayout::Auto.for_mesh(Some(&s), &shared, &m),
+                FlatLayout::Indexed,
+                "{}",
+                m.name
+            );
             let mut shuffled = m.clone();
             shuffled.optimize();
             let (ordered, walked) = (Strips::in_order(&shuffled), Strips::walk(&shuffled));
@@ -391,6 +406,9 @@ mod tests {
         }
         // A cube's faces cannot chain far: it stays an indexed list.
         let c = cube();
-        assert_eq!(FlatLayout::Auto.for_mesh(None, &c), FlatLayout::Indexed);
+        assert_eq!(
+            FlatLayout::Auto.for_mesh(None, &FlatFaces::new(&c, false), &c),
+            FlatLayout::Indexed
+        );
     }
 }
