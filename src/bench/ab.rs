@@ -114,8 +114,8 @@ pub struct NormalsRow {
     pub differing_pixels: usize,
 }
 
-/// Draws every prepared scene in turn, `cfg.warmup + cfg.frames` times; returns the median
-/// frame time of each and its last image.
+/// Draws every prepared scene in turn (`super::rotation`), `cfg.warmup + cfg.frames` times;
+/// returns the median frame time of each and its last image.
 pub(super) fn interleave(
     r: &mut Renderer,
     prepared: &[Prepared],
@@ -124,8 +124,8 @@ pub(super) fn interleave(
     let mut times = vec![Vec::new(); prepared.len()];
     let mut images = vec![Vec::new(); prepared.len()];
     for i in 0..cfg.warmup + cfg.frames.max(1) {
-        for (k, p) in prepared.iter().enumerate() {
-            let frame = r.draw(p)?;
+        for k in super::rotation(i, prepared.len()) {
+            let frame = r.draw(&prepared[k])?;
             if i >= cfg.warmup {
                 times[k].push(ms(frame.gpu_wall));
             }

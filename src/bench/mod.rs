@@ -197,8 +197,18 @@ fn time_frames(
     timed.pop().ok_or(crate::Error::Internal("no frame timed".into()))
 }
 
+/// The order of round `round` of `n` interleaved variants: each round starts one further on,
+/// so that every variant follows every other equally often. Measured on lavapipe, a frame
+/// drawn after a heavier one runs slower (the 256-stack sphere at 512²: 19.6 ms for flat after
+/// Phong against 16.1 after Gouraud, and Gouraud likewise): a fixed order would charge that to
+/// whichever variant comes first.
+pub(crate) fn rotation(round: usize, n: usize) -> impl Iterator<Item = usize> {
+    (0..n).map(move |j| (round + j) % n)
+}
+
 /// Times `frames` rounds after `warmup` rounds, each round one frame of every prepared scene
-/// in turn, so that whatever the machine does meanwhile falls on all of them alike.
+/// in turn ([`rotation`]), so that whatever the machine does meanwhile falls on all of them
+/// alike.
 fn time_interleaved(
     r: &mut Renderer,
     prepared: &[&crate::Prepared],
@@ -214,9 +224,9 @@ fn time_interleaved(
     let n = prepared.len();
     let (mut wall, mut gpu) = (vec![Vec::new(); n], vec![Vec::new(); n]);
     let mut last: Vec<Option<crate::Frame>> = (0..n).map(|_| None).collect();
-    for _ in 0..frames.max(1) {
-        for (k, p) in prepared.iter().enumerate() {
-            let f = r.draw_with(p, options)?;
+    for round in 0..frames.max(1) {
+        for k in rotation(round, n) {
+            let f = r.draw_with(prepared[k], options)?;
             wall[k].push(ms(f.gpu_wall));
             if let Some(t) = f.gpu_time {
                 gpu[k].push(ms(t));
