@@ -114,7 +114,7 @@ pub struct NormalsRow {
     pub differing_pixels: usize,
 }
 
-/// Draws every prepared scene in turn (`super::rotation`), `cfg.warmup + cfg.frames` times;
+/// Draws every prepared scene in turn (in `super::Rounds`), `cfg.warmup + cfg.frames` times;
 /// returns the median frame time of each and its last image.
 pub(super) fn interleave(
     r: &mut Renderer,
@@ -123,8 +123,9 @@ pub(super) fn interleave(
 ) -> Result<(Vec<f64>, Vec<Vec<u8>>)> {
     let mut times = vec![Vec::new(); prepared.len()];
     let mut images = vec![Vec::new(); prepared.len()];
+    let mut rounds = super::Rounds::new(prepared.len());
     for i in 0..cfg.warmup + cfg.frames.max(1) {
-        for k in super::rotation(i, prepared.len()) {
+        for &k in rounds.next_order() {
             let frame = r.draw(&prepared[k])?;
             if i >= cfg.warmup {
                 times[k].push(ms(frame.gpu_wall));

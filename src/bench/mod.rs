@@ -197,18 +197,37 @@ fn time_frames(
     timed.pop().ok_or(crate::Error::Internal("no frame timed".into()))
 }
 
-/// The order of round `round` of `n` interleaved variants: each round starts one further on,
-/// so that every variant follows every other equally often. Measured on lavapipe, a frame
-/// drawn after a heavier one runs slower (the 256-stack sphere at 512²: 19.6 ms for flat after
-/// Phong against 16.1 after Gouraud, and Gouraud likewise): a fixed order would charge that to
-/// whichever variant comes first.
-pub(crate) fn rotation(round: usize, n: usize) -> impl Iterator<Item = usize> {
-    (0..n).map(move |j| (round + j) % n)
+/// The orders of interleaved rounds: each round draws every one of `n` variants once, in an
+/// order shuffled afresh (seeded, so a run repeats), so that every variant follows every other
+/// about equally often. Measured on lavapipe, a frame's time depends on the frame before it:
+/// the 256-stack sphere at 512² took 1.08–1.16× Gouraud's frame in flat when flat always came
+/// after Gooch and Gouraud after flat, but 0.96–0.99× with the two in other places. A fixed
+/// order, or one merely rotated (which keeps each variant's predecessor), charges that to
+/// whichever variant follows the heaviest.
+pub(crate) struct Rounds {
+    rng: fastrand::Rng,
+    order: Vec<usize>,
+}
+
+impl Rounds {
+    /// Rounds of `n` variants.
+    pub(crate) fn new(n: usize) -> Rounds {
+        Rounds {
+            rng: fastrand::Rng::with_seed(0x00a5_ade0),
+            order: (0..n).collect(),
+        }
+    }
+
+    /// The next round's order.
+    pub(crate) fn next_order(&mut self) -> &[usize] {
+        self.rng.shuffle(&mut self.order);
+        &self.order
+    }
 }
 
 /// Times `frames` rounds after `warmup` rounds, each round one frame of every prepared scene
-/// in turn ([`rotation`]), so that whatever the machine does meanwhile falls on all of them
-/// alike.
+/// in a shuffled order ([`Rounds`]), so that whatever the machine does meanwhile falls on all
+/// of them alike.
 fn time_interleaved(
     r: &mut Renderer,
     prepared: &[&crate::Prepared],
@@ -224,8 +243,9 @@ fn time_interleaved(
     let n = prepared.len();
     let (mut wall, mut gpu) = (vec![Vec::new(); n], vec![Vec::new(); n]);
     let mut last: Vec<Option<crate::Frame>> = (0..n).map(|_| None).collect();
-    for round in 0..frames.max(1) {
-        for k in rotation(round, n) {
+    let mut rounds = Rounds::new(n);
+    for _ in 0..frames.max(1) {
+        for &k in rounds.next_order() {
             let f = r.draw_with(prepared[k], options)?;
             wall[k].push(ms(f.gpu_wall));
             if let Some(t) = f.gpu_time {

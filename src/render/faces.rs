@@ -93,29 +93,41 @@ impl FaceGroups {
             lead: Vec::new(),
             corners: Vec::new(),
         };
+        // The ungrouped faces around t's corners, each once, with the corners it is around
+        // (a bit per corner) and whether it agrees with t.
+        let mut near: Vec<(u32, u8)> = Vec::with_capacity(32);
+        let limit = COPLANAR_RAD * COPLANAR_RAD;
         for t in 0..count {
             let Some(nt) = normals[t] else { continue };
             if g.group[t] != NONE {
                 continue;
             }
-            let agrees = |u: u32, group: &[u32]| {
-                u as usize != t
-                    && group[u as usize] == NONE
-                    && normals[u as usize].is_some_and(|nu| nu.dot(nt) > 0.0 && nu.cross(nt).length() <= COPLANAR_RAD)
-            };
             let tri = mesh.triangle(t).map(|i| i as u32);
-            let partners = |v: u32| faces_at(v).iter().filter(|&&u| agrees(u, &g.group)).count();
+            near.clear();
+            for (k, &v) in tri.iter().enumerate() {
+                for &u in faces_at(v) {
+                    if u as usize == t || g.group[u as usize] != NONE {
+                        continue;
+                    }
+                    match near.iter_mut().find(|(f, _)| *f == u) {
+                        Some((_, corners)) => *corners |= 1 << k,
+                        None => near.push((u, 1 << k)),
+                    }
+                }
+            }
+            near.retain(|&(u, _)| {
+                normals[u as usize].is_some_and(|nu| nu.dot(nt) > 0.0 && nu.cross(nt).length_squared() <= limit)
+            });
             // The first corner with the most partners (max_by_key keeps the last of equals).
-            let best = (0..3).rev().max_by_key(|&k| partners(tri[k])).unwrap_or(0);
+            let partners = |k: usize| near.iter().filter(|(_, c)| c & (1 << k) != 0).count();
+            let best = (0..3).rev().max_by_key(|&k| partners(k)).unwrap_or(0);
             let id = g.lead.len() as u32;
-            let members: Vec<u32> = faces_at(tri[best])
-                .iter()
-                .copied()
-                .filter(|&u| agrees(u, &g.group))
-                .collect();
             g.group[t] = id;
             let mut corners = tri;
-            for &u in &members {
+            for &(u, around) in &near {
+                if around & (1 << best) == 0 {
+                    continue;
+                }
                 g.group[u as usize] = id;
                 let other = mesh.triangle(u as usize);
                 for c in &mut corners {
