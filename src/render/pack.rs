@@ -123,8 +123,9 @@ pub(crate) struct Packed {
 
 /// Flat shading's indexed form of `mesh`: the indices, each triangle rotated so that its first
 /// corner is its group's provoking vertex, and for every vertex the source vertex it copies and
-/// the triangle whose face values it carries (`u32::MAX` for none). Vertices past the mesh's
-/// are copies, for the groups no corner was left for ([`FaceGroups::provoking_corners`]).
+/// the triangle whose face values it carries (`u32::MAX` for none). A mesh vertex may appear
+/// twice: once as itself, once as a copy for a group no corner was left for
+/// ([`FaceGroups::provoking_corners`]). Vertices unused by the list are dropped.
 /// Degenerate triangles (no face normal, no area) are dropped, as the de-indexed layout drops
 /// them. The triangles keep the mesh's order (its vertex-cache order).
 pub(crate) struct Provoking {
@@ -172,7 +173,25 @@ impl Provoking {
             let k = k.unwrap_or(0);
             indices.extend_from_slice(&[v, tri[(k + 1) % 3], tri[(k + 2) % 3]]);
         }
-        Provoking { indices, source, owner }
+        // Vertices renumbered in the order the list first uses them, as the mesh's are
+        // (`Mesh::number_by_first_use`): rotating the triangles changed that order, and the
+        // copies sat at the end. Fetched in order again, flat's frame at 256 stacks went from
+        // 1.02× Gouraud's to 0.99× (mean of six interleaved runs, 512²).
+        let mut remap = vec![NONE; source.len()];
+        let (mut by_use, mut owners) = (Vec::with_capacity(source.len()), Vec::with_capacity(source.len()));
+        for i in &mut indices {
+            if remap[*i as usize] == NONE {
+                remap[*i as usize] = by_use.len() as u32;
+                by_use.push(source[*i as usize]);
+                owners.push(owner[*i as usize]);
+            }
+            *i = remap[*i as usize];
+        }
+        Provoking {
+            indices,
+            source: by_use,
+            owner: owners,
+        }
     }
 }
 
