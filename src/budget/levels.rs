@@ -42,7 +42,7 @@ pub(crate) fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
 /// The predicted frame time, in the bench's milliseconds on its device:
 /// `fixed + per_px · pixels·samples + per_tri · triangles + per_tri_sample · triangles·samples`
 /// (pixels and triangles in millions). The last term is there because a triangle costs more
-/// to rasterise at more samples: on lavapipe about 80 ns at 1× and 113 ns at 4×.
+/// to rasterise at more samples: on lavapipe about 97 ns at 1× and 156 ns at 4×.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct CostModel {
     pub fixed: f64,
