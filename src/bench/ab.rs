@@ -4,16 +4,17 @@
 //! - **Culling**: every face drawn against back faces culled where the mesh is closed, over
 //!   the procedural solids and the OBJ meshes given; open meshes are listed too, and are not
 //!   culled (their ratio is noise).
-//! - **Flat layout**: flat shading de-indexed (three vertices per triangle, the former layout),
-//!   as an indexed list with a provoking vertex per triangle, and as strips, with Gouraud timed
-//!   in the same rotation as the yardstick flat should not lose to; over the sphere, the torus
-//!   and the OBJ meshes given.
-//!
+//! - **Flat layout**: flat shading de-indexed with every face its own normal (the former
+//!   layout), as an indexed list with a provoking vertex per face group, and as strips, with
+//!   Gouraud timed in the same rounds as the yardstick flat should not lose to; over the
+//!   sphere, the torus and the OBJ meshes given.
 //! - **Normal format**: vertex normals as three floats against octahedral 2×16-bit, with
 //!   each one's error against the exact sphere: a trade, so both time and error are given.
+//! - **Vertex order** (`mesh_order::grid_order`): the procedural solids row by row against in
+//!   tiles.
 //!
-//! Each row says how many pixels differ between the variants; the point of the first two
-//! changes is that none do.
+//! Each row says how many pixels differ between the variants. Culling, the layouts and the
+//! vertex order change none; flat's face groups move a few by one 8-bit step.
 
 use std::path::PathBuf;
 
@@ -297,8 +298,8 @@ pub fn flat_ab(
         let gouraud = r.prepare(&g)?;
         let vertices = [de.mesh_vertices(), ix.mesh_vertices(), st.mesh_vertices()];
         let (t, images) = interleave(r, &[de, ix, st, gouraud], cfg)?;
-        // Flat as chosen against Gouraud, the comparison the layouts serve, in a rotation of
-        // their own and three times the frames: a few per cent is the question there.
+        // Flat as chosen against Gouraud, the comparison the layouts serve, in rounds of their
+        // own and three times the frames: a few per cent is the question there.
         let pair_cfg = BenchConfig {
             frames: 3 * cfg.frames,
             ..cfg.clone()
@@ -435,7 +436,7 @@ pub fn ab_markdown(
         );
     }
     md += &format!(
-        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\n*De-indexed*: the former layout, three vertices per triangle, each face lit with its own normal. The list and the strips carry the face values on each triangle's provoking vertex; under distant lights with Lambert's model, faces whose normals agree within {:.0e} rad share one (*groups* counts the vertices so shared). *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle and fewer than the list shades in lavapipe's vertex cache). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second rotation of just those two, with {} frames each. Differing pixels: de-indexed against the other two, and the largest difference in 8-bit steps.\n\n| scene | size | triangles | vertices de-indexed | indexed (groups) | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | chosen / de-indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\n*De-indexed*: the former layout, three vertices per triangle, each face lit with its own normal. The list and the strips carry the face values on each triangle's provoking vertex; under distant lights with Lambert's model, faces whose normals agree within {:.0e} rad share one (*indexed*: the list's vertices, and in brackets its face groups, one provoking vertex each). *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle and fewer than the list shades in lavapipe's vertex cache). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second run of just those two, with {} frames each. Differing pixels: de-indexed against the other two, and the largest difference in 8-bit steps.\n\n| scene | size | triangles | vertices de-indexed | indexed (groups) | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | chosen / de-indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
         crate::render::COPLANAR_RAD,
         crate::STRIPS_MAX_PER_TRIANGLE,
         3 * cfg.frames
