@@ -62,18 +62,53 @@ impl FaceGroups {
     }
 
     /// Faces grouped where their normals agree within [`COPLANAR_RAD`] (see the module docs).
-    /// In triangle order, an ungrouped face takes, of its corners, the one with the most
-    /// ungrouped faces around it whose normals agree with its own, and groups with them. Every
-    /// member agrees with the lead, so a gently curved surface never drifts into one group.
+    /// Consecutive faces sharing an edge pair first; then, in triangle order, a face still
+    /// alone takes, of its corners, the one with the most faces around it still alone whose
+    /// normals agree with its own, and groups with them. Every member agrees with the lead, so
+    /// a gently curved surface never drifts into one group.
     pub fn coplanar(mesh: &Mesh) -> FaceGroups {
         let n = mesh.positions.len();
         let count = mesh.triangle_count();
         let normals: Vec<_> = (0..count).map(|t| mesh.face_normal(t)).collect();
-        // The kept faces around each vertex, in compressed rows.
+        let limit = COPLANAR_RAD * COPLANAR_RAD;
+        let agree = |a: glam::DVec3, b: glam::DVec3| a.dot(b) > 0.0 && a.cross(b).length_squared() <= limit;
+        let mut g = FaceGroups {
+            group: vec![NONE; count],
+            lead: Vec::new(),
+            corners: Vec::new(),
+        };
+        // First, consecutive faces that share an edge and agree pair up: the procedural solids
+        // emit each quad's two triangles together, and this finds them without the search
+        // below (a third of the time for the 256-stack sphere).
+        let mut t = 0;
+        while t + 1 < count {
+            let (a, b) = (mesh.triangle(t), mesh.triangle(t + 1));
+            let mut shared = a.map(|c| if b.contains(&c) { c as u32 } else { NONE });
+            let pair = match (normals[t], normals[t + 1]) {
+                (Some(na), Some(nb)) => shared.iter().filter(|&&c| c != NONE).count() == 2 && agree(na, nb),
+                _ => false,
+            };
+            if !pair {
+                t += 1;
+                continue;
+            }
+            shared.sort_unstable(); // the shared corners first, NONE last
+            let id = g.lead.len() as u32;
+            g.group[t] = id;
+            g.group[t + 1] = id;
+            g.lead.push(t as u32);
+            g.corners.push(shared);
+            t += 2;
+        }
+        // The faces still alone around each vertex, in compressed rows.
+        let rest: Vec<u32> = (0..count)
+            .filter(|&t| normals[t].is_some() && g.group[t] == NONE)
+            .map(|t| t as u32)
+            .collect();
         let mut start = vec![0u32; n + 1];
-        for (k, &i) in mesh.indices.iter().enumerate() {
-            if normals[k / 3].is_some() {
-                start[i as usize + 1] += 1;
+        for &t in &rest {
+            for c in mesh.triangle(t as usize) {
+                start[c + 1] += 1;
             }
         }
         for i in 0..n {
@@ -81,23 +116,17 @@ impl FaceGroups {
         }
         let mut fill = start.clone();
         let mut around = vec![0u32; start[n] as usize];
-        for (k, &i) in mesh.indices.iter().enumerate() {
-            if normals[k / 3].is_some() {
-                around[fill[i as usize] as usize] = (k / 3) as u32;
-                fill[i as usize] += 1;
+        for &t in &rest {
+            for c in mesh.triangle(t as usize) {
+                around[fill[c] as usize] = t;
+                fill[c] += 1;
             }
         }
         let faces_at = |v: u32| &around[start[v as usize] as usize..start[v as usize + 1] as usize];
-        let mut g = FaceGroups {
-            group: vec![NONE; count],
-            lead: Vec::new(),
-            corners: Vec::new(),
-        };
         // The ungrouped faces around t's corners, each once, with the corners it is around
         // (a bit per corner) and whether it agrees with t.
         let mut near: Vec<(u32, u8)> = Vec::with_capacity(32);
-        let limit = COPLANAR_RAD * COPLANAR_RAD;
-        for t in 0..count {
+        for t in rest.into_iter().map(|t| t as usize) {
             let Some(nt) = normals[t] else { continue };
             if g.group[t] != NONE {
                 continue;
@@ -115,9 +144,7 @@ impl FaceGroups {
                     }
                 }
             }
-            near.retain(|&(u, _)| {
-                normals[u as usize].is_some_and(|nu| nu.dot(nt) > 0.0 && nu.cross(nt).length_squared() <= limit)
-            });
+            near.retain(|&(u, _)| normals[u as usize].is_some_and(|nu| agree(nt, nu)));
             // The first corner with the most partners (max_by_key keeps the last of equals).
             let partners = |k: usize| near.iter().filter(|(_, c)| c & (1 << k) != 0).count();
             let best = (0..3).rev().max_by_key(|&k| partners(k)).unwrap_or(0);
