@@ -13,7 +13,8 @@
 //! The rooms:
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
 //!   specialization constants, uniform block, colour format — and the pipeline cache;
-//! - `prepare`: [`Prepared`], uploads, the analysis of meshes ([`SceneAnalysis`]);
+//! - `prepare`: [`Prepared`], uploads; `analysis`: what the CPU learns of the meshes first
+//!   ([`SceneAnalysis`]);
 //! - `pack`: vertex and edge buffers' contents (flat's layouts, octahedral normals);
 //! - `strips`: flat shading's triangle strips (chained in order or walked);
 //! - `cull`: which faces a frame may skip, and why;
@@ -21,6 +22,7 @@
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`];
 //! - [`plan`]: what `prepare` will build, derived from the same rules.
 
+mod analysis;
 mod cull;
 mod draw;
 mod faces;
@@ -32,12 +34,13 @@ pub mod sequence;
 mod strips;
 mod target;
 
+pub use analysis::SceneAnalysis;
 pub(crate) use cull::choose as choose_cull;
 pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
 pub(crate) use faces::COPLANAR_RAD;
 pub(crate) use pack::{edge_layout, FlatFaces, Strips};
 pub use pack::{FlatLayout, NormalFormat, STRIPS_MAX_PER_TRIANGLE};
-pub use prepare::{PrepareOptions, Prepared, SceneAnalysis};
+pub use prepare::{PrepareOptions, Prepared};
 pub(crate) use program::VertexFormat;
 pub use target::Readback;
 
