@@ -158,31 +158,37 @@ fn reordered_and_file_order_obj_renders_are_byte_identical() {
             file_order.objects[0].mesh.indices, reordered.objects[0].mesh.indices,
             "{name}"
         );
-        for preset in Preset::ALL {
-            if preset == Preset::Textured && base.objects[0].mesh.texcoords.is_none() {
-                continue;
-            }
-            for samples in [1, 4] {
-                let mut frame = |s: &Scene| {
-                    let mut s = s.clone();
-                    s.set_preset(preset);
-                    s.set_silhouettes(Some(Default::default()));
-                    s.samples = samples;
-                    r.render(&s).unwrap().rgba
-                };
-                let (a, b) = (frame(&file_order), frame(&reordered));
-                let differ = a.chunks(4).zip(b.chunks(4)).filter(|(p, q)| p != q).count();
-                assert_eq!(differ, 0, "{name} {preset:?} {samples}x: {differ} pixels differ");
-            }
-        }
+        assert_same_bytes_in_every_mode(&mut r, &file_order, &reordered, name);
     }
     assert_clean(r);
 }
 
+/// Renders `a` and `b` in every mode (textured only where they have texture coordinates),
+/// with silhouettes, at 1× and 4×, and asserts the same bytes each time.
+fn assert_same_bytes_in_every_mode(r: &mut ashade::Renderer, a: &Scene, b: &Scene, name: &str) {
+    for preset in Preset::ALL {
+        if preset == Preset::Textured && a.objects[0].mesh.texcoords.is_none() {
+            continue;
+        }
+        for samples in [1, 4] {
+            let mut frame = |s: &Scene| {
+                let mut s = s.clone();
+                s.set_preset(preset);
+                s.set_silhouettes(Some(Default::default()));
+                s.samples = samples;
+                r.render(&s).unwrap().rgba
+            };
+            let (fa, fb) = (frame(a), frame(b));
+            let differ = fa.chunks(4).zip(fb.chunks(4)).filter(|(p, q)| p != q).count();
+            assert_eq!(differ, 0, "{name} {preset:?} {samples}x: {differ} pixels differ");
+        }
+    }
+}
+
 /// The procedural solids' quads in tiles (the default) against row by row, as they were built
 /// before: the same triangles with the same corners in the same order, so the same bytes in
-/// every mode, with silhouettes and at 4× MSAA. And the tiles shade fewer vertices in
-/// lavapipe's vertex cache (see `mesh/procedural.rs`), the point of them.
+/// every mode, with silhouettes and at 4× MSAA. (That they shade fewer vertices, the point of
+/// them, is a unit test of `render/faces.rs`.)
 #[test]
 fn tiled_and_row_order_solids_render_byte_identical() {
     use ashade::mesh::{torus_in, uv_sphere_in, GridOrder};
@@ -213,20 +219,7 @@ fn tiled_and_row_order_solids_render_byte_identical() {
             t
         };
         assert_eq!(corners(a), corners(b), "{solid}: the same triangles");
-        for preset in Preset::ALL {
-            for samples in [1, 4] {
-                let mut frame = |s: &Scene| {
-                    let mut s = s.clone();
-                    s.set_preset(preset);
-                    s.set_silhouettes(Some(Default::default()));
-                    s.samples = samples;
-                    r.render(&s).unwrap().rgba
-                };
-                let (fa, fb) = (frame(&rows), frame(&tiles));
-                let differ = fa.chunks(4).zip(fb.chunks(4)).filter(|(p, q)| p != q).count();
-                assert_eq!(differ, 0, "{solid} {preset:?} {samples}x: {differ} pixels differ");
-            }
-        }
+        assert_same_bytes_in_every_mode(&mut r, &rows, &tiles, solid);
     }
     assert_clean(r);
 }

@@ -321,6 +321,22 @@ mod tests {
         assert_eq!(g.provoking_corners(2), vec![1, 0]);
     }
 
+    /// Row by row, lavapipe's cache shaded every vertex of a large sphere twice; in tiles
+    /// (the default) about 0.62 per triangle, as `mesh/procedural.rs` says.
+    #[test]
+    fn tiles_shade_a_third_of_what_rows_did() {
+        use crate::mesh::{uv_sphere_in, GridOrder};
+        for stacks in [128, 256] {
+            let per_triangle = |order| {
+                let m = uv_sphere_in(stacks, order).unwrap();
+                shaded_vertices(&m.indices) as f64 / m.triangle_count() as f64
+            };
+            let (rows, tiles) = (per_triangle(GridOrder::Rows), per_triangle(GridOrder::Tiles));
+            assert!(rows > 1.9, "{stacks} stacks in rows: {rows:.3} per triangle");
+            assert!(tiles < 0.64, "{stacks} stacks in tiles: {tiles:.3} per triangle");
+        }
+    }
+
     #[test]
     fn shaded_vertices_counts_the_misses_of_lavapipes_cache() {
         // Reused within a segment: shaded once.
