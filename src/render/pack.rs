@@ -41,8 +41,9 @@ pub enum FlatLayout {
     /// Triangle strips with primitive restart, one vertex per strip position carrying the face
     /// values of the triangle it provokes (chained as `render/strips.rs` describes).
     Strips,
-    /// An indexed list, with a provoking vertex per triangle carrying its face values (about
-    /// one vertex per triangle on a closed mesh).
+    /// An indexed list, with a provoking vertex per face group carrying its lead's face values
+    /// (`render/faces.rs`: as many vertices as Gouraud's on the procedural solids under distant
+    /// lights, about one per triangle where no faces share).
     Indexed,
     /// Three vertices per triangle, each carrying the face values (the former layout).
     DeIndexed,

@@ -71,7 +71,7 @@ impl PipelineKind {
 /// reports it too). Meshes share a buffer when their formats are equal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct VertexFormat {
-    /// Face shading: a provoking vertex per triangle carries the face normal (`FACE_DATA`).
+    /// Face shading: each face's provoking vertex carries its face normal (`FACE_DATA`).
     pub face: bool,
     /// Face shading whose colour depends on the lit point — a point light, or a model with
     /// a highlight (the eye direction): the provoking vertex carries the face centroid too
