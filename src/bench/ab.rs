@@ -286,7 +286,8 @@ pub fn flat_ab(
         let ix = with(r, FlatLayout::Indexed)?;
         let st = with(r, FlatLayout::Strips)?;
         let mesh = &s.objects[0].mesh;
-        let shared = !s.has_point_light(); // Lambert: the normal is all a face's colour needs
+        // The renderer's own rule for when faces may share (no face point).
+        let shared = !crate::render::VertexFormat::face_point(s.objects[0].shading, s.has_point_light());
         let faces = crate::render::FlatFaces::new(mesh, shared);
         let groups = faces.groups.len();
         let chosen = match FlatLayout::Auto.for_mesh(None, &faces, mesh) {
