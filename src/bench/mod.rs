@@ -19,6 +19,7 @@
 mod ab;
 mod budget;
 mod extremes;
+mod lod_model;
 mod mesh_order;
 mod model;
 mod png;
@@ -31,8 +32,9 @@ pub use budget::{
     BUDGET_MESHES, CALIBRATION_MESHES,
 };
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
+pub use lod_model::{lod_model_markdown, LodModel};
 pub use mesh_order::{grid_order, mesh_order, mesh_order_markdown, MeshOrderRow};
-pub use model::{canonical_radius_px, error_model_markdown, lod_model_markdown, ErrorModel, LodModel, ModeModel, View};
+pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View};
 pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown, write_rows};
 pub use soak::{resident_mib, soak, SoakReport};
