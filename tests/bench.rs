@@ -76,3 +76,61 @@ fn bench_error_figures_match_the_comparator() {
     assert!(order("phong") > order("flat"), "{orders:?}");
     common::assert_clean(r);
 }
+
+#[test]
+fn the_committed_views_are_what_bench_views_measures() {
+    // The error model is fitted to docs/bench/views.csv; one of its views, measured again
+    // here, gives the same figures (to what another driver's rounding may move them).
+    let committed: Vec<bench::ViewRow> =
+        csv::Reader::from_path(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/bench/views.csv"))
+            .unwrap()
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .unwrap();
+    let (size, distance) = (bench::VIEW_SIZES[0], bench::VIEW_DISTANCES[2]);
+    let mut r = common::renderer();
+    let rows = bench::solid_views_at(&mut r, &["sphere"], &[size], &[distance], &mut |_, _, _| {}).unwrap();
+    assert_eq!(
+        rows.len(),
+        6 * ashade::budget::TESSELLATIONS.len() * 2,
+        "every mode, tessellation and sample count"
+    );
+    for row in &rows {
+        let same = committed
+            .iter()
+            .find(|c| {
+                (
+                    c.solid.as_str(),
+                    c.mode.as_str(),
+                    c.stacks,
+                    c.samples,
+                    c.width,
+                    c.height,
+                    c.distance,
+                ) == (
+                    "sphere",
+                    row.mode.as_str(),
+                    row.stacks,
+                    row.samples,
+                    size.0,
+                    size.1,
+                    distance,
+                )
+            })
+            .unwrap_or_else(|| panic!("{} {}×{} not committed", row.mode, row.stacks, row.samples));
+        let what = format!("{} {} stacks {}x", row.mode, row.stacks, row.samples);
+        assert!((row.radius_px - same.radius_px).abs() < 1e-9, "{what}: radius");
+        assert!(
+            (row.rmse - same.rmse).abs() <= 0.02 * same.rmse + 1e-4,
+            "{what}: {} vs {}",
+            row.rmse,
+            same.rmse
+        );
+        assert_eq!(
+            row.shading_rmse.is_some(),
+            row.samples == 1,
+            "{what}: shading error with one sample"
+        );
+    }
+    common::assert_clean(r);
+}

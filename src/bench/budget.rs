@@ -102,13 +102,7 @@ pub fn budget_grid(
                 &format!("budget: {mesh} {preset} {}x{} at {distance}", size.0, size.1),
             );
             done += 1;
-            let mut base = scene_for(preset, 8, 1, size)?;
-            let dir = if mesh == "torus" {
-                glam::DVec3::new(0.0, 0.5, 1.0).normalize()
-            } else {
-                glam::DVec3::Z
-            };
-            base.camera.eye = dir * distance;
+            let base = solid_base(preset, size, distance, mesh)?;
             let (probe, measured) = match &obj {
                 None => {
                     let mesh = if mesh == "torus" { "torus" } else { "sphere" };
@@ -284,8 +278,25 @@ fn spherical_uvs(m: &Mesh) -> Vec<[f32; 2]> {
         .collect()
 }
 
+/// The canonical scene in `preset` at `size`, its camera `distance` from the object's centre:
+/// straight on for the sphere and the OBJ meshes, from above the torus's plane (so its hole
+/// shows). The mesh is set by [`case_scene`] or [`on_camera`].
+pub(super) fn solid_base(preset: Preset, size: (u32, u32), distance: f64, mesh: &str) -> Result<Scene> {
+    let mut base = scene_for(preset, 8, 1, size)?;
+    let dir = if mesh == "torus" {
+        glam::DVec3::new(0.0, 0.5, 1.0).normalize()
+    } else {
+        glam::DVec3::Z
+    };
+    base.camera.eye = dir * distance;
+    Ok(base)
+}
+
 /// Every (mode, output size, camera distance) of a grid, modes outermost.
-fn views<'a>(sizes: &'a [(u32, u32)], distances: &'a [f64]) -> impl Iterator<Item = (Preset, (u32, u32), f64)> + 'a {
+pub(super) fn views<'a>(
+    sizes: &'a [(u32, u32)],
+    distances: &'a [f64],
+) -> impl Iterator<Item = (Preset, (u32, u32), f64)> + 'a {
     Preset::ALL.into_iter().flat_map(move |p| {
         sizes
             .iter()
@@ -432,7 +443,7 @@ fn measure_lods(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene, samples: &[u
 
 /// `base` with `mesh` (`sphere` or `torus`) at `n` stacks (segments) and `s` samples; meshes
 /// are built once per tessellation and shared through `built`.
-fn case_scene(
+pub(super) fn case_scene(
     base: &crate::Scene,
     mesh: &'static str,
     n: u32,

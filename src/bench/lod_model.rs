@@ -10,11 +10,11 @@ use super::EIGHT_BIT_FLOOR;
 /// uses it for OBJ meshes), fitted to `ashade bench --lod-fit` data (lod.csv):
 ///
 /// ```text
-/// RMSE² = F² + (L/WH)·γ·E_s (R/R0)^-β + (πR²/WH)·c·x^p
+/// RMSE² = F² + (L/WH)·γ·E_s + (πR²/WH)·c·x^p
 /// ```
 ///
 /// L is the silhouette's projected length (the sphere's 2πR scaled by the mesh's outline
-/// scale), E_s, R0 and β the sphere model's, and x = ε·D/ρ the level's error as a fraction of
+/// scale), E_s the sphere model's, and x = ε·D/ρ the level's error as a fraction of
 /// the mesh's bounding radius (0 for the full mesh). γ is the median, over the full-mesh rows,
 /// of what the outline carries against the sphere's prediction for that length (hidden and
 /// low-contrast silhouette edges make it below 1, a texture's own aliasing above); c and p are a
@@ -71,7 +71,7 @@ impl LodModel {
                     .map(|r| {
                         let (_, outline) = view(r).fractions();
                         (r.rmse * r.rmse - floor2).max(0.0)
-                            / (outline * r.outline_scale * m.edge_term(r.samples, view(r))).max(1e-30)
+                            / (outline * r.outline_scale * m.edge_term(r.samples)).max(1e-30)
                     })
                     .collect();
                 let outline_gain = median(gains)?;
@@ -103,7 +103,7 @@ impl LodModel {
     /// `samples` (with `sphere`'s terms) plus the level's own, at relative error `relative`.
     pub fn share(&self, sphere: &ModeModel, relative: f64, samples: u32, view: View, outline_scale: f64) -> f64 {
         let (inside, outline) = view.fractions();
-        let aliasing = outline * outline_scale * self.outline_gain * sphere.edge_term(samples, view);
+        let aliasing = outline * outline_scale * self.outline_gain * sphere.edge_term(samples);
         let own = if relative > 0.0 {
             inside * self.gain * relative.powf(self.power)
         } else {
@@ -153,10 +153,10 @@ pub fn lod_model_markdown(
          Predicted RMSE against the full mesh (at 16 samples a pixel) of a level of detail whose \
          surface lies within ε of the mesh's largest extent D of the full one:\n\n\
          ```text\n\
-         RMSE² = F² + k·[(L/WH)·γ·E_s (R/R0)^-β + (πR²/WH)·c·x^p],   x = ε·D/ρ\n\
+         RMSE² = F² + k·[(L/WH)·γ·E_s + (πR²/WH)·c·x^p],   x = ε·D/ρ\n\
          ```\n\n\
          L: the projected length of the mesh's silhouette edges ((e·n0)(e·n1) ≤ 0, hidden ones \
-         included); E_s, R0, β: the sphere's terms above; ρ: the distance from the centre of the \
+         included); E_s: the sphere's term above; ρ: the distance from the centre of the \
          bounds to the farthest vertex; k: the material's contrast against the background, \
          Σ(c_r − bg)² against the lecture material's on black. Fitted to {source} (`ashade bench \
          --lod-fit`: the teapot and fandisk, every mode, 2 sizes, 2 distances, every level and 1 \

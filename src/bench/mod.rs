@@ -25,6 +25,7 @@ mod model;
 mod png;
 mod report;
 mod soak;
+mod views;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
 pub use budget::{
@@ -34,10 +35,11 @@ pub use budget::{
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
 pub use lod_model::{lod_model_markdown, LodModel};
 pub use mesh_order::{grid_order, mesh_order, mesh_order_markdown, MeshOrderRow};
-pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View};
+pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View, LIFT_QUANTILE};
 pub use png::{png_markdown, png_settings, PngRow};
 pub use report::{plot, write_csv, write_markdown, write_rows};
 pub use soak::{resident_mib, soak, SoakReport};
+pub use views::{solid_views, solid_views_at, ViewRow, VIEW_DISTANCES, VIEW_SIZES};
 
 use std::time::Duration;
 

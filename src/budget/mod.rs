@@ -1,8 +1,8 @@
 //! An error budget: the cheapest tessellation, level of detail and sample count whose
 //! predicted image error (RMSE, [`crate::bench::ErrorModel`]) is within a given E.
 //!
-//! The model is fitted, when first needed, to the bench run committed in
-//! `docs/bench/bench.csv` (embedded at build time), so the choice and
+//! The model is fitted, when first needed, to the bench run and the views committed in
+//! `docs/bench/bench.csv` and `views.csv` (embedded at build time), so the choice and
 //! `docs/bench/error-model.md` always rest on the same constants. What it chooses:
 //! - the stacks (segments) of each procedural sphere and torus, against the exact surface;
 //! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`crate::mesh::Mesh::simplified`]),
@@ -29,7 +29,7 @@ mod levels;
 
 use std::sync::OnceLock;
 
-use crate::bench::{BenchRow, ErrorModel, LodModel, View};
+use crate::bench::{BenchRow, ErrorModel, LodModel, View, ViewRow};
 use crate::scene::{MeshSource, Scene};
 use calibrate::measured;
 pub(crate) use calibrate::simplified_shared;
@@ -59,21 +59,30 @@ pub const LOD_ERRORS: [f32; 8] = [
 /// where every mode's error stops falling (see docs/bench/).
 pub const DEFAULT_MAX_ERROR: f64 = 0.006;
 
-fn committed_rows() -> &'static [BenchRow] {
-    static ROWS: OnceLock<Vec<BenchRow>> = OnceLock::new();
-    ROWS.get_or_init(|| {
-        let text = include_str!("../../docs/bench/bench.csv");
-        csv::Reader::from_reader(text.as_bytes())
-            .deserialize()
-            .filter_map(|r| r.ok())
-            .collect()
-    })
+/// The rows of a committed CSV, embedded at build time.
+fn parse_committed<T: serde::de::DeserializeOwned>(text: &str) -> Vec<T> {
+    csv::Reader::from_reader(text.as_bytes())
+        .deserialize()
+        .filter_map(|r| r.ok())
+        .collect()
 }
 
-/// The error model fitted to the committed bench run.
+fn committed_rows() -> &'static [BenchRow] {
+    static ROWS: OnceLock<Vec<BenchRow>> = OnceLock::new();
+    ROWS.get_or_init(|| parse_committed(include_str!("../../docs/bench/bench.csv")))
+}
+
+/// The views of the procedural solids the model's outline terms are fitted to, committed in
+/// `docs/bench/views.csv` (from `ashade bench --views`).
+pub fn committed_views() -> &'static [ViewRow] {
+    static ROWS: OnceLock<Vec<ViewRow>> = OnceLock::new();
+    ROWS.get_or_init(|| parse_committed(include_str!("../../docs/bench/views.csv")))
+}
+
+/// The error model fitted to the committed bench run and views.
 pub fn model() -> &'static ErrorModel {
     static MODEL: OnceLock<ErrorModel> = OnceLock::new();
-    MODEL.get_or_init(|| ErrorModel::fit(committed_rows()))
+    MODEL.get_or_init(|| ErrorModel::fit(committed_rows(), committed_views()))
 }
 
 /// The level-of-detail model fitted to the committed calibration run
@@ -81,11 +90,7 @@ pub fn model() -> &'static ErrorModel {
 pub fn lod_models() -> &'static [LodModel] {
     static MODELS: OnceLock<Vec<LodModel>> = OnceLock::new();
     MODELS.get_or_init(|| {
-        let text = include_str!("../../docs/bench/lod.csv");
-        let rows: Vec<crate::bench::LodRow> = csv::Reader::from_reader(text.as_bytes())
-            .deserialize()
-            .filter_map(|r| r.ok())
-            .collect();
+        let rows: Vec<crate::bench::LodRow> = parse_committed(include_str!("../../docs/bench/lod.csv"));
         LodModel::fit(&rows, model())
     })
 }

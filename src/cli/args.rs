@@ -110,6 +110,11 @@ pub struct BenchArgs {
     /// model is fitted to; about 3 minutes)
     #[arg(long, conflicts_with = "budget")]
     pub lod_fit: bool,
+    /// Instead: measure the sphere and the torus in every mode at 3 sizes and 3 camera
+    /// distances, every tessellation the budget chooses from, against the exact surface (writes
+    /// views.csv, what the error model's outline terms are fitted to; about 10 minutes)
+    #[arg(long, conflicts_with_all = ["budget", "lod_fit"])]
+    pub views: bool,
     /// With --budget: only these meshes (sphere, torus, spot, bunny).
     #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "budget")]
     pub budget_meshes: Option<Vec<String>>,

@@ -74,6 +74,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
         let md = bench::budget_markdown(&rows, &device);
         write("budget.md", &md)?;
         say!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
+    } else if args.views {
+        let rows = bench::solid_views(r, &mut progress)?;
+        reporter.finish();
+        let path = args.out.join("views.csv");
+        bench::write_rows(&path, &rows)?;
+        say!("wrote {} ({} configurations measured)", path.display(), rows.len());
     } else if args.lod_fit {
         cfg.frames = 1;
         let meshes: Vec<&str> = match &args.lod_meshes {
@@ -109,14 +115,26 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
 /// `--fit CSV`: the error model of a bench run, without a device.
 fn fit(args: &BenchArgs, csv: &std::path::Path) -> anyhow::Result<()> {
     let rows: Vec<bench::BenchRow> = read_rows(csv)?;
-    let model = bench::ErrorModel::fit(&rows);
+    // The views of `ashade bench --views`, where it left them beside the bench.csv.
+    let views_csv = csv.with_file_name("views.csv");
+    let views: Vec<bench::ViewRow> = if views_csv.exists() {
+        read_rows(&views_csv)?
+    } else {
+        eprintln!(
+            "warning: no {} beside it (`ashade bench --views`): fitting to the bench's one view alone",
+            views_csv.display()
+        );
+        Vec::new()
+    };
+    let model = bench::ErrorModel::fit(&rows, &views);
     if model.modes.is_empty() {
         anyhow::bail!(
             "{}: no mode could be fitted (a bench.csv from `ashade bench`?)",
             csv.display()
         );
     }
-    let mut md = bench::error_model_markdown(&model, &rows, &csv.display().to_string());
+    let sources = (csv.display().to_string(), views_csv.display().to_string());
+    let mut md = bench::error_model_markdown(&model, &rows, &views, (&sources.0, &sources.1));
     // The level-of-detail calibration, where `ashade bench --lod-fit` left one beside it.
     let lod_csv = csv.with_file_name("lod.csv");
     if lod_csv.exists() {
@@ -153,11 +171,13 @@ fn full(
     let orders = bench::convergence(&rows);
     bench::write_csv(&args.out.join("bench.csv"), &rows)?;
     bench::write_markdown(&args.out.join("bench.md"), &rows, &orders, device)?;
-    let model = bench::ErrorModel::fit(&rows);
+    // The committed views (`ashade bench --views`) stand in for this device's.
+    let views = ashade::budget::committed_views();
+    let model = bench::ErrorModel::fit(&rows, views);
     let source = format!("{}/bench.csv", args.out.display());
     std::fs::write(
         args.out.join("error-model.md"),
-        bench::error_model_markdown(&model, &rows, &source),
+        bench::error_model_markdown(&model, &rows, views, (&source, "docs/bench/views.csv")),
     )?;
     for &(w, h) in &cfg.sizes {
         let path = args.out.join(format!("bench-{w}x{h}.png"));

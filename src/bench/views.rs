@@ -1,0 +1,116 @@
+//! `ashade bench --views`: the procedural solids seen from more places than the bench's one,
+//! what the error model's outline and polygon terms are fitted to (docs/bench/views.csv).
+//!
+//! The bench draws the sphere at one distance, so its two output sizes show the model two
+//! projected radii. How much an outline aliases per pixel, and how far a coarse polygon's
+//! outline falls off the circle, depend on where the outline lands on the pixel grid and on
+//! which vertices the silhouette passes through: from one view to the next they vary by
+//! ±30 %, and a model fitted on one view misjudges the others (the budget's coarse spheres
+//! measured up to 1.2× their prediction). So the sphere and the torus are drawn here in every
+//! mode at 3 sizes × 3 camera distances, none of them a size or distance `ashade bench
+//! --budget` checks the model on, at every tessellation the budget chooses from and each
+//! sample count up to 4, and measured against the exact surface.
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::budget::{case_scene, solid_base, views};
+use super::frame_error;
+use crate::budget::TESSELLATIONS;
+use crate::reference::exact_supersampled;
+use crate::{DrawOptions, Renderer, Result};
+
+/// The output sizes of `--views`.
+pub const VIEW_SIZES: [(u32, u32); 3] = [(192, 192), (384, 384), (768, 432)];
+
+/// The camera distances of `--views` (the sphere's radius is 1).
+pub const VIEW_DISTANCES: [f64; 3] = [2.75, 4.5, 8.0];
+
+/// One measured configuration: the columns of views.csv.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ViewRow {
+    /// `sphere` or `torus`.
+    pub solid: String,
+    /// Mode.
+    pub mode: String,
+    /// Stacks (torus segments).
+    pub stacks: u32,
+    /// Samples per pixel.
+    pub samples: u32,
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// Camera distance from the solid's centre.
+    pub distance: f64,
+    /// The projected radius of its bounding sphere, pixels (as the budget computes it).
+    pub radius_px: f64,
+    /// RMSE over the image against the box-filtered exact surface.
+    pub rmse: f64,
+    /// With one sample: RMSE over the pixels both cover against the exact value at each
+    /// pixel centre (the shading error alone).
+    pub shading_rmse: Option<f64>,
+}
+
+/// Measures every view (see the module docs); `progress(done, total, what)` before each.
+pub fn solid_views(r: &mut Renderer, progress: &mut dyn FnMut(usize, usize, &str)) -> Result<Vec<ViewRow>> {
+    solid_views_at(r, &["sphere", "torus"], &VIEW_SIZES, &VIEW_DISTANCES, progress)
+}
+
+/// [`solid_views`] for these solids (`sphere`, `torus`), sizes and distances only.
+pub fn solid_views_at(
+    r: &mut Renderer,
+    solids: &[&'static str],
+    sizes: &[(u32, u32)],
+    distances: &[f64],
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Vec<ViewRow>> {
+    let samples: Vec<u32> = r.supported_sample_counts().into_iter().filter(|&s| s <= 4).collect();
+    let missing = || crate::Error::Internal("no exact image for a procedural solid".into());
+    let total = solids.len() * views(sizes, distances).count();
+    let mut built = HashMap::new();
+    let mut rows = Vec::new();
+    let mut done = 0;
+    for &solid in solids {
+        for (preset, size, distance) in views(sizes, distances) {
+            progress(
+                done,
+                total,
+                &format!("views: {solid} {preset} {}x{} at {distance}", size.0, size.1),
+            );
+            done += 1;
+            let base = solid_base(preset, size, distance, solid)?;
+            let probe = case_scene(&base, solid, 8, 1, &mut built)?;
+            let boxed = exact_supersampled(&probe, 4).ok_or_else(missing)?;
+            let centre = exact_supersampled(&probe, 1).ok_or_else(missing)?;
+            let radius_px = crate::budget::projected_radius(&probe, &probe.objects[0]);
+            for &n in &TESSELLATIONS {
+                for &s in &samples {
+                    let scene = case_scene(&base, solid, n, s, &mut built)?;
+                    let prepared = r.prepare(&scene)?;
+                    let options = DrawOptions {
+                        coverage: s == 1,
+                        ..DrawOptions::default()
+                    };
+                    let frame = r.draw_with(&prepared, options)?;
+                    let (all, shading) = frame_error(&frame, &boxed, &centre);
+                    rows.push(ViewRow {
+                        solid: solid.into(),
+                        mode: preset.name().into(),
+                        stacks: n,
+                        samples: s,
+                        width: size.0,
+                        height: size.1,
+                        distance,
+                        radius_px,
+                        rmse: all.rmse,
+                        shading_rmse: shading.map(|e| e.rmse),
+                    });
+                }
+            }
+        }
+    }
+    progress(total, total, "done");
+    Ok(rows)
+}
