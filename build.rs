@@ -31,7 +31,19 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("mesh.frag", "mesh-vertex-uv", &["VERTEX_COLOR", "TEXCOORDS"]),
     ("mesh.frag", "mesh-face", &["FACE_DATA"]),
     ("mesh.frag", "mesh-face-uv", &["FACE_DATA", "TEXCOORDS"]),
+    // Shaded per sample: the inputs read at each sample (a flat colour has nothing to gain).
+    ("mesh.frag", "mesh-sample", &["PER_SAMPLE"]),
+    ("mesh.frag", "mesh-uv-sample", &["TEXCOORDS", "PER_SAMPLE"]),
+    ("mesh.frag", "mesh-vertex-sample", &["VERTEX_COLOR", "PER_SAMPLE"]),
+    ("mesh.frag", "mesh-vertex-uv-sample", &["VERTEX_COLOR", "TEXCOORDS", "PER_SAMPLE"]),
+    ("mesh.frag", "mesh-face-uv-sample", &["FACE_DATA", "TEXCOORDS", "PER_SAMPLE"]),
 ];
+
+/// A variant shaded per sample: its inputs carry the `sample` qualifier, which GLSL has from
+/// 4.00 on, so it is compiled as 4.50 (the source is otherwise the 3.30 one).
+fn per_sample(job: &Job) -> bool {
+    job.macros.contains(&"PER_SAMPLE")
+}
 
 fn main() {
     if let Err(message) = run() {
@@ -111,12 +123,18 @@ fn compile_all(dir: &Path, jobs: &[Job]) -> Result<(), String> {
             "-fauto-map-locations",
             "-fauto-bind-uniforms",
             "-O",
-            "-Werror",
         ])
         .arg("-I")
         .arg(dir);
         for m in job.macros {
             cmd.arg(format!("-D{m}"));
+        }
+        // The forced version warns that it overrides the source's; the same source is held to
+        // -Werror in its other variants.
+        if per_sample(job) {
+            cmd.arg("-std=450core");
+        } else {
+            cmd.arg("-Werror");
         }
         cmd.arg("-o").arg(&job.out).arg(&job.source);
         let output = cmd.output().map_err(|e| {
@@ -165,9 +183,13 @@ fn compile_with_crate(compiler: &shaderc::Compiler, dir: &Path, job: &Job) -> Re
     options.set_auto_map_locations(true);
     options.set_auto_bind_uniforms(true);
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-    options.set_warnings_as_errors();
     for m in job.macros {
         options.add_macro_definition(m, None);
+    }
+    if per_sample(job) {
+        options.set_forced_version_profile(450, shaderc::GlslProfile::Core);
+    } else {
+        options.set_warnings_as_errors();
     }
     let include_dir = dir.to_path_buf();
     options.set_include_callback(move |name, _kind, _from, _depth| {

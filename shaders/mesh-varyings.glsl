@@ -1,6 +1,10 @@
 // The varyings of mesh.vert -> mesh.frag, declared once so both stages number them alike.
 #ifdef VERTEX_STAGE
 #define VARYING out
+#elif defined(PER_SAMPLE)
+// Shaded per sample (Scene::sample_shading): each invocation reads its inputs at its own
+// sample's position, not the pixel's centre (where the driver may otherwise leave them).
+#define VARYING sample in
 #else
 #define VARYING in
 #endif

@@ -10,10 +10,15 @@ use ashade::shading::Preset;
 use ashade::DrawOptions;
 use common::{assert_clean, renderer};
 
+/// What a budget chooses among on `r`: its sample counts, and the largest shaded per sample.
+fn samplings(r: &ashade::Renderer) -> Vec<budget::Sampling> {
+    budget::Sampling::options(&r.supported_sample_counts(), r.device().sample_rate_shading())
+}
+
 #[test]
 fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
     let mut r = renderer();
-    let supported = r.supported_sample_counts();
+    let supported = samplings(&r);
     let mut report = Vec::new();
     for (preset, size) in [
         (Preset::Flat, (256, 256)),
@@ -89,7 +94,7 @@ fn a_budget_below_the_floor_renders_the_best_it_can_and_says_so() {
 fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mesh() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
     let mut r = renderer();
-    let supported = r.supported_sample_counts();
+    let supported = samplings(&r);
     let mut report = Vec::new();
     for (preset, max_error) in [(Preset::Phong, 0.02), (Preset::Flat, 0.03), (Preset::Gouraud, 0.02)] {
         let mut scene = ashade::Scene::from_obj(&path).unwrap();
@@ -138,7 +143,7 @@ fn bunny_on_camera(preset: Preset, size: (u32, u32), distance: f64) -> ashade::S
 #[test]
 fn a_scanned_mesh_measured_on_thumbnails_meets_its_budget() {
     let mut r = renderer();
-    let supported: Vec<u32> = r.supported_sample_counts().into_iter().filter(|&s| s <= 4).collect();
+    let supported: Vec<budget::Sampling> = samplings(&r).into_iter().filter(|s| s.samples <= 4).collect();
     let mut report = Vec::new();
     for (preset, size, distance, max_error) in [
         (Preset::Phong, (256, 256), 2.5, 0.01),
@@ -208,7 +213,7 @@ fn render_measures_an_obj_meshs_levels_before_choosing_and_explain_says_so() {
 fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coarser_level() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
     let mut r = renderer();
-    let supported = r.supported_sample_counts();
+    let supported = samplings(&r);
     for preset in [Preset::Flat, Preset::Phong, Preset::Textured] {
         let mut scene = ashade::Scene::from_obj(&path).unwrap();
         scene.size = (320, 240);
@@ -218,9 +223,9 @@ fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coars
         // Finer is larger: samples, then the level (the full mesh finest of all).
         let fineness = |c: &budget::Choice| {
             let lod = c.objects[0].lod.map_or(u32::MAX, |e| (1.0 / e) as u32);
-            (c.samples, lod)
+            ((c.samples, c.per_sample), lod)
         };
-        let mut last: Option<(u32, u32)> = None;
+        let mut last: Option<((u32, bool), u32)> = None;
         for i in 0..40 {
             let e = 0.05 * 0.9f64.powi(i);
             let c = budget::choose_with(&scene, e, &supported, &calibration);
@@ -284,4 +289,44 @@ fn lod_fit_names_a_mesh_it_cannot_measure() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
     assert!(stderr.contains("--lod-meshes") && stderr.contains("sphere"), "{stderr}");
+}
+
+/// MSAA shades a pixel once, so a minified texture aliases at any sample count: textured Spot
+/// at 256² measured 0.0122 at 4 samples against its full mesh at 16 (0.0150 at 1), the budget
+/// grid's cases that nothing reached. Shading each of the 4 samples takes it to 0.0076. A flat
+/// colour has nothing to gain, and gives the same bytes either way.
+#[test]
+fn shading_each_sample_smooths_a_minified_texture_that_msaa_leaves_aliased() {
+    let mut r = renderer();
+    assert!(
+        r.device().sample_rate_shading(),
+        "lavapipe shades per sample; this test needs a device that does"
+    );
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let spot = ashade::Scene::from_obj(&path).unwrap();
+    let mut base = scene_for(Preset::Textured, 8, 1, (256, 256)).unwrap();
+    base.camera.eye = glam::DVec3::Z * 2.5;
+    let mut scene = ashade::bench::on_camera(&spot, &base, Preset::Textured);
+    let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+    scene.samples = 4;
+    let mut render = |s: &ashade::Scene| {
+        let p = r.prepare(s).unwrap();
+        r.draw_with(&p, DrawOptions::default()).unwrap()
+    };
+    let msaa = frame_error(&render(&scene), &boxed, &centre).0.rmse;
+    scene.sample_shading = true;
+    let each = frame_error(&render(&scene), &boxed, &centre).0.rmse;
+    assert!(
+        each < 0.75 * msaa,
+        "shaded per sample {each:.5}, once per pixel {msaa:.5}"
+    );
+    scene.set_preset(Preset::Flat);
+    scene.objects[0].material.texture = None;
+    let per_sample = render(&scene).rgba;
+    scene.sample_shading = false;
+    assert!(
+        render(&scene).rgba == per_sample,
+        "a flat colour changed when shaded per sample"
+    );
+    assert_clean(r);
 }

@@ -533,3 +533,33 @@ fn conform_refuses_a_filter_that_selects_nothing_or_is_no_glob() {
         assert!(stderr.contains("--filter"), "{stderr}");
     }
 }
+
+#[test]
+fn sample_shading_is_asked_for_by_a_scene_file_or_the_command_line_and_explain_says_so() {
+    let dir = out_dir("cli-sample-shading");
+    let toml = dir.join("s.toml");
+    std::fs::write(
+        &toml,
+        "[output]\nsize = [64, 48]\nsamples = 4\nsample_shading = true\n[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 0]\n[[object]]\nmesh = \"sphere\"\nmode = \"phong\"\n",
+    )
+    .unwrap();
+    let explain = |args: &[&str]| {
+        let out = ashade()
+            .arg("render")
+            .args(args)
+            .arg("--explain")
+            .arg("-o")
+            .arg(dir.join("s.png"))
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        text
+    };
+    let from_file = explain(&[toml.to_str().unwrap()]);
+    assert!(from_file.contains("4 sample(s), each shaded"), "{from_file}");
+    let from_flag = explain(&["--size", "64x48", "--samples", "4", "--sample-shading"]);
+    assert!(from_flag.contains("4 sample(s), each shaded"), "{from_flag}");
+    let plain = explain(&["--size", "64x48", "--samples", "4"]);
+    assert!(plain.contains("4 sample(s), 1 object"), "{plain}");
+}

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::{frame_error, ms, quartiles, scene_for, BenchConfig};
-use crate::budget::{self, LOD_ERRORS, TESSELLATIONS};
+use crate::budget::{self, Sampling, LOD_ERRORS, TESSELLATIONS};
 use crate::mesh::Mesh;
 use crate::reference::{exact_supersampled, RefImage};
 use crate::scene::{MeshSource, OutputFormat, Scene};
@@ -41,6 +41,8 @@ pub struct BudgetRow {
     pub chosen_lod: f64,
     /// Samples chosen.
     pub chosen_samples: u32,
+    /// Whether each sample is shaded.
+    pub chosen_per_sample: bool,
     /// Its predicted RMSE.
     pub predicted: f64,
     /// Its measured RMSE against the exact surface.
@@ -54,6 +56,8 @@ pub struct BudgetRow {
     pub cheapest_lod: f64,
     /// Samples of the cheapest.
     pub cheapest_samples: u32,
+    /// Whether the cheapest shades each sample.
+    pub cheapest_per_sample: bool,
     /// Its median frame time, ms.
     pub cheapest_ms: f64,
 }
@@ -75,7 +79,7 @@ pub const BUDGETS: [f64; 3] = [0.02, 0.01, 0.006];
 
 /// One configuration of a case: stacks (0 for an OBJ mesh), level of detail (0: full or
 /// procedural), samples, measured RMSE, median frame ms.
-type Measured = (u32, f32, u32, f64, f64);
+type Measured = (u32, f32, Sampling, f64, f64);
 
 /// Runs the grid (see the module docs): 3 sizes × 3 distances × every mode × `meshes` (names
 /// from [`BUDGET_MESHES`]), with [`BUDGETS`] per case.
@@ -88,7 +92,9 @@ pub fn budget_grid(
     let sizes = [(256, 256), (512, 512), (960, 540)];
     let distances = [2.5, 3.5, 6.0];
     let supported = r.supported_sample_counts();
-    let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
+    let counts: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
+    // What the chooser may pick among, and so what the brute force searches too.
+    let samples = Sampling::options(&counts, r.device().sample_rate_shading());
     let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
     let mut built: HashMap<(&'static str, u32), Arc<Mesh>> = HashMap::new();
     let mut rows = Vec::new();
@@ -130,7 +136,10 @@ pub fn budget_grid(
                 let n = picked.and_then(|o| o.tessellation).unwrap_or(0);
                 let lod = picked.and_then(|o| o.lod).unwrap_or(0.0);
                 let n = if obj.is_none() && n == 0 { 8 } else { n };
-                let s = choice.samples;
+                let s = Sampling {
+                    samples: choice.samples,
+                    per_sample: choice.per_sample,
+                };
                 let Some(&(_, _, _, error, time)) = measured.iter().find(|m| m.0 == n && m.1 == lod && m.2 == s) else {
                     continue;
                 };
@@ -139,7 +148,7 @@ pub fn budget_grid(
                     .filter(|m| m.3 <= budget_e)
                     .min_by(|a, b| a.4.total_cmp(&b.4))
                     .copied()
-                    .unwrap_or((0, 0.0, 0, f64::NAN, 0.0));
+                    .unwrap_or((0, 0.0, Sampling::plain(0), f64::NAN, 0.0));
                 rows.push(BudgetRow {
                     mesh: mesh.into(),
                     mode: preset.name().into(),
@@ -149,13 +158,15 @@ pub fn budget_grid(
                     budget: budget_e,
                     chosen_stacks: n,
                     chosen_lod: lod as f64,
-                    chosen_samples: s,
+                    chosen_samples: s.samples,
+                    chosen_per_sample: s.per_sample,
                     predicted: choice.predicted,
                     measured: error,
                     chosen_ms: time,
                     cheapest_stacks: cheapest.0,
                     cheapest_lod: cheapest.1 as f64,
-                    cheapest_samples: cheapest.2,
+                    cheapest_samples: cheapest.2.samples,
+                    cheapest_per_sample: cheapest.2.per_sample,
                     cheapest_ms: cheapest.4,
                 });
             }
@@ -209,7 +220,7 @@ pub fn lod_calibration(
     let sizes = [(256, 256), (960, 540)];
     let distances = [2.5, 6.0];
     let supported = r.supported_sample_counts();
-    let samples: Vec<u32> = supported.iter().copied().filter(|&s| s <= 4).collect();
+    let samples = Sampling::counts(&supported.iter().copied().filter(|&s| s <= 4).collect::<Vec<_>>());
     let total = meshes.len() * Preset::ALL.len() * sizes.len() * distances.len();
     let mut rows = Vec::new();
     let mut done = 0;
@@ -254,7 +265,7 @@ pub fn lod_calibration(
                     outline_scale,
                     lod: lod as f64,
                     relative: lod as f64 * extent / reach.max(1e-30),
-                    samples: s,
+                    samples: s.samples,
                     rmse,
                 });
             }
@@ -420,7 +431,7 @@ fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, cra
 /// Every level of detail the chooser can pick for `scene`'s OBJ mesh, and the full mesh, at
 /// each of `samples`, measured against the full mesh's reference. Levels are simplified once
 /// per mesh and process ([`budget::simplified_shared`], shared with the chooser's thumbnails).
-fn measure_lods(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene, samples: &[u32]) -> Result<Vec<Measured>> {
+fn measure_lods(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene, samples: &[Sampling]) -> Result<Vec<Measured>> {
     let (boxed, centre) = full_mesh_reference(r, scene)?;
     let full = scene.objects[0].mesh.clone();
     let mut measured = Vec::new();
@@ -432,7 +443,8 @@ fn measure_lods(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene, samples: &[u
         for &s in samples {
             let mut case = scene.clone();
             case.objects[0].mesh = mesh.clone();
-            case.samples = s;
+            case.samples = s.samples;
+            case.sample_shading = s.per_sample;
             let (time, frame) = timed(r, cfg, &case)?;
             let (all, _) = frame_error(&frame, &boxed, &centre);
             measured.push((0, lod.unwrap_or(0.0), s, all.rmse, time));
@@ -476,7 +488,7 @@ fn measure_grid(
     cfg: &BenchConfig,
     base: &crate::Scene,
     mesh: &'static str,
-    samples: &[u32],
+    samples: &[Sampling],
     built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
 ) -> Result<Vec<Measured>> {
     let missing = || crate::Error::Internal("no exact image for the budget scene".into());
@@ -486,7 +498,8 @@ fn measure_grid(
     let mut measured = Vec::new();
     for &n in &TESSELLATIONS {
         for &s in samples {
-            let scene = case_scene(base, mesh, n, s, built)?;
+            let mut scene = case_scene(base, mesh, n, s.samples, built)?;
+            scene.sample_shading = s.per_sample;
             let (time, frame) = timed(r, cfg, &scene)?;
             let (all, _) = frame_error(&frame, &boxed, &centre);
             measured.push((n, 0.0, s, all.rmse, time));
@@ -496,12 +509,13 @@ fn measure_grid(
 }
 
 /// A configuration as the table writes it: `64×4` (stacks × samples), `LOD 1/1024×4` or
-/// `full×4` (an OBJ mesh's level of detail or the full mesh).
-fn config(stacks: u32, lod: f64, samples: u32) -> String {
+/// `full×4` (an OBJ mesh's level of detail or the full mesh); `×4s` each sample shaded.
+fn config(stacks: u32, lod: f64, samples: u32, per_sample: bool) -> String {
+    let s = if per_sample { "s" } else { "" };
     match (stacks, lod) {
-        (0, l) if l > 0.0 => format!("LOD 1/{:.0}×{samples}", 1.0 / l),
-        (0, _) => format!("full×{samples}"),
-        (n, _) => format!("{n}×{samples}"),
+        (0, l) if l > 0.0 => format!("LOD 1/{:.0}×{samples}{s}", 1.0 / l),
+        (0, _) => format!("full×{samples}{s}"),
+        (n, _) => format!("{n}×{samples}{s}"),
     }
 }
 
@@ -549,7 +563,8 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
         "Device: {device}. `ashade bench --budget`: for each case the chooser's configuration, \
          rendered and measured (RMSE over the image, box-filtered: against the exact surface for \
          the sphere and the torus, against the full mesh at 16 samples a pixel for OBJ meshes), \
-         and the cheapest configuration of the grid whose measured error meets the budget.\n\n\
+         and the cheapest configuration of the grid whose measured error meets the budget \
+         (`64×4`: stacks × samples; `×4s`: 4 samples, each shaded).\n\n\
          - cases within their budget: {within} of {} ({:.1}%); within 1.5× of it: {within_15}; \
          worst measured / budget: {worst:.2}\n\
          - chosen time / cheapest time meeting the budget: median {median:.2} over {} cases\n\n",
@@ -572,13 +587,18 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
             r.height,
             r.distance,
             r.budget,
-            config(r.chosen_stacks, r.chosen_lod, r.chosen_samples),
+            config(r.chosen_stacks, r.chosen_lod, r.chosen_samples, r.chosen_per_sample),
             r.predicted,
             r.measured,
             if r.within() { "" } else { " (over)" },
             r.chosen_ms,
             if r.cheapest_ms > 0.0 {
-                config(r.cheapest_stacks, r.cheapest_lod, r.cheapest_samples)
+                config(
+                    r.cheapest_stacks,
+                    r.cheapest_lod,
+                    r.cheapest_samples,
+                    r.cheapest_per_sample,
+                )
             } else {
                 "none".into()
             },

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use super::levels::Options;
-use super::LOD_ERRORS;
+use super::{Sampling, LOD_ERRORS};
 use crate::mesh::Mesh;
 use crate::scene::{MeshSource, Scene};
 use crate::{Renderer, Result};
@@ -41,8 +41,8 @@ pub(super) struct ObjectCalibration {
     pub object: usize,
     /// The larger thumbnail's size (the asked size, where that was measured).
     pub size: (u32, u32),
-    /// The sample counts measured: those the choice is made among.
-    pub samples: Vec<u32>,
+    /// The samplings measured: those the choice is made among.
+    pub samples: Vec<Sampling>,
     /// `share[level][k]`: the object's MSE above the 8-bit floor at each level of
     /// [`LOD_ERRORS`] and then its full mesh, at `samples[k]`, carried on to the asked height.
     pub share: Vec<Vec<f64>>,
@@ -52,7 +52,7 @@ pub(super) struct ObjectCalibration {
 
 impl Calibration {
     /// The calibration of object `k`, where it was measured for these sample counts.
-    pub(super) fn object(&self, k: usize, samples: &[u32]) -> Option<&ObjectCalibration> {
+    pub(super) fn object(&self, k: usize, samples: &[Sampling]) -> Option<&ObjectCalibration> {
         self.objects.iter().find(|c| c.object == k && c.samples == samples)
     }
 
@@ -107,7 +107,7 @@ fn thumbnail(
     r: &mut Renderer,
     scene: &Scene,
     size: (u32, u32),
-    samples: &[u32],
+    samples: &[Sampling],
     meshes: &[Arc<Mesh>],
 ) -> Result<Vec<Vec<f64>>> {
     let mut thumb = scene.clone();
@@ -123,7 +123,8 @@ fn thumbnail(
                 .map(|&s| {
                     let mut case = thumb.clone();
                     case.objects[0].mesh = m.clone();
-                    case.samples = s;
+                    case.samples = s.samples;
+                    case.sample_shading = s.per_sample;
                     let p = r.prepare(&case)?;
                     let frame = r.draw(&p)?;
                     Ok(crate::bench::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
@@ -186,11 +187,11 @@ fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u
 pub fn calibrate(
     r: &mut Renderer,
     scene: &Scene,
-    supported: &[u32],
+    supported: &[Sampling],
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<Calibration> {
-    let samples: Vec<u32> = if supported.is_empty() {
-        vec![1]
+    let samples: Vec<Sampling> = if supported.is_empty() {
+        vec![Sampling::plain(1)]
     } else {
         supported.to_vec()
     };

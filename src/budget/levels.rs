@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use glam::DVec3;
 
-use super::{committed_rows, lod_models, LOD_ERRORS, TESSELLATIONS};
+use super::{committed_rows, lod_models, Sampling, LOD_ERRORS, TESSELLATIONS};
 use crate::bench::{ModeModel, View};
 use crate::mesh::Mesh;
 use crate::scene::{MeshSource, Object, Scene};
@@ -55,6 +55,13 @@ impl CostModel {
     pub fn frame_ms(&self, pixels: f64, samples: f64, triangles: f64) -> f64 {
         let (px, tri) = (pixels / 1e6, triangles / 1e6);
         self.fixed + self.per_px * px * samples + self.per_tri * tri + self.per_tri_sample * tri * samples
+    }
+
+    /// What shading every sample adds: taken as the pixel term again (not fitted: the bench
+    /// has no such rows; on lavapipe a 256² textured frame at 4 samples took 1.3–1.5× as long
+    /// shaded per sample).
+    pub fn per_sample_shading_ms(&self, pixels: f64, samples: f64) -> f64 {
+        self.per_px * pixels / 1e6 * samples
     }
 }
 
@@ -168,8 +175,10 @@ pub(super) fn contrast(o: &Object, background: [f32; 3]) -> f64 {
 
 /// The levels of `o` seen in `view` and their shares at each of `samples`. `outline_scale`
 /// is its silhouette's length against the circle of its projected radius (1 for the
-/// procedural solids, whose model was fitted with their own outline).
-pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], outline_scale: f64) -> Options {
+/// procedural solids, whose model was fitted with their own outline). The model knows
+/// nothing of shading per sample: there it predicts the count's error shaded once per pixel,
+/// so only a measured object ([`super::calibrate`]) gains from it.
+pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling], outline_scale: f64) -> Options {
     let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
     let above = |rmse: f64| (rmse * rmse - floor2).max(0.0);
     let full = o.mesh.triangle_count() as f64;
@@ -182,7 +191,10 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], ou
                     lod: None,
                     triangles: triangles(&o.source, n),
                 };
-                (level, samples.iter().map(|&s| above(m.predict(n, s, view))).collect())
+                (
+                    level,
+                    samples.iter().map(|s| above(m.predict(n, s.samples, view))).collect(),
+                )
             })
             .unzip(),
         MeshSource::Obj(_) => {
@@ -214,7 +226,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], ou
                         lod: Some(e),
                         triangles: (k / e as f64).min(full),
                     };
-                    (level, samples.iter().map(|&s| share_at(rel, s)).collect())
+                    (level, samples.iter().map(|s| share_at(rel, s.samples)).collect())
                 })
                 .collect();
             levels.push((
@@ -223,7 +235,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], ou
                     lod: None,
                     triangles: full,
                 },
-                samples.iter().map(|&s| share_at(0.0, s)).collect(),
+                samples.iter().map(|s| share_at(0.0, s.samples)).collect(),
             ));
             levels.into_iter().unzip()
         }
@@ -236,7 +248,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[u32], ou
             }],
             vec![samples
                 .iter()
-                .map(|&s| above(m.predict_surface(f64::INFINITY, 0.0, s, view, outline_scale)))
+                .map(|s| above(m.predict_surface(f64::INFINITY, 0.0, s.samples, view, outline_scale)))
                 .collect()],
         ),
     };

@@ -95,6 +95,58 @@ pub fn lod_models() -> &'static [LodModel] {
     })
 }
 
+/// How each pixel is sampled: the MSAA sample count, and whether each sample is shaded
+/// ([`Scene::sample_shading`]) or the pixel once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Sampling {
+    /// Samples per pixel.
+    pub samples: u32,
+    /// Whether the fragment shader runs per sample.
+    pub per_sample: bool,
+}
+
+impl Sampling {
+    /// `samples` per pixel, shaded once per pixel.
+    pub fn plain(samples: u32) -> Sampling {
+        Sampling {
+            samples,
+            per_sample: false,
+        }
+    }
+
+    /// Each of `counts` shaded once per pixel.
+    pub fn counts(counts: &[u32]) -> Vec<Sampling> {
+        counts.iter().map(|&s| Sampling::plain(s)).collect()
+    }
+
+    /// What a budget chooses among on a device with sample counts `supported` (ascending):
+    /// each count shaded once per pixel and then, where the device shades per sample
+    /// (`per_sample`), the largest count shaded per sample — the only way to smooth what
+    /// MSAA leaves to one shading a pixel (a minified texture, a sharp highlight).
+    pub fn options(supported: &[u32], per_sample: bool) -> Vec<Sampling> {
+        let mut all = Sampling::counts(supported);
+        if let Some(&top) = supported.iter().filter(|&&s| s > 1).max() {
+            if per_sample {
+                all.push(Sampling {
+                    samples: top,
+                    per_sample: true,
+                });
+            }
+        }
+        all
+    }
+}
+
+impl std::fmt::Display for Sampling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} sample(s)", self.samples)?;
+        if self.per_sample {
+            write!(f, ", each shaded")?;
+        }
+        Ok(())
+    }
+}
+
 /// What the budget chose for one object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectChoice {
@@ -126,6 +178,8 @@ pub struct Choice {
     pub max_error: f64,
     /// Samples per pixel.
     pub samples: u32,
+    /// Whether each sample is shaded ([`Scene::sample_shading`]).
+    pub per_sample: bool,
     /// Per object.
     pub objects: Vec<ObjectChoice>,
     /// The predicted RMSE over the image.
@@ -140,9 +194,12 @@ impl std::fmt::Display for Choice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "error budget {}: {} sample(s), predicted RMSE {:.5}{}",
+            "error budget {}: {}, predicted RMSE {:.5}{}",
             self.max_error,
-            self.samples,
+            Sampling {
+                samples: self.samples,
+                per_sample: self.per_sample
+            },
             self.predicted,
             if self.reachable {
                 String::new()
@@ -182,7 +239,7 @@ impl std::fmt::Display for Choice {
 
 /// Everything the choice needs, computed once per scene.
 struct Setup {
-    samples: Vec<u32>,
+    samples: Vec<Sampling>,
     objects: Vec<(usize, Options)>,
     /// Σ R² over the objects: each gets the budget's share in proportion to its R².
     area: f64,
@@ -192,11 +249,11 @@ struct Setup {
 }
 
 impl Setup {
-    fn new(scene: &Scene, supported: &[u32], calibration: &Calibration) -> Setup {
+    fn new(scene: &Scene, supported: &[Sampling], calibration: &Calibration) -> Setup {
         let model = model();
         let (w, h) = scene.size;
-        let samples: Vec<u32> = if supported.is_empty() {
-            vec![1]
+        let samples: Vec<Sampling> = if supported.is_empty() {
+            vec![Sampling::plain(1)]
         } else {
             supported.to_vec()
         };
@@ -245,9 +302,13 @@ impl Setup {
 
     /// The choice with sample count `samples[k]` and level `levels[i]` for object `i`.
     fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], fine: bool) -> Choice {
-        let samples = self.samples[k] as f64;
+        let sampling = self.samples[k];
+        let samples = sampling.samples as f64;
         let mut mse = self.floor2;
         let mut cost = self.costs.frame_ms(self.pixels, samples, 0.0);
+        if sampling.per_sample {
+            cost += self.costs.per_sample_shading_ms(self.pixels, samples);
+        }
         let objects = self
             .objects
             .iter()
@@ -271,7 +332,8 @@ impl Setup {
         let predicted = mse.sqrt();
         Choice {
             max_error,
-            samples: self.samples[k],
+            samples: sampling.samples,
+            per_sample: sampling.per_sample,
             objects,
             predicted,
             cost,
@@ -344,13 +406,13 @@ impl Setup {
 /// that maximum is over finitely many budgets, and a smaller budget can never end with fewer
 /// samples or a coarser level than a larger one. Raising either lowers the predicted error,
 /// so the result still meets the budget.
-pub fn choose(scene: &Scene, max_error: f64, supported: &[u32]) -> Choice {
+pub fn choose(scene: &Scene, max_error: f64, supported: &[Sampling]) -> Choice {
     choose_with(scene, max_error, supported, &Calibration::default())
 }
 
 /// [`choose`], with the OBJ objects' shares as `calibration` measured them (where it measured
 /// them for `supported`) instead of as the model predicts.
-pub fn choose_with(scene: &Scene, max_error: f64, supported: &[u32], calibration: &Calibration) -> Choice {
+pub fn choose_with(scene: &Scene, max_error: f64, supported: &[Sampling], calibration: &Calibration) -> Choice {
     let setup = Setup::new(scene, supported, calibration);
     let (k0, levels0, first) = setup.cheapest(max_error);
     let (mut k, mut levels) = (k0, levels0.clone());
@@ -403,6 +465,7 @@ pub fn apply_with(scene: &mut Scene, choice: &mut Choice, calibration: &Calibrat
         }
     }
     scene.samples = choice.samples;
+    scene.sample_shading = choice.per_sample;
     Ok(())
 }
 
@@ -419,7 +482,10 @@ mod tests {
     }
 
     /// (samples, every object's level as an ordered fineness) of `c`.
-    fn fineness(c: &Choice) -> (u32, Vec<(u32, u32)>) {
+    /// (samples, shaded per sample), and every object's (stacks, level of detail).
+    type Fineness = ((u32, bool), Vec<(u32, u32)>);
+
+    fn fineness(c: &Choice) -> Fineness {
         let levels = c
             .objects
             .iter()
@@ -428,11 +494,12 @@ mod tests {
                 (o.tessellation.unwrap_or(0), lod)
             })
             .collect();
-        (c.samples, levels)
+        ((c.samples, c.per_sample), levels)
     }
 
     fn assert_monotone(name: &str, s: &Scene, samples: &[u32]) {
-        let mut last: Option<(u32, Vec<(u32, u32)>)> = None;
+        let samples = &Sampling::options(samples, true);
+        let mut last: Option<Fineness> = None;
         let budgets = (0..60).map(|i| 0.05 * 0.93f64.powi(i));
         for e in budgets {
             let c = choose(s, e, samples);
@@ -484,12 +551,12 @@ mod tests {
     #[test]
     fn a_budget_below_the_floor_renders_the_best_reachable_and_says_so() {
         let s = canonical(Preset::Phong);
-        let c = choose(&s, 0.0001, &[1, 4]);
+        let c = choose(&s, 0.0001, &Sampling::counts(&[1, 4]));
         assert!(!c.reachable);
         assert_eq!(c.samples, 4);
         assert_eq!(c.objects[0].tessellation, Some(256));
         assert!(c.to_string().contains("below what this device can reach"));
-        let met = choose(&s, 0.006, &[1, 4]);
+        let met = choose(&s, 0.006, &Sampling::counts(&[1, 4]));
         assert!(met.reachable && met.predicted <= 0.006);
     }
 

@@ -228,6 +228,11 @@ pub struct RenderArgs {
     /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
+    /// With --samples above 1: shade every sample, not every pixel (the device's
+    /// sampleRateShading), so a minified texture or a sharp highlight is smoothed too, not
+    /// only the edges; costs a fragment shader run per sample.
+    #[arg(long, conflicts_with = "max_error")]
+    pub sample_shading: bool,
     /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
     #[arg(long)]
     pub srgb: bool,

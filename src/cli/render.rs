@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
+use ashade::budget::Sampling;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
@@ -35,6 +36,7 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
         },
         srgb: args.srgb,
         samples: args.samples,
+        sample_shading: args.sample_shading,
     };
     let mut scene = match &args.scene {
         Some(path) => Scene::open(path, args.allow_outside_paths)?,
@@ -60,7 +62,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             let mut choice = None;
             if let Some((e, false)) = asked {
                 if !ashade::budget::needs_calibration(&scene) {
-                    let samples = [scene.samples];
+                    let samples = [fixed_sampling(&scene)];
                     choice = Some(apply_budget(&mut scene, e, &samples, None, args.quiet, &mut None)?);
                 }
             }
@@ -84,8 +86,14 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     // levels of detail on thumbnails.
     let mut measuring = None;
     let on_device = match asked {
-        Some((e, true)) => Some((e, renderer.supported_sample_counts())),
-        Some((e, false)) if choice.is_none() => Some((e, vec![scene.samples])),
+        Some((e, true)) => Some((
+            e,
+            Sampling::options(
+                &renderer.supported_sample_counts(),
+                renderer.device().sample_rate_shading(),
+            ),
+        )),
+        Some((e, false)) if choice.is_none() => Some((e, vec![fixed_sampling(&scene)])),
         _ => None,
     };
     if let Some((e, samples)) = on_device {
@@ -100,8 +108,8 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .as_ref()
             .map_or("the canonical scene".into(), |p| p.display().to_string());
         say!(
-            "plan for {what}: {w}x{h}, {} sample(s), {} object(s), {} light(s)",
-            scene.samples,
+            "plan for {what}: {w}x{h}, {}, {} object(s), {} light(s)",
+            fixed_sampling(&scene),
             scene.objects.len(),
             scene.lights.len()
         );
@@ -300,14 +308,22 @@ fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64,
     }
 }
 
-/// The cheapest configuration within `max_error` with a sample count among `samples`,
+/// The sampling a scene that fixes its sample count asks for.
+fn fixed_sampling(scene: &Scene) -> Sampling {
+    Sampling {
+        samples: scene.samples,
+        per_sample: scene.sample_shading && scene.samples > 1,
+    }
+}
+
+/// The cheapest configuration within `max_error` with a sampling among `samples`,
 /// applied to `scene`; one line on stderr when the budget is out of reach. With `renderer`,
 /// OBJ meshes' levels of detail are first measured on thumbnails (a line says so; `took`
 /// gets how long that took).
 fn apply_budget(
     scene: &mut Scene,
     max_error: f64,
-    samples: &[u32],
+    samples: &[Sampling],
     renderer: Option<&mut Renderer>,
     quiet: bool,
     took: &mut Option<std::time::Duration>,

@@ -268,6 +268,11 @@ impl Renderer {
                 scene.samples
             )));
         }
+        if scene.sample_shading && scene.samples > 1 && !self.device.sample_rate_shading() {
+            return Err(Error::Unsupported(
+                "sample shading (the device lacks the sampleRateShading feature)".into(),
+            ));
+        }
         let host_read =
             readback == Readback::Auto && samples == vk::SampleCountFlags::TYPE_1 && self.device.host_target(format);
         Ok((format, samples, host_read))
@@ -366,6 +371,7 @@ impl Renderer {
             lights: scene.lights.len() as u32,
             cull: Cull::None,
             format,
+            per_sample: scene.sample_shading && scene.samples > 1,
         };
         let current = MeshPipeline {
             cull: choice.cull,

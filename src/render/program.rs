@@ -54,6 +54,8 @@ pub(crate) struct MeshPipeline {
     pub(crate) cull: Cull,
     /// What each vertex carries (attributes, shader variant).
     pub(crate) format: VertexFormat,
+    /// Shaded once per sample ([`crate::Scene::sample_shading`]).
+    pub(crate) per_sample: bool,
 }
 
 impl PipelineKind {
@@ -142,7 +144,7 @@ impl VertexFormat {
     /// The SPIR-V of the vertex and fragment stages for lighting evaluated per
     /// `interpolation` (face shading always has the face format). build.rs compiles each
     /// variant; each passes only the varyings its fragments read.
-    pub fn shaders(self, interpolation: Interpolation) -> (&'static str, &'static str) {
+    pub fn shaders(self, interpolation: Interpolation, per_sample: bool) -> (&'static str, &'static str) {
         let vert = match (interpolation, self.face_point, self.textured) {
             (Interpolation::Pixel, _, false) => "mesh.vert.spv",
             (Interpolation::Pixel, _, true) => "mesh-uv.vert.spv",
@@ -155,13 +157,19 @@ impl VertexFormat {
         };
         // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
         // centroid never reaches the fragment stage.
-        let frag = match (interpolation, self.textured) {
-            (Interpolation::Pixel, false) => "mesh.frag.spv",
-            (Interpolation::Pixel, true) => "mesh-uv.frag.spv",
-            (Interpolation::Vertex, false) => "mesh-vertex.frag.spv",
-            (Interpolation::Vertex, true) => "mesh-vertex-uv.frag.spv",
-            (Interpolation::Face, false) => "mesh-face.frag.spv",
-            (Interpolation::Face, true) => "mesh-face-uv.frag.spv",
+        // Shaded per sample, the inputs are read at each sample (a flat colour has none to).
+        let frag = match (interpolation, self.textured, per_sample) {
+            (Interpolation::Pixel, false, false) => "mesh.frag.spv",
+            (Interpolation::Pixel, true, false) => "mesh-uv.frag.spv",
+            (Interpolation::Vertex, false, false) => "mesh-vertex.frag.spv",
+            (Interpolation::Vertex, true, false) => "mesh-vertex-uv.frag.spv",
+            (Interpolation::Face, false, _) => "mesh-face.frag.spv",
+            (Interpolation::Face, true, false) => "mesh-face-uv.frag.spv",
+            (Interpolation::Pixel, false, true) => "mesh-sample.frag.spv",
+            (Interpolation::Pixel, true, true) => "mesh-uv-sample.frag.spv",
+            (Interpolation::Vertex, false, true) => "mesh-vertex-sample.frag.spv",
+            (Interpolation::Vertex, true, true) => "mesh-vertex-uv-sample.frag.spv",
+            (Interpolation::Face, true, true) => "mesh-face-uv-sample.frag.spv",
         };
         (vert, frag)
     }
@@ -177,8 +185,9 @@ impl PipelineKind {
                 lights,
                 cull,
                 format: vertex,
+                per_sample,
             }) => {
-                let (vert, frag) = vertex.shaders(shading.interpolation);
+                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample);
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
@@ -346,6 +355,7 @@ impl Renderer {
                 strips: matches!(kind, PipelineKind::Mesh(m) if m.format.strips),
                 cull: cull.flags(),
                 samples: pass_key.1,
+                sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
             },
         )?;
         self.pipelines.insert((kind, pass_key), pipeline);
@@ -377,9 +387,11 @@ mod tests {
                             normals,
                             strips: face,
                         };
-                        let (vert, frag) = f.shaders(interpolation);
-                        for name in [vert, frag] {
-                            assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
+                        for per_sample in [false, true] {
+                            let (vert, frag) = f.shaders(interpolation, per_sample);
+                            for name in [vert, frag] {
+                                assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
+                            }
                         }
                     }
                 }

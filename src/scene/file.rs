@@ -37,6 +37,7 @@ struct OutputFile {
     background: Option<[f32; 3]>,
     srgb: Option<bool>,
     samples: Option<u32>,
+    sample_shading: Option<bool>,
     max_error: Option<Spanned<f64>>,
 }
 
@@ -205,7 +206,7 @@ impl Loader<'_> {
         }
     }
 
-    /// The `[output]` table: size, background, sRGB, samples.
+    /// The `[output]` table: size, background, sRGB, samples, sample shading, budget.
     fn output(&self, out: &OutputFile, scene: &mut Scene) -> Result<()> {
         if let Some(size) = &out.size {
             let [w, h] = *size.get_ref();
@@ -224,6 +225,7 @@ impl Loader<'_> {
             scene.output = OutputFormat::Srgb;
         }
         scene.samples = out.samples.unwrap_or(1);
+        scene.sample_shading = out.sample_shading.unwrap_or(false);
         if let Some(e) = &out.max_error {
             let v = *e.get_ref();
             if !(v.is_finite() && v > 0.0) {

@@ -212,6 +212,10 @@ pub struct Scene {
     pub output: OutputFormat,
     /// Samples per pixel (MSAA); 1 is none.
     pub samples: u32,
+    /// With more than one sample: run the fragment shader once per sample, not once per pixel
+    /// (`sample_shading` in `[output]`, `--sample-shading`). MSAA alone smooths edges; this
+    /// also smooths what a pixel's shading aliases: a minified texture, a sharp highlight.
+    pub sample_shading: bool,
     /// An error budget (RMSE against the exact surface) the scene asks to be rendered within
     /// (`max_error` in `[output]`); see [`crate::budget`].
     pub max_error: Option<f64>,
@@ -253,6 +257,7 @@ impl Scene {
             output: OutputFormat::Unorm,
             samples: 1,
             max_error: None,
+            sample_shading: false,
             warnings: Vec::new(),
         })
     }

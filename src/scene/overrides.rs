@@ -29,6 +29,8 @@ pub struct Overrides {
     pub srgb: bool,
     /// MSAA samples per pixel.
     pub samples: Option<u32>,
+    /// Shade once per sample.
+    pub sample_shading: bool,
 }
 
 impl Scene {
@@ -69,6 +71,7 @@ impl Scene {
         if let Some(n) = o.samples {
             self.samples = n;
         }
+        self.sample_shading |= o.sample_shading;
         Ok(())
     }
 }

@@ -165,6 +165,8 @@ pub struct Device {
     pub(crate) queue_family: u32,
     pub(crate) limits: vk::PhysicalDeviceLimits,
     pub(crate) wide_lines: bool,
+    /// Whether `sampleRateShading` is on: fragments may run once per sample.
+    pub(crate) sample_rate_shading: bool,
     /// Valid bits of the graphics queue's timestamps (0: no timestamps).
     pub(crate) timestamp_bits: u32,
     /// Colour formats the renderer may render into linear, host-visible images that the host
@@ -223,8 +225,11 @@ impl Device {
             .queue_priorities(&priorities)];
         // SAFETY: plain query.
         let supported = unsafe { instance.raw.get_physical_device_features(physical) };
-        // Wide lines only for silhouettes wider than 1 px; everything else needs no feature.
-        let features = vk::PhysicalDeviceFeatures::default().wide_lines(supported.wide_lines == vk::TRUE);
+        // Wide lines only for silhouettes wider than 1 px, sample-rate shading only for
+        // `Scene::sample_shading`; everything else needs no feature.
+        let features = vk::PhysicalDeviceFeatures::default()
+            .wide_lines(supported.wide_lines == vk::TRUE)
+            .sample_rate_shading(supported.sample_rate_shading == vk::TRUE);
         let create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .enabled_features(&features);
@@ -285,6 +290,7 @@ impl Device {
             queue_family,
             limits: props.limits,
             wide_lines: features.wide_lines == vk::TRUE,
+            sample_rate_shading: features.sample_rate_shading == vk::TRUE,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
             debug_utils,
@@ -313,6 +319,11 @@ impl Device {
     /// (see `host_targets`).
     pub(crate) fn host_target(&self, format: vk::Format) -> bool {
         self.host_targets.contains(&format)
+    }
+
+    /// Whether fragments can be shaded once per sample (the `sampleRateShading` feature).
+    pub fn sample_rate_shading(&self) -> bool {
+        self.sample_rate_shading
     }
 
     /// The widest line the device draws (1 without the `wideLines` feature).

@@ -43,6 +43,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub cull: vk::CullModeFlags,
     /// Samples per pixel (the render pass's).
     pub samples: vk::SampleCountFlags,
+    /// Run the fragment shader once per sample (minSampleShading 1), not once per pixel;
+    /// needs the device's `sampleRateShading`.
+    pub sample_shading: bool,
 }
 
 /// Creates a pipeline with reversed-Z depth, `desc.cull`, and dynamic viewport and scissor
@@ -109,7 +112,10 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .cull_mode(if desc.lines { vk::CullModeFlags::NONE } else { desc.cull })
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(desc.samples)
+        .sample_shading_enable(desc.sample_shading)
+        .min_sample_shading(if desc.sample_shading { 1.0 } else { 0.0 });
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(!desc.lines)
