@@ -562,4 +562,15 @@ fn sample_shading_is_asked_for_by_a_scene_file_or_the_command_line_and_explain_s
     assert!(from_flag.contains("4 sample(s), each shaded"), "{from_flag}");
     let plain = explain(&["--size", "64x48", "--samples", "4"]);
     assert!(plain.contains("4 sample(s), 1 object"), "{plain}");
+    // At one sample there is nothing to shade apart: said, not silently dropped.
+    let out = ashade()
+        .args(["render", "--size", "32x32", "--sample-shading", "-o"])
+        .arg(dir.join("one.png"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && stderr.contains("does nothing at 1 sample"),
+        "{stderr}"
+    );
 }

@@ -226,6 +226,11 @@ impl Loader<'_> {
         }
         scene.samples = out.samples.unwrap_or(1);
         scene.sample_shading = out.sample_shading.unwrap_or(false);
+        if scene.sample_shading && scene.samples <= 1 && out.max_error.is_none() {
+            scene
+                .warnings
+                .push("sample_shading does nothing at 1 sample per pixel: set samples = 4, say".into());
+        }
         if let Some(e) = &out.max_error {
             let v = *e.get_ref();
             if !(v.is_finite() && v > 0.0) {

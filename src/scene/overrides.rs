@@ -72,6 +72,10 @@ impl Scene {
             self.samples = n;
         }
         self.sample_shading |= o.sample_shading;
+        if o.sample_shading && self.samples <= 1 {
+            self.warnings
+                .push("--sample-shading does nothing at 1 sample per pixel: add --samples 4, say".into());
+        }
         Ok(())
     }
 }
