@@ -12,7 +12,9 @@
 //!   aliasing (the sphere's term, for the mesh's own silhouette length) plus the level's own
 //!   error, a power law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius)
 //!   calibrated on other meshes than those `ashade bench --budget` checks it on;
-//! - the MSAA sample count, one per image, among those the device offers.
+//! - the MSAA sample count, one per image, among those the device offers, and whether each
+//!   sample is shaded ([`Sampling`]; only measured objects can gain from it, the model does
+//!   not know it).
 //!
 //! Each object gets a share of the budget's squared error in proportion to its projected
 //! area, and takes its coarsest level within that share. The choice is then made monotone: a
@@ -397,8 +399,8 @@ impl Setup {
     }
 }
 
-/// The configuration of `scene` to render within `max_error`, with the sample count among
-/// `supported` (ascending). Where none is predicted within it, the best reachable.
+/// The configuration of `scene` to render within `max_error`, with the sampling among
+/// `supported` (coarsest first, as [`Sampling::options`] lists them). Where none is predicted within it, the best reachable.
 ///
 /// The cheapest configuration is taken, then raised to be monotone: its sample count and each
 /// object's level become the largest (finest) that the cheapest configuration at any larger
