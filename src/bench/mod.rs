@@ -19,6 +19,7 @@
 mod ab;
 mod budget;
 mod extremes;
+mod lod_fit;
 mod lod_model;
 mod mesh_order;
 mod model;
@@ -28,11 +29,9 @@ mod soak;
 mod views;
 
 pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
-pub use budget::{
-    budget_grid, budget_markdown, full_mesh_reference, lod_calibration, on_camera, BudgetRow, LodRow, BUDGETS,
-    BUDGET_MESHES, CALIBRATION_MESHES,
-};
+pub use budget::{budget_grid, budget_markdown, full_mesh_reference, on_camera, BudgetRow, BUDGETS, BUDGET_MESHES};
 pub use extremes::{extremes, extremes_markdown, ExtremeRow};
+pub use lod_fit::{lod_calibration, LodRow, CALIBRATION_MESHES};
 pub use lod_model::{lod_model_markdown, LodModel};
 pub use mesh_order::{grid_order, mesh_order, mesh_order_markdown, MeshOrderRow};
 pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View, LIFT_QUANTILE};
