@@ -294,7 +294,7 @@ fn lod_fit_names_a_mesh_it_cannot_measure() {
 /// MSAA shades a pixel once, so a minified texture aliases at any sample count: textured Spot
 /// at 256² measured 0.0122 at 4 samples against its full mesh at 16 (0.0150 at 1), the budget
 /// grid's cases that nothing reached. Shading each of the 4 samples takes it to 0.0076. A flat
-/// colour has nothing to gain, and gives the same bytes either way.
+/// colour has nothing to gain: it is shaded once either way, and gives the same bytes.
 #[test]
 fn shading_each_sample_smooths_a_minified_texture_that_msaa_leaves_aliased() {
     let mut r = renderer();

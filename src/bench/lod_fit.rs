@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::budget::{measure_lods, obj_scene, on_camera, views};
-use super::{scene_for, BenchConfig};
+use super::budget::{measure_lods, obj_scene, on_camera, solid_base, views};
+use super::BenchConfig;
 use crate::budget::{self, Sampling};
 use crate::mesh::Mesh;
 use crate::shading::Preset;
@@ -82,8 +82,7 @@ pub fn lod_calibration(
                 &format!("lod: {mesh} {preset} {}x{} at {distance}", size.0, size.1),
             );
             done += 1;
-            let mut base = scene_for(preset, 8, 1, size)?;
-            base.camera.eye = glam::DVec3::Z * distance;
+            let base = solid_base(preset, size, distance, mesh)?;
             let scene = on_camera(&obj, &base, preset);
             let o = &scene.objects[0];
             let radius_px = budget::projected_radius(&scene, o);

@@ -312,7 +312,7 @@ fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64,
 fn fixed_sampling(scene: &Scene) -> Sampling {
     Sampling {
         samples: scene.samples,
-        per_sample: scene.sample_shading && scene.samples > 1,
+        per_sample: scene.shades_per_sample(),
     }
 }
 

@@ -268,7 +268,7 @@ impl Renderer {
                 scene.samples
             )));
         }
-        if scene.sample_shading && scene.samples > 1 && !self.device.sample_rate_shading() {
+        if scene.shades_per_sample() && !self.device.sample_rate_shading() {
             return Err(Error::Unsupported(
                 "sample shading (the device lacks the sampleRateShading feature)".into(),
             ));
@@ -371,7 +371,8 @@ impl Renderer {
             lights: scene.lights.len() as u32,
             cull: Cull::None,
             format,
-            per_sample: scene.sample_shading && scene.samples > 1,
+            // A flat colour without a texture is the same at every sample: shaded once.
+            per_sample: scene.shades_per_sample() && (format.textured || !format.face),
         };
         let current = MeshPipeline {
             cull: choice.cull,

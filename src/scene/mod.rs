@@ -224,6 +224,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Whether fragments run once per sample: [`Scene::sample_shading`] with more than one.
+    pub fn shades_per_sample(&self) -> bool {
+        self.sample_shading && self.samples > 1
+    }
+
     /// The canonical scene of the lecture: a unit sphere of `stacks` stacks at the origin,
     /// seen from (0, 0, 3) with a 45° field of view, lit from normalize(1, 1, 1).
     pub fn lecture_sphere(stacks: u32) -> Result<Scene> {
