@@ -212,9 +212,7 @@ pub struct Scene {
     pub output: OutputFormat,
     /// Samples per pixel (MSAA); 1 is none.
     pub samples: u32,
-    /// With more than one sample: run the fragment shader once per sample, not once per pixel
-    /// (`sample_shading` in `[output]`, `--sample-shading`). MSAA alone smooths edges; this
-    /// also smooths what a pixel's shading aliases: a minified texture, a sharp highlight.
+    /// With samples > 1, shade each sample, not each pixel: smooths textures, not only edges.
     pub sample_shading: bool,
     /// An error budget (RMSE against the exact surface) the scene asks to be rendered within
     /// (`max_error` in `[output]`); see [`crate::budget`].
