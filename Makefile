@@ -11,6 +11,8 @@ CARGO_TARGET_DIR ?= $(HOME)/.cache/ashade/target
 export CARGO_TARGET_DIR
 # Tests always run with the validation layer and count its messages.
 TEST_ENV := ASHADE_VALIDATION=1
+# The tests' fault hooks (ASHADE_FAULT) exist only in builds with this feature.
+TEST_FEATURES := --workspace --features ashade/fault-injection
 
 OUT ?= ashade.png
 BENCH_OUT ?= bench
@@ -29,8 +31,8 @@ render: deps
 	@$(CARGO_TARGET_DIR)/debug/ashade render -o $(OUT)
 
 test: deps
-	@bash scripts/build.sh --tests
-	$(TEST_ENV) cargo test $(FEATURES)
+	@bash scripts/build.sh --tests $(TEST_FEATURES)
+	$(TEST_ENV) cargo test $(TEST_FEATURES) $(FEATURES)
 
 # A release ashade in ~/.cargo/bin (on PATH where rustup installed cargo).
 install: deps
@@ -43,7 +45,7 @@ check-fresh: deps
 
 lint:
 	cargo fmt --all -- --check
-	cargo clippy --all-targets -- -D warnings
+	cargo clippy --workspace --all-targets --features ashade/fault-injection -- -D warnings
 
 # Breaks one thing at a time, reports which tests catch it, and writes docs/testing/mutants.md (about half an hour).
 mutants: deps

@@ -1,14 +1,13 @@
 //! A rendered frame in host memory, and writing it as a PNG that appears whole or not at all.
 
 use std::path::Path;
-use std::str::FromStr;
 use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
 
 /// How hard the PNG encoder works: a trade of encode time against file size (the table in
-/// docs/bench/README.md, from `ashade bench --png`, gives both).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// docs/bench/README.md, from `ashade-lab png`, gives both).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum PngCompression {
     /// fdeflate's fast DEFLATE with the `Up` filter: several times quicker than `default`, for
     /// a somewhat larger file. The default.
@@ -33,23 +32,14 @@ impl PngCompression {
         }
     }
 
-    pub(crate) fn encoder_settings(self) -> (image::codecs::png::CompressionType, image::codecs::png::FilterType) {
+    /// The `image` PNG encoder settings this compression stands for.
+    pub fn encoder_settings(self) -> (image::codecs::png::CompressionType, image::codecs::png::FilterType) {
         use image::codecs::png::{CompressionType as C, FilterType as F};
         match self {
             PngCompression::Fast => (C::Fast, F::Up),
             PngCompression::Default => (C::Default, F::Adaptive),
             PngCompression::Best => (C::Best, F::Adaptive),
         }
-    }
-}
-
-impl FromStr for PngCompression {
-    type Err = String;
-    fn from_str(s: &str) -> Result<PngCompression, String> {
-        PngCompression::ALL
-            .into_iter()
-            .find(|c| c.name() == s)
-            .ok_or_else(|| format!("unknown PNG compression {s:?}; expected one of: fast, default, best"))
     }
 }
 

@@ -31,6 +31,7 @@ pub mod reference;
 mod render;
 pub mod scene;
 pub mod shading;
+pub mod stats;
 #[allow(unsafe_code)]
 pub mod vk;
 
@@ -38,7 +39,7 @@ pub use error::{Error, Result};
 pub use frame::{Frame, PngCompression, PngTimes};
 pub use render::{plan, sequence};
 pub use render::{
-    Cull, CullChoice, CullPolicy, CullReason, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared,
-    Readback, Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT, STRIPS_MAX_PER_TRIANGLE,
+    Cull, CullChoice, CullReason, DrawOptions, NormalFormat, PrepareOptions, Prepared, Readback, Renderer,
+    RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
 };
 pub use scene::Scene;

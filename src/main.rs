@@ -29,7 +29,8 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // Tests only: ASHADE_FAULT=vk-call:K makes the K-th fallible Vulkan call fail.
+    // Test builds only: ASHADE_FAULT=vk-call:K makes the K-th fallible Vulkan call fail.
+    #[cfg(feature = "fault-injection")]
     ashade::vk::faults::arm_from_env();
     let result = match &cli.command {
         Command::Render(a) => cli::render::render(a).map(|()| 0),
@@ -38,6 +39,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => cli::bench::bench(a).map(|()| 0),
         Command::Conform(a) => cli::conform::conform(a),
     };
+    #[cfg(feature = "fault-injection")]
     ashade::vk::faults::report_to_env_file();
     match result {
         Ok(code) => ExitCode::from(code),

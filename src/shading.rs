@@ -5,10 +5,11 @@
 //! variant, its model the `MODEL` specialization constant — never a uniform.
 
 use std::fmt;
-use std::str::FromStr;
+
+use clap::ValueEnum;
 
 /// Where the lighting equation is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, ValueEnum)]
 pub enum Interpolation {
     /// Once per triangle, with its face normal, at its centroid (flat shading).
     Face,
@@ -19,7 +20,7 @@ pub enum Interpolation {
 }
 
 /// Which lighting equation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, ValueEnum)]
 pub enum Model {
     /// c = c_r (c_a + c_l max(0, n·l)).
     Lambert,
@@ -71,7 +72,7 @@ impl Default for Silhouettes {
 }
 
 /// The lecture's named shading methods, as `--mode` takes them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum Preset {
     /// Face × Lambert (slides 5–9).
     Flat,
@@ -98,7 +99,7 @@ impl Preset {
         Preset::Gooch,
     ];
 
-    /// The preset's name as `--mode` spells it.
+    /// The preset's name as `--mode` spells it (clap's kebab-case of the variant).
     pub fn name(self) -> &'static str {
         match self {
             Preset::Flat => "flat",
@@ -139,50 +140,15 @@ impl fmt::Display for Preset {
     }
 }
 
-/// Parses one of `names` (each with its value) or says which were expected.
-fn parse_named<T: Copy>(what: &str, s: &str, names: &[(&str, T)]) -> Result<T, String> {
-    names.iter().find(|(n, _)| *n == s).map(|(_, v)| *v).ok_or_else(|| {
-        let all: Vec<_> = names.iter().map(|(n, _)| *n).collect();
-        format!("unknown {what} {s:?}; expected one of: {}", all.join(", "))
+/// Parses `s` as one of `T`'s names (as `--help` lists them), or says which it expected; `what`
+/// names the setting in the message.
+pub fn parse_name<T: ValueEnum>(what: &str, s: &str) -> Result<T, String> {
+    T::from_str(s, false).map_err(|_| {
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|v| v.to_possible_value())
+            .map(|p| p.get_name().to_string())
+            .collect();
+        format!("unknown {what} {s:?}; expected one of: {}", names.join(", "))
     })
-}
-
-impl FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Preset, String> {
-        let names: Vec<_> = Preset::ALL.iter().map(|p| (p.name(), *p)).collect();
-        parse_named("mode", s, &names)
-    }
-}
-
-impl FromStr for Interpolation {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Interpolation, String> {
-        parse_named(
-            "interpolation",
-            s,
-            &[
-                ("face", Interpolation::Face),
-                ("vertex", Interpolation::Vertex),
-                ("pixel", Interpolation::Pixel),
-            ],
-        )
-    }
-}
-
-impl FromStr for Model {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Model, String> {
-        parse_named(
-            "model",
-            s,
-            &[
-                ("lambert", Model::Lambert),
-                ("phong", Model::Phong),
-                ("blinn-phong", Model::BlinnPhong),
-                ("gooch", Model::Gooch),
-                ("lecture", Model::Lecture),
-            ],
-        )
-    }
 }

@@ -3,8 +3,9 @@
 
 mod common;
 
-use ashade::bench::{frame_error, scene_for};
+use ashade::bench::scene_for;
 use ashade::budget;
+use ashade::metrics::frame_error;
 use ashade::reference::exact_supersampled;
 use ashade::shading::Preset;
 use ashade::DrawOptions;
@@ -102,7 +103,7 @@ fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mes
         scene.set_preset(preset);
         scene.set_silhouettes(None);
         let full = scene.objects[0].mesh.triangle_count();
-        let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+        let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
         let mut choice = budget::choose(&scene, max_error, &supported);
         assert!(choice.reachable, "{preset} {max_error}: {choice}");
         assert!(
@@ -133,7 +134,7 @@ fn bunny_on_camera(preset: Preset, size: (u32, u32), distance: f64) -> ashade::S
     let bunny = ashade::Scene::from_obj(&path).unwrap();
     let mut base = scene_for(preset, 8, 1, size).unwrap();
     base.camera.eye = glam::DVec3::Z * distance;
-    ashade::bench::on_camera(&bunny, &base, preset)
+    ashade::budget::on_camera(&bunny, &base, preset)
 }
 
 /// The level-of-detail model alone, fitted on smooth meshes, under-predicts the scanned
@@ -150,7 +151,7 @@ fn a_scanned_mesh_measured_on_thumbnails_meets_its_budget() {
         (Preset::BlinnPhong, (512, 512), 3.5, 0.01),
     ] {
         let mut scene = bunny_on_camera(preset, size, distance);
-        let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+        let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
         let model_alone = budget::choose(&scene, max_error, &supported);
         let calibration = budget::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
         assert!(!calibration.is_empty());
@@ -249,6 +250,7 @@ fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coars
 /// A thumbnail that fails (here a Vulkan call made to fail on purpose) leaves the choice to the
 /// error model, says so, and the render still completes, validation-clean.
 #[test]
+#[cfg(feature = "fault-injection")]
 fn a_failed_thumbnail_falls_back_to_the_model_and_says_so() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("budget-fault");
     std::fs::create_dir_all(&dir).unwrap();
@@ -279,18 +281,6 @@ fn a_failed_thumbnail_falls_back_to_the_model_and_says_so() {
     assert!(fell_back > 0, "no injected fault landed in the thumbnails");
 }
 
-#[test]
-fn lod_fit_names_a_mesh_it_cannot_measure() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
-        .args(["bench", "--lod-fit", "--lod-meshes", "sphere", "-o"])
-        .arg(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("lod-meshes"))
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{stderr}");
-    assert!(stderr.contains("--lod-meshes") && stderr.contains("sphere"), "{stderr}");
-}
-
 /// MSAA shades a pixel once, so a minified texture aliases at any sample count: textured Spot
 /// at 256² measured 0.0122 at 4 samples against its full mesh at 16 (0.0150 at 1), the budget
 /// grid's cases that nothing reached. Shading each of the 4 samples takes it to 0.0076. A flat
@@ -306,8 +296,8 @@ fn shading_each_sample_smooths_a_minified_texture_that_msaa_leaves_aliased() {
     let spot = ashade::Scene::from_obj(&path).unwrap();
     let mut base = scene_for(Preset::Textured, 8, 1, (256, 256)).unwrap();
     base.camera.eye = glam::DVec3::Z * 2.5;
-    let mut scene = ashade::bench::on_camera(&spot, &base, Preset::Textured);
-    let (boxed, centre) = ashade::bench::full_mesh_reference(&mut r, &scene).unwrap();
+    let mut scene = ashade::budget::on_camera(&spot, &base, Preset::Textured);
+    let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
     scene.samples = 4;
     let mut render = |s: &ashade::Scene| {
         let p = r.prepare(s).unwrap();

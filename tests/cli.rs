@@ -282,6 +282,7 @@ fn a_failed_render_leaves_the_previous_file_untouched() {
 }
 
 #[test]
+#[cfg(feature = "fault-injection")]
 fn a_validation_error_at_teardown_fails_a_render_and_a_sequence() {
     // ASHADE_FAULT injects one ERROR as the instance is destroyed, after every device: a path
     // that read the log before tearing down (as the sequence path once did) would miss it.
@@ -321,6 +322,7 @@ fn a_validation_error_at_teardown_fails_a_render_and_a_sequence() {
 }
 
 #[test]
+#[cfg(feature = "fault-injection")]
 fn every_fallible_vulkan_call_failed_in_turn_exits_1_with_one_line_and_no_partial_file() {
     // ASHADE_FAULT=vk-call:K fails the K-th hooked call of the process (renderer creation
     // included) and ASHADE_FAULT_REPORT names the file where the process says which it was.
@@ -491,6 +493,7 @@ fn conform_lists_the_library_cases_runs_them_all_and_writes_junit() {
 }
 
 #[test]
+#[cfg(feature = "fault-injection")]
 fn conform_on_a_broken_renderer_exits_3_and_writes_each_failures_images() {
     // ASHADE_FAULT=shading-ambient-x2 doubles the ambient term the GPU path uploads: a shading
     // defect the reference does not share.

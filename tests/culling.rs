@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use ashade::mesh::{self, Closure};
 use ashade::shading::Preset;
-use ashade::{Cull, CullPolicy, Frame, PrepareOptions, Renderer, Scene};
+use ashade::{Cull, Frame, Renderer, Scene};
 use common::{assert_clean, differing_pixels, lit_pixels, renderer};
 use glam::{DMat4, DVec3};
 
@@ -18,18 +18,12 @@ fn asset(p: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models").join(p)
 }
 
-/// Renders `scene` with culling off and with the default choice; returns both frames and
-/// what the default culled.
+/// Renders `scene` with every face drawn (its objects double-sided) and with the default
+/// choice; returns both frames and what the default culled.
 fn both(r: &mut Renderer, scene: &Scene) -> (Frame, Frame, Cull) {
-    let off = r
-        .prepare_with(
-            scene,
-            PrepareOptions {
-                culling: CullPolicy::Off,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+    let mut two_sided = scene.clone();
+    two_sided.objects.iter_mut().for_each(|o| o.double_sided = Some(true));
+    let off = r.prepare(&two_sided).unwrap();
     let on = r.prepare(scene).unwrap();
     let cull = on.culling()[0].cull;
     (r.draw(&off).unwrap(), r.draw(&on).unwrap(), cull)

@@ -817,12 +817,17 @@ fn case_26_every_mode_under_validation_reports_nothing() {
     assert_clean(r);
 }
 
-/// The process's resident memory, KiB (the soak bench's reader). Panics when /proc cannot
+/// The process's resident memory, KiB, from /proc/self/statm. Panics when /proc cannot
 /// tell: a memory check that read nothing would pass without measuring anything.
 fn resident_kib() -> u64 {
-    let mib = ashade::bench::resident_mib().expect("case 27 needs /proc/self/statm");
-    assert!(mib > 0.0, "resident memory read as {mib} MiB");
-    (mib * 1024.0) as u64
+    let statm = std::fs::read_to_string("/proc/self/statm").expect("case 27 needs /proc/self/statm");
+    let pages: u64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|p| p.parse().ok())
+        .expect("resident pages");
+    assert!(pages > 0, "resident memory read as {pages} pages");
+    pages * 4
 }
 
 #[test]

@@ -127,14 +127,19 @@ fn a_selector_matching_no_device_lists_what_was_found() {
     assert!(text.contains("no such device") && text.contains("found: #0"), "{text}");
 }
 
-/// Flat shading's strips and indexed list (a provoking vertex per triangle in both) against
-/// the de-indexed layout they replaced: the same image, byte for byte, over procedural and
-/// real meshes, distant and point lights, textured flat and 4× MSAA, with each mesh's
-/// automatic choice among them. Also: far fewer vertices.
+/// Flat shading's provoking-vertex list (each triangle's first vertex its own, carrying its
+/// face values) against the de-indexed layout it replaced, three vertices per triangle: the
+/// same image, byte for byte, over procedural and real meshes, distant and point lights and
+/// 4× MSAA. Also: far fewer vertices.
+///
+/// Textured face shading is the one exception, within one 8-bit step on a few pixels: to make
+/// a triangle's provoking vertex its own, the list may rotate its corners (abc → bca, the same
+/// winding), and a rasteriser interpolates texture coordinates from the first corner, so they
+/// move by rounding and a texel boundary can fall the other way. The flat colour itself is the
+/// provoking vertex's, unchanged.
 #[test]
-fn strips_and_indexed_flat_give_the_de_indexed_image() {
+fn provoking_vertex_flat_gives_the_de_indexed_image() {
     use ashade::shading::{Interpolation, Preset};
-    use ashade::{FlatLayout, PrepareOptions};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
     let mut scenes = vec![Scene::lecture_sphere(32).unwrap()];
     for p in ["spot/spot.obj", "stanford-bunny.obj", "teapot.obj"] {
@@ -162,100 +167,34 @@ fn strips_and_indexed_flat_give_the_de_indexed_image() {
                 3 => s.samples = 4,
                 _ => {}
             }
-            let de = r
-                .prepare_with(
-                    &s,
-                    PrepareOptions {
-                        flat: FlatLayout::DeIndexed,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
+            let mut unshared = s.clone();
+            unshared.objects[0].mesh = std::sync::Arc::new(s.objects[0].mesh.unshared());
+            let de = r.prepare(&unshared).unwrap();
             let name = &s.objects[0].mesh.name;
-            let triangles = de.mesh_vertices() / 3;
+            let triangles = s.triangle_count();
+            assert_eq!(de.mesh_vertices(), 3 * triangles, "{name}: de-indexed");
             let a = r.draw(&de).unwrap();
             let lit = common::lit_pixels(&a);
             assert!(lit > 1000, "{name} variant {variant}: in view");
-            for flat in [FlatLayout::Indexed, FlatLayout::Strips, FlatLayout::Auto] {
-                let p = r
-                    .prepare_with(
-                        &s,
-                        PrepareOptions {
-                            flat,
-                            ..Default::default()
-                        },
-                    )
-                    .unwrap();
-                let v = p.mesh_vertices();
+            let p = r.prepare(&s).unwrap();
+            let v = p.mesh_vertices();
+            assert!(
+                v * 2 < de.mesh_vertices(),
+                "{name}: {v} vertices for {triangles} triangles"
+            );
+            let b = r.draw(&p).unwrap();
+            let differ = common::differing_pixels(&a, &b);
+            if s.objects[0].shading.textured {
+                let worst = a.rgba.iter().zip(&b.rgba).map(|(p, q)| p.abs_diff(*q)).max().unwrap();
                 assert!(
-                    v * 2 < de.mesh_vertices(),
-                    "{name}: {v} vertices {flat:?} for {triangles} triangles"
+                    worst <= 1 && differ * 1000 <= lit,
+                    "{name} textured: {differ} pixels, {worst} steps"
                 );
-                if flat == FlatLayout::Strips && name.starts_with("sphere") {
-                    assert!(
-                        v * 100 < triangles * 105,
-                        "{name}: {v} strip vertices for {triangles} triangles"
-                    );
-                }
-                let differ = common::differing_pixels(&a, &r.draw(&p).unwrap());
-                assert_eq!(differ, 0, "{name} variant {variant} {flat:?}: {differ} pixels differ");
+            } else {
+                assert_eq!(differ, 0, "{name} variant {variant}: {differ} pixels differ");
             }
         }
     }
-    assert_clean(r);
-}
-
-/// Under a distant light, flat faces whose normals agree within 1e-5 rad share a provoking
-/// vertex and are lit with one normal (`render/faces.rs`): the sphere's quads need one vertex
-/// where they needed two. Against every face lit with its own normal (the former renderer),
-/// a pixel moves by one 8-bit step at most, and only where its value lies within 1e-5 of a
-/// rounding boundary: a few pixels in ten thousand.
-#[test]
-fn shared_face_normals_stay_within_one_step_of_each_faces_own() {
-    use ashade::shading::Preset;
-    use ashade::{FlatLayout, PrepareOptions};
-    let mut r = renderer();
-    let (mut moved, mut lit) = (0, 0);
-    for stacks in [64, 256] {
-        for samples in [1, 4] {
-            let mut s = Scene::lecture_sphere(stacks).unwrap();
-            s.size = (256, 256);
-            s.samples = samples;
-            s.set_preset(Preset::Flat);
-            let prepare = |r: &mut ashade::Renderer, unshared_faces| {
-                r.prepare_with(
-                    &s,
-                    PrepareOptions {
-                        flat: FlatLayout::Indexed,
-                        unshared_faces,
-                        ..Default::default()
-                    },
-                )
-                .unwrap()
-            };
-            let (alone, shared) = (prepare(&mut r, true), prepare(&mut r, false));
-            // About one vertex per triangle alone; about half that shared, as Gouraud has.
-            let triangles = s.triangle_count();
-            assert!(
-                alone.mesh_vertices() >= triangles,
-                "{stacks}: {}",
-                alone.mesh_vertices()
-            );
-            assert!(
-                shared.mesh_vertices() * 100 <= triangles * 52,
-                "{stacks} stacks: {} vertices shared for {triangles} triangles",
-                shared.mesh_vertices()
-            );
-            let (a, b) = (r.draw(&alone).unwrap(), r.draw(&shared).unwrap());
-            let worst = a.rgba.iter().zip(&b.rgba).map(|(p, q)| p.abs_diff(*q)).max().unwrap();
-            assert!(worst <= 1, "{stacks} stacks {samples}x: a pixel moved {worst} steps");
-            moved += common::differing_pixels(&a, &b);
-            lit += common::lit_pixels(&a);
-        }
-    }
-    println!("shared face normals: {moved} of {lit} lit pixels moved one step");
-    assert!(lit > 100_000, "{lit} lit pixels");
-    assert!(moved * 1000 < lit, "{moved} of {lit} lit pixels moved");
     assert_clean(r);
 }
 

@@ -185,24 +185,25 @@ fn assert_same_bytes_in_every_mode(r: &mut ashade::Renderer, a: &Scene, b: &Scen
     }
 }
 
-/// The procedural solids' quads in tiles (the default) against row by row, as they were built
-/// before: the same triangles with the same corners in the same order, so the same bytes in
-/// every mode, with silhouettes and at 4× MSAA. (That they shade fewer vertices, the point of
-/// them, is a unit test of `render/faces.rs`.)
+/// The procedural solids as built (quads in tiles) against reordered for the vertex cache
+/// (meshoptimizer): the same triangles with the same corners in another order, so the same
+/// bytes in every mode, with silhouettes and at 4× MSAA.
 #[test]
-fn tiled_and_row_order_solids_render_byte_identical() {
-    use ashade::mesh::{torus_in, uv_sphere_in, GridOrder};
+fn reordered_solids_render_byte_identical() {
     let mut r = renderer();
     for solid in ["sphere", "torus"] {
-        let [rows, tiles] = [GridOrder::Rows, GridOrder::Tiles].map(|order| {
+        let [rows, tiles] = [true, false].map(|reorder| {
             let mut s = Scene::lecture_sphere(2).unwrap();
-            let mesh = match solid {
-                "sphere" => uv_sphere_in(24, order).unwrap(),
+            let mut mesh = match solid {
+                "sphere" => ashade::mesh::uv_sphere(24).unwrap(),
                 _ => {
                     s.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
-                    torus_in(20, order).unwrap()
+                    ashade::mesh::torus(20).unwrap()
                 }
             };
+            if reorder {
+                mesh.optimize();
+            }
             s.objects[0].mesh = std::sync::Arc::new(mesh);
             s.size = (160, 120);
             s

@@ -16,37 +16,18 @@
 //! improves — and, with one sample, over the pixels both cover against the exact value at each
 //! pixel centre: the shading error alone, from which the convergence order is fitted.
 
-mod ab;
-mod budget;
-mod extremes;
-mod lod_fit;
-mod lod_model;
-mod mesh_order;
-mod model;
-mod png;
 mod report;
-mod soak;
-mod views;
 
-pub use ab::{ab_markdown, culling_ab, flat_ab, normals_ab, CullRow, FlatRow, NormalsRow};
-pub use budget::{budget_grid, budget_markdown, full_mesh_reference, on_camera, BudgetRow, BUDGETS, BUDGET_MESHES};
-pub use extremes::{extremes, extremes_markdown, ExtremeRow};
-pub use lod_fit::{lod_calibration, LodRow, CALIBRATION_MESHES};
-pub use lod_model::{lod_model_markdown, LodModel};
-pub use mesh_order::{grid_order, mesh_order, mesh_order_markdown, MeshOrderRow};
-pub use model::{canonical_radius_px, error_model_markdown, ErrorModel, ModeModel, View, LIFT_QUANTILE};
-pub use png::{png_markdown, png_settings, PngRow};
-pub use report::{plot, write_csv, write_markdown, write_rows};
-pub use soak::{resident_mib, soak, SoakReport};
-pub use views::{solid_views, solid_views_at, ViewRow, VIEW_DISTANCES, VIEW_SIZES};
+pub use report::{markdown, pareto, plot, write_csv, write_markdown, write_rows};
 
 use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::metrics::{error_stats, to_linear, ErrorStats};
+use crate::metrics::{frame_error, EIGHT_BIT_FLOOR};
 use crate::reference::{exact_supersampled, RefImage};
 use crate::shading::Preset;
+use crate::stats::quartiles;
 use crate::{DrawOptions, Renderer, Result, Scene};
 
 /// What to measure.
@@ -159,33 +140,18 @@ pub struct Convergence {
     pub stacks: Vec<u32>,
 }
 
-/// The RMSE that rounding to 8 bits alone gives: a uniform error of ±1/2 step.
-pub const EIGHT_BIT_FLOOR: f64 = 1.0 / (255.0 * 3.464_101_615_137_754_6);
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-fn quartiles(mut v: Vec<f64>) -> (f64, f64, f64) {
-    v.sort_by(f64::total_cmp);
-    let at = |q: f64| {
-        let x = q * (v.len() - 1) as f64;
-        let (i, f) = (x.floor() as usize, x.fract());
-        if i + 1 < v.len() {
-            v[i] * (1.0 - f) + v[i + 1] * f
-        } else {
-            v[i]
-        }
-    };
-    (at(0.25), at(0.5), at(0.75))
-}
-
-/// Timed frames: (q1, median, q3) of the submit-to-fence times, the median GPU time, and the
-/// last frame.
-struct Timed {
-    wall: (f64, f64, f64),
-    gpu: Option<f64>,
-    last: crate::Frame,
+/// Timed frames of one prepared scene.
+pub struct Timed {
+    /// (q1, median, q3) of the submit-to-fence times, ms.
+    pub wall: (f64, f64, f64),
+    /// The median GPU timestamp interval, ms, where the queue has timestamps.
+    pub gpu: Option<f64>,
+    /// The last frame drawn.
+    pub last: crate::Frame,
 }
 
 /// Times `frames` draws after `warmup` (submit-to-fence and GPU timestamps).
@@ -207,14 +173,14 @@ fn time_frames(
 /// after Gooch and Gouraud after flat, but 0.96–0.99× with the two in other places. A fixed
 /// order, or one merely rotated (which keeps each variant's predecessor), charges that to
 /// whichever variant follows the heaviest.
-pub(crate) struct Rounds {
+pub struct Rounds {
     rng: fastrand::Rng,
     order: Vec<usize>,
 }
 
 impl Rounds {
     /// Rounds of `n` variants.
-    pub(crate) fn new(n: usize) -> Rounds {
+    pub fn new(n: usize) -> Rounds {
         Rounds {
             rng: fastrand::Rng::with_seed(0x00a5_ade0),
             order: (0..n).collect(),
@@ -222,7 +188,7 @@ impl Rounds {
     }
 
     /// The next round's order.
-    pub(crate) fn next_order(&mut self) -> &[usize] {
+    pub fn next_order(&mut self) -> &[usize] {
         self.rng.shuffle(&mut self.order);
         &self.order
     }
@@ -230,8 +196,8 @@ impl Rounds {
 
 /// Times `frames` rounds after `warmup` rounds, each round one frame of every prepared scene
 /// in a shuffled order ([`Rounds`]), so that whatever the machine does meanwhile falls on all
-/// of them alike.
-fn time_interleaved(
+/// of them alike: the way to compare two variants' frame times.
+pub fn time_interleaved(
     r: &mut Renderer,
     prepared: &[&crate::Prepared],
     warmup: usize,
@@ -280,22 +246,6 @@ pub fn scene_for(preset: Preset, stacks: u32, samples: u32, size: (u32, u32)) ->
     scene.set_silhouettes(None);
     scene.warnings.clear();
     Ok(scene)
-}
-
-/// The error figures of one frame against the exact images (see the module docs).
-pub fn frame_error(frame: &crate::Frame, boxed: &RefImage, centre: &RefImage) -> (ErrorStats, Option<ErrorStats>) {
-    let actual = to_linear(&frame.to_rgb8());
-    let all = error_stats(frame.width, frame.height, &actual, &boxed.color, None);
-    let shading = frame.covered.as_ref().map(|c| {
-        error_stats(
-            frame.width,
-            frame.height,
-            &actual,
-            &centre.color,
-            Some((c, &centre.covered)),
-        )
-    });
-    (all, shading)
 }
 
 /// Runs the benchmark. `progress(done, total, what)` is called before each configuration;
@@ -505,14 +455,10 @@ pub fn convergence(rows: &[BenchRow]) -> Vec<Convergence> {
         if pts.len() < 2 {
             continue;
         }
-        let n = pts.len() as f64;
-        let (sx, sy) = (
-            pts.iter().map(|p| p.0).sum::<f64>(),
-            pts.iter().map(|p| p.1).sum::<f64>(),
-        );
-        let sxx = pts.iter().map(|p| p.0 * p.0).sum::<f64>();
-        let sxy = pts.iter().map(|p| p.0 * p.1).sum::<f64>();
-        let slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+        let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+        let Some((_, slope)) = crate::stats::line_fit(&line) else {
+            continue;
+        };
         out.push(Convergence {
             mode,
             width: w,

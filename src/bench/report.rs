@@ -5,7 +5,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{BenchRow, Convergence, EIGHT_BIT_FLOOR};
+use super::{BenchRow, Convergence};
+use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::{Error, Result};
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -131,17 +132,14 @@ pub fn pareto(rows: &[BenchRow], size: (u32, u32)) -> Vec<&BenchRow> {
         .collect()
 }
 
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-
-/// Plots RMSE against median frame time for one size: a curve per mode and sample count
-/// through its tessellations, the Pareto front as a black step line.
+/// Plots RMSE against median frame time for one size as SVG: a curve per mode and sample
+/// count through its tessellations, the Pareto front as a black step line. Text is left to
+/// the viewer's sans-serif font, so nothing is embedded.
 pub fn plot(path: &Path, rows: &[BenchRow], size: (u32, u32), device: &str) -> Result<()> {
     let err = |e: String| Error::Image {
         path: path.to_path_buf(),
         message: e,
     };
-    // Registering twice is harmless; the font is built in so no system font is needed.
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let pts: Vec<&BenchRow> = rows
         .iter()
         .filter(|r| (r.width, r.height) == size && r.mode != "clear-only" && r.rmse > 0.0)
@@ -155,7 +153,7 @@ pub fn plot(path: &Path, rows: &[BenchRow], size: (u32, u32), device: &str) -> R
     let (emin, emax) = pts
         .iter()
         .fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(r.rmse), b.max(r.rmse)));
-    let root = BitMapBackend::new(path, (1100, 700)).into_drawing_area();
+    let root = SVGBackend::new(path, (1100, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(

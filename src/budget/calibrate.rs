@@ -21,8 +21,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 use super::levels::Options;
 use super::{Sampling, LOD_ERRORS};
 use crate::mesh::Mesh;
-use crate::scene::{MeshSource, Scene};
-use crate::{Renderer, Result};
+use crate::reference::RefImage;
+use crate::scene::{MeshSource, OutputFormat, Scene};
+use crate::shading::Preset;
+use crate::{DrawOptions, Renderer, Result};
 
 /// Images up to this height are measured at their own size: their thumbnails would be too
 /// small to tell how the error grows.
@@ -75,21 +77,11 @@ pub fn needs_calibration(scene: &Scene) -> bool {
 }
 
 /// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
-pub(crate) fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
-    use std::hash::{Hash, Hasher};
-    /// (a hash of everything the level is made of and carries, level).
+pub fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
+    /// (the mesh's fingerprint, level).
     type Key = (u64, u32);
     static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Mesh>>>> = OnceLock::new();
-    let mut hash = std::collections::hash_map::DefaultHasher::new();
-    mesh.name.hash(&mut hash);
-    mesh.indices.hash(&mut hash);
-    for v in mesh.positions.iter().chain(&mesh.normals) {
-        v.map(f32::to_bits).hash(&mut hash);
-    }
-    for t in mesh.texcoords.iter().flatten() {
-        t.map(f32::to_bits).hash(&mut hash);
-    }
-    let key = (hash.finish(), e.to_bits());
+    let key = (mesh.fingerprint(), e.to_bits());
     let cache = CACHE.get_or_init(Default::default);
     if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
         return m;
@@ -112,7 +104,7 @@ fn thumbnail(
 ) -> Result<Vec<Vec<f64>>> {
     let mut thumb = scene.clone();
     thumb.size = size;
-    let (boxed, centre) = crate::bench::full_mesh_reference(r, &thumb)?;
+    let (boxed, centre) = full_mesh_reference(r, &thumb)?;
     let full = thumb.objects[0].mesh.clone();
     meshes
         .iter()
@@ -127,7 +119,7 @@ fn thumbnail(
                     case.sample_shading = s.per_sample;
                     let p = r.prepare(&case)?;
                     let frame = r.draw(&p)?;
-                    Ok(crate::bench::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
+                    Ok(crate::metrics::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
                 })
                 .collect()
         })
@@ -175,7 +167,7 @@ fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u
             *a = a.max(b);
         }
     }
-    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
+    let floor2 = crate::metrics::EIGHT_BIT_FLOOR * crate::metrics::EIGHT_BIT_FLOOR;
     mse.iter()
         .map(|l| l.iter().map(|m| (m - floor2).max(0.0)).collect())
         .collect()
@@ -252,12 +244,87 @@ pub(super) fn measured(options: &mut Options, c: &ObjectCalibration) {
     options.measured_on = Some(c.size);
 }
 
+/// `obj`'s mesh (with its material) in `base`'s place, scaled and moved so that its bounding
+/// sphere is the canonical unit sphere, shaded by `preset`.
+pub fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
+    let mut scene = base.clone();
+    let mut object = obj.objects[0].clone();
+    let (middle, reach) = super::bounding_sphere(&object.mesh);
+    let reach = reach.max(1e-30);
+    object.transform =
+        glam::DMat4::from_scale(glam::DVec3::splat(1.0 / reach)) * glam::DMat4::from_translation(-middle);
+    scene.objects = vec![object];
+    scene.set_preset(preset);
+    scene.set_silhouettes(None);
+    scene.warnings.clear();
+    scene
+}
+
+/// The full mesh of `scene` drawn at 4×4 its resolution in float, clamped to [0, 1] per
+/// sample like a UNORM target and box-filtered back: the reference an OBJ's levels of detail
+/// are measured against. Also the full mesh at the pixel centres, with its coverage.
+pub fn full_mesh_reference(r: &mut Renderer, scene: &Scene) -> Result<(RefImage, RefImage)> {
+    let (w, h) = scene.size;
+    let mut float = |size: (u32, u32)| -> Result<crate::Frame> {
+        let mut s = scene.clone();
+        s.size = size;
+        s.samples = 1;
+        s.output = OutputFormat::Float;
+        let p = r.prepare(&s)?;
+        r.draw_with(
+            &p,
+            DrawOptions {
+                coverage: true,
+                ..Default::default()
+            },
+        )
+    };
+    let missing = || crate::Error::Internal("no float readback for the full-mesh reference".into());
+    let colour = |v: [f32; 4]| {
+        glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64).clamp(glam::DVec3::ZERO, glam::DVec3::ONE)
+    };
+    let big = float((4 * w, 4 * h))?;
+    let big_px = big.float.as_ref().ok_or_else(missing)?;
+    let mut boxed = Vec::with_capacity(w as usize * h as usize);
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let mut sum = glam::DVec3::ZERO;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    sum += colour(big_px[(4 * y + sy) * 4 * w as usize + 4 * x + sx]);
+                }
+            }
+            boxed.push(sum / 16.0);
+        }
+    }
+    let small = float((w, h))?;
+    let centre = RefImage {
+        width: w,
+        height: h,
+        color: small
+            .float
+            .as_ref()
+            .ok_or_else(missing)?
+            .iter()
+            .map(|&v| colour(v))
+            .collect(),
+        covered: small.covered.clone().ok_or_else(missing)?,
+    };
+    let boxed = RefImage {
+        width: w,
+        height: h,
+        color: boxed,
+        covered: centre.covered.clone(),
+    };
+    Ok((boxed, centre))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn floor2() -> f64 {
-        crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR
+        crate::metrics::EIGHT_BIT_FLOOR * crate::metrics::EIGHT_BIT_FLOOR
     }
 
     #[test]

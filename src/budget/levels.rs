@@ -2,13 +2,11 @@
 //! its own mesh), each with its predicted share of the image's error, and how the object lands
 //! in the image (projected radius, silhouette length, contrast).
 
-use std::sync::OnceLock;
-
 use glam::DVec3;
 
-use super::{committed_rows, lod_models, Sampling, LOD_ERRORS, TESSELLATIONS};
-use crate::bench::{ModeModel, View};
+use super::{lod_models, ModeModel, Sampling, View, LOD_ERRORS, TESSELLATIONS};
 use crate::mesh::Mesh;
+use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Object, Scene};
 
 /// An object's projected radius in pixels: its world bounding sphere seen from the camera.
@@ -30,83 +28,13 @@ pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
 }
 
 /// The centre of a mesh's bounds and the farthest vertex from it (object space).
-pub(crate) fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
+pub fn bounding_sphere(mesh: &Mesh) -> (DVec3, f64) {
     let (lo, hi) = mesh.bounds();
     let middle = (lo + hi) * 0.5;
     let reach = (0..mesh.positions.len())
         .map(|i| (mesh.position(i) - middle).length())
         .fold(0.0f64, f64::max);
     (middle, reach)
-}
-
-/// The predicted frame time, in the bench's milliseconds on its device:
-/// `fixed + per_px · pixels·samples + per_tri · triangles + per_tri_sample · triangles·samples`
-/// (pixels and triangles in millions). The last term is there because a triangle costs more
-/// to rasterise at more samples: on lavapipe about 97 ns at 1× and 156 ns at 4×.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct CostModel {
-    pub fixed: f64,
-    pub per_px: f64,
-    pub per_tri: f64,
-    pub per_tri_sample: f64,
-}
-
-impl CostModel {
-    pub fn frame_ms(&self, pixels: f64, samples: f64, triangles: f64) -> f64 {
-        let (px, tri) = (pixels / 1e6, triangles / 1e6);
-        self.fixed + self.per_px * px * samples + self.per_tri * tri + self.per_tri_sample * tri * samples
-    }
-
-    /// What shading every sample adds: taken as the pixel term again (not fitted: the bench
-    /// has no such rows; on lavapipe a 256² textured frame at 4 samples took 1.3–1.5× as long
-    /// shaded per sample).
-    pub fn per_sample_shading_ms(&self, pixels: f64, samples: f64) -> f64 {
-        self.per_px * pixels / 1e6 * samples
-    }
-}
-
-/// The cost model, fitted by least squares of the median frame times over the committed
-/// bench rows (every mode, size, tessellation and sample count).
-pub(super) fn cost_model() -> CostModel {
-    static W: OnceLock<CostModel> = OnceLock::new();
-    *W.get_or_init(|| {
-        let rows: Vec<([f64; 4], f64)> = committed_rows()
-            .iter()
-            .filter(|r| r.stacks > 0 && r.median_ms.is_finite())
-            .map(|r| {
-                let (px, s, tri) = (
-                    r.width as f64 * r.height as f64 / 1e6,
-                    r.samples as f64,
-                    r.triangles as f64 / 1e6,
-                );
-                ([1.0, px * s, tri, tri * s], r.median_ms)
-            })
-            .collect();
-        let (mut ata, mut atb) = ([[0.0; 4]; 4], [0.0; 4]);
-        for (x, t) in &rows {
-            for i in 0..4 {
-                atb[i] += x[i] * t;
-                for j in 0..4 {
-                    ata[i][j] += x[i] * x[j];
-                }
-            }
-        }
-        let fallback = CostModel {
-            fixed: 1.0,
-            per_px: 10.0,
-            per_tri: 80.0,
-            per_tri_sample: 0.0,
-        };
-        // The normal equations are symmetric, so row- or column-major reads the same.
-        let m = glam::DMat4::from_cols_array_2d(&ata);
-        let solved = (m.determinant().abs() > 1e-12).then(|| (m.inverse() * glam::DVec4::from_array(atb)).to_array());
-        solved.map_or(fallback, |[fixed, per_px, per_tri, per_tri_sample]| CostModel {
-            fixed: fixed.max(0.0),
-            per_px: per_px.max(1e-3),
-            per_tri: per_tri.max(1e-3),
-            per_tri_sample: per_tri_sample.max(0.0),
-        })
-    })
 }
 
 pub(super) fn triangles(source: &MeshSource, n: u32) -> f64 {
@@ -179,7 +107,7 @@ pub(super) fn contrast(o: &Object, background: [f32; 3]) -> f64 {
 /// nothing of shading per sample: there it predicts the count's error shaded once per pixel,
 /// so only a measured object ([`super::calibrate`]) gains from it.
 pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling], outline_scale: f64) -> Options {
-    let floor2 = crate::bench::EIGHT_BIT_FLOOR * crate::bench::EIGHT_BIT_FLOOR;
+    let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
     let above = |rmse: f64| (rmse * rmse - floor2).max(0.0);
     let full = o.mesh.triangle_count() as f64;
     let (levels, share): (Vec<Level>, Vec<Vec<f64>>) = match &o.source {

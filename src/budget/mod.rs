@@ -1,9 +1,9 @@
 //! An error budget: the cheapest tessellation, level of detail and sample count whose
-//! predicted image error (RMSE, [`crate::bench::ErrorModel`]) is within a given E.
+//! predicted image error (RMSE, [`ErrorModel`]) is within a given E.
 //!
-//! The model is fitted, when first needed, to the bench run and the views committed in
-//! `docs/bench/bench.csv` and `views.csv` (embedded at build time), so the choice and
-//! `docs/bench/error-model.md` always rest on the same constants. What it chooses:
+//! The models' constants are compiled in (`fitted.rs`, written by `ashade-lab fit` from the
+//! bench runs committed in `docs/bench/`), so the choice and `docs/bench/error-model.md` rest
+//! on the same constants and nothing is fitted at render time. What it chooses:
 //! - the stacks (segments) of each procedural sphere and torus, against the exact surface;
 //! - a level of detail of each OBJ mesh (meshoptimizer's simplifier, [`crate::mesh::Mesh::simplified`]),
 //!   against the full mesh. Where a device can draw them, every level is measured on two
@@ -22,23 +22,26 @@
 //! one does (see [`choose`]).
 //!
 //! Cost is predicted as a fixed part, pixels × samples, triangles, and triangles × samples
-//! (a triangle costs more to rasterise at more samples), with the four weights fitted to the
-//! same bench run: only the order of the candidates matters. A level of detail's triangle count
+//! ([`CostModel`]), with the four weights fitted to the same bench run: only the order of the
+//! candidates matters. A level of detail's triangle count
 //! is estimated from one simplification of the mesh (triangles ∝ 1/ε, as for the sphere).
 
 mod calibrate;
+mod fitted;
 mod levels;
+mod model;
 
 use std::sync::OnceLock;
 
-use crate::bench::{BenchRow, ErrorModel, LodModel, View, ViewRow};
+use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Scene};
 use calibrate::measured;
-pub(crate) use calibrate::simplified_shared;
-pub use calibrate::{calibrate, needs_calibration, Calibration, MEASURED_UP_TO};
-pub(crate) use levels::bounding_sphere;
-use levels::{contrast, cost_model, options, preset_name, CostModel, Options};
-pub use levels::{projected_radius, silhouette_px};
+pub use calibrate::{
+    calibrate, full_mesh_reference, needs_calibration, on_camera, simplified_shared, Calibration, MEASURED_UP_TO,
+};
+pub use levels::{bounding_sphere, projected_radius, silhouette_px};
+use levels::{contrast, options, preset_name, Options};
+pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
 
 /// The stacks (or torus segments) a budget chooses from.
 pub const TESSELLATIONS: [u32; 13] = [4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
@@ -61,40 +64,21 @@ pub const LOD_ERRORS: [f32; 8] = [
 /// where every mode's error stops falling (see docs/bench/).
 pub const DEFAULT_MAX_ERROR: f64 = 0.006;
 
-/// The rows of a committed CSV, embedded at build time.
-fn parse_committed<T: serde::de::DeserializeOwned>(text: &str) -> Vec<T> {
-    csv::Reader::from_reader(text.as_bytes())
-        .deserialize()
-        .filter_map(|r| r.ok())
-        .collect()
-}
-
-fn committed_rows() -> &'static [BenchRow] {
-    static ROWS: OnceLock<Vec<BenchRow>> = OnceLock::new();
-    ROWS.get_or_init(|| parse_committed(include_str!("../../docs/bench/bench.csv")))
-}
-
-/// The views of the procedural solids the model's outline terms are fitted to, committed in
-/// `docs/bench/views.csv` (from `ashade bench --views`).
-pub fn committed_views() -> &'static [ViewRow] {
-    static ROWS: OnceLock<Vec<ViewRow>> = OnceLock::new();
-    ROWS.get_or_init(|| parse_committed(include_str!("../../docs/bench/views.csv")))
-}
-
-/// The error model fitted to the committed bench run and views.
+/// The error model the budget predicts with (the constants of `fitted.rs`).
 pub fn model() -> &'static ErrorModel {
     static MODEL: OnceLock<ErrorModel> = OnceLock::new();
-    MODEL.get_or_init(|| ErrorModel::fit(committed_rows(), committed_views()))
+    MODEL.get_or_init(fitted::error_model)
 }
 
-/// The level-of-detail model fitted to the committed calibration run
-/// (`docs/bench/lod.csv`, from `ashade bench --lod-fit`: the teapot and fandisk).
+/// The level-of-detail models the budget predicts OBJ levels with, per mode.
 pub fn lod_models() -> &'static [LodModel] {
     static MODELS: OnceLock<Vec<LodModel>> = OnceLock::new();
-    MODELS.get_or_init(|| {
-        let rows: Vec<crate::bench::LodRow> = parse_committed(include_str!("../../docs/bench/lod.csv"));
-        LodModel::fit(&rows, model())
-    })
+    MODELS.get_or_init(fitted::lod_models)
+}
+
+/// The cost model the budget orders candidates by.
+pub fn cost_model() -> CostModel {
+    fitted::COST
 }
 
 /// How each pixel is sampled: the MSAA sample count, and whether each sample is shaded
@@ -291,7 +275,7 @@ impl Setup {
             .map(|(_, o)| o.radius_px * o.radius_px)
             .sum::<f64>()
             .max(1e-9);
-        let floor = crate::bench::EIGHT_BIT_FLOOR;
+        let floor = EIGHT_BIT_FLOOR;
         Setup {
             samples,
             objects,
@@ -563,20 +547,9 @@ mod tests {
     }
 
     #[test]
-    fn every_mode_has_a_level_of_detail_model_whose_error_grows_with_the_level() {
-        let lods = lod_models();
-        for preset in Preset::ALL {
-            let l = lods.iter().find(|l| l.mode == preset.name()).expect("fitted");
-            println!("{l:?}");
-            assert!(l.points >= 20, "{l:?}");
-            assert!(l.power > 0.5 && l.gain > 0.0 && l.outline_gain > 0.0, "{l:?}");
-        }
-    }
-
-    #[test]
     fn the_canonical_radius_is_the_benchs() {
         let s = Scene::lecture_sphere(8).unwrap();
         let r = projected_radius(&s, &s.objects[0]);
-        assert!((r - crate::bench::canonical_radius_px(512)).abs() < 0.5, "{r}");
+        assert!((r - canonical_radius_px(512)).abs() < 0.5, "{r}");
     }
 }

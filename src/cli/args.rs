@@ -72,62 +72,9 @@ pub struct BenchArgs {
     /// Timed frames per configuration (default 15, quick 7).
     #[arg(long)]
     pub frames: Option<usize>,
-    /// Instead: time each OBJ here in file order and reordered for the vertex cache, at
-    /// 1920x1080 (writes mesh-order.csv and .md).
-    #[arg(long, value_name = "OBJ", num_args = 1..)]
-    pub mesh_order: Vec<PathBuf>,
-    /// Instead: draw N frames of the canonical scene and report resident memory every 100
-    /// frames; exits 1 if it grew by more than 16 MiB after the first 100.
-    #[arg(long, value_name = "FRAMES", conflicts_with_all = ["mesh_order", "extremes"])]
-    pub soak: Option<usize>,
-    /// Instead: the precision report — max error against the f64 reference as the Phong
-    /// exponent, light angle, distance from the origin and far/near ratio go to extremes
-    /// (writes extremes.md).
-    #[arg(long, conflicts_with = "mesh_order")]
-    pub extremes: bool,
-    /// Instead: the A/B runs, each pair's frames interleaved — every face against back faces
-    /// culled (the sphere, torus, cube and these OBJ meshes, 1920x1080), and flat de-indexed
-    /// against indexed with Gouraud beside it (64 and 256 stacks, 512x512 and 1920x1080),
-    /// normals as f32 against oct16 with their error (512x512), and the procedural solids'
-    /// quads row by row against in tiles (both sizes); writes ab.md and ab-culling.csv,
-    /// ab-flat.csv, ab-normals.csv, ab-order.csv.
-    #[arg(long, value_name = "OBJ", num_args = 0.., conflicts_with_all = ["mesh_order", "extremes"])]
-    pub ab: Option<Vec<PathBuf>>,
-    /// Instead: encode time and size of the PNG settings on a 1920x1080 render (writes png.md).
-    #[arg(long, conflicts_with_all = ["mesh_order", "extremes", "ab"])]
-    pub png: bool,
     /// Vulkan device: an index or a name substring.
     #[arg(long)]
     pub device: Option<String>,
-    /// Instead: check the error budget over a grid (sphere, torus, Spot and the bunny, every
-    /// mode, 3 sizes, 3 camera distances, 3 budgets): the chosen configuration's measured error
-    /// against the budget, and its time against the cheapest one that meets it (writes
-    /// budget.md, budget.csv; about 25 minutes on lavapipe, 2 cores)
-    #[arg(long)]
-    pub budget: bool,
-    /// Instead: measure every level of detail of the calibration meshes (teapot, fandisk) in
-    /// every mode against their full mesh (writes lod.csv, what the budget's level-of-detail
-    /// model is fitted to; about 3 minutes)
-    #[arg(long, conflicts_with = "budget")]
-    pub lod_fit: bool,
-    /// Instead: measure the sphere and the torus in every mode at 3 sizes and 3 camera
-    /// distances, every tessellation the budget chooses from, against the exact surface (writes
-    /// views.csv, what the error model's outline terms are fitted to; about 10 minutes)
-    #[arg(long, conflicts_with_all = ["budget", "lod_fit"])]
-    pub views: bool,
-    /// With --budget: only these meshes (sphere, torus, spot, bunny).
-    #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "budget")]
-    pub budget_meshes: Option<Vec<String>>,
-    /// With --lod-fit: measure these meshes instead (teapot, fandisk, spot, bunny), e.g. the
-    /// budget's own, to see how the model carries over to meshes it was not fitted on. Write
-    /// them elsewhere than docs/bench, whose lod.csv the model is fitted to; `--fit` reports
-    /// a lod-heldout.csv found beside the bench.csv
-    #[arg(long, value_name = "MESH", value_delimiter = ',', requires = "lod_fit")]
-    pub lod_meshes: Option<Vec<String>>,
-    /// Instead: fit the error model to a bench.csv (from `ashade bench`) and write
-    /// error-model.md (its form, constants and fit) to --out; needs no device
-    #[arg(long, value_name = "CSV")]
-    pub fit: Option<PathBuf>,
     /// Turn on the validation layer (slows every frame; off by default here).
     #[arg(long)]
     pub validation: bool,
@@ -191,15 +138,14 @@ pub struct RenderArgs {
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// Shading preset for every object: flat, gouraud, phong, blinn-phong, textured, gooch
-    /// (default: the scene's; flat for OBJ files).
-    #[arg(long)]
+    /// Shading preset for every object (default: the scene's; flat for OBJ files).
+    #[arg(long, value_enum)]
     pub mode: Option<Preset>,
-    /// Where lighting is evaluated, overriding the mode's: face, vertex or pixel.
-    #[arg(long)]
+    /// Where lighting is evaluated, overriding the mode's.
+    #[arg(long, value_enum)]
     pub interpolation: Option<Interpolation>,
-    /// Lighting model, overriding the mode's: lambert, phong, blinn-phong, gooch, lecture.
-    #[arg(long)]
+    /// Lighting model, overriding the mode's.
+    #[arg(long, value_enum)]
     pub model: Option<Model>,
     /// Draw silhouette edges ((e·n0)(e·n1) <= 0) over any mode.
     #[arg(long, conflicts_with = "no_silhouettes")]
@@ -249,13 +195,12 @@ pub struct RenderArgs {
     /// total, what each object culls and why — instead of rendering.
     #[arg(long)]
     pub explain: bool,
-    /// PNG compression: fast (default), default or best; see docs/bench/README.md for the time
-    /// and size of each.
-    #[arg(long, value_name = "LEVEL", default_value = "fast")]
+    /// PNG compression: encode time against file size (see docs/bench/README.md).
+    #[arg(long, value_enum, default_value_t)]
     pub png_compression: ashade::PngCompression,
-    /// Vertex normals as f32 (default) or oct16 (octahedral, 2x16 bits: 8 bytes less per
-    /// vertex; within 1/255 of f32 on the canonical sphere, see docs/bench/ab.md).
-    #[arg(long, value_name = "FORMAT", default_value = "f32")]
+    /// Vertex normals: f32, or oct16 (octahedral, 2x16 bits: 8 bytes less per vertex; within
+    /// 1/255 of f32 on the canonical sphere, see docs/bench/ab.md).
+    #[arg(long, value_enum, default_value_t)]
     pub normals: ashade::NormalFormat,
     /// Print how long each stage took, one line each: instance, device, pipelines, mesh build,
     /// adjacency, upload, first frame on the device, readback, encode, write.

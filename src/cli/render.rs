@@ -67,7 +67,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
                 }
             }
             let mesh_build = started.elapsed();
-            let analysis = ashade::SceneAnalysis::of(&scene, ashade::CullPolicy::Auto);
+            let analysis = ashade::SceneAnalysis::of(&scene);
             Ok((scene, mesh_build, analysis, asked, choice))
         });
         let renderer = Renderer::new(&desc);

@@ -15,7 +15,7 @@ mod topology;
 
 pub use edges::{edges, Edge};
 pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
-pub use procedural::{cube, plane, torus, torus_in, uv_sphere, uv_sphere_in, GridOrder, TORUS_MAJOR, TORUS_MINOR};
+pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 pub use topology::{closure, Closure, KnownClosure};
 
 use glam::DVec3;
@@ -179,6 +179,42 @@ impl Mesh {
         };
         lod.optimize();
         (lod, reached)
+    }
+
+    /// The same triangles with three vertices of their own each, sharing none: what a
+    /// renderer that cannot share per-face data draws.
+    pub fn unshared(&self) -> Mesh {
+        let corners = || self.indices.iter().map(|&i| i as usize);
+        Mesh {
+            name: self.name.clone(),
+            positions: corners().map(|i| self.positions[i]).collect(),
+            normals: corners().map(|i| self.normals[i]).collect(),
+            texcoords: self.texcoords.as_ref().map(|t| corners().map(|i| t[i]).collect()),
+            indices: (0..self.indices.len() as u32).collect(),
+            known_closure: None,
+        }
+    }
+
+    /// A hash of everything the mesh is made of and carries: its name, every attribute's
+    /// bits and every index. Meshes that hash alike are taken to be the same mesh (a claimed
+    /// closure still holds, a cached level of detail may be reused).
+    pub fn fingerprint(&self) -> u64 {
+        use std::hash::Hasher;
+        let mut h = rustc_hash::FxHasher::default();
+        h.write(self.name.as_bytes());
+        for (len, bytes) in [
+            (self.positions.len(), bytemuck::cast_slice::<_, u8>(&self.positions)),
+            (self.normals.len(), bytemuck::cast_slice(&self.normals)),
+            (self.indices.len(), bytemuck::cast_slice(&self.indices)),
+        ] {
+            h.write_usize(len);
+            h.write(bytes);
+        }
+        if let Some(t) = &self.texcoords {
+            h.write_usize(t.len());
+            h.write(bytemuck::cast_slice(t));
+        }
+        h.finish()
     }
 
     /// Checks the invariants in the module docs.

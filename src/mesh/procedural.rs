@@ -16,21 +16,6 @@ pub const MAX_STACKS: u32 = 8192;
 /// longitude: `4·stacks·(stacks − 1)` triangles (single triangles at the poles, no
 /// zero-area ones). Counter-clockwise seen from outside.
 pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
-    uv_sphere_in(stacks, GridOrder::Tiles)
-}
-
-/// In which order a procedural solid's quads are emitted and its vertices numbered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GridOrder {
-    /// In square tiles, the vertices numbered by first use (see [`tiled`]): the default.
-    Tiles,
-    /// Row by row, the vertices in grid order: the order before tiles, kept to measure
-    /// against (`ashade bench --ab`).
-    Rows,
-}
-
-/// [`uv_sphere`] with its quads in `order`.
-pub fn uv_sphere_in(stacks: u32, order: GridOrder) -> Result<Mesh> {
     if !(2..=MAX_STACKS).contains(&stacks) {
         return Err(Error::limit(
             "tessellation (sphere stacks)",
@@ -75,7 +60,7 @@ pub fn uv_sphere_in(stacks: u32, order: GridOrder) -> Result<Mesh> {
         })
         .collect();
     let mut indices = Vec::with_capacity((6 * stacks * slices) as usize);
-    tiled(stacks, slices, order, |i, j| {
+    tiled(stacks, slices, |i, j| {
         let a = i * row + j; // (i, j)
         let b = a + row; // (i+1, j)
         let c = b + 1; // (i+1, j+1)
@@ -88,7 +73,6 @@ pub fn uv_sphere_in(stacks: u32, order: GridOrder) -> Result<Mesh> {
         }
     });
     Ok(claim_numbered(
-        order,
         Mesh {
             name: format!("sphere({stacks} stacks)"),
             positions,
@@ -110,11 +94,6 @@ pub const TORUS_MINOR: f64 = 0.4;
 /// `2·segments` steps around the axis and `segments` around the tube: `4·segments²`
 /// triangles. Exact normals; u runs around the axis, v around the tube.
 pub fn torus(segments: u32) -> Result<Mesh> {
-    torus_in(segments, GridOrder::Tiles)
-}
-
-/// [`torus`] with its quads in `order`.
-pub fn torus_in(segments: u32, order: GridOrder) -> Result<Mesh> {
     if !(3..=MAX_STACKS).contains(&segments) {
         return Err(Error::limit(
             "tessellation (torus segments)",
@@ -146,13 +125,13 @@ pub fn torus_in(segments: u32, order: GridOrder) -> Result<Mesh> {
     }
     let row = tube + 1;
     let mut indices = Vec::with_capacity((6 * around * tube) as usize);
-    tiled(around, tube, order, |i, j| {
+    tiled(around, tube, |i, j| {
         let a = i * row + j;
         let b = a + row;
         indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
     });
     m.indices = indices;
-    Ok(claim_numbered(order, m, Closure::Closed { outward: true }))
+    Ok(claim_numbered(m, Closure::Closed { outward: true }))
 }
 
 /// A cube of side 2 centred at the origin: 24 vertices (4 per face, with that face's normal),
@@ -200,16 +179,7 @@ const TILE: u32 = 8;
 /// triangle. A tile of 8 × 8 quads has 81 vertices; with the vertices numbered in order of
 /// first use, that is about 0.62 per triangle (0.64 through a 32-entry FIFO cache). The
 /// triangles, their corners and winding are the same; only their order changes, and no image.
-/// (With [`GridOrder::Rows`], row by row across the grid.)
-fn tiled(rows: u32, cols: u32, order: GridOrder, mut quad: impl FnMut(u32, u32)) {
-    if order == GridOrder::Rows {
-        for i in 0..rows {
-            for j in 0..cols {
-                quad(i, j);
-            }
-        }
-        return;
-    }
+fn tiled(rows: u32, cols: u32, mut quad: impl FnMut(u32, u32)) {
     for ti in (0..rows).step_by(TILE as usize) {
         for tj in (0..cols).step_by(TILE as usize) {
             for i in ti..(ti + TILE).min(rows) {
@@ -221,12 +191,10 @@ fn tiled(rows: u32, cols: u32, order: GridOrder, mut quad: impl FnMut(u32, u32))
     }
 }
 
-/// `mesh` numbered by first use ([`Mesh::number_by_first_use`]) when in tiles, with the
-/// closure its construction guarantees recorded.
-fn claim_numbered(order: GridOrder, mut mesh: Mesh, closure: Closure) -> Mesh {
-    if order == GridOrder::Tiles {
-        mesh.number_by_first_use();
-    }
+/// `mesh` numbered by first use ([`Mesh::number_by_first_use`]), with the closure its
+/// construction guarantees recorded.
+fn claim_numbered(mut mesh: Mesh, closure: Closure) -> Mesh {
+    mesh.number_by_first_use();
     claim(mesh, closure)
 }
 

@@ -85,26 +85,14 @@ impl KnownClosure {
     pub fn claim(mesh: &Mesh, closure: Closure) -> KnownClosure {
         KnownClosure {
             closure,
-            fingerprint: fingerprint(mesh),
+            fingerprint: mesh.fingerprint(),
         }
     }
 
     /// The claimed closure, if `mesh` still has the positions and indices it was made for.
     pub fn of(&self, mesh: &Mesh) -> Option<Closure> {
-        (fingerprint(mesh) == self.fingerprint).then_some(self.closure)
+        (mesh.fingerprint() == self.fingerprint).then_some(self.closure)
     }
-}
-
-/// A hash of every position bit and index (a few milliseconds for a million triangles, against
-/// tens for the analysis).
-fn fingerprint(mesh: &Mesh) -> u64 {
-    use std::hash::Hasher;
-    let mut h = rustc_hash::FxHasher::default();
-    h.write_usize(mesh.positions.len());
-    h.write(bytemuck::cast_slice(&mesh.positions));
-    h.write_usize(mesh.indices.len());
-    h.write(bytemuck::cast_slice(&mesh.indices));
-    h.finish()
 }
 
 /// One welded id per vertex: vertices at bit-identical positions share an id (+0.0 and −0.0

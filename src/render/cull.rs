@@ -40,17 +40,6 @@ impl Cull {
     }
 }
 
-/// Whether the renderer may cull at all (an A/B switch for benchmarks and tests).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum CullPolicy {
-    /// Cull closed meshes seen from outside, as the module docs say; `double_sided` in a
-    /// scene overrides it per object.
-    #[default]
-    Auto,
-    /// Draw every face of every mesh (the behaviour before culling existed).
-    Off,
-}
-
 /// The choice for one object, with the reason `--explain` prints. Made per object per frame,
 /// so it allocates nothing: the reason is data, put into words by `Display`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,8 +56,6 @@ pub struct CullChoice {
 /// Why a [`CullChoice`] was made.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CullReason {
-    /// [`CullPolicy::Off`].
-    TurnedOff,
     /// The scene's `double_sided` key, with its value.
     DoubleSided(bool),
     /// No analysis of the mesh was at hand.
@@ -84,7 +71,6 @@ pub enum CullReason {
 impl std::fmt::Display for CullChoice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.reason {
-            CullReason::TurnedOff => write!(f, "culling turned off")?,
             CullReason::DoubleSided(v) => write!(f, "double_sided = {v}")?,
             CullReason::NotAnalysed => write!(f, "mesh not analysed")?,
             CullReason::Topology(c) => write!(f, "{c}")?,
@@ -142,13 +128,7 @@ fn near_plane_reaches(object: &Object, bounds: (DVec3, DVec3), camera: &Camera, 
 }
 
 /// What to cull for `object` seen by `camera` (output aspect `aspect`), and why.
-pub(crate) fn choose(
-    object: &Object,
-    facts: Option<&MeshFacts>,
-    camera: &Camera,
-    aspect: f64,
-    policy: CullPolicy,
-) -> CullChoice {
+pub(crate) fn choose(object: &Object, facts: Option<&MeshFacts>, camera: &Camera, aspect: f64) -> CullChoice {
     let mirrored = DMat3::from_mat4(object.transform).determinant() < 0.0;
     let none = |reason| CullChoice {
         cull: Cull::None,
@@ -161,9 +141,6 @@ pub(crate) fn choose(
         reason,
         mirrored,
     };
-    if policy == CullPolicy::Off {
-        return none(CullReason::TurnedOff);
-    }
     match (object.double_sided, facts) {
         (Some(true), _) => none(CullReason::DoubleSided(true)),
         (Some(false), f) => {
@@ -198,7 +175,7 @@ mod tests {
     fn the_canonical_sphere_is_culled_and_an_eye_inside_it_is_not() {
         let mut s = Scene::lecture_sphere(8).unwrap();
         let facts = MeshFacts::of(&s.objects[0].mesh);
-        let pick = |s: &Scene| choose(&s.objects[0], Some(&facts), &s.camera, 1.0, CullPolicy::Auto).cull;
+        let pick = |s: &Scene| choose(&s.objects[0], Some(&facts), &s.camera, 1.0).cull;
         assert_eq!(pick(&s), Cull::Back);
         s.objects[0].transform = glam::DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
         assert_eq!(pick(&s), Cull::Front, "a mirror swaps the sides");
@@ -213,9 +190,5 @@ mod tests {
         assert_eq!(pick(&s), Cull::Back);
         s.objects[0].double_sided = Some(true);
         assert_eq!(pick(&s), Cull::None);
-        assert_eq!(
-            choose(&s.objects[0], Some(&facts), &s.camera, 1.0, CullPolicy::Off).cull,
-            Cull::None
-        );
     }
 }

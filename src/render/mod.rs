@@ -15,8 +15,7 @@
 //!   specialization constants, uniform block, colour format — and the pipeline cache;
 //! - `prepare`: [`Prepared`], uploads; `analysis`: what the CPU learns of the meshes first
 //!   ([`SceneAnalysis`]);
-//! - `pack`: vertex and edge buffers' contents (flat's layouts, octahedral normals);
-//! - `strips`: flat shading's triangle strips (chained in order or walked);
+//! - `pack`: vertex and edge buffers' contents (flat's provoking vertices, octahedral normals);
 //! - `cull`: which faces a frame may skip, and why;
 //! - `target`: attachments and readback; `draw`: recording, submitting and reading a frame;
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`];
@@ -25,23 +24,19 @@
 mod analysis;
 mod cull;
 mod draw;
-mod faces;
 mod pack;
 pub mod plan;
 mod prepare;
 mod program;
 pub mod sequence;
-mod strips;
 mod target;
 
 pub use analysis::SceneAnalysis;
 pub(crate) use cull::choose as choose_cull;
-pub use cull::{Cull, CullChoice, CullPolicy, CullReason};
-pub(crate) use faces::COPLANAR_RAD;
-pub(crate) use pack::{edge_layout, FlatFaces, Strips};
-pub use pack::{FlatLayout, NormalFormat, STRIPS_MAX_PER_TRIANGLE};
+pub use cull::{Cull, CullChoice, CullReason};
+pub(crate) use pack::edge_layout;
+pub use pack::NormalFormat;
 pub use prepare::{PrepareOptions, Prepared};
-pub(crate) use program::VertexFormat;
 pub use target::Readback;
 
 use std::collections::HashMap;
@@ -247,7 +242,7 @@ impl Renderer {
                 slot as u64 * p.slot_bytes + p.uniform_stride * k as u64,
                 bytemuck::bytes_of(&u),
             )?;
-            let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect, p.culling);
+            let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect);
             p.culls[slot].push(choice);
         }
         Ok(())

@@ -4,54 +4,22 @@
 //! face centroid for face shading that depends on the lit point, texture coordinates when
 //! textured.
 //!
-//! Face (flat) shading never needs three vertices per triangle. Its per-face values ride on
-//! each triangle's *provoking vertex* (the one whose outputs a `flat` varying takes), in one
-//! of two layouts:
-//! - an indexed list ([`Provoking`]): each triangle rotated so that its first corner is its
-//!   provoking vertex. Faces that share a corner and light alike share it
-//!   ([`FaceGroups`], `render/faces.rs`): on the procedural solids, both triangles of each
-//!   quad, so the list has as many vertices as Gouraud's; elsewhere about one per triangle.
-//! - triangle strips ([`Strips`]), drawn with primitive restart: the provoking vertex of a
-//!   strip's k-th triangle is its k-th vertex, so one vertex per strip position carries the
-//!   face values of the triangle it provokes; about one vertex per triangle, each shaded
-//!   once, and a third of a list's indices.
-//!
-//! `FlatLayout::Auto` takes whichever shades fewer vertices. The de-indexed list they replaced
-//! (three vertices per triangle) is kept, selectable, to measure against. All give the same
-//! image: the same vertex shader computes the same colour from the same face values, and the
-//! fragment shader takes it unchanged from the provoking vertex.
+//! Flat (face) shading carries each triangle's face values on its *provoking vertex*, the first
+//! one, whose outputs a `flat` varying takes. meshoptimizer's provoking index buffer
+//! ([`Provoking`]) gives every triangle a provoking vertex of its own whose index is the
+//! triangle's primitive id, so each face is lit with exactly its own normal and centroid: the
+//! image is the one three vertices per triangle would give, from about one vertex per triangle.
 
 use ash::vk;
 
-pub(crate) use super::faces::FaceGroups;
-use super::faces::{shaded_vertices, NONE};
 use super::program::VertexFormat;
-pub(crate) use super::strips::Strips;
 use crate::mesh::Mesh;
 use crate::vk::VertexLayout;
 use crate::{Error, Result};
 
-/// How flat (face) shading lays out its per-face values.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum FlatLayout {
-    /// Per mesh: strips where they need at most [`STRIPS_MAX_PER_TRIANGLE`] vertices per
-    /// triangle, else the indexed list.
-    #[default]
-    Auto,
-    /// Triangle strips with primitive restart, one vertex per strip position carrying the face
-    /// values of the triangle it provokes (chained as `render/strips.rs` describes).
-    Strips,
-    /// An indexed list, with a provoking vertex per face group carrying its lead's face values
-    /// (`render/faces.rs`: as many vertices as Gouraud's on the procedural solids under distant
-    /// lights, about one per triangle where no faces share).
-    Indexed,
-    /// Three vertices per triangle, each carrying the face values (the former layout).
-    DeIndexed,
-}
-
 /// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
 /// (`ashade bench --ab` times both and measures their error against the exact sphere).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
 pub enum NormalFormat {
     /// Three 32-bit floats (12 bytes).
     #[default]
@@ -59,17 +27,6 @@ pub enum NormalFormat {
     /// Octahedral encoding in two 16-bit SNORM components (4 bytes); the decoded direction is
     /// within 7e-5 rad of the original (6.4e-5 is the worst seen over random directions).
     Oct16,
-}
-
-impl std::str::FromStr for NormalFormat {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<NormalFormat, String> {
-        match s {
-            "f32" => Ok(NormalFormat::F32),
-            "oct16" => Ok(NormalFormat::Oct16),
-            _ => Err(format!("unknown normal format {s:?}; expected f32 or oct16")),
-        }
-    }
 }
 
 /// The octahedral code of unit vector `n`, as two SNORM16 values packed low-first in a u32.
@@ -122,160 +79,36 @@ pub(crate) struct Packed {
     pub vertices: usize,
 }
 
-/// Flat shading's indexed form of `mesh`: the indices, each triangle rotated so that its first
-/// corner is its group's provoking vertex, and for every vertex the source vertex it copies and
-/// the triangle whose face values it carries (`u32::MAX` for none). A mesh vertex may appear
-/// twice: once as itself, once as a copy for a group no corner was left for
-/// ([`FaceGroups::provoking_corners`]). Vertices unused by the list are dropped.
-/// Degenerate triangles (no face normal, no area) are dropped, as the de-indexed layout drops
-/// them. The triangles keep the mesh's order (its vertex-cache order).
+/// Flat shading's index list for `mesh`: meshoptimizer's provoking index buffer over its
+/// non-degenerate triangles (a degenerate one has no face normal and covers no pixel). Output
+/// vertex `t` is the provoking vertex of kept triangle `t`; the rest are plain corners.
 pub(crate) struct Provoking {
-    /// Three per kept triangle.
+    /// Three per kept triangle, the first equal to the triangle's position in the list.
     pub indices: Vec<u32>,
     /// Per output vertex: the mesh vertex whose position (and texture coordinate) it has.
     pub source: Vec<u32>,
-    /// Per output vertex: the triangle whose face values it carries, or `u32::MAX`.
-    pub owner: Vec<u32>,
+    /// Per kept triangle: its index in the mesh, whose face values its provoking vertex carries.
+    pub faces: Vec<u32>,
 }
 
 impl Provoking {
-    /// One provoking vertex per group of `groups`: a corner its faces share where the matching
-    /// found one, else a copy of such a corner.
-    pub fn new(mesh: &Mesh, groups: &FaceGroups) -> Provoking {
-        let n = mesh.positions.len();
-        let mut owner = vec![NONE; n];
-        let mut source: Vec<u32> = (0..n as u32).collect();
-        let vertex: Vec<u32> = groups
-            .provoking_corners(n)
-            .into_iter()
-            .enumerate()
-            .map(|(g, c)| {
-                let lead = groups.lead[g];
-                if c != NONE {
-                    owner[c as usize] = lead;
-                    return c;
-                }
-                source.push(groups.shared_corner(g));
-                owner.push(lead);
-                (source.len() - 1) as u32
-            })
+    /// The list of `mesh`, triangles in the mesh's order.
+    pub fn new(mesh: &Mesh) -> Provoking {
+        let faces: Vec<u32> = (0..mesh.triangle_count())
+            .filter(|&t| mesh.face_normal(t).is_some())
+            .map(|t| t as u32)
             .collect();
-        let mut indices = Vec::with_capacity(mesh.indices.len());
-        for t in 0..mesh.triangle_count() {
-            let g = groups.group[t];
-            if g == NONE {
-                continue;
-            }
-            let v = vertex[g as usize];
-            let tri = mesh.triangle(t).map(|i| i as u32);
-            // Rotating a triangle's corners keeps its winding.
-            let k = (0..3).find(|&k| tri[k] == source[v as usize]);
-            debug_assert!(k.is_some(), "a group's vertex is a corner of each of its faces");
-            let k = k.unwrap_or(0);
-            indices.extend_from_slice(&[v, tri[(k + 1) % 3], tri[(k + 2) % 3]]);
-        }
-        // Vertices renumbered in the order the list first uses them, as the mesh's are
-        // (`Mesh::number_by_first_use`): rotating the triangles changed that order, and the
-        // copies sat at the end. Fetched in order again, flat's frame at 256 stacks went from
-        // 1.02× Gouraud's to 0.99× (mean of six interleaved runs, 512²).
-        let mut remap = vec![NONE; source.len()];
-        let (mut by_use, mut owners) = (Vec::with_capacity(source.len()), Vec::with_capacity(source.len()));
-        for i in &mut indices {
-            if remap[*i as usize] == NONE {
-                remap[*i as usize] = by_use.len() as u32;
-                by_use.push(source[*i as usize]);
-                owners.push(owner[*i as usize]);
-            }
-            *i = remap[*i as usize];
-        }
-        Provoking {
-            indices,
-            source: by_use,
-            owner: owners,
-        }
+        let kept: Vec<u32> = faces
+            .iter()
+            .flat_map(|&t| mesh.triangle(t as usize).map(|i| i as u32))
+            .collect();
+        let (indices, source) = meshopt::generate_provoking_indices(&kept, mesh.positions.len());
+        Provoking { indices, source, faces }
     }
 }
 
-/// Strips are chosen only while they need at most this many vertices per triangle (and fewer
-/// than the list shades, see [`FlatLayout::for_mesh`]). On lavapipe (`ashade bench --ab`, and
-/// four more interleaved runs) strips on the teapot, fandisk, Spot and the bunny (1.10–1.26
-/// per triangle) took 0.93–1.06 of the list's frame from run to run, no consistent gain, so
-/// those stay lists.
-pub const STRIPS_MAX_PER_TRIANGLE: f64 = 1.05;
-
-/// Flat shading's faces of one mesh, for one kind of face value: their groups and the indexed
-/// list made from them (made once per mesh, and shared by the layout choice and the packing).
-pub(crate) struct FlatFaces {
-    /// Whether faces that agree share a provoking vertex (see [`FlatFaces::new`]).
-    pub shared: bool,
-    /// Which faces share a provoking vertex and whose values they carry.
-    pub groups: FaceGroups,
-    /// The indexed list.
-    pub list: Provoking,
-    /// The list's vertex shader invocations in lavapipe's cache ([`shaded_vertices`]).
-    pub shaded: usize,
-}
-
-impl FlatFaces {
-    /// `shared`: whether faces whose normals agree may share one provoking vertex, as they may
-    /// when nothing but the normal reaches the colour (no face point); else every face alone.
-    pub fn new(mesh: &Mesh, shared: bool) -> FlatFaces {
-        let groups = if shared {
-            FaceGroups::coplanar(mesh)
-        } else {
-            FaceGroups::singles(mesh)
-        };
-        let list = Provoking::new(mesh, &groups);
-        let shaded = shaded_vertices(&list.indices);
-        FlatFaces {
-            shared,
-            groups,
-            list,
-            shaded,
-        }
-    }
-
-    /// Whether strips could shade fewer vertices than the list: they shade one per triangle
-    /// at least, so not where the list shades no more than that (then no strips are walked).
-    pub fn strips_may_win(&self) -> bool {
-        self.shaded > self.list.indices.len() / 3
-    }
-}
-
-impl FlatLayout {
-    /// What `self` means for `mesh`: `Auto` becomes `Strips` or `Indexed`, the others stay.
-    /// `Auto` takes strips where they need at most [`STRIPS_MAX_PER_TRIANGLE`] vertices per
-    /// triangle and fewer than the list's shaded vertices ([`shaded_vertices`]), each strip
-    /// vertex being shaded once (none are walked where the list shades at most one per
-    /// triangle). `strips` is the mesh's walk, made here when `Auto` needs it and none was
-    /// given; `faces`, the mesh's list.
-    pub(crate) fn for_mesh(self, strips: Option<&Strips>, faces: &FlatFaces, mesh: &Mesh) -> FlatLayout {
-        match self {
-            FlatLayout::Auto if !faces.strips_may_win() => FlatLayout::Indexed,
-            FlatLayout::Auto => {
-                let mut made = None;
-                let s = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
-                if s.per_triangle() <= STRIPS_MAX_PER_TRIANGLE && s.source.len() < faces.shaded {
-                    FlatLayout::Strips
-                } else {
-                    FlatLayout::Indexed
-                }
-            }
-            other => other,
-        }
-    }
-}
-
-/// Lays `mesh` out in `format` (see the module docs). `strips` and `faces`: the mesh's walk
-/// and flat faces (for `format`'s face point), if already made; else they are made here when
-/// needed.
-pub(crate) fn vertex_data(
-    mesh: &Mesh,
-    format: VertexFormat,
-    flat: FlatLayout,
-    strips: Option<&Strips>,
-    faces: Option<&FlatFaces>,
-) -> Result<Packed> {
+/// Lays `mesh` out in `format` (see the module docs).
+pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
     let uv = if format.textured {
         Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
             path: mesh.name.clone().into(),
@@ -314,69 +147,29 @@ pub(crate) fn vertex_data(
             vertices: mesh.positions.len(),
         });
     }
-    let mut made_faces = None;
-    let faces: &FlatFaces = match faces {
-        // Faces alone suit every format; shared ones, only a format without a face point.
-        Some(f) if !(f.shared && format.face_point) => f,
-        _ => made_faces.insert(FlatFaces::new(mesh, !format.face_point)),
-    };
-    // A face's values: its group lead's normal, and its own centroid.
-    let face_values = |t: usize| -> Option<([f32; 3], [f32; 3])> {
-        let n = mesh.face_normal(faces.groups.lead_of(t)?)?;
-        Some((n.as_vec3().to_array(), mesh.face_centroid(t).as_vec3().to_array()))
-    };
-    let layout = if format.strips {
-        FlatLayout::Strips
-    } else {
-        match flat {
-            FlatLayout::DeIndexed => FlatLayout::DeIndexed,
-            _ => FlatLayout::Indexed,
-        }
-    };
-    // One vertex per entry of `source`, carrying the face values of the triangle `owner` names.
-    // A vertex that provokes no triangle (a strip's last two) feeds no flat colour; its own
-    // normal keeps the vertex shader's arithmetic finite.
-    let provoked = |mut data: Vec<f32>, source: &[u32], owner: &[u32], indices: Vec<u32>| {
-        data.reserve(source.len() * floats);
-        for (&src, &owner) in source.iter().zip(owner) {
-            let src = src as usize;
-            match (owner != NONE).then(|| face_values(owner as usize)).flatten() {
-                Some((n, c)) => push(&mut data, src, &n, Some(&c)),
-                None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
-            }
-        }
-        Packed {
-            data,
-            indices: Some(indices),
-            vertices: source.len(),
-        }
-    };
-    match layout {
-        FlatLayout::DeIndexed => {
-            data.reserve(mesh.indices.len() * floats);
-            for t in 0..mesh.triangle_count() {
-                let Some((n, c)) = face_values(t) else { continue };
-                for i in mesh.triangle(t) {
-                    push(&mut data, i, &n, Some(&c));
-                }
-            }
-            let vertices = data.len() / floats;
-            Ok(Packed {
-                data,
-                indices: None,
-                vertices,
-            })
-        }
-        FlatLayout::Auto | FlatLayout::Strips => {
-            let mut made = None;
-            let p = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
-            Ok(provoked(data, &p.source, &p.owner, p.indices.clone()))
-        }
-        FlatLayout::Indexed => {
-            let p = &faces.list;
-            Ok(provoked(data, &p.source, &p.owner, p.indices.clone()))
+    let list = Provoking::new(mesh);
+    data.reserve(list.source.len() * floats);
+    for (v, &src) in list.source.iter().enumerate() {
+        let src = src as usize;
+        let face = list.faces.get(v).and_then(|&t| {
+            let n = mesh.face_normal(t as usize)?;
+            Some((
+                n.as_vec3().to_array(),
+                mesh.face_centroid(t as usize).as_vec3().to_array(),
+            ))
+        });
+        match face {
+            Some((n, c)) => push(&mut data, src, &n, Some(&c)),
+            // A vertex that provokes no triangle feeds no flat colour; its own normal keeps
+            // the vertex shader's arithmetic finite.
+            None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
         }
     }
+    Ok(Packed {
+        data,
+        indices: Some(list.indices),
+        vertices: list.source.len(),
+    })
 }
 
 #[cfg(test)]
@@ -425,75 +218,33 @@ mod tests {
     }
 
     #[test]
-    fn every_group_provokes_its_own_vertex_with_its_leads_face_values() {
+    fn every_triangle_provokes_its_own_vertex_with_its_own_face_values() {
         for m in [uv_sphere(16).unwrap(), cube()] {
-            for shared in [false, true] {
-                let f = FlatFaces::new(&m, shared);
-                let p = &f.list;
-                assert_eq!(p.indices.len(), m.indices.len());
-                // Per provoking vertex, the group it provokes: never two.
-                let mut provokes = std::collections::HashMap::new();
-                for (k, tri) in p.indices.chunks_exact(3).enumerate() {
-                    let g = f.groups.group[k];
+            for point in [false, true] {
+                let format = VertexFormat::new(Preset::Flat.shading(), point, NormalFormat::F32);
+                let packed = vertex_data(&m, format).unwrap();
+                let floats = format.layout().stride as usize / 4;
+                let ix = packed.indices.unwrap();
+                let list = Provoking::new(&m);
+                assert_eq!(ix.len(), m.indices.len(), "{}", m.name);
+                for (t, tri) in ix.chunks_exact(3).enumerate() {
                     assert_eq!(
-                        *provokes.entry(tri[0]).or_insert(g),
-                        g,
-                        "{}: vertex {} provokes two groups",
-                        m.name,
-                        tri[0]
+                        tri[0] as usize, t,
+                        "{}: the provoking vertex is the primitive id",
+                        m.name
                     );
-                    assert_eq!(p.owner[tri[0] as usize], f.groups.lead[g as usize]);
                     // Same corners, same winding, as the source triangle.
-                    let src: Vec<u32> = tri.iter().map(|&v| p.source[v as usize]).collect();
-                    let orig = &m.indices[3 * k..3 * k + 3];
+                    let src: Vec<u32> = tri.iter().map(|&v| list.source[v as usize]).collect();
+                    let orig = &m.indices[3 * t..3 * t + 3];
                     let r = (0..3).find(|&s| orig[s] == src[0]).expect("first corner is a corner");
                     assert_eq!(src, [orig[r], orig[(r + 1) % 3], orig[(r + 2) % 3]]);
-                }
-                assert!(p.source.len() <= m.triangle_count() + m.positions.len());
-                if shared {
-                    // The quads' and the cube faces' two triangles share one: Gouraud's count.
-                    assert_eq!(p.source.len(), m.positions.len(), "{}", m.name);
-                } else {
-                    assert_eq!(f.groups.len(), m.triangle_count());
+                    let v = &packed.data[t * floats..(t + 1) * floats];
+                    assert_eq!(v[3..6], m.face_normal(t).unwrap().as_vec3().to_array());
+                    if point {
+                        assert_eq!(v[6..9], m.face_centroid(t).as_vec3().to_array());
+                    }
                 }
             }
-        }
-    }
-
-    #[test]
-    fn indexed_flat_packs_the_same_face_values_as_de_indexed() {
-        let m = uv_sphere(8).unwrap();
-        let s = Preset::Flat.shading();
-        // With a point light the provoking vertex carries the face normal and centroid
-        // (floats 3..9); under distant lights only the normal (floats 3..6).
-        for (point, face_floats) in [(true, 3..9), (false, 3..6)] {
-            let format = VertexFormat::new(s, point, NormalFormat::F32, FlatLayout::Indexed);
-            assert_eq!(format.face_point, point);
-            let (a, b) = (
-                vertex_data(&m, format, FlatLayout::Indexed, None, None).unwrap(),
-                vertex_data(&m, format, FlatLayout::DeIndexed, None, None).unwrap(),
-            );
-            let floats = format.layout().stride as usize / 4;
-            assert_eq!(floats, face_floats.end);
-            let ix = a.indices.unwrap();
-            let faces = FlatFaces::new(&m, !point);
-            let mut led = 0; // faces shaded with another face's normal
-            for (k, &v) in ix.iter().enumerate().step_by(3) {
-                let provoking = &a.data[v as usize * floats..(v as usize + 1) * floats];
-                // The de-indexed triangle k/3: any corner carries the face values.
-                let t = k / 3;
-                let de = &b.data[3 * t * floats..(3 * t + 1) * floats];
-                assert_eq!(provoking[face_floats.clone()], de[face_floats.clone()], "triangle {t}");
-                // The face normal of its group's lead: its own where each face is alone.
-                let lead = faces.groups.lead_of(t).unwrap();
-                led += (lead != t) as usize;
-                let n = m.face_normal(lead).unwrap().as_vec3().to_array();
-                assert_eq!(provoking[3..6], n, "triangle {t}");
-            }
-            assert_eq!(b.vertices, 3 * m.triangle_count());
-            // A face point keeps every face alone; without one, each quad's second triangle
-            // takes its first one's normal (all but the 2·16 pole triangles of 224).
-            assert_eq!(led, if point { 0 } else { (m.triangle_count() - 32) / 2 });
         }
     }
 }

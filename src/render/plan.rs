@@ -14,11 +14,10 @@ use std::collections::HashSet;
 use std::fmt;
 use std::sync::Arc;
 
+use super::pack::Provoking;
 use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
-use super::{
-    choose_cull, edge_layout, Cull, CullChoice, CullPolicy, FlatFaces, FlatLayout, NormalFormat, SceneAnalysis, Strips,
-};
-use crate::shading::{Interpolation, Model, Shading};
+use super::{choose_cull, edge_layout, Cull, CullChoice, NormalFormat, SceneAnalysis};
+use crate::shading::{Model, Shading};
 use crate::Scene;
 
 /// One pipeline the scene needs.
@@ -99,20 +98,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        // Flat's layout is chosen from the mesh's faces and, where they could do better, its
-        // strips, made once here.
-        let face = s.interpolation == Interpolation::Face;
-        let shared = !VertexFormat::face_point(s, scene.has_point_light());
-        let faces = face.then(|| FlatFaces::new(&object.mesh, shared));
-        let strips = faces
-            .as_ref()
-            .filter(|f| f.strips_may_win())
-            .map(|_| Strips::new(&object.mesh));
-        let flat = match &faces {
-            Some(f) => FlatLayout::default().for_mesh(strips.as_ref(), f, &object.mesh),
-            None => FlatLayout::default(),
-        };
-        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default(), flat);
+        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default());
         let name = pipeline_name(s, scene.lights.len());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
@@ -124,7 +110,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
         }
         sets += 1 + s.textured as usize;
         if seen_mesh.insert((Arc::as_ptr(&object.mesh), Some(format))) {
-            uploads.extend(mesh_uploads(&object.mesh, format, strips.as_ref(), faces.as_ref()));
+            uploads.extend(mesh_uploads(&object.mesh, format));
         }
         if let (true, Some(t)) = (s.textured, &object.material.texture) {
             if seen_texture.insert(Arc::as_ptr(t)) {
@@ -185,44 +171,17 @@ fn pipeline_name(s: Shading, lights: usize) -> String {
     .to_lowercase()
 }
 
-/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them (`strips` and
-/// `faces`: the mesh's, if already made).
-fn mesh_uploads(
-    mesh: &crate::mesh::Mesh,
-    format: VertexFormat,
-    strips: Option<&Strips>,
-    faces: Option<&FlatFaces>,
-) -> [PlannedResource; 2] {
+/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them.
+fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResource; 2] {
     let stride = format.layout().stride as u64;
     let (vertices, indices, per_triangle) = if format.face {
-        let mut made = None;
-        let faces = faces.unwrap_or_else(|| made.insert(FlatFaces::new(mesh, !format.face_point)));
-        let p = &faces.list;
-        let (triangles, list_vertices) = (p.indices.len() as u64 / 3, p.source.len() as u64);
-        let list_per_triangle = list_vertices as f64 / triangles.max(1) as f64;
-        if format.strips {
-            let mut made = None;
-            let strips = strips.unwrap_or_else(|| made.insert(Strips::new(mesh)));
-            let note = format!(
-                " ({:.2} per triangle along {} strips, one provoking vertex each; as a list: \
-                 {list_per_triangle:.2}; de-indexed: 3)",
-                strips.per_triangle(),
-                strips.strips
-            );
-            (strips.source.len() as u64, strips.indices.len() as u64, note)
-        } else {
-            let groups = if faces.shared {
-                format!(
-                    "one provoking vertex per group of faces whose normals agree, {} groups of \
-                     {triangles} faces",
-                    faces.groups.len()
-                )
-            } else {
-                "one provoking vertex per face".into()
-            };
-            let note = format!(" ({list_per_triangle:.2} per triangle: {groups}; de-indexed: 3)");
-            (list_vertices, p.indices.len() as u64, note)
-        }
+        let p = Provoking::new(mesh);
+        let triangles = p.indices.len() as u64 / 3;
+        let note = format!(
+            " ({:.2} per triangle, each triangle's first its own provoking vertex)",
+            p.source.len() as f64 / triangles.max(1) as f64
+        );
+        (p.source.len() as u64, p.indices.len() as u64, note)
     } else {
         (mesh.positions.len() as u64, mesh.indices.len() as u64, String::new())
     };
@@ -241,16 +200,16 @@ fn mesh_uploads(
 /// Per object, what its draw culls and why, from the same analysis `prepare` uses.
 fn culling(scene: &Scene) -> Vec<(String, CullChoice)> {
     let aspect = scene.size.0 as f64 / scene.size.1 as f64;
-    let analysis = SceneAnalysis::of(scene, CullPolicy::Auto);
+    let analysis = SceneAnalysis::of(scene);
     scene
         .objects
         .iter()
         .enumerate()
         .map(|(k, o)| {
-            let f = analysis.facts(k, o, CullPolicy::Auto);
+            let f = analysis.facts(k, o);
             (
                 format!("object {} ({})", k + 1, o.mesh.name),
-                choose_cull(o, f.as_ref(), &scene.camera, aspect, CullPolicy::Auto),
+                choose_cull(o, f.as_ref(), &scene.camera, aspect),
             )
         })
         .collect()

@@ -9,15 +9,12 @@ use std::time::{Duration, Instant};
 use ash::vk;
 
 use super::cull::{self, MeshFacts};
-use super::pack::{edge_data, vertex_data, FlatFaces, Strips};
+use super::pack::{edge_data, vertex_data};
 use super::program::{
     output_format, sample_flags, uniform_stride, DrawUniforms, MeshPipeline, PassKey, PipelineKind, VertexFormat,
 };
-use super::{
-    Cull, CullChoice, CullPolicy, FlatLayout, NormalFormat, Readback, Renderer, SceneAnalysis, FRAMES_IN_FLIGHT,
-};
+use super::{Cull, CullChoice, NormalFormat, Readback, Renderer, SceneAnalysis, FRAMES_IN_FLIGHT};
 use crate::scene::{Object, Scene, Texture};
-use crate::shading::Interpolation;
 use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryUse, Sampler};
 use crate::{Error, Result};
 
@@ -36,31 +33,22 @@ pub(super) struct MeshBuffers {
     pub(super) count: u32,
 }
 
-/// How [`Renderer::prepare_with`] lays a scene out: the defaults are the fast, exact choices;
-/// the others exist to measure against them.
+/// How [`Renderer::prepare_with`] lays a scene out.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PrepareOptions {
-    /// Whether closed meshes may be culled.
-    pub culling: CullPolicy,
-    /// Flat shading's vertex layout.
-    pub flat: FlatLayout,
     /// How the frame reaches the host.
     pub readback: Readback,
     /// How normals are stored.
     pub normals: NormalFormat,
-    /// Every flat face with a provoking vertex and normal of its own, as before face groups
-    /// (`render/faces.rs`): only to measure against.
-    pub unshared_faces: bool,
 }
 
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
 pub struct Prepared {
     pub(super) draws: Vec<DrawItem>,
-    /// Per object: what its mesh's closure and bounds allow (`None` when culling is off).
+    /// Per object: what its mesh's closure and bounds allow (`None`: never culled).
     pub(super) facts: Vec<Option<MeshFacts>>,
     /// Per frame-in-flight slot, per object: the faces its frame culls, and why.
     pub(super) culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
-    pub(super) culling: CullPolicy,
     /// Vertices uploaded for mesh draws (not silhouettes).
     pub(super) mesh_vertices: usize,
     pub(super) meshes: Vec<MeshBuffers>,
@@ -162,10 +150,10 @@ impl Renderer {
         self.prepare_with(scene, PrepareOptions::default())
     }
 
-    /// [`Renderer::prepare`] with a choice of layout and culling, to measure against.
+    /// [`Renderer::prepare`] with a choice of readback and normal storage.
     pub fn prepare_with(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Prepared> {
         scene.validate()?;
-        let analysis = SceneAnalysis::of(scene, options.culling);
+        let analysis = SceneAnalysis::of(scene);
         let prepared = self.prepare_analysed(scene, options, &analysis)?;
         if let Some(entry) = self.stage_times.iter_mut().find(|(s, _)| *s == "adjacency") {
             entry.1 += analysis.took;
@@ -219,7 +207,6 @@ impl Renderer {
             draws: b.draws,
             facts: b.facts,
             culls: std::array::from_fn(|_| Vec::new()),
-            culling: options.culling,
             mesh_vertices: b.mesh_vertices,
             meshes: b.meshes,
             sets: b.sets,
@@ -328,43 +315,12 @@ impl Renderer {
         let object = &scene.objects[k];
         let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         let started = Instant::now();
-        let fact = analysis.facts(k, object, options.culling);
-        // Flat's layout is chosen per mesh, from its flat faces (grouped where nothing but the
-        // normal reaches the colour) and, where they could do better, its strips (each made
-        // once per mesh).
-        let faces = (object.shading.interpolation == Interpolation::Face).then(|| {
-            let shared = !VertexFormat::face_point(object.shading, scene.has_point_light()) && !options.unshared_faces;
-            Arc::clone(
-                b.flat_faces
-                    .entry((Arc::as_ptr(&object.mesh), shared))
-                    .or_insert_with(|| {
-                        analysis
-                            .faces(&object.mesh, shared)
-                            .unwrap_or_else(|| Arc::new(FlatFaces::new(&object.mesh, shared)))
-                    }),
-            )
-        });
-        let walk = match (&faces, options.flat) {
-            (Some(_), FlatLayout::Strips) => true,
-            (Some(f), FlatLayout::Auto) => f.strips_may_win(),
-            _ => false,
-        };
-        let strips = walk.then(|| {
-            Arc::clone(b.strips.entry(Arc::as_ptr(&object.mesh)).or_insert_with(|| {
-                analysis
-                    .strips(&object.mesh)
-                    .unwrap_or_else(|| Arc::new(Strips::new(&object.mesh)))
-            }))
-        });
-        let flat = match &faces {
-            Some(f) => options.flat.for_mesh(strips.as_deref(), f, &object.mesh),
-            None => options.flat,
-        };
+        let fact = analysis.facts(k, object);
         b.adjacency_time += started.elapsed();
-        let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect, options.culling);
+        let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
         b.facts.push(fact);
         let started = Instant::now();
-        let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals, flat);
+        let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals);
         // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
         let pipeline = MeshPipeline {
             shading: object.shading,
@@ -383,7 +339,7 @@ impl Renderer {
         let started = Instant::now();
         let key = (Arc::as_ptr(&object.mesh), Some(format));
         let mesh = shared(&mut b.mesh_index, &mut b.meshes, key, || {
-            let packed = vertex_data(&object.mesh, format, flat, strips.as_deref(), faces.as_deref())?;
+            let packed = vertex_data(&object.mesh, format)?;
             // Flat shading drops degenerate triangles; a mesh of nothing else draws nothing
             // (as its other modes draw nothing visible), with no zero-sized buffer.
             if packed.vertices == 0 || packed.indices.as_ref().is_some_and(|ix| ix.is_empty()) {
@@ -507,10 +463,6 @@ struct Builder {
     mesh_index: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), Option<usize>>,
     textures: Vec<Image>,
     texture_index: HashMap<*const Texture, Option<usize>>,
-    /// Flat shading's strips, per mesh.
-    strips: HashMap<*const crate::mesh::Mesh, Arc<Strips>>,
-    /// Flat shading's faces, per mesh and kind of face value.
-    flat_faces: HashMap<(*const crate::mesh::Mesh, bool), Arc<FlatFaces>>,
     mesh_vertices: usize,
     uploaded: u64,
     pipeline_time: Duration,

@@ -10,7 +10,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
 use super::pack::edge_layout;
-use super::{Cull, FlatLayout, NormalFormat, Renderer};
+use super::{Cull, NormalFormat, Renderer};
 use crate::scene::{Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
@@ -83,22 +83,17 @@ pub(crate) struct VertexFormat {
     pub textured: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
-    /// Face shading laid along triangle strips, drawn with primitive restart (see
-    /// `render/pack.rs`); otherwise a triangle list.
-    pub strips: bool,
 }
 
 impl VertexFormat {
     /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
-    /// Face shading is laid out as `flat` says.
-    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat, flat: FlatLayout) -> VertexFormat {
+    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
         let face = shading.interpolation == Interpolation::Face;
         VertexFormat {
             face,
             face_point: VertexFormat::face_point(shading, point_lights),
             textured: shading.textured,
             normals,
-            strips: face && flat == FlatLayout::Strips,
         }
     }
 
@@ -220,12 +215,21 @@ pub(crate) struct DrawUniforms {
 /// `ASHADE_FAULT=shading-ambient-x2`: the GPU path uploads twice the ambient term, a
 /// shading defect the reference does not share. It exists so that a test can show `ashade
 /// conform` failing, with its images, on a deliberately broken renderer. 1 otherwise.
+#[cfg(feature = "fault-injection")]
 fn ambient_fault() -> f32 {
     static FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
-    *FACTOR.get_or_init(|| match std::env::var(crate::vk::FAULT_ENV) {
-        Ok(v) if v == "shading-ambient-x2" => 2.0,
-        _ => 1.0,
+    *FACTOR.get_or_init(|| {
+        if crate::vk::faults::asked("shading-ambient-x2") {
+            2.0
+        } else {
+            1.0
+        }
     })
+}
+
+#[cfg(not(feature = "fault-injection"))]
+fn ambient_fault() -> f32 {
+    1.0
 }
 
 fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
@@ -352,7 +356,6 @@ impl Renderer {
                 pipeline_layout: &self.layouts[kind.layout()].0,
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
-                strips: matches!(kind, PipelineKind::Mesh(m) if m.format.strips),
                 cull: cull.flags(),
                 samples: pass_key.1,
                 sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
@@ -385,7 +388,6 @@ mod tests {
                             face_point,
                             textured,
                             normals,
-                            strips: face,
                         };
                         for per_sample in [false, true] {
                             let (vert, frag) = f.shaders(interpolation, per_sample);
@@ -403,31 +405,19 @@ mod tests {
     fn the_centroid_is_packed_only_where_the_lit_point_matters() {
         let flat = Preset::Flat.shading();
         let f32n = NormalFormat::F32;
-        assert_eq!(
-            VertexFormat::new(flat, false, f32n, FlatLayout::default())
-                .layout()
-                .stride,
-            24
-        );
-        assert_eq!(
-            VertexFormat::new(flat, true, f32n, FlatLayout::default())
-                .layout()
-                .stride,
-            36
-        );
+        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
+        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
         // A highlight needs the eye direction from the centroid even under distant lights.
         let face_phong = Shading {
             model: Model::Phong,
             ..flat
         };
-        assert!(VertexFormat::new(face_phong, false, f32n, FlatLayout::default()).face_point);
+        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
         // Vertex and pixel shading never carry it.
         let gouraud = Preset::Gouraud.shading();
-        assert!(!VertexFormat::new(gouraud, true, f32n, FlatLayout::default()).face_point);
+        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
         assert_eq!(
-            VertexFormat::new(gouraud, true, NormalFormat::Oct16, FlatLayout::default())
-                .layout()
-                .stride,
+            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
             16
         );
     }

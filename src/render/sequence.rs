@@ -230,9 +230,7 @@ pub struct WriteReport {
 }
 
 fn median(v: &std::sync::Mutex<Vec<f64>>) -> f64 {
-    let mut v = v.lock().map(|v| v.clone()).unwrap_or_default();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    crate::stats::median(v.lock().map(|v| v.clone()).unwrap_or_default()).unwrap_or(f64::NAN)
 }
 
 /// Renders the frames of `plan` from the prepared scene (uniforms from `plan.scene_at(scene,

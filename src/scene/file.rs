@@ -201,7 +201,7 @@ impl Loader<'_> {
     /// A `mode` key's preset, or `default` without one.
     fn mode(&self, m: Option<&Spanned<String>>, default: Preset) -> Result<Preset> {
         match m {
-            Some(m) => m.get_ref().parse::<Preset>().map_err(|e| self.at(m.span(), e)),
+            Some(m) => crate::shading::parse_name::<Preset>("mode", m.get_ref()).map_err(|e| self.at(m.span(), e)),
             None => Ok(default),
         }
     }

@@ -505,7 +505,7 @@ impl Scene {
 
 /// Builds the mesh a procedural source names. An OBJ source is loaded with its material by
 /// the scene loader, never built here: asking is an internal error.
-pub(crate) fn build_mesh(source: &MeshSource) -> Result<Mesh> {
+pub fn build_mesh(source: &MeshSource) -> Result<Mesh> {
     match source {
         MeshSource::Sphere { stacks } => mesh::uv_sphere(*stacks),
         MeshSource::Torus { segments } => mesh::torus(*segments),

@@ -238,7 +238,10 @@ impl Device {
             unsafe { instance.raw.create_device(physical, &create, None) }.map_err(Error::vk("vkCreateDevice"))?;
         // SAFETY: the device was just created from this instance. The table is ash's own,
         // with the fault hooks in place only when a test enabled them (see `faults`).
+        #[cfg(feature = "fault-injection")]
         let raw = unsafe { super::faults::load_device(&instance.raw, created.handle()) };
+        #[cfg(not(feature = "fault-injection"))]
+        let raw = created;
         // SAFETY: the family and index 0 were requested above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
         // SAFETY: plain queries.

@@ -22,6 +22,39 @@ use std::sync::Mutex;
 
 use ash::vk;
 
+/// The tests' fault switch (only in builds with the `fault-injection` feature):
+/// - `validation-error-at-exit`: the messenger receives one ERROR message as the instance is
+///   destroyed, after every device — what a leak report at teardown looks like, for the tests
+///   that check a path counts the messages that arrive last;
+/// - `vk-call:K`: the K-th fallible Vulkan call fails;
+/// - `shading-ambient-x2`: the GPU path uploads twice the ambient term (`ashade conform`'s
+///   broken-renderer test).
+pub const FAULT_ENV: &str = "ASHADE_FAULT";
+
+/// Whether `ASHADE_FAULT` names `fault`.
+pub fn asked(fault: &str) -> bool {
+    std::env::var(FAULT_ENV).is_ok_and(|v| v == fault)
+}
+
+/// `validation-error-at-exit`: one ERROR message sent through `loader`'s messenger, called
+/// as the instance is destroyed.
+pub(super) fn error_at_exit(loader: &ash::ext::debug_utils::Instance) {
+    if !asked("validation-error-at-exit") {
+        return;
+    }
+    let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
+        .message_id_name(c"ashade-injected-fault")
+        .message(c"an error injected at instance destruction (ASHADE_FAULT)");
+    // SAFETY: `data` borrows two static strings; the caller's messenger is still alive.
+    unsafe {
+        loader.submit_debug_utils_message(
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
+            &data,
+        );
+    }
+}
+
 static ENABLED: AtomicBool = AtomicBool::new(false);
 static ARMED: AtomicBool = AtomicBool::new(false);
 /// Hooked calls since [`arm`].
@@ -220,7 +253,7 @@ pub(crate) unsafe fn load_device(instance: &ash::Instance, device: vk::Device) -
 /// (K = 0: count only), for the CLI's fault sweep. Other `ASHADE_FAULT` values are left to
 /// their own readers.
 pub fn arm_from_env() {
-    let Ok(v) = std::env::var(super::instance::FAULT_ENV) else {
+    let Ok(v) = std::env::var(FAULT_ENV) else {
         return;
     };
     if let Some(k) = v.strip_prefix("vk-call:").and_then(|k| k.parse().ok()) {

@@ -234,31 +234,13 @@ impl Instance {
     }
 }
 
-/// The tests' fault switch, `ASHADE_FAULT`:
-/// - `validation-error-at-exit`: the messenger receives one ERROR message as the instance is
-///   destroyed, after every device — what a leak report at teardown looks like, for the tests
-///   that check a path counts the messages that arrive last;
-/// - `vk-call:K`: the K-th fallible Vulkan call fails (`vk::faults`);
-/// - `shading-ambient-x2`: the GPU path uploads twice the ambient term (`ashade conform`'s
-///   broken-renderer test).
-pub const FAULT_ENV: &str = "ASHADE_FAULT";
-
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: every child (devices) holds an `Arc<Instance>`, so none is alive here.
         unsafe {
             if let Some((loader, messenger)) = self.debug_utils.take() {
-                if std::env::var(FAULT_ENV).is_ok_and(|v| v == "validation-error-at-exit") {
-                    let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
-                        .message_id_name(c"ashade-injected-fault")
-                        .message(c"an error injected at instance destruction (ASHADE_FAULT)");
-                    // SAFETY: `data` borrows two static strings; the messenger is still alive.
-                    loader.submit_debug_utils_message(
-                        vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
-                        vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION,
-                        &data,
-                    );
-                }
+                #[cfg(feature = "fault-injection")]
+                super::faults::error_at_exit(&loader);
                 loader.destroy_debug_utils_messenger(messenger, None);
             }
             self.raw.destroy_instance(None);

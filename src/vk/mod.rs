@@ -7,6 +7,7 @@
 mod commands;
 mod descriptor;
 mod device;
+#[cfg(feature = "fault-injection")]
 pub mod faults;
 mod handles;
 mod instance;
@@ -15,7 +16,7 @@ mod pipeline;
 mod render_pass;
 
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
-pub use instance::{process_validation_messages, Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES, FAULT_ENV};
+pub use instance::{process_validation_messages, Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES};
 
 // The renderer's building blocks: crate-internal, so the public surface is the device and
 // instance alone.

@@ -36,9 +36,6 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Lines instead of triangles: topology LINE_LIST, depth test GREATER_OR_EQUAL without
     /// depth writes (drawn over the surfaces), dynamic line width.
     pub lines: bool,
-    /// Triangle strips, primitive restart on (index 0xFFFFFFFF ends a strip), instead of a
-    /// triangle list; ignored for lines.
-    pub strips: bool,
     /// Which faces to cull (front faces are counter-clockwise); ignored for lines.
     pub cull: vk::CullModeFlags,
     /// Samples per pixel (the render pass's).
@@ -96,14 +93,10 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .vertex_attribute_descriptions(&attributes);
     let topology = if desc.lines {
         vk::PrimitiveTopology::LINE_LIST
-    } else if desc.strips {
-        vk::PrimitiveTopology::TRIANGLE_STRIP
     } else {
         vk::PrimitiveTopology::TRIANGLE_LIST
     };
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(topology)
-        .primitive_restart_enable(topology == vk::PrimitiveTopology::TRIANGLE_STRIP);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(topology);
     let viewport = vk::PipelineViewportStateCreateInfo::default()
         .viewport_count(1)
         .scissor_count(1);

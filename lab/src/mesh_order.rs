@@ -1,14 +1,14 @@
-//! `ashade bench --mesh-order`: each OBJ in file order against reordered for the vertex cache
-//! and fetch (meshoptimizer), the two orders' frames interleaved. And, in `ashade bench --ab`,
-//! the procedural solids' quads row by row against in tiles ([`grid_order`]).
+//! `ashade-lab mesh-order`: each OBJ in file order against reordered for the vertex cache
+//! and fetch (meshoptimizer), the two orders' frames interleaved.
 
 use serde::Serialize;
 
-use super::{ab, BenchConfig};
-use crate::shading::Preset;
-use crate::{Renderer, Result, Scene};
+use crate::ab;
+use ashade::bench::BenchConfig;
+use ashade::shading::Preset;
+use ashade::{Renderer, Result, Scene};
 
-/// One mesh drawn in file order and reordered (see [`crate::mesh::Mesh::optimize`]).
+/// One mesh drawn in file order and reordered (see [`ashade::mesh::Mesh::optimize`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct MeshOrderRow {
     /// The OBJ file.
@@ -45,7 +45,7 @@ pub fn mesh_order(
             let mut triangles = 0;
             for optimize in [false, true] {
                 let mut scene = Scene::from_obj(path)?;
-                let mesh = crate::mesh::load_obj_ordered(path, Some(optimize))?.mesh;
+                let mesh = ashade::mesh::load_obj_ordered(path, Some(optimize))?.mesh;
                 triangles = mesh.triangle_count();
                 scene.objects[0].mesh = std::sync::Arc::new(mesh);
                 scene.size = size;
@@ -67,56 +67,6 @@ pub fn mesh_order(
         }
     }
     progress(total, total, "done");
-    Ok(rows)
-}
-
-/// The procedural solids built row by row (as before tiles) against in tiles (see
-/// `mesh/procedural.rs`), the two orders' frames interleaved: the sphere at each of `stacks`
-/// and the torus at 128 segments, at each of `sizes`, in flat, Gouraud and Phong shading.
-/// `mesh` names the solid and the size; *file order* is the rows, *reordered* the tiles.
-pub fn grid_order(
-    r: &mut Renderer,
-    stacks: &[u32],
-    sizes: &[(u32, u32)],
-    cfg: &BenchConfig,
-    progress: &mut dyn FnMut(usize, usize, &str),
-) -> Result<Vec<MeshOrderRow>> {
-    use crate::mesh::{torus_in, uv_sphere_in, GridOrder};
-    let modes = [Preset::Flat, Preset::Gouraud, Preset::Phong];
-    let mut solids: Vec<(u32, bool)> = stacks.iter().map(|&n| (n, false)).collect();
-    solids.push((128, true));
-    let total = solids.len() * sizes.len() * modes.len();
-    let mut rows = Vec::new();
-    for &(n, is_torus) in &solids {
-        for &size in sizes {
-            for &mode in &modes {
-                let mut prepared = Vec::new();
-                let mut name = String::new();
-                for order in [GridOrder::Rows, GridOrder::Tiles] {
-                    let mut scene = super::scene_for(mode, 2, 1, size)?;
-                    let mesh = if is_torus {
-                        scene.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
-                        torus_in(n, order)?
-                    } else {
-                        uv_sphere_in(n, order)?
-                    };
-                    name = format!("{}, {}x{}", mesh.name, size.0, size.1);
-                    scene.objects[0].mesh = std::sync::Arc::new(mesh);
-                    prepared.push(r.prepare(&scene)?);
-                }
-                progress(rows.len(), total, &format!("vertex order: {name} {mode}"));
-                let (times, images) = ab::interleave(r, &prepared, cfg)?;
-                rows.push(MeshOrderRow {
-                    mesh: name,
-                    triangles: prepared[0].triangles(),
-                    mode: mode.name().into(),
-                    file_order_ms: times[0],
-                    optimized_ms: times[1],
-                    same_image: images[0] == images[1],
-                });
-            }
-        }
-    }
     Ok(rows)
 }
 

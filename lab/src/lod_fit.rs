@@ -1,19 +1,20 @@
-//! `ashade bench --lod-fit`: every level of detail of the calibration meshes in every mode,
-//! measured against the full mesh (docs/bench/lod.csv, what [`crate::bench::LodModel`] is
+//! `ashade-lab lod-fit`: every level of detail of the calibration meshes in every mode,
+//! measured against the full mesh (docs/bench/lod.csv, what [`ashade::bench::LodModel`] is
 //! fitted to).
 
 use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::budget::{measure_lods, obj_scene, on_camera, solid_base, views};
-use super::BenchConfig;
-use crate::budget::{self, Sampling};
-use crate::mesh::Mesh;
-use crate::shading::Preset;
-use crate::{Renderer, Result};
+use crate::budget::{measure_lods, obj_scene, solid_base, views};
+use ashade::bench::BenchConfig;
+use ashade::budget::on_camera;
+use ashade::budget::{self, Sampling};
+use ashade::mesh::Mesh;
+use ashade::shading::Preset;
+use ashade::{Renderer, Result};
 
-/// The meshes the level-of-detail model is calibrated on (`ashade bench --lod-fit`): others
+/// The meshes the level-of-detail model is calibrated on (`ashade-lab lod-fit`): others
 /// than those `--budget` verifies it on, so that check is out of sample.
 pub const CALIBRATION_MESHES: [&str; 2] = ["teapot", "fandisk"];
 
@@ -45,7 +46,7 @@ pub struct LodRow {
 }
 
 /// Measures every level of detail of `meshes` ([`CALIBRATION_MESHES`] for the data
-/// [`crate::bench::LodModel`] is fitted to) in every mode, at 2 sizes and 2 distances, against
+/// [`ashade::bench::LodModel`] is fitted to) in every mode, at 2 sizes and 2 distances, against
 /// the full mesh. Meshes without texture coordinates get spherical ones (and the built-in
 /// checker) for the textured mode.
 pub fn lod_calibration(
@@ -62,7 +63,7 @@ pub fn lod_calibration(
     let mut rows = Vec::new();
     let mut done = 0;
     for &mesh in meshes {
-        let not_obj = || crate::Error::limit("--lod-meshes", mesh, "teapot, fandisk, spot or bunny");
+        let not_obj = || ashade::Error::limit("--meshes", mesh, "teapot, fandisk, spot or bunny");
         if !["teapot", "fandisk", "spot", "bunny"].contains(&mesh) {
             return Err(not_obj());
         }
@@ -73,7 +74,7 @@ pub fn lod_calibration(
             obj.objects[0].mesh = Arc::new(m);
         }
         if obj.objects[0].material.texture.is_none() {
-            obj.objects[0].material.texture = Some(crate::scene::Texture::checker());
+            obj.objects[0].material.texture = Some(ashade::scene::Texture::checker());
         }
         for (preset, size, distance) in views(&sizes, &distances) {
             progress(
@@ -123,4 +124,22 @@ fn spherical_uvs(m: &Mesh) -> Vec<[f32; 2]> {
             [u as f32, v as f32]
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lod_fit_names_a_mesh_it_cannot_measure() {
+        let mut r = crate::test_renderer();
+        let cfg = BenchConfig {
+            frames: 1,
+            ..BenchConfig::quick()
+        };
+        let e = lod_calibration(&mut r, &cfg, &["sphere"], &mut |_, _, _| {})
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--meshes") && e.contains("sphere"), "{e}");
+    }
 }

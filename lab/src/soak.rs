@@ -1,7 +1,7 @@
-//! `ashade bench --soak N`: many frames of one prepared scene, watching resident memory.
+//! `ashade-lab soak N`: many frames of one prepared scene, watching resident memory.
 
-use crate::shading::Preset;
-use crate::{Error, Renderer, Result, Scene};
+use ashade::shading::Preset;
+use ashade::{Error, Renderer, Result, Scene};
 
 /// Resident memory over a soak run, MiB.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,31 +1,29 @@
-//! `ashade bench --ab`: two ways of drawing the same image, timed in one process with their
+//! `ashade-lab ab`: two ways of drawing the same image, timed in one process with their
 //! frames interleaved (A, B, A, B, …) so drift in the machine's speed falls on both alike.
 //!
 //! - **Culling**: every face drawn against back faces culled where the mesh is closed, over
 //!   the procedural solids and the OBJ meshes given; open meshes are listed too, and are not
 //!   culled (their ratio is noise).
-//! - **Flat layout**: flat shading de-indexed with every face its own normal (the former
-//!   layout), as an indexed list with a provoking vertex per face group, and as strips, with
-//!   Gouraud timed in the same rounds as the yardstick flat should not lose to; over the
-//!   sphere, the torus and the OBJ meshes given.
+//! - **Flat layout**: flat shading of the mesh de-indexed (three vertices per triangle, the
+//!   former layout) against the renderer's provoking-vertex list, with Gouraud timed in the
+//!   same rounds as the yardstick flat should not lose much to; over the sphere, the torus and
+//!   the OBJ meshes given.
 //! - **Normal format**: vertex normals as three floats against octahedral 2×16-bit, with
 //!   each one's error against the exact sphere: a trade, so both time and error are given.
-//! - **Vertex order** (`mesh_order::grid_order`): the procedural solids row by row against in
-//!   tiles.
 //!
-//! Each row says how many pixels differ between the variants. Culling, the layouts and the
-//! vertex order change none; flat's face groups move a few by one 8-bit step.
+//! Each row says how many pixels differ between the variants: culling and the flat layouts
+//! change none.
 
 use std::path::PathBuf;
 
 use serde::Serialize;
 
-use super::{ms, quartiles, BenchConfig};
-use crate::reference::exact_supersampled;
-use crate::shading::Preset;
-use crate::{
-    CullPolicy, DrawOptions, FlatLayout, NormalFormat, PrepareOptions, Prepared, Readback, Renderer, Result, Scene,
-};
+use crate::ms;
+use ashade::bench::BenchConfig;
+use ashade::reference::exact_supersampled;
+use ashade::shading::Preset;
+use ashade::stats::quartiles;
+use ashade::{DrawOptions, NormalFormat, PrepareOptions, Prepared, Readback, Renderer, Result, Scene};
 
 /// One scene drawn as before this work, with culling off, and with it on.
 #[derive(Clone, Debug, Serialize)]
@@ -40,7 +38,7 @@ pub struct CullRow {
     pub size: String,
     /// What the renderer chose with culling allowed, and why.
     pub choice: String,
-    /// Median frame as drawn before this work (every face, flat de-indexed, the colour
+    /// Median frame as drawn before culling (every face, the mesh de-indexed, the colour
     /// copied to a readback buffer), ms.
     pub before_ms: f64,
     /// Median frame, every face drawn, ms.
@@ -51,7 +49,7 @@ pub struct CullRow {
     pub differing_pixels: usize,
 }
 
-/// Flat shading in each layout, and Gouraud, on one scene.
+/// Flat shading de-indexed and as the renderer lays it out, and Gouraud, on one scene.
 #[derive(Clone, Debug, Serialize)]
 pub struct FlatRow {
     /// What was drawn.
@@ -62,30 +60,22 @@ pub struct FlatRow {
     pub triangles: usize,
     /// Vertices uploaded de-indexed.
     pub deindexed_vertices: usize,
-    /// Face groups sharing a provoking vertex in the list (one per face where none share).
-    pub groups: usize,
-    /// Vertices uploaded as an indexed list.
-    pub indexed_vertices: usize,
-    /// Vertices uploaded as strips.
-    pub strip_vertices: usize,
-    /// The layout `FlatLayout::Auto` chose.
-    pub chosen: String,
-    /// Median frame, flat de-indexed with every face alone (the former layout), ms.
+    /// Vertices uploaded as the provoking-vertex list.
+    pub flat_vertices: usize,
+    /// Vertices uploaded for Gouraud.
+    pub gouraud_vertices: usize,
+    /// Median frame, flat de-indexed (the former layout), ms.
     pub deindexed_ms: f64,
-    /// Median frame, flat as an indexed list, ms.
-    pub indexed_ms: f64,
-    /// Median frame, flat as strips, ms.
-    pub strips_ms: f64,
+    /// Median frame, flat as the renderer lays it out, ms.
+    pub flat_ms: f64,
     /// Median frame, Gouraud, ms.
     pub gouraud_ms: f64,
-    /// Median frame, flat as chosen, interleaved with Gouraud alone (three times the frames).
+    /// Median frame, flat interleaved with Gouraud alone (three times the frames).
     pub pair_flat_ms: f64,
     /// Median frame, Gouraud, in that pair.
     pub pair_gouraud_ms: f64,
-    /// Pixels whose RGBA differs between de-indexed and either other layout (the larger).
+    /// Pixels whose RGBA differs between de-indexed and the renderer's layout.
     pub differing_pixels: usize,
-    /// The largest difference in any channel between them, in 8-bit steps.
-    pub max_difference: u8,
 }
 
 /// One mode and tessellation with normals as f32 and as oct16.
@@ -97,10 +87,6 @@ pub struct NormalsRow {
     pub stacks: u32,
     /// Output size, WxH.
     pub size: String,
-    /// Bytes per vertex, f32 normals.
-    pub f32_bytes: u32,
-    /// Bytes per vertex, oct16 normals.
-    pub oct16_bytes: u32,
     /// Median frame, f32 normals, ms.
     pub f32_ms: f64,
     /// Median frame, oct16 normals, ms.
@@ -124,7 +110,7 @@ pub(super) fn interleave(
 ) -> Result<(Vec<f64>, Vec<Vec<u8>>)> {
     let mut times = vec![Vec::new(); prepared.len()];
     let mut images = vec![Vec::new(); prepared.len()];
-    let mut rounds = super::Rounds::new(prepared.len());
+    let mut rounds = ashade::bench::Rounds::new(prepared.len());
     for i in 0..cfg.warmup + cfg.frames.max(1) {
         for &k in rounds.next_order() {
             let frame = r.draw(&prepared[k])?;
@@ -153,7 +139,7 @@ fn size_name(size: (u32, u32)) -> String {
 /// `base` with its object's mesh the 128-segment torus, seen from above and in front.
 fn torus_scene(base: &Scene) -> Result<Scene> {
     let mut torus = base.clone();
-    torus.objects[0].mesh = std::sync::Arc::new(crate::mesh::torus(128)?);
+    torus.objects[0].mesh = std::sync::Arc::new(ashade::mesh::torus(128)?);
     torus.camera.eye = glam::DVec3::new(0.0, 1.5, 3.0);
     Ok(torus)
 }
@@ -186,7 +172,7 @@ pub fn culling_ab(
     sphere.size = size;
     let torus = torus_scene(&sphere)?;
     let mut cube = sphere.clone();
-    cube.objects[0].mesh = std::sync::Arc::new(crate::mesh::cube());
+    cube.objects[0].mesh = std::sync::Arc::new(ashade::mesh::cube());
     cube.camera.eye = glam::DVec3::new(3.0, 2.5, 4.0);
     scenes.push(("sphere, 256 stacks".into(), sphere));
     scenes.push(("torus, 128 segments".into(), torus));
@@ -200,22 +186,17 @@ pub fn culling_ab(
             progress(i * modes.len() + j, total, &format!("culling: {name} {mode}"));
             let mut s = scene.clone();
             s.set_preset(mode);
-            let before = r.prepare_with(
-                &s,
-                PrepareOptions {
-                    culling: CullPolicy::Off,
-                    flat: FlatLayout::DeIndexed,
-                    readback: Readback::Copy,
-                    ..Default::default()
-                },
-            )?;
-            let off = r.prepare_with(
-                &s,
-                PrepareOptions {
-                    culling: CullPolicy::Off,
-                    ..Default::default()
-                },
-            )?;
+            // Every face drawn: the object double-sided.
+            let mut two_sided = s.clone();
+            two_sided.objects[0].double_sided = Some(true);
+            let mut old = two_sided.clone();
+            old.objects[0].mesh = std::sync::Arc::new(s.objects[0].mesh.unshared());
+            let copy = PrepareOptions {
+                readback: Readback::Copy,
+                ..Default::default()
+            };
+            let before = r.prepare_with(&old, copy)?;
+            let off = r.prepare(&two_sided)?;
             let on = r.prepare(&s)?;
             let c = &on.culling()[0];
             let choice = format!("{:?}: {c}", c.cull);
@@ -251,12 +232,12 @@ pub fn flat_ab(
         for &n in stacks {
             scenes.push((
                 format!("sphere, {n} stacks"),
-                super::scene_for(Preset::Flat, n, 1, size)?,
+                ashade::bench::scene_for(Preset::Flat, n, 1, size)?,
             ));
         }
     }
     let big = sizes.iter().copied().max_by_key(|s| s.0 * s.1).unwrap_or((1920, 1080));
-    let torus = torus_scene(&super::scene_for(Preset::Flat, 2, 1, big)?)?;
+    let torus = torus_scene(&ashade::bench::scene_for(Preset::Flat, 2, 1, big)?)?;
     scenes.push(("torus, 128 segments".into(), torus));
     scenes.extend(obj_scenes(objs, big)?);
     let total = scenes.len();
@@ -265,69 +246,36 @@ pub fn flat_ab(
         let size = s.size;
         progress(i, total, &format!("flat layout: {name} {}", size_name(size)));
         s.set_preset(Preset::Flat);
-        let with = |r: &mut Renderer, flat| {
-            r.prepare_with(
-                &s,
-                PrepareOptions {
-                    flat,
-                    ..Default::default()
-                },
-            )
-        };
-        // The former layout: de-indexed, every face its own normal.
-        let de = r.prepare_with(
-            &s,
-            PrepareOptions {
-                flat: FlatLayout::DeIndexed,
-                unshared_faces: true,
-                ..Default::default()
-            },
-        )?;
-        let ix = with(r, FlatLayout::Indexed)?;
-        let st = with(r, FlatLayout::Strips)?;
-        let mesh = &s.objects[0].mesh;
-        // The renderer's own rule for when faces may share (no face point).
-        let shared = !crate::render::VertexFormat::face_point(s.objects[0].shading, s.has_point_light());
-        let faces = crate::render::FlatFaces::new(mesh, shared);
-        let groups = faces.groups.len();
-        let chosen = match FlatLayout::Auto.for_mesh(None, &faces, mesh) {
-            FlatLayout::Strips => "strips",
-            _ => "indexed",
-        };
+        let mut old = s.clone();
+        old.objects[0].mesh = std::sync::Arc::new(s.objects[0].mesh.unshared());
+        let de = r.prepare(&old)?;
+        let flat = r.prepare(&s)?;
         let mut g = s.clone();
         g.set_preset(Preset::Gouraud);
         let gouraud = r.prepare(&g)?;
-        let vertices = [de.mesh_vertices(), ix.mesh_vertices(), st.mesh_vertices()];
-        let (t, images) = interleave(r, &[de, ix, st, gouraud], cfg)?;
-        // Flat as chosen against Gouraud, the comparison the layouts serve, in rounds of their
-        // own and three times the frames: a few per cent is the question there.
+        let vertices = [de.mesh_vertices(), flat.mesh_vertices(), gouraud.mesh_vertices()];
+        let (t, images) = interleave(r, &[de, flat, gouraud], cfg)?;
+        // Flat against Gouraud, the comparison the layout serves, in rounds of their own and
+        // three times the frames: a few per cent is the question there.
         let pair_cfg = BenchConfig {
             frames: 3 * cfg.frames,
             ..cfg.clone()
         };
-        let pair = [with(r, FlatLayout::Auto)?, r.prepare(&g)?];
+        let pair = [r.prepare(&s)?, r.prepare(&g)?];
         let (pair, _) = interleave(r, &pair, &pair_cfg)?;
         rows.push(FlatRow {
             scene: name,
             size: size_name(size),
             triangles: s.triangle_count(),
             deindexed_vertices: vertices[0],
-            indexed_vertices: vertices[1],
-            strip_vertices: vertices[2],
-            chosen: chosen.into(),
+            flat_vertices: vertices[1],
+            gouraud_vertices: vertices[2],
             deindexed_ms: t[0],
-            indexed_ms: t[1],
-            strips_ms: t[2],
-            gouraud_ms: t[3],
+            flat_ms: t[1],
+            gouraud_ms: t[2],
             pair_flat_ms: pair[0],
             pair_gouraud_ms: pair[1],
-            differing_pixels: differing(&images[0], &images[1]).max(differing(&images[0], &images[2])),
-            max_difference: [1, 2]
-                .map(|k| max_step(&images[0], &images[k]))
-                .into_iter()
-                .max()
-                .unwrap_or(0),
-            groups,
+            differing_pixels: differing(&images[0], &images[1]),
         });
     }
     Ok(rows)
@@ -355,9 +303,9 @@ pub fn normals_ab(
         for (j, &mode) in modes.iter().enumerate() {
             progress(i * modes.len() + j, total, &format!("normals: {mode} {n} stacks"));
             // Without silhouettes: the exact surface has no lines to compare against.
-            let s = super::scene_for(mode, n, 1, size)?;
-            let exact =
-                exact_supersampled(&s, 1).ok_or(crate::Error::Internal("no exact image for the bench scene".into()))?;
+            let s = ashade::bench::scene_for(mode, n, 1, size)?;
+            let exact = exact_supersampled(&s, 1)
+                .ok_or(ashade::Error::Internal("no exact image for the bench scene".into()))?;
             let formats = [NormalFormat::F32, NormalFormat::Oct16];
             let prepared: Vec<Prepared> = formats
                 .iter()
@@ -381,20 +329,15 @@ pub fn normals_ab(
                         ..Default::default()
                     },
                 )?;
-                rmse[k] = super::frame_error(&f, &exact, &exact).1.map_or(f64::NAN, |e| e.rmse);
+                rmse[k] = ashade::metrics::frame_error(&f, &exact, &exact)
+                    .1
+                    .map_or(f64::NAN, |e| e.rmse);
             }
-            let bytes = |f| {
-                crate::render::VertexFormat::new(s.objects[0].shading, s.has_point_light(), f, FlatLayout::default())
-                    .layout()
-                    .stride
-            };
             let max_difference = max_step(&images[0], &images[1]);
             rows.push(NormalsRow {
                 mode: mode.name().into(),
                 stacks: n,
                 size: size_name(size),
-                f32_bytes: bytes(NormalFormat::F32),
-                oct16_bytes: bytes(NormalFormat::Oct16),
                 f32_ms: t[0],
                 oct16_ms: t[1],
                 f32_rmse: rmse[0],
@@ -416,10 +359,10 @@ pub fn ab_markdown(
     cfg: &BenchConfig,
 ) -> String {
     let mut md = format!(
-        "Device: {device}. Median of {} frames per variant after {} thrown away, the variants' frames interleaved in one process (`ashade bench --ab`).\n\n",
+        "Device: {device}. Median of {} frames per variant after {} thrown away, the variants' frames interleaved in one process (`ashade-lab ab`).\n\n",
         cfg.frames, cfg.warmup
     );
-    md += "### Back-face culling\n\n*before*: every face, flat de-indexed, the colour copied to a readback buffer (the renderer before this work); *every face*: today's renderer with culling off; *culled*: today's renderer. Differing pixels: every face against culled.\n\n| scene | triangles | mode | size | chosen | before ms | every face ms | culled ms | culled / every face | culled / before | differing pixels |\n|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+    md += "### Back-face culling\n\n*before*: every face, the mesh de-indexed, the colour copied to a readback buffer (the renderer before culling); *every face*: today's renderer with the object double-sided; *culled*: today's renderer. Differing pixels: every face against culled.\n\n| scene | triangles | mode | size | chosen | before ms | every face ms | culled ms | culled / every face | culled / before | differing pixels |\n|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|\n";
     for r in cull {
         md += &format!(
             "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |\n",
@@ -437,47 +380,33 @@ pub fn ab_markdown(
         );
     }
     md += &format!(
-        "\n### Flat shading: de-indexed, an indexed list and strips, with Gouraud\n\n*De-indexed*: the former layout, three vertices per triangle, each face lit with its own normal. The list and the strips carry the face values on each triangle's provoking vertex; under distant lights with Lambert's model, faces whose normals agree within {:.0e} rad share one (*indexed*: the list's vertices, and in brackets its face groups, one provoking vertex each). *Chosen*: what the renderer draws by default (strips where they need at most {} vertices per triangle and fewer than the list shades in lavapipe's vertex cache). The four layouts' frames are interleaved; *chosen / Gouraud* is from a second run of just those two, with {} frames each. Differing pixels: de-indexed against the other two, and the largest difference in 8-bit steps.\n\n| scene | size | triangles | vertices de-indexed | indexed (groups) | strips (per triangle) | de-indexed ms | indexed ms | strips ms | Gouraud ms | chosen | chosen / Gouraud | chosen / de-indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
-        crate::render::COPLANAR_RAD,
-        crate::STRIPS_MAX_PER_TRIANGLE,
+        "\n### Flat shading: de-indexed against provoking vertices, with Gouraud\n\n*De-indexed*: the mesh with three vertices of its own per triangle, the former layout. *Flat*: the renderer's list, each triangle's first vertex its own provoking vertex carrying its face values (meshoptimizer's provoking index buffer). The three variants' frames are interleaved; *flat / Gouraud* is from a second run of just those two, with {} frames each. Differing pixels: de-indexed against flat.\n\n| scene | size | triangles | vertices de-indexed | flat | Gouraud | de-indexed ms | flat ms | Gouraud ms | flat / Gouraud | flat / de-indexed | differing pixels |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         3 * cfg.frames
     );
     for r in flat {
-        let chosen_ms = if r.chosen == "strips" {
-            r.strips_ms
-        } else {
-            r.indexed_ms
-        };
         md += &format!(
-            "| {} | {} | {} | {} | {} ({}) | {} ({:.2}) | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {} (max {}) |\n",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.2} | {} |\n",
             r.scene,
             r.size,
             r.triangles,
             r.deindexed_vertices,
-            r.indexed_vertices,
-            r.groups,
-            r.strip_vertices,
-            r.strip_vertices as f64 / r.triangles.max(1) as f64,
+            r.flat_vertices,
+            r.gouraud_vertices,
             r.deindexed_ms,
-            r.indexed_ms,
-            r.strips_ms,
+            r.flat_ms,
             r.gouraud_ms,
-            r.chosen,
             r.pair_flat_ms / r.pair_gouraud_ms,
-            chosen_ms / r.deindexed_ms,
-            r.differing_pixels,
-            r.max_difference
+            r.flat_ms / r.deindexed_ms,
+            r.differing_pixels
         );
     }
-    md += "\n### Vertex normals: three floats against octahedral 2×16 bits\n\nShading RMSE: against the exact sphere at the pixel centres both cover, in [0, 1] (the 8-bit floor is about 0.0011).\n\n| mode | stacks | size | bytes/vertex f32 | bytes/vertex oct16 | f32 ms | oct16 ms | oct16 / f32 | RMSE f32 | RMSE oct16 | max difference | differing pixels |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    md += "\n### Vertex normals: three floats against octahedral 2×16 bits\n\nA normal takes 12 bytes as f32 and 4 as oct16. Shading RMSE: against the exact sphere at the pixel centres both cover, in [0, 1] (the 8-bit floor is about 0.0011).\n\n| mode | stacks | size | f32 ms | oct16 ms | oct16 / f32 | RMSE f32 | RMSE oct16 | max difference | differing pixels |\n|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for r in normals {
         md += &format!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.5} | {}/255 | {} |\n",
+            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.5} | {:.5} | {}/255 | {} |\n",
             r.mode,
             r.stacks,
             r.size,
-            r.f32_bytes,
-            r.oct16_bytes,
             r.f32_ms,
             r.oct16_ms,
             r.oct16_ms / r.f32_ms,

@@ -1,4 +1,4 @@
-//! `ashade bench --extremes`: the largest error against the f64 reference rasteriser as the
+//! `ashade-lab extremes`: the largest error against the f64 reference rasteriser as the
 //! parameters go to their extremes — Phong exponent, light angle to grazing, distance from the
 //! origin, near/far ratio.
 //!
@@ -9,10 +9,10 @@
 
 use glam::{DMat4, DVec3};
 
-use crate::reference::rasterize;
-use crate::scene::Light;
-use crate::shading::Preset;
-use crate::{Renderer, Result, Scene};
+use ashade::reference::rasterize;
+use ashade::scene::Light;
+use ashade::shading::Preset;
+use ashade::{Renderer, Result, Scene};
 
 /// One row of the precision report.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -35,7 +35,7 @@ fn base() -> Result<Scene> {
     let mut s = Scene::lecture_sphere(64)?;
     s.size = (128, 128);
     s.set_preset(Preset::Phong);
-    s.output = crate::scene::OutputFormat::Float;
+    s.output = ashade::scene::OutputFormat::Float;
     Ok(s)
 }
 

@@ -1,4 +1,4 @@
-//! `ashade bench --png`: encode time and file size of the PNG encoder's settings on a real
+//! `ashade-lab png`: encode time and file size of the PNG encoder's settings on a real
 //! frame, from which the default of `--png-compression` is chosen.
 
 use std::time::Instant;
@@ -6,8 +6,8 @@ use std::time::Instant;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::ImageEncoder as _;
 
-use super::quartiles;
-use crate::{Frame, PngCompression, Result};
+use ashade::stats::quartiles;
+use ashade::{Frame, PngCompression, Result};
 
 /// One encoder setting measured.
 #[derive(Clone, Debug)]
@@ -48,7 +48,7 @@ pub fn png_settings(frame: &Frame, repeats: usize) -> Result<Vec<PngRow>> {
             let started = Instant::now();
             PngEncoder::new_with_quality(&mut bytes, *comp, *filter)
                 .write_image(&rgb, frame.width, frame.height, image::ExtendedColorType::Rgb8)
-                .map_err(|e| crate::Error::Image {
+                .map_err(|e| ashade::Error::Image {
                     path: "(memory)".into(),
                     message: e.to_string(),
                 })?;

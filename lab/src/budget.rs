@@ -1,4 +1,4 @@
-//! `ashade bench --budget`: does the error budget choose well? Over a grid of cases (mesh,
+//! `ashade-lab budget`: does the error budget choose well? Over a grid of cases (mesh,
 //! mode, output size, camera distance) every configuration the chooser could pick is rendered
 //! and measured — the sphere and the torus against their exact surface, OBJ meshes against
 //! the full mesh drawn at 4×4 the resolution and box-filtered (16 samples a pixel, as the
@@ -11,13 +11,16 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::{frame_error, ms, quartiles, scene_for, BenchConfig};
-use crate::budget::{self, Sampling, LOD_ERRORS, TESSELLATIONS};
-use crate::mesh::Mesh;
-use crate::reference::{exact_supersampled, RefImage};
-use crate::scene::{MeshSource, OutputFormat, Scene};
-use crate::shading::Preset;
-use crate::{DrawOptions, Renderer, Result};
+use crate::ms;
+use ashade::bench::{scene_for, BenchConfig};
+use ashade::budget::{self, full_mesh_reference, on_camera, Sampling, LOD_ERRORS, TESSELLATIONS};
+use ashade::mesh::Mesh;
+use ashade::metrics::frame_error;
+use ashade::reference::exact_supersampled;
+use ashade::scene::{MeshSource, Scene};
+use ashade::shading::Preset;
+use ashade::stats::quartiles;
+use ashade::{DrawOptions, Renderer, Result};
 
 /// One case and budget.
 #[derive(Clone, Debug, Serialize)]
@@ -212,96 +215,20 @@ pub(super) fn obj_scene(mesh: &str) -> Result<Option<Scene>> {
         "teapot" => "teapot.obj",
         "fandisk" => "fandisk.obj",
         other => {
-            return Err(crate::Error::limit(
-                "--budget-meshes",
+            return Err(ashade::Error::limit(
+                "--meshes",
                 other,
                 "sphere, torus, spot, bunny, teapot or fandisk",
             ))
         }
     };
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/models")
+        .join("../assets/models")
         .join(file);
     Scene::from_obj(&path).map(Some)
 }
 
-/// `obj`'s mesh (with its material) in `base`'s place, scaled and moved so that its bounding
-/// sphere is the canonical unit sphere, shaded by `preset`.
-pub fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
-    let mut scene = base.clone();
-    let mut object = obj.objects[0].clone();
-    let (middle, reach) = budget::bounding_sphere(&object.mesh);
-    let reach = reach.max(1e-30);
-    object.transform =
-        glam::DMat4::from_scale(glam::DVec3::splat(1.0 / reach)) * glam::DMat4::from_translation(-middle);
-    scene.objects = vec![object];
-    scene.set_preset(preset);
-    scene.set_silhouettes(None);
-    scene.warnings.clear();
-    scene
-}
-
-/// The full mesh of `scene` drawn at 4×4 its resolution in float, clamped to [0, 1] per
-/// sample like a UNORM target and box-filtered back: the reference an OBJ's levels of detail
-/// are measured against. Also the full mesh at the pixel centres, with its coverage.
-pub fn full_mesh_reference(r: &mut Renderer, scene: &Scene) -> Result<(RefImage, RefImage)> {
-    let (w, h) = scene.size;
-    let mut float = |size: (u32, u32)| -> Result<crate::Frame> {
-        let mut s = scene.clone();
-        s.size = size;
-        s.samples = 1;
-        s.output = OutputFormat::Float;
-        let p = r.prepare(&s)?;
-        r.draw_with(
-            &p,
-            DrawOptions {
-                coverage: true,
-                ..Default::default()
-            },
-        )
-    };
-    let missing = || crate::Error::Internal("no float readback for the full-mesh reference".into());
-    let colour = |v: [f32; 4]| {
-        glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64).clamp(glam::DVec3::ZERO, glam::DVec3::ONE)
-    };
-    let big = float((4 * w, 4 * h))?;
-    let big_px = big.float.as_ref().ok_or_else(missing)?;
-    let mut boxed = Vec::with_capacity(w as usize * h as usize);
-    for y in 0..h as usize {
-        for x in 0..w as usize {
-            let mut sum = glam::DVec3::ZERO;
-            for sy in 0..4 {
-                for sx in 0..4 {
-                    sum += colour(big_px[(4 * y + sy) * 4 * w as usize + 4 * x + sx]);
-                }
-            }
-            boxed.push(sum / 16.0);
-        }
-    }
-    let small = float((w, h))?;
-    let centre = RefImage {
-        width: w,
-        height: h,
-        color: small
-            .float
-            .as_ref()
-            .ok_or_else(missing)?
-            .iter()
-            .map(|&v| colour(v))
-            .collect(),
-        covered: small.covered.clone().ok_or_else(missing)?,
-    };
-    let boxed = RefImage {
-        width: w,
-        height: h,
-        color: boxed,
-        covered: centre.covered.clone(),
-    };
-    Ok((boxed, centre))
-}
-
-/// Median frame ms of `scene` and its last frame.
-fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, crate::Frame)> {
+fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, ashade::Frame)> {
     let p = r.prepare(scene)?;
     r.draw(&p)?;
     let mut times = Vec::new();
@@ -311,7 +238,7 @@ fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, cra
         times.push(ms(f.gpu_wall));
         last = Some(f);
     }
-    let frame = last.ok_or_else(|| crate::Error::Internal("no frame".into()))?;
+    let frame = last.ok_or_else(|| ashade::Error::Internal("no frame".into()))?;
     Ok((quartiles(times).1, frame))
 }
 
@@ -348,12 +275,12 @@ pub(super) fn measure_lods(
 /// `base` with `mesh` (`sphere` or `torus`) at `n` stacks (segments) and `s` samples; meshes
 /// are built once per tessellation and shared through `built`.
 pub(super) fn case_scene(
-    base: &crate::Scene,
+    base: &ashade::Scene,
     mesh: &'static str,
     n: u32,
     s: u32,
     built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
-) -> Result<crate::Scene> {
+) -> Result<ashade::Scene> {
     let mut scene = base.clone();
     let source = if mesh == "torus" {
         MeshSource::Torus { segments: n }
@@ -363,7 +290,7 @@ pub(super) fn case_scene(
     let m = match built.get(&(mesh, n)) {
         Some(m) => m.clone(),
         None => {
-            let m = Arc::new(crate::scene::build_mesh(&source)?);
+            let m = Arc::new(ashade::scene::build_mesh(&source)?);
             built.insert((mesh, n), m.clone());
             m
         }
@@ -378,12 +305,12 @@ pub(super) fn case_scene(
 fn measure_grid(
     r: &mut Renderer,
     cfg: &BenchConfig,
-    base: &crate::Scene,
+    base: &ashade::Scene,
     mesh: &'static str,
     samples: &[Sampling],
     built: &mut HashMap<(&'static str, u32), Arc<Mesh>>,
 ) -> Result<Vec<Measured>> {
-    let missing = || crate::Error::Internal("no exact image for the budget scene".into());
+    let missing = || ashade::Error::Internal("no exact image for the budget scene".into());
     let probe = case_scene(base, mesh, 8, 1, built)?;
     let boxed = exact_supersampled(&probe, 4).ok_or_else(missing)?;
     let centre = exact_supersampled(&probe, 1).ok_or_else(missing)?;
@@ -452,7 +379,7 @@ pub fn budget_markdown(rows: &[BudgetRow], device: &str) -> String {
     let worst = rows.iter().map(|r| r.measured / r.budget).fold(0.0f64, f64::max);
     let (median, cases) = median_time_ratio(rows.iter());
     let mut md = format!(
-        "Device: {device}. `ashade bench --budget`: for each case the chooser's configuration, \
+        "Device: {device}. `ashade-lab budget`: for each case the chooser's configuration, \
          rendered and measured (RMSE over the image, box-filtered: against the exact surface for \
          the sphere and the torus, against the full mesh at 16 samples a pixel for OBJ meshes), \
          and the cheapest configuration of the grid whose measured error meets the budget \

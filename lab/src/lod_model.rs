@@ -1,116 +1,77 @@
 //! The level-of-detail model: how a mode's simplified levels of an OBJ mesh err against the
-//! full mesh, fitted to `ashade bench --lod-fit` data, with the sphere model's outline terms.
+//! full mesh, fitted to `ashade-lab lod-fit` data, with the sphere model's outline terms.
 
-use serde::Serialize;
+use ashade::budget::{ErrorModel, LodModel, View};
+use ashade::metrics::EIGHT_BIT_FLOOR;
+use ashade::stats::{line_fit, median};
 
-use super::model::{line_fit, median, ErrorModel, ModeModel, View};
-use super::EIGHT_BIT_FLOOR;
+use crate::lod_fit::LodRow;
 
-/// How a mode's levels of detail of a real mesh err against its full mesh (`crate::budget`
-/// uses it for OBJ meshes), fitted to `ashade bench --lod-fit` data (lod.csv):
-///
-/// ```text
-/// RMSE² = F² + (L/WH)·γ·E_s + (πR²/WH)·c·x^p
-/// ```
-///
-/// L is the silhouette's projected length (the sphere's 2πR scaled by the mesh's outline
-/// scale), E_s the sphere model's, and x = ε·D/ρ the level's error as a fraction of
-/// the mesh's bounding radius (0 for the full mesh). γ is the median, over the full-mesh rows,
-/// of what the outline carries against the sphere's prediction for that length (hidden and
-/// low-contrast silhouette edges make it below 1, a texture's own aliasing above); c and p are a
-/// log-log fit of each level's MSE above the full mesh's in the same view, raised to the
-/// 75th percentile of the fit's residuals so that most levels are predicted at or above what
-/// they measured.
-#[derive(Clone, Debug, Serialize)]
-pub struct LodModel {
-    /// Mode (preset name).
-    pub mode: String,
-    /// γ.
-    pub outline_gain: f64,
-    /// c.
-    pub gain: f64,
-    /// p.
-    pub power: f64,
-    /// Levels the fit used.
-    pub points: usize,
-}
-
-impl LodModel {
-    /// Fits every mode of `rows`, with `sphere`'s outline terms.
-    pub fn fit(rows: &[super::LodRow], sphere: &ErrorModel) -> Vec<LodModel> {
-        let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
-        let mut modes: Vec<&str> = Vec::new();
-        for r in rows {
-            if !modes.contains(&r.mode.as_str()) {
-                modes.push(&r.mode);
-            }
+/// Fits every mode of `rows` (lod.csv), with `sphere`'s outline terms: γ the median, over the
+/// full-mesh rows, of what the outline carries against the sphere's prediction for that length
+/// (hidden and low-contrast silhouette edges make it below 1, a texture's own aliasing above);
+/// c and p a log-log fit of each level's MSE above the full mesh's in the same view, c raised
+/// to the 75th percentile of the fit's residuals.
+pub fn lod_models(rows: &[LodRow], sphere: &ErrorModel) -> Vec<LodModel> {
+    let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
+    let mut modes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !modes.contains(&r.mode.as_str()) {
+            modes.push(&r.mode);
         }
-        let view = |r: &super::LodRow| View {
-            width: r.width,
-            height: r.height,
-            radius_px: r.radius_px,
-        };
-        modes
-            .into_iter()
-            .filter_map(|mode| {
-                let m = sphere.mode(mode)?;
-                let mine: Vec<&super::LodRow> = rows.iter().filter(|r| r.mode == mode).collect();
-                let full = |r: &super::LodRow| {
-                    mine.iter()
-                        .find(|f| {
-                            f.lod == 0.0
-                                && (f.mesh.as_str(), f.width, f.height, f.samples)
-                                    == (r.mesh.as_str(), r.width, r.height, r.samples)
-                                && f.distance == r.distance
-                        })
-                        .map(|f| f.rmse)
-                };
-                let gains: Vec<f64> = mine
-                    .iter()
-                    .filter(|r| r.lod == 0.0)
-                    .map(|r| {
-                        let (_, outline) = view(r).fractions();
-                        (r.rmse * r.rmse - floor2).max(0.0)
-                            / (outline * r.outline_scale * m.edge_term(r.samples)).max(1e-30)
+    }
+    let view = |r: &LodRow| View {
+        width: r.width,
+        height: r.height,
+        radius_px: r.radius_px,
+    };
+    modes
+        .into_iter()
+        .filter_map(|mode| {
+            let m = sphere.mode(mode)?;
+            let mine: Vec<&LodRow> = rows.iter().filter(|r| r.mode == mode).collect();
+            let full = |r: &LodRow| {
+                mine.iter()
+                    .find(|f| {
+                        f.lod == 0.0
+                            && (f.mesh.as_str(), f.width, f.height, f.samples)
+                                == (r.mesh.as_str(), r.width, r.height, r.samples)
+                            && f.distance == r.distance
                     })
-                    .collect();
-                let outline_gain = median(gains)?;
-                let points: Vec<(f64, f64)> = mine
-                    .iter()
-                    .filter(|r| r.lod > 0.0)
-                    .filter_map(|r| {
-                        let above = r.rmse * r.rmse - full(r)?.powi(2);
-                        let (inside, _) = view(r).fractions();
-                        (above > 0.0 && r.relative > 0.0).then(|| (r.relative.ln(), (above / inside).ln()))
-                    })
-                    .collect();
-                let (ln_c, power) = line_fit(&points)?;
-                let mut residuals: Vec<f64> = points.iter().map(|&(x, y)| y - (ln_c + power * x)).collect();
-                residuals.sort_by(f64::total_cmp);
-                let lift = residuals.get(residuals.len() * 3 / 4).copied().unwrap_or(0.0).max(0.0);
-                Some(LodModel {
-                    mode: mode.to_string(),
-                    outline_gain,
-                    gain: (ln_c + lift).exp(),
-                    power,
-                    points: points.len(),
+                    .map(|f| f.rmse)
+            };
+            let gains: Vec<f64> = mine
+                .iter()
+                .filter(|r| r.lod == 0.0)
+                .map(|r| {
+                    let (_, outline) = view(r).fractions();
+                    (r.rmse * r.rmse - floor2).max(0.0)
+                        / (outline * r.outline_scale * m.edge_term(r.samples)).max(1e-30)
                 })
+                .collect();
+            let outline_gain = median(gains)?;
+            let points: Vec<(f64, f64)> = mine
+                .iter()
+                .filter(|r| r.lod > 0.0)
+                .filter_map(|r| {
+                    let above = r.rmse * r.rmse - full(r)?.powi(2);
+                    let (inside, _) = view(r).fractions();
+                    (above > 0.0 && r.relative > 0.0).then(|| (r.relative.ln(), (above / inside).ln()))
+                })
+                .collect();
+            let (ln_c, power) = line_fit(&points)?;
+            let mut residuals: Vec<f64> = points.iter().map(|&(x, y)| y - (ln_c + power * x)).collect();
+            residuals.sort_by(f64::total_cmp);
+            let lift = residuals.get(residuals.len() * 3 / 4).copied().unwrap_or(0.0).max(0.0);
+            Some(LodModel {
+                mode: mode.to_string(),
+                outline_gain,
+                gain: (ln_c + lift).exp(),
+                power,
+                points: points.len(),
             })
-            .collect()
-    }
-
-    /// This level's share of the image's MSE above the floor: the outline's aliasing at
-    /// `samples` (with `sphere`'s terms) plus the level's own, at relative error `relative`.
-    pub fn share(&self, sphere: &ModeModel, relative: f64, samples: u32, view: View, outline_scale: f64) -> f64 {
-        let (inside, outline) = view.fractions();
-        let aliasing = outline * outline_scale * self.outline_gain * sphere.edge_term(samples);
-        let own = if relative > 0.0 {
-            inside * self.gain * relative.powf(self.power)
-        } else {
-            0.0
-        };
-        aliasing + own
-    }
+        })
+        .collect()
 }
 
 /// How `lods` predicts `rows`: (rows, median predicted/measured RMSE, how many predicted at or
@@ -118,7 +79,7 @@ impl LodModel {
 fn lod_ratios<'a>(
     lods: &[LodModel],
     sphere: &ErrorModel,
-    rows: impl Iterator<Item = &'a super::LodRow>,
+    rows: impl Iterator<Item = &'a LodRow>,
 ) -> (usize, f64, usize, usize) {
     let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
     let ratios: Vec<f64> = rows
@@ -144,9 +105,9 @@ fn lod_ratios<'a>(
 pub fn lod_model_markdown(
     lods: &[LodModel],
     sphere: &ErrorModel,
-    rows: &[super::LodRow],
+    rows: &[LodRow],
     source: &str,
-    held_out: Option<(&[super::LodRow], &str)>,
+    held_out: Option<(&[LodRow], &str)>,
 ) -> String {
     let mut md = format!(
         "\n## Levels of detail of OBJ meshes\n\n\
@@ -158,9 +119,8 @@ pub fn lod_model_markdown(
          L: the projected length of the mesh's silhouette edges ((e·n0)(e·n1) ≤ 0, hidden ones \
          included); E_s: the sphere's term above; ρ: the distance from the centre of the \
          bounds to the farthest vertex; k: the material's contrast against the background, \
-         Σ(c_r − bg)² against the lecture material's on black. Fitted to {source} (`ashade bench \
-         --lod-fit`: the teapot and fandisk, every mode, 2 sizes, 2 distances, every level and 1 \
-         and 4 samples; meshes other than the two `ashade bench --budget` checks it on). γ is the \
+         Σ(c_r − bg)² against the lecture material's on black. Fitted to {source} (`ashade-lab lod-fit`: the teapot and fandisk, every mode, 2 sizes, 2 distances, every level and 1 \
+         and 4 samples; meshes other than the two `ashade-lab budget` checks it on). γ is the \
          median of the full mesh's outline error against the sphere's; c and p a log-log fit of \
          each level's MSE above the full mesh's, c raised to the fit's 75th percentile.\n\n\
          | mode | γ | c | p | levels fitted |\n|---|---:|---:|---:|---:|\n"
@@ -184,7 +144,7 @@ pub fn lod_model_markdown(
             }
         }
         md += &format!(
-            "\nAgainst meshes it was not fitted on ({held_source}, `ashade bench --lod-fit --lod-meshes`), \
+            "\nAgainst meshes it was not fitted on ({held_source}, `ashade-lab lod-fit --meshes`), \
              the levels of detail alone (the full meshes' rows left out), predicted/measured RMSE:\n\n\
              | mesh | levels | median | predicted at or above | within 1.5× | median, 1/64–1/256 | \
              median, 1/512–1/2048 | median, 1/4096–1/8192 |\n\
@@ -206,7 +166,7 @@ pub fn lod_model_markdown(
         "\n### Measured on thumbnails before choosing\n\n\
          The model carries over poorly to meshes it was not fitted on (the table above). Where \
          it counts most, it is worse: the chooser takes the coarsest level predicted within a \
-         budget, which is where a prediction too low lands, and in `ashade bench --budget` the \
+         budget, which is where a prediction too low lands, and in `ashade-lab budget` the \
          bunny's chosen levels measured 1.45–2 times their predicted RMSE (median), 57 of its 135 \
          cases within budget. Neither the simplifier's distance nor a level's normal deviation \
          tells the bunny apart from the teapot, and a level's error does not add to the full \
@@ -222,7 +182,7 @@ pub fn lod_model_markdown(
          mesh never falls: details a thumbnail blurs away show at a larger size); a coarser level \
          is never taken to err less than a finer one. Without a device to draw them \
          (`budget::choose`), the model alone predicts.\n",
-        crate::budget::MEASURED_UP_TO
+        ashade::budget::MEASURED_UP_TO
     );
     md
 }
