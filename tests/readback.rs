@@ -1,6 +1,8 @@
 //! Reading a frame in place (a linear colour image the host maps, on a CPU device) gives the
 //! very bytes the copy to a readback buffer gives, in every output format, at a width whose
-//! rows may be padded, with coverage read back beside it.
+//! rows may be padded, with coverage read back beside it. Meshes copied into device-local
+//! memory through a staging buffer, as on a discrete GPU, draw the same bytes as meshes the
+//! host wrote in place.
 
 mod common;
 
@@ -50,5 +52,42 @@ fn in_place_and_copied_readback_agree_byte_for_byte() {
     s.size = (64, 64);
     s.samples = 4;
     assert!(!r.prepare(&s).unwrap().reads_in_place());
+    assert_clean(r);
+}
+
+#[test]
+fn meshes_uploaded_through_staging_draw_the_same_bytes() {
+    let mut r = renderer();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
+    let mut spot = Scene::from_obj(&dir.join("spot/spot.obj")).unwrap();
+    spot.set_preset(Preset::Textured);
+    let mut gooch = Scene::lecture_sphere(32).unwrap();
+    gooch.set_preset(Preset::Gooch);
+    for (name, mut s) in [
+        ("spot", spot),
+        ("gooch sphere", gooch),
+        ("flat", Scene::lecture_sphere(16).unwrap()),
+    ] {
+        s.size = (128, 96);
+        let staged = r
+            .prepare_with(
+                &s,
+                PrepareOptions {
+                    staged: true,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+        let direct = r.prepare(&s).unwrap();
+        assert!(staged.staged(), "{name}: staging asked for");
+        let cpu = r.device().info().kind == ash::vk::PhysicalDeviceType::CPU;
+        assert!(
+            !(cpu && direct.staged()),
+            "{name}: a CPU device's memory is written in place"
+        );
+        let (a, b) = (r.draw(&staged).unwrap(), r.draw(&direct).unwrap());
+        assert!(common::lit_pixels(&a) > 500, "{name}: drawn");
+        assert!(a.rgba == b.rgba, "{name}: staged and direct meshes differ");
+    }
     assert_clean(r);
 }

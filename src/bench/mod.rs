@@ -168,11 +168,9 @@ fn time_frames(
 
 /// The orders of interleaved rounds: each round draws every one of `n` variants once, in an
 /// order shuffled afresh (seeded, so a run repeats), so that every variant follows every other
-/// about equally often. Measured on lavapipe, a frame's time depends on the frame before it:
-/// the 256-stack sphere at 512² took 1.08–1.16× Gouraud's frame in flat when flat always came
-/// after Gooch and Gouraud after flat, but 0.96–0.99× with the two in other places. A fixed
-/// order, or one merely rotated (which keeps each variant's predecessor), charges that to
-/// whichever variant follows the heaviest.
+/// about equally often. A frame's time depends on the frame before it (docs/bench/README.md),
+/// so a fixed order, or one merely rotated (which keeps each variant's predecessor), charges
+/// that to whichever variant follows the heaviest.
 pub struct Rounds {
     rng: fastrand::Rng,
     order: Vec<usize>,

@@ -2,11 +2,10 @@
 //!
 //! The level-of-detail model is fitted on two smooth meshes (the teapot and fandisk). On the
 //! scanned bunny it breaks where it matters: the chooser takes the coarsest level predicted
-//! within a budget, and the bunny's chosen levels measured 1.45–2 times their predicted RMSE.
+//! within a budget, and the bunny's chosen levels measured well above their prediction.
 //! Neither the simplifier's distance nor a level's normal deviation tells the bunny apart from
-//! the teapot (both measured), and a level's error does not add to the full mesh's aliasing as
-//! the model has it: at 1/256 in Phong at distance 6 the bunny measures 0.0108 at 256² and
-//! 0.0082 at 960×540 while its full mesh falls from 0.0076 to 0.0032 (docs/bench/lod-heldout.csv).
+//! the teapot, and a level's error does not add to the full mesh's aliasing as the model has
+//! it (docs/bench/error-model.md and lod-heldout.csv give the figures).
 //!
 //! So before choosing, each OBJ object is drawn alone at every level of [`LOD_ERRORS`], at its
 //! full mesh and at every sample count, against the full mesh's 16-sample reference, on two

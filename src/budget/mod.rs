@@ -11,7 +11,7 @@
 //!   scanned meshes. Without them it is predicted by [`LodModel`]: the full mesh's outline
 //!   aliasing (the sphere's term, for the mesh's own silhouette length) plus the level's own
 //!   error, a power law in ε·D/ρ (its surface within ε of the extent D, ρ the bounding radius)
-//!   calibrated on other meshes than those `ashade bench --budget` checks it on;
+//!   calibrated on other meshes than those `ashade-lab budget` checks it on;
 //! - the MSAA sample count, one per image, among those the device offers, and whether each
 //!   sample is shaded ([`Sampling`]; only measured objects can gain from it, the model does
 //!   not know it).
@@ -511,8 +511,8 @@ mod tests {
 
     #[test]
     fn a_smaller_budget_never_chooses_fewer_samples_nor_a_coarser_level() {
-        // Gouraud at 512² once took 1×64 at 0.006 and 4×48 at 0.004: fewer stacks for more
-        // samples. Every mode, one object and several, with 1/4 and 1/2/4/8 samples.
+        // A smaller budget once traded stacks for samples. Every mode, one object and
+        // several, with 1/4 and 1/2/4/8 samples.
         for preset in Preset::ALL {
             let s = canonical(preset);
             assert_monotone(preset.name(), &s, &[1, 4]);

@@ -8,15 +8,15 @@
 //! Invariants, checked by [`Mesh::validate`]: at least one triangle; every index in range;
 //! every position finite; every normal finite and unit length (within 1e-3).
 
-mod edges;
+mod adjacency;
 mod obj;
 mod procedural;
 mod topology;
 
-pub use edges::{edges, Edge};
+pub use adjacency::{edges, Adjacency, Edge, Traversal};
 pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
-pub use topology::{closure, Closure, KnownClosure};
+pub use topology::{closure, closure_of, Closure, KnownClosure};
 
 use glam::DVec3;
 
@@ -25,12 +25,9 @@ use crate::{Error, Result};
 /// How much a level of detail's normals count against its positions in
 /// [`Mesh::simplified`]: a normal turned by δ (radians, for small δ) weighs as a surface
 /// moved by 0.5·δ of the mesh's extent, so at a target of 1/1024 normals turn by about a
-/// tenth of a degree at most. The shading then follows the target on scanned meshes too:
-/// with 0.05 the bunny's levels erred 1.5 to 3 times what the teapot and fandisk calibrate
-/// (`ashade bench --budget`), with 0.5 1.1 to 2 times. At 1/1024 the bunny keeps 25 301 of
-/// its 69 451 triangles (13 477 by position alone), Spot 5 284 of 5 856, fandisk 2 604 of
-/// 12 946 (596 by position alone: its large flat triangles took normals averaged over the
-/// creases).
+/// tenth of a degree at most. The shading then follows the target on scanned meshes too,
+/// where a weight ten times smaller let the levels err far more than the smooth meshes the
+/// model is calibrated on (`ashade-lab budget`).
 pub const LOD_NORMAL_WEIGHT: f32 = 0.5;
 
 /// A triangle mesh as uploaded to the GPU.

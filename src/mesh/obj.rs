@@ -149,9 +149,8 @@ pub fn load_obj(path: &Path) -> Result<LoadedObj> {
     load_obj_with(path, None, &PathPolicy::confined_to_folder_of(path))
 }
 
-/// Meshes at least this large are reordered by default: on lavapipe the reorder won 1.1–1.3×
-/// on the 69k-triangle scanned bunny and was within noise on meshes of 1k–13k triangles
-/// (`ashade bench --mesh-order`, docs/bench/mesh-order.md).
+/// Meshes at least this large are reordered by default: below it the reorder bought nothing
+/// measurable (`ashade-lab mesh-order`, docs/bench/mesh-order.md).
 pub const REORDER_FROM_TRIANGLES: usize = 20_000;
 
 /// [`load_obj`], choosing whether the mesh is reordered for the vertex cache and fetch

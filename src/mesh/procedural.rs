@@ -173,12 +173,9 @@ const TILE: u32 = 8;
 /// [`TILE`] (row by row within a tile, tiles row by row), not row by row across the grid.
 ///
 /// Why: a GPU shades an indexed vertex once only while it is still in its post-transform
-/// cache. lavapipe's draw module runs indexed lists in segments of 1023 indices (341
-/// triangles), each with a fresh 256-entry cache. Row by row, a segment spans rows longer than
-/// that: at 128 stacks and more, every vertex of the sphere was shaded twice, two per
-/// triangle. A tile of 8 × 8 quads has 81 vertices; with the vertices numbered in order of
-/// first use, that is about 0.62 per triangle (0.64 through a 32-entry FIFO cache). The
-/// triangles, their corners and winding are the same; only their order changes, and no image.
+/// cache, which holds far fewer vertices than a long row has. A tile of 8 × 8 quads has 81
+/// vertices, reused while they are cached. The triangles, their corners and winding are the
+/// same; only their order changes, and no image.
 fn tiled(rows: u32, cols: u32, mut quad: impl FnMut(u32, u32)) {
     for ti in (0..rows).step_by(TILE as usize) {
         for tj in (0..cols).step_by(TILE as usize) {

@@ -1,9 +1,7 @@
 //! Whether a mesh is a closed, consistently wound surface: what back-face culling may rely on.
 //!
-//! Vertices are welded by exact position, as the silhouette adjacency welds them (see
-//! [`super::edges`]), so texture seams and the duplicated pole and seam vertices of the
-//! procedural meshes do not open the surface. Degenerate triangles (no normal) are left out:
-//! they cover no pixel, so they neither close nor open anything.
+//! It reads the mesh's [`Adjacency`], the one the silhouettes read too: vertices welded by
+//! exact position, degenerate triangles left out.
 //!
 //! A mesh is closed when every welded edge is used by exactly two triangles that traverse it
 //! in opposite directions. Such a surface bounds a volume whose signed size tells which way it
@@ -12,9 +10,7 @@
 //! the first surface a ray meets is always a face turned toward the ray's origin, so the faces
 //! turned away can be culled without changing a pixel.
 
-use rustc_hash::FxHashMap;
-
-use super::Mesh;
+use super::{Adjacency, Mesh};
 
 /// What the topology of a mesh allows the rasteriser to skip.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,89 +91,6 @@ impl KnownClosure {
     }
 }
 
-/// One welded id per vertex: vertices at bit-identical positions share an id (+0.0 and −0.0
-/// count as one). Ids are dense, in order of first appearance.
-pub(crate) fn weld_ids(mesh: &Mesh) -> (Vec<u32>, usize) {
-    let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-    weld.reserve(mesh.positions.len());
-    let ids = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let next = weld.len() as u32;
-            *weld.entry(p.map(|c| (c + 0.0).to_bits())).or_insert(next)
-        })
-        .collect();
-    (ids, weld.len())
-}
-
-/// The edges of a mesh grouped by their lower vertex (compressed rows): row `v` holds, for each
-/// traversal of an edge {v, w} with w > v, the entry `w << 1 | d`, where d = 0 when the
-/// triangle runs v→w and 1 when it runs w→v. Rows are sorted, so the traversals of one edge
-/// sit together and each edge is judged from its row alone.
-struct Pairs {
-    start: Vec<u32>,
-    entries: Vec<u32>,
-}
-
-impl Pairs {
-    /// The edges of `triangles` (vertex ids below `n`, which is below 2^31; no triangle
-    /// repeats a vertex).
-    fn new(n: usize, triangles: &[[u32; 3]]) -> Pairs {
-        let mut start = vec![0u32; n + 1];
-        for t in triangles {
-            for k in 0..3 {
-                start[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
-            }
-        }
-        for v in 0..n {
-            start[v + 1] += start[v];
-        }
-        let mut fill = start.clone();
-        let mut entries = vec![0u32; 3 * triangles.len()];
-        for t in triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                let (lo, entry) = if a < b { (a, b << 1) } else { (b, a << 1 | 1) };
-                entries[fill[lo as usize] as usize] = entry;
-                fill[lo as usize] += 1;
-            }
-        }
-        for v in 0..n {
-            entries[start[v] as usize..start[v + 1] as usize].sort_unstable();
-        }
-        Pairs { start, entries }
-    }
-
-    /// (boundary, inconsistent, non-manifold) edge counts, and the ends of every edge that is
-    /// not traversed exactly once each way.
-    fn classify(&self, n: usize) -> ([usize; 3], Vec<u32>) {
-        let mut counts = [0usize; 3];
-        let mut bad = Vec::new();
-        for v in 0..n {
-            let row = &self.entries[self.start[v] as usize..self.start[v + 1] as usize];
-            let mut i = 0;
-            while i < row.len() {
-                let w = row[i] >> 1;
-                let run = row[i..].iter().take_while(|&&e| e >> 1 == w).count();
-                // Sorted: the v→w traversals (d = 0) come first.
-                let up = row[i..i + run].iter().take_while(|&&e| e & 1 == 0).count();
-                i += run;
-                if (up, run - up) == (1, 1) {
-                    continue;
-                }
-                bad.extend_from_slice(&[v as u32, w]);
-                counts[match run {
-                    1 => 0,
-                    2 => 1,
-                    _ => 2,
-                }] += 1;
-            }
-        }
-        (counts, bad)
-    }
-}
-
 /// Union-find root of `v`, halving the path on the way.
 fn root(parent: &mut [u32], mut v: u32) -> u32 {
     while parent[v as usize] != v {
@@ -189,29 +102,26 @@ fn root(parent: &mut [u32], mut v: u32) -> u32 {
 }
 
 /// How `mesh` closes (see the module docs).
-///
-/// Edges are first matched by vertex index; welding by position is needed only where that
-/// leaves an edge unmatched (texture seams, duplicated poles), so only those vertices are
-/// looked up by position. Each connected piece must enclose a volume of the same sign: a mesh
-/// with one piece inside out and another not cannot be culled on one side.
 pub fn closure(mesh: &Mesh) -> Closure {
-    let n = mesh.positions.len();
-    if n >= 1 << 31 {
-        return Closure::NonManifold { edges: 0 };
-    }
-    let (triangles, volume6) = faces(mesh);
-    if triangles.is_empty() {
+    closure_of(mesh, &Adjacency::of(mesh))
+}
+
+/// How `mesh` closes, from its adjacency `adj`. Each connected piece must enclose a volume of
+/// the same sign: a mesh with one piece inside out and another not cannot be culled on one
+/// side.
+pub fn closure_of(mesh: &Mesh, adj: &Adjacency) -> Closure {
+    if adj.triangles.is_empty() {
         return Closure::NoVolume;
     }
-    let (mut counts, bad) = Pairs::new(n, &triangles).classify(n);
-    let mut id: Option<Vec<u32>> = None;
-    if counts != [0; 3] {
-        match weld_unmatched(mesh, &triangles, &bad) {
-            Ok((welded, ids)) => {
-                counts = welded;
-                id = Some(ids);
-            }
-            Err(pinched) => return pinched,
+    // (boundary, inconsistent, non-manifold) welded edges.
+    let mut counts = [0usize; 3];
+    for run in adj.edges() {
+        let up = run.iter().filter(|t| t.forward).count();
+        match (run.len(), up) {
+            (2, 1) => {}
+            (1, _) => counts[0] += 1,
+            (2, _) => counts[1] += 1,
+            _ => counts[2] += 1,
         }
     }
     match counts {
@@ -220,123 +130,30 @@ pub fn closure(mesh: &Mesh) -> Closure {
         [_, i, _] if i > 0 => return Closure::Inconsistent { edges: i },
         _ => {}
     }
-    orientation(&triangles, volume6, id.as_deref())
+    orientation(mesh, adj)
 }
 
-/// The triangles with area, and per vertex the signed volumes (six times) and the largest
-/// coordinate of the triangles it starts, summed per piece once the pieces are known.
-fn faces(mesh: &Mesh) -> (Vec<[u32; 3]>, Vec<(f64, f64)>) {
-    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.triangle_count());
-    let mut volume6 = vec![(0.0f64, f64::NAN); mesh.positions.len()];
-    for t in 0..mesh.triangle_count() {
-        let tri = mesh.triangle(t);
-        let [a, b, c] = tri.map(|i| mesh.position(i));
-        if super::face_normal(a, b, c).is_none() {
-            continue;
-        }
-        let e = &mut volume6[tri[0]];
-        e.0 += a.dot(b.cross(c));
-        e.1 = a
-            .abs()
-            .max_element()
-            .max(b.abs().max_element())
-            .max(c.abs().max_element())
-            .max(e.1.max(0.0));
-        triangles.push(tri.map(|i| i as u32));
-    }
-    (triangles, volume6)
-}
-
-/// The (boundary, inconsistent, non-manifold) counts once the ends of the unmatched edges
-/// `bad` are welded by exact position, with the welded id of every vertex; `Err` with the
-/// verdict when welding pinches a triangle.
-fn weld_unmatched(mesh: &Mesh, triangles: &[[u32; 3]], bad: &[u32]) -> Result<([usize; 3], Vec<u32>), Closure> {
-    let n = mesh.positions.len();
-    // Weld the vertices of the unmatched edges by exact position (+0.0 and −0.0 as one).
-    let mut weld: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-    let mut ids: Vec<u32> = (0..n as u32).collect();
-    let mut is_bad = vec![false; n];
-    for &v in bad {
-        if !std::mem::replace(&mut is_bad[v as usize], true) {
-            let key = mesh.positions[v as usize].map(|c| (c + 0.0).to_bits());
-            ids[v as usize] = *weld.entry(key).or_insert(v);
-        }
-    }
-    // Only edges with an unmatched end can change (an edge between two matched vertices
-    // keeps both ends, and cannot coincide with a welded one, whose end is a welded id):
-    // every traversal touching such a vertex, as welded ids.
-    let mut edges: Vec<u64> = Vec::new();
-    let key = |a: u32, b: u32| ((ids[a as usize] as u64) << 32) | ids[b as usize] as u64;
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if is_bad[a as usize] || is_bad[b as usize] {
-                edges.push(key(a, b));
-            }
-        }
-    }
-    if edges.iter().any(|&e| (e >> 32) as u32 == e as u32) {
-        // Welding joined the two ends of an edge of a triangle with area: two distinct
-        // vertices of one triangle share a position — a pinched surface culling cannot
-        // rely on.
-        return Err(Closure::NonManifold { edges: 1 });
-    }
-    edges.sort_unstable();
-    let mut counts = [0; 3];
-    let runs = |k: u64| {
-        let at = edges.partition_point(|&x| x < k);
-        edges[at..].iter().take_while(|&&x| x == k).count()
-    };
-    let mut i = 0;
-    while i < edges.len() {
-        let e = edges[i];
-        let f = runs(e);
-        i += f;
-        let (a, b) = ((e >> 32) as u32, e as u32);
-        let r = runs(((b as u64) << 32) | a as u64);
-        if (f, r) == (1, 1) || (r > 0 && a > b) {
-            continue;
-        }
-        counts[match f + r {
-            1 => 0,
-            2 => 1,
-            _ => 2,
-        }] += 1;
-    }
-    Ok((counts, ids))
-}
-
-/// Closed (outward or inside out) when every piece encloses a volume of one sign; `id` maps
-/// vertices to their welded ids, where welding was needed.
-fn orientation(triangles: &[[u32; 3]], volume6: Vec<(f64, f64)>, id: Option<&[u32]>) -> Closure {
-    let n = volume6.len();
-    // Orientation, piece by piece: the signed volume of each connected component.
-    let id_of = |v: u32| id.map_or(v, |ids| ids[v as usize]);
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    for t in triangles {
-        let (a, b, c) = (
-            root(&mut parent, id_of(t[0])),
-            root(&mut parent, id_of(t[1])),
-            root(&mut parent, id_of(t[2])),
-        );
+/// Closed (outward or inside out) when every piece encloses a volume of one sign.
+fn orientation(mesh: &Mesh, adj: &Adjacency) -> Closure {
+    let corners = |t: u32| mesh.triangle(t as usize).map(|i| adj.weld[i]);
+    let mut parent: Vec<u32> = (0..adj.welded as u32).collect();
+    for &t in &adj.triangles {
+        let [a, b, c] = corners(t).map(|v| root(&mut parent, v));
         parent[b as usize] = a;
         let c = root(&mut parent, c);
         parent[c as usize] = root(&mut parent, a);
     }
-    // Each vertex's sums to its piece's root; a root that received none has no scale (NaN).
-    let mut pieces = vec![(0.0f64, f64::NAN); n];
-    for (v, &(vol, scale)) in volume6.iter().enumerate() {
-        if scale.is_nan() {
-            continue;
-        }
-        let r = root(&mut parent, id_of(v as u32)) as usize;
-        pieces[r].0 += vol;
-        pieces[r].1 = scale.max(pieces[r].1.max(0.0));
+    // Six times the signed volume of each piece, and its largest coordinate (its scale).
+    let mut pieces = vec![(0.0f64, f64::NAN); adj.welded];
+    for &t in &adj.triangles {
+        let [a, b, c] = mesh.triangle(t as usize).map(|i| mesh.position(i));
+        let r = root(&mut parent, corners(t)[0]) as usize;
+        let scale = [a, b, c].iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+        pieces[r] = (pieces[r].0 + a.dot(b.cross(c)), scale.max(pieces[r].1.max(0.0)));
     }
-    let volume6 = pieces;
     let mut sign = 0i8;
     // A root that received no triangle has no scale (NaN) and is no piece.
-    for &(v, scale) in volume6.iter().filter(|(_, scale)| !scale.is_nan()) {
+    for &(v, scale) in pieces.iter().filter(|(_, scale)| !scale.is_nan()) {
         if !v.is_finite() || v.abs() <= 1e-9 * scale.powi(3) {
             return Closure::NoVolume;
         }
@@ -454,7 +271,7 @@ mod tests {
     }
 
     #[test]
-    fn an_index_shared_tetrahedron_is_judged_without_welding() {
+    fn an_index_shared_tetrahedron_is_judged_by_its_edges() {
         let tet = Mesh {
             name: "tetrahedron".into(),
             positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -501,21 +318,13 @@ mod tests {
         assert!(reached <= 0.02, "reached {reached}");
         // The rim is locked: as many boundary edges, every one of them still on the equator.
         assert_eq!(closure(&lod), Closure::Boundary { edges: rim });
-        let (ids, _) = weld_ids(&lod);
-        let mut uses: FxHashMap<(u32, u32), i32> = FxHashMap::default();
-        for t in lod.indices.chunks_exact(3) {
-            for k in 0..3 {
-                let (a, b) = (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
-                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-            }
-        }
-        let position_of: FxHashMap<u32, [f32; 3]> =
-            (0..lod.positions.len()).map(|i| (ids[i], lod.positions[i])).collect();
-        for ((a, b), n) in uses {
-            if n == 1 {
-                for v in [a, b] {
-                    assert!(position_of[&v][1].abs() < 1e-6, "a boundary vertex left the rim");
-                }
+        let adj = Adjacency::of(&lod);
+        for run in adj.edges().filter(|run| run.len() == 1) {
+            for v in run[0].ends {
+                assert!(
+                    lod.positions[v as usize][1].abs() < 1e-6,
+                    "a boundary vertex left the rim"
+                );
             }
         }
         // The seam is kept: no triangle's texture coordinates span it (u from ~0 to ~1).

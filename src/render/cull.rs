@@ -95,10 +95,16 @@ pub(crate) struct MeshFacts {
 }
 
 impl MeshFacts {
-    pub fn of(mesh: &crate::mesh::Mesh) -> MeshFacts {
+    /// The facts of `mesh`, its closure analysed from `adjacency` (made here when needed and
+    /// not given) unless its builder's claim still holds.
+    pub fn of(mesh: &crate::mesh::Mesh, adjacency: Option<&crate::mesh::Adjacency>) -> MeshFacts {
         let claim = mesh.known_closure.and_then(|k| k.of(mesh));
+        let analysed = || match adjacency {
+            Some(a) => crate::mesh::closure_of(mesh, a),
+            None => crate::mesh::closure(mesh),
+        };
         MeshFacts {
-            closure: claim.unwrap_or_else(|| crate::mesh::closure(mesh)),
+            closure: claim.unwrap_or_else(analysed),
             claimed: claim.is_some(),
             bounds: mesh.bounds(),
         }
@@ -174,7 +180,7 @@ mod tests {
     #[test]
     fn the_canonical_sphere_is_culled_and_an_eye_inside_it_is_not() {
         let mut s = Scene::lecture_sphere(8).unwrap();
-        let facts = MeshFacts::of(&s.objects[0].mesh);
+        let facts = MeshFacts::of(&s.objects[0].mesh, None);
         let pick = |s: &Scene| choose(&s.objects[0], Some(&facts), &s.camera, 1.0).cull;
         assert_eq!(pick(&s), Cull::Back);
         s.objects[0].transform = glam::DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));

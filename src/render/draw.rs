@@ -78,7 +78,12 @@ impl Renderer {
             extent: p.extent,
             clear: p.clear,
             color: t.resolve.as_ref().unwrap_or(&t.color),
+            attachments: [Some(&t.color), Some(&t.depth), t.resolve.as_ref()]
+                .into_iter()
+                .flatten()
+                .collect(),
             readback: t.readback.as_ref(),
+            uniforms: &p.uniforms,
             depth: if options.coverage {
                 t.depth_readback.as_ref().map(|b| (&t.depth, b))
             } else {
@@ -107,7 +112,7 @@ impl Renderer {
         };
         let covered = match (&t.depth_readback, options.coverage) {
             (Some(b), true) => Some(
-                b.bytes()
+                b.bytes()?
                     .chunks_exact(4)
                     .map(|d| f32::from_ne_bytes([d[0], d[1], d[2], d[3]]) > 0.0)
                     .collect(),
@@ -116,10 +121,10 @@ impl Renderer {
         };
         // The pixels, from the readback buffer or, read in place, from the colour image.
         let bytes: Vec<u8> = match &t.readback {
-            Some(b) => b.bytes().to_vec(),
+            Some(b) => b.bytes()?.to_vec(),
             None => t
                 .color
-                .read_pixels(bytes_per_pixel(p.pass.0) as usize)
+                .read_pixels(bytes_per_pixel(p.pass.0) as usize)?
                 .ok_or(Error::Internal(
                     "an in-place readback of an image the host cannot see".into(),
                 ))?,

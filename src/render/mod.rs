@@ -112,6 +112,16 @@ pub struct Renderer {
     log: Arc<ValidationLog>,
 }
 
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // Nothing a pending frame uses (framebuffers, pipelines, passes, pools) may go while
+        // it runs: wait for every slot first. Errors were the frames' to report.
+        for c in &self.commands {
+            let _ = c.wait();
+        }
+    }
+}
+
 impl Renderer {
     /// Creates instance, device and the long-lived objects.
     pub fn new(desc: &RendererDesc) -> Result<Renderer> {
@@ -281,5 +291,31 @@ impl Renderer {
         self.record_stage("frame on the device", frame.gpu_wall);
         self.record_stage("readback", started.elapsed().saturating_sub(frame.gpu_wall));
         Ok(frame)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_renderer_dropped_with_frames_in_flight_waits_for_them() {
+        let desc = RendererDesc {
+            validation: true,
+            ..RendererDesc::from_env()
+        };
+        let mut r = Renderer::new(&desc).expect("a Vulkan device with the validation layer (make test)");
+        let log = r.validation_log();
+        let mut scene = Scene::lecture_sphere(64).expect("the canonical scene");
+        scene.size = (256, 256);
+        let p = r.prepare(&scene).expect("prepared");
+        // Both slots in flight, as in a sequence, then everything dropped without a wait:
+        // the scene first (its buffers, descriptor pool and sets), then the renderer.
+        for slot in 0..FRAMES_IN_FLIGHT {
+            r.submit_frame(&p, slot, DrawOptions::default()).expect("submitted");
+        }
+        drop(p);
+        drop(r);
+        assert!(log.errors() + log.warnings() == 0, "validation: {:?}", log.messages());
     }
 }

@@ -18,7 +18,7 @@ use crate::vk::VertexLayout;
 use crate::{Error, Result};
 
 /// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
-/// (`ashade bench --ab` times both and measures their error against the exact sphere).
+/// (`ashade-lab ab` times both and measures their error against the exact sphere).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
 pub enum NormalFormat {
     /// Three 32-bit floats (12 bytes).
@@ -51,11 +51,10 @@ pub(crate) fn edge_layout() -> VertexLayout {
     }
 }
 
-/// Two vertices per edge of `mesh`, in `edge_layout()`; a boundary edge's n1 is zero.
-pub(crate) fn edge_data(mesh: &Mesh) -> Vec<f32> {
-    let edges = crate::mesh::edges(mesh);
+/// Two vertices per edge of `edges`, in `edge_layout()`; a boundary edge's n1 is zero.
+pub(crate) fn edge_data(edges: &[crate::mesh::Edge]) -> Vec<f32> {
     let mut data = Vec::with_capacity(edges.len() * 24);
-    for e in &edges {
+    for e in edges {
         let mid = ((e.a + e.b) * 0.5).as_vec3().to_array();
         let n0 = e.n0.as_vec3().to_array();
         let n1 = e.n1.unwrap_or(glam::DVec3::ZERO).as_vec3().to_array();

@@ -40,6 +40,9 @@ pub struct PrepareOptions {
     pub readback: Readback,
     /// How normals are stored.
     pub normals: NormalFormat,
+    /// Upload meshes to device-local memory through a staging buffer even where the host can
+    /// write that memory in place: the path a discrete GPU takes, on any device.
+    pub staged: bool,
 }
 
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
@@ -69,6 +72,16 @@ pub struct Prepared {
     pub(super) clear: [f32; 4],
     pub(super) triangles: usize,
     pub(super) uploaded_bytes: u64,
+    /// Whether its meshes went to device-local memory through a staging buffer.
+    pub(super) staged: bool,
+}
+
+impl Drop for Prepared {
+    fn drop(&mut self) {
+        // Every frame of this scene reads its uniform buffer: once that is idle, nothing
+        // pending uses its descriptor sets, textures or meshes either.
+        let _ = self.uniforms.wait_idle();
+    }
 }
 
 impl Prepared {
@@ -87,6 +100,13 @@ impl Prepared {
         self.mesh_vertices
     }
 
+    /// Whether its meshes were copied into device-local memory through a staging buffer (on a
+    /// device whose memory the host cannot map at full size, or as asked), rather than
+    /// written in place.
+    pub fn staged(&self) -> bool {
+        self.staged
+    }
+
     /// Whether its frames are read from the colour image in place (see [`Readback`]).
     pub fn reads_in_place(&self) -> bool {
         self.pass.2
@@ -99,6 +119,27 @@ impl Prepared {
 }
 
 impl Renderer {
+    /// A static buffer of `bytes` the GPU alone reads: written in place where the host maps
+    /// device memory (unless `staged`), else copied into device-local memory through a
+    /// staging buffer.
+    fn upload_static(&mut self, name: &str, bytes: &[u8], usage: vk::BufferUsageFlags, staged: bool) -> Result<Buffer> {
+        if self.device.mappable_device_memory && !staged {
+            return self.upload(name, bytes, usage);
+        }
+        let staging = self.upload("mesh staging", bytes, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let dst = Buffer::new(
+            &self.device,
+            &BufferDesc {
+                name,
+                size: bytes.len() as u64,
+                usage: usage | vk::BufferUsageFlags::TRANSFER_DST,
+                memory: MemoryUse::Device,
+            },
+        )?;
+        self.commands[0].upload_buffer(&staging, &dst)?;
+        Ok(dst)
+    }
+
     pub(super) fn upload(&self, name: &str, bytes: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
         let desc = BufferDesc {
             name,
@@ -198,7 +239,7 @@ impl Renderer {
         // Silhouettes go last, over every surface.
         for (k, object) in scene.objects.iter().enumerate() {
             if let Some(style) = object.silhouettes {
-                self.prepare_edges(&mut b, k, object, style.width, pass_key)?;
+                self.prepare_edges(&mut b, k, object, style.width, (pass_key, options.staged, analysis))?;
             }
         }
         let bg = scene.background;
@@ -220,6 +261,7 @@ impl Renderer {
             clear: [bg[0], bg[1], bg[2], 1.0],
             triangles: scene.triangle_count(),
             uploaded_bytes: b.uploaded,
+            staged: options.staged || !self.device.mappable_device_memory,
         };
         let started = Instant::now();
         for slot in 0..FRAMES_IN_FLIGHT {
@@ -346,16 +388,21 @@ impl Renderer {
                 return Ok(None);
             }
             b.mesh_vertices += packed.vertices;
-            let vertices = self.upload(
+            let vertices = self.upload_static(
                 "vertices",
                 bytemuck::cast_slice(&packed.data),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
+                options.staged,
             )?;
             b.uploaded += vertices.size();
             let (count, indices) = match packed.indices {
                 Some(ix) => {
-                    let buffer =
-                        self.upload("indices", bytemuck::cast_slice(&ix), vk::BufferUsageFlags::INDEX_BUFFER)?;
+                    let buffer = self.upload_static(
+                        "indices",
+                        bytemuck::cast_slice(&ix),
+                        vk::BufferUsageFlags::INDEX_BUFFER,
+                        options.staged,
+                    )?;
                     b.uploaded += buffer.size();
                     (ix.len() as u32, Some(buffer))
                 }
@@ -406,7 +453,7 @@ impl Renderer {
         k: usize,
         object: &Object,
         width: f32,
-        pass_key: PassKey,
+        (pass_key, staged, analysis): (PassKey, bool, &SceneAnalysis),
     ) -> Result<()> {
         let widest = self.device.max_line_width();
         if width > widest {
@@ -422,15 +469,19 @@ impl Renderer {
         let key = (Arc::as_ptr(&object.mesh), None);
         let mesh = shared(&mut b.mesh_index, &mut b.meshes, key, || {
             let started = Instant::now();
-            let data = edge_data(&object.mesh);
+            let data = match analysis.edges(&object.mesh) {
+                Some(edges) => edge_data(&edges),
+                None => edge_data(&crate::mesh::edges(&object.mesh)),
+            };
             b.adjacency_time += started.elapsed();
             if data.is_empty() {
                 return Ok(None);
             }
-            let vertices = self.upload(
+            let vertices = self.upload_static(
                 "edges",
                 bytemuck::cast_slice(&data),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
+                staged,
             )?;
             b.uploaded += vertices.size();
             Ok(Some(MeshBuffers {

@@ -7,15 +7,18 @@ use ash::vk;
 
 use super::device::Device;
 use super::handles::{CommandPool, Fence, Framebuffer, Pipeline, PipelineLayout, QueryPool, RenderPass};
+use super::in_flight::Submissions;
 use super::memory::{Buffer, Image};
 use crate::{Error, Result};
 
-/// One command pool, one primary command buffer and one fence: record, submit, wait.
+/// One command pool, one primary command buffer and one fence: record, submit, wait. Every
+/// buffer and image a recording uses is stamped with the submission that uses it, so host
+/// access to it waits for that submission (see `in_flight`); dropping waits for the last.
 pub struct Commands {
     // Field order is drop order: the buffer is freed with its pool.
     /// Two timestamps around each frame, when the queue has valid timestamp bits.
     timestamps: Option<QueryPool>,
-    fence: Fence,
+    submissions: Arc<Submissions>,
     pool: CommandPool,
     cmd: vk::CommandBuffer,
     device: Arc<Device>,
@@ -33,8 +36,12 @@ pub struct FrameRecording<'a> {
     pub clear: [f32; 4],
     /// Colour image to copy out after the pass.
     pub color: &'a Image,
+    /// Every attachment of the framebuffer.
+    pub attachments: Vec<&'a Image>,
     /// Where the pixels are copied; `None` when the host reads `color` in place.
     pub readback: Option<&'a Buffer>,
+    /// The uniform buffer the draws' descriptor sets read.
+    pub uniforms: &'a Buffer,
     /// The depth attachment and a buffer to copy it into, when coverage is wanted.
     pub depth: Option<(&'a Image, &'a Buffer)>,
     /// The draws, in order.
@@ -93,7 +100,7 @@ impl Commands {
         };
         Ok(Commands {
             timestamps,
-            fence,
+            submissions: Arc::new(Submissions::new(fence)),
             pool,
             cmd,
             device: device.clone(),
@@ -103,6 +110,20 @@ impl Commands {
     /// Records a whole frame: clear, draws, copy to the readback buffer, host barrier.
     pub fn record_frame(&mut self, f: &FrameRecording) -> Result<()> {
         self.begin()?;
+        let (by, n) = (&self.submissions, self.submissions.next());
+        for image in &f.attachments {
+            image.last_use.stamp(by, n);
+        }
+        f.uniforms.last_use.stamp(by, n);
+        for b in [f.readback, f.depth.map(|d| d.1)].into_iter().flatten() {
+            b.last_use.stamp(by, n);
+        }
+        for draw in &f.draws {
+            draw.vertices.last_use.stamp(by, n);
+            if let Some(ib) = draw.indices {
+                ib.last_use.stamp(by, n);
+            }
+        }
         let (d, cmd) = (&self.device.raw, self.cmd);
         if let Some(q) = &self.timestamps {
             // SAFETY: recording; the pool is live and has two queries.
@@ -127,11 +148,12 @@ impl Commands {
         self.end()
     }
 
-    /// Resets the pool (and so its one buffer) and begins a one-time recording.
+    /// Waits for the last submission, resets the pool (and so its one buffer) and begins a
+    /// one-time recording.
     fn begin(&self) -> Result<()> {
+        self.submissions.wait_all()?;
         let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: the command buffer is not pending: every submit is fence-waited before the
-        // next recording.
+        // SAFETY: the command buffer is not pending: its last submission was waited above.
         unsafe {
             self.device
                 .raw
@@ -270,6 +292,32 @@ impl Commands {
         }
     }
 
+    /// Copies all of `staging` into `dst` (as large) and makes it visible to vertex input;
+    /// submits and waits.
+    pub fn upload_buffer(&mut self, staging: &Buffer, dst: &Buffer) -> Result<()> {
+        self.begin()?;
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        let region = vk::BufferCopy::default().size(staging.size().min(dst.size()));
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::VERTEX_ATTRIBUTE_READ | vk::AccessFlags::INDEX_READ);
+        // SAFETY: recording; both buffers are live, the region lies inside both.
+        unsafe {
+            d.cmd_copy_buffer(cmd, staging.raw, dst.raw, &[region]);
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::VERTEX_INPUT,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+        self.end()?;
+        self.submit_and_wait()
+    }
+
     /// Copies `staging` (tightly packed RGBA8) into all of `image` and leaves the image in
     /// SHADER_READ_ONLY_OPTIMAL for fragment shaders; submits and waits.
     pub fn upload_image(&mut self, staging: &Buffer, image: &Image, extent: vk::Extent2D) -> Result<()> {
@@ -362,7 +410,7 @@ impl Commands {
 
     /// Waits for the last submission to finish (and resets the fence for the next).
     pub fn wait(&self) -> Result<()> {
-        self.fence.wait_and_reset()
+        self.submissions.wait_all()
     }
 
     /// Submits the recorded buffer without waiting; [`Commands::wait`] before recording again.
@@ -373,9 +421,19 @@ impl Commands {
         unsafe {
             self.device
                 .raw
-                .queue_submit(self.device.queue, &[submit], self.fence.raw)
+                .queue_submit(self.device.queue, &[submit], self.submissions.fence().raw)
         }
-        .map_err(Error::vk("vkQueueSubmit"))
+        .map_err(Error::vk("vkQueueSubmit"))?;
+        self.submissions.submitted();
+        Ok(())
+    }
+}
+
+impl Drop for Commands {
+    fn drop(&mut self) {
+        // The pool and its buffer may not be freed while a submission is pending; the error,
+        // if any, was the submission's to report.
+        let _ = self.submissions.wait_all();
     }
 }
 

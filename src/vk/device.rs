@@ -173,6 +173,9 @@ pub struct Device {
     /// reads in place: on a CPU device only, whose memory is the host's anyway, so the copy
     /// to a readback buffer is pure overhead (on a GPU, linear targets are slow or absent).
     host_targets: Vec<vk::Format>,
+    /// Whether the host can map all of the device-local memory (a CPU device, an integrated
+    /// GPU, resizable BAR): then static meshes are written in place, with no staging copy.
+    pub(crate) mappable_device_memory: bool,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
     /// Sub-allocates every buffer's and image's memory from a few large blocks
@@ -268,6 +271,8 @@ impl Device {
         } else {
             Vec::new()
         };
+        // SAFETY: plain query.
+        let memory = unsafe { instance.raw.get_physical_device_memory_properties(physical) };
         let debug_utils = instance
             .validation_enabled()
             .then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
@@ -296,6 +301,7 @@ impl Device {
             sample_rate_shading: features.sample_rate_shading == vk::TRUE,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
+            mappable_device_memory: mappable_device_memory(&memory),
             debug_utils,
             info,
             allocator: std::sync::Mutex::new(Some(allocator)),
@@ -358,6 +364,24 @@ impl Device {
         // SAFETY: `handle` is a live object of this device; naming failure is harmless.
         let _ = unsafe { du.set_debug_utils_object_name(&info) };
     }
+}
+
+/// Whether some host-visible, coherent, device-local memory type lies in the largest
+/// device-local heap: the host maps the device's memory at full size (not a 256 MiB BAR).
+fn mappable_device_memory(m: &vk::PhysicalDeviceMemoryProperties) -> bool {
+    let heaps = &m.memory_heaps[..m.memory_heap_count as usize];
+    let largest = heaps
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
+    let wanted = vk::MemoryPropertyFlags::DEVICE_LOCAL
+        | vk::MemoryPropertyFlags::HOST_VISIBLE
+        | vk::MemoryPropertyFlags::HOST_COHERENT;
+    m.memory_types[..m.memory_type_count as usize].iter().any(|t| {
+        t.property_flags.contains(wanted) && heaps.get(t.heap_index as usize).is_some_and(|h| h.size >= largest)
+    })
 }
 
 impl Drop for Device {

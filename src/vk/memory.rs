@@ -11,6 +11,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
+use super::in_flight::LastUse;
 use crate::{Error, Result};
 
 /// Memory for `req` at `location` from the device's allocator (`linear`: a buffer or a
@@ -66,9 +67,13 @@ fn free(device: &Device, allocation: Allocation) {
 /// Where a buffer's memory should live.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MemoryUse {
-    /// Written once from the host, read by the GPU (vertex, index, uniform data). Prefers
-    /// DEVICE_LOCAL memory that is also host-visible (all of lavapipe's; a BAR heap elsewhere).
+    /// Written from the host, read by the GPU (uniforms, staging, and static meshes where the
+    /// device's memory is host-visible anyway). Prefers DEVICE_LOCAL memory that is also
+    /// host-visible (all of lavapipe's; a BAR heap elsewhere).
     Upload,
+    /// Read by the GPU alone, filled by a copy from a staging buffer (static meshes on a
+    /// discrete GPU): DEVICE_LOCAL, not mapped.
+    Device,
     /// Written by the GPU, read by the host: prefers HOST_CACHED for fast reads.
     Readback,
 }
@@ -86,18 +91,23 @@ pub struct BufferDesc<'a> {
     pub memory: MemoryUse,
 }
 
-/// A host-visible buffer with its memory, persistently mapped.
+/// A buffer with its memory: host-visible and persistently mapped, or (`MemoryUse::Device`)
+/// device-local and unmapped. Host access waits for the submission that last used it.
 pub struct Buffer {
     pub(crate) raw: vk::Buffer,
     /// Taken back to the allocator on drop.
     allocation: Option<Allocation>,
+    /// Null for a device-local buffer.
     mapped: *mut u8,
     size: u64,
+    /// The submission that last used it: host access and destruction wait for it.
+    pub(crate) last_use: LastUse,
     device: Arc<Device>,
 }
 
-// SAFETY: the mapped pointer refers to device memory this struct's allocation owns; access goes
-// through `&self`/`&mut self` methods, so the usual borrow rules serialise it.
+// SAFETY: the mapped pointer refers to device memory this struct's allocation owns. Host
+// access goes through `&self`/`&mut self` methods, so the borrow rules serialise it against
+// itself, and each waits first for the GPU work that uses the buffer (`last_use`).
 unsafe impl Send for Buffer {}
 // SAFETY: as above; `&self` methods only read the mapping.
 unsafe impl Sync for Buffer {}
@@ -123,6 +133,7 @@ impl Buffer {
         let req = unsafe { d.get_buffer_memory_requirements(raw) };
         let location = match desc.memory {
             MemoryUse::Upload => MemoryLocation::CpuToGpu,
+            MemoryUse::Device => MemoryLocation::GpuOnly,
             MemoryUse::Readback => MemoryLocation::GpuToCpu,
         };
         let allocation = match allocate(device, desc.name, req, location, true) {
@@ -140,10 +151,11 @@ impl Buffer {
             allocation: Some(allocation),
             mapped: mapped.unwrap_or(std::ptr::null_mut()),
             size: desc.size,
+            last_use: LastUse::default(),
             device: device.clone(),
         };
         // From here on `buffer`'s Drop cleans up on error.
-        if mapped.is_none() {
+        if mapped.is_none() && desc.memory != MemoryUse::Device {
             return Err(Error::Internal(format!(
                 "buffer {}: host-visible memory is not mapped",
                 desc.name
@@ -161,9 +173,13 @@ impl Buffer {
         self.size
     }
 
-    /// Copies `bytes` into the buffer at `offset`. The caller makes sure the GPU is not
-    /// reading that range (the renderer only writes between fence-waited submits).
+    /// Copies `bytes` into the buffer at `offset`, once the GPU work that uses the buffer has
+    /// finished.
     pub fn write(&mut self, offset: u64, bytes: &[u8]) -> Result<()> {
+        self.last_use.wait()?;
+        if self.mapped.is_null() {
+            return Err(Error::Internal("a write to a device-local buffer".into()));
+        }
         let end = offset.checked_add(bytes.len() as u64);
         if end.is_none_or(|e| e > self.size) {
             return Err(Error::limit(
@@ -172,22 +188,35 @@ impl Buffer {
                 format!("<= {}", self.size),
             ));
         }
-        // SAFETY: bounds checked above; the mapping covers the whole buffer and is coherent.
+        // SAFETY: bounds checked above; the mapping covers the whole buffer and is coherent;
+        // no GPU work uses the buffer now, and `&mut self` excludes other host access.
         unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.mapped.add(offset as usize), bytes.len()) };
         Ok(())
     }
 
-    /// The buffer's contents, valid after the GPU work that wrote them was fence-waited.
-    pub fn bytes(&self) -> &[u8] {
-        // SAFETY: the mapping covers `size` bytes for as long as `self` lives.
-        unsafe { std::slice::from_raw_parts(self.mapped, self.size as usize) }
+    /// Waits until no submitted GPU work uses the buffer.
+    pub fn wait_idle(&self) -> Result<()> {
+        self.last_use.wait()
+    }
+
+    /// The buffer's contents, once the GPU work that uses (writes) it has finished.
+    pub fn bytes(&self) -> Result<&[u8]> {
+        self.last_use.wait()?;
+        if self.mapped.is_null() {
+            return Err(Error::Internal("a read of a device-local buffer".into()));
+        }
+        // SAFETY: the mapping covers `size` bytes for as long as `self` lives, and no GPU work
+        // writes it now (waited above; new work needs `&mut` to the renderer that records it,
+        // while this borrow lives).
+        Ok(unsafe { std::slice::from_raw_parts(self.mapped, self.size as usize) })
     }
 }
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        // SAFETY: the renderer waits on its fence before dropping resources, so the GPU no
-        // longer uses this buffer.
+        // Best effort: a wait that fails left the device idle (see `Fence::wait_and_reset`).
+        let _ = self.last_use.wait();
+        // SAFETY: the submission that used the buffer last has finished (waited above).
         unsafe { self.device.raw.destroy_buffer(self.raw, None) };
         if let Some(a) = self.allocation.take() {
             free(&self.device, a);
@@ -230,6 +259,8 @@ pub struct Image {
     allocation: Option<Allocation>,
     /// For a host-readable image: the mapping and the layout of its one subresource.
     host: Option<HostView>,
+    /// The submission that last used it: host reads and destruction wait for it.
+    pub(crate) last_use: LastUse,
     device: Arc<Device>,
 }
 
@@ -241,7 +272,7 @@ struct HostView {
 }
 
 // SAFETY: the mapped pointer refers to memory the image's allocation owns and is only read, through
-// `&self`; the renderer reads it only after waiting for the frame that wrote it.
+// `&self`, after waiting for the GPU work that uses the image (`last_use`).
 unsafe impl Send for Image {}
 // SAFETY: as above.
 unsafe impl Sync for Image {}
@@ -303,6 +334,7 @@ impl Image {
             view: vk::ImageView::null(),
             allocation: Some(allocation),
             host: None,
+            last_use: LastUse::default(),
             device: device.clone(),
         };
         // SAFETY: the allocation is of a compatible type, `offset` meets `req.alignment`, and
@@ -339,10 +371,14 @@ impl Image {
 /// The single mip level and layer of an image with `aspect`.
 impl Image {
     /// A host-readable image's pixels, tightly packed rows of `bytes_per_pixel` each, top row
-    /// first; `None` for an image that is not host-readable. The caller must have waited for
-    /// the work that wrote them (which left the image in GENERAL layout, visible to the host).
-    pub(crate) fn read_pixels(&self, bytes_per_pixel: usize) -> Option<Vec<u8>> {
-        let h = self.host.as_ref()?;
+    /// first, once the GPU work that writes them has finished (the render pass leaves the
+    /// image in GENERAL layout, visible to the host); `None` for an image that is not
+    /// host-readable.
+    pub(crate) fn read_pixels(&self, bytes_per_pixel: usize) -> Result<Option<Vec<u8>>> {
+        self.last_use.wait()?;
+        let Some(h) = self.host.as_ref() else {
+            return Ok(None);
+        };
         let row = h.extent.width as usize * bytes_per_pixel;
         let mut out = Vec::with_capacity(row * h.extent.height as usize);
         for y in 0..h.extent.height as usize {
@@ -351,7 +387,7 @@ impl Image {
             // the mapping, which lives as long as `self`.
             out.extend_from_slice(unsafe { std::slice::from_raw_parts(h.mapped.add(start), row) });
         }
-        Some(out)
+        Ok(Some(out))
     }
 }
 
@@ -367,7 +403,9 @@ pub(crate) fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubres
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: the GPU is done with the image (fence-waited); a null view is ignored.
+        // Best effort, as for a buffer.
+        let _ = self.last_use.wait();
+        // SAFETY: the GPU is done with the image (waited above); a null view is ignored.
         unsafe {
             self.device.raw.destroy_image_view(self.view, None);
             self.device.raw.destroy_image(self.raw, None);

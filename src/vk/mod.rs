@@ -10,6 +10,7 @@ mod device;
 #[cfg(feature = "fault-injection")]
 pub mod faults;
 mod handles;
+mod in_flight;
 mod instance;
 mod memory;
 mod pipeline;

@@ -4,10 +4,13 @@ way one process cannot: each round runs the old binary's measurement, then the n
 the machine's drift falls on both alike. Prints the median over the rounds of each figure and
 the ratio new / old.
 
-    python3 scripts/compare-builds.py OLD NEW [--rounds 7] [--obj A.obj B.obj]
+    python3 lab/compare-builds.py OLD NEW [--rounds 7] [--obj A.obj B.obj]
+
+OLD and NEW are `ashade` binaries, each with the `ashade-lab` built beside it (the same
+target directory).
 
 Two figures per round:
-- frames: `ashade bench --mesh-order OBJ… --frames 31` (1920x1080, flat and Phong, the median
+- frames: `ashade-lab mesh-order OBJ… --frames 31` (1920x1080, flat and Phong, the median
   frame in file order), the steady cost of a frame;
 - end to end: the wall time of `ashade render --size 1920x1080 --tessellation 256
   --mode M -o FILE`, process start to exit, for flat and Blinn-Phong.
@@ -25,7 +28,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def frames(binary, objs, out):
     """{(mesh, mode): ms} from one mesh-order run."""
-    p = subprocess.run([binary, "bench", "--mesh-order", *objs, "--frames", "31", "-o", out],
+    lab = os.path.join(os.path.dirname(binary), "ashade-lab")
+    p = subprocess.run([lab, "mesh-order", *objs, "--frames", "31", "-o", out],
                        capture_output=True, text=True, check=True)
     result = {}
     for line in p.stdout.splitlines():
