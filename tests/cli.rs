@@ -291,11 +291,7 @@ fn a_validation_error_at_teardown_fails_a_render_and_a_sequence() {
     let pattern = dir.join("seq-{}.png");
     let (single, pattern) = (single.to_str().unwrap(), pattern.to_str().unwrap());
     let base = ["render", "--size", "48x48"];
-    for extra in [
-        vec!["-o", single],
-        vec!["--turntable", "2", "-o", pattern],
-        vec!["--turntable", "2", "--serial", "-o", pattern],
-    ] {
+    for extra in [vec!["-o", single], vec!["--turntable", "2", "-o", pattern]] {
         let args: Vec<&str> = base.iter().copied().chain(extra).collect();
         let clean = ashade().args(&args).output().unwrap();
         assert!(

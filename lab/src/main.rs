@@ -52,6 +52,9 @@ enum Command {
     Ab {
         /// OBJ meshes to add to the culling and flat runs.
         objs: Vec<PathBuf>,
+        /// Only the flat-layout run (writes ab-flat.md and ab-flat.csv).
+        #[arg(long)]
+        flat_only: bool,
     },
     /// Each OBJ in file order against reordered for the vertex cache (writes mesh-order.md).
     MeshOrder {
@@ -87,6 +90,14 @@ enum Command {
         /// Only these meshes (sphere, torus, spot, bunny).
         #[arg(long, value_delimiter = ',')]
         meshes: Option<Vec<String>>,
+    },
+    /// Redraw the plots of a bench run (DIR/bench.csv) as SVG, into --out (needs no device).
+    Plot {
+        /// The folder of the bench run.
+        dir: PathBuf,
+        /// The device named in the captions.
+        #[arg(long, default_value = "llvmpipe (LLVM 15.0.6, 256 bits)")]
+        caption_device: String,
     },
     /// Fit the budget's models to DIR's bench.csv, views.csv and lod.csv (needs no device):
     /// writes error-model.md to --out and, with --rust, the constants the product compiles in.
@@ -130,8 +141,24 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         let path = cli.out.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
     };
-    if let Command::Fit { dir, rust } = &cli.command {
-        return fit_command(dir, rust.as_deref(), &write);
+    match &cli.command {
+        Command::Fit { dir, rust } => return fit_command(dir, rust.as_deref(), &write),
+        Command::Plot { dir, caption_device } => {
+            let rows: Vec<ashade::bench::BenchRow> = read_rows(&dir.join("bench.csv"))?;
+            let mut sizes: Vec<(u32, u32)> = rows.iter().map(|r| (r.width, r.height)).collect();
+            sizes.sort();
+            sizes.dedup();
+            for (w, h) in sizes {
+                ashade::bench::plot(
+                    &cli.out.join(format!("bench-{w}x{h}.svg")),
+                    &rows,
+                    (w, h),
+                    caption_device,
+                )?;
+            }
+            return Ok(());
+        }
+        _ => {}
     }
     let mut cfg = BenchConfig::full();
     if let Some(n) = cli.frames {
@@ -149,7 +176,15 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Ok(rows(&cli.out.join(name))?)
     };
     match &cli.command {
-        Command::Ab { objs } => {
+        Command::Ab { objs, flat_only: true } => {
+            let flat = ab::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], objs, &cfg, &mut progress)?;
+            bar.finish_and_clear();
+            rows("ab-flat.csv", &|p| ashade::bench::write_rows(p, &flat))?;
+            let md = ab::ab_markdown(&[], &flat, &[], &device, &cfg);
+            write("ab-flat.md", &md)?;
+            println!("{md}");
+        }
+        Command::Ab { objs, .. } => {
             let cull = ab::culling_ab(r, objs, (1920, 1080), &cfg, &mut progress)?;
             let flat = ab::flat_ab(r, &[64, 256], &[(512, 512), (1920, 1080)], objs, &cfg, &mut progress)?;
             let normals = ab::normals_ab(r, &[16, 64, 256], (512, 512), &cfg, &mut progress)?;
@@ -220,7 +255,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             write("budget.md", &md)?;
             println!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
         }
-        Command::Fit { .. } => unreachable!("handled before a device is made"),
+        Command::Fit { .. } | Command::Plot { .. } => unreachable!("handled before a device is made"),
     }
     Ok(())
 }

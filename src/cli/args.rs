@@ -131,10 +131,6 @@ pub struct RenderArgs {
     /// No progress output.
     #[arg(short, long)]
     pub quiet: bool,
-    /// With --turntable or --frames: render, read back and encode each frame before the next
-    /// (no frames in flight, no encoding workers) — to compare with the default pipeline.
-    #[arg(long)]
-    pub serial: bool,
     /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,

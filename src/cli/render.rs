@@ -127,8 +127,8 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         result?;
         return validation_clean(&log);
     }
-    if args.shard.is_some() || args.serial {
-        return Err(ashade::Error::limit("--shard / --serial", "given", "only with --turntable or --frames").into());
+    if args.shard.is_some() {
+        return Err(ashade::Error::limit("--shard", "given", "only with --turntable or --frames").into());
     }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
     let options = ashade::PrepareOptions {
@@ -250,7 +250,6 @@ fn sequence(
         let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
     }
     let options = ashade::sequence::WriteOptions {
-        serial: args.serial,
         compression: args.png_compression,
         stop: Some(&interrupted),
         ..Default::default()
@@ -259,18 +258,15 @@ fn sequence(
     progress.finish();
     let r = result?;
     say!(
-        "wrote {} frames ({}, shard {}/{}) in {:.1} s: {:.1} frames/s, {}; median render {:.1} ms, encode+write {:.1} ms",
+        "wrote {} frames ({}, shard {}/{}) in {:.1} s: {:.1} frames/s, {} frames in flight, {} encoding workers; median render {:.1} ms, encode+write {:.1} ms",
         r.frames,
         plan.pattern,
         plan.shard.index,
         plan.shard.count,
         r.seconds,
         r.frames as f64 / r.seconds,
-        if r.workers == 0 {
-            "serial".to_string()
-        } else {
-            format!("{} frames in flight, {} encoding workers", ashade::FRAMES_IN_FLIGHT, r.workers)
-        },
+        ashade::FRAMES_IN_FLIGHT,
+        r.workers,
         r.render_ms,
         r.encode_ms,
     );

@@ -16,7 +16,7 @@ impl Renderer {
     /// buffer and uniform blocks), without waiting. The slot must be idle.
     pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
         self.ensure_target(slot, p.extent, p.pass)?;
-        if options.coverage && p.pass.1 != vk::SampleCountFlags::TYPE_1 {
+        if options.coverage && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
             return Err(Error::Unsupported("coverage readback of a multisampled frame".into()));
         }
         if options.coverage {
@@ -124,12 +124,12 @@ impl Renderer {
             Some(b) => b.bytes()?.to_vec(),
             None => t
                 .color
-                .read_pixels(bytes_per_pixel(p.pass.0) as usize)?
+                .read_pixels(bytes_per_pixel(p.pass.format) as usize)?
                 .ok_or(Error::Internal(
                     "an in-place readback of an image the host cannot see".into(),
                 ))?,
         };
-        let (rgba, float) = decode(bytes, p.pass.0);
+        let (rgba, float) = decode(bytes, p.pass.format);
         Ok(Frame {
             width: p.extent.width,
             height: p.extent.height,

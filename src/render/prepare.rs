@@ -109,7 +109,7 @@ impl Prepared {
 
     /// Whether its frames are read from the colour image in place (see [`Readback`]).
     pub fn reads_in_place(&self) -> bool {
-        self.pass.2
+        self.pass.host_read
     }
 
     /// Per object: what the last frame written culled, and why.
@@ -304,7 +304,11 @@ impl Renderer {
         }
         let host_read =
             readback == Readback::Auto && samples == vk::SampleCountFlags::TYPE_1 && self.device.host_target(format);
-        Ok((format, samples, host_read))
+        Ok(PassKey {
+            format,
+            samples,
+            host_read,
+        })
     }
 
     /// A pool with a plain set per object (its mesh or its silhouettes use it) and a textured

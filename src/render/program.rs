@@ -31,9 +31,16 @@ pub(crate) mod spec {
     pub const NORMAL_OCT: u32 = 4;
 }
 
-/// What a render pass (and so a pipeline and a target) is made for: colour format, samples,
-/// and whether the host reads the colour attachment in place (see [`Readback`]).
-pub(crate) type PassKey = (vk::Format, vk::SampleCountFlags, bool);
+/// What a render pass (and so a pipeline and a target) is made for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct PassKey {
+    /// The colour attachment's format.
+    pub format: vk::Format,
+    /// Samples per pixel.
+    pub samples: vk::SampleCountFlags,
+    /// Whether the host reads the colour attachment in place (see [`Readback`]).
+    pub host_read: bool,
+}
 
 /// What a pipeline draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -328,10 +335,10 @@ impl Renderer {
             return Ok(());
         }
         if !self.passes.contains_key(&pass_key) {
-            let pass = gpu::create_render_pass(&self.device, pass_key.0, pass_key.1, pass_key.2)?;
+            let pass = gpu::create_render_pass(&self.device, pass_key.format, pass_key.samples, pass_key.host_read)?;
             self.passes.insert(pass_key, pass);
         }
-        let (vert, frag, layout, spec, cull) = kind.program(pass_key.0);
+        let (vert, frag, layout, spec, cull) = kind.program(pass_key.format);
         self.module(vert)?;
         self.module(frag)?;
         let (Some(vm), Some(fm), Some(pass)) = (
@@ -357,7 +364,7 @@ impl Renderer {
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
                 cull: cull.flags(),
-                samples: pass_key.1,
+                samples: pass_key.samples,
                 sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
             },
         )?;

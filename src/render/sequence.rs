@@ -190,10 +190,7 @@ mod tests {
 /// How [`write_frames`] runs.
 #[derive(Clone, Copy, Debug)]
 pub struct WriteOptions<'a> {
-    /// Render, read back and encode each frame before the next (no frames in flight, no
-    /// workers), for comparison.
-    pub serial: bool,
-    /// Encoding threads when not serial (at least 1).
+    /// Encoding threads (at least 1).
     pub workers: usize,
     /// How each PNG is compressed.
     pub compression: crate::PngCompression,
@@ -206,7 +203,6 @@ impl Default for WriteOptions<'_> {
     fn default() -> Self {
         let workers = std::thread::available_parallelism().map_or(2, |n| n.get()).min(4);
         WriteOptions {
-            serial: false,
             workers,
             compression: crate::PngCompression::default(),
             stop: None,
@@ -225,7 +221,7 @@ pub struct WriteReport {
     pub render_ms: f64,
     /// Median PNG encode + write time of a frame, ms.
     pub encode_ms: f64,
-    /// Encoding threads used (0: serial).
+    /// Encoding threads used.
     pub workers: usize,
 }
 
@@ -274,17 +270,8 @@ pub fn write_frames(
         done();
         Ok(())
     };
-    let workers = if options.serial { 0 } else { options.workers.max(1) };
-    if options.serial {
-        for i in 0..count {
-            renderer.update(prepared, &scene_at(i)?)?;
-            let frame = renderer.draw(prepared)?;
-            if let Ok(mut v) = render_ms.lock() {
-                v.push(frame.gpu_wall.as_secs_f64() * 1e3);
-            }
-            save(i, frame)?;
-        }
-    } else {
+    let workers = options.workers.max(1);
+    {
         let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, crate::Frame)>(workers);
         let rx = Mutex::new(rx);
         let failed: Mutex<Option<Error>> = Mutex::new(None);

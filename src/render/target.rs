@@ -52,7 +52,11 @@ impl Renderer {
         if self.targets[slot].len() >= 2 {
             self.targets[slot].remove(0);
         }
-        let (format, samples, host_read) = pass_key;
+        let PassKey {
+            format,
+            samples,
+            host_read,
+        } = pass_key;
         let single = samples == vk::SampleCountFlags::TYPE_1;
         let image = |name, format, usage, aspect, samples, host_readable| {
             Image::new(
