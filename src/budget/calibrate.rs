@@ -72,7 +72,7 @@ impl Calibration {
 
 /// Whether choosing for `scene` measures thumbnails first: it has an OBJ mesh.
 pub fn needs_calibration(scene: &Scene) -> bool {
-    scene.objects.iter().any(|o| matches!(o.source, MeshSource::Obj(_)))
+    scene.objects.iter().any(|o| matches!(o.source, MeshSource::File(_)))
 }
 
 /// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
@@ -193,7 +193,7 @@ pub fn calibrate(
         (with_height(scene.size, h / 2), Some(with_height(scene.size, h / 4)))
     };
     let objs: Vec<usize> = (0..scene.objects.len())
-        .filter(|&k| matches!(scene.objects[k].source, MeshSource::Obj(_)))
+        .filter(|&k| matches!(scene.objects[k].source, MeshSource::File(_)))
         .collect();
     let mut objects = Vec::new();
     for (done, &k) in objs.iter().enumerate() {

@@ -125,7 +125,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling
                 )
             })
             .unzip(),
-        MeshSource::Obj(_) => {
+        MeshSource::File(_) => {
             let (lo, hi) = o.mesh.bounds();
             let extent = (hi - lo).max_element();
             let (_, reach) = bounding_sphere(&o.mesh);

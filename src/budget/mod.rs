@@ -440,7 +440,7 @@ pub fn apply_with(scene: &mut Scene, choice: &mut Choice, calibration: &Calibrat
                     o.source = source;
                 }
             }
-            (None, Some(e), MeshSource::Obj(_)) => {
+            (None, Some(e), MeshSource::File(_)) => {
                 let lod = calibration
                     .mesh(c.object, e)
                     .unwrap_or_else(|| std::sync::Arc::new(o.mesh.simplified(e).0));

@@ -110,8 +110,8 @@ pub struct DeviceArgs {
 
 #[derive(Args)]
 pub struct RenderArgs {
-    /// A scene file (.toml) or a mesh (.obj, framed automatically). Without it: the built-in
-    /// canonical scene (unit sphere, 64 stacks, 512x512).
+    /// A scene file (.toml), a mesh (.obj) or a glTF 2.0 scene (.gltf, .glb), the last two framed
+    /// automatically. Without it: the built-in canonical scene (unit sphere, 64 stacks, 512x512).
     pub scene: Option<PathBuf>,
     /// Where to write the PNG (default ashade.png); with --turntable a pattern with one {} or
     /// {:0N} for the frame number (default frame-{:04}.png).

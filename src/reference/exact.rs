@@ -34,7 +34,7 @@ pub fn exact_surface(object: &Object) -> Option<Implicit> {
         MeshSource::Sphere { .. } => Some(Implicit::Sphere),
         MeshSource::Torus { .. } => Some(Implicit::Torus),
         MeshSource::Cube | MeshSource::Plane => Some(Implicit::Mesh),
-        MeshSource::Obj(_) => None,
+        MeshSource::File(_) => None,
     }
 }
 

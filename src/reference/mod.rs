@@ -125,9 +125,15 @@ pub fn sample_bilinear(t: &Texture, uv: DVec2) -> DVec3 {
     let y = uv.y * t.height as f64 - 0.5;
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
+    // An sRGB texture is decoded per texel, before filtering, as Vulkan's sRGB formats are.
+    let decode = |c: f64| match (t.srgb, c <= 0.04045) {
+        (false, _) => c,
+        (true, true) => c / 12.92,
+        (true, false) => ((c + 0.055) / 1.055).powf(2.4),
+    };
     let texel = |dx: i64, dy: i64| {
         let c = t.texel(x0 as i64 + dx, y0 as i64 + dy);
-        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) / 255.0
+        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64).map(|v| decode(v / 255.0))
     };
     let top = texel(0, 0).lerp(texel(1, 0), fx);
     let bottom = texel(0, 1).lerp(texel(1, 1), fx);

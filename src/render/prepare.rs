@@ -172,7 +172,11 @@ impl Renderer {
             &ImageDesc {
                 name: &t.name,
                 extent,
-                format: vk::Format::R8G8B8A8_UNORM,
+                format: if t.srgb {
+                    vk::Format::R8G8B8A8_SRGB
+                } else {
+                    vk::Format::R8G8B8A8_UNORM
+                },
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 aspect: vk::ImageAspectFlags::COLOR,
                 samples: vk::SampleCountFlags::TYPE_1,

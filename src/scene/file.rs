@@ -283,7 +283,7 @@ impl Loader<'_> {
             },
             "cube" => MeshSource::Cube,
             "plane" => MeshSource::Plane,
-            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::Obj(
+            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSource::File(
                 self.policy
                     .resolve(self.path, p)
                     .map_err(|e| self.at(o.mesh.span(), e.to_string()))?,
@@ -322,14 +322,14 @@ impl Loader<'_> {
         let mut material = Material::default();
         let mesh = match meshes.iter().find(|(src, _, _)| *src == source) {
             Some((_, m, mtl)) => {
-                if let (Some(mtl), MeshSource::Obj(p)) = (mtl, &source) {
+                if let (Some(mtl), MeshSource::File(p)) = (mtl, &source) {
                     apply_mtl(&mut material, mtl, p, self.policy, warnings)?;
                 }
                 m.clone()
             }
             None => {
                 let (m, mtl) = match &source {
-                    MeshSource::Obj(p) => {
+                    MeshSource::File(p) => {
                         let loaded = mesh::load_obj_with(p, None, self.policy)
                             .map_err(|e| self.at(o.mesh.span(), format!("{which}: {e}")))?;
                         warnings.extend(loaded.warnings);

@@ -144,8 +144,8 @@ pub enum MeshSource {
     Cube,
     /// 2×2 square in the XZ plane.
     Plane,
-    /// An OBJ file.
-    Obj(PathBuf),
+    /// A mesh file: an OBJ, or a glTF (one object per primitive instance).
+    File(PathBuf),
 }
 
 /// One thing to draw.
@@ -283,7 +283,7 @@ impl Scene {
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
         let object = &mut scene.objects[0];
-        object.source = MeshSource::Obj(path.to_path_buf());
+        object.source = MeshSource::File(path.to_path_buf());
         object.mesh = Arc::new(mesh);
         scene.warnings = warnings;
         if let Some(m) = mtl {
@@ -299,19 +299,26 @@ impl Scene {
         file::load(path, &PathPolicy::confined_to_folder_of(path))
     }
 
-    /// Loads `path` as an OBJ when it ends in `.obj`, else as a scene file; with
-    /// `allow_outside_paths` the files it names may lie anywhere.
+    /// A glTF 2.0 scene (`.gltf` or `.glb`; see [`crate::gltf`]), lit like the canonical
+    /// scene, framed by the camera. Files it names must lie in its folder.
+    pub fn from_gltf(path: &Path) -> Result<Scene> {
+        crate::gltf::load(path, &PathPolicy::confined_to_folder_of(path))
+    }
+
+    /// Loads `path` as an OBJ when it ends in `.obj`, as glTF when it ends in `.gltf` or
+    /// `.glb`, else as a scene file; with `allow_outside_paths` the files it names may lie
+    /// anywhere.
     pub fn open(path: &Path, allow_outside_paths: bool) -> Result<Scene> {
         let policy = if allow_outside_paths {
             PathPolicy::unrestricted()
         } else {
             PathPolicy::confined_to_folder_of(path)
         };
-        let is_obj = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
-        if is_obj {
-            Scene::from_obj_with(path, &policy)
-        } else {
-            file::load(path, &policy)
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("obj") => Scene::from_obj_with(path, &policy),
+            Some("gltf" | "glb") => crate::gltf::load(path, &policy),
+            _ => file::load(path, &policy),
         }
     }
 
@@ -511,7 +518,7 @@ pub fn build_mesh(source: &MeshSource) -> Result<Mesh> {
         MeshSource::Torus { segments } => mesh::torus(*segments),
         MeshSource::Cube => Ok(mesh::cube()),
         MeshSource::Plane => Ok(mesh::plane()),
-        MeshSource::Obj(path) => Err(Error::Internal(format!(
+        MeshSource::File(path) => Err(Error::Internal(format!(
             "{}: an OBJ is loaded with its material, not built",
             path.display()
         ))),

@@ -1,7 +1,8 @@
 //! Textures on the CPU: loading with limits, and the built-in checker.
 //!
 //! Texel values are used as they are stored (UNORM, no sRGB decode), as the lecture's
-//! OpenGL example does with a plain RGB texture.
+//! OpenGL example does with a plain RGB texture, unless the texture is marked sRGB (glTF's
+//! base colour): then the sampler decodes it.
 
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
@@ -24,26 +25,31 @@ pub struct Texture {
     pub height: u32,
     /// `width * height * 4` bytes, row 0 at v = 0.
     pub rgba: Vec<u8>,
+    /// Whether the colour channels are sRGB-encoded (decoded when sampled).
+    pub srgb: bool,
 }
 
 impl Texture {
     /// Decodes an image file, refusing anything over [`MAX_TEXTURE_SIDE`] or
     /// [`MAX_TEXTURE_BYTES`] before allocating for it.
     pub fn load(path: &Path) -> Result<Texture> {
-        let err = |message: String| Error::Image {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
+            source,
+        })?;
+        Texture::decode(&bytes, &path.display().to_string())
+    }
+
+    /// Decodes an image (PNG or JPEG) from memory, with the limits of [`Texture::load`];
+    /// `name` names it in messages.
+    pub fn decode(bytes: &[u8], name: &str) -> Result<Texture> {
+        let err = |message: String| Error::Image {
+            path: name.into(),
             message,
         };
-        let mut reader = image::ImageReader::open(path)
-            .map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
-            })?
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
-            .map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+            .map_err(|e| err(format!("cannot read texture: {e}")))?;
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_TEXTURE_SIDE);
         limits.max_image_height = Some(MAX_TEXTURE_SIDE);
@@ -58,10 +64,11 @@ impl Texture {
             return Err(err("texture has no texels".into()));
         }
         Ok(Texture {
-            name: path.display().to_string(),
+            name: name.to_string(),
             width,
             height,
             rgba: rgba.into_raw(),
+            srgb: false,
         })
     }
 
@@ -84,6 +91,7 @@ impl Texture {
                     width: size,
                     height: size,
                     rgba,
+                    srgb: false,
                 })
             })
             .clone()

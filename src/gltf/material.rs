@@ -1,0 +1,99 @@
+//! A glTF metallic-roughness material as the lecture's models see it (docs/gltf.md gives the
+//! reasoning):
+//! - untextured: Blinn-Phong with c_r = baseColor·(1 − metallic), the highlight's colour
+//!   F0 = mix(0.04, baseColor, metallic) and p = 2/α² − 2 with α = roughness², the usual
+//!   match of a Blinn-Phong lobe to a microfacet one (p kept within 1..=10⁴);
+//! - with a `baseColorTexture`: the lecture's textured shader, the texture decoded from sRGB
+//!   by the sampler and multiplied by `baseColorFactor` on the CPU;
+//! - `doubleSided` draws both sides.
+
+use std::sync::Arc;
+
+use super::{located, uri_bytes, Source};
+use crate::mesh::Mesh;
+use crate::scene::{Material, Texture};
+use crate::shading::Preset;
+use crate::Result;
+
+/// The exponent range the mapping keeps p in.
+const SHININESS: (f32, f32) = (1.0, 1.0e4);
+
+/// Blinn-Phong's p for a GGX roughness: α = roughness², p = 2/α² − 2.
+pub(super) fn shininess(roughness: f32) -> f32 {
+    let alpha = (roughness.clamp(0.0, 1.0) * roughness.clamp(0.0, 1.0)).max(1e-4);
+    (2.0 / (alpha * alpha) - 2.0).clamp(SHININESS.0, SHININESS.1)
+}
+
+/// `m` for a primitive whose mesh is `mesh`: the material, the preset it is drawn with, and
+/// whether it is double-sided.
+pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Material, Preset, bool)> {
+    let pbr = m.pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor();
+    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+    let base = [r, g, b].map(|c| c.clamp(0.0, 1.0));
+    let mut material = Material {
+        color: base.map(|c| c * (1.0 - metallic)),
+        specular: base.map(|c| 0.04 + (c - 0.04) * metallic),
+        shininess: shininess(pbr.roughness_factor()),
+        ..Material::default()
+    };
+    let mut preset = Preset::BlinnPhong;
+    if let (Some(info), Some(_)) = (pbr.base_color_texture(), mesh.texcoords.as_ref()) {
+        let at = format!(
+            "materials[{}].pbrMetallicRoughness.baseColorTexture",
+            m.index().unwrap_or(0)
+        );
+        let mut t = texture(src, info.texture().source().index(), &at)?;
+        if base != [1.0; 3] {
+            scale_srgb(&mut t, base);
+        }
+        material.texture = Some(Arc::new(t));
+        preset = Preset::Textured;
+    }
+    Ok((material, preset, m.double_sided()))
+}
+
+/// Image `index`, decoded, marked sRGB.
+fn texture(src: &Source, index: usize, at: &str) -> Result<Texture> {
+    let json = &src.doc.as_json().images[index];
+    let at_image = format!("images[{index}]");
+    let bytes = match (&json.buffer_view, &json.uri) {
+        (Some(v), _) => {
+            let view = src
+                .doc
+                .views()
+                .nth(v.value())
+                .ok_or_else(|| located(src.path, &at_image, "no such bufferView"))?;
+            let buffer = &src.buffers[view.buffer().index()];
+            view.offset()
+                .checked_add(view.length())
+                .and_then(|end| buffer.get(view.offset()..end))
+                .ok_or_else(|| located(src.path, &at_image, "its bufferView lies outside its buffer"))?
+                .to_vec()
+        }
+        (None, Some(uri)) => uri_bytes(src.path, src.policy, uri, &format!("{at_image}.uri"))?,
+        (None, None) => return Err(located(src.path, &at_image, "neither a uri nor a bufferView")),
+    };
+    let mut t = Texture::decode(&bytes, &format!("{} {at}", src.path.display()))
+        .map_err(|e| located(src.path, &at_image, e))?;
+    t.srgb = true;
+    Ok(t)
+}
+
+/// Multiplies an sRGB texture's colour by `factor` in linear light, re-encoded to sRGB.
+fn scale_srgb(t: &mut Texture, factor: [f32; 3]) {
+    let decode = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    for px in t.rgba.chunks_exact_mut(4) {
+        for k in 0..3 {
+            let linear = decode(px[k]) * factor[k] as f64;
+            px[k] = (crate::metrics::srgb_encode(linear) * 255.0).round().clamp(0.0, 255.0) as u8;
+        }
+    }
+}

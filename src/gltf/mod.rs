@@ -1,0 +1,399 @@
+//! glTF 2.0 scenes (`.gltf` with external or data-URI buffers, and `.glb`), parsed and
+//! validated by the `gltf` crate, read into a [`Scene`] here.
+//!
+//! What is read: the default scene's node hierarchy (TRS or matrix transforms, multiplied down
+//! the tree; a mirroring transform goes through the scene's usual rule), every mesh instance
+//! and primitive (triangle lists, strips and fans; points and lines are skipped with one
+//! warning), float and normalised-integer accessors (`KHR_mesh_quantization`) and sparse
+//! accessors, each bounds-checked here before a byte is read, and the metallic-roughness
+//! material mapped onto the lecture's models (docs/gltf.md). Missing normals are the averaged
+//! face normals, as for OBJ. A file with no camera is framed as an OBJ is.
+//!
+//! Errors name the file and the JSON path of what is wrong (`meshes[0].primitives[1].
+//! attributes.POSITION`); URIs outside the file's folder follow the OBJ's path policy.
+
+mod accessor;
+mod material;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3};
+
+use crate::mesh::Mesh;
+use crate::paths::PathPolicy;
+use crate::scene::{Camera, MeshSource, Object, Scene};
+use crate::{Error, Result};
+
+use accessor::{read_floats, read_indices};
+
+/// The extensions a file may require: those read here.
+pub const SUPPORTED_EXTENSIONS: [&str; 1] = ["KHR_mesh_quantization"];
+
+/// The error for `what` in `path`'s JSON at `at`.
+pub(crate) fn located(path: &Path, at: &str, what: impl std::fmt::Display) -> Error {
+    Error::Scene {
+        path: Some(path.to_path_buf()),
+        message: format!("{at}: {what}"),
+    }
+}
+
+/// The document, its buffers and where it came from.
+pub(crate) struct Source<'a> {
+    pub path: &'a Path,
+    pub policy: &'a PathPolicy,
+    pub doc: &'a gltf::Document,
+    pub buffers: Vec<Vec<u8>>,
+}
+
+/// Loads a `.gltf` or `.glb` as a scene lit like the canonical one; files it names resolve
+/// under `policy`.
+pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| parse_error(path, e))?;
+    if let Some(ext) = document
+        .extensions_required()
+        .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
+    {
+        return Err(located(
+            path,
+            "extensionsRequired",
+            format!(
+                "{ext:?} is not supported (ashade reads {})",
+                SUPPORTED_EXTENSIONS.join(", ")
+            ),
+        ));
+    }
+    // The crate's validation, less its refusal of required extensions it does not read
+    // itself: those read here pass (the others were refused above).
+    {
+        use gltf::json::validation::Validate as _;
+        let root = document.as_json();
+        // The crate's check of POSITION's bounds indexes the accessors unchecked: an index
+        // past them is refused here first.
+        for (m, mesh) in root.meshes.iter().enumerate() {
+            for (k, p) in mesh.primitives.iter().enumerate() {
+                let position = p
+                    .attributes
+                    .get(&gltf::json::validation::Checked::Valid(gltf::Semantic::Positions));
+                if let Some(i) = position.map(|i| i.value()).filter(|&i| i >= root.accessors.len()) {
+                    let at = format!("meshes[{m}].primitives[{k}].attributes.POSITION");
+                    return Err(located(path, &at, format!("accessor {i} does not exist")));
+                }
+            }
+        }
+        let mut first: Option<(String, String)> = None;
+        root.validate(root, gltf::json::Path::new, &mut |at, what| {
+            let at = at().to_string();
+            if first.is_none() && !at.starts_with("extensionsRequired") {
+                first = Some((at, what.to_string()));
+            }
+        });
+        if let Some((at, what)) = first {
+            return Err(located(path, &at, what));
+        }
+    }
+    let buffers = document
+        .buffers()
+        .map(|b| load_buffer(path, policy, &b, blob.as_deref()))
+        .collect::<Result<Vec<_>>>()?;
+    let src = Source {
+        path,
+        policy,
+        doc: &document,
+        buffers,
+    };
+    let mut scene = Scene::lecture_sphere(2)?;
+    scene.objects.clear();
+    let mut meshes: Vec<Option<Vec<PrimitiveMesh>>> = vec![None; document.meshes().len()];
+    let mut skipped = Vec::new();
+    let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => document.nodes().collect(),
+    };
+    // A node has one parent at most, so reaching one twice means a cycle (or two parents).
+    let mut reached = vec![false; document.nodes().len()];
+    let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut reached[node.index()], true) {
+            return Err(located(
+                path,
+                &format!("nodes[{}]", node.index()),
+                "reached twice: the node graph has a cycle, or a node two parents",
+            ));
+        }
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(located(
+                path,
+                &format!("nodes[{}]", node.index()),
+                "a non-finite transform",
+            ));
+        }
+        if let Some(m) = node.mesh() {
+            let slot = &mut meshes[m.index()];
+            if slot.is_none() {
+                *slot = Some(read_mesh(&src, &m, &mut skipped)?);
+            }
+            for p in slot.iter().flatten() {
+                scene.objects.push(Object {
+                    source: MeshSource::File(path.to_path_buf()),
+                    mesh: p.mesh.clone(),
+                    transform: world,
+                    material: p.material.clone(),
+                    shading: p.preset.shading(),
+                    silhouettes: None,
+                    spin: DVec3::ZERO,
+                    double_sided: p.double_sided.then_some(true),
+                });
+            }
+        }
+        stack.extend(node.children().map(|c| (c, world)));
+    }
+    if !skipped.is_empty() {
+        scene.warnings.push(format!(
+            "{}: {} skipped (points and lines are not drawn)",
+            path.display(),
+            skipped.join(", ")
+        ));
+    }
+    if scene.objects.is_empty() {
+        return Err(located(
+            path,
+            "scenes",
+            "nothing to render: no triangles in the scene's nodes",
+        ));
+    }
+    frame_all(&mut scene);
+    scene.validate()?;
+    Ok(scene)
+}
+
+/// One primitive, read once however many nodes instance its mesh.
+#[derive(Clone)]
+struct PrimitiveMesh {
+    mesh: Arc<Mesh>,
+    material: crate::scene::Material,
+    preset: crate::shading::Preset,
+    double_sided: bool,
+}
+
+/// The triangle primitives of mesh `m`; the others' JSON paths go to `skipped`.
+fn read_mesh(src: &Source, m: &gltf::Mesh, skipped: &mut Vec<String>) -> Result<Vec<PrimitiveMesh>> {
+    use gltf::mesh::Mode;
+    let mut out = Vec::new();
+    for p in m.primitives() {
+        let at = format!("meshes[{}].primitives[{}]", m.index(), p.index());
+        let mode = p.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            skipped.push(at);
+            continue;
+        }
+        let attr = |name: &str| format!("{at}.attributes.{name}");
+        let position = p
+            .get(&gltf::Semantic::Positions)
+            .ok_or_else(|| located(src.path, &attr("POSITION"), "missing"))?;
+        let positions = read_floats::<3>(src, &position, &attr("POSITION"))?;
+        let n = positions.len();
+        let same_length = |v: &Vec<[f32; 3]>, name: &str| -> Result<()> {
+            match v.len() == n {
+                true => Ok(()),
+                false => Err(located(
+                    src.path,
+                    &attr(name),
+                    format!("{} elements for {n} positions", v.len()),
+                )),
+            }
+        };
+        let normals = match p.get(&gltf::Semantic::Normals) {
+            Some(a) => Some(read_floats::<3>(src, &a, &attr("NORMAL"))?),
+            None => None,
+        };
+        let texcoords = match p.get(&gltf::Semantic::TexCoords(0)) {
+            Some(a) => {
+                let uv = read_floats::<2>(src, &a, &attr("TEXCOORD_0"))?;
+                if uv.len() != n {
+                    return Err(located(
+                        src.path,
+                        &attr("TEXCOORD_0"),
+                        format!("{} elements for {n} positions", uv.len()),
+                    ));
+                }
+                Some(uv)
+            }
+            None => None,
+        };
+        let list: Vec<u32> = match p.indices() {
+            Some(a) => read_indices(src, &a, &format!("{at}.indices"), n)?,
+            None => (0..n as u32).collect(),
+        };
+        let indices = triangles(mode, &list);
+        let name = format!(
+            "{}#{}",
+            m.name().map_or_else(|| format!("mesh {}", m.index()), str::to_string),
+            p.index()
+        );
+        // Averaged face normals, vertices at one position counted as one (as for OBJ), so a
+        // texture seam does not split them.
+        let mut first_at = std::collections::HashMap::new();
+        let same_point: Vec<usize> = (0..n)
+            .map(|i| *first_at.entry(positions[i].map(|c| (c + 0.0).to_bits())).or_insert(i))
+            .collect();
+        let averaged = crate::mesh::vertex_normals(&positions, &indices, &same_point);
+        let normals = match normals {
+            Some(v) => {
+                same_length(&v, "NORMAL")?;
+                // A zero or non-finite given normal would fail validation: the averaged one
+                // replaces it, as for OBJ.
+                v.iter()
+                    .zip(&averaged)
+                    .map(|(g, f)| {
+                        let l = g.iter().map(|c| c * c).sum::<f32>().sqrt();
+                        if l.is_finite() && l > 1e-6 {
+                            g.map(|c| c / l)
+                        } else {
+                            *f
+                        }
+                    })
+                    .collect()
+            }
+            None => averaged,
+        };
+        let mut mesh = Mesh {
+            name,
+            positions,
+            normals,
+            texcoords,
+            indices,
+            known_closure: None,
+        };
+        if mesh.indices.is_empty() {
+            skipped.push(format!("{at} (no whole triangle)"));
+            continue;
+        }
+        mesh.validate().map_err(|e| located(src.path, &at, e))?;
+        if mesh.triangle_count() >= crate::mesh::REORDER_FROM_TRIANGLES {
+            mesh.optimize();
+        }
+        let (material, preset, double_sided) = material::map(src, &p.material(), &mesh)?;
+        out.push(PrimitiveMesh {
+            mesh: Arc::new(mesh),
+            material,
+            preset,
+            double_sided,
+        });
+    }
+    Ok(out)
+}
+
+/// Triangle-list indices from a primitive's `list` in `mode` (strips and fans converted, the
+/// winding of each kept as the specification orders it; an unfinished triangle dropped).
+fn triangles(mode: gltf::mesh::Mode, list: &[u32]) -> Vec<u32> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::TriangleStrip => (2..list.len())
+            .flat_map(|i| {
+                let (a, b, c) = (list[i - 2], list[i - 1], list[i]);
+                if i % 2 == 0 {
+                    [a, b, c]
+                } else {
+                    [b, a, c]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..list.len()).flat_map(|i| [list[0], list[i - 1], list[i]]).collect(),
+        _ => list[..list.len() - list.len() % 3].to_vec(),
+    }
+}
+
+/// The camera framing every object, as an OBJ is framed.
+fn frame_all(scene: &mut Scene) {
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for o in &scene.objects {
+        for p in &o.mesh.positions {
+            let w = o
+                .transform
+                .transform_point3(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+            (lo, hi) = (lo.min(w), hi.max(w));
+        }
+    }
+    scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
+}
+
+/// The bytes of buffer `b`: the GLB's binary chunk, a data URI, or a file beside the glTF.
+fn load_buffer(path: &Path, policy: &PathPolicy, b: &gltf::Buffer, blob: Option<&[u8]>) -> Result<Vec<u8>> {
+    let at = format!("buffers[{}]", b.index());
+    let bytes = match b.source() {
+        gltf::buffer::Source::Bin => blob
+            .ok_or_else(|| located(path, &at, "refers to the GLB binary chunk, and the file has none"))?
+            .to_vec(),
+        gltf::buffer::Source::Uri(uri) => uri_bytes(path, policy, uri, &format!("{at}.uri"))?,
+    };
+    if bytes.len() < b.length() {
+        return Err(located(
+            path,
+            &format!("{at}.byteLength"),
+            format!("{} bytes declared, {} present", b.length(), bytes.len()),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// The bytes `uri` names: a base64 data URI, or a file resolved under `policy`.
+pub(crate) fn uri_bytes(path: &Path, policy: &PathPolicy, uri: &str, at: &str) -> Result<Vec<u8>> {
+    if let Some(data) = uri.strip_prefix("data:") {
+        let (_, payload) = data
+            .split_once(";base64,")
+            .ok_or_else(|| located(path, at, "a data URI that is not base64"))?;
+        use base64::Engine as _;
+        return base64::engine::general_purpose::STANDARD
+            .decode(payload)
+            .map_err(|e| located(path, at, format!("bad base64: {e}")));
+    }
+    let file: PathBuf = policy.resolve(path, &percent_decoded(uri))?;
+    std::fs::read(&file).map_err(|source| Error::Io { path: file, source })
+}
+
+/// `uri` with its %XX escapes decoded (glTF URIs are URI-encoded; file names rarely are).
+fn percent_decoded(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        match (
+            b[i],
+            b.get(i + 1).copied().and_then(hex),
+            b.get(i + 2).copied().and_then(hex),
+        ) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (c, _, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The gltf crate's error, located: a validation error names its JSON path.
+fn parse_error(path: &Path, e: gltf::Error) -> Error {
+    match e {
+        gltf::Error::Validation(errors) => match errors.first() {
+            Some((at, what)) => located(path, &at.to_string(), what),
+            None => located(path, "(document)", "invalid"),
+        },
+        other => Error::Scene {
+            path: Some(path.to_path_buf()),
+            message: format!("not a glTF 2.0 file: {other}"),
+        },
+    }
+}

@@ -1,0 +1,393 @@
+//! glTF 2.0 files, made here: the same mesh as OBJ and as glTF renders byte-identically; a
+//! node hierarchy composes its transforms; quantised and sparse accessors decode; a GLB
+//! renders through the binary; every malformed file gives one located error.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use ashade::shading::Preset;
+use ashade::Scene;
+use common::{assert_clean, differing_pixels, renderer};
+use glam::{DMat4, DQuat, DVec3};
+use serde_json::{json, Value};
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A glTF under construction: one buffer, its views and accessors appended as data goes in.
+struct Builder {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Builder {
+    fn new() -> Builder {
+        Builder {
+            bin: Vec::new(),
+            views: Vec::new(),
+            accessors: Vec::new(),
+        }
+    }
+
+    /// Appends `bytes` as a view; returns its index.
+    fn view(&mut self, bytes: &[u8]) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
+        self.bin.extend_from_slice(bytes);
+        self.views.len() - 1
+    }
+
+    /// An accessor over a new view of `bytes`.
+    fn accessor(&mut self, bytes: &[u8], component: u32, kind: &str, count: usize, extra: Value) -> usize {
+        let view = self.view(bytes);
+        let mut a = json!({"bufferView": view, "componentType": component, "type": kind, "count": count});
+        if let (Some(a), Value::Object(e)) = (a.as_object_mut(), extra) {
+            a.extend(e);
+        }
+        self.accessors.push(a);
+        self.accessors.len() - 1
+    }
+
+    fn floats(&mut self, v: &[[f32; 3]]) -> usize {
+        let bytes: Vec<u8> = v.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let (lo, hi) = v.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            (
+                std::array::from_fn(|k| lo[k].min(p[k])),
+                std::array::from_fn(|k| hi[k].max(p[k])),
+            )
+        });
+        self.accessor(&bytes, 5126, "VEC3", v.len(), json!({"min": lo, "max": hi}))
+    }
+
+    fn indices(&mut self, ix: &[u32]) -> usize {
+        let bytes: Vec<u8> = ix.iter().flat_map(|i| i.to_le_bytes()).collect();
+        self.accessor(&bytes, 5125, "SCALAR", ix.len(), json!({}))
+    }
+
+    /// The whole document, with `rest` (meshes, nodes, scenes…) merged in, its buffer a data URI.
+    fn document(&self, rest: Value) -> Value {
+        use base64::Engine as _;
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&self.bin)
+        );
+        let mut doc = json!({
+            "asset": {"version": "2.0"},
+            "buffers": [{"byteLength": self.bin.len(), "uri": uri}],
+            "bufferViews": self.views,
+            "accessors": self.accessors,
+        });
+        if let (Some(d), Value::Object(r)) = (doc.as_object_mut(), rest) {
+            d.extend(r);
+        }
+        doc
+    }
+
+    /// The document as a GLB: the buffer as the binary chunk.
+    fn glb(&self, rest: Value) -> Vec<u8> {
+        let mut doc = self.document(rest);
+        doc["buffers"] = json!([{"byteLength": self.bin.len()}]);
+        let mut json = serde_json::to_vec(&doc).unwrap();
+        while !json.len().is_multiple_of(4) {
+            json.push(b' ');
+        }
+        let mut bin = self.bin.clone();
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let total = 12 + 8 + json.len() + 8 + bin.len();
+        let mut out = Vec::new();
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(total as u32).to_le_bytes());
+        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&json);
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+        out
+    }
+}
+
+/// The mesh's primitive, materialised as `color` with no metal and full roughness.
+fn mesh_json(b: &mut Builder, m: &ashade::mesh::Mesh, color: [f32; 3]) -> Value {
+    let (pos, nrm, ix) = (b.floats(&m.positions), b.floats(&m.normals), b.indices(&m.indices));
+    json!({
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": ix, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {
+            "baseColorFactor": [color[0], color[1], color[2], 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}}],
+    })
+}
+
+/// `a` with `b`'s keys added.
+fn merged(mut a: Value, b: Value) -> Value {
+    if let (Some(a), Value::Object(b)) = (a.as_object_mut(), b) {
+        a.extend(b);
+    }
+    a
+}
+
+fn write(dir: &Path, name: &str, doc: &Value) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_vec_pretty(doc).unwrap()).unwrap();
+    p
+}
+
+/// The mesh as OBJ text, one `v`/`vn` per vertex and faces in the same order.
+fn obj_text(m: &ashade::mesh::Mesh) -> String {
+    let mut s = String::new();
+    for p in &m.positions {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for n in &m.normals {
+        s += &format!("vn {} {} {}\n", n[0], n[1], n[2]);
+    }
+    for t in m.indices.chunks_exact(3) {
+        s += &format!("f {0}//{0} {1}//{1} {2}//{2}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+#[test]
+fn the_same_mesh_as_obj_and_as_gltf_renders_byte_identically() {
+    let dir = out_dir("gltf-vs-obj");
+    let mesh = ashade::mesh::torus(12).unwrap();
+    // Positions and normals that print and parse back exactly, so both files hold one mesh.
+    let round =
+        |v: &[[f32; 3]]| -> Vec<[f32; 3]> { v.iter().map(|p| p.map(|c| format!("{c}").parse().unwrap())).collect() };
+    let mesh = ashade::mesh::Mesh {
+        positions: round(&mesh.positions),
+        normals: round(&mesh.normals),
+        texcoords: None,
+        ..mesh
+    };
+    std::fs::write(dir.join("torus.obj"), obj_text(&mesh)).unwrap();
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &mesh, ashade::scene::Material::default().color);
+    let doc = b.document(merged(
+        json!({"nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}),
+        rest,
+    ));
+    let gltf = write(&dir, "torus.gltf", &doc);
+    let mut r = renderer();
+    for preset in [Preset::Flat, Preset::Gouraud, Preset::Gooch] {
+        let mut a = Scene::from_obj(&dir.join("torus.obj")).unwrap();
+        let mut g = Scene::from_gltf(&gltf).unwrap();
+        assert_eq!(g.objects.len(), 1);
+        assert_eq!(
+            g.objects[0].mesh.indices.len(),
+            a.objects[0].mesh.indices.len(),
+            "the same triangles"
+        );
+        assert_eq!(a.camera, g.camera, "framed alike");
+        for s in [&mut a, &mut g] {
+            s.size = (160, 120);
+            s.set_preset(preset);
+            // The glTF's highlight colour is its F0 (0.04); the OBJ's the lecture's 1.
+            s.objects[0].material.specular = [1.0; 3];
+            s.objects[0].material.shininess = 32.0;
+        }
+        let (fa, fg) = (r.render(&a).unwrap(), r.render(&g).unwrap());
+        assert!(common::lit_pixels(&fa) > 500, "{preset}: in view");
+        assert_eq!(differing_pixels(&fa, &fg), 0, "{preset}: OBJ and glTF differ");
+    }
+    assert_clean(r);
+}
+
+#[test]
+fn a_three_level_hierarchy_with_a_rotation_and_a_mirror_composes_its_transforms() {
+    let dir = out_dir("gltf-nodes");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.5, 0.5, 0.5]);
+    let q = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
+    let mirror = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
+    let mut doc = b.document(rest);
+    doc["nodes"] = json!([
+        {"translation": [1.0, 0.0, 0.0], "children": [1]},
+        {"rotation": [q.x, q.y, q.z, q.w], "scale": [2.0, 2.0, 2.0], "children": [2]},
+        {"matrix": mirror.to_cols_array(), "translation": null, "mesh": 0},
+    ]);
+    doc["nodes"][2].as_object_mut().unwrap().remove("translation");
+    doc["scenes"] = json!([{"nodes": [0]}]);
+    let s = Scene::from_gltf(&write(&dir, "nodes.gltf", &doc)).unwrap();
+    assert_eq!(s.objects.len(), 1);
+    let expected = DMat4::from_translation(DVec3::X)
+        * DMat4::from_scale_rotation_translation(DVec3::splat(2.0), q, DVec3::ZERO)
+        * mirror;
+    let got = s.objects[0].transform;
+    assert!(got.abs_diff_eq(expected, 1e-6), "{got:?}\n!= {expected:?}");
+    // A corner goes where the product sends it: (1,1,1), mirrored (−1,1,1), doubled (−2,2,2),
+    // turned 90° about Y (x, z) → (z, −x): (2,2,2), moved by +X: (3,2,2).
+    let c = got.transform_point3(DVec3::ONE);
+    assert!(c.abs_diff_eq(DVec3::new(3.0, 2.0, 2.0), 1e-6), "{c}");
+    let mut r = renderer();
+    let mut s = s;
+    s.size = (96, 96);
+    let f = r.render(&s).unwrap();
+    assert!(
+        common::lit_pixels(&f) > 500,
+        "the mirrored cube is drawn (culled on the right side)"
+    );
+    drop(f);
+    assert_clean(r);
+}
+
+#[test]
+fn quantised_and_sparse_accessors_decode_to_the_positions_they_encode() {
+    let dir = out_dir("gltf-accessors");
+    let mut b = Builder::new();
+    // A triangle as normalised i16 (KHR_mesh_quantization), its third vertex replaced by a
+    // sparse substitution.
+    let q: Vec<u8> = [[0i16, 0, 0, 0], [32767, 0, 0, 0], [0, 0, 0, 0]]
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let view = b.view(&q);
+    let sparse_ix = b.view(&2u16.to_le_bytes());
+    let sparse_val: Vec<u8> = [0i16, 32767, 0].iter().flat_map(|c| c.to_le_bytes()).collect();
+    let sparse_v = b.view(&sparse_val);
+    b.views[view]["byteStride"] = json!(8);
+    b.accessors.push(json!({
+        "bufferView": view, "componentType": 5122, "normalized": true, "type": "VEC3", "count": 3,
+        "min": [0, 0, 0], "max": [1, 1, 0],
+        "sparse": {"count": 1, "indices": {"bufferView": sparse_ix, "componentType": 5123},
+                   "values": {"bufferView": sparse_v}}
+    }));
+    let mut doc = b.document(json!({
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+        "extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "quantised.gltf", &doc)).unwrap();
+    assert_eq!(
+        s.objects[0].mesh.positions,
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    );
+    // No normals given: the face normal, +Z for this counter-clockwise triangle.
+    assert!(s.objects[0].mesh.normals.iter().all(|n| *n == [0.0, 0.0, 1.0]));
+    // A required extension that is not read is refused by name.
+    doc["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    let e = Scene::from_gltf(&write(&dir, "draco.gltf", &doc))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("KHR_draco_mesh_compression") && e.contains("extensionsRequired"),
+        "{e}"
+    );
+}
+
+/// Writes `doc` after `edit`, and returns the load's error text.
+fn refused(dir: &Path, name: &str, doc: &Value, edit: impl FnOnce(&mut Value)) -> String {
+    let mut d = doc.clone();
+    edit(&mut d);
+    let p = write(dir, name, &d);
+    match Scene::from_gltf(&p) {
+        Ok(_) => panic!("{name}: loaded"),
+        Err(e) => {
+            let text = e.to_string();
+            assert!(text.contains(name), "{name}: the message names the file: {text}");
+            assert!(!text.contains('\n'), "{name}: one line: {text}");
+            text
+        }
+    }
+}
+
+#[test]
+fn every_malformed_file_gives_one_located_error() {
+    let dir = out_dir("gltf-bad");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.5; 3]);
+    let mut doc = b.document(rest);
+    doc["nodes"] = json!([{"mesh": 0}]);
+    doc["scenes"] = json!([{"nodes": [0]}]);
+    Scene::from_gltf(&write(&dir, "good.gltf", &doc)).expect("the unbroken file loads");
+    let e = refused(&dir, "count.gltf", &doc, |d| {
+        d["accessors"][0]["count"] = json!(1_000_000)
+    });
+    assert!(e.contains("accessors[0]") || e.contains("POSITION"), "{e}");
+    let e = refused(&dir, "offset.gltf", &doc, |d| {
+        d["bufferViews"][0]["byteOffset"] = json!(1 << 30)
+    });
+    assert!(e.contains("bufferViews[0]"), "{e}");
+    let e = refused(&dir, "stride.gltf", &doc, |d| {
+        d["bufferViews"][0]["byteStride"] = json!(4)
+    });
+    assert!(e.contains("POSITION") || e.contains("bufferViews"), "{e}");
+    let e = refused(&dir, "index.gltf", &doc, |d| {
+        d["meshes"][0]["primitives"][0]["indices"] = json!(1)
+    });
+    assert!(e.contains("indices"), "{e}");
+    let e = refused(&dir, "missing.gltf", &doc, |d| {
+        d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9)
+    });
+    assert!(e.contains("meshes[0].primitives[0].attributes"), "{e}");
+    let e = refused(&dir, "cycle.gltf", &doc, |d| {
+        d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}])
+    });
+    assert!(e.contains("nodes["), "{e}");
+    let e = refused(&dir, "huge-index.gltf", &doc, |d| {
+        d["accessors"][2]["count"] = json!(u32::MAX)
+    });
+    assert!(e.contains("accessors[2]") || e.contains("indices"), "{e}");
+    let e = refused(&dir, "nan.gltf", &doc, |d| {
+        d["nodes"][0]["translation"] = json!([1e308, 1e308, 1e308])
+    });
+    assert!(
+        e.contains("nodes[0]") || e.contains("transform") || e.contains("finite"),
+        "{e}"
+    );
+    std::fs::write(dir.join("json.gltf"), b"{\"asset\": {\"version\": \"2.0\"},").unwrap();
+    let e = Scene::from_gltf(&dir.join("json.gltf")).err().unwrap().to_string();
+    assert!(e.contains("json.gltf") && e.contains("glTF"), "{e}");
+}
+
+#[test]
+fn a_glb_renders_through_the_binary_and_points_are_skipped_with_a_warning() {
+    let dir = out_dir("gltf-glb");
+    let mut b = Builder::new();
+    let mut rest = mesh_json(&mut b, &ashade::mesh::uv_sphere(12).unwrap(), [0.2, 0.6, 0.3]);
+    let pos = rest["meshes"][0]["primitives"][0]["attributes"]["POSITION"].clone();
+    rest["meshes"][0]["primitives"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"attributes": {"POSITION": pos}, "mode": 0}));
+    let glb = b.glb(merged(
+        json!({"nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}),
+        rest,
+    ));
+    let path = dir.join("sphere.glb");
+    std::fs::write(&path, glb).unwrap();
+    let s = Scene::open(&path, false).unwrap();
+    assert_eq!(s.objects.len(), 1, "the points primitive is not an object");
+    assert!(
+        s.warnings.iter().any(|w| w.contains("primitives[1]")),
+        "{:?}",
+        s.warnings
+    );
+    let png = dir.join("sphere.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .args(["render", "--mode", "phong", "-o"])
+        .arg(&png)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("primitives[1]"), "the warning is shown: {stderr}");
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert!(
+        img.pixels().filter(|p| p.0 != [0, 0, 0]).count() > 10_000,
+        "the sphere is drawn"
+    );
+}
