@@ -24,7 +24,6 @@ pub mod budget;
 pub mod conform;
 mod error;
 mod frame;
-pub mod gltf;
 pub mod mesh;
 pub mod metrics;
 pub mod paths;

@@ -86,29 +86,6 @@ pub fn to_rgb8(width: u32, height: u32, color: &[DVec3]) -> RgbImage {
 /// The RMSE that rounding to 8 bits alone gives: a uniform error of ±1/2 step.
 pub const EIGHT_BIT_FLOOR: f64 = 1.0 / (255.0 * 3.464_101_615_137_754_6);
 
-/// The error figures of one frame against a reference: over all pixels against `boxed`
-/// (box-filtered, what a viewer sees) and, where the frame carries its coverage (one sample),
-/// over the pixels both cover against `centre`'s values at the pixel centres: the shading
-/// error alone.
-pub fn frame_error(
-    frame: &crate::Frame,
-    boxed: &crate::reference::RefImage,
-    centre: &crate::reference::RefImage,
-) -> (ErrorStats, Option<ErrorStats>) {
-    let actual = to_linear(&frame.to_rgb8());
-    let all = error_stats(frame.width, frame.height, &actual, &boxed.color, None);
-    let shading = frame.covered.as_ref().map(|c| {
-        error_stats(
-            frame.width,
-            frame.height,
-            &actual,
-            &centre.color,
-            Some((c, &centre.covered)),
-        )
-    });
-    (all, shading)
-}
-
 /// Statistics of `actual` against `expected` (same size). With coverage masks, max/RMSE/PSNR
 /// are taken over the pixels both cover and the pixels one covers alone are counted; FLIP is
 /// always over the whole 8-bit images.

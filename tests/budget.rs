@@ -5,8 +5,8 @@ mod common;
 
 use ashade::bench::scene_for;
 use ashade::budget;
-use ashade::metrics::frame_error;
 use ashade::reference::exact_supersampled;
+use ashade::reference::frame_error;
 use ashade::shading::Preset;
 use ashade::DrawOptions;
 use common::{assert_clean, renderer};

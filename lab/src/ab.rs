@@ -329,7 +329,7 @@ pub fn normals_ab(
                         ..Default::default()
                     },
                 )?;
-                rmse[k] = ashade::metrics::frame_error(&f, &exact, &exact)
+                rmse[k] = ashade::reference::frame_error(&f, &exact, &exact)
                     .1
                     .map_or(f64::NAN, |e| e.rmse);
             }

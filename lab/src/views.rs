@@ -17,8 +17,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::budget::{case_scene, solid_base, views};
 use ashade::budget::TESSELLATIONS;
-use ashade::metrics::frame_error;
 use ashade::reference::exact_supersampled;
+use ashade::reference::frame_error;
 use ashade::{DrawOptions, Renderer, Result};
 
 /// The output sizes of `--views`.

@@ -24,7 +24,8 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::metrics::{frame_error, EIGHT_BIT_FLOOR};
+use crate::metrics::EIGHT_BIT_FLOOR;
+use crate::reference::frame_error;
 use crate::reference::{exact_supersampled, RefImage};
 use crate::shading::Preset;
 use crate::stats::quartiles;

@@ -118,7 +118,7 @@ fn thumbnail(
                     case.sample_shading = s.per_sample;
                     let p = r.prepare(&case)?;
                     let frame = r.draw(&p)?;
-                    Ok(crate::metrics::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
+                    Ok(crate::reference::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
                 })
                 .collect()
         })

@@ -267,6 +267,23 @@ pub fn face_normal(a: DVec3, b: DVec3, c: DVec3) -> Option<DVec3> {
     (len > 1e-12 * scale && len.is_finite()).then(|| n / len)
 }
 
+/// Normals a file gives, each normalised, where they are usable; a zero or non-finite one is
+/// replaced by the averaged normal at its vertex (`averaged`, from [`vertex_normals`]).
+pub fn given_or_averaged(given: &[[f32; 3]], averaged: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    given
+        .iter()
+        .zip(averaged)
+        .map(|(g, a)| {
+            let len = g.iter().map(|c| c * c).sum::<f32>().sqrt();
+            if len.is_finite() && len > 1e-6 {
+                g.map(|c| c / len)
+            } else {
+                *a
+            }
+        })
+        .collect()
+}
+
 /// Vertex normals as the lecture defines them: the normalised average of the unit normals of
 /// the triangles that share each vertex. `same_point[i]` names the vertex whose position `i`
 /// shares (so texture seams do not split normals); degenerate triangles contribute nothing.

@@ -311,20 +311,9 @@ fn merge(path: &Path, models: &[tobj::Model]) -> Result<(Mesh, Option<usize>)> {
         });
     }
     let averaged = vertex_normals(&mesh.positions, &mesh.indices, &point_of);
+    // A zero or non-finite normal in the file is replaced by the averaged face normal.
     mesh.normals = if all_have_normals {
-        // A zero or non-finite normal in the file is replaced by the averaged face normal.
-        file_normals
-            .iter()
-            .zip(&averaged)
-            .map(|(f, a)| {
-                let len = f.iter().map(|c| c * c).sum::<f32>().sqrt();
-                if len.is_finite() && len > 1e-6 {
-                    f.map(|c| c / len)
-                } else {
-                    *a
-                }
-            })
-            .collect()
+        super::given_or_averaged(&file_normals, &averaged)
     } else {
         averaged
     };

@@ -243,3 +243,26 @@ pub fn trace(scene: &Scene, origin: DVec3, dir: DVec3) -> Option<(usize, Hit)> {
         .filter_map(|(k, o)| ray_cast(&o.mesh, &o.transform, origin, dir).map(|h| (k, h)))
         .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance))
 }
+
+/// The error figures of one frame against a reference: over all pixels against `boxed`
+/// (box-filtered, what a viewer sees) and, where the frame carries its coverage (one sample),
+/// over the pixels both cover against `centre`'s values at the pixel centres: the shading
+/// error alone.
+pub fn frame_error(
+    frame: &crate::Frame,
+    boxed: &RefImage,
+    centre: &RefImage,
+) -> (crate::metrics::ErrorStats, Option<crate::metrics::ErrorStats>) {
+    let actual = crate::metrics::to_linear(&frame.to_rgb8());
+    let all = crate::metrics::error_stats(frame.width, frame.height, &actual, &boxed.color, None);
+    let shading = frame.covered.as_ref().map(|c| {
+        crate::metrics::error_stats(
+            frame.width,
+            frame.height,
+            &actual,
+            &centre.color,
+            Some((c, &centre.covered)),
+        )
+    });
+    (all, shading)
+}

@@ -6,6 +6,7 @@
 
 mod camera;
 mod file;
+pub mod gltf;
 mod overrides;
 mod texture;
 
@@ -299,10 +300,10 @@ impl Scene {
         file::load(path, &PathPolicy::confined_to_folder_of(path))
     }
 
-    /// A glTF 2.0 scene (`.gltf` or `.glb`; see [`crate::gltf`]), lit like the canonical
+    /// A glTF 2.0 scene (`.gltf` or `.glb`; see [`gltf`]), lit like the canonical
     /// scene, framed by the camera. Files it names must lie in its folder.
     pub fn from_gltf(path: &Path) -> Result<Scene> {
-        crate::gltf::load(path, &PathPolicy::confined_to_folder_of(path))
+        gltf::load(path, &PathPolicy::confined_to_folder_of(path))
     }
 
     /// Loads `path` as an OBJ when it ends in `.obj`, as glTF when it ends in `.gltf` or
@@ -317,7 +318,7 @@ impl Scene {
         let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
         match ext.as_deref() {
             Some("obj") => Scene::from_obj_with(path, &policy),
-            Some("gltf" | "glb") => crate::gltf::load(path, &policy),
+            Some("gltf" | "glb") => gltf::load(path, &policy),
             _ => file::load(path, &policy),
         }
     }

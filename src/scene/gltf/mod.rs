@@ -248,19 +248,8 @@ fn read_mesh(src: &Source, m: &gltf::Mesh, skipped: &mut Vec<String>) -> Result<
         let normals = match normals {
             Some(v) => {
                 same_length(&v, "NORMAL")?;
-                // A zero or non-finite given normal would fail validation: the averaged one
-                // replaces it, as for OBJ.
-                v.iter()
-                    .zip(&averaged)
-                    .map(|(g, f)| {
-                        let l = g.iter().map(|c| c * c).sum::<f32>().sqrt();
-                        if l.is_finite() && l > 1e-6 {
-                            g.map(|c| c / l)
-                        } else {
-                            *f
-                        }
-                    })
-                    .collect()
+                // A zero or non-finite given normal gets the averaged one, as for OBJ.
+                crate::mesh::given_or_averaged(&v, &averaged)
             }
             None => averaged,
         };
