@@ -391,3 +391,98 @@ fn a_glb_renders_through_the_binary_and_points_are_skipped_with_a_warning() {
         "the sphere is drawn"
     );
 }
+
+#[test]
+fn a_gltf_camera_views_the_scene_as_the_camera_it_describes() {
+    let dir = out_dir("gltf-camera");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.7, 0.4, 0.2]);
+    let mut doc = b.document(rest);
+    // Turned 30° about Y and moved back along its own +Z: it looks down its −Z at the origin.
+    let q = DQuat::from_rotation_y(30f64.to_radians());
+    let eye = q * DVec3::new(0.0, 0.0, 4.0);
+    doc["nodes"] = json!([
+        {"mesh": 0},
+        {"camera": 0, "rotation": [q.x, q.y, q.z, q.w], "translation": eye.to_array()},
+        {"camera": 1, "translation": [0.0, 6.0, 0.0], "rotation": [-0.5f64.sqrt(), 0.0, 0.0, 0.5f64.sqrt()]},
+    ]);
+    doc["cameras"] = json!([
+        {"type": "perspective", "name": "front", "perspective": {"yfov": 0.7, "znear": 0.1, "zfar": 50.0, "aspectRatio": 1.0}},
+        {"type": "perspective", "name": "top", "perspective": {"yfov": 0.9, "znear": 0.5}},
+    ]);
+    doc["scenes"] = json!([{"nodes": [0, 1, 2]}]);
+    let s = Scene::from_gltf(&write(&dir, "camera.gltf", &doc)).unwrap();
+    assert_eq!(
+        s.cameras.iter().map(|c| c.0.as_str()).collect::<Vec<_>>(),
+        ["front", "top"]
+    );
+    let described = ashade::scene::Camera {
+        eye,
+        target: DVec3::ZERO,
+        up: DVec3::Y,
+        fov_y_deg: 0.7f64.to_degrees(),
+        near: 0.1,
+        far: 50.0,
+    };
+    // glTF stores f32: the same camera to f32's precision.
+    let (a, b) = (s.camera.view_projection(1.5), described.view_projection(1.5));
+    assert!(a.abs_diff_eq(b, 1e-6), "{a:?}\n!= {b:?}");
+    assert!((s.camera.eye - eye).length() < 1e-6);
+    let mut toml_like = s.clone();
+    toml_like.camera = described;
+    let (mut s, mut t) = (s, toml_like);
+    for x in [&mut s, &mut t] {
+        x.size = (120, 80);
+    }
+    let mut r = renderer();
+    let (fs, ft) = (r.render(&s).unwrap(), r.render(&t).unwrap());
+    assert!(common::lit_pixels(&fs) > 500, "the cube is in view");
+    assert_eq!(
+        differing_pixels(&fs, &ft),
+        0,
+        "the glTF camera and the one it describes differ"
+    );
+    // The second by name, with no zfar: an infinite far plane, looking down −Y.
+    s.use_camera("top").unwrap();
+    assert!(s.camera.far.is_infinite());
+    assert!((s.camera.target - s.camera.eye)
+        .normalize()
+        .abs_diff_eq(-DVec3::Y, 1e-6));
+    assert!(!r.render(&s).unwrap().rgba.is_empty());
+    let e = s.use_camera("5").err().unwrap().to_string();
+    assert!(e.contains("0: front") && e.contains("1: top"), "{e}");
+    assert_clean(r);
+}
+
+#[test]
+fn a_scene_file_places_a_gltf_as_an_object_and_a_bad_one_names_its_line() {
+    let dir = out_dir("gltf-toml");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.3, 0.5, 0.7]);
+    let mut doc = b.document(rest);
+    doc["nodes"] = json!([{"mesh": 0, "translation": [0.0, 1.0, 0.0]}]);
+    doc["scenes"] = json!([{"nodes": [0]}]);
+    write(&dir, "cube.gltf", &doc);
+    let toml = "[camera]\neye = [0, 2, 6]\ntarget = [0, 0, 0]\n\n[[object]]\nmesh = \"cube.gltf\"\ntranslate = [2, 0, 0]\nmode = \"phong\"\n";
+    std::fs::write(dir.join("scene.toml"), toml).unwrap();
+    let s = Scene::load(&dir.join("scene.toml")).unwrap();
+    assert_eq!(s.objects.len(), 1);
+    let o = &s.objects[0];
+    assert!(o
+        .transform
+        .abs_diff_eq(DMat4::from_translation(DVec3::new(2.0, 1.0, 0.0)), 1e-12));
+    assert_eq!(
+        o.shading,
+        Preset::Phong.shading(),
+        "the object's mode over the material's choice"
+    );
+    assert_eq!(o.material.color, [0.3, 0.5, 0.7], "the glTF's material");
+    let mut r = renderer();
+    let mut s = s;
+    s.size = (96, 64);
+    assert!(common::lit_pixels(&r.render(&s).unwrap()) > 300);
+    assert_clean(r);
+    std::fs::write(dir.join("bad.toml"), toml.replace("cube.gltf", "missing.glb")).unwrap();
+    let e = Scene::load(&dir.join("bad.toml")).err().unwrap().to_string();
+    assert!(e.contains("line 6") && e.contains("missing.glb"), "{e}");
+}

@@ -187,6 +187,10 @@ pub struct RenderArgs {
     /// Let a scene, OBJ or MTL name files outside its own folder.
     #[arg(long)]
     pub allow_outside_paths: bool,
+    /// View a glTF scene through its camera of this name or index (default: its first; a file
+    /// without cameras is framed automatically).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub camera: Option<String>,
     /// Print the render plan — pipelines, vertex layouts, buffers and their sizes, memory in
     /// total, what each object culls and why — instead of rendering.
     #[arg(long)]

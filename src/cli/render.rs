@@ -43,6 +43,9 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
         // Built at the asked tessellation straight away, not at 64 stacks and again.
         None => Scene::lecture_sphere(overrides.tessellation.take().unwrap_or(64))?,
     };
+    if let Some(which) = &args.camera {
+        scene.use_camera(which)?;
+    }
     scene.apply(&overrides)?;
     Ok(scene)
 }

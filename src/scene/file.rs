@@ -164,7 +164,13 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     }
     // Objects naming the same mesh share one copy (uploaded once).
     let mut meshes: Vec<(MeshSource, Arc<mesh::Mesh>, Option<mesh::ObjMaterial>)> = Vec::new();
+    let asked_mode = file.mode.is_some().then_some(scene_mode);
     for (k, o) in file.object.iter().enumerate() {
+        if is_gltf(o.mesh.get_ref()) {
+            let objects = l.gltf_objects(k, o, asked_mode, &mut scene.warnings)?;
+            scene.objects.extend(objects);
+            continue;
+        }
         let object = l.object(k, o, scene_mode, &mut meshes, &mut scene.warnings)?;
         scene.objects.push(object);
     }
@@ -291,7 +297,9 @@ impl Loader<'_> {
             other => {
                 return Err(self.at(
                     o.mesh.span(),
-                    format!("{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj path"),
+                    format!(
+                        "{which}: mesh {other:?} is neither sphere, torus, cube, plane nor an .obj, .gltf or .glb path"
+                    ),
                 ))
             }
         };
@@ -352,33 +360,56 @@ impl Loader<'_> {
             self.material(m, &mut material)?;
         }
         let preset = self.mode(o.mode.as_ref(), scene_mode)?;
-        let silhouettes = match &o.silhouettes {
-            None => preset.silhouettes().then(Silhouettes::default),
-            Some(SilhouettesFile::On(on)) => on.then(Silhouettes::default),
-            Some(SilhouettesFile::Styled(st)) => {
-                let d = Silhouettes::default();
-                Some(Silhouettes {
-                    width: st.width.unwrap_or(d.width),
-                    color: st.color.unwrap_or(d.color),
-                })
-            }
-        };
-        let r = o.rotate.unwrap_or([0.0; 3]).map(f64::to_radians);
-        let transform = DMat4::from_scale_rotation_translation(
-            v3(o.scale.unwrap_or([1.0; 3])),
-            DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
-            v3(o.translate.unwrap_or([0.0; 3])),
-        );
         Ok(Object {
             source,
             mesh,
-            transform,
+            transform: transform_of(o),
             material,
             shading: preset.shading(),
-            silhouettes,
+            silhouettes: silhouettes_of(o, preset),
             spin: v3(o.spin.unwrap_or([0.0; 3])),
             double_sided: o.double_sided,
         })
+    }
+
+    /// Object `k`, whose `mesh` is a glTF file: every primitive instance of its default scene,
+    /// the object's transform over each one's, drawn as its material chooses unless the
+    /// object or the scene asks for a `mode`; `[object.material]` keys override its material.
+    fn gltf_objects(
+        &self,
+        k: usize,
+        o: &ObjectFile,
+        scene_mode: Option<Preset>,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<Object>> {
+        let which = format!("object {}", k + 1);
+        let path = self
+            .policy
+            .resolve(self.path, o.mesh.get_ref())
+            .map_err(|e| self.at(o.mesh.span(), e.to_string()))?;
+        let loaded =
+            super::gltf::load(&path, self.policy).map_err(|e| self.at(o.mesh.span(), format!("{which}: {e}")))?;
+        warnings.extend(loaded.warnings);
+        let asked = match &o.mode {
+            Some(m) => Some(self.mode(Some(m), Preset::Flat)?),
+            None => scene_mode,
+        };
+        let outer = transform_of(o);
+        let mut objects = Vec::with_capacity(loaded.objects.len());
+        for mut g in loaded.objects {
+            if let Some(m) = &o.material {
+                self.material(m, &mut g.material)?;
+            }
+            if let Some(p) = asked {
+                g.shading = p.shading();
+            }
+            g.transform = outer * g.transform;
+            g.silhouettes = silhouettes_of(o, asked.unwrap_or(Preset::Flat));
+            g.spin = v3(o.spin.unwrap_or([0.0; 3]));
+            g.double_sided = o.double_sided.or(g.double_sided);
+            objects.push(g);
+        }
+        Ok(objects)
     }
 
     /// An object's `[object.material]` keys over what it had (defaults, or its MTL's).
@@ -400,5 +431,36 @@ impl Loader<'_> {
             };
         }
         Ok(())
+    }
+}
+
+/// Whether a `mesh` value names a glTF file.
+fn is_gltf(mesh: &str) -> bool {
+    let m = mesh.to_ascii_lowercase();
+    m.ends_with(".gltf") || m.ends_with(".glb")
+}
+
+/// An object's `translate`, `rotate` (degrees, applied Z, Y, X) and `scale`.
+fn transform_of(o: &ObjectFile) -> DMat4 {
+    let r = o.rotate.unwrap_or([0.0; 3]).map(f64::to_radians);
+    DMat4::from_scale_rotation_translation(
+        v3(o.scale.unwrap_or([1.0; 3])),
+        DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
+        v3(o.translate.unwrap_or([0.0; 3])),
+    )
+}
+
+/// An object's silhouettes: its `silhouettes` key, else its mode's default.
+fn silhouettes_of(o: &ObjectFile, preset: Preset) -> Option<Silhouettes> {
+    match &o.silhouettes {
+        None => preset.silhouettes().then(Silhouettes::default),
+        Some(SilhouettesFile::On(on)) => on.then(Silhouettes::default),
+        Some(SilhouettesFile::Styled(st)) => {
+            let d = Silhouettes::default();
+            Some(Silhouettes {
+                width: st.width.unwrap_or(d.width),
+                color: st.color.unwrap_or(d.color),
+            })
+        }
     }
 }

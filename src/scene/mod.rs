@@ -220,6 +220,9 @@ pub struct Scene {
     pub max_error: Option<f64>,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
+    /// The cameras a file defines (a glTF's), by name; `camera` is the first unless
+    /// [`Scene::use_camera`] picks another.
+    pub cameras: Vec<(String, Camera)>,
 }
 
 impl Scene {
@@ -263,6 +266,7 @@ impl Scene {
             max_error: None,
             sample_shading: false,
             warnings: Vec::new(),
+            cameras: Vec::new(),
         })
     }
 
@@ -320,6 +324,35 @@ impl Scene {
             Some("obj") => Scene::from_obj_with(path, &policy),
             Some("gltf" | "glb") => gltf::load(path, &policy),
             _ => file::load(path, &policy),
+        }
+    }
+
+    /// Views the scene through the file's camera named `which`, or at index `which`
+    /// (`--camera`); the error lists the cameras there are.
+    pub fn use_camera(&mut self, which: &str) -> Result<()> {
+        let found = match which.parse::<usize>() {
+            Ok(i) => self.cameras.get(i),
+            Err(_) => self.cameras.iter().find(|(name, _)| name == which),
+        };
+        match found {
+            Some((_, c)) => {
+                self.camera = *c;
+                Ok(())
+            }
+            None => {
+                let names: Vec<String> = self
+                    .cameras
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (n, _))| format!("{i}: {n}"))
+                    .collect();
+                let there = if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                };
+                Err(Error::limit("camera", which, format!("a camera of the file ({there})")))
+            }
         }
     }
 

@@ -115,6 +115,7 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         Some(s) => s.nodes().collect(),
         None => document.nodes().collect(),
     };
+    let mut cameras: Vec<(usize, (String, Camera))> = Vec::new();
     // A node has one parent at most, so reaching one twice means a cycle (or two parents).
     let mut reached = vec![false; document.nodes().len()];
     let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
@@ -134,6 +135,9 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 &format!("nodes[{}]", node.index()),
                 "a non-finite transform",
             ));
+        }
+        if let Some(c) = node.camera() {
+            cameras.push((node.index(), camera(path, &c, world)?));
         }
         if let Some(m) = node.mesh() {
             let slot = &mut meshes[m.index()];
@@ -170,8 +174,37 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         ));
     }
     frame_all(&mut scene);
+    // The file's cameras in node order; the first views the scene.
+    cameras.sort_by_key(|c| c.0);
+    scene.cameras = cameras.into_iter().map(|c| c.1).collect();
+    if let Some((_, c)) = scene.cameras.first() {
+        scene.camera = *c;
+    }
     scene.validate()?;
     Ok(scene)
+}
+
+/// A glTF camera seen from its node's world transform `world`: it looks down the node's −Z
+/// with +Y up. `yfov` is in radians; an absent `zfar` is an infinite far plane; the output's
+/// aspect ratio is used whatever `aspectRatio` says.
+fn camera(path: &Path, c: &gltf::Camera, world: DMat4) -> Result<(String, Camera)> {
+    let at = format!("cameras[{}]", c.index());
+    let name = c.name().map_or_else(|| format!("camera {}", c.index()), str::to_string);
+    let gltf::camera::Projection::Perspective(p) = c.projection() else {
+        return Err(located(path, &at, "orthographic cameras are not supported yet"));
+    };
+    let eye = world.transform_point3(DVec3::ZERO);
+    let forward = world.transform_vector3(-DVec3::Z).normalize_or_zero();
+    let camera = Camera {
+        eye,
+        target: eye + forward,
+        up: world.transform_vector3(DVec3::Y),
+        fov_y_deg: (p.yfov() as f64).to_degrees(),
+        near: p.znear() as f64,
+        far: p.zfar().map_or(f64::INFINITY, |f| f as f64),
+    };
+    camera.validate().map_err(|e| located(path, &at, e))?;
+    Ok((name, camera))
 }
 
 /// One primitive, read once however many nodes instance its mesh.
