@@ -15,3 +15,7 @@ done
 "$bin" render assets/models/spot/spot.obj --mode textured -o "$out/spot-textured.png"
 "$bin" render assets/models/teapot.obj --mode gooch --background 1,1,1 -o "$out/teapot-gooch.png"
 "$bin" render assets/models/teapot.obj -o "$out/teapot-flat.png"
+# The glTF sample: Spot written as a GLB with a camera (`ashade-lab export assets/models/spot/spot.obj
+# --orbit 140 --glb assets/models/spot/spot.glb`), its base colour texture sRGB.
+"$bin" render assets/models/spot/spot.glb --srgb -o "$out/spot-glb-textured.png"
+"$bin" render assets/models/spot/spot.glb --mode gooch --background 1,1,1 -o "$out/spot-glb-gooch.png"

@@ -1,5 +1,5 @@
-//! Property-based fuzzing of the loaders: OBJ, MTL and scene files assembled from their own
-//! grammar with hostile values (zero, negative, huge and wrapping indices; NaN, Inf and 1e39
+//! Property-based fuzzing of the loaders: OBJ, MTL, scene and glTF files assembled from their
+//! own grammar with hostile values (zero, negative, huge and wrapping indices; NaN, Inf and 1e39
 //! coordinates; missing fields; paths out of the folder; garbage lines). Whatever comes in,
 //! the loader returns a value or an error — it never panics — and a scene it accepts passes
 //! validation. Bounded by case count (a few seconds in `make test`); any failure proptest
@@ -129,4 +129,102 @@ proptest! {
             Err(_) => {}
         }
     }
+
+    #[test]
+    fn gltf_files_never_panic(
+        edits in proptest::collection::vec((0usize..GLTF_FIELDS.len(), gltf_value()), 0..6),
+        cut in proptest::option::of(0usize..600),
+    ) {
+        let dir = scratch("gltf");
+        let mut doc = gltf_document();
+        for (field, value) in &edits {
+            if let Some(slot) = doc.pointer_mut(GLTF_FIELDS[*field]) {
+                *slot = value.clone();
+            }
+        }
+        let mut bytes = serde_json::to_vec(&doc).unwrap();
+        if let Some(n) = cut {
+            bytes.truncate(n);
+        }
+        let path = dir.join("f.gltf");
+        std::fs::write(&path, &bytes).unwrap();
+        let loaded = std::panic::catch_unwind(|| Scene::from_gltf(&path));
+        prop_assert!(loaded.is_ok(), "panicked on:\n{}", String::from_utf8_lossy(&bytes));
+        match loaded {
+            Ok(Ok(scene)) => prop_assert!(scene.validate().is_ok(), "accepted but invalid"),
+            Ok(Err(e)) => prop_assert_eq!(e.to_string().lines().count(), 1, "not one line: {}", e),
+            Err(_) => {}
+        }
+    }
+}
+
+/// The fields the glTF fuzzer overwrites (JSON pointers into [`gltf_document`]).
+const GLTF_FIELDS: [&str; 16] = [
+    "/accessors/0/count",
+    "/accessors/0/byteOffset",
+    "/accessors/0/componentType",
+    "/accessors/0/type",
+    "/accessors/1/count",
+    "/accessors/1/componentType",
+    "/bufferViews/0/byteOffset",
+    "/bufferViews/0/byteLength",
+    "/bufferViews/0/byteStride",
+    "/bufferViews/1/buffer",
+    "/buffers/0/byteLength",
+    "/buffers/0/uri",
+    "/meshes/0/primitives/0/indices",
+    "/meshes/0/primitives/0/mode",
+    "/nodes/0/children",
+    "/nodes/0/matrix",
+];
+
+fn gltf_value() -> impl Strategy<Value = serde_json::Value> {
+    use serde_json::json;
+    prop_oneof![
+        (-3i64..40).prop_map(|i| json!(i)),
+        Just(json!(u32::MAX)),
+        Just(json!(i64::MAX)),
+        Just(json!(-1)),
+        Just(json!(1e300)),
+        Just(json!(5120)),
+        Just(json!(5126)),
+        Just(json!(5125)),
+        Just(json!("VEC2")),
+        Just(json!("MAT4")),
+        Just(json!("data:application/octet-stream;base64,AAAA")),
+        Just(json!("data:,raw")),
+        Just(json!("../../etc/passwd")),
+        Just(json!([0])),
+        Just(json!([0, 0])),
+        Just(json!([1e308, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 1])),
+        Just(json!(null)),
+        Just(json!({})),
+    ]
+}
+
+/// A valid glTF of one triangle (float positions, u16 indices) in a data-URI buffer.
+fn gltf_document() -> serde_json::Value {
+    use base64::Engine as _;
+    let mut bin: Vec<u8> = [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]]
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    bin.extend([0u16, 1, 2, 0].iter().flat_map(|i| i.to_le_bytes()));
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bin)
+    );
+    serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": bin.len(), "uri": uri}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "type": "VEC3", "count": 3, "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5123, "type": "SCALAR", "count": 3}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}]
+    })
 }

@@ -7,6 +7,7 @@ mod budget;
 mod extremes;
 mod fit;
 mod generate;
+mod glb;
 mod lod_fit;
 mod lod_model;
 mod mesh_order;
@@ -91,6 +92,30 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         meshes: Option<Vec<String>>,
     },
+    /// Write a scene's first object (a file, or with --sphere the N-stack sphere) as a GLB
+    /// and, with --obj, as an OBJ: the glTF pictures' assets and the load benchmark's meshes.
+    Export {
+        /// The scene, OBJ or glTF to export.
+        input: Option<PathBuf>,
+        /// Export the canonical sphere at this many stacks instead.
+        #[arg(long)]
+        sphere: Option<u32>,
+        /// The GLB to write.
+        #[arg(long)]
+        glb: Option<PathBuf>,
+        /// The OBJ to write (positions, normals, texture coordinates, faces).
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// Turn the camera this many degrees about the target (around its up axis) first.
+        #[arg(long, default_value_t = 0.0)]
+        orbit: f64,
+    },
+    /// Load one file (needs no device) and print the time it took and this process's peak
+    /// resident memory, for `docs/bench/gltf.md`.
+    Load {
+        /// The file.
+        file: PathBuf,
+    },
     /// Redraw the plots of a bench run (DIR/bench.csv) as SVG, into --out (needs no device).
     Plot {
         /// The folder of the bench run.
@@ -143,6 +168,42 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
     };
     match &cli.command {
         Command::Fit { dir, rust } => return fit_command(dir, rust.as_deref(), &write),
+        Command::Export {
+            input,
+            sphere,
+            glb,
+            obj,
+            orbit,
+        } => {
+            let mut scene = match (input, sphere) {
+                (_, Some(n)) => ashade::Scene::lecture_sphere(*n)?,
+                (Some(p), None) => ashade::Scene::open(p, false)?,
+                (None, None) => anyhow::bail!("export: give a file or --sphere N"),
+            };
+            let c = scene.camera;
+            let turn = glam::DQuat::from_axis_angle(c.up.normalize(), orbit.to_radians());
+            scene.camera.eye = c.target + turn * (c.eye - c.target);
+            if let Some(p) = glb {
+                glb::write_glb(&scene, p)?;
+            }
+            if let Some(p) = obj {
+                glb::write_obj(&scene, p)?;
+            }
+            return Ok(());
+        }
+        Command::Load { file } => {
+            let started = std::time::Instant::now();
+            let scene = ashade::Scene::open(file, false)?;
+            let took = started.elapsed();
+            println!(
+                "{}: {} triangles, loaded in {:.1} ms, peak resident {:.1} MiB",
+                file.display(),
+                scene.triangle_count(),
+                ms(took),
+                glb::peak_mib()?
+            );
+            return Ok(());
+        }
         Command::Plot { dir, caption_device } => {
             let rows: Vec<ashade::bench::BenchRow> = read_rows(&dir.join("bench.csv"))?;
             let mut sizes: Vec<(u32, u32)> = rows.iter().map(|r| (r.width, r.height)).collect();
@@ -255,7 +316,9 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             write("budget.md", &md)?;
             println!("{}", md.lines().take(6).collect::<Vec<_>>().join("\n"));
         }
-        Command::Fit { .. } | Command::Plot { .. } => unreachable!("handled before a device is made"),
+        Command::Fit { .. } | Command::Plot { .. } | Command::Export { .. } | Command::Load { .. } => {
+            unreachable!("handled before a device is made")
+        }
     }
     Ok(())
 }

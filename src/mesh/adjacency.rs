@@ -58,26 +58,55 @@ impl Adjacency {
             .filter(|&t| mesh.face_normal(t).is_some())
             .map(|t| t as u32)
             .collect();
-        let mut traversals = Vec::with_capacity(3 * triangles.len());
-        for &t in &triangles {
+        // Bucketed by the edge's lower id (a counting sort), then each short bucket sorted:
+        // linear in the triangles, where one sort of every traversal was not.
+        let welded = ids.len();
+        let traversal = |t: u32, k: usize| {
             let tri = mesh.triangle(t as usize);
+            let (i, j) = (tri[k] as u32, tri[(k + 1) % 3] as u32);
+            let (a, b) = (weld[i as usize], weld[j as usize]);
+            let forward = a < b;
+            let (lo, hi) = if forward { (a, b) } else { (b, a) };
+            Traversal {
+                key: (lo as u64) << 32 | hi as u64,
+                forward,
+                triangle: t,
+                ends: if forward { [i, j] } else { [j, i] },
+            }
+        };
+        let mut start = vec![0usize; welded + 1];
+        for &t in &triangles {
             for k in 0..3 {
-                let (i, j) = (tri[k] as u32, tri[(k + 1) % 3] as u32);
-                let (a, b) = (weld[i as usize], weld[j as usize]);
-                let forward = a < b;
-                let (lo, hi) = if forward { (a, b) } else { (b, a) };
-                traversals.push(Traversal {
-                    key: (lo as u64) << 32 | hi as u64,
-                    forward,
-                    triangle: t,
-                    ends: if forward { [i, j] } else { [j, i] },
-                });
+                start[(traversal(t, k).key >> 32) as usize + 1] += 1;
             }
         }
-        traversals.sort_unstable();
+        for v in 0..welded {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut traversals = vec![
+            Traversal {
+                key: 0,
+                forward: false,
+                triangle: 0,
+                ends: [0; 2],
+            };
+            3 * triangles.len()
+        ];
+        for &t in &triangles {
+            for k in 0..3 {
+                let tr = traversal(t, k);
+                let row = &mut fill[(tr.key >> 32) as usize];
+                traversals[*row] = tr;
+                *row += 1;
+            }
+        }
+        for v in 0..welded {
+            traversals[start[v]..start[v + 1]].sort_unstable();
+        }
         Adjacency {
             weld,
-            welded: ids.len(),
+            welded,
             triangles,
             traversals,
         }
