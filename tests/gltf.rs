@@ -486,3 +486,110 @@ fn a_scene_file_places_a_gltf_as_an_object_and_a_bad_one_names_its_line() {
     let e = Scene::load(&dir.join("bad.toml")).err().unwrap().to_string();
     assert!(e.contains("line 6") && e.contains("missing.glb"), "{e}");
 }
+
+#[test]
+fn an_animated_cube_at_half_a_second_is_the_interpolated_transform() {
+    let dir = out_dir("gltf-animation");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.6, 0.6, 0.2]);
+    let scalars = |b: &mut Builder, v: &[f32]| {
+        let bytes: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(
+            &bytes,
+            5126,
+            "SCALAR",
+            v.len(),
+            json!({"min": [v[0]], "max": [v[v.len() - 1]]}),
+        )
+    };
+    let vec = |b: &mut Builder, v: &[f32], kind: &str, n: usize| {
+        let bytes: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(&bytes, 5126, kind, n, json!({}))
+    };
+    let times = scalars(&mut b, &[0.0, 1.0]);
+    let moves = vec(&mut b, &[0.0, 0.0, 0.0, 2.0, 0.0, 0.0], "VEC3", 2);
+    let q = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
+    let turns = vec(
+        &mut b,
+        &[0.0, 0.0, 0.0, 1.0, q.x as f32, q.y as f32, q.z as f32, q.w as f32],
+        "VEC4",
+        2,
+    );
+    let step_times = scalars(&mut b, &[0.0, 0.4, 2.0]);
+    let steps = vec(&mut b, &[1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0], "VEC3", 3);
+    // CUBICSPLINE: (in-tangent, value, out-tangent) per key; zero tangents ease in and out.
+    let cubic = vec(
+        &mut b,
+        &[
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ],
+        "VEC3",
+        6,
+    );
+    let mut doc = b.document(rest);
+    doc["nodes"] = json!([{"mesh": 0, "children": [1]}, {"mesh": 0, "translation": [0.0, 0.0, -3.0]}]);
+    doc["scenes"] = json!([{"nodes": [0]}]);
+    doc["animations"] = json!([
+        {"name": "slide", "samplers": [
+            {"input": times, "output": moves, "interpolation": "LINEAR"},
+            {"input": times, "output": turns, "interpolation": "LINEAR"}],
+         "channels": [
+            {"sampler": 0, "target": {"node": 0, "path": "translation"}},
+            {"sampler": 1, "target": {"node": 0, "path": "rotation"}}]},
+        {"name": "other", "samplers": [
+            {"input": step_times, "output": steps, "interpolation": "STEP"},
+            {"input": times, "output": cubic, "interpolation": "CUBICSPLINE"}],
+         "channels": [
+            {"sampler": 0, "target": {"node": 0, "path": "scale"}},
+            {"sampler": 1, "target": {"node": 1, "path": "translation"}}]},
+    ]);
+    let mut s = Scene::from_gltf(&write(&dir, "animated.gltf", &doc)).unwrap();
+    assert!(s.is_animated());
+    assert_eq!(s.animations.len(), 2);
+    // Frame 15 at 30 fps: half way, so half the slide and half the turn (slerp).
+    let half = s.at_frame(15);
+    let expected = DMat4::from_rotation_translation(DQuat::IDENTITY.slerp(q, 0.5), DVec3::new(1.0, 0.0, 0.0));
+    assert!(
+        half.objects[0].transform.abs_diff_eq(expected, 1e-6),
+        "{:?}",
+        half.objects[0].transform
+    );
+    assert!(half.objects[1]
+        .transform
+        .abs_diff_eq(expected * DMat4::from_translation(-3.0 * DVec3::Z), 1e-6));
+    // The same frame as a still scene with that transform: the same bytes.
+    let mut still = s.clone();
+    still.animation = None;
+    still.objects[0].transform = expected;
+    still.objects[1].transform = expected * DMat4::from_translation(-3.0 * DVec3::Z);
+    let mut frame = half.clone();
+    for x in [&mut frame, &mut still] {
+        x.size = (96, 72);
+    }
+    let mut r = renderer();
+    let (fa, fb) = (r.render(&frame).unwrap(), r.render(&still).unwrap());
+    assert!(common::lit_pixels(&fa) > 200);
+    assert_eq!(differing_pixels(&fa, &fb), 0, "the animated frame and the still differ");
+    assert_clean(r);
+    // STEP holds each key; CUBICSPLINE with zero tangents is smoothstep between its keys.
+    s.use_animation("other").unwrap();
+    s.fps = 10.0;
+    let scale_at = |s: &Scene, k: u32| s.at_frame(k).objects[0].transform.x_axis.x;
+    // (The key at 0.4 s is 0.4 in f32, a little after frame 4's 0.4 s in f64.)
+    assert_eq!(
+        (scale_at(&s, 0), scale_at(&s, 3), scale_at(&s, 5), scale_at(&s, 30)),
+        (1.0, 1.0, 2.0, 3.0)
+    );
+    // The child's translation, under its parent's stepped scale.
+    let x_at = |k: u32| s.at_frame(k).objects[1].transform.w_axis.x;
+    let smooth = |u: f64| 4.0 * (3.0 * u * u - 2.0 * u * u * u);
+    for k in [0, 2, 5, 8, 10] {
+        let expected = scale_at(&s, k) * smooth(k as f64 / 10.0);
+        assert!(
+            (x_at(k) - expected).abs() < 1e-5,
+            "frame {k}: {} against {expected}",
+            x_at(k)
+        );
+    }
+    assert!(s.use_animation("9").err().unwrap().to_string().contains("0: slide"));
+}

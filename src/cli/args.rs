@@ -191,6 +191,12 @@ pub struct RenderArgs {
     /// without cameras is framed automatically).
     #[arg(long, value_name = "NAME|INDEX")]
     pub camera: Option<String>,
+    /// Play a glTF scene's animation of this name or index with --frames (default: its first).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub animation: Option<String>,
+    /// Frames per second at which --frames samples a glTF animation.
+    #[arg(long, default_value_t = 30.0, value_name = "FPS")]
+    pub fps: f64,
     /// Print the render plan — pipelines, vertex layouts, buffers and their sizes, memory in
     /// total, what each object culls and why — instead of rendering.
     #[arg(long)]

@@ -46,6 +46,13 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     if let Some(which) = &args.camera {
         scene.use_camera(which)?;
     }
+    if let Some(which) = &args.animation {
+        scene.use_animation(which)?;
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        return Err(ashade::Error::limit("--fps", args.fps, "a finite number > 0").into());
+    }
+    scene.fps = args.fps;
     scene.apply(&overrides)?;
     Ok(scene)
 }

@@ -223,6 +223,13 @@ pub struct Scene {
     /// The cameras a file defines (a glTF's), by name; `camera` is the first unless
     /// [`Scene::use_camera`] picks another.
     pub cameras: Vec<(String, Camera)>,
+    /// The animations a file defines (a glTF's).
+    pub animations: Vec<Arc<gltf::Animation>>,
+    /// The one [`Scene::at_frame`] plays (the first, unless [`Scene::use_animation`] picks
+    /// another), at [`Scene::fps`].
+    pub animation: Option<Arc<gltf::Animation>>,
+    /// Frames per second of a played animation (`--fps`).
+    pub fps: f64,
 }
 
 impl Scene {
@@ -267,6 +274,9 @@ impl Scene {
             sample_shading: false,
             warnings: Vec::new(),
             cameras: Vec::new(),
+            animations: Vec::new(),
+            animation: None,
+            fps: 30.0,
         })
     }
 
@@ -356,10 +366,52 @@ impl Scene {
         }
     }
 
-    /// The scene at frame `k` of an animation: every object turned by `k` times its spin,
+    /// Plays the file's animation named `which`, or at index `which` (`--animation`); the
+    /// error lists the animations there are.
+    pub fn use_animation(&mut self, which: &str) -> Result<()> {
+        let found = match which.parse::<usize>() {
+            Ok(i) => self.animations.get(i),
+            Err(_) => self.animations.iter().find(|a| a.name == which),
+        };
+        match found {
+            Some(a) => {
+                self.animation = Some(a.clone());
+                Ok(())
+            }
+            None => {
+                let names: Vec<String> = self
+                    .animations
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| format!("{i}: {}", a.name))
+                    .collect();
+                let there = if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                };
+                Err(Error::limit(
+                    "animation",
+                    which,
+                    format!("an animation of the file ({there})"),
+                ))
+            }
+        }
+    }
+
+    /// The scene at frame `k` of an animation: a file's animation sampled at k / fps, each
+    /// object placed down its node path; then every object turned by `k` times its spin,
     /// about its own origin, before its transform.
     pub fn at_frame(&self, k: u32) -> Scene {
         let mut s = self.clone();
+        if let Some(a) = &self.animation {
+            let placed = a.transforms_at(k as f64 / self.fps);
+            if placed.len() == s.objects.len() {
+                for (o, m) in s.objects.iter_mut().zip(placed) {
+                    o.transform = m;
+                }
+            }
+        }
         for o in &mut s.objects {
             if o.spin != DVec3::ZERO {
                 let a = (o.spin * k as f64).to_array().map(f64::to_radians);
@@ -369,9 +421,9 @@ impl Scene {
         s
     }
 
-    /// Whether any object is animated.
+    /// Whether any object is animated (a spin, or a file's animation).
     pub fn is_animated(&self) -> bool {
-        self.objects.iter().any(|o| o.spin != DVec3::ZERO)
+        self.animation.is_some() || self.objects.iter().any(|o| o.spin != DVec3::ZERO)
     }
 
     /// Replaces the lights with `light` alone.

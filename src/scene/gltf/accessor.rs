@@ -205,3 +205,12 @@ pub(super) fn read_indices(src: &Source, a: &gltf::Accessor, at: &str, vertices:
         None => Ok(v.into_iter().map(|i| i as u32).collect()),
     }
 }
+
+/// Accessor `a` as `width` f64 components an element (animation keys and values).
+pub(super) fn read_floats_any(src: &Source, a: &gltf::Accessor, at: &str, width: usize) -> Result<Vec<Vec<f64>>> {
+    let v = read(src, a, at, width)?;
+    if let Some(i) = v.iter().position(|c| !c.is_finite()) {
+        return Err(located(src.path, at, format!("element {} is not finite", i / width)));
+    }
+    Ok(v.chunks_exact(width).map(<[f64]>::to_vec).collect())
+}

@@ -13,7 +13,10 @@
 //! attributes.POSITION`); URIs outside the file's folder follow the OBJ's path policy.
 
 mod accessor;
+mod animation;
 mod material;
+
+pub use animation::Animation;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -116,10 +119,13 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         None => document.nodes().collect(),
     };
     let mut cameras: Vec<(usize, (String, Camera))> = Vec::new();
+    // Per object, the nodes from its root down (for animations).
+    let mut paths: Vec<Vec<usize>> = Vec::new();
     // A node has one parent at most, so reaching one twice means a cycle (or two parents).
     let mut reached = vec![false; document.nodes().len()];
-    let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
-    while let Some((node, parent)) = stack.pop() {
+    let mut stack: Vec<(gltf::Node, DMat4, Vec<usize>)> =
+        roots.into_iter().map(|n| (n, DMat4::IDENTITY, Vec::new())).collect();
+    while let Some((node, parent, mut path_to)) = stack.pop() {
         if std::mem::replace(&mut reached[node.index()], true) {
             return Err(located(
                 path,
@@ -127,8 +133,8 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 "reached twice: the node graph has a cycle, or a node two parents",
             ));
         }
-        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-        let world = parent * local;
+        path_to.push(node.index());
+        let world = parent * animation::Local::of(&node).matrix();
         if !world.is_finite() {
             return Err(located(
                 path,
@@ -145,6 +151,7 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 *slot = Some(read_mesh(&src, &m, &mut skipped)?);
             }
             for p in slot.iter().flatten() {
+                paths.push(path_to.clone());
                 scene.objects.push(Object {
                     source: MeshSource::File(path.to_path_buf()),
                     mesh: p.mesh.clone(),
@@ -157,7 +164,7 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
                 });
             }
         }
-        stack.extend(node.children().map(|c| (c, world)));
+        stack.extend(node.children().map(|c| (c, world, path_to.clone())));
     }
     if !skipped.is_empty() {
         scene.warnings.push(format!(
@@ -174,6 +181,26 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         ));
     }
     frame_all(&mut scene);
+    let rest: Vec<animation::Local> = document.nodes().map(|n| animation::Local::of(&n)).collect();
+    let mut morphs = false;
+    for a in document.animations() {
+        let (a, m) = Animation::read(&src, &a, rest.clone(), paths.clone())?;
+        morphs |= m;
+        scene.animations.push(Arc::new(a));
+    }
+    if morphs {
+        scene.warnings.push(format!(
+            "{}: morph target weights are not applied; the rest shape is drawn",
+            path.display()
+        ));
+    }
+    if document.skins().next().is_some() {
+        scene.warnings.push(format!(
+            "{}: skins are not applied; the rest pose is drawn",
+            path.display()
+        ));
+    }
+    scene.animation = scene.animations.first().cloned();
     // The file's cameras in node order; the first views the scene.
     cameras.sort_by_key(|c| c.0);
     scene.cameras = cameras.into_iter().map(|c| c.1).collect();
