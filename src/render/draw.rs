@@ -64,8 +64,8 @@ impl Renderer {
             draws.push(RecordedDraw {
                 pipeline,
                 layout: &self.layouts[d.kind.layout()].0,
-                set: sets[d.kind.layout()],
-                uniform_offset: uniform_offset + (slot as u64 * p.slot_bytes) as u32,
+                set: sets[slot][d.kind.layout()],
+                uniform_offset,
                 vertices: &m.vertices,
                 indices: m.indices.as_ref(),
                 count: m.count,
@@ -83,7 +83,7 @@ impl Renderer {
                 .flatten()
                 .collect(),
             readback: t.readback.as_ref(),
-            uniforms: &p.uniforms,
+            uniforms: &p.uniforms[slot],
             depth: if options.coverage {
                 t.depth_readback.as_ref().map(|b| (&t.depth, b))
             } else {

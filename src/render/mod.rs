@@ -248,10 +248,7 @@ impl Renderer {
         p.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object)?;
-            p.uniforms.write(
-                slot as u64 * p.slot_bytes + p.uniform_stride * k as u64,
-                bytemuck::bytes_of(&u),
-            )?;
+            p.uniforms[slot].write(p.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
             let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect);
             p.culls[slot].push(choice);
         }

@@ -55,15 +55,14 @@ pub struct Prepared {
     /// Vertices uploaded for mesh draws (not silhouettes).
     pub(super) mesh_vertices: usize,
     pub(super) meshes: Vec<MeshBuffers>,
-    /// Per object: its descriptor set for each pipeline layout it is drawn with (see
-    /// `PipelineKind::layout`), and its dynamic uniform offset.
-    pub(super) sets: Vec<([vk::DescriptorSet; 2], u32)>,
-    // Read by the GPU through the sets.
-    pub(super) uniforms: Buffer,
+    /// Per object: per frame-in-flight slot, its descriptor set for each pipeline layout it
+    /// is drawn with (see `PipelineKind::layout`); and its dynamic uniform offset.
+    pub(super) sets: Vec<([[vk::DescriptorSet; 2]; FRAMES_IN_FLIGHT], u32)>,
+    /// Per frame-in-flight slot, the uniform blocks its frames read through the sets: one
+    /// buffer a slot, so writing one slot's never waits for the other slot's frame.
+    pub(super) uniforms: [Buffer; FRAMES_IN_FLIGHT],
     /// Bytes between consecutive objects' uniform blocks.
     pub(super) uniform_stride: u64,
-    /// Bytes between the blocks of one frame-in-flight slot and the next.
-    pub(super) slot_bytes: u64,
     pub(super) _textures: Vec<Image>,
     // Frees the sets.
     pub(super) _pool: DescriptorPool,
@@ -78,9 +77,11 @@ pub struct Prepared {
 
 impl Drop for Prepared {
     fn drop(&mut self) {
-        // Every frame of this scene reads its uniform buffer: once that is idle, nothing
+        // Every frame of this scene reads a uniform buffer: once they are idle, nothing
         // pending uses its descriptor sets, textures or meshes either.
-        let _ = self.uniforms.wait_idle();
+        for u in &self.uniforms {
+            let _ = u.wait_idle();
+        }
     }
 }
 
@@ -218,26 +219,32 @@ impl Renderer {
         let pass_key = self.pass_for(scene, options.readback)?;
         let stride = uniform_stride(self.device.limits.min_uniform_buffer_offset_alignment);
         let n = scene.objects.len();
-        let uniforms = Buffer::new(
-            &self.device,
-            &BufferDesc {
-                name: "draw uniforms",
-                size: stride * (n * FRAMES_IN_FLIGHT) as u64,
-                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-                memory: MemoryUse::Upload,
-            },
-        )?;
+        let uniform_buffer = || {
+            Buffer::new(
+                &self.device,
+                &BufferDesc {
+                    name: "draw uniforms",
+                    size: stride * n as u64,
+                    usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    memory: MemoryUse::Upload,
+                },
+            )
+        };
+        let uniforms: [Buffer; FRAMES_IN_FLIGHT] = [uniform_buffer()?, uniform_buffer()?];
         let pool = self.descriptor_pool(scene)?;
         let mut b = Builder {
-            uploaded: uniforms.size(),
+            uploaded: stride * (n * FRAMES_IN_FLIGHT) as u64,
             ..Builder::default()
         };
         for (k, object) in scene.objects.iter().enumerate() {
-            let sets = self.object_sets(&pool, &uniforms, object)?;
+            let sets = [
+                self.object_sets(&pool, &uniforms[0], object)?,
+                self.object_sets(&pool, &uniforms[1], object)?,
+            ];
             b.sets.push((sets, (stride * k as u64) as u32));
             self.prepare_mesh(&mut b, scene, k, options, analysis, pass_key)?;
             if object.shading.textured {
-                self.prepare_texture(&mut b, k, object, sets[1])?;
+                self.prepare_texture(&mut b, k, object, [sets[0][1], sets[1][1]])?;
             }
         }
         // Silhouettes go last, over every surface.
@@ -257,7 +264,6 @@ impl Renderer {
             sets: b.sets,
             uniforms,
             uniform_stride: stride,
-            slot_bytes: stride * n as u64,
             _textures: b.textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
@@ -315,11 +321,13 @@ impl Renderer {
         })
     }
 
-    /// A pool with a plain set per object (its mesh or its silhouettes use it) and a textured
-    /// set per textured object; creates the sampler the first time a texture is needed.
+    /// A pool with, per frame-in-flight slot, a plain set per object (its mesh or its
+    /// silhouettes use it) and a textured set per textured object; creates the sampler the
+    /// first time a texture is needed.
     fn descriptor_pool(&mut self, scene: &Scene) -> Result<DescriptorPool> {
-        let textured = scene.objects.iter().filter(|o| o.shading.textured).count() as u32;
-        let set_count = scene.objects.len() as u32 + textured;
+        let slots = FRAMES_IN_FLIGHT as u32;
+        let textured = slots * scene.objects.iter().filter(|o| o.shading.textured).count() as u32;
+        let set_count = slots * scene.objects.len() as u32 + textured;
         let mut sizes = vec![vk::DescriptorPoolSize {
             ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
             descriptor_count: set_count,
@@ -436,7 +444,13 @@ impl Renderer {
 
     /// Object `k`'s texture, uploaded once however many materials share it, bound to its
     /// textured set.
-    fn prepare_texture(&mut self, b: &mut Builder, k: usize, object: &Object, set: vk::DescriptorSet) -> Result<()> {
+    fn prepare_texture(
+        &mut self,
+        b: &mut Builder,
+        k: usize,
+        object: &Object,
+        sets: [vk::DescriptorSet; FRAMES_IN_FLIGHT],
+    ) -> Result<()> {
         let t = object.material.texture.as_ref().ok_or_else(|| Error::Scene {
             path: None,
             message: format!("object {}: textured shading without a texture", k + 1),
@@ -448,7 +462,9 @@ impl Renderer {
         })?;
         b.upload_time += started.elapsed();
         if let (Some(i), Some(sampler)) = (index, &self.sampler) {
-            gpu::write_texture_descriptor(&self.device, set, 1, &b.textures[i], sampler);
+            for set in sets {
+                gpu::write_texture_descriptor(&self.device, set, 1, &b.textures[i], sampler);
+            }
         }
         Ok(())
     }
@@ -515,7 +531,7 @@ impl Renderer {
 struct Builder {
     draws: Vec<DrawItem>,
     facts: Vec<Option<MeshFacts>>,
-    sets: Vec<([vk::DescriptorSet; 2], u32)>,
+    sets: Vec<([[vk::DescriptorSet; 2]; FRAMES_IN_FLIGHT], u32)>,
     meshes: Vec<MeshBuffers>,
     /// Per (mesh, vertex format; `None` for silhouette edges): its index in `meshes`, or
     /// `None` when it has nothing to draw.
