@@ -72,8 +72,8 @@ pub(crate) fn edge_data(edges: &[crate::mesh::Edge]) -> Vec<f32> {
 pub(crate) struct Packed {
     /// Interleaved vertices in the format's layout.
     pub data: Vec<f32>,
-    /// Three indices per triangle; `None` for a de-indexed mesh (draw `vertices` in order).
-    pub indices: Option<Vec<u32>>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
     /// Vertices in `data`.
     pub vertices: usize,
 }
@@ -142,7 +142,7 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         }
         return Ok(Packed {
             data,
-            indices: Some(mesh.indices.clone()),
+            indices: mesh.indices.clone(),
             vertices: mesh.positions.len(),
         });
     }
@@ -166,7 +166,7 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
     }
     Ok(Packed {
         data,
-        indices: Some(list.indices),
+        indices: list.indices,
         vertices: list.source.len(),
     })
 }
@@ -223,7 +223,7 @@ mod tests {
                 let format = VertexFormat::new(Preset::Flat.shading(), point, NormalFormat::F32);
                 let packed = vertex_data(&m, format).unwrap();
                 let floats = format.layout().stride as usize / 4;
-                let ix = packed.indices.unwrap();
+                let ix = packed.indices;
                 let list = Provoking::new(&m);
                 assert_eq!(ix.len(), m.indices.len(), "{}", m.name);
                 for (t, tri) in ix.chunks_exact(3).enumerate() {

@@ -400,7 +400,7 @@ impl Renderer {
             let packed = vertex_data(&object.mesh, format)?;
             // Flat shading drops degenerate triangles; a mesh of nothing else draws nothing
             // (as its other modes draw nothing visible), with no zero-sized buffer.
-            if packed.vertices == 0 || packed.indices.as_ref().is_some_and(|ix| ix.is_empty()) {
+            if packed.vertices == 0 || packed.indices.is_empty() {
                 return Ok(None);
             }
             b.mesh_vertices += packed.vertices;
@@ -411,23 +411,17 @@ impl Renderer {
                 options.staged,
             )?;
             b.uploaded += vertices.size();
-            let (count, indices) = match packed.indices {
-                Some(ix) => {
-                    let buffer = self.upload_static(
-                        "indices",
-                        bytemuck::cast_slice(&ix),
-                        vk::BufferUsageFlags::INDEX_BUFFER,
-                        options.staged,
-                    )?;
-                    b.uploaded += buffer.size();
-                    (ix.len() as u32, Some(buffer))
-                }
-                None => (packed.vertices as u32, None),
-            };
+            let indices = self.upload_static(
+                "indices",
+                bytemuck::cast_slice(&packed.indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                options.staged,
+            )?;
+            b.uploaded += indices.size();
             Ok(Some(MeshBuffers {
                 vertices,
-                indices,
-                count,
+                indices: Some(indices),
+                count: packed.indices.len() as u32,
             }))
         })?;
         b.upload_time += started.elapsed();
