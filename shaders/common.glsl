@@ -36,12 +36,16 @@ layout(std140, binding = 0) uniform Draw {
     mat4 normalMatrix; // inverse-transpose of model's upper 3x3 (in a mat4 for std140)
     vec4 lightVec[MAX_LIGHTS];   // w = 0: xyz is the unit direction toward a distant light
                                  // w = 1: xyz is the light position (camera-relative)
-    vec4 lightColor[MAX_LIGHTS]; // c_l of each light
+    vec4 lightColor[MAX_LIGHTS]; // rgb: c_l of each light; w < 0: no falloff, else c_l / d^2
+                                 // windowed by 1 - d^4 w (w = 1 / range^4, 0: no range)
+    vec4 lightCone[MAX_LIGHTS];  // a spot's cone: clamp(dot(xyz, -l) + w, 0, 1)^2; (0, 1): none
     vec4 ambient;      // c_a
     vec4 albedo;       // c_r
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
     vec4 gooch;        // b, y, alpha, beta
     vec4 edgeColor;    // silhouette colour (rgb)
+    vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
+                       // the origin, (back, 0) for an orthographic view
 };
 
 // normalize() of a zero vector is undefined (x * inversesqrt(0)); fall back to `fallback`.
@@ -55,6 +59,22 @@ float specPow(float x, float p) {
     return x > 0.0 ? pow(x, p) : 0.0;
 }
 
+// Toward the eye from camera-relative `pos`, unit; `fallback` where that has no direction.
+vec3 toEye(vec3 pos, vec3 fallback) {
+    return safeNormalize(eyeVec.xyz - eyeVec.w * pos, fallback);
+}
+
+// What c_l of light i is multiplied by at the end of `toLight` (unnormalised, from the
+// surface): the spot cone times the distance falloff; exactly 1 for the lecture's lights.
+float attenuation(int i, vec3 toLight, vec3 l) {
+    float cone = clamp(dot(lightCone[i].xyz, -l) + lightCone[i].w, 0.0, 1.0);
+    float w = lightColor[i].w;
+    float d2 = max(dot(toLight, toLight), 1e-8);
+    float window = w > 0.0 ? clamp(1.0 - d2 * d2 * w, 0.0, 1.0) : 1.0;
+    float falloff = w < 0.0 ? 1.0 : window / d2;
+    return cone * cone * falloff;
+}
+
 // The colour at camera-relative point `pos` with unit normal `n`, before any texture, summed
 // over the lights: c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
 // warm by the first light and adds every light's highlight; the lecture's shader adds its
@@ -62,7 +82,7 @@ float specPow(float x, float p) {
 vec3 shade(vec3 n, vec3 pos) {
     // Toward the eye; a point at the eye itself has no direction, and then takes the
     // normal's (normalize(0) is undefined).
-    vec3 e = safeNormalize(-pos, n);
+    vec3 e = toEye(pos, n);
     float p = specular.w;
     vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
@@ -70,8 +90,9 @@ vec3 shade(vec3 n, vec3 pos) {
     float goochT = 0.5;
     for (int i = 0; i < LIGHT_COUNT; ++i) {
         // Toward the light; a point light at the surface point itself falls back likewise.
-        vec3 l = safeNormalize(lightVec[i].xyz - lightVec[i].w * pos, n);
-        vec3 cl = lightColor[i].rgb;
+        vec3 toLight = lightVec[i].xyz - lightVec[i].w * pos;
+        vec3 l = safeNormalize(toLight, n);
+        vec3 cl = lightColor[i].rgb * attenuation(i, toLight, l);
         float nl = dot(n, l);
         if (i == 0) {
             goochT = (1.0 + nl) * 0.5;

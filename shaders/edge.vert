@@ -17,15 +17,17 @@ void main()
 {
     vec3 world = (model * vec4(aPos, 1.0)).xyz;
     vec3 mid = (model * vec4(aMid, 1.0)).xyz;
-    vec3 e = -mid; // the eye is the origin of camera-relative space
+    vec3 e = eyeVec.xyz - eyeVec.w * mid; // toward the eye (common.glsl)
     // The normal matrix may scale the normals but never flips them, so the sign is exact.
     float facing = dot(e, mat3(normalMatrix) * aN0) * dot(e, mat3(normalMatrix) * aN1);
     if (facing > 0.0) {
         gl_Position = vec4(2.0, 2.0, 0.5, 1.0); // x > w: outside, clipped
         return;
     }
-    // Pull the line 1% of its distance toward the eye, so it wins the depth test against the
+    // Pull the line 1% of its depth toward the eye, so it wins the depth test against the
     // faces it borders — which near a contour rise steeply toward the viewer within a pixel —
-    // but not against surfaces well in front of it.
-    gl_Position = viewProj * vec4(world * (1.0 - 1e-2), 1.0);
+    // but not against surfaces well in front of it. Along its ray to a perspective eye (the
+    // origin), along the view axis of an orthographic one; either keeps its pixel.
+    float depth = -dot(world, eyeVec.xyz);
+    gl_Position = viewProj * vec4(world * (1.0 - 1e-2 * eyeVec.w) + eyeVec.xyz * (1e-2 * depth), 1.0);
 }

@@ -29,8 +29,8 @@ void main()
     if (len2 > 1e-30) {
         n = Normal * inversesqrt(len2);
     } else {
-        vec3 toEye = safeNormalize(-FragPos, vec3(0.0, 0.0, 1.0));
-        n = safeNormalize(dot(geometric, toEye) < 0.0 ? -geometric : geometric, toEye);
+        vec3 e = toEye(FragPos, vec3(0.0, 0.0, 1.0));
+        n = safeNormalize(dot(geometric, e) < 0.0 ? -geometric : geometric, e);
     }
     vec3 c = shade(n, FragPos);
 #endif

@@ -655,6 +655,7 @@ fn case_22_scene_and_camera_at_1e7_render_as_at_the_origin() {
     s.set_light(Light::Point {
         position: DVec3::new(2.0, 2.0, 2.0),
         color: [0.8; 3],
+        falloff: ashade::scene::Falloff::None,
     });
     let home = render_finite(&mut r, &s).to_rgb8();
     let offset = DVec3::splat(1e7);
@@ -664,6 +665,7 @@ fn case_22_scene_and_camera_at_1e7_render_as_at_the_origin() {
     s.set_light(Light::Point {
         position: DVec3::new(2.0, 2.0, 2.0) + offset,
         color: [0.8; 3],
+        falloff: ashade::scene::Falloff::None,
     });
     let away = render_finite(&mut r, &s).to_rgb8();
     assert_matches("case22", &away, &home, 2, 1, 0.005);

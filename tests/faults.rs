@@ -28,6 +28,7 @@ fn scenario(r: &mut Renderer) -> ashade::Result<Vec<Vec<u8>>> {
     s.lights.push(Light::Point {
         position: DVec3::new(-2.0, 1.0, 2.0),
         color: [0.3; 3],
+        falloff: ashade::scene::Falloff::None,
     });
     let mut p = r.prepare(&s)?;
     out.push(r.draw(&p)?.rgba);

@@ -157,6 +157,7 @@ fn provoking_vertex_flat_gives_the_de_indexed_image() {
                     s.lights = vec![Light::Point {
                         position: DVec3::new(2.0, 3.0, 4.0),
                         color: [0.9; 3],
+                        falloff: ashade::scene::Falloff::None,
                     }]
                 }
                 // Flat × texture: positions and texture coordinates per corner, face values once.

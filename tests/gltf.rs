@@ -421,6 +421,7 @@ fn a_gltf_camera_views_the_scene_as_the_camera_it_describes() {
         target: DVec3::ZERO,
         up: DVec3::Y,
         fov_y_deg: 0.7f64.to_degrees(),
+        ortho: None,
         near: 0.1,
         far: 50.0,
     };
@@ -592,4 +593,98 @@ fn an_animated_cube_at_half_a_second_is_the_interpolated_transform() {
         );
     }
     assert!(s.use_animation("9").err().unwrap().to_string().contains("0: slide"));
+}
+
+/// The conformance GLB's orthographic camera and spot and distant lights, written out as the
+/// TOML keys that describe them, load to the same camera and lights and render the same image.
+#[test]
+fn an_orthographic_camera_and_a_spot_light_read_the_same_from_toml_as_from_gltf() {
+    let dir = out_dir("gltf-ortho-spot");
+    let glb = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/conform/sphere.glb");
+    let mut g = Scene::from_gltf(&glb).unwrap();
+    g.use_camera("orthographic").unwrap();
+    let c = g.camera;
+    assert_eq!((c.ortho, c.near, c.far), (Some(1.3f32 as f64), 0.1f32 as f64, 100.0));
+    let [ashade::scene::Light::Spot {
+        position,
+        direction,
+        inner_deg,
+        outer_deg,
+        color,
+        falloff,
+    }, ashade::scene::Light::Directional {
+        direction: d2,
+        color: c2,
+    }] = g.lights[..]
+    else {
+        panic!("a spot and a distant light: {:?}", g.lights);
+    };
+    assert_eq!(falloff, ashade::scene::Falloff::InverseSquare { range: Some(4.0) });
+    // c_l = colour × intensity (9 cd), as docs/gltf.md maps it.
+    assert_eq!(color, [9.0, 0.95f32 * 9.0, 0.9f32 * 9.0]);
+    let m = &g.objects[0].material;
+    let v = |a: DVec3| format!("[{:?}, {:?}, {:?}]", a.x, a.y, a.z);
+    let f = |a: [f32; 3]| format!("[{:?}, {:?}, {:?}]", a[0], a[1], a[2]);
+    let toml = format!(
+        "mode = \"blinn-phong\"\nambient = {amb}\n\
+         [camera]\neye = {eye}\ntarget = {target}\nup = {up}\northo = {h:?}\nnear = {near:?}\nfar = {far:?}\n\
+         [[light]]\ntype = \"spot\"\nposition = {pos}\ndirection = {dir}\ninner_cone = {inner_deg:?}\n\
+         outer_cone = {outer_deg:?}\ncolor = {col}\nfalloff = \"inverse-square\"\nrange = 4.0\n\
+         [[light]]\ntype = \"directional\"\ndirection = {d2}\ncolor = {c2}\n\
+         [[object]]\nmesh = \"sphere\"\nstacks = 24\n\
+         [object.material]\ncolor = {mc}\nspecular = {ms}\nshininess = {p:?}\n",
+        amb = f(g.ambient),
+        eye = v(c.eye),
+        target = v(c.target),
+        up = v(c.up),
+        h = c.ortho.unwrap(),
+        near = c.near,
+        far = c.far,
+        pos = v(position),
+        dir = v(direction),
+        col = f(color),
+        d2 = v(d2),
+        c2 = f(c2),
+        mc = f(m.color),
+        ms = f(m.specular),
+        p = m.shininess,
+    );
+    let path = dir.join("ortho-spot.toml");
+    std::fs::write(&path, toml).unwrap();
+    let mut t = Scene::load(&path).unwrap();
+    assert_eq!(t.camera.ortho, c.ortho);
+    for s in [&mut g, &mut t] {
+        s.size = (96, 96);
+    }
+    let mut r = renderer();
+    let (fg, ft) = (r.render(&g).unwrap(), r.render(&t).unwrap());
+    assert!(common::lit_pixels(&fg) > 3000, "the sphere fills the view");
+    // The TOML directions are normalised again on load: at most a last-bit difference.
+    let worst = fg.rgba.iter().zip(&ft.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(worst <= 1, "TOML and glTF differ by {worst} steps");
+    assert!(
+        differing_pixels(&fg, &ft) <= 20,
+        "{} pixels differ",
+        differing_pixels(&fg, &ft)
+    );
+    // Bad values name themselves.
+    let bad = |edit: &str| -> String {
+        let p = dir.join("bad.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n{edit}\n[[object]]\nmesh = \"sphere\"\n"
+            ),
+        )
+        .unwrap();
+        Scene::load(&p).expect_err("refused").to_string()
+    };
+    assert!(bad("ortho = -1.0").contains("camera ortho"));
+    assert!(bad("ortho = 1.0\nfar = inf").contains("camera far"));
+    let spot = "[[light]]\ntype = \"spot\"\nposition = [1.0, 1.0, 1.0]\ndirection = [-1.0, -1.0, -1.0]";
+    assert!(bad(&format!("{spot}\ninner_cone = 30.0\nouter_cone = 20.0")).contains("spot inner cone"));
+    assert!(bad(&format!("{spot}\nouter_cone = 120.0")).contains("spot outer cone"));
+    assert!(bad(&format!("{spot}\nrange = 3.0")).contains("range needs falloff"));
+    assert!(bad(&format!("{spot}\nfalloff = \"inverse-square\"\nrange = 0.0")).contains("light range"));
+    assert_clean(r);
 }

@@ -17,6 +17,7 @@ fn turntable_frames_equal_single_renders_at_the_same_camera() {
     scene.lights.push(ashade::scene::Light::Point {
         position: glam::DVec3::new(-2.0, 1.0, 2.0),
         color: [0.3; 3],
+        falloff: ashade::scene::Falloff::None,
     });
     let mut r = renderer();
     let mut prepared = r.prepare(&scene).unwrap();

@@ -11,8 +11,8 @@ use serde_json::json;
 /// Writes `scene`'s first object to `out` as a GLB: positions, normals, texture coordinates
 /// and indices in the binary chunk, its colour as `baseColorFactor` (no metal, full
 /// roughness), its texture (if any) as an embedded PNG, and the scene's camera as a glTF
-/// camera node.
-pub fn write_glb(scene: &Scene, out: &Path) -> anyhow::Result<()> {
+/// camera node; then `merge`'s top-level keys replace the document's.
+pub fn write_glb(scene: &Scene, out: &Path, merge: Option<serde_json::Value>) -> anyhow::Result<()> {
     let o = scene.objects.first().context("the scene has no object")?;
     let m = &o.mesh;
     let mut bin: Vec<u8> = Vec::new();
@@ -78,8 +78,10 @@ pub fn write_glb(scene: &Scene, out: &Path) -> anyhow::Result<()> {
         "scenes": [{"nodes": [0, 1]}],
         "scene": 0,
     });
-    if let (Some(d), serde_json::Value::Object(e)) = (doc.as_object_mut(), extra) {
-        d.extend(e);
+    for more in [Some(extra), merge].into_iter().flatten() {
+        if let (Some(d), serde_json::Value::Object(e)) = (doc.as_object_mut(), more) {
+            d.extend(e);
+        }
     }
     let mut json = serde_json::to_vec(&doc)?;
     while !json.len().is_multiple_of(4) {

@@ -109,6 +109,10 @@ enum Command {
         /// Turn the camera this many degrees about the target (around its up axis) first.
         #[arg(long, default_value_t = 0.0)]
         orbit: f64,
+        /// A JSON object whose top-level keys replace the GLB's (its materials, cameras,
+        /// nodes, scenes, lights): how the conformance assets get what ashade cannot export.
+        #[arg(long, value_name = "JSON")]
+        merge: Option<PathBuf>,
     },
     /// Load one file (needs no device) and print the time it took and this process's peak
     /// resident memory, for `docs/bench/gltf.md`.
@@ -174,6 +178,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             glb,
             obj,
             orbit,
+            merge,
         } => {
             let mut scene = match (input, sphere) {
                 (_, Some(n)) => ashade::Scene::lecture_sphere(*n)?,
@@ -184,7 +189,14 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
             let turn = glam::DQuat::from_axis_angle(c.up.normalize(), orbit.to_radians());
             scene.camera.eye = c.target + turn * (c.eye - c.target);
             if let Some(p) = glb {
-                glb::write_glb(&scene, p)?;
+                let merge = match merge {
+                    Some(m) => {
+                        let text = std::fs::read_to_string(m).with_context(|| format!("reading {}", m.display()))?;
+                        Some(serde_json::from_str(&text).with_context(|| format!("parsing {}", m.display()))?)
+                    }
+                    None => None,
+                };
+                glb::write_glb(&scene, p, merge)?;
             }
             if let Some(p) = obj {
                 glb::write_obj(&scene, p)?;

@@ -19,6 +19,9 @@ pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
         .fold(0.0f64, f64::max);
     let radius = reach * scale;
     let distance = (centre - scene.camera.eye).length();
+    if let Some(h) = scene.camera.ortho {
+        return 0.5 * scene.size.1 as f64 * radius / h;
+    }
     let half_fov = (scene.camera.fov_y_deg.to_radians() * 0.5).tan();
     if distance <= radius {
         return scene.size.1 as f64; // the eye is inside: the object fills the view
@@ -79,7 +82,7 @@ fn lod_triangle_constant(mesh: &Mesh) -> f64 {
 pub fn silhouette_px(scene: &Scene, o: &Object) -> f64 {
     let (w, h) = scene.size;
     let vp = scene.camera.view_projection(w as f64 / h as f64);
-    let eye = o.transform.inverse().transform_point3(scene.camera.eye);
+    let eye = o.transform.inverse() * scene.camera.eye_vector(false);
     let screen = |p: DVec3| -> Option<glam::DVec2> {
         let c = vp * (o.transform.transform_point3(p) - scene.camera.eye).extend(1.0);
         (c.w > 1e-9).then(|| glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w as f64, (c.y / c.w + 1.0) * 0.5 * h as f64))

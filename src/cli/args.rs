@@ -194,6 +194,10 @@ pub struct RenderArgs {
     /// Play a glTF scene's animation of this name or index with --frames (default: its first).
     #[arg(long, value_name = "NAME|INDEX")]
     pub animation: Option<String>,
+    /// Multiply every light's c_l by 2^EV (a glTF light's c_l is its colour times its
+    /// intensity in lux or candela; see docs/gltf.md).
+    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
+    pub exposure: Option<f64>,
     /// Frames per second at which --frames samples a glTF animation.
     #[arg(long, default_value_t = 30.0, value_name = "FPS")]
     pub fps: f64,

@@ -37,6 +37,7 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
         srgb: args.srgb,
         samples: args.samples,
         sample_shading: args.sample_shading,
+        exposure: args.exposure,
     };
     let mut scene = match &args.scene {
         Some(path) => Scene::open(path, args.allow_outside_paths)?,

@@ -10,7 +10,10 @@
 //! - `msaa.<mode>.sphere.distant.<N>x`: N = 2, 4, …, 64, against the exact sphere box-filtered
 //!   over 8 × 8 points per pixel;
 //! - `output.<unorm|srgb>.sphere.blinn-phong.1x`: the two 8-bit encodings;
-//! - `extremes.<n>-<what>.1x`: the cases of shared/extremes.md that have a reference image.
+//! - `extremes.<n>-<what>.1x`: the cases of shared/extremes.md that have a reference image;
+//! - `gltf.<material|gooch>.sphere.<camera>.1x`: a built-in GLB (assets/conform) through the
+//!   glTF path: its metallic-roughness material mapped, its spot and distant lights, and its
+//!   perspective or orthographic camera.
 //!
 //! Tolerances, and the Vulkan rules they rest on ([`Tolerance`], docs/conformance.md):
 //! - 4/255 per channel: ±1 from float → UNORM rounding (either way is allowed), ±1 from f32
@@ -114,6 +117,7 @@ impl Lights {
         let point = |c: f32| Light::Point {
             position: target + DVec3::ONE * d,
             color: [c; 3],
+            falloff: crate::scene::Falloff::None,
         };
         match self {
             Lights::Distant => vec![distant(0.8)],
@@ -149,6 +153,11 @@ enum Spec {
         format: OutputFormat,
     },
     Extreme(Extreme),
+    Gltf {
+        /// `None`: the materials' own mode.
+        preset: Option<Preset>,
+        camera: &'static str,
+    },
 }
 
 /// One conformance case.
@@ -200,7 +209,34 @@ pub fn cases() -> Vec<Case> {
             spec: Spec::Extreme(e),
         });
     }
+    for (preset, camera) in [
+        (None, "perspective"),
+        (None, "orthographic"),
+        (Some(Preset::Gooch), "orthographic"),
+    ] {
+        out.push(Case {
+            name: format!("gltf.{}.sphere.{camera}.1x", preset.map_or("material", |p| p.name())),
+            spec: Spec::Gltf { preset, camera },
+        });
+    }
     out
+}
+
+/// The built-in GLB of the `gltf.*` cases: the canonical sphere (24 stacks) with a mapped
+/// material, a spot and a distant light, and two cameras (made by `ashade-lab export` from
+/// assets/conform/sphere.json).
+const CONFORM_GLB: &[u8] = include_bytes!("../../assets/conform/sphere.glb");
+
+fn gltf_scene(preset: Option<Preset>, camera: &str) -> Result<Scene> {
+    let path = std::path::Path::new("built-in conform/sphere.glb");
+    let policy = crate::paths::PathPolicy::confined_to_folder_of(path);
+    let mut s = crate::scene::gltf::load_bytes(path, CONFORM_GLB, &policy)?;
+    s.use_camera(camera)?;
+    s.size = (128, 128);
+    if let Some(p) = preset {
+        s.set_preset(p);
+    }
+    Ok(s)
 }
 
 impl Case {
@@ -257,6 +293,7 @@ impl Case {
             }
             Spec::Msaa { .. } => None,
             Spec::Extreme(e) => Some(extreme_scene(*e)?),
+            Spec::Gltf { preset, camera } => Some(gltf_scene(*preset, camera)?),
         };
         // Silhouettes wider than 1 px need the wideLines feature.
         let widest = r.device().max_line_width();
@@ -365,6 +402,7 @@ fn extreme_scene(e: Extreme) -> Result<Scene> {
             s.lights = vec![Light::Point {
                 position: DVec3::new(2.0, 2.0, 2.0) + offset,
                 color: [0.8; 3],
+                falloff: crate::scene::Falloff::None,
             }];
         }
         Extreme::Overbright => {

@@ -157,9 +157,10 @@ pub struct Edge {
 }
 
 impl Edge {
-    /// Whether the edge is drawn for an eye at `eye` (same space as the edge).
-    pub fn is_silhouette(&self, eye: DVec3) -> bool {
-        let e = eye - (self.a + self.b) * 0.5;
+    /// Whether the edge is drawn for `eye` (same space as the edge, homogeneous as
+    /// [`crate::scene::Camera::eye_vector`]: a point with w = 1, a direction with w = 0).
+    pub fn is_silhouette(&self, eye: glam::DVec4) -> bool {
+        let e = eye.truncate() - eye.w * (self.a + self.b) * 0.5;
         match self.n1 {
             None => true,
             Some(n1) => e.dot(self.n0) * e.dot(n1) <= 0.0,

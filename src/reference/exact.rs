@@ -182,11 +182,11 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     let mut color = Vec::with_capacity(w as usize * h as usize);
     let mut covered = Vec::with_capacity(color.capacity());
     let n = n.max(1);
-    let shade_ray = |dir: DVec3| -> Option<DVec3> {
+    let shade_ray = |(origin, dir): (DVec3, DVec3)| -> Option<DVec3> {
         let mut best: Option<(f64, DVec3)> = None;
         for (k, object) in scene.objects.iter().enumerate() {
             let inv = inverses[k];
-            let (o, d) = (inv.transform_point3(cam.eye), inv.transform_vector3(dir));
+            let (o, d) = (inv.transform_point3(origin), inv.transform_vector3(dir));
             let Some(hit) = intersect(object, surfaces[k], o, d) else {
                 continue;
             };

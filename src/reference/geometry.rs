@@ -54,7 +54,7 @@ pub(super) fn corners(mesh: &Mesh, t: usize) -> [DVec3; 3] {
 }
 
 /// The camera as the reference sees it: its orthonormal basis from eye, target and up, and
-/// the reversed-Z perspective, y down, of the Vulkan convention.
+/// the reversed-Z projection, y down, of the Vulkan convention, perspective or orthographic.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct View {
     eye: DVec3,
@@ -62,13 +62,12 @@ pub(super) struct View {
     up: DVec3,
     /// Toward the eye from the target (the view looks down −back).
     back: DVec3,
-    /// cot(fov_y / 2).
-    focal: f64,
     aspect: f64,
     near: f64,
     far: f64,
-    /// tan(fov_y / 2), for rays.
-    tan_half: f64,
+    /// tan(fov_y / 2) of a perspective view, or the half-height of an orthographic one.
+    half: f64,
+    ortho: bool,
 }
 
 impl View {
@@ -76,17 +75,18 @@ impl View {
         let back = (camera.eye - camera.target).normalize();
         let right = camera.up.cross(back).normalize();
         let up = back.cross(right);
-        let half = (camera.fov_y_deg * std::f64::consts::PI / 360.0).tan();
         View {
             eye: camera.eye,
             right,
             up,
             back,
-            focal: 1.0 / half,
             aspect: width as f64 / height as f64,
             near: camera.near,
             far: camera.far,
-            tan_half: half,
+            half: camera
+                .ortho
+                .unwrap_or_else(|| (camera.fov_y_deg * std::f64::consts::PI / 360.0).tan()),
+            ortho: camera.ortho.is_some(),
         }
     }
 
@@ -97,26 +97,47 @@ impl View {
         transform.transform_vector3(p) + (transform.w_axis.truncate() - self.eye)
     }
 
-    /// Clip coordinates of the point `d` away from the eye: x right, y down, w the distance
-    /// in front, and depth z/w = near/distance (1 at the near plane), or for a finite far
-    /// plane the affine map that is 1 at near and 0 at far.
+    /// Clip coordinates of the point `d` away from the eye: x right, y down, and depth 1 at
+    /// the near plane. Perspective: w is the distance in front and z/w = near/distance, or for
+    /// a finite far plane the affine map that is 1 at near and 0 at far. Orthographic: w = 1
+    /// and z that affine map.
     pub(super) fn clip(&self, d: DVec3) -> DVec4 {
         let (x, y, z) = (d.dot(self.right), d.dot(self.up), d.dot(self.back));
         let ahead = -z;
+        let affine = |w: f64| w * (self.far - ahead) / (self.far - self.near);
+        if self.ortho {
+            return DVec4::new(x / (self.half * self.aspect), -y / self.half, affine(1.0), 1.0);
+        }
         let depth = if self.far.is_infinite() {
             self.near
         } else {
-            // z_ndc · w = near (far − ahead) / (far − near), 1 at near, 0 at far.
-            self.near * (self.far - ahead) / (self.far - self.near)
+            affine(self.near)
         };
-        DVec4::new(x * self.focal / self.aspect, -y * self.focal, depth, ahead)
+        let focal = 1.0 / self.half;
+        DVec4::new(x * focal / self.aspect, -y * focal, depth, ahead)
     }
 
-    /// The unit world direction through image point (x, y) in pixels (centres at +0.5).
-    pub(super) fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> DVec3 {
-        let sx = (2.0 * x / width as f64 - 1.0) * self.tan_half * self.aspect;
-        let sy = (1.0 - 2.0 * y / height as f64) * self.tan_half;
-        (self.right * sx + self.up * sy - self.back).normalize()
+    /// The world ray (origin, unit direction) through image point (x, y) in pixels (centres
+    /// at +0.5).
+    pub(super) fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> (DVec3, DVec3) {
+        let sx = (2.0 * x / width as f64 - 1.0) * self.half * self.aspect;
+        let sy = (1.0 - 2.0 * y / height as f64) * self.half;
+        if self.ortho {
+            (self.eye + self.right * sx + self.up * sy, -self.back)
+        } else {
+            (self.eye, (self.right * sx + self.up * sy - self.back).normalize())
+        }
+    }
+
+    /// `d` (relative to the eye) pulled 1% of its depth toward the eye, as edge.vert pulls
+    /// silhouette lines: along its ray for a perspective view, along the view axis for an
+    /// orthographic one.
+    pub(super) fn pulled(&self, d: DVec3) -> DVec3 {
+        if self.ortho {
+            d + self.back * (1e-2 * -d.dot(self.back))
+        } else {
+            d * (1.0 - 1e-2)
+        }
     }
 }
 
@@ -131,9 +152,10 @@ pub(super) struct Edge {
 }
 
 impl Edge {
-    /// (e·n0)(e·n1) ≤ 0 with e toward `eye` (object space) from the edge's midpoint.
-    pub(super) fn is_silhouette(&self, eye: DVec3) -> bool {
-        let e = eye - (self.a + self.b) / 2.0;
+    /// (e·n0)(e·n1) ≤ 0 with e toward `eye` (object space, homogeneous as
+    /// [`crate::scene::Camera::eye_vector`]) from the edge's midpoint.
+    pub(super) fn is_silhouette(&self, eye: DVec4) -> bool {
+        let e = eye.truncate() - eye.w * (self.a + self.b) / 2.0;
         self.n1.is_none_or(|n1| e.dot(self.n0) * e.dot(n1) <= 0.0)
     }
 }
@@ -224,8 +246,8 @@ mod tests {
         assert!((right.x / right.w - 1.0).abs() < 1e-12);
         // The ray through the image centre looks at the target; through the top-left corner,
         // along (-tan·aspect, tan, -1).
-        assert!((v.ray(100.0, 50.0, 200, 100) - DVec3::new(0.0, 0.0, -1.0)).length() < 1e-12);
-        let corner = v.ray(0.0, 0.0, 200, 100);
+        assert!((v.ray(100.0, 50.0, 200, 100).1 - DVec3::new(0.0, 0.0, -1.0)).length() < 1e-12);
+        let corner = v.ray(0.0, 0.0, 200, 100).1;
         assert!((corner - DVec3::new(-2.0, 1.0, -1.0).normalize()).length() < 1e-12);
     }
 
@@ -245,7 +267,7 @@ mod tests {
         // Seen from far along +x+y+z only the slanted face is in front, and its three edges
         // lie between it and a back face: exactly those three are silhouettes.
         let far = DVec3::splat(100.0);
-        assert_eq!(e.iter().filter(|e| e.is_silhouette(far)).count(), 3);
+        assert_eq!(e.iter().filter(|e| e.is_silhouette(far.extend(1.0))).count(), 3);
         let mut open = tet.clone();
         open.indices.truncate(9);
         let e = edges(&open);

@@ -74,6 +74,13 @@ pub fn ray_cast(mesh: &Mesh, object_to_world: &glam::DMat4, origin: DVec3, dir: 
     best
 }
 
+/// Toward the eye from world point `p` (not normalised): to the eye point of a perspective
+/// camera, along the view axis of an orthographic one.
+fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
+    let e = scene.camera.eye_vector(false);
+    e.truncate() - e.w * p
+}
+
 /// The lighting equation of `model` at world point `p` with unit normal `n`, summed over the
 /// scene's lights, before any texture and before clamping: the f64 twin of `shade()` in
 /// shaders/common.glsl (Gooch blends by the first light and adds every light's highlight).
@@ -81,12 +88,12 @@ pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
     let (cr, ca, cs) = (v3(m.color), v3(scene.ambient), v3(m.specular));
-    let e = (scene.camera.eye - p).try_normalize().unwrap_or(n);
+    let e = to_eye(scene, p).try_normalize().unwrap_or(n);
     let pw = m.shininess as f64;
     let (mut diffuse, mut highlight, mut lecture) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
     let mut gooch_t = 0.5;
     for (i, light) in scene.lights.iter().enumerate() {
-        let cl = v3(light.color());
+        let cl = v3(light.color()) * light.attenuation(p);
         let l = light.toward(p).try_normalize().unwrap_or(n);
         let nl = n.dot(l);
         if i == 0 {
@@ -182,7 +189,7 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
             // Normals that cancel fall back, as the GPU's do, to the triangle's own normal
             // turned toward the eye, and to the eye itself for a triangle seen edge-on.
             let n = n.try_normalize().unwrap_or_else(|| {
-                let to_eye = (scene.camera.eye - p).try_normalize().unwrap_or(DVec3::Z);
+                let to_eye = to_eye(scene, p).try_normalize().unwrap_or(DVec3::Z);
                 let [a, b, c] = corners.map(point);
                 let g = (b - a).cross(c - a).try_normalize().unwrap_or(to_eye);
                 if g.dot(to_eye) < 0.0 {
@@ -230,8 +237,8 @@ impl RefImage {
 /// What the reference sees at the centre of pixel (x, y): the nearest object's hit, if any.
 pub fn trace_pixel(scene: &Scene, x: u32, y: u32) -> Option<(usize, Hit)> {
     let (w, h) = scene.size;
-    let dir = geometry::View::new(&scene.camera, w, h).ray(x as f64 + 0.5, y as f64 + 0.5, w, h);
-    trace(scene, scene.camera.eye, dir)
+    let (origin, dir) = geometry::View::new(&scene.camera, w, h).ray(x as f64 + 0.5, y as f64 + 0.5, w, h);
+    trace(scene, origin, dir)
 }
 
 /// The nearest object's hit along a world ray.

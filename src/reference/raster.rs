@@ -265,14 +265,14 @@ fn draw_silhouettes(scene: &Scene, view: &View, depth: &[f64], color: &mut [DVec
         let Some(style) = object.silhouettes else { continue };
         let line_color = DVec3::new(style.color[0] as f64, style.color[1] as f64, style.color[2] as f64);
         let to_object = object.transform.inverse();
-        let eye_object = to_object.transform_point3(cam.eye);
+        let eye_object = to_object * cam.eye_vector(false);
         let half = style.width as f64 * 0.5;
         for e in edges(&object.mesh) {
             if !e.is_silhouette(eye_object) {
                 continue;
             }
             // Pulled 1% of its distance toward the eye (edge.vert).
-            let pull = |p: DVec3| view.clip(view.relative(&object.transform, p) * (1.0 - 1e-2));
+            let pull = |p: DVec3| view.clip(view.pulled(view.relative(&object.transform, p)));
             let (mut a, mut b) = (pull(e.a), pull(e.b));
             // Clip the segment to near and far.
             for d in [|c: DVec4| c.w - c.z, |c: DVec4| c.z] {

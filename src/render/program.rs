@@ -7,11 +7,11 @@ use std::collections::HashMap;
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
-use glam::DMat4;
+use glam::{DMat4, DVec4};
 
 use super::pack::edge_layout;
 use super::{Cull, NormalFormat, Renderer};
-use crate::scene::{Light, Object, OutputFormat, Scene, MAX_LIGHTS};
+use crate::scene::{Falloff, Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
 use crate::{Error, Result};
@@ -212,11 +212,13 @@ pub(crate) struct DrawUniforms {
     normal_matrix: [f32; 16],
     light_vec: [[f32; 4]; MAX_LIGHTS],
     light_color: [[f32; 4]; MAX_LIGHTS],
+    light_cone: [[f32; 4]; MAX_LIGHTS],
     ambient: [f32; 4],
     albedo: [f32; 4],
     specular: [f32; 4],
     gooch: [f32; 4],
     edge_color: [f32; 4],
+    eye: [f32; 4],
 }
 
 /// `ASHADE_FAULT=shading-ambient-x2`: the GPU path uploads twice the ambient term, a
@@ -251,14 +253,36 @@ impl DrawUniforms {
         let model = DMat4::from_translation(-cam.eye) * object.transform;
         let normal = DMat4::from_mat3(object.normal_matrix()?);
         let (mut light_vec, mut light_color) = ([[0.0; 4]; MAX_LIGHTS], [[0.0; 4]; MAX_LIGHTS]);
+        let mut light_cone = [[0.0; 4]; MAX_LIGHTS];
         for (k, light) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
-            light_vec[k] = match *light {
-                Light::Directional { direction, .. } => direction.extend(0.0),
-                Light::Point { position, .. } => (position - cam.eye).extend(1.0),
+            light_vec[k] = match (*light, light.position()) {
+                (Light::Directional { direction, .. }, _) => direction.extend(0.0),
+                (_, Some(position)) => (position - cam.eye).extend(1.0),
+                (_, None) => DVec4::ZERO,
             }
             .as_vec4()
             .to_array();
-            light_color[k] = rgb1(light.color(), 0.0);
+            // w < 0: no falloff; else inverse-square windowed by 1 − d⁴ w (w = 1/range⁴).
+            let falloff = match light.falloff() {
+                Falloff::None => -1.0,
+                Falloff::InverseSquare { range } => range.map_or(0.0, |r| r.powi(-4) as f32),
+            };
+            light_color[k] = rgb1(light.color(), falloff);
+            // The spot cone as (axis · scale, offset): clamp(axis · (−l) scale + offset)², 1
+            // for a light without a cone.
+            light_cone[k] = match *light {
+                Light::Spot {
+                    direction,
+                    inner_deg,
+                    outer_deg,
+                    ..
+                } => {
+                    let (inner, outer) = (inner_deg.to_radians().cos(), outer_deg.to_radians().cos());
+                    let scale = 1.0 / (inner - outer).max(1e-3);
+                    (direction * scale).extend(-outer * scale).as_vec4().to_array()
+                }
+                _ => [0.0, 0.0, 0.0, 1.0],
+            };
         }
         let m = &object.material;
         let f32m = |m: DMat4| m.as_mat4().to_cols_array();
@@ -268,11 +292,13 @@ impl DrawUniforms {
             normal_matrix: f32m(normal),
             light_vec,
             light_color,
+            light_cone,
             ambient: rgb1(scene.ambient.map(|a| a * ambient_fault()), 0.0),
             albedo: rgb1(m.color, 1.0),
             specular: rgb1(m.specular, m.shininess),
             gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
+            eye: cam.eye_vector(true).as_vec4().to_array(),
         })
     }
 }

@@ -1,4 +1,4 @@
-//! The pinhole camera and its matrices, built in f64.
+//! The camera, perspective or orthographic, and its matrices, built in f64.
 //!
 //! Conventions (Vulkan): clip-space y points down and NDC depth is [0, 1]. The projection
 //! flips y so that world +Y is up on screen and image row 0 is the top. Depth is reversed-Z —
@@ -12,7 +12,7 @@ use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::{Error, Result};
 
-/// A perspective camera.
+/// A perspective or orthographic camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// Eye position in world space.
@@ -21,8 +21,11 @@ pub struct Camera {
     pub target: DVec3,
     /// Approximate up direction.
     pub up: DVec3,
-    /// Vertical field of view in degrees, in (0, 180).
+    /// Vertical field of view in degrees, in (0, 180), of a perspective camera.
     pub fov_y_deg: f64,
+    /// `Some(h)`: an orthographic camera whose view is 2h high (glTF's `ymag` is h), in world
+    /// units; `fov_y_deg` is then unused. `None`: perspective.
+    pub ortho: Option<f64>,
     /// Near plane distance, > 0.
     pub near: f64,
     /// Far plane distance, > near.
@@ -61,10 +64,24 @@ impl Camera {
                 "a direction not parallel to the view direction",
             ));
         }
-        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
-            return Err(Error::limit("camera fov_y", self.fov_y_deg, "degrees in (0, 180)"));
+        match self.ortho {
+            None if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) => {
+                return Err(Error::limit("camera fov_y", self.fov_y_deg, "degrees in (0, 180)"));
+            }
+            Some(h) if !(h > 0.0 && h.is_finite()) => {
+                return Err(Error::limit("camera ortho", h, "a finite half-height > 0"));
+            }
+            Some(_) if !self.far.is_finite() => {
+                return Err(Error::limit(
+                    "camera far",
+                    self.far,
+                    "finite for an orthographic camera",
+                ));
+            }
+            _ => {}
         }
-        if !(self.near > 0.0 && self.near.is_finite()) {
+        // An orthographic view may start at the eye; a perspective one may not.
+        if !(self.near.is_finite() && (self.near > 0.0 || self.ortho.is_some() && self.near == 0.0)) {
             return Err(Error::limit("camera near", self.near, "a finite distance > 0"));
         }
         // NaN compares false: refused too.
@@ -94,6 +111,16 @@ impl Camera {
 
     /// View space → clip space, reversed-Z, y flipped for Vulkan.
     pub fn projection(&self, aspect: f64) -> DMat4 {
+        if let Some(h) = self.ortho {
+            // z_ndc = (far + z) / (far - near): 1 at z = -near, 0 at z = -far; w = 1.
+            let d = self.far - self.near;
+            return DMat4::from_cols(
+                DVec4::new(1.0 / (h * aspect), 0.0, 0.0, 0.0),
+                DVec4::new(0.0, -1.0 / h, 0.0, 0.0),
+                DVec4::new(0.0, 0.0, 1.0 / d, 0.0),
+                DVec4::new(0.0, 0.0, self.far / d, 1.0),
+            );
+        }
         let f = 1.0 / (self.fov_y_deg.to_radians() * 0.5).tan();
         let (n, fa) = (self.near, self.far);
         // z_ndc = (a z + b) / -z with a = n/(f-n), b = n f/(f-n): 1 at z = -n, 0 at z = -far.
@@ -117,15 +144,42 @@ impl Camera {
         self.projection(aspect) * DMat4::from_mat3(self.rotation())
     }
 
-    /// The world-space unit direction of the ray through image point (x, y) in pixels, where
-    /// (0, 0) is the top-left corner of the image and pixel centres sit at +0.5.
-    pub fn ray_direction(&self, x: f64, y: f64, width: u32, height: u32) -> DVec3 {
+    /// The world-space ray (origin, unit direction) through image point (x, y) in pixels,
+    /// where (0, 0) is the top-left corner of the image and pixel centres sit at +0.5.
+    pub fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> (DVec3, DVec3) {
         let aspect = width as f64 / height as f64;
-        let t = (self.fov_y_deg.to_radians() * 0.5).tan();
         let ndc_x = 2.0 * x / width as f64 - 1.0;
         let ndc_y = 2.0 * y / height as f64 - 1.0; // down
         let (r, u, b) = self.basis();
-        (r * (ndc_x * t * aspect) - u * (ndc_y * t) - b).normalize()
+        match self.ortho {
+            Some(h) => (self.eye + r * (ndc_x * h * aspect) - u * (ndc_y * h), -b),
+            None => {
+                let t = (self.fov_y_deg.to_radians() * 0.5).tan();
+                (self.eye, (r * (ndc_x * t * aspect) - u * (ndc_y * t) - b).normalize())
+            }
+        }
+    }
+
+    /// The direction of [`Camera::ray`].
+    pub fn ray_direction(&self, x: f64, y: f64, width: u32, height: u32) -> DVec3 {
+        self.ray(x, y, width, height).1
+    }
+
+    /// Toward the eye in homogeneous form: from point p, `xyz − w p` points at the eye. A
+    /// perspective eye is a point (the origin of camera-relative space, w = 1); an
+    /// orthographic one is a direction (the view's back vector, w = 0), as a distant light is.
+    pub fn eye_vector(&self, camera_relative: bool) -> DVec4 {
+        match self.ortho {
+            Some(_) => self.basis().2.extend(0.0),
+            None if camera_relative => DVec4::W,
+            None => self.eye.extend(1.0),
+        }
+    }
+
+    /// Half the height of the view at `distance` in front of the eye, in world units.
+    pub fn half_height_at(&self, distance: f64) -> f64 {
+        self.ortho
+            .unwrap_or_else(|| distance * (self.fov_y_deg.to_radians() * 0.5).tan())
     }
 
     /// The camera moved `k / n` of the way round a circle about the target, around the up
@@ -154,6 +208,7 @@ impl Camera {
             target: centre,
             up: DVec3::Y,
             fov_y_deg,
+            ortho: None,
             near: (distance - radius * 1.5).max(distance * 1e-3),
             far: distance + radius * 1.5,
         }
@@ -197,5 +252,32 @@ mod tests {
         let clip = c.view_projection(1.0) * (d * 2.5).extend(1.0);
         let (x, y) = ((clip.x / clip.w + 1.0) * 256.0, (clip.y / clip.w + 1.0) * 256.0);
         assert!((x - 100.5).abs() < 1e-9 && (y - 300.5).abs() < 1e-9, "{x} {y}");
+    }
+
+    #[test]
+    fn an_orthographic_ray_and_its_projection_agree_and_keep_their_size_with_depth() {
+        let c = Camera {
+            ortho: Some(1.5),
+            far: 10.0,
+            ..canonical()
+        };
+        let (o, d) = c.ray(100.5, 300.5, 512, 256);
+        assert_eq!(d, -DVec3::Z);
+        for t in [0.5, 4.0] {
+            let clip = c.view_projection(2.0) * (o - c.eye + d * t).extend(1.0);
+            let (x, y) = ((clip.x + 1.0) * 256.0, (clip.y + 1.0) * 128.0);
+            assert!(
+                clip.w == 1.0 && (x - 100.5).abs() < 1e-9 && (y - 300.5).abs() < 1e-9,
+                "{x} {y}"
+            );
+        }
+        let z = |d: f64| (c.projection(1.0) * DVec4::new(0., 0., -d, 1.)).z;
+        assert!((z(0.1) - 1.0).abs() < 1e-12 && z(10.0).abs() < 1e-12);
+        assert!(Camera {
+            far: f64::INFINITY,
+            ..c
+        }
+        .validate()
+        .is_err());
     }
 }

@@ -48,6 +48,7 @@ struct CameraFile {
     target: [f64; 3],
     up: Option<[f64; 3]>,
     fov_y: Option<f64>,
+    ortho: Option<f64>,
     near: Option<f64>,
     far: Option<f64>,
 }
@@ -62,7 +63,25 @@ enum LightFile {
     Point {
         position: [f64; 3],
         color: Option<[f32; 3]>,
+        falloff: Option<FalloffFile>,
+        range: Option<f64>,
     },
+    Spot {
+        position: [f64; 3],
+        direction: [f64; 3],
+        inner_cone: Option<f64>,
+        outer_cone: Option<f64>,
+        color: Option<[f32; 3]>,
+        falloff: Option<FalloffFile>,
+        range: Option<f64>,
+    },
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "kebab-case")]
+enum FalloffFile {
+    None,
+    InverseSquare,
 }
 
 #[derive(Deserialize)]
@@ -152,6 +171,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         target: v3(c.target),
         up: v3(c.up.unwrap_or([0., 1., 0.])),
         fov_y_deg: c.fov_y.unwrap_or(45.0),
+        ortho: c.ortho,
         near: c.near.unwrap_or(0.1),
         far: c.far.unwrap_or(100.0),
     };
@@ -269,12 +289,47 @@ impl Loader<'_> {
                         color: color.unwrap_or([0.8; 3]),
                     })
                 }
-                LightFile::Point { position, color } => Ok(Light::Point {
+                LightFile::Point {
+                    position,
+                    color,
+                    falloff,
+                    range,
+                } => Ok(Light::Point {
                     position: v3(*position),
                     color: color.unwrap_or([0.8; 3]),
+                    falloff: self.falloff(k, *falloff, *range)?,
+                }),
+                LightFile::Spot {
+                    position,
+                    direction,
+                    inner_cone,
+                    outer_cone,
+                    color,
+                    falloff,
+                    range,
+                } => Ok(Light::Spot {
+                    position: v3(*position),
+                    direction: v3(*direction)
+                        .try_normalize()
+                        .ok_or_else(|| self.err(format!("light {}: direction {direction:?} has no length", k + 1)))?,
+                    inner_deg: inner_cone.unwrap_or(0.0),
+                    outer_deg: outer_cone.unwrap_or(45.0),
+                    color: color.unwrap_or([0.8; 3]),
+                    falloff: self.falloff(k, *falloff, *range)?,
                 }),
             })
             .collect()
+    }
+
+    /// Light `k`'s `falloff` (default none, as the lecture's lights) and its `range`.
+    fn falloff(&self, k: usize, falloff: Option<FalloffFile>, range: Option<f64>) -> Result<super::Falloff> {
+        match (falloff.unwrap_or(FalloffFile::None), range) {
+            (FalloffFile::None, None) => Ok(super::Falloff::None),
+            (FalloffFile::None, Some(_)) => {
+                Err(self.err(format!("light {}: range needs falloff = \"inverse-square\"", k + 1)))
+            }
+            (FalloffFile::InverseSquare, range) => Ok(super::Falloff::InverseSquare { range }),
+        }
     }
 
     /// What object `which`'s `mesh` (and `stacks`) names.

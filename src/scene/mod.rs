@@ -11,6 +11,7 @@ mod overrides;
 mod texture;
 
 pub use camera::Camera;
+
 pub use overrides::Overrides;
 pub use texture::Texture;
 
@@ -57,6 +58,39 @@ pub enum Light {
         position: DVec3,
         /// c_l.
         color: [f32; 3],
+        /// How c_l falls off with distance (the lecture's lights: not at all).
+        falloff: Falloff,
+    },
+    /// A spot light at `position` shining along `direction`: full c_l within `inner_deg` of
+    /// its axis, none beyond `outer_deg`, and between them KHR_lights_punctual's blend,
+    /// s = clamp((cos θ − cos outer) / (cos inner − cos outer), 0, 1)².
+    Spot {
+        /// World position.
+        position: DVec3,
+        /// Unit vector along which the light shines.
+        direction: DVec3,
+        /// Half-angle of the full-intensity cone, degrees, in [0, outer_deg).
+        inner_deg: f64,
+        /// Half-angle of the lit cone, degrees, in (inner_deg, 90].
+        outer_deg: f64,
+        /// c_l.
+        color: [f32; 3],
+        /// How c_l falls off with distance.
+        falloff: Falloff,
+    },
+}
+
+/// How a point or spot light's c_l falls off with the distance d to it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Falloff {
+    /// Not at all: c_l at every distance, as the lecture's lights.
+    #[default]
+    None,
+    /// c_l / d², and with a `range`, times max(0, 1 − (d / range)⁴), zero beyond it: the
+    /// falloff KHR_lights_punctual specifies.
+    InverseSquare {
+        /// Where the light stops (> 0); `None`: nowhere.
+        range: Option<f64>,
     },
 }
 
@@ -64,7 +98,15 @@ impl Light {
     /// c_l.
     pub fn color(&self) -> [f32; 3] {
         match *self {
-            Light::Directional { color, .. } | Light::Point { color, .. } => color,
+            Light::Directional { color, .. } | Light::Point { color, .. } | Light::Spot { color, .. } => color,
+        }
+    }
+
+    /// A point or spot light's position.
+    pub fn position(&self) -> Option<DVec3> {
+        match *self {
+            Light::Directional { .. } => None,
+            Light::Point { position, .. } | Light::Spot { position, .. } => Some(position),
         }
     }
 
@@ -72,10 +114,105 @@ impl Light {
     pub fn toward(&self, p: DVec3) -> DVec3 {
         match *self {
             Light::Directional { direction, .. } => direction,
-            Light::Point { position, .. } => (position - p).normalize_or_zero(),
+            Light::Point { position, .. } | Light::Spot { position, .. } => (position - p).normalize_or_zero(),
+        }
+    }
+
+    /// The factor c_l is multiplied by at world point `p`: the distance falloff times the spot
+    /// cone. 1 for the lecture's lights.
+    pub fn attenuation(&self, p: DVec3) -> f64 {
+        let (falloff, cone) = match *self {
+            Light::Directional { .. } => return 1.0,
+            Light::Point { falloff, .. } => (falloff, 1.0),
+            Light::Spot {
+                position,
+                direction,
+                inner_deg,
+                outer_deg,
+                ..
+            } => {
+                let (inner, outer) = (inner_deg.to_radians().cos(), outer_deg.to_radians().cos());
+                let cd = direction.dot((p - position).normalize_or_zero());
+                (
+                    self.falloff(),
+                    ((cd - outer) / (inner - outer).max(1e-3)).clamp(0.0, 1.0).powi(2),
+                )
+            }
+        };
+        let d2 = self.position().map_or(1.0, |q| (q - p).length_squared());
+        cone * match falloff {
+            Falloff::None => 1.0,
+            Falloff::InverseSquare { range } => {
+                let window = range.map_or(1.0, |r| (1.0 - (d2 / (r * r)).powi(2)).clamp(0.0, 1.0));
+                window / d2.max(FALLOFF_MIN_D2)
+            }
+        }
+    }
+
+    /// Checks every number the shaders will see: finite, unit directions, valid cones.
+    pub fn validate(&self) -> Result<()> {
+        let c = self.color();
+        if !c.iter().all(|x| x.is_finite() && *x >= 0.0) {
+            return Err(Error::limit(
+                "light color",
+                format!("{c:?}"),
+                "finite, non-negative components",
+            ));
+        }
+        let unit = |what: &str, d: DVec3| {
+            if d.is_finite() && (d.length() - 1.0).abs() <= 1e-9 {
+                Ok(())
+            } else {
+                Err(Error::limit(what, format!("{d:?}"), "a non-zero, finite vector"))
+            }
+        };
+        if let Some(position) = self.position() {
+            if !position.is_finite() {
+                return Err(Error::limit("light position", format!("{position:?}"), "finite"));
+            }
+        }
+        if let Falloff::InverseSquare { range: Some(r) } = self.falloff() {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(Error::limit("light range", r, "a finite distance > 0"));
+            }
+        }
+        match *self {
+            Light::Directional { direction, .. } => unit("light direction", direction)?,
+            Light::Point { .. } => {}
+            Light::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+                ..
+            } => {
+                unit("spot direction", direction)?;
+                if !(outer_deg > 0.0 && outer_deg <= 90.0) {
+                    return Err(Error::limit("spot outer cone", outer_deg, "degrees in (0, 90]"));
+                }
+                if !(inner_deg >= 0.0 && inner_deg < outer_deg) {
+                    return Err(Error::limit(
+                        "spot inner cone",
+                        inner_deg,
+                        format!("degrees in [0, outer cone = {outer_deg})"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The light's falloff (none for a distant light).
+    pub fn falloff(&self) -> Falloff {
+        match *self {
+            Light::Directional { .. } => Falloff::None,
+            Light::Point { falloff, .. } | Light::Spot { falloff, .. } => falloff,
         }
     }
 }
+
+/// d² is kept above this in the inverse-square falloff, so a surface at the light itself is
+/// lit brightly rather than infinitely (the shaders use the same bound).
+pub const FALLOFF_MIN_D2: f64 = 1e-8;
 
 /// Gooch cool-to-warm parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -248,6 +385,7 @@ impl Scene {
                 target: DVec3::ZERO,
                 up: DVec3::Y,
                 fov_y_deg: 45.,
+                ortho: None,
                 near: 0.1,
                 far: 100.,
             },
@@ -491,7 +629,7 @@ impl Scene {
 
     /// Whether any light is a point light (then face shading needs the face centroids).
     pub fn has_point_light(&self) -> bool {
-        self.lights.iter().any(|l| matches!(l, Light::Point { .. }))
+        self.lights.iter().any(|l| l.position().is_some())
     }
 
     /// Total triangles over all objects.
@@ -523,23 +661,7 @@ impl Scene {
             ));
         }
         for light in &self.lights {
-            colour("light color", light.color())?;
-            match *light {
-                Light::Directional { direction, .. } => {
-                    if !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-9 {
-                        return Err(Error::limit(
-                            "light direction",
-                            format!("{direction:?}"),
-                            "a non-zero, finite vector",
-                        ));
-                    }
-                }
-                Light::Point { position, .. } => {
-                    if !position.is_finite() {
-                        return Err(Error::limit("light position", format!("{position:?}"), "finite"));
-                    }
-                }
-            }
+            light.validate()?;
         }
         if self.objects.is_empty() {
             return Err(Error::Scene {

@@ -31,6 +31,8 @@ pub struct Overrides {
     pub samples: Option<u32>,
     /// Shade once per sample.
     pub sample_shading: bool,
+    /// Every light's c_l times 2^EV.
+    pub exposure: Option<f64>,
 }
 
 impl Scene {
@@ -72,6 +74,19 @@ impl Scene {
             self.samples = n;
         }
         self.sample_shading |= o.sample_shading;
+        if let Some(ev) = o.exposure {
+            if !(ev.is_finite() && ev.abs() <= 64.0) {
+                return Err(crate::Error::limit("exposure", ev, "a finite EV in [-64, 64]"));
+            }
+            let k = 2f64.powf(ev) as f32;
+            for light in &mut self.lights {
+                match light {
+                    super::Light::Directional { color, .. }
+                    | super::Light::Point { color, .. }
+                    | super::Light::Spot { color, .. } => *color = color.map(|c| c * k),
+                }
+            }
+        }
         if o.sample_shading && self.samples <= 1 {
             self.warnings
                 .push("--sample-shading does nothing at 1 sample per pixel: add --samples 4, say".into());

@@ -220,6 +220,7 @@ pub fn both_lights(point: glam::DVec3) -> [(&'static str, ashade::scene::Light);
             Light::Point {
                 position: point,
                 color: [0.8; 3],
+                falloff: ashade::scene::Falloff::None,
             },
         ),
     ]

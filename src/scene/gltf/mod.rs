@@ -25,7 +25,7 @@ use glam::{DMat4, DVec3};
 
 use crate::mesh::Mesh;
 use crate::paths::PathPolicy;
-use crate::scene::{Camera, MeshSource, Object, Scene};
+use crate::scene::{Camera, Falloff, Light, MeshSource, Object, Scene, MAX_LIGHTS};
 use crate::{Error, Result};
 
 use accessor::{read_floats, read_indices};
@@ -56,8 +56,14 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         path: path.to_path_buf(),
         source,
     })?;
+    load_bytes(path, &bytes, policy)
+}
+
+/// [`load`] of a file's `bytes` already in memory; `path` names it in errors and places
+/// its external URIs.
+pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Result<Scene> {
     let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| parse_error(path, e))?;
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| parse_error(path, e))?;
     if let Some(ext) = document
         .extensions_required()
         .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
@@ -119,6 +125,7 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         None => document.nodes().collect(),
     };
     let mut cameras: Vec<(usize, (String, Camera))> = Vec::new();
+    let mut lights: Vec<(usize, Light)> = Vec::new();
     // Per object, the nodes from its root down (for animations).
     let mut paths: Vec<Vec<usize>> = Vec::new();
     // A node has one parent at most, so reaching one twice means a cycle (or two parents).
@@ -144,6 +151,12 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         }
         if let Some(c) = node.camera() {
             cameras.push((node.index(), camera(path, &c, world)?));
+        }
+        if let Some(l) = node.light() {
+            let at = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
+            let light = light(&l, world);
+            light.validate().map_err(|e| located(path, &at, e))?;
+            lights.push((node.index(), light));
         }
         if let Some(m) = node.mesh() {
             let slot = &mut meshes[m.index()];
@@ -207,18 +220,32 @@ pub fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     if let Some((_, c)) = scene.cameras.first() {
         scene.camera = *c;
     }
+    // The file's lights in node order replace the canonical scene's; the ambient term stays.
+    lights.sort_by_key(|l| l.0);
+    if lights.len() > MAX_LIGHTS {
+        scene.warnings.push(format!(
+            "{}: {} lights are placed; the first {MAX_LIGHTS} in node order are drawn",
+            path.display(),
+            lights.len()
+        ));
+    }
+    if !lights.is_empty() {
+        scene.lights = lights.into_iter().take(MAX_LIGHTS).map(|l| l.1).collect();
+    }
     scene.validate()?;
     Ok(scene)
 }
 
 /// A glTF camera seen from its node's world transform `world`: it looks down the node's −Z
-/// with +Y up. `yfov` is in radians; an absent `zfar` is an infinite far plane; the output's
-/// aspect ratio is used whatever `aspectRatio` says.
+/// with +Y up. Perspective: `yfov` is in radians and an absent `zfar` is an infinite far
+/// plane. Orthographic: `ymag` is half the view's height. The output's aspect ratio is used
+/// whatever `aspectRatio` or `xmag` says.
 fn camera(path: &Path, c: &gltf::Camera, world: DMat4) -> Result<(String, Camera)> {
     let at = format!("cameras[{}]", c.index());
     let name = c.name().map_or_else(|| format!("camera {}", c.index()), str::to_string);
-    let gltf::camera::Projection::Perspective(p) = c.projection() else {
-        return Err(located(path, &at, "orthographic cameras are not supported yet"));
+    let (fov_y, ortho, near, far) = match c.projection() {
+        gltf::camera::Projection::Perspective(p) => (p.yfov() as f64, None, p.znear(), p.zfar()),
+        gltf::camera::Projection::Orthographic(o) => (1.0, Some(o.ymag() as f64), o.znear(), Some(o.zfar())),
     };
     let eye = world.transform_point3(DVec3::ZERO);
     let forward = world.transform_vector3(-DVec3::Z).normalize_or_zero();
@@ -226,12 +253,49 @@ fn camera(path: &Path, c: &gltf::Camera, world: DMat4) -> Result<(String, Camera
         eye,
         target: eye + forward,
         up: world.transform_vector3(DVec3::Y),
-        fov_y_deg: (p.yfov() as f64).to_degrees(),
-        near: p.znear() as f64,
-        far: p.zfar().map_or(f64::INFINITY, |f| f as f64),
+        fov_y_deg: fov_y.to_degrees(),
+        ortho,
+        near: near as f64,
+        far: far.map_or(f64::INFINITY, |f| f as f64),
     };
     camera.validate().map_err(|e| located(path, &at, e))?;
     Ok((name, camera))
+}
+
+/// A KHR_lights_punctual light placed by its node's world transform `world`: it shines down
+/// the node's −Z. c_l is its linear colour times its intensity (lux for a directional light,
+/// candela for point and spot lights, whose c_l then falls off as 1/d², windowed by `range`).
+fn light(l: &gltf::khr_lights_punctual::Light, world: DMat4) -> Light {
+    use gltf::khr_lights_punctual::Kind;
+    let color = l.color().map(|c| c * l.intensity());
+    let position = world.transform_point3(DVec3::ZERO);
+    let shines = world.transform_vector3(-DVec3::Z).normalize_or_zero();
+    let falloff = Falloff::InverseSquare {
+        range: l.range().map(f64::from),
+    };
+    match l.kind() {
+        Kind::Directional => Light::Directional {
+            direction: -shines,
+            color,
+        },
+        Kind::Point => Light::Point {
+            position,
+            color,
+            falloff,
+        },
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => Light::Spot {
+            position,
+            direction: shines,
+            inner_deg: (inner_cone_angle as f64).to_degrees(),
+            // f32 rounds π/2 up: the widest cone the extension allows.
+            outer_deg: (outer_cone_angle as f64).to_degrees().min(90.0),
+            color,
+            falloff,
+        },
+    }
 }
 
 /// One primitive, read once however many nodes instance its mesh.
