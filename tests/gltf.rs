@@ -688,3 +688,59 @@ fn an_orthographic_camera_and_a_spot_light_read_the_same_from_toml_as_from_gltf(
     assert!(bad(&format!("{spot}\nfalloff = \"inverse-square\"\nrange = 0.0")).contains("light range"));
     assert_clean(r);
 }
+
+/// A base colour texture read through `TEXCOORD_1` with a `KHR_texture_transform` gets the
+/// transformed coordinates of that set; what is read but not drawn is one warning each.
+#[test]
+fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_are_named() {
+    let dir = out_dir("gltf-uv");
+    let mut b = Builder::new();
+    let plane = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let pos = b.floats(&plane);
+    let ix = b.indices(&[0, 1, 2]);
+    let uv = |b: &mut Builder, v: &[[f32; 2]]| {
+        let bytes: Vec<u8> = v.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(&bytes, 5126, "VEC2", v.len(), json!({}))
+    };
+    let (uv0, uv1) = (
+        uv(&mut b, &[[9.0, 9.0]; 3]),
+        uv(&mut b, &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+    );
+    let colors = b.floats(&[[1.0; 3]; 3]);
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let image = b.view(&png);
+    let transform =
+        json!({"offset": [0.5, 0.25], "rotation": std::f64::consts::FRAC_PI_2, "scale": [2.0, 3.0], "texCoord": 1});
+    let doc = b.document(json!({
+        "extensionsUsed": ["KHR_texture_transform"],
+        "extensionsRequired": ["KHR_texture_transform"],
+        "images": [{"bufferView": image, "mimeType": "image/png"}],
+        "samplers": [{"wrapS": 33071, "magFilter": 9728}],
+        "textures": [{"source": 0, "sampler": 0}],
+        "materials": [{"alphaMode": "MASK", "pbrMetallicRoughness": {"baseColorTexture": {
+            "index": 0, "extensions": {"KHR_texture_transform": transform}}}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1, "COLOR_0": colors},
+            "indices": ix, "material": 0}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "uv.gltf", &doc)).unwrap();
+    // u' = cos·sx·u + sin·sy·v + ox, v' = −sin·sx·u + cos·sy·v + oy with rotation π/2.
+    let got = s.objects[0].mesh.texcoords.clone().unwrap();
+    let want = [[0.5, 0.25], [0.5, -1.75], [3.5, 0.25]];
+    for (g, w) in got.iter().zip(want) {
+        assert!(
+            (g[0] - w[0]).abs() < 1e-6 && (g[1] - w[1]).abs() < 1e-6,
+            "{got:?} != {want:?}"
+        );
+    }
+    assert_eq!(s.objects[0].shading, Preset::Textured.shading());
+    let warned = s.warnings.join("\n");
+    for what in ["alphaMode MASK", "COLOR_0", "wrap modes", "filters"] {
+        assert!(warned.contains(what), "no warning names {what}: {warned}");
+    }
+    assert_eq!(s.warnings.len(), 4, "one warning each: {warned}");
+}

@@ -135,4 +135,21 @@ mod tests {
             })
             .is_err());
     }
+
+    #[test]
+    fn exposure_scales_every_light_by_two_to_the_ev_and_refuses_a_non_finite_one() {
+        let mut s = Scene::lecture_sphere(2).unwrap();
+        let before = s.lights[0].color();
+        s.apply(&Overrides {
+            exposure: Some(-1.0),
+            ..Overrides::default()
+        })
+        .unwrap();
+        assert_eq!(s.lights[0].color(), before.map(|c| c * 0.5));
+        let nan = Overrides {
+            exposure: Some(f64::NAN),
+            ..Overrides::default()
+        };
+        assert!(s.apply(&nan).unwrap_err().to_string().contains("exposure"));
+    }
 }

@@ -53,6 +53,56 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
     Ok((material, preset, m.double_sided()))
 }
 
+/// The texture coordinate set `m`'s base colour texture reads, and its `KHR_texture_transform`
+/// as the rows of a 2×3 matrix (offset · rotation · scale, as the extension composes them).
+pub(super) fn texcoord_set(m: &gltf::Material) -> (u32, Option<[[f32; 3]; 2]>) {
+    let Some(info) = m.pbr_metallic_roughness().base_color_texture() else {
+        return (0, None);
+    };
+    let Some(t) = info.texture_transform() else {
+        return (info.tex_coord(), None);
+    };
+    let ([ox, oy], [sx, sy], (sin, cos)) = (t.offset(), t.scale(), t.rotation().sin_cos());
+    let matrix = [[cos * sx, sin * sy, ox], [-sin * sx, cos * sy, oy]];
+    (t.tex_coord().unwrap_or(info.tex_coord()), Some(matrix))
+}
+
+/// What primitive `p` (at JSON path `at`) asks for that is drawn without, each as "what at
+/// path".
+pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
+    use gltf::material::AlphaMode;
+    use gltf::texture::{MagFilter, WrappingMode};
+    let m = p.material();
+    let mut out = Vec::new();
+    let mut note = |what: &str| out.push(format!("{what} at {at}"));
+    match m.alpha_mode() {
+        AlphaMode::Opaque => {}
+        AlphaMode::Mask => note("alphaMode MASK is drawn opaque (no cut-out yet)"),
+        AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
+    }
+    if m.unlit() {
+        note("KHR_materials_unlit is drawn lit");
+    }
+    if p.get(&gltf::Semantic::Colors(0)).is_some() {
+        note("COLOR_0 is not applied");
+    }
+    if let Some(info) = m.pbr_metallic_roughness().base_color_texture() {
+        let s = info.texture().sampler();
+        if s.wrap_s() != WrappingMode::Repeat || s.wrap_t() != WrappingMode::Repeat {
+            note("sampler wrap modes other than REPEAT are drawn as REPEAT");
+        }
+        if s.mag_filter() == Some(MagFilter::Nearest)
+            || s.min_filter().is_some_and(|f| f != gltf::texture::MinFilter::Linear)
+        {
+            note("sampler filters are drawn bilinear, without mipmaps");
+        }
+    }
+    if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() || m.normal_texture().is_some() {
+        note("metallic-roughness and normal textures are not applied");
+    }
+    out
+}
+
 /// Image `index`, decoded, marked sRGB.
 fn texture(src: &Source, index: usize, at: &str) -> Result<Texture> {
     let json = &src.doc.as_json().images[index];

@@ -31,7 +31,7 @@ use crate::{Error, Result};
 use accessor::{read_floats, read_indices};
 
 /// The extensions a file may require: those read here.
-pub const SUPPORTED_EXTENSIONS: [&str; 1] = ["KHR_mesh_quantization"];
+pub const SUPPORTED_EXTENSIONS: [&str; 3] = ["KHR_mesh_quantization", "KHR_texture_transform", "KHR_lights_punctual"];
 
 /// The error for `what` in `path`'s JSON at `at`.
 pub(crate) fn located(path: &Path, at: &str, what: impl std::fmt::Display) -> Error {
@@ -120,6 +120,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
     scene.objects.clear();
     let mut meshes: Vec<Option<Vec<PrimitiveMesh>>> = vec![None; document.meshes().len()];
     let mut skipped = Vec::new();
+    let mut notes = Vec::new();
     let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
         Some(s) => s.nodes().collect(),
         None => document.nodes().collect(),
@@ -161,7 +162,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         if let Some(m) = node.mesh() {
             let slot = &mut meshes[m.index()];
             if slot.is_none() {
-                *slot = Some(read_mesh(&src, &m, &mut skipped)?);
+                *slot = Some(read_mesh(&src, &m, &mut skipped, &mut notes)?);
             }
             for p in slot.iter().flatten() {
                 paths.push(path_to.clone());
@@ -185,6 +186,16 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             path.display(),
             skipped.join(", ")
         ));
+    }
+    // One warning per kind of thing not drawn, naming the first primitive that has it.
+    let mut said = std::collections::HashSet::new();
+    for note in notes {
+        let (what, at) = note.split_once(" at ").unwrap_or((note.as_str(), ""));
+        if said.insert(what.to_string()) {
+            scene
+                .warnings
+                .push(format!("{}: {what} (first at {at})", path.display()));
+        }
     }
     if scene.objects.is_empty() {
         return Err(located(
@@ -308,7 +319,13 @@ struct PrimitiveMesh {
 }
 
 /// The triangle primitives of mesh `m`; the others' JSON paths go to `skipped`.
-fn read_mesh(src: &Source, m: &gltf::Mesh, skipped: &mut Vec<String>) -> Result<Vec<PrimitiveMesh>> {
+/// What is read but not drawn (alpha modes, vertex colours, sampler modes) goes to `notes`.
+fn read_mesh(
+    src: &Source,
+    m: &gltf::Mesh,
+    skipped: &mut Vec<String>,
+    notes: &mut Vec<String>,
+) -> Result<Vec<PrimitiveMesh>> {
     use gltf::mesh::Mode;
     let mut out = Vec::new();
     for p in m.primitives() {
@@ -338,20 +355,31 @@ fn read_mesh(src: &Source, m: &gltf::Mesh, skipped: &mut Vec<String>) -> Result<
             Some(a) => Some(read_floats::<3>(src, &a, &attr("NORMAL"))?),
             None => None,
         };
-        let texcoords = match p.get(&gltf::Semantic::TexCoords(0)) {
+        let (set, transform) = material::texcoord_set(&p.material());
+        let uv_name = format!("TEXCOORD_{set}");
+        let texcoords = match p.get(&gltf::Semantic::TexCoords(set)) {
             Some(a) => {
-                let uv = read_floats::<2>(src, &a, &attr("TEXCOORD_0"))?;
+                let mut uv = read_floats::<2>(src, &a, &attr(&uv_name))?;
                 if uv.len() != n {
                     return Err(located(
                         src.path,
-                        &attr("TEXCOORD_0"),
+                        &attr(&uv_name),
                         format!("{} elements for {n} positions", uv.len()),
                     ));
+                }
+                if let Some(t) = transform {
+                    for c in &mut uv {
+                        *c = [
+                            t[0][0] * c[0] + t[0][1] * c[1] + t[0][2],
+                            t[1][0] * c[0] + t[1][1] * c[1] + t[1][2],
+                        ];
+                    }
                 }
                 Some(uv)
             }
             None => None,
         };
+        notes.extend(material::unsupported(&p, &at));
         let list: Vec<u32> = match p.indices() {
             Some(a) => read_indices(src, &a, &format!("{at}.indices"), n)?,
             None => (0..n as u32).collect(),
