@@ -744,3 +744,119 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
     }
     assert_eq!(s.warnings.len(), 4, "one warning each: {warned}");
 }
+
+/// A sphere whose positions, octahedral normals, exponential texture coordinates and indices
+/// are all `EXT_meshopt_compression` views over a fallback buffer decodes to the mesh it
+/// encodes; a corrupted stream is one located error.
+#[test]
+fn meshopt_compressed_views_decode_to_the_mesh_they_encode() {
+    use base64::Engine as _;
+    let dir = out_dir("gltf-meshopt");
+    let m = ashade::mesh::uv_sphere(8).unwrap();
+    let uv = m.texcoords.clone().unwrap();
+    let n = m.positions.len();
+    let normals4: Vec<[f32; 4]> = m.normals.iter().map(|v| [v[0], v[1], v[2], 0.0]).collect();
+    let streams: [(Vec<u8>, usize, usize, &str, &str); 4] = [
+        (
+            meshopt::encode_vertex_buffer(&m.positions).unwrap(),
+            12,
+            n,
+            "ATTRIBUTES",
+            "NONE",
+        ),
+        (
+            meshopt::encode_vertex_buffer(&meshopt::encode_filter_oct::<i16>(&normals4, 16)).unwrap(),
+            8,
+            n,
+            "ATTRIBUTES",
+            "OCTAHEDRAL",
+        ),
+        (
+            meshopt::encode_vertex_buffer(&meshopt::encode_filter_exp(&uv, 24, meshopt::EncodeExpMode::Separate))
+                .unwrap(),
+            8,
+            n,
+            "ATTRIBUTES",
+            "EXPONENTIAL",
+        ),
+        (
+            meshopt::encode_index_buffer(&m.indices, n).unwrap(),
+            4,
+            m.indices.len(),
+            "TRIANGLES",
+            "NONE",
+        ),
+    ];
+    let (mut packed, mut views, mut offset) = (Vec::new(), Vec::new(), 0);
+    for (bytes, stride, count, mode, filter) in &streams {
+        let mut view = json!({"buffer": 0, "byteOffset": offset, "byteLength": stride * count,
+            "extensions": {"EXT_meshopt_compression": {"buffer": 1, "byteOffset": packed.len(),
+                "byteLength": bytes.len(), "byteStride": stride, "count": count, "mode": mode, "filter": filter}}});
+        if *mode == "ATTRIBUTES" {
+            view["byteStride"] = json!(stride);
+        }
+        views.push(view);
+        offset += stride * count;
+        packed.extend_from_slice(bytes);
+    }
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&packed)
+    );
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["EXT_meshopt_compression", "KHR_mesh_quantization"],
+        "extensionsRequired": ["EXT_meshopt_compression", "KHR_mesh_quantization"],
+        "buffers": [{"byteLength": offset, "extensions": {"EXT_meshopt_compression": {"fallback": true}}},
+                    {"byteLength": packed.len(), "uri": uri}],
+        "bufferViews": views,
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "type": "VEC3", "count": n, "min": [-1.0, -1.0, -1.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 1, "componentType": 5122, "normalized": true, "type": "VEC3", "count": n},
+            {"bufferView": 2, "componentType": 5126, "type": "VEC2", "count": n},
+            {"bufferView": 3, "componentType": 5125, "type": "SCALAR", "count": m.indices.len()},
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    });
+    let s = Scene::from_gltf(&write(&dir, "meshopt.gltf", &doc)).unwrap();
+    let got = &s.objects[0].mesh;
+    assert!(got.positions == m.positions, "positions decode exactly");
+    // The index codec may rotate a triangle's vertices (keeping its winding).
+    let canonical = |ix: &[u32]| -> Vec<[u32; 3]> {
+        let rotations = |t: &[u32]| [[t[0], t[1], t[2]], [t[1], t[2], t[0]], [t[2], t[0], t[1]]];
+        ix.chunks_exact(3)
+            .map(|t| rotations(t).into_iter().min().unwrap())
+            .collect()
+    };
+    assert!(
+        canonical(&got.indices) == canonical(&m.indices),
+        "the same triangles, same winding"
+    );
+    let close = |a: &[f32], b: &[f32], tol: f32| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol);
+    let (gn, gt) = (
+        got.normals.as_flattened(),
+        got.texcoords.as_ref().unwrap().as_flattened(),
+    );
+    assert!(
+        close(gn, m.normals.as_flattened(), 1e-3),
+        "octahedral normals within 16 bits"
+    );
+    assert!(
+        close(gt, uv.as_flattened(), 1e-6),
+        "exponential coordinates within 24 bits"
+    );
+    // One corrupted byte in the index stream: refused at that view, never a panic.
+    let mut bad = doc.clone();
+    let mut broken = packed.clone();
+    let at = broken.len() - 3;
+    broken.truncate(at);
+    bad["buffers"][1] = json!({"byteLength": broken.len(), "uri": format!(
+        "data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&broken))});
+    bad["bufferViews"][3]["extensions"]["EXT_meshopt_compression"]["byteLength"] = json!(streams[3].0.len() - 3);
+    let e = Scene::from_gltf(&write(&dir, "broken.gltf", &bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bufferViews[3].extensions.EXT_meshopt_compression"), "{e}");
+}

@@ -10,9 +10,21 @@ use crate::Result;
 /// More elements than this in one accessor are refused before anything is allocated.
 const MAX_ELEMENTS: usize = 1 << 28;
 
-/// The bytes of buffer view `view` (checked against its buffer).
-fn view_bytes<'a>(src: &'a Source, view: &gltf::buffer::View, at: &str) -> Result<&'a [u8]> {
-    let buffer = &src.buffers[view.buffer().index()];
+/// The bytes of buffer view `view` (checked against its buffer), decoded if compressed.
+pub(super) fn view_bytes<'a>(src: &'a Source, view: &gltf::buffer::View, at: &str) -> Result<&'a [u8]> {
+    let buffer = match &src.decoded[view.index()] {
+        Some(d) => {
+            return d.get(..view.length()).ok_or_else(|| {
+                let at_view = format!("bufferViews[{}]", view.index());
+                located(
+                    src.path,
+                    &at_view,
+                    format!("{} bytes declared, {} decoded", view.length(), d.len()),
+                )
+            })
+        }
+        None => &src.buffers[view.buffer().index()],
+    };
     let end = view.offset().checked_add(view.length());
     end.and_then(|end| buffer.get(view.offset()..end)).ok_or_else(|| {
         located(

@@ -114,12 +114,7 @@ fn texture(src: &Source, index: usize, at: &str) -> Result<Texture> {
                 .views()
                 .nth(v.value())
                 .ok_or_else(|| located(src.path, &at_image, "no such bufferView"))?;
-            let buffer = &src.buffers[view.buffer().index()];
-            view.offset()
-                .checked_add(view.length())
-                .and_then(|end| buffer.get(view.offset()..end))
-                .ok_or_else(|| located(src.path, &at_image, "its bufferView lies outside its buffer"))?
-                .to_vec()
+            super::accessor::view_bytes(src, &view, &at_image)?.to_vec()
         }
         (None, Some(uri)) => uri_bytes(src.path, src.policy, uri, &format!("{at_image}.uri"))?,
         (None, None) => return Err(located(src.path, &at_image, "neither a uri nor a bufferView")),

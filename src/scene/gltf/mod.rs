@@ -14,6 +14,7 @@
 
 mod accessor;
 mod animation;
+mod compression;
 mod material;
 
 pub use animation::Animation;
@@ -31,7 +32,12 @@ use crate::{Error, Result};
 use accessor::{read_floats, read_indices};
 
 /// The extensions a file may require: those read here.
-pub const SUPPORTED_EXTENSIONS: [&str; 3] = ["KHR_mesh_quantization", "KHR_texture_transform", "KHR_lights_punctual"];
+pub const SUPPORTED_EXTENSIONS: [&str; 4] = [
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_lights_punctual",
+    "EXT_meshopt_compression",
+];
 
 /// The error for `what` in `path`'s JSON at `at`.
 pub(crate) fn located(path: &Path, at: &str, what: impl std::fmt::Display) -> Error {
@@ -47,6 +53,8 @@ pub(crate) struct Source<'a> {
     pub policy: &'a PathPolicy,
     pub doc: &'a gltf::Document,
     pub buffers: Vec<Vec<u8>>,
+    /// Per buffer view, its bytes decoded where it is compressed (`EXT_meshopt_compression`).
+    pub decoded: Vec<Option<Vec<u8>>>,
 }
 
 /// Loads a `.gltf` or `.glb` as a scene lit like the canonical one; files it names resolve
@@ -110,11 +118,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         .buffers()
         .map(|b| load_buffer(path, policy, &b, blob.as_deref()))
         .collect::<Result<Vec<_>>>()?;
+    let decoded = compression::decode_views(path, &document, &buffers)?;
     let src = Source {
         path,
         policy,
         doc: &document,
         buffers,
+        decoded,
     };
     let mut scene = Scene::lecture_sphere(2)?;
     scene.objects.clear();
@@ -469,6 +479,10 @@ fn frame_all(scene: &mut Scene) {
 /// The bytes of buffer `b`: the GLB's binary chunk, a data URI, or a file beside the glTF.
 fn load_buffer(path: &Path, policy: &PathPolicy, b: &gltf::Buffer, blob: Option<&[u8]>) -> Result<Vec<u8>> {
     let at = format!("buffers[{}]", b.index());
+    let glb_chunk = b.index() == 0 && blob.is_some();
+    if compression::is_fallback(b) && matches!(b.source(), gltf::buffer::Source::Bin) && !glb_chunk {
+        return Ok(Vec::new()); // only compressed views point into it, and they are decoded
+    }
     let bytes = match b.source() {
         gltf::buffer::Source::Bin => blob
             .ok_or_else(|| located(path, &at, "refers to the GLB binary chunk, and the file has none"))?
