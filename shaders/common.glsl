@@ -16,6 +16,7 @@ const int MODEL_PHONG = 1;       // + c_l max(0, e.r)^p,  r = -l + 2 (l.n) n
 const int MODEL_BLINN_PHONG = 2; // + c_l (h.n)^p,        h = (e + l) / |e + l|
 const int MODEL_GOOCH = 3;       // cool-to-warm blend by t = (1 + n.l) / 2, + highlight
 const int MODEL_LECTURE = 4;     // the lecture's example fragment shader (slides 19-20)
+const int MODEL_UNLIT = 5;       // c = c_r: the colour alone (KHR_materials_unlit)
 
 // (constant_id 0 chose the interpolation before it became a variant; it is not reused.)
 layout(constant_id = 1) const int MODEL = MODEL_LAMBERT;
@@ -80,6 +81,9 @@ float attenuation(int i, vec3 toLight, vec3 l) {
 // warm by the first light and adds every light's highlight; the lecture's shader adds its
 // ambient 0.1 c_l per light, as its one light does.
 vec3 shade(vec3 n, vec3 pos) {
+    if (MODEL == MODEL_UNLIT) {
+        return albedo.rgb;
+    }
     // Toward the eye; a point at the eye itself has no direction, and then takes the
     // normal's (normalize(0) is undefined).
     vec3 e = toEye(pos, n);

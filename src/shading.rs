@@ -33,6 +33,8 @@ pub enum Model {
     Gooch,
     /// The lecture's example fragment shader: (0.1 c_l + max(n·l,0) c_l + 0.5 max(e·r,0)^32 c_l).
     Lecture,
+    /// The colour alone, c = c_r, whatever the lights (glTF's `KHR_materials_unlit`).
+    Unlit,
 }
 
 impl Model {

@@ -860,3 +860,31 @@ fn meshopt_compressed_views_decode_to_the_mesh_they_encode() {
         .to_string();
     assert!(e.contains("bufferViews[3].extensions.EXT_meshopt_compression"), "{e}");
 }
+
+/// `KHR_materials_unlit` draws the base colour alone: every covered pixel is round(255 c_r),
+/// lights or not, and the reference agrees.
+#[test]
+fn an_unlit_material_is_its_colour_alone() {
+    let dir = out_dir("gltf-unlit");
+    let mut b = Builder::new();
+    let mut rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.2, 0.6, 0.4]);
+    rest["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
+    rest["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+    let doc = merged(
+        b.document(rest),
+        json!({"nodes": [{"mesh": 0, "rotation": [0.3, 0.2, 0.0, 0.93]}], "scenes": [{"nodes": [0]}]}),
+    );
+    let mut s = Scene::from_gltf(&write(&dir, "unlit.gltf", &doc)).unwrap();
+    assert_eq!(s.objects[0].shading.model, ashade::shading::Model::Unlit);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    s.size = (64, 64);
+    let mut r = renderer();
+    let f = r.render(&s).unwrap();
+    let covered: Vec<&[u8]> = f.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).collect();
+    assert!(covered.len() > 500, "the cube is in view");
+    assert!(covered.iter().all(|p| p[..3] == [51, 153, 102]), "one colour, c_r");
+    let reference = ashade::reference::rasterize(&s);
+    let c = reference.color.iter().find(|c| c.length() > 0.0).unwrap();
+    assert!((*c - glam::DVec3::new(0.2, 0.6, 0.4)).length() < 1e-6, "{c:?}");
+    assert_clean(r);
+}

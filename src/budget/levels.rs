@@ -203,7 +203,7 @@ pub(super) fn preset_name(o: &Object) -> &'static str {
         (Interpolation::Face, _) => "flat",
         (Interpolation::Vertex, _) => "gouraud",
         (_, Model::Phong) | (_, Model::Lecture) => "phong",
-        (_, Model::BlinnPhong) | (_, Model::Lambert) => "blinn-phong",
+        (_, Model::BlinnPhong) | (_, Model::Lambert) | (_, Model::Unlit) => "blinn-phong",
         (_, Model::Gooch) => "gooch",
     }
 }

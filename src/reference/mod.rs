@@ -122,6 +122,7 @@ pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -
             cool.lerp(warm, gooch_t) + cs * highlight
         }
         Model::Lecture => lecture,
+        Model::Unlit => cr,
     }
 }
 

@@ -78,6 +78,7 @@ fn model_name(m: Model) -> &'static str {
         Model::BlinnPhong => "blinn-phong",
         Model::Gooch => "gooch",
         Model::Lecture => "lecture",
+        Model::Unlit => "unlit",
     }
 }
 

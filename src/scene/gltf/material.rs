@@ -5,14 +5,15 @@
 //!   match of a Blinn-Phong lobe to a microfacet one (p kept within 1..=10⁴);
 //! - with a `baseColorTexture`: the lecture's textured shader, the texture decoded from sRGB
 //!   by the sampler and multiplied by `baseColorFactor` on the CPU;
-//! - `doubleSided` draws both sides.
+//! - `doubleSided` draws both sides;
+//! - `KHR_materials_unlit`: the colour alone.
 
 use std::sync::Arc;
 
 use super::{located, uri_bytes, Source};
 use crate::mesh::Mesh;
 use crate::scene::{Material, Texture};
-use crate::shading::Preset;
+use crate::shading::{Interpolation, Model, Preset, Shading};
 use crate::Result;
 
 /// The exponent range the mapping keeps p in.
@@ -24,9 +25,10 @@ pub(super) fn shininess(roughness: f32) -> f32 {
     (2.0 / (alpha * alpha) - 2.0).clamp(SHININESS.0, SHININESS.1)
 }
 
-/// `m` for a primitive whose mesh is `mesh`: the material, the preset it is drawn with, and
-/// whether it is double-sided.
-pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Material, Preset, bool)> {
+/// `m` for a primitive whose mesh is `mesh`: the material, the shading it is drawn with, and
+/// whether it is double-sided. `KHR_materials_unlit`: the colour alone, c = baseColor (and
+/// its texture), per pixel.
+pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Material, Shading, bool)> {
     let pbr = m.pbr_metallic_roughness();
     let [r, g, b, _] = pbr.base_color_factor();
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
@@ -50,7 +52,14 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
         material.texture = Some(Arc::new(t));
         preset = Preset::Textured;
     }
-    Ok((material, preset, m.double_sided()))
+    let mut shading = preset.shading();
+    if m.unlit() {
+        // A texture already carries baseColorFactor (multiplied in above).
+        material.color = if material.texture.is_some() { [1.0; 3] } else { base };
+        shading.model = Model::Unlit;
+        shading.interpolation = Interpolation::Pixel;
+    }
+    Ok((material, shading, m.double_sided()))
 }
 
 /// The texture coordinate set `m`'s base colour texture reads, and its `KHR_texture_transform`
@@ -79,9 +88,6 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
         AlphaMode::Opaque => {}
         AlphaMode::Mask => note("alphaMode MASK is drawn opaque (no cut-out yet)"),
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
-    }
-    if m.unlit() {
-        note("KHR_materials_unlit is drawn lit");
     }
     if p.get(&gltf::Semantic::Colors(0)).is_some() {
         note("COLOR_0 is not applied");

@@ -181,7 +181,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
                     mesh: p.mesh.clone(),
                     transform: world,
                     material: p.material.clone(),
-                    shading: p.preset.shading(),
+                    shading: p.shading,
                     silhouettes: None,
                     spin: DVec3::ZERO,
                     double_sided: p.double_sided.then_some(true),
@@ -324,7 +324,7 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: DMat4) -> Light {
 struct PrimitiveMesh {
     mesh: Arc<Mesh>,
     material: crate::scene::Material,
-    preset: crate::shading::Preset,
+    shading: crate::shading::Shading,
     double_sided: bool,
 }
 
@@ -431,11 +431,11 @@ fn read_mesh(
         if mesh.triangle_count() >= crate::mesh::REORDER_FROM_TRIANGLES {
             mesh.optimize();
         }
-        let (material, preset, double_sided) = material::map(src, &p.material(), &mesh)?;
+        let (material, shading, double_sided) = material::map(src, &p.material(), &mesh)?;
         out.push(PrimitiveMesh {
             mesh: Arc::new(mesh),
             material,
-            preset,
+            shading,
             double_sided,
         });
     }
