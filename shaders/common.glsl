@@ -27,6 +27,8 @@ layout(constant_id = 3) const int LIGHT_COUNT = 1;
 // Normals arrive octahedral-encoded in two 16-bit SNORM components (the attribute's third
 // component then reads 0) instead of three floats: a vertex format, part of the pipeline.
 layout(constant_id = 4) const bool NORMAL_OCT = false;
+// Textured fragments whose alpha is below albedo.w are discarded (glTF's alphaMode MASK).
+layout(constant_id = 5) const bool ALPHA_MASK = false;
 #define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
@@ -41,7 +43,7 @@ layout(std140, binding = 0) uniform Draw {
                                  // windowed by 1 - d^4 w (w = 1 / range^4, 0: no range)
     vec4 lightCone[MAX_LIGHTS];  // a spot's cone: clamp(dot(xyz, -l) + w, 0, 1)^2; (0, 1): none
     vec4 ambient;      // c_a
-    vec4 albedo;       // c_r
+    vec4 albedo;       // rgb: c_r; w: the alpha cutoff, with ALPHA_MASK
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
     vec4 gooch;        // b, y, alpha, beta
     vec4 edgeColor;    // silhouette colour (rgb)

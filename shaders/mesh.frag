@@ -35,7 +35,11 @@ void main()
     vec3 c = shade(n, FragPos);
 #endif
 #ifdef TEXCOORDS
-    c *= texture(Texture0, TexCoord).rgb;
+    vec4 texel = texture(Texture0, TexCoord);
+    if (ALPHA_MASK && texel.a < albedo.w) {
+        discard;
+    }
+    c *= texel.rgb;
 #endif
     // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
     // untextured face's colour arrives clamped (mesh.vert).

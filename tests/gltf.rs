@@ -739,10 +739,11 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
     }
     assert_eq!(s.objects[0].shading, Preset::Textured.shading());
     let warned = s.warnings.join("\n");
-    for what in ["alphaMode MASK", "COLOR_0", "wrap modes", "filters"] {
+    for what in ["COLOR_0", "wrap modes", "filters"] {
         assert!(warned.contains(what), "no warning names {what}: {warned}");
     }
-    assert_eq!(s.warnings.len(), 4, "one warning each: {warned}");
+    assert_eq!(s.warnings.len(), 3, "one warning each: {warned}");
+    assert_eq!(s.objects[0].material.alpha_cutoff, Some(0.5), "MASK's default cutoff");
 }
 
 /// A sphere whose positions, octahedral normals, exponential texture coordinates and indices
@@ -886,5 +887,73 @@ fn an_unlit_material_is_its_colour_alone() {
     let reference = ashade::reference::rasterize(&s);
     let c = reference.color.iter().find(|c| c.length() > 0.0).unwrap();
     assert!((*c - glam::DVec3::new(0.2, 0.6, 0.4)).length() < 1e-6, "{c:?}");
+    assert_clean(r);
+}
+
+/// `alphaMode` MASK cuts a textured quad where its bilinear alpha falls below the cutoff, on
+/// the GPU as in the reference; an untextured MASK below its cutoff draws nothing, and says so.
+#[test]
+fn an_alpha_mask_discards_what_the_reference_discards() {
+    let dir = out_dir("gltf-mask");
+    let mut b = Builder::new();
+    let quad = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    let (pos, nrm) = (b.floats(&quad), b.floats(&[[0.0, 0.0, 1.0]; 4]));
+    let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
+    let uv: Vec<u8> = [[0.0f32, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+    // Texels: alpha 0 on the left, 255 on the right; bilinear with repeat, alpha ≥ 0.5 for
+    // u in [0.5, 1]: the right half stays.
+    let mut png = Vec::new();
+    image::RgbaImage::from_fn(2, 1, |x, _| image::Rgba([220, 180, 40, if x == 0 { 0 } else { 255 }]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let image = b.view(&png);
+    let doc = b.document(json!({
+        "images": [{"bufferView": image, "mimeType": "image/png"}],
+        "textures": [{"source": 0}],
+        "materials": [
+            {"alphaMode": "MASK", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}},
+            {"alphaMode": "MASK", "alphaCutoff": 0.7, "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 0.6]}},
+        ],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": ix, "material": 0}]},
+            {"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": ix, "material": 1}]},
+        ],
+        "nodes": [{"mesh": 0}, {"mesh": 1, "translation": [0.0, 0.0, 0.5]}],
+        "scenes": [{"nodes": [0, 1]}],
+    }));
+    let mut s = Scene::from_gltf(&write(&dir, "mask.gltf", &doc)).unwrap();
+    assert_eq!(s.objects.len(), 1, "the untextured quad below its cutoff is dropped");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("draws nothing (first at meshes[1].primitives[0])")),
+        "{:?}",
+        s.warnings
+    );
+    s.size = (64, 64);
+    let mut r = renderer();
+    let f = r.render(&s).unwrap();
+    let reference = ashade::reference::rasterize(&s);
+    let (mut drawn, mut disagree) = (0, 0);
+    for (k, c) in reference.covered.iter().enumerate() {
+        let lit = f.rgba[4 * k..4 * k + 3] != [0, 0, 0];
+        drawn += lit as usize;
+        disagree += (lit != *c) as usize;
+    }
+    let quad_pixels = reference.covered.iter().filter(|c| **c).count();
+    assert!(drawn > 300, "the right half is drawn ({drawn} pixels)");
+    // Only the column where the filtered alpha crosses the cutoff may go either way.
+    assert!(disagree <= 64, "{disagree} pixels disagree with the reference");
+    let left = (0..64).flat_map(|y| (0..16).map(move |x| y * 64 + x));
+    assert!(
+        left.clone().all(|k| f.rgba[4 * k..4 * k + 3] == [0, 0, 0]),
+        "the left edge is cut away"
+    );
+    assert!(quad_pixels < 64 * 64 / 2 + 64 * 2, "the reference cuts as much");
     assert_clean(r);
 }

@@ -22,7 +22,7 @@ mod raster;
 pub use exact::{exact, exact_supersampled, exact_surface, Implicit};
 pub use raster::{rasterize, rasterize_with_margin, MarginImage};
 
-use glam::{DMat3, DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3, DVec4};
 
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Texture};
@@ -129,6 +129,32 @@ pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -
 /// Bilinear filtering with repeat addressing, texel centres at +0.5 (Vulkan's LINEAR filter
 /// on one mip level), as linear RGB in [0, 1].
 pub fn sample_bilinear(t: &Texture, uv: DVec2) -> DVec3 {
+    filtered(t, uv).truncate()
+}
+
+/// Whether textured `object` discards the point of `triangle` with barycentric weights
+/// `bary`: its texture alpha there, filtered as [`sample_bilinear`] filters colour (alpha is
+/// never sRGB), is below the material's cutoff.
+pub fn alpha_discards(object: &Object, triangle: usize, bary: [f64; 3]) -> bool {
+    let m = &object.material;
+    let (Some(cutoff), Some(t), Some(uv), true) = (
+        m.alpha_cutoff,
+        &m.texture,
+        &object.mesh.texcoords,
+        object.shading.textured,
+    ) else {
+        return false;
+    };
+    let st: DVec2 = (object.mesh.triangle(triangle).iter())
+        .zip(bary)
+        .map(|(&i, w)| w * DVec2::new(uv[i][0] as f64, uv[i][1] as f64))
+        .sum();
+    filtered(t, st).w < cutoff as f64
+}
+
+/// Bilinear RGBA with repeat addressing: RGB decoded from sRGB per texel where the texture
+/// is sRGB, alpha linear.
+fn filtered(t: &Texture, uv: DVec2) -> DVec4 {
     let x = uv.x * t.width as f64 - 0.5;
     let y = uv.y * t.height as f64 - 0.5;
     let (x0, y0) = (x.floor(), y.floor());
@@ -141,7 +167,8 @@ pub fn sample_bilinear(t: &Texture, uv: DVec2) -> DVec3 {
     };
     let texel = |dx: i64, dy: i64| {
         let c = t.texel(x0 as i64 + dx, y0 as i64 + dy);
-        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64).map(|v| decode(v / 255.0))
+        let rgb = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64).map(|v| decode(v / 255.0));
+        rgb.extend(c[3] as f64 / 255.0)
     };
     let top = texel(0, 0).lerp(texel(1, 0), fx);
     let bottom = texel(0, 1).lerp(texel(1, 1), fx);

@@ -200,6 +200,9 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
             let s: Vec<ScreenVertex> = poly.iter().map(|v| to_screen(v, w, h)).collect();
             for i in 1..s.len() - 1 {
                 raster_triangle([s[0], s[i], s[i + 1]], w, h, margin, |(pixel, z, bary, cover)| {
+                    if super::alpha_discards(object, t, bary) {
+                        return;
+                    }
                     if cover != Cover::Margin && z > depth[pixel] {
                         depth[pixel] = z;
                         frag[pixel] = Some((k, t, bary));

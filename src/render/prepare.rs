@@ -387,6 +387,7 @@ impl Renderer {
             format,
             // A flat colour without a texture is the same at every sample: shaded once.
             per_sample: scene.shades_per_sample() && (format.textured || !format.face),
+            alpha_mask: format.textured && object.material.alpha_cutoff.is_some(),
         };
         let current = MeshPipeline {
             cull: choice.cull,

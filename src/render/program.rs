@@ -29,6 +29,8 @@ pub(crate) mod spec {
     pub const LIGHT_COUNT: u32 = 3;
     /// `NORMAL_OCT`: normals arrive octahedral-encoded.
     pub const NORMAL_OCT: u32 = 4;
+    /// `ALPHA_MASK`: fragments whose texture alpha is below the cutoff are discarded.
+    pub const ALPHA_MASK: u32 = 5;
 }
 
 /// What a render pass (and so a pipeline and a target) is made for.
@@ -63,6 +65,9 @@ pub(crate) struct MeshPipeline {
     pub(crate) format: VertexFormat,
     /// Shaded once per sample ([`crate::Scene::sample_shading`]).
     pub(crate) per_sample: bool,
+    /// Discards below the material's alpha cutoff (a specialization constant, so no other
+    /// pipeline carries a `discard`, which would cost it early depth testing).
+    pub(crate) alpha_mask: bool,
 }
 
 impl PipelineKind {
@@ -188,6 +193,7 @@ impl PipelineKind {
                 cull,
                 format: vertex,
                 per_sample,
+                alpha_mask,
             }) => {
                 let (vert, frag) = vertex.shaders(shading.interpolation, per_sample);
                 let spec = vec![
@@ -195,6 +201,7 @@ impl PipelineKind {
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
                     (spec::LIGHT_COUNT, lights as i32),
                     (spec::NORMAL_OCT, (vertex.normals == NormalFormat::Oct16) as i32),
+                    (spec::ALPHA_MASK, alpha_mask as i32),
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
@@ -294,7 +301,8 @@ impl DrawUniforms {
             light_color,
             light_cone,
             ambient: rgb1(scene.ambient.map(|a| a * ambient_fault()), 0.0),
-            albedo: rgb1(m.color, 1.0),
+            // w: the alpha cutoff (with ALPHA_MASK).
+            albedo: rgb1(m.color, m.alpha_cutoff.unwrap_or(0.0)),
             specular: rgb1(m.specular, m.shininess),
             gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),

@@ -251,6 +251,9 @@ pub struct Material {
     pub gooch: Gooch,
     /// The texture of textured shading (`map_Kd` or the scene's); `None` until needed.
     pub texture: Option<Arc<Texture>>,
+    /// Textured shading discards the fragments whose texture alpha (bilinear, linear) is
+    /// below this, in [0, 1] (glTF's `alphaMode` MASK); `None`: every fragment is kept.
+    pub alpha_cutoff: Option<f32>,
 }
 
 impl Default for Material {
@@ -261,6 +264,7 @@ impl Default for Material {
             shininess: 32.0,
             gooch: Gooch::default(),
             texture: None,
+            alpha_cutoff: None,
         }
     }
 }

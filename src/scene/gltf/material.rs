@@ -26,11 +26,12 @@ pub(super) fn shininess(roughness: f32) -> f32 {
 }
 
 /// `m` for a primitive whose mesh is `mesh`: the material, the shading it is drawn with, and
-/// whether it is double-sided. `KHR_materials_unlit`: the colour alone, c = baseColor (and
+/// whether it is double-sided. `alphaMode` MASK over a texture: its alpha (times the
+/// factor's) against `alphaCutoff`, per fragment; without one, see [`masked_away`]. `KHR_materials_unlit`: the colour alone, c = baseColor (and
 /// its texture), per pixel.
 pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Material, Shading, bool)> {
     let pbr = m.pbr_metallic_roughness();
-    let [r, g, b, _] = pbr.base_color_factor();
+    let [r, g, b, a] = pbr.base_color_factor();
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
     let base = [r, g, b].map(|c| c.clamp(0.0, 1.0));
     let mut material = Material {
@@ -49,6 +50,15 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
         if base != [1.0; 3] {
             scale_srgb(&mut t, base);
         }
+        if m.alpha_mode() == gltf::material::AlphaMode::Mask {
+            // The factor's alpha multiplies the texture's, linear, as colour's does.
+            if a < 1.0 {
+                for px in t.rgba.chunks_exact_mut(4) {
+                    px[3] = (px[3] as f32 * a.clamp(0.0, 1.0)).round() as u8;
+                }
+            }
+            material.alpha_cutoff = Some(m.alpha_cutoff().unwrap_or(0.5).clamp(0.0, 1.0));
+        }
         material.texture = Some(Arc::new(t));
         preset = Preset::Textured;
     }
@@ -60,6 +70,14 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
         shading.interpolation = Interpolation::Pixel;
     }
     Ok((material, shading, m.double_sided()))
+}
+
+/// Whether `m` is MASK with no texture and a factor alpha below its cutoff: nothing drawn.
+pub(super) fn masked_away(m: &gltf::Material) -> bool {
+    let textured = m.pbr_metallic_roughness().base_color_texture().is_some();
+    m.alpha_mode() == gltf::material::AlphaMode::Mask
+        && !textured
+        && m.pbr_metallic_roughness().base_color_factor()[3] < m.alpha_cutoff().unwrap_or(0.5)
 }
 
 /// The texture coordinate set `m`'s base colour texture reads, and its `KHR_texture_transform`
@@ -86,7 +104,7 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
     let mut note = |what: &str| out.push(format!("{what} at {at}"));
     match m.alpha_mode() {
         AlphaMode::Opaque => {}
-        AlphaMode::Mask => note("alphaMode MASK is drawn opaque (no cut-out yet)"),
+        AlphaMode::Mask => {}
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
     }
     if p.get(&gltf::Semantic::Colors(0)).is_some() {

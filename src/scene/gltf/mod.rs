@@ -431,6 +431,12 @@ fn read_mesh(
         if mesh.triangle_count() >= crate::mesh::REORDER_FROM_TRIANGLES {
             mesh.optimize();
         }
+        if material::masked_away(&p.material()) {
+            notes.push(format!(
+                "alphaMode MASK with an alpha below its cutoff draws nothing at {at}"
+            ));
+            continue;
+        }
         let (material, shading, double_sided) = material::map(src, &p.material(), &mesh)?;
         out.push(PrimitiveMesh {
             mesh: Arc::new(mesh),
