@@ -72,6 +72,15 @@ pub fn srgb_encode(c: f64) -> f64 {
     }
 }
 
+/// The inverse of [`srgb_encode`]: encoded [0, 1] to linear.
+pub fn srgb_decode(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// The RGB bytes of RGBA pixels (alpha dropped).
 pub fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
     rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()

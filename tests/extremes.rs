@@ -381,6 +381,7 @@ fn case_13_texture_above_max_image_dimension() {
         height: 1,
         rgba: vec![255; (max as usize + 1) * 4],
         srgb: false,
+        sampling: Default::default(),
     };
     s.objects[0].material.texture = Some(Arc::new(wide));
     let e = r.prepare(&s).err().expect("refused").to_string();

@@ -739,10 +739,15 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
     }
     assert_eq!(s.objects[0].shading, Preset::Textured.shading());
     let warned = s.warnings.join("\n");
-    for what in ["COLOR_0", "wrap modes", "filters"] {
-        assert!(warned.contains(what), "no warning names {what}: {warned}");
-    }
-    assert_eq!(s.warnings.len(), 3, "one warning each: {warned}");
+    assert!(warned.contains("COLOR_0"), "no warning names COLOR_0: {warned}");
+    assert_eq!(s.warnings.len(), 1, "one warning: {warned}");
+    // The sampler's CLAMP_TO_EDGE along u and NEAREST magnification are kept.
+    let sampling = s.objects[0].material.texture.as_ref().unwrap().sampling;
+    assert_eq!(
+        sampling.wrap,
+        [ashade::scene::Wrap::ClampToEdge, ashade::scene::Wrap::Repeat]
+    );
+    assert!(sampling.nearest_mag && sampling.mipmaps == Some(true));
     assert_eq!(s.objects[0].material.alpha_cutoff, Some(0.5), "MASK's default cutoff");
 }
 
@@ -955,5 +960,108 @@ fn an_alpha_mask_discards_what_the_reference_discards() {
         "the left edge is cut away"
     );
     assert!(quad_pixels < 64 * 64 / 2 + 64 * 2, "the reference cuts as much");
+    assert_clean(r);
+}
+
+/// A texture's sampler is honoured: CLAMP_TO_EDGE past u = 1 matches the reference's
+/// addressing, and a mipmapped minification filter averages a one-texel checker seen at a
+/// quarter of its size to its mean, where the unmipmapped one aliases.
+#[test]
+fn a_sampler_clamps_as_the_reference_does_and_mipmaps_average_a_minified_checker() {
+    let dir = out_dir("gltf-sampler");
+    let quad = |b: &mut Builder, uv_max: f32| {
+        let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+        let (pos, nrm) = (b.floats(&corners), b.floats(&[[0.0, 0.0, 1.0]; 4]));
+        let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
+        let uv: Vec<u8> = [[0.0f32, uv_max], [uv_max, uv_max], [uv_max, 0.0], [0.0, 0.0]]
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
+        let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+        json!({"meshes": [{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv},
+            "indices": ix, "material": 0}]}], "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]})
+    };
+    let png = |img: image::RgbaImage| {
+        let mut out = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+            .unwrap();
+        out
+    };
+    let textured = |b: &mut Builder, image: Vec<u8>, sampler: Value, uv_max: f32| {
+        let rest = quad(b, uv_max);
+        let view = b.view(&image);
+        merged(
+            b.document(rest),
+            json!({
+                "images": [{"bufferView": view, "mimeType": "image/png"}],
+                "samplers": [sampler],
+                "textures": [{"source": 0, "sampler": 0}],
+                "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+            }),
+        )
+    };
+    let mut r = renderer();
+    // Clamp: u runs to 2, so the right half repeats the last column instead of tiling.
+    let ramp = png(image::RgbaImage::from_fn(4, 4, |x, y| {
+        image::Rgba([60 * x as u8 + 40, 50 * y as u8 + 30, 90, 255])
+    }));
+    let clamp = json!({"wrapS": 33071, "wrapT": 33071, "minFilter": 9729, "magFilter": 9729});
+    let mut s = Scene::from_gltf(&write(
+        &dir,
+        "clamp.gltf",
+        &textured(&mut Builder::new(), ramp, clamp, 2.0),
+    ))
+    .unwrap();
+    s.size = (64, 64);
+    let f = r.render(&s).unwrap();
+    let reference = ashade::reference::rasterize(&s);
+    let mut worst = 0u8;
+    for (k, c) in reference.color.iter().enumerate() {
+        if reference.covered[k] {
+            let want = [c.x, c.y, c.z].map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let got = &f.rgba[4 * k..4 * k + 3];
+            worst = worst.max((0..3).map(|i| got[i].abs_diff(want[i])).max().unwrap());
+        }
+    }
+    assert!(worst <= 4, "clamped sampling is {worst} steps from the reference");
+    // Mipmaps: a 64² one-texel checker on a quad about 16 px across.
+    let checker = png(image::RgbaImage::from_fn(64, 64, |x, y| {
+        let v = if (x + y) % 2 == 0 { 255 } else { 0 };
+        image::Rgba([v, v, v, 255])
+    }));
+    let mut spread = |min_filter: u32| {
+        let sampler = json!({"minFilter": min_filter, "magFilter": 9729});
+        let name = format!("checker-{min_filter}.gltf");
+        let mut s = Scene::from_gltf(&write(
+            &dir,
+            &name,
+            &textured(&mut Builder::new(), checker.clone(), sampler, 1.0),
+        ))
+        .unwrap();
+        s.size = (64, 64);
+        s.camera.eye *= 3.0;
+        s.camera.far = f64::INFINITY;
+        let f = r.render(&s).unwrap();
+        let covered = ashade::reference::rasterize(&s).covered;
+        let lit: Vec<f64> = (f.rgba.chunks_exact(4).zip(covered))
+            .filter(|(_, c)| *c)
+            .map(|(p, _)| p[0] as f64)
+            .collect();
+        let mean = lit.iter().sum::<f64>() / lit.len() as f64;
+        let inner: Vec<f64> = lit.iter().copied().filter(|v| (v - mean).abs() > 32.0).collect();
+        (lit.len(), inner.len())
+    };
+    let (n_mip, far_mip) = spread(9987);
+    let (n_flat, far_flat) = spread(9729);
+    assert!(n_mip > 100 && n_flat > 100, "the quad is in view");
+    assert!(
+        far_mip * 20 < n_mip,
+        "mipmapped: {far_mip} of {n_mip} pixels far from the mean"
+    );
+    assert!(
+        far_flat * 4 > n_flat,
+        "unmipmapped aliases: only {far_flat} of {n_flat} far from the mean"
+    );
     assert_clean(r);
 }

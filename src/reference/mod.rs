@@ -152,9 +152,22 @@ pub fn alpha_discards(object: &Object, triangle: usize, bary: [f64; 3]) -> bool 
     filtered(t, st).w < cutoff as f64
 }
 
-/// Bilinear RGBA with repeat addressing: RGB decoded from sRGB per texel where the texture
-/// is sRGB, alpha linear.
+/// Level 0 of the texture, bilinear (or nearest, where its magnification filter is), with
+/// its addressing: RGB decoded from sRGB per texel where the texture is sRGB, alpha linear.
+/// Mip levels are not modelled: references compare magnified or 1:1 textures.
 fn filtered(t: &Texture, uv: DVec2) -> DVec4 {
+    if t.sampling.nearest_mag {
+        let (x, y) = ((uv.x * t.width as f64).floor(), (uv.y * t.height as f64).floor());
+        let c = t.texel(x as i64, y as i64);
+        let decode = |v: u8| {
+            if t.srgb {
+                crate::metrics::srgb_decode(v as f64 / 255.0)
+            } else {
+                v as f64 / 255.0
+            }
+        };
+        return DVec4::new(decode(c[0]), decode(c[1]), decode(c[2]), c[3] as f64 / 255.0);
+    }
     let x = uv.x * t.width as f64 - 0.5;
     let y = uv.y * t.height as f64 - 0.5;
     let (x0, y0) = (x.floor(), y.floor());

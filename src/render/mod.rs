@@ -97,7 +97,8 @@ pub struct Renderer {
     /// drawn — two, so that A/B runs alternating between them do not rebuild targets per frame.
     targets: [Vec<Target>; FRAMES_IN_FLIGHT],
     pipelines: HashMap<(PipelineKind, PassKey), Pipeline>,
-    sampler: Option<Sampler>,
+    /// One sampler per kind of texture sampling met so far.
+    samplers: HashMap<crate::vk::SamplerDesc, Sampler>,
     passes: HashMap<PassKey, RenderPass>,
     modules: Modules,
     /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
@@ -157,7 +158,7 @@ impl Renderer {
         Ok(Renderer {
             targets: std::array::from_fn(|_| Vec::new()),
             pipelines: HashMap::new(),
-            sampler: None,
+            samplers: HashMap::new(),
             passes: HashMap::new(),
             modules: HashMap::new(),
             layouts,

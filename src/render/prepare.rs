@@ -168,6 +168,10 @@ impl Renderer {
             width: t.width,
             height: t.height,
         };
+        let chain = match t.sampling.mipmaps {
+            Some(_) => t.mip_chain(),
+            None => Vec::new(),
+        };
         let image = Image::new(
             &self.device,
             &ImageDesc {
@@ -182,10 +186,24 @@ impl Renderer {
                 aspect: vk::ImageAspectFlags::COLOR,
                 samples: vk::SampleCountFlags::TYPE_1,
                 host_readable: false,
+                mip_levels: 1 + chain.len() as u32,
             },
         )?;
-        let staging = self.upload("texture staging", &t.rgba, vk::BufferUsageFlags::TRANSFER_SRC)?;
-        self.commands[0].upload_image(&staging, &image, extent)?;
+        // Level 0, then the chain, packed one after another (RGBA8 rows stay 4-byte aligned).
+        let mut bytes = t.rgba.clone();
+        let mut levels = vec![(0u64, extent)];
+        for (width, height, texels) in &chain {
+            levels.push((
+                bytes.len() as u64,
+                vk::Extent2D {
+                    width: *width,
+                    height: *height,
+                },
+            ));
+            bytes.extend_from_slice(texels);
+        }
+        let staging = self.upload("texture staging", &bytes, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        self.commands[0].upload_image(&staging, &image, &levels)?;
         Ok(image)
     }
 
@@ -322,8 +340,7 @@ impl Renderer {
     }
 
     /// A pool with, per frame-in-flight slot, a plain set per object (its mesh or its
-    /// silhouettes use it) and a textured set per textured object; creates the sampler the
-    /// first time a texture is needed.
+    /// silhouettes use it) and a textured set per textured object.
     fn descriptor_pool(&mut self, scene: &Scene) -> Result<DescriptorPool> {
         let slots = FRAMES_IN_FLIGHT as u32;
         let textured = slots * scene.objects.iter().filter(|o| o.shading.textured).count() as u32;
@@ -337,9 +354,6 @@ impl Renderer {
                 ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 descriptor_count: textured,
             });
-            if self.sampler.is_none() {
-                self.sampler = Some(Sampler::linear_repeat(&self.device)?);
-            }
         }
         DescriptorPool::new(&self.device, set_count, &sizes, "draw descriptor pool")
     }
@@ -456,9 +470,14 @@ impl Renderer {
             self.upload_texture(t).map(Some)
         })?;
         b.upload_time += started.elapsed();
-        if let (Some(i), Some(sampler)) = (index, &self.sampler) {
+        if let Some(i) = index {
+            let desc = sampler_desc(&t.sampling);
+            if !self.samplers.contains_key(&desc) {
+                let sampler = Sampler::new(&self.device, &desc)?;
+                self.samplers.insert(desc, sampler);
+            }
             for set in sets {
-                gpu::write_texture_descriptor(&self.device, set, 1, &b.textures[i], sampler);
+                gpu::write_texture_descriptor(&self.device, set, 1, &b.textures[i], &self.samplers[&desc]);
             }
         }
         Ok(())
@@ -557,4 +576,33 @@ fn shared<K: Eq + Hash, T>(
     });
     index.insert(key, i);
     Ok(i)
+}
+
+/// The Vulkan sampler of a texture's sampling (a renderer keeps one per distinct kind).
+fn sampler_desc(s: &crate::scene::Sampling) -> gpu::SamplerDesc {
+    use crate::scene::Wrap;
+    let filter = |nearest| {
+        if nearest {
+            vk::Filter::NEAREST
+        } else {
+            vk::Filter::LINEAR
+        }
+    };
+    let wrap = |w| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+    };
+    gpu::SamplerDesc {
+        mag: filter(s.nearest_mag),
+        min: filter(s.nearest_min),
+        mipmap: s.mipmaps.map(|linear| {
+            if linear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            }
+        }),
+        wrap: s.wrap.map(wrap),
+    }
 }

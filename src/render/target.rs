@@ -69,6 +69,7 @@ impl Renderer {
                     aspect,
                     samples,
                     host_readable,
+                    mip_levels: 1,
                 },
             )
         };

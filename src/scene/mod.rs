@@ -13,7 +13,7 @@ mod texture;
 pub use camera::Camera;
 
 pub use overrides::Overrides;
-pub use texture::Texture;
+pub use texture::{Sampling, Texture, Wrap};
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

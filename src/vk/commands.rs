@@ -318,9 +318,10 @@ impl Commands {
         self.submit_and_wait()
     }
 
-    /// Copies `staging` (tightly packed RGBA8) into all of `image` and leaves the image in
+    /// Copies `staging` (tightly packed RGBA8, level after level: `levels` gives each one's
+    /// byte offset and size, level 0 first) into `image` and leaves every level in
     /// SHADER_READ_ONLY_OPTIMAL for fragment shaders; submits and waits.
-    pub fn upload_image(&mut self, staging: &Buffer, image: &Image, extent: vk::Extent2D) -> Result<()> {
+    pub fn upload_image(&mut self, staging: &Buffer, image: &Image, levels: &[(u64, vk::Extent2D)]) -> Result<()> {
         self.begin()?;
         let (d, cmd) = (&self.device.raw, self.cmd);
         // One layout transition with its stages: the copy waits for nothing, the fragment
@@ -334,7 +335,10 @@ impl Commands {
                 .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
                 .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
                 .image(image.raw)
-                .subresource_range(super::memory::subresource_range(vk::ImageAspectFlags::COLOR));
+                .subresource_range(vk::ImageSubresourceRange {
+                    level_count: levels.len() as u32,
+                    ..super::memory::subresource_range(vk::ImageAspectFlags::COLOR)
+                });
             // SAFETY: recording; the image is live.
             unsafe {
                 d.cmd_pipeline_barrier(
@@ -356,16 +360,23 @@ impl Commands {
             vk::PipelineStageFlags::TOP_OF_PIPE,
             vk::PipelineStageFlags::TRANSFER,
         );
-        let region = copy_region(extent, vk::ImageAspectFlags::COLOR);
+        let regions: Vec<vk::BufferImageCopy> = (levels.iter().enumerate())
+            .map(|(level, &(offset, extent))| {
+                let mut r = copy_region(extent, vk::ImageAspectFlags::COLOR).buffer_offset(offset);
+                r.image_subresource.mip_level = level as u32;
+                r
+            })
+            .collect();
         // SAFETY: recording; buffer and image are live, the image is in TRANSFER_DST_OPTIMAL,
-        // and the region lies inside both (the caller sized `staging` for `extent`).
+        // and each region lies inside both (the caller sized `staging` for `levels`, and the
+        // image has that many levels).
         unsafe {
             d.cmd_copy_buffer_to_image(
                 cmd,
                 staging.raw,
                 image.raw,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
+                &regions,
             )
         };
         transition(

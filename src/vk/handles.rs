@@ -124,20 +124,33 @@ impl Fence {
     }
 }
 
+/// What a sampler filters and addresses by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SamplerDesc {
+    /// Magnification filter.
+    pub mag: vk::Filter,
+    /// Minification filter.
+    pub min: vk::Filter,
+    /// How levels are chosen, where there are mipmaps; `None`: level 0 only.
+    pub mipmap: Option<vk::SamplerMipmapMode>,
+    /// Addressing along u and v.
+    pub wrap: [vk::SamplerAddressMode; 2],
+}
+
 impl Sampler {
-    /// Bilinear filtering, repeat addressing, one mip level: what the lecture's
+    /// A sampler as `desc` says; bilinear, repeat and no mipmaps is what the lecture's
     /// `texture(Texture0, TexCoord)` does on an unmipmapped GL texture with GL_LINEAR.
-    pub fn linear_repeat(device: &Arc<Device>) -> Result<Sampler> {
+    pub fn new(device: &Arc<Device>, desc: &SamplerDesc) -> Result<Sampler> {
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::REPEAT)
-            .max_lod(0.0);
+            .mag_filter(desc.mag)
+            .min_filter(desc.min)
+            .mipmap_mode(desc.mipmap.unwrap_or(vk::SamplerMipmapMode::NEAREST))
+            .address_mode_u(desc.wrap[0])
+            .address_mode_v(desc.wrap[1])
+            .address_mode_w(desc.wrap[0])
+            .max_lod(if desc.mipmap.is_some() { vk::LOD_CLAMP_NONE } else { 0.0 });
         // SAFETY: plain creation.
         let raw = unsafe { device.raw.create_sampler(&info, None) }.map_err(Error::vk("vkCreateSampler"))?;
-        Ok(Sampler::from_raw(device, raw, "linear repeat sampler"))
+        Ok(Sampler::from_raw(device, raw, "texture sampler"))
     }
 }

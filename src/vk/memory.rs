@@ -248,6 +248,8 @@ pub struct ImageDesc<'a> {
     /// Linear tiling in host-visible memory, mapped, so the host reads its pixels in place
     /// (a colour target on a device whose memory is the host's: no copy to a buffer).
     pub host_readable: bool,
+    /// Mip levels (1: none); the view covers them all.
+    pub mip_levels: u32,
 }
 
 /// A 2D image with its memory and one view of the whole image: device-local and optimally
@@ -299,7 +301,7 @@ impl Image {
                 height: desc.extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(desc.mip_levels.max(1))
             .array_layers(1)
             .samples(desc.samples)
             .tiling(if desc.host_readable {
@@ -360,7 +362,10 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
-            .subresource_range(subresource_range(desc.aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: desc.mip_levels.max(1),
+                ..subresource_range(desc.aspect)
+            });
         // SAFETY: the image is live and bound.
         image.view = unsafe { d.create_image_view(&view_info, None) }.map_err(Error::vk("vkCreateImageView"))?;
         device.set_name(raw, desc.name);

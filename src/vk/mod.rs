@@ -24,7 +24,8 @@ pub use instance::{process_validation_messages, Instance, InstanceDesc, Validati
 pub(crate) use commands::{Commands, FrameRecording, RecordedDraw};
 pub(crate) use descriptor::{write_texture_descriptor, write_uniform_descriptor};
 pub(crate) use handles::{
-    DescriptorPool, DescriptorSetLayout, Framebuffer, Pipeline, PipelineLayout, RenderPass, Sampler, ShaderModule,
+    DescriptorPool, DescriptorSetLayout, Framebuffer, Pipeline, PipelineLayout, RenderPass, Sampler, SamplerDesc,
+    ShaderModule,
 };
 pub(crate) use memory::{Buffer, BufferDesc, Image, ImageDesc, MemoryUse};
 pub(crate) use pipeline::{create_graphics_pipeline, GraphicsPipelineDesc, VertexLayout};

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use super::{located, uri_bytes, Source};
 use crate::mesh::Mesh;
-use crate::scene::{Material, Texture};
+use crate::scene::{Material, Sampling, Texture, Wrap};
 use crate::shading::{Interpolation, Model, Preset, Shading};
 use crate::Result;
 
@@ -47,6 +47,7 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
             m.index().unwrap_or(0)
         );
         let mut t = texture(src, info.texture().source().index(), &at)?;
+        t.sampling = sampling(&info.texture().sampler());
         if base != [1.0; 3] {
             scale_srgb(&mut t, base);
         }
@@ -98,33 +99,46 @@ pub(super) fn texcoord_set(m: &gltf::Material) -> (u32, Option<[[f32; 3]; 2]>) {
 /// path".
 pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
     use gltf::material::AlphaMode;
-    use gltf::texture::{MagFilter, WrappingMode};
     let m = p.material();
     let mut out = Vec::new();
     let mut note = |what: &str| out.push(format!("{what} at {at}"));
     match m.alpha_mode() {
-        AlphaMode::Opaque => {}
-        AlphaMode::Mask => {}
+        AlphaMode::Opaque | AlphaMode::Mask => {}
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
     }
     if p.get(&gltf::Semantic::Colors(0)).is_some() {
         note("COLOR_0 is not applied");
     }
-    if let Some(info) = m.pbr_metallic_roughness().base_color_texture() {
-        let s = info.texture().sampler();
-        if s.wrap_s() != WrappingMode::Repeat || s.wrap_t() != WrappingMode::Repeat {
-            note("sampler wrap modes other than REPEAT are drawn as REPEAT");
-        }
-        if s.mag_filter() == Some(MagFilter::Nearest)
-            || s.min_filter().is_some_and(|f| f != gltf::texture::MinFilter::Linear)
-        {
-            note("sampler filters are drawn bilinear, without mipmaps");
-        }
-    }
     if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() || m.normal_texture().is_some() {
         note("metallic-roughness and normal textures are not applied");
     }
     out
+}
+
+/// A glTF sampler as ashade samples: its wrap modes and filters; a mipmapped minification
+/// filter (or none given, which glTF leaves to the viewer: mipmapped trilinear here) builds
+/// the mip chain.
+fn sampling(s: &gltf::texture::Sampler) -> Sampling {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+    };
+    let (nearest_min, mipmaps) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (true, None),
+        Some(MinFilter::Linear) => (false, None),
+        Some(MinFilter::NearestMipmapNearest) => (true, Some(false)),
+        Some(MinFilter::LinearMipmapNearest) => (false, Some(false)),
+        Some(MinFilter::NearestMipmapLinear) => (true, Some(true)),
+        Some(MinFilter::LinearMipmapLinear) | None => (false, Some(true)),
+    };
+    Sampling {
+        wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
+        nearest_mag: s.mag_filter() == Some(MagFilter::Nearest),
+        nearest_min,
+        mipmaps,
+    }
 }
 
 /// Image `index`, decoded, marked sRGB.
@@ -151,14 +165,7 @@ fn texture(src: &Source, index: usize, at: &str) -> Result<Texture> {
 
 /// Multiplies an sRGB texture's colour by `factor` in linear light, re-encoded to sRGB.
 fn scale_srgb(t: &mut Texture, factor: [f32; 3]) {
-    let decode = |c: u8| {
-        let c = c as f64 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let decode = |c: u8| crate::metrics::srgb_decode(c as f64 / 255.0);
     for px in t.rgba.chunks_exact_mut(4) {
         for k in 0..3 {
             let linear = decode(px[k]) * factor[k] as f64;
