@@ -1,6 +1,6 @@
 # The two commands a new user needs; both install missing system packages first.
 #   make render   renders the built-in canonical scene to ashade.png
-#   make test     runs the whole test suite on lavapipe with validation on
+#   make test     runs the whole test suite on lavapipe with validation on, Python's included
 #
 # Builds go to one target directory per machine (not ./target), shared by `make render`,
 # `make test` and every clone, so the first build (about 3 minutes) is paid once per machine.
@@ -33,6 +33,7 @@ render: deps
 test: deps
 	@bash scripts/build.sh --tests $(TEST_FEATURES)
 	$(TEST_ENV) cargo test $(TEST_FEATURES) $(FEATURES)
+	@bash scripts/python-test.sh
 
 # A release ashade in ~/.cargo/bin (on PATH where rustup installed cargo).
 install: deps

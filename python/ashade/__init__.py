@@ -1,0 +1,13 @@
+"""ashade: an offscreen Vulkan renderer of the classic shading models, from Python.
+
+    import ashade
+    r = ashade.Renderer()                     # once: device, pipelines and buffers are reused
+    frame = r.render(ashade.Scene.lecture_sphere(64), size=(256, 256), mode="phong")
+    frame.color                               # numpy uint8, (height, width, 3)
+
+Errors are raised as ashade.Error with the message the command line prints.
+"""
+
+from ._ashade import Error, Frame, Renderer, Scene
+
+__all__ = ["Error", "Frame", "Renderer", "Scene"]
