@@ -70,6 +70,10 @@ pub struct Frame {
     /// Whether a surface covers each pixel (depth above the cleared 0), when the frame was
     /// drawn with [`crate::DrawOptions::coverage`].
     pub covered: Option<Vec<bool>>,
+    /// The depth attachment as stored (reversed-Z: 1 at the near plane, 0 where nothing was
+    /// drawn), when the frame was drawn with [`crate::DrawOptions::depth`];
+    /// [`Frame::view_depth`] turns it into distances.
+    pub depth_ndc: Option<Vec<f32>>,
     /// The raw RGBA values, for scenes with [`crate::scene::OutputFormat::Float`] (`rgba` then holds them
     /// clamped and rounded to 8 bits).
     pub float: Option<Vec<[f32; 4]>>,
@@ -92,8 +96,17 @@ impl Frame {
             gpu_wall: Duration::ZERO,
             gpu_time: None,
             covered: None,
+            depth_ndc: None,
             float: None,
         }
+    }
+
+    /// The depth pass: each pixel's distance in front of `camera` along its view axis (the
+    /// camera the frame was drawn with), +inf where nothing was drawn; `None` unless drawn
+    /// with [`crate::DrawOptions::depth`].
+    pub fn view_depth(&self, camera: &crate::scene::Camera) -> Option<Vec<f32>> {
+        let depth = self.depth_ndc.as_ref()?;
+        Some(depth.iter().map(|&z| camera.view_depth(z as f64) as f32).collect())
     }
 
     /// The frame as an 8-bit RGB image.
@@ -141,6 +154,25 @@ impl Frame {
     }
 }
 
+/// Writes one float channel named `channel` (`Z` for depth), `width × height`, rows top to
+/// bottom, as an OpenEXR file (ZIP-compressed 32-bit float), whole or not at all.
+pub fn save_exr_channel(path: &Path, channel: &str, width: u32, height: u32, values: &[f32]) -> Result<()> {
+    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
+    let image_error = |e: exr::error::Error| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let size = (width as usize, height as usize);
+    let channels = AnyChannels::sort(vec![AnyChannel::new(channel, FlatSamples::F32(values.to_vec()))].into());
+    let layer = Layer::new(size, LayerAttributes::default(), Encoding::SMALL_LOSSLESS, channels);
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(image_error)?;
+    write_whole(path, bytes.get_ref())
+}
+
 /// Writes `bytes` to `path` so that the file appears complete or not at all: a temporary file
 /// in the same folder, synced, then renamed over `path`.
 fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -159,7 +191,7 @@ fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
     let mut tmp = builder
         .prefix(".ashade-")
-        .suffix(".png.part")
+        .suffix(".part")
         .tempfile_in(folder)
         .map_err(io)?;
     tmp.as_file_mut().write_all(bytes).map_err(io)?;

@@ -224,3 +224,76 @@ fn reordered_solids_render_byte_identical() {
     }
     assert_clean(r);
 }
+
+/// `--passes color,depth` writes the PNG and an OpenEXR `Z` channel beside it whose values
+/// are the distance along the view axis to the drawn mesh — the reference's ray-cast of the
+/// same triangles — within 1e-5 wherever the surface is not steep, through a perspective and
+/// an orthographic camera, and +inf where nothing is drawn.
+#[test]
+fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the_png() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("depth-pass");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, camera) in [("perspective", ""), ("orthographic", "ortho = 1.3\n")] {
+        let scene_path = dir.join(format!("{name}.toml"));
+        let toml = format!(
+            "[output]\nsize = [48, 40]\n[camera]\neye = [0.4, 0.3, 3.0]\ntarget = [0.0, 0.0, 0.0]\n{camera}\
+             [[object]]\nmesh = \"torus\"\nstacks = 24\nrotate = [40.0, 0.0, 0.0]\n"
+        );
+        std::fs::write(&scene_path, toml).unwrap();
+        let png = dir.join(format!("{name}.png"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+            .args(["render", "--passes", "color,depth", "-o"])
+            .arg(&png)
+            .arg(&scene_path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(png.exists());
+        let exr = dir.join(format!("{name}-depth.exr"));
+        let layer = exr::prelude::read_first_flat_layer_from_file(&exr).unwrap();
+        let z = &layer.layer_data.channel_data.list[0];
+        assert_eq!(z.name.to_string(), "Z");
+        let depth: Vec<f32> = z.sample_data.values_as_f32().collect();
+        let scene = Scene::load(&scene_path).unwrap();
+        let (w, h) = scene.size;
+        let forward = (scene.camera.target - scene.camera.eye).normalize();
+        let (mut hits, mut worst, mut edge) = (0, 0.0f64, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let got = depth[(y * w + x) as usize] as f64;
+                let (origin, dir) = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5, w, h);
+                match ashade::reference::trace_pixel(&scene, x, y) {
+                    Some((_, hit)) => {
+                        // The eye-plane distance of the hit point.
+                        let want = (origin + dir * hit.distance - scene.camera.eye).dot(forward);
+                        // Where the surface is steep (a grazing view, or a crease), the
+                        // vertices' snap to the sub-pixel grid moves depth more than 1e-5:
+                        // those pixels are not held to it.
+                        let at = |dx: i64, dy: i64| {
+                            let (u, v) = (x as i64 + dx, y as i64 + dy);
+                            let inside = (0..w as i64).contains(&u) && (0..h as i64).contains(&v);
+                            inside.then(|| depth[(v * w as i64 + u) as usize] as f64)
+                        };
+                        let flat = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                            .iter()
+                            .all(|&(dx, dy)| at(dx, dy).is_some_and(|n| (n - got).abs() < 0.01 * got));
+                        if got.is_finite() {
+                            hits += 1;
+                            if flat {
+                                worst = worst.max((got - want).abs() / want);
+                            }
+                        } else {
+                            edge += 1;
+                        }
+                    }
+                    None if got.is_finite() => edge += 1,
+                    None => assert!(got.is_infinite() && got > 0.0, "background is +inf"),
+                }
+            }
+        }
+        assert!(hits > 300, "{name}: the torus is in view ({hits} pixels)");
+        assert!(worst < 1e-5, "{name}: depth {worst} from the mesh's");
+        // Pixel centres on an edge may fall either side of it (the f32 rasteriser's snap).
+        assert!(edge * 50 < hits, "{name}: {edge} pixels covered on one side only");
+    }
+}

@@ -81,9 +81,14 @@ impl PyScene {
 /// One rendered frame.
 #[pyclass(name = "Frame", module = "ashade")]
 struct PyFrame {
-    /// uint8 (height, width, 3): the 8-bit colour the PNG would hold.
+    /// uint8 (height, width, 3): the 8-bit colour the PNG would hold; None without the
+    /// "color" pass.
     #[pyo3(get)]
-    color: Py<PyAny>,
+    color: Option<Py<PyAny>>,
+    /// float32 (height, width): distance along the view axis, +inf where nothing is drawn;
+    /// None without the "depth" pass.
+    #[pyo3(get)]
+    depth: Option<Py<PyAny>>,
     /// Device time of the frame in seconds, where the queue has timestamps.
     #[pyo3(get)]
     gpu_seconds: Option<f64>,
@@ -112,8 +117,9 @@ impl PyRenderer {
     }
 
     /// Renders `scene`, with these changes to a copy of it: `size` (width, height), a `mode`
-    /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel.
-    #[pyo3(signature = (scene, size = None, mode = None, samples = None))]
+    /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel; `passes`
+    /// names the arrays to return: "color", "depth" (one sample per pixel).
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()]))]
     fn render(
         &mut self,
         py: Python<'_>,
@@ -121,7 +127,16 @@ impl PyRenderer {
         size: Option<(u32, u32)>,
         mode: Option<&str>,
         samples: Option<u32>,
+        passes: Vec<String>,
     ) -> PyResult<PyFrame> {
+        let (mut color, mut depth) = (false, false);
+        for p in &passes {
+            match p.as_str() {
+                "color" => color = true,
+                "depth" => depth = true,
+                other => return Err(err(format!("pass {other:?}: expected one of color, depth"))),
+            }
+        }
         let mut s = scene.scene.clone();
         let overrides = ashade::scene::Overrides {
             size,
@@ -134,13 +149,32 @@ impl PyRenderer {
         };
         s.apply(&overrides).map_err(err)?;
         let renderer = &mut self.renderer;
-        let frame = py.detach(|| renderer.render(&s)).map_err(err)?;
+        let options = ashade::DrawOptions {
+            depth,
+            ..Default::default()
+        };
+        let frame = py
+            .detach(|| {
+                let prepared = renderer.prepare(&s)?;
+                renderer.draw_with(&prepared, options)
+            })
+            .map_err(err)?;
         let (w, h) = (frame.width as usize, frame.height as usize);
-        // The one copy: RGBA readback to the array's RGB memory, which numpy then owns.
-        let rgb = ashade::metrics::rgba_to_rgb(&frame.rgba);
-        let color = PyArray1::from_vec(py, rgb).reshape([h, w, 3])?;
+        // One copy per pass, from the readback into memory that numpy then owns.
+        let color = match color {
+            true => {
+                let rgb = ashade::metrics::rgba_to_rgb(&frame.rgba);
+                Some(PyArray1::from_vec(py, rgb).reshape([h, w, 3])?.into_any().unbind())
+            }
+            false => None,
+        };
+        let depth = match frame.view_depth(&s.camera) {
+            Some(d) => Some(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()),
+            None => None,
+        };
         Ok(PyFrame {
-            color: color.into_any().unbind(),
+            color,
+            depth,
             gpu_seconds: frame.gpu_time.map(|t| t.as_secs_f64()),
         })
     }

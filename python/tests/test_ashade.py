@@ -120,3 +120,37 @@ def test_the_gil_is_released_while_the_device_renders(renderer):
     t0, t1 = span
     inside = [x for x in ticks if t0 + 0.1 * (t1 - t0) < x < t1 - 0.1 * (t1 - t0)]
     assert len(inside) > 100, (len(inside), t1 - t0)
+
+
+def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
+    # 512 stacks: the tessellation lies within 1e-5 of the unit sphere.
+    size = 64
+    frame = renderer.render(ashade.Scene.lecture_sphere(512), size=(size, size), passes=("color", "depth"))
+    assert frame.depth.shape == (size, size) and frame.depth.dtype == np.float32
+    assert frame.color.shape == (size, size, 3)
+    # The canonical camera: eye (0, 0, 3) looking down -z, 45° vertical field of view.
+    t = np.tan(np.radians(22.5))
+    x = (2 * (np.arange(size) + 0.5) / size - 1) * t
+    dx, dy = np.meshgrid(x, -x)
+    d = np.stack([dx, dy, -np.ones_like(dx)], axis=-1)
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    eye = np.array([0.0, 0.0, 3.0])
+    b = d @ eye
+    disc = b * b - (eye @ eye - 1.0)
+    hit = disc > 0
+    ray = -b - np.sqrt(np.where(hit, disc, 0))
+    expected = ray * -d[..., 2]  # along the view axis
+    # Interior pixels: rays well inside the outline, where the tessellation's sag (which
+    # grazing rays magnify: 1.6e-5 at the rim) stays below 1e-5 of the distance.
+    interior = disc > 0.15
+    got = frame.depth.astype(np.float64)
+    rel = np.abs(got[interior] - expected[interior]) / expected[interior]
+    assert interior.sum() > 1000 and rel.max() < 1e-5, rel.max()
+    assert np.isinf(frame.depth[~hit]).all(), "background is +inf"
+
+
+def test_a_depth_pass_of_a_multisampled_frame_is_refused(renderer):
+    with pytest.raises(ashade.Error, match="multisampled"):
+        renderer.render(ashade.Scene.lecture_sphere(8), samples=4, passes=("depth",))
+    with pytest.raises(ashade.Error, match="expected one of"):
+        renderer.render(ashade.Scene.lecture_sphere(8), passes=("normal",))

@@ -216,6 +216,26 @@ pub struct RenderArgs {
     /// adjacency, upload, first frame on the device, readback, encode, write.
     #[arg(long)]
     pub timings: bool,
+    /// The passes to write, comma-separated: `color` (the PNG at -o) and `depth` (each
+    /// pixel's distance along the view axis, +inf where nothing is drawn: a 32-bit float
+    /// OpenEXR `Z` channel beside it, OUTPUT-depth.exr; single frames at 1 sample).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "color",
+        value_name = "PASS,..."
+    )]
+    pub passes: Vec<Pass>,
+}
+
+/// An output pass of `--passes`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Pass {
+    /// The colour image.
+    Color,
+    /// Distance along the view axis.
+    Depth,
 }
 
 /// A fixed tessellation, or one chosen by the error budget.

@@ -7,7 +7,7 @@ use ashade::budget::Sampling;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
-use super::args::{DeviceArgs, RenderArgs, Tessellation};
+use super::args::{DeviceArgs, Pass, RenderArgs, Tessellation};
 use super::progress::Progress;
 
 pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
@@ -130,6 +130,14 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         say!("{}", renderer.plan(&scene));
         return Ok(());
     }
+    if args.passes != [Pass::Color] && (args.turntable.is_some() || args.frames.is_some()) {
+        return Err(ashade::Error::limit(
+            "--passes",
+            "given",
+            "only for a single frame (not --turntable or --frames) for now",
+        )
+        .into());
+    }
     if args.turntable.is_some() || args.frames.is_some() {
         let log = renderer.validation_log();
         let result = sequence(&mut renderer, &scene, &analysis, args);
@@ -141,13 +149,18 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if args.shard.is_some() {
         return Err(ashade::Error::limit("--shard", "given", "only with --turntable or --frames").into());
     }
+    let depth_pass = args.passes.contains(&Pass::Depth);
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
     let options = ashade::PrepareOptions {
         normals: args.normals,
         ..Default::default()
     };
     let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
-    let frame = renderer.draw(&prepared)?;
+    let draw = ashade::DrawOptions {
+        depth: depth_pass,
+        ..Default::default()
+    };
+    let frame = renderer.draw_with(&prepared, draw)?;
     drop(prepared);
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
@@ -157,7 +170,16 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     // and writes the PNG.
     let png = std::thread::scope(|s| {
         s.spawn(move || drop(renderer));
-        frame.save_png_with(&output, args.png_compression)
+        if let Some(depth) = frame.view_depth(&scene.camera) {
+            let path = pass_path(&output, "depth", "exr");
+            ashade::save_exr_channel(&path, "Z", frame.width, frame.height, &depth)?;
+            say!("wrote {} (depth along the view axis, 32-bit float)", path.display());
+        }
+        if args.passes.contains(&Pass::Color) {
+            frame.save_png_with(&output, args.png_compression)
+        } else {
+            Ok(ashade::PngTimes::default())
+        }
     })?;
     if args.timings {
         print_timings(
@@ -168,9 +190,13 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             started.elapsed(),
         );
     }
+    let wrote = if args.passes.contains(&Pass::Color) {
+        output.display().to_string()
+    } else {
+        "passes".into()
+    };
     say!(
-        "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
-        output.display(),
+        "wrote {wrote} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
         frame.width,
         frame.height,
         scene.triangle_count(),
@@ -375,4 +401,12 @@ fn apply_budget(
     }
     ashade::budget::apply_with(scene, &mut choice, &calibration)?;
     Ok(choice)
+}
+
+/// Where pass `name` of an image written to `output` goes: beside it, `stem-name.ext`.
+fn pass_path(output: &std::path::Path, name: &str, ext: &str) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map_or_else(|| "ashade".into(), |s| s.to_string_lossy().into_owned());
+    output.with_file_name(format!("{stem}-{name}.{ext}"))
 }

@@ -16,10 +16,13 @@ impl Renderer {
     /// buffer and uniform blocks), without waiting. The slot must be idle.
     pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
         self.ensure_target(slot, p.extent, p.pass)?;
-        if options.coverage && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
-            return Err(Error::Unsupported("coverage readback of a multisampled frame".into()));
+        let depth_read = options.coverage || options.depth;
+        if depth_read && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
+            return Err(Error::Unsupported(
+                "a depth or coverage readback of a multisampled frame (render it at 1 sample)".into(),
+            ));
         }
-        if options.coverage {
+        if depth_read {
             let (extent, pass) = (p.extent, p.pass);
             let slot_targets = &mut self.targets[slot];
             if let Some(t) = slot_targets
@@ -84,7 +87,7 @@ impl Renderer {
                 .collect(),
             readback: t.readback.as_ref(),
             uniforms: &p.uniforms[slot],
-            depth: if options.coverage {
+            depth: if depth_read {
                 t.depth_readback.as_ref().map(|b| (&t.depth, b))
             } else {
                 None
@@ -110,15 +113,19 @@ impl Renderer {
         let Some(t) = self.target(slot, p.extent, p.pass) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
-        let covered = match (&t.depth_readback, options.coverage) {
+        let depth: Option<Vec<f32>> = match (&t.depth_readback, options.coverage || options.depth) {
             (Some(b), true) => Some(
                 b.bytes()?
                     .chunks_exact(4)
-                    .map(|d| f32::from_ne_bytes([d[0], d[1], d[2], d[3]]) > 0.0)
+                    .map(|d| f32::from_ne_bytes([d[0], d[1], d[2], d[3]]))
                     .collect(),
             ),
             _ => None,
         };
+        let covered = (depth.as_ref())
+            .filter(|_| options.coverage)
+            .map(|d| d.iter().map(|&z| z > 0.0).collect());
+        let depth_ndc = depth.filter(|_| options.depth);
         // The pixels, from the readback buffer or, read in place, from the colour image.
         let bytes: Vec<u8> = match &t.readback {
             Some(b) => b.bytes()?.to_vec(),
@@ -137,6 +144,7 @@ impl Renderer {
             gpu_wall,
             gpu_time,
             covered,
+            depth_ndc,
             float,
         })
     }

@@ -86,6 +86,9 @@ impl RendererDesc {
 pub struct DrawOptions {
     /// Also read the depth attachment back, as a coverage mask (single-sample frames only).
     pub coverage: bool,
+    /// Also read the depth attachment back as it is stored ([`crate::Frame::depth_ndc`];
+    /// single-sample frames only).
+    pub depth: bool,
     /// Record no draws: the clear, the copy and the readback alone (the frame's fixed cost).
     pub clear_only: bool,
 }

@@ -139,6 +139,22 @@ impl Camera {
         )
     }
 
+    /// The distance in front of the eye along the view axis of a point whose reversed-Z
+    /// depth is `z` (the inverse of [`Camera::projection`]'s depth); +inf for z ≤ 0, where
+    /// nothing was drawn.
+    pub fn view_depth(&self, z: f64) -> f64 {
+        let (n, f) = (self.near, self.far);
+        if z <= 0.0 {
+            return f64::INFINITY;
+        }
+        match (self.ortho, f.is_infinite()) {
+            (Some(_), _) => f - z * (f - n),
+            (None, true) => n / z,
+            // z = b/d − a with a = n/(f−n), b = n f/(f−n).
+            (None, false) => (n * f / (f - n)) / (z + n / (f - n)),
+        }
+    }
+
     /// Camera-relative world → clip: projection × rotation.
     pub fn view_projection(&self, aspect: f64) -> DMat4 {
         self.projection(aspect) * DMat4::from_mat3(self.rotation())
@@ -279,5 +295,23 @@ mod tests {
         }
         .validate()
         .is_err());
+    }
+
+    #[test]
+    fn view_depth_inverts_the_projections_depth() {
+        for far in [100.0, f64::INFINITY] {
+            for ortho in [None, Some(1.5)] {
+                let c = Camera {
+                    ortho,
+                    far: if ortho.is_some() { 100.0 } else { far },
+                    ..canonical()
+                };
+                for d in [0.1, 0.7, 3.0, 42.0] {
+                    let v = c.projection(1.0) * DVec4::new(0.0, 0.0, -d, 1.0);
+                    assert!((c.view_depth(v.z / v.w) - d).abs() < 1e-9 * d, "{ortho:?} {far} {d}");
+                }
+                assert!(c.view_depth(0.0).is_infinite());
+            }
+        }
     }
 }
