@@ -5,9 +5,10 @@
     frame = r.render(ashade.Scene.lecture_sphere(64), size=(256, 256), mode="phong")
     frame.color                               # numpy uint8, (height, width, 3)
 
-Errors are raised as ashade.Error with the message the command line prints.
+Errors are raised as ashade.Error with the message the command line prints: InvalidInput
+for a bad scene or value, Unsupported for what the device lacks, DeviceError for Vulkan.
 """
 
-from ._ashade import Error, Frame, Renderer, Scene
+from ._ashade import DeviceError, Error, Frame, InvalidInput, Renderer, Scene, Unsupported
 
-__all__ = ["Error", "Frame", "Renderer", "Scene"]
+__all__ = ["DeviceError", "Error", "Frame", "InvalidInput", "Renderer", "Scene", "Unsupported"]

@@ -17,8 +17,41 @@ pyo3::create_exception!(
     "An ashade error: bad input, or a device failure."
 );
 
-fn err(e: impl std::fmt::Display) -> PyErr {
-    Error::new_err(e.to_string())
+pyo3::create_exception!(
+    _ashade,
+    InvalidInput,
+    Error,
+    "A bad scene, file, mesh or value (the CLI's exit 2)."
+);
+pyo3::create_exception!(
+    _ashade,
+    DeviceError,
+    Error,
+    "The Vulkan loader, device or driver failed."
+);
+pyo3::create_exception!(
+    _ashade,
+    Unsupported,
+    Error,
+    "The device lacks what was asked (a sample count, a feature)."
+);
+
+/// The exception for `e`, by kind, with the message the CLI prints.
+fn err(e: ashade::Error) -> PyErr {
+    let message = e.to_string();
+    match e {
+        e if e.is_input() => InvalidInput::new_err(message),
+        ashade::Error::Unsupported(_) => Unsupported::new_err(message),
+        ashade::Error::Loader(_)
+        | ashade::Error::Vulkan { .. }
+        | ashade::Error::NoDevice { .. }
+        | ashade::Error::Shader { .. } => DeviceError::new_err(message),
+        _ => Error::new_err(message),
+    }
+}
+
+fn invalid(message: impl std::fmt::Display) -> PyErr {
+    InvalidInput::new_err(message.to_string())
 }
 
 /// A scene: camera, lights and objects, ready to render.
@@ -134,7 +167,7 @@ impl PyRenderer {
             match p.as_str() {
                 "color" => color = true,
                 "depth" => depth = true,
-                other => return Err(err(format!("pass {other:?}: expected one of color, depth"))),
+                other => return Err(invalid(format!("pass {other:?}: expected one of color, depth"))),
             }
         }
         let mut s = scene.scene.clone();
@@ -143,7 +176,7 @@ impl PyRenderer {
             mode: mode
                 .map(|m| ashade::shading::parse_name("mode", m))
                 .transpose()
-                .map_err(err)?,
+                .map_err(invalid)?,
             samples,
             ..Default::default()
         };
@@ -195,6 +228,9 @@ impl PyRenderer {
 #[pymodule]
 fn _ashade(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
+    m.add("InvalidInput", m.py().get_type::<InvalidInput>())?;
+    m.add("DeviceError", m.py().get_type::<DeviceError>())?;
+    m.add("Unsupported", m.py().get_type::<Unsupported>())?;
     m.add_class::<PyScene>()?;
     m.add_class::<PyFrame>()?;
     m.add_class::<PyRenderer>()?;

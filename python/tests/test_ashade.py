@@ -86,15 +86,15 @@ def test_modes_and_files_render(renderer):
 
 
 def test_errors_are_ashade_errors_with_the_command_lines_message(renderer, tmp_path):
-    with pytest.raises(ashade.Error, match="missing.toml"):
+    with pytest.raises(ashade.InvalidInput, match="missing.toml"):
         ashade.Scene.load(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text('[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 400.0\n[[object]]\nmesh = "sphere"\n')
-    with pytest.raises(ashade.Error, match="fov_y"):
+    with pytest.raises(ashade.InvalidInput, match="fov_y"):
         ashade.Scene.load(bad)
-    with pytest.raises(ashade.Error, match="gooch"):
+    with pytest.raises(ashade.InvalidInput, match="gooch"):
         renderer.render(ashade.Scene.lecture_sphere(8), mode="nope")
-    with pytest.raises(ashade.Error, match="output size"):
+    with pytest.raises(ashade.InvalidInput, match="output size"):
         renderer.render(ashade.Scene.lecture_sphere(8), size=(0, 10))
 
 
@@ -150,7 +150,17 @@ def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
 
 
 def test_a_depth_pass_of_a_multisampled_frame_is_refused(renderer):
-    with pytest.raises(ashade.Error, match="multisampled"):
+    with pytest.raises(ashade.Unsupported, match="multisampled"):
         renderer.render(ashade.Scene.lecture_sphere(8), samples=4, passes=("depth",))
-    with pytest.raises(ashade.Error, match="expected one of"):
+    with pytest.raises(ashade.InvalidInput, match="expected one of"):
         renderer.render(ashade.Scene.lecture_sphere(8), passes=("normal",))
+
+
+def test_every_stubbed_name_exists_and_every_exception_is_an_ashade_error():
+    stub = (Path(ashade.__file__).parent / "__init__.pyi").read_text()
+    for name in ashade.__all__:
+        assert hasattr(ashade, name) and f"class {name}" in stub, name
+    for e in (ashade.InvalidInput, ashade.DeviceError, ashade.Unsupported):
+        assert issubclass(e, ashade.Error)
+    with pytest.raises(ashade.DeviceError, match="device"):
+        ashade.Renderer(device="no such device")
