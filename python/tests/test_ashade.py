@@ -164,3 +164,18 @@ def test_every_stubbed_name_exists_and_every_exception_is_an_ashade_error():
         assert issubclass(e, ashade.Error)
     with pytest.raises(ashade.DeviceError, match="device"):
         ashade.Renderer(device="no such device")
+
+
+def test_two_thousand_renders_grow_resident_memory_by_less_than_5_mb(renderer):
+    def rss_mb():
+        with open("/proc/self/status") as f:
+            return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+
+    scene = ashade.Scene.lecture_sphere(8)
+    for _ in range(50):  # pipelines, targets and allocator blocks made once, first
+        renderer.render(scene, size=(32, 32))
+    before = rss_mb()
+    for _ in range(2000):
+        frame = renderer.render(scene, size=(32, 32))
+    assert frame.color.shape == (32, 32, 3)
+    assert rss_mb() - before < 5.0
