@@ -191,12 +191,13 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     let wrote = if args.passes.contains(&Pass::Color) {
-        output.display().to_string()
+        output.clone()
     } else {
-        "passes".into()
+        pass_path(&output, "depth", "exr")
     };
     say!(
-        "wrote {wrote} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
+        "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
+        wrote.display(),
         frame.width,
         frame.height,
         scene.triangle_count(),

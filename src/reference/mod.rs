@@ -156,35 +156,24 @@ pub fn alpha_discards(object: &Object, triangle: usize, bary: [f64; 3]) -> bool 
 /// its addressing: RGB decoded from sRGB per texel where the texture is sRGB, alpha linear.
 /// Mip levels are not modelled: references compare magnified or 1:1 textures.
 fn filtered(t: &Texture, uv: DVec2) -> DVec4 {
-    if t.sampling.nearest_mag {
-        let (x, y) = ((uv.x * t.width as f64).floor(), (uv.y * t.height as f64).floor());
+    // An sRGB texture is decoded per texel, before filtering, as Vulkan's sRGB formats are.
+    let texel = |x: f64, y: f64| {
         let c = t.texel(x as i64, y as i64);
-        let decode = |v: u8| {
-            if t.srgb {
-                crate::metrics::srgb_decode(v as f64 / 255.0)
-            } else {
-                v as f64 / 255.0
-            }
+        let decode = |v: u8| match t.srgb {
+            true => crate::metrics::srgb_decode(v as f64 / 255.0),
+            false => v as f64 / 255.0,
         };
-        return DVec4::new(decode(c[0]), decode(c[1]), decode(c[2]), c[3] as f64 / 255.0);
+        DVec4::new(decode(c[0]), decode(c[1]), decode(c[2]), c[3] as f64 / 255.0)
+    };
+    if t.sampling.nearest_mag {
+        return texel((uv.x * t.width as f64).floor(), (uv.y * t.height as f64).floor());
     }
     let x = uv.x * t.width as f64 - 0.5;
     let y = uv.y * t.height as f64 - 0.5;
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
-    // An sRGB texture is decoded per texel, before filtering, as Vulkan's sRGB formats are.
-    let decode = |c: f64| match (t.srgb, c <= 0.04045) {
-        (false, _) => c,
-        (true, true) => c / 12.92,
-        (true, false) => ((c + 0.055) / 1.055).powf(2.4),
-    };
-    let texel = |dx: i64, dy: i64| {
-        let c = t.texel(x0 as i64 + dx, y0 as i64 + dy);
-        let rgb = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64).map(|v| decode(v / 255.0));
-        rgb.extend(c[3] as f64 / 255.0)
-    };
-    let top = texel(0, 0).lerp(texel(1, 0), fx);
-    let bottom = texel(0, 1).lerp(texel(1, 1), fx);
+    let top = texel(x0, y0).lerp(texel(x0 + 1.0, y0), fx);
+    let bottom = texel(x0, y0 + 1.0).lerp(texel(x0 + 1.0, y0 + 1.0), fx);
     top.lerp(bottom, fy)
 }
 
