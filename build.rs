@@ -10,7 +10,8 @@
 //! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
 //! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
-//! interface variant (see `shaders/common.glsl`). A compile error fails the build with the
+//! interface variant (see `shaders/common.glsl`), and each single-sample one again with the
+//! output passes. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
 use std::path::{Path, PathBuf};
@@ -56,7 +57,7 @@ fn main() {
 struct Job {
     source: PathBuf,
     out: PathBuf,
-    macros: &'static [&'static str],
+    macros: Vec<&'static str>,
 }
 
 fn run() -> Result<(), String> {
@@ -79,7 +80,7 @@ fn run() -> Result<(), String> {
             jobs.push(Job {
                 source: path.clone(),
                 out: out.join(format!("{stem}.{ext}.spv")),
-                macros: &[],
+                macros: Vec::new(),
             });
         }
     }
@@ -89,9 +90,26 @@ fn run() -> Result<(), String> {
         jobs.push(Job {
             out: out.join(format!("{stem}.{ext}.spv")),
             source: path,
-            macros,
+            macros: macros.to_vec(),
         });
     }
+    // Each single-sample mesh stage once more with the output passes' fragment outputs
+    // (OUTPUT_PASSES: normal and id), named `<stem>-passes`.
+    let with_passes: Vec<Job> = (jobs.iter())
+        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh") && !per_sample(j))
+        .map(|j| {
+            let name = j.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
+            let mut macros = j.macros.clone();
+            macros.push("OUTPUT_PASSES");
+            Job {
+                source: j.source.clone(),
+                out: out.join(format!("{stem}-passes.{ext}")),
+                macros,
+            }
+        })
+        .collect();
+    jobs.extend(with_passes);
     compile_all(&dir, &jobs)?;
     write_table(&out, &jobs)
 }
@@ -126,7 +144,7 @@ fn compile_all(dir: &Path, jobs: &[Job]) -> Result<(), String> {
         ])
         .arg("-I")
         .arg(dir);
-        for m in job.macros {
+        for m in &job.macros {
             cmd.arg(format!("-D{m}"));
         }
         // The forced version warns that it overrides the source's; the same source is held to
@@ -183,7 +201,7 @@ fn compile_with_crate(compiler: &shaderc::Compiler, dir: &Path, job: &Job) -> Re
     options.set_auto_map_locations(true);
     options.set_auto_bind_uniforms(true);
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-    for m in job.macros {
+    for m in &job.macros {
         options.add_macro_definition(m, None);
     }
     if per_sample(job) {

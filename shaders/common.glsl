@@ -49,6 +49,7 @@ layout(std140, binding = 0) uniform Draw {
     vec4 edgeColor;    // silhouette colour (rgb)
     vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
                        // the origin, (back, 0) for an orthographic view
+    uvec4 objectIds;   // x: the object's index in the scene (the id pass)
 };
 
 // normalize() of a zero vector is undefined (x * inversesqrt(0)); fall back to `fallback`.

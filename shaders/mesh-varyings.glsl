@@ -24,3 +24,9 @@ VARYING vec3 FragPos;  // camera-relative world position
 #ifdef TEXCOORDS
 VARYING vec2 TexCoord;
 #endif
+#if defined(OUTPUT_PASSES) && defined(FACE_DATA)
+// The normal pass of a mode lit per face or per vertex: the normal it was lit with.
+flat VARYING vec3 PassNormal;
+#elif defined(OUTPUT_PASSES) && defined(VERTEX_COLOR)
+VARYING vec3 PassNormal;
+#endif

@@ -11,7 +11,13 @@
 layout(binding = 1) uniform sampler2D Texture0;
 #endif
 
-out vec4 color;
+layout(location = 0) out vec4 color;
+#ifdef OUTPUT_PASSES
+// The output passes (render/program.rs, Outputs): the shading normal in world space and the
+// object's index; a pass not drawn leaves its location unused.
+layout(location = 1) out vec4 outNormal;
+layout(location = 2) out uint outId;
+#endif
 
 void main()
 {
@@ -34,6 +40,9 @@ void main()
     }
     vec3 c = shade(n, FragPos);
 #endif
+#if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
+    vec3 n = safeNormalize(PassNormal, vec3(0.0, 0.0, 1.0));
+#endif
 #ifdef TEXCOORDS
     vec4 texel = texture(Texture0, TexCoord);
     if (ALPHA_MASK && texel.a < albedo.w) {
@@ -47,5 +56,9 @@ void main()
     color = vec4(c, 1.0);
 #else
     color = RAW_OUTPUT ? vec4(c, 1.0) : vec4(clamp(c, 0.0, 1.0), 1.0);
+#endif
+#ifdef OUTPUT_PASSES
+    outNormal = vec4(n, 0.0);
+    outId = objectIds.x;
 #endif
 }

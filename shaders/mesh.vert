@@ -58,5 +58,8 @@ void main()
     FragPos = world.xyz;
     Normal = n;
 #endif
+#if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
+    PassNormal = n;
+#endif
     gl_Position = viewProj * world;
 }

@@ -77,6 +77,12 @@ pub struct Frame {
     /// The raw RGBA values, for scenes with [`crate::scene::OutputFormat::Float`] (`rgba` then holds them
     /// clamped and rounded to 8 bits).
     pub float: Option<Vec<[f32; 4]>>,
+    /// The normal pass, when drawn with [`crate::DrawOptions::normal`]: per pixel the shading
+    /// normal in world space (x, y, z, unit length), (0, 0, 0) where nothing is drawn.
+    pub normal: Option<Vec<f32>>,
+    /// The id pass, when drawn with [`crate::DrawOptions::id`]: per pixel the index in the
+    /// scene of the object drawn there, `u32::MAX` where none is.
+    pub ids: Option<Vec<u32>>,
 }
 
 impl Frame {
@@ -98,6 +104,8 @@ impl Frame {
             covered: None,
             depth_ndc: None,
             float: None,
+            normal: None,
+            ids: None,
         }
     }
 
@@ -107,6 +115,22 @@ impl Frame {
     pub fn view_depth(&self, camera: &crate::scene::Camera) -> Option<Vec<f32>> {
         let depth = self.depth_ndc.as_ref()?;
         Some(depth.iter().map(|&z| camera.view_depth(z as f64) as f32).collect())
+    }
+
+    /// The depth pass as the distance from the eye along each pixel's ray through its centre
+    /// (`depth-ray`): the view-axis depth over the cosine of the ray's angle to the view axis;
+    /// an orthographic camera's rays are the axis, so there it is the view depth.
+    pub fn ray_depth(&self, camera: &crate::scene::Camera) -> Option<Vec<f32>> {
+        let mut depth = self.view_depth(camera)?;
+        if camera.ortho.is_none() {
+            let (w, h) = (self.width, self.height);
+            let forward = -camera.basis().2;
+            for (i, d) in depth.iter_mut().enumerate() {
+                let (x, y) = ((i as u32 % w) as f64 + 0.5, (i as u32 / w) as f64 + 0.5);
+                *d = (*d as f64 / camera.ray_direction(x, y, w, h).dot(forward)) as f32;
+            }
+        }
+        Some(depth)
     }
 
     /// The frame as an 8-bit RGB image.
@@ -154,16 +178,32 @@ impl Frame {
     }
 }
 
-/// Writes one float channel named `channel` (`Z` for depth), `width × height`, rows top to
-/// bottom, as an OpenEXR file (ZIP-compressed 32-bit float), whole or not at all.
-pub fn save_exr_channel(path: &Path, channel: &str, width: u32, height: u32, values: &[f32]) -> Result<()> {
+/// One channel's samples for [`save_exr`], rows top to bottom.
+#[derive(Clone, Copy, Debug)]
+pub enum ExrChannel<'a> {
+    /// 32-bit float samples.
+    F32(&'a [f32]),
+    /// 32-bit unsigned samples.
+    U32(&'a [u32]),
+}
+
+/// Writes `channels` (name, samples; `width × height` each) as one OpenEXR layer,
+/// ZIP-compressed and lossless, whole or not at all.
+pub fn save_exr(path: &Path, width: u32, height: u32, channels: &[(&str, ExrChannel)]) -> Result<()> {
     use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
     let image_error = |e: exr::error::Error| crate::Error::Image {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
     let size = (width as usize, height as usize);
-    let channels = AnyChannels::sort(vec![AnyChannel::new(channel, FlatSamples::F32(values.to_vec()))].into());
+    let list = channels.iter().map(|&(name, samples)| {
+        let samples = match samples {
+            ExrChannel::F32(v) => FlatSamples::F32(v.to_vec()),
+            ExrChannel::U32(v) => FlatSamples::U32(v.to_vec()),
+        };
+        AnyChannel::new(name, samples)
+    });
+    let channels = AnyChannels::sort(list.collect());
     let layer = Layer::new(size, LayerAttributes::default(), Encoding::SMALL_LOSSLESS, channels);
     let mut bytes = std::io::Cursor::new(Vec::new());
     Image::from_layer(layer)
@@ -171,6 +211,31 @@ pub fn save_exr_channel(path: &Path, channel: &str, width: u32, height: u32, val
         .to_buffered(&mut bytes)
         .map_err(image_error)?;
     write_whole(path, bytes.get_ref())
+}
+
+/// Writes an id pass as a 16-bit greyscale PNG, the background (`u32::MAX`) as 65535, whole
+/// or not at all; `Ok(false)`, writing nothing, when an id is 65535 or more and so does not
+/// fit (write it with [`save_exr`] then).
+pub fn save_id_png(path: &Path, width: u32, height: u32, ids: &[u32]) -> Result<bool> {
+    let narrow: Option<Vec<u16>> = ids
+        .iter()
+        .map(|&i| match i {
+            u32::MAX => Some(u16::MAX),
+            i => u16::try_from(i).ok().filter(|&i| i < u16::MAX),
+        })
+        .collect();
+    let Some(narrow) = narrow else { return Ok(false) };
+    let image_error = |e: image::ImageError| Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let grey = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(width, height, narrow)
+        .ok_or_else(|| Error::Internal("an id pass of the wrong size".into()))?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    grey.write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(image_error)?;
+    write_whole(path, bytes.get_ref())?;
+    Ok(true)
 }
 
 /// Writes `bytes` to `path` so that the file appears complete or not at all: a temporary file

@@ -36,7 +36,7 @@ pub mod stats;
 pub mod vk;
 
 pub use error::{Error, Result};
-pub use frame::{save_exr_channel, Frame, PngCompression, PngTimes};
+pub use frame::{save_exr, save_id_png, ExrChannel, Frame, PngCompression, PngTimes};
 pub use render::{plan, sequence};
 pub use render::{
     Cull, CullChoice, CullReason, DrawOptions, NormalFormat, PrepareOptions, Prepared, Readback, Renderer,

@@ -225,10 +225,11 @@ fn reordered_solids_render_byte_identical() {
     assert_clean(r);
 }
 
-/// `--passes color,depth` writes the PNG and an OpenEXR `Z` channel beside it whose values
-/// are the distance along the view axis to the drawn mesh — the reference's ray-cast of the
-/// same triangles — within 1e-5 wherever the surface is not steep, through a perspective and
-/// an orthographic camera, and +inf where nothing is drawn.
+/// `--passes color,depth,depth-ray` writes the PNG and OpenEXR `Z` channels beside it whose
+/// values are the distance along the view axis (`depth`) and along the pixel's ray
+/// (`depth-ray`) to the drawn mesh — the reference's ray-cast of the same triangles — within
+/// 1e-5 wherever the surface is not steep, through a perspective and an orthographic camera,
+/// and +inf where nothing is drawn.
 #[test]
 fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the_png() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("depth-pass");
@@ -242,7 +243,7 @@ fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the
         std::fs::write(&scene_path, toml).unwrap();
         let png = dir.join(format!("{name}.png"));
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
-            .args(["render", "--passes", "color,depth", "-o"])
+            .args(["render", "--passes", "color,depth,depth-ray", "-o"])
             .arg(&png)
             .arg(&scene_path)
             .output()
@@ -254,6 +255,12 @@ fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the
         let z = &layer.layer_data.channel_data.list[0];
         assert_eq!(z.name.to_string(), "Z");
         let depth: Vec<f32> = z.sample_data.values_as_f32().collect();
+        let ray_exr = dir.join(format!("{name}-depth-ray.exr"));
+        let ray_layer = exr::prelude::read_first_flat_layer_from_file(&ray_exr).unwrap();
+        let ray_depth: Vec<f32> = ray_layer.layer_data.channel_data.list[0]
+            .sample_data
+            .values_as_f32()
+            .collect();
         let scene = Scene::load(&scene_path).unwrap();
         let (w, h) = scene.size;
         let forward = (scene.camera.target - scene.camera.eye).normalize();
@@ -281,13 +288,18 @@ fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the
                             hits += 1;
                             if flat {
                                 worst = worst.max((got - want).abs() / want);
+                                let along_ray = ray_depth[(y * w + x) as usize] as f64;
+                                worst = worst.max((along_ray - hit.distance).abs() / hit.distance);
                             }
                         } else {
                             edge += 1;
                         }
                     }
                     None if got.is_finite() => edge += 1,
-                    None => assert!(got.is_infinite() && got > 0.0, "background is +inf"),
+                    None => {
+                        assert!(got.is_infinite() && got > 0.0, "background is +inf");
+                        assert!(ray_depth[(y * w + x) as usize] == f32::INFINITY);
+                    }
                 }
             }
         }
@@ -296,4 +308,150 @@ fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the
         // Pixel centres on an edge may fall either side of it (the f32 rasteriser's snap).
         assert!(edge * 50 < hits, "{name}: {edge} pixels covered on one side only");
     }
+}
+
+/// The normal and id passes come from the same draw as the colour: each pixel's id is the
+/// index of the object the reference's ray-cast hits there (u32::MAX on the background), and
+/// its normal the one the mode lights with — the face's for flat shading, the interpolated
+/// vertex normal otherwise — in world space, within 1e-3: the vertices' snap to the
+/// sub-pixel grid shifts the interpolation by up to about 1/256 pixel, over which these coarse
+/// meshes' normals turn by some 1e-4. Pixel centres within that snap of an edge may fall
+/// either side of it; only those may differ, and fewer than one in fifty. The colour is the colour-only frame's, byte for byte.
+#[test]
+fn normal_and_id_passes_match_the_reference_hit_in_every_mode() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("normal-id-pass");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("two.toml");
+    std::fs::write(
+        &path,
+        "[output]\nsize = [64, 48]\n[camera]\neye = [0.3, 0.8, 4.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[object]]\nmesh = \"sphere\"\nstacks = 24\ntranslate = [-0.6, 0.0, 0.0]\n\
+         [[object]]\nmesh = \"torus\"\nstacks = 24\ntranslate = [0.7, 0.0, 0.5]\nrotate = [70.0, 20.0, 0.0]\n\
+         scale = [1.0, 0.6, 1.0]\n",
+    )
+    .unwrap();
+    let mut r = renderer();
+    for preset in [Preset::Flat, Preset::Gouraud, Preset::Phong, Preset::Gooch] {
+        let mut scene = Scene::load(&path).unwrap();
+        scene.set_preset(preset);
+        let p = r.prepare(&scene).unwrap();
+        let options = ashade::DrawOptions {
+            normal: true,
+            id: true,
+            ..Default::default()
+        };
+        let frame = r.draw_with(&p, options).unwrap();
+        let plain = r.draw(&p).unwrap();
+        drop(p);
+        assert_eq!(frame.rgba, plain.rgba, "{preset:?}: the passes changed the colour");
+        let (ids, normals) = (frame.ids.unwrap(), frame.normal.unwrap());
+        let (w, h) = scene.size;
+        let (mut hits, mut edge, mut worst, mut seen) = (0, 0, 0.0f64, [0; 2]);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let n = DVec3::from_array(std::array::from_fn(|c| normals[3 * i + c] as f64));
+                let Some((k, hit)) = ashade::reference::trace_pixel(&scene, x, y) else {
+                    if ids[i] == u32::MAX {
+                        assert_eq!(n, DVec3::ZERO, "{preset:?}: background normal at ({x}, {y})");
+                    } else {
+                        edge += 1;
+                    }
+                    continue;
+                };
+                hits += 1;
+                if ids[i] != k as u32 {
+                    edge += 1;
+                    continue;
+                }
+                seen[k] += 1;
+                let o = &scene.objects[k];
+                let to_world = o.normal_matrix().unwrap();
+                // Each vertex's normal is taken to the world and normalised, then interpolated.
+                let world = |n: DVec3| (to_world * n).normalize();
+                let want = match preset {
+                    Preset::Flat => world(o.mesh.face_normal(hit.triangle).unwrap()),
+                    _ => (o.mesh.triangle(hit.triangle).iter().zip(hit.bary))
+                        .map(|(&v, b)| world(DVec3::from_array(o.mesh.normals[v].map(f64::from))) * b)
+                        .sum::<DVec3>()
+                        .normalize(),
+                };
+                // The triangle the GPU drew may be a neighbour where the centre is on an edge.
+                if (n - want).length() > 1e-2 {
+                    edge += 1;
+                } else {
+                    worst = worst.max((n - want).length());
+                }
+            }
+        }
+        println!("{preset:?}: {hits} covered, {edge} on an edge, normal error {worst:.2e}");
+        assert!(
+            seen.iter().all(|&c| c > 200),
+            "{preset:?}: both objects in view ({seen:?})"
+        );
+        assert!(
+            edge * 50 < hits,
+            "{preset:?}: {edge} pixels differ from the reference's hit"
+        );
+        assert!(worst < 1e-3, "{preset:?}: a normal {worst} from the reference's");
+    }
+    assert_clean(r);
+}
+
+/// `--passes normal,id` writes the frame's normal pass as an OpenEXR file (R, G, B = x, y, z)
+/// and its id pass as a 16-bit PNG (background 65535), holding exactly the library's values;
+/// `--float` writes the unclamped colour, the float attachment's values, as an OpenEXR file.
+#[test]
+fn the_cli_writes_normal_id_and_float_colour_files_with_the_frames_values() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("pass-files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_path = dir.join("two.toml");
+    std::fs::write(
+        &scene_path,
+        "[output]\nsize = [40, 32]\n[camera]\neye = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\n[[light]]\ntype = \"directional\"\ndirection = [1.0, 1.0, 1.0]\ncolor = [1.6, 1.6, 1.6]\n[[object]]\nmesh = \"sphere\"\nstacks = 16\n\
+         translate = [-0.7, 0.0, 0.0]\n[[object]]\nmesh = \"sphere\"\nstacks = 16\ntranslate = [0.7, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let png = dir.join("two.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+        .args(["render", "--float", "--passes", "color,normal,id", "-o"])
+        .arg(&png)
+        .arg(&scene_path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut scene = Scene::load(&scene_path).unwrap();
+    scene.output = OutputFormat::Float;
+    let mut r = renderer();
+    let p = r.prepare(&scene).unwrap();
+    let options = ashade::DrawOptions {
+        normal: true,
+        id: true,
+        ..Default::default()
+    };
+    let frame = r.draw_with(&p, options).unwrap();
+    drop(p);
+    assert_clean(r);
+    let channels = |path: &std::path::Path| -> Vec<(String, Vec<f32>)> {
+        let layer = exr::prelude::read_first_flat_layer_from_file(path).unwrap();
+        (layer.layer_data.channel_data.list.iter())
+            .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+            .collect()
+    };
+    let interleave = |c: &[(String, Vec<f32>)]| -> Vec<f32> {
+        let names: Vec<&str> = c.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["B", "G", "R"], "channels are stored sorted");
+        (0..c[0].1.len())
+            .flat_map(|i| [c[2].1[i], c[1].1[i], c[0].1[i]])
+            .collect()
+    };
+    assert_eq!(Some(interleave(&channels(&dir.join("two-normal.exr")))), frame.normal);
+    let colour = interleave(&channels(&dir.join("two.exr")));
+    let raw: Vec<f32> = frame.float.unwrap().iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    assert_eq!(colour, raw);
+    assert!(colour.iter().any(|&c| c > 1.0), "the float colour is unclamped");
+    let ids = image::open(dir.join("two-id.png")).unwrap().into_luma16();
+    let want: Vec<u16> = frame.ids.unwrap().iter().map(|&i| i.min(65535) as u16).collect();
+    assert_eq!(ids.into_raw(), want);
+    assert!(want.contains(&0) && want.contains(&1) && want.contains(&65535));
 }

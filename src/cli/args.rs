@@ -178,6 +178,10 @@ pub struct RenderArgs {
     /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
     #[arg(long)]
     pub srgb: bool,
+    /// Write the colour as the unclamped linear c, 32-bit float: an OpenEXR file (R, G, B)
+    /// at OUTPUT with the extension .exr, instead of the PNG.
+    #[arg(long, conflicts_with = "srgb")]
+    pub float: bool,
     /// Vulkan device: an index or a name substring (see `ashade devices`).
     #[arg(long)]
     pub device: Option<String>,
@@ -216,9 +220,14 @@ pub struct RenderArgs {
     /// adjacency, upload, first frame on the device, readback, encode, write.
     #[arg(long)]
     pub timings: bool,
-    /// The passes to write, comma-separated: `color` (the PNG at -o) and `depth` (each
-    /// pixel's distance along the view axis, +inf where nothing is drawn: a 32-bit float
-    /// OpenEXR `Z` channel beside it, OUTPUT-depth.exr; single frames at 1 sample).
+    /// The passes to write, comma-separated, all from one draw (single frames at 1 sample
+    /// beyond `color`): `color` (the PNG at -o); `depth`, each pixel's distance along the view
+    /// axis, +inf on the background (OUTPUT-depth.exr, 32-bit float channel Z); `depth-ray`,
+    /// the distance from the eye along the pixel's ray (OUTPUT-depth-ray.exr, Z); `normal`, the
+    /// shading normal in world space, 0 on the background (OUTPUT-normal.exr, float R, G, B
+    /// = x, y, z); `id`, the object's index in the scene (OUTPUT-id.png, 16-bit grey,
+    /// background 65535; OUTPUT-id.exr, 32-bit unsigned channel `id`, when an index is
+    /// 65535 or more).
     #[arg(
         long,
         value_enum,
@@ -236,6 +245,12 @@ pub enum Pass {
     Color,
     /// Distance along the view axis.
     Depth,
+    /// Distance along the pixel's ray.
+    DepthRay,
+    /// The shading normal in world space.
+    Normal,
+    /// The object's index in the scene.
+    Id,
 }
 
 /// A fixed tessellation, or one chosen by the error budget.

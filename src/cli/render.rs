@@ -55,6 +55,9 @@ fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     }
     scene.fps = args.fps;
     scene.apply(&overrides)?;
+    if args.float {
+        scene.output = ashade::scene::OutputFormat::Float;
+    }
     Ok(scene)
 }
 
@@ -127,7 +130,9 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         if let Some(c) = &choice {
             say_part!("{c}");
         }
-        say!("{}", renderer.plan(&scene));
+        let mut plan = renderer.plan(&scene);
+        plan.add_passes(scene.size, pass_options(args));
+        say!("{plan}");
         return Ok(());
     }
     if args.passes != [Pass::Color] && (args.turntable.is_some() || args.frames.is_some()) {
@@ -149,37 +154,23 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if args.shard.is_some() {
         return Err(ashade::Error::limit("--shard", "given", "only with --turntable or --frames").into());
     }
-    let depth_pass = args.passes.contains(&Pass::Depth);
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
     let options = ashade::PrepareOptions {
         normals: args.normals,
         ..Default::default()
     };
     let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
-    let draw = ashade::DrawOptions {
-        depth: depth_pass,
-        ..Default::default()
-    };
-    let frame = renderer.draw_with(&prepared, draw)?;
+    let frame = renderer.draw_with(&prepared, pass_options(args))?;
     drop(prepared);
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
     let stages = renderer.stage_times().to_vec();
     // The frame is the host's now: the renderer is torn down (every Vulkan object destroyed,
     // the layer's leak reports counted in `log`) on a second thread while this one encodes
-    // and writes the PNG.
-    let png = std::thread::scope(|s| {
+    // and writes the files.
+    let (png, wrote) = std::thread::scope(|s| {
         s.spawn(move || drop(renderer));
-        if let Some(depth) = frame.view_depth(&scene.camera) {
-            let path = pass_path(&output, "depth", "exr");
-            ashade::save_exr_channel(&path, "Z", frame.width, frame.height, &depth)?;
-            say!("wrote {} (depth along the view axis, 32-bit float)", path.display());
-        }
-        if args.passes.contains(&Pass::Color) {
-            frame.save_png_with(&output, args.png_compression)
-        } else {
-            Ok(ashade::PngTimes::default())
-        }
+        write_passes(&frame, &scene, &output, args)
     })?;
     if args.timings {
         print_timings(
@@ -190,11 +181,6 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             started.elapsed(),
         );
     }
-    let wrote = if args.passes.contains(&Pass::Color) {
-        output.clone()
-    } else {
-        pass_path(&output, "depth", "exr")
-    };
     say!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
         wrote.display(),
@@ -405,6 +391,87 @@ fn apply_budget(
 }
 
 /// Where pass `name` of an image written to `output` goes: beside it, `stem-name.ext`.
+/// What a frame draws beside its colour for the passes `args` asks for.
+fn pass_options(args: &RenderArgs) -> ashade::DrawOptions {
+    let asked = |p: Pass| args.passes.contains(&p);
+    ashade::DrawOptions {
+        depth: asked(Pass::Depth) || asked(Pass::DepthRay),
+        normal: asked(Pass::Normal),
+        id: asked(Pass::Id),
+        ..Default::default()
+    }
+}
+
+/// Writes the passes `args` asks for from `frame` beside `output`, saying each but the
+/// colour PNG (the caller's summary names it); gives the PNG's timings and the main file.
+fn write_passes(
+    frame: &ashade::Frame,
+    scene: &Scene,
+    output: &std::path::Path,
+    args: &RenderArgs,
+) -> anyhow::Result<(ashade::PngTimes, PathBuf)> {
+    use ashade::ExrChannel::{F32, U32};
+    let (w, h) = (frame.width, frame.height);
+    let mut wrote = Vec::new();
+    for pass in &args.passes {
+        let path = match pass {
+            Pass::Color => continue,
+            Pass::Depth | Pass::DepthRay => {
+                let ray = *pass == Pass::DepthRay;
+                let depth = match ray {
+                    true => frame.ray_depth(&scene.camera),
+                    false => frame.view_depth(&scene.camera),
+                };
+                let Some(depth) = depth else { continue };
+                let path = pass_path(output, if ray { "depth-ray" } else { "depth" }, "exr");
+                ashade::save_exr(&path, w, h, &[("Z", F32(&depth))])?;
+                path
+            }
+            Pass::Normal => {
+                let Some(n) = &frame.normal else { continue };
+                let channel = |c: usize| -> Vec<f32> { n.iter().skip(c).step_by(3).copied().collect() };
+                let (x, y, z) = (channel(0), channel(1), channel(2));
+                let path = pass_path(output, "normal", "exr");
+                ashade::save_exr(&path, w, h, &[("R", F32(&x)), ("G", F32(&y)), ("B", F32(&z))])?;
+                path
+            }
+            Pass::Id => {
+                let Some(ids) = &frame.ids else { continue };
+                let png = pass_path(output, "id", "png");
+                if ashade::save_id_png(&png, w, h, ids)? {
+                    png
+                } else {
+                    let exr = pass_path(output, "id", "exr");
+                    ashade::save_exr(&exr, w, h, &[("id", U32(ids))])?;
+                    exr
+                }
+            }
+        };
+        wrote.push(path);
+    }
+    let mut times = ashade::PngTimes::default();
+    if args.passes.contains(&Pass::Color) {
+        match &frame.float {
+            Some(raw) if args.float => {
+                let path = output.with_extension("exr");
+                let channel = |c: usize| -> Vec<f32> { raw.iter().map(|p| p[c]).collect() };
+                let (r, g, b) = (channel(0), channel(1), channel(2));
+                ashade::save_exr(&path, w, h, &[("R", F32(&r)), ("G", F32(&g)), ("B", F32(&b))])?;
+                wrote.insert(0, path);
+            }
+            _ => {
+                times = frame.save_png_with(output, args.png_compression)?;
+                wrote.insert(0, output.to_path_buf());
+            }
+        }
+    }
+    for path in wrote.iter().skip(1) {
+        say!("wrote {}", path.display());
+    }
+    let main = wrote.into_iter().next().unwrap_or_else(|| output.to_path_buf());
+    Ok((times, main))
+}
+
 fn pass_path(output: &std::path::Path, name: &str, ext: &str) -> PathBuf {
     let stem = output
         .file_stem()

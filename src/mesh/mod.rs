@@ -75,6 +75,36 @@ impl Mesh {
         face_normal(a, b, c)
     }
 
+    /// A mesh of these arrays (unchecked: see [`Mesh::validate`]), its normals `normals` where
+    /// given and usable (normalised), else averaged over the faces at each vertex's position,
+    /// vertices at one position counted as one (as for an OBJ), so a texture seam does not
+    /// split them. `normals`, where given, has one per position.
+    pub fn from_arrays(
+        name: String,
+        positions: Vec<[f32; 3]>,
+        indices: Vec<u32>,
+        normals: Option<Vec<[f32; 3]>>,
+        texcoords: Option<Vec<[f32; 2]>>,
+    ) -> Mesh {
+        let mut first_at = std::collections::HashMap::new();
+        let same_point: Vec<usize> = (positions.iter().enumerate())
+            .map(|(i, p)| *first_at.entry(p.map(|c| (c + 0.0).to_bits())).or_insert(i))
+            .collect();
+        let averaged = vertex_normals(&positions, &indices, &same_point);
+        let normals = match normals {
+            Some(given) => given_or_averaged(&given, &averaged),
+            None => averaged,
+        };
+        Mesh {
+            name,
+            positions,
+            normals,
+            texcoords,
+            indices,
+            known_closure: None,
+        }
+    }
+
     /// The centroid of triangle `t`.
     pub fn face_centroid(&self, t: usize) -> DVec3 {
         let [a, b, c] = self.triangle(t).map(|i| self.position(i));

@@ -5,25 +5,53 @@ use std::time::Instant;
 use ash::vk;
 
 use super::prepare::DrawItem;
-use super::program::{bytes_per_pixel, MeshPipeline, PipelineKind};
+use super::program::{bytes_per_pixel, MeshPipeline, Outputs, PassKey, PipelineKind};
 use super::target::decode;
 use super::{DrawOptions, Prepared, Renderer};
 use crate::vk::{Buffer, BufferDesc, FrameRecording, MemoryUse, RecordedDraw};
 use crate::{Error, Frame, Result};
 
+/// The pass a frame of `p` is drawn in: the prepared one, with the output passes `options`
+/// ask for.
+fn frame_pass(p: &Prepared, options: DrawOptions) -> PassKey {
+    PassKey {
+        outputs: Outputs {
+            normal: options.normal,
+            id: options.id,
+        },
+        ..p.pass
+    }
+}
+
 impl Renderer {
     /// Records and submits a frame of `p` in frame-in-flight `slot` (its attachments, command
     /// buffer and uniform blocks), without waiting. The slot must be idle.
     pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
-        self.ensure_target(slot, p.extent, p.pass)?;
+        let pass_key = frame_pass(p, options);
         let depth_read = options.coverage || options.depth;
-        if depth_read && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
-            return Err(Error::Unsupported(
-                "a depth or coverage readback of a multisampled frame (render it at 1 sample)".into(),
+        if (depth_read || pass_key.outputs.any()) && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
+            return Err(Error::limit(
+                "samples per pixel with a depth, normal or id pass",
+                p.pass.samples.as_raw(),
+                "1 (these passes take one sample per pixel)",
             ));
         }
+        // This frame's cull decisions pick the mesh pipelines; one not needed before (the
+        // camera moved inside a mesh, say) is created now.
+        let kind_of = |d: &DrawItem| match d.kind {
+            PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
+                cull: p.culls[slot][d.object].cull,
+                ..m
+            }),
+            k => k,
+        };
+        for d in &p.draws {
+            self.ensure_pipeline(kind_of(d), pass_key)?;
+        }
+        self.ensure_pass(pass_key)?;
+        self.ensure_target(slot, p.extent, pass_key)?;
         if depth_read {
-            let (extent, pass) = (p.extent, p.pass);
+            let (extent, pass) = (p.extent, pass_key);
             let slot_targets = &mut self.targets[slot];
             if let Some(t) = slot_targets
                 .iter_mut()
@@ -38,29 +66,17 @@ impl Renderer {
                 t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
             }
         }
-        // This frame's cull decisions pick the mesh pipelines; one not needed before (the
-        // camera moved inside a mesh, say) is created now.
-        let kind_of = |d: &DrawItem| match d.kind {
-            PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
-                cull: p.culls[slot][d.object].cull,
-                ..m
-            }),
-            k => k,
-        };
-        for d in &p.draws {
-            self.ensure_pipeline(kind_of(d), p.pass)?;
-        }
         let t = self.targets[slot]
             .iter()
-            .find(|t| t.extent == p.extent && t.pass == p.pass);
-        let (Some(t), Some(pass)) = (t, self.passes.get(&p.pass)) else {
+            .find(|t| t.extent == p.extent && t.pass == pass_key);
+        let (Some(t), Some(pass)) = (t, self.passes.get(&pass_key)) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
         for d in p.draws.iter().filter(|_| !options.clear_only) {
             let pipeline = self
                 .pipelines
-                .get(&(kind_of(d), p.pass))
+                .get(&(kind_of(d), pass_key))
                 .ok_or(Error::Internal("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];
@@ -85,6 +101,17 @@ impl Renderer {
                 .into_iter()
                 .flatten()
                 .collect(),
+            // Background: a zero normal, and id u32::MAX.
+            extras: [
+                t.normal
+                    .as_ref()
+                    .map(|(i, b)| (i, b, vk::ClearColorValue { float32: [0.0; 4] })),
+                t.id.as_ref()
+                    .map(|(i, b)| (i, b, vk::ClearColorValue { uint32: [u32::MAX; 4] })),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
             readback: t.readback.as_ref(),
             uniforms: &p.uniforms[slot],
             depth: if depth_read {
@@ -110,7 +137,7 @@ impl Renderer {
         self.commands[slot].wait()?;
         let gpu_wall = started.elapsed();
         let gpu_time = self.commands[slot].frame_gpu_time()?;
-        let Some(t) = self.target(slot, p.extent, p.pass) else {
+        let Some(t) = self.target(slot, p.extent, frame_pass(p, options)) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         let depth: Option<Vec<f32>> = match (&t.depth_readback, options.coverage || options.depth) {
@@ -137,6 +164,24 @@ impl Renderer {
                 ))?,
         };
         let (rgba, float) = decode(bytes, p.pass.format);
+        let words = |b: &[u8]| -> Vec<u32> {
+            b.chunks_exact(4)
+                .map(|w| u32::from_ne_bytes([w[0], w[1], w[2], w[3]]))
+                .collect()
+        };
+        let normal = match &t.normal {
+            Some((_, b)) => Some(
+                b.bytes()?
+                    .chunks_exact(16)
+                    .flat_map(|px| (0..3).map(move |c| f32::from_ne_bytes(std::array::from_fn(|k| px[4 * c + k]))))
+                    .collect(),
+            ),
+            None => None,
+        };
+        let ids = match &t.id {
+            Some((_, b)) => Some(words(b.bytes()?)),
+            None => None,
+        };
         Ok(Frame {
             width: p.extent.width,
             height: p.extent.height,
@@ -146,6 +191,8 @@ impl Renderer {
             covered,
             depth_ndc,
             float,
+            normal,
+            ids,
         })
     }
 }

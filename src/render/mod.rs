@@ -89,6 +89,10 @@ pub struct DrawOptions {
     /// Also read the depth attachment back as it is stored ([`crate::Frame::depth_ndc`];
     /// single-sample frames only).
     pub depth: bool,
+    /// Also draw the normal pass ([`crate::Frame::normal`]; single-sample frames only).
+    pub normal: bool,
+    /// Also draw the id pass ([`crate::Frame::ids`]; single-sample frames only).
+    pub id: bool,
     /// Record no draws: the clear, the copy and the readback alone (the frame's fixed cost).
     pub clear_only: bool,
 }
@@ -251,7 +255,7 @@ impl Renderer {
         let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         p.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
-            let u = DrawUniforms::new(scene, object)?;
+            let u = DrawUniforms::new(scene, object, k)?;
             p.uniforms[slot].write(p.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
             let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect);
             p.culls[slot].push(choice);

@@ -69,6 +69,29 @@ impl Plan {
     pub fn total_bytes(&self) -> u64 {
         self.upload_bytes() + self.targets.iter().map(|r| r.bytes).sum::<u64>()
     }
+
+    /// Adds what the output passes of `options` create at `size` (nothing for colour alone):
+    /// their attachments, in the same render pass, and readback buffers.
+    pub fn add_passes(&mut self, size: (u32, u32), options: crate::DrawOptions) {
+        let pixels = size.0 as u64 * size.1 as u64;
+        let mut add = |what: &str, bytes: u64| {
+            self.targets.push(PlannedResource {
+                what: what.into(),
+                bytes: pixels * bytes,
+            })
+        };
+        if options.depth {
+            add("depth readback buffer (the depth pass)", 4);
+        }
+        if options.normal {
+            add("normal attachment R32G32B32A32_SFLOAT (the normal pass)", 16);
+            add("normal readback buffer", 16);
+        }
+        if options.id {
+            add("id attachment R32_UINT (the id pass)", 4);
+            add("id readback buffer", 4);
+        }
+    }
 }
 
 fn model_name(m: Model) -> &'static str {

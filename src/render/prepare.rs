@@ -336,6 +336,7 @@ impl Renderer {
             format,
             samples,
             host_read,
+            outputs: Default::default(),
         })
     }
 

@@ -42,6 +42,52 @@ pub(crate) struct PassKey {
     pub samples: vk::SampleCountFlags,
     /// Whether the host reads the colour attachment in place (see [`Readback`]).
     pub host_read: bool,
+    /// The output passes drawn beside the colour.
+    pub outputs: Outputs,
+}
+
+/// The output passes beyond colour and depth a frame draws, each an extra colour attachment
+/// of the same render pass (fragment outputs 1 and 2), created only when asked for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(crate) struct Outputs {
+    /// The shading normal in world space (`NORMAL_FORMAT`).
+    pub normal: bool,
+    /// The object's index in the scene (`ID_FORMAT`).
+    pub id: bool,
+}
+
+/// The normal pass's format: xyz and an unused w, 32-bit float.
+pub(crate) const NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The id pass's format.
+pub(crate) const ID_FORMAT: vk::Format = vk::Format::R32_UINT;
+
+impl Outputs {
+    /// Whether any is drawn.
+    pub fn any(self) -> bool {
+        self.normal || self.id
+    }
+
+    /// The formats of fragment outputs 1 and 2 (`None`: unused), or none at all.
+    pub fn formats(self) -> Vec<Option<vk::Format>> {
+        match self.any() {
+            true => vec![self.normal.then_some(NORMAL_FORMAT), self.id.then_some(ID_FORMAT)],
+            false => Vec::new(),
+        }
+    }
+}
+
+/// `name` (`mesh-uv.frag.spv`, say) compiled with the output passes' fragment outputs
+/// (`mesh-uv-passes.frag.spv`): build.rs compiles one per single-sample mesh variant.
+fn with_outputs(name: &'static str) -> Result<&'static str> {
+    let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
+    let wanted = format!("{stem}-passes.{ext}");
+    SPIRV
+        .iter()
+        .map(|(n, _)| *n)
+        .find(|n| *n == wanted)
+        .ok_or(Error::Unsupported(format!(
+            "output passes with the shader {name} (shaded per sample: render them at 1 sample)"
+        )))
 }
 
 /// What a pipeline draws.
@@ -182,11 +228,16 @@ impl VertexFormat {
     }
 }
 
+/// A pipeline's vertex and fragment SPIR-V, vertex layout, specialization constants and cull
+/// mode.
+type Program = (&'static str, &'static str, VertexLayout, Vec<(u32, i32)>, Cull);
+
 impl PipelineKind {
     /// The shaders, vertex layout, specialization constants and cull mode of this pipeline in
-    /// a pass with colour format `format`.
-    fn program(self, format: vk::Format) -> (&'static str, &'static str, VertexLayout, Vec<(u32, i32)>, Cull) {
-        match self {
+    /// the pass `pass`.
+    fn program(self, pass: PassKey) -> Result<Program> {
+        let format = pass.format;
+        Ok(match self {
             PipelineKind::Mesh(MeshPipeline {
                 shading,
                 lights,
@@ -195,7 +246,10 @@ impl PipelineKind {
                 per_sample,
                 alpha_mask,
             }) => {
-                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample);
+                let (mut vert, mut frag) = vertex.shaders(shading.interpolation, per_sample);
+                if pass.outputs.any() {
+                    (vert, frag) = (with_outputs(vert)?, with_outputs(frag)?);
+                }
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
@@ -205,8 +259,9 @@ impl PipelineKind {
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
+            // Silhouettes are a colour effect: they leave the output passes as drawn.
             PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new(), Cull::None),
-        }
+        })
     }
 }
 
@@ -226,6 +281,8 @@ pub(crate) struct DrawUniforms {
     gooch: [f32; 4],
     edge_color: [f32; 4],
     eye: [f32; 4],
+    /// x: the object's index in the scene, the id pass's value.
+    ids: [u32; 4],
 }
 
 /// `ASHADE_FAULT=shading-ambient-x2`: the GPU path uploads twice the ambient term, a
@@ -253,7 +310,8 @@ fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
 }
 
 impl DrawUniforms {
-    pub(super) fn new(scene: &Scene, object: &Object) -> Result<DrawUniforms> {
+    /// The block of `object`, the scene's object number `index`.
+    pub(super) fn new(scene: &Scene, object: &Object, index: usize) -> Result<DrawUniforms> {
         let cam = &scene.camera;
         let aspect = scene.size.0 as f64 / scene.size.1 as f64;
         // Camera-relative in f64: subtract the eye before anything becomes f32.
@@ -307,6 +365,7 @@ impl DrawUniforms {
             gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
             eye: cam.eye_vector(true).as_vec4().to_array(),
+            ids: [index as u32, 0, 0, 0],
         })
     }
 }
@@ -363,16 +422,33 @@ impl Renderer {
         Ok(raw)
     }
 
+    /// Creates the render pass `pass_key` describes, once per renderer.
+    pub(super) fn ensure_pass(&mut self, pass_key: PassKey) -> Result<()> {
+        if !self.passes.contains_key(&pass_key) {
+            let pass = gpu::create_render_pass(
+                &self.device,
+                pass_key.format,
+                pass_key.samples,
+                pass_key.host_read,
+                &pass_key.outputs.formats(),
+            )?;
+            self.passes.insert(pass_key, pass);
+        }
+        Ok(())
+    }
+
     /// Creates the pipeline `kind` in `pass_key`'s render pass, once per renderer.
     pub(super) fn ensure_pipeline(&mut self, kind: PipelineKind, pass_key: PassKey) -> Result<()> {
         if self.pipelines.contains_key(&(kind, pass_key)) {
             return Ok(());
         }
-        if !self.passes.contains_key(&pass_key) {
-            let pass = gpu::create_render_pass(&self.device, pass_key.format, pass_key.samples, pass_key.host_read)?;
-            self.passes.insert(pass_key, pass);
+        self.ensure_pass(pass_key)?;
+        if kind == PipelineKind::Edges && pass_key.outputs.any() && !self.device.independent_blend {
+            return Err(Error::Unsupported(
+                "silhouettes beside the normal or id pass (the device lacks the independentBlend feature)".into(),
+            ));
         }
-        let (vert, frag, layout, spec, cull) = kind.program(pass_key.format);
+        let (vert, frag, layout, spec, cull) = kind.program(pass_key)?;
         self.module(vert)?;
         self.module(frag)?;
         let (Some(vm), Some(fm), Some(pass)) = (
@@ -400,6 +476,8 @@ impl Renderer {
                 cull: cull.flags(),
                 samples: pass_key.samples,
                 sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
+                extra_attachments: pass_key.outputs.formats().len(),
+                writes_extras: kind != PipelineKind::Edges,
             },
         )?;
         self.pipelines.insert((kind, pass_key), pipeline);

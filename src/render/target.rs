@@ -3,7 +3,7 @@
 
 use ash::vk;
 
-use super::program::{bytes_per_pixel, PassKey, FLOAT_FORMAT};
+use super::program::{bytes_per_pixel, PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
 use super::Renderer;
 use crate::vk::{self as gpu, Buffer, BufferDesc, Framebuffer, Image, ImageDesc, MemoryUse};
 use crate::{Error, Result};
@@ -34,6 +34,9 @@ pub(super) struct Target {
     pub(super) readback: Option<Buffer>,
     /// Allocated the first time a frame asks for coverage.
     pub(super) depth_readback: Option<Buffer>,
+    /// The output passes' attachments and readback buffers, normal then id, those drawn.
+    pub(super) normal: Option<(Image, Buffer)>,
+    pub(super) id: Option<(Image, Buffer)>,
 }
 
 impl Renderer {
@@ -56,6 +59,7 @@ impl Renderer {
             format,
             samples,
             host_read,
+            outputs,
         } = pass_key;
         let single = samples == vk::SampleCountFlags::TYPE_1;
         let image = |name, format, usage, aspect, samples, host_readable| {
@@ -112,23 +116,36 @@ impl Renderer {
                 false,
             )?)
         };
+        let readback_of = |name, bytes_per_pixel| {
+            Buffer::new(
+                &self.device,
+                &BufferDesc {
+                    name,
+                    size: extent.width as u64 * extent.height as u64 * bytes_per_pixel,
+                    usage: vk::BufferUsageFlags::TRANSFER_DST,
+                    memory: MemoryUse::Readback,
+                },
+            )
+        };
+        let pass_output = |asked: bool, name, format, bytes| -> Result<Option<(Image, Buffer)>> {
+            if !asked {
+                return Ok(None);
+            }
+            let usage = colour_usage | readable;
+            let attachment = image(name, format, usage, vk::ImageAspectFlags::COLOR, samples, false)?;
+            Ok(Some((attachment, readback_of("pass readback", bytes)?)))
+        };
+        let normal = pass_output(outputs.normal, "normal attachment", NORMAL_FORMAT, 16)?;
+        let id = pass_output(outputs.id, "id attachment", ID_FORMAT, 4)?;
         let pass = self
             .passes
             .get(&pass_key)
             .ok_or(Error::Internal(format!("no render pass for {pass_key:?}")))?;
-        let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), extent)?;
-        let readback = if host_read {
-            None
-        } else {
-            Some(Buffer::new(
-                &self.device,
-                &BufferDesc {
-                    name: "readback",
-                    size: extent.width as u64 * extent.height as u64 * bytes_per_pixel(format),
-                    usage: vk::BufferUsageFlags::TRANSFER_DST,
-                    memory: MemoryUse::Readback,
-                },
-            )?)
+        let extras: Vec<&Image> = [&normal, &id].into_iter().flatten().map(|(i, _)| i).collect();
+        let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
+        let readback = match host_read {
+            true => None,
+            false => Some(readback_of("readback", bytes_per_pixel(format))?),
         };
         self.targets[slot].push(Target {
             extent,
@@ -139,6 +156,8 @@ impl Renderer {
             depth,
             readback,
             depth_readback: None,
+            normal,
+            id,
         });
         Ok(())
     }

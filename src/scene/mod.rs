@@ -581,6 +581,19 @@ impl Scene {
         self.fill_missing_textures();
     }
 
+    /// Points the camera (45°, perspective) at every object's vertices in the world, as an
+    /// OBJ is framed.
+    pub fn frame_all(&mut self) {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for o in &self.objects {
+            for p in &o.mesh.positions {
+                let w = o.transform.transform_point3(DVec3::from_array(p.map(f64::from)));
+                (lo, hi) = (lo.min(w), hi.max(w));
+            }
+        }
+        self.camera = Camera::framing(lo, hi, 45.0, self.size.0 as f64 / self.size.1 as f64);
+    }
+
     /// Shades every object with a preset, silhouettes included (on for Gooch, off otherwise).
     pub fn set_preset(&mut self, preset: Preset) {
         for o in &mut self.objects {

@@ -44,6 +44,9 @@ pub struct FrameRecording<'a> {
     pub uniforms: &'a Buffer,
     /// The depth attachment and a buffer to copy it into, when coverage is wanted.
     pub depth: Option<(&'a Image, &'a Buffer)>,
+    /// The output passes' attachments after colour and depth, in attachment order: each
+    /// cleared to its value and copied into its buffer after the pass.
+    pub extras: Vec<(&'a Image, &'a Buffer, vk::ClearColorValue)>,
     /// The draws, in order.
     pub draws: Vec<RecordedDraw<'a>>,
 }
@@ -118,6 +121,10 @@ impl Commands {
         for b in [f.readback, f.depth.map(|d| d.1)].into_iter().flatten() {
             b.last_use.stamp(by, n);
         }
+        for (image, b, _) in &f.extras {
+            image.last_use.stamp(by, n);
+            b.last_use.stamp(by, n);
+        }
         for draw in &f.draws {
             draw.vertices.last_use.stamp(by, n);
             if let Some(ib) = draw.indices {
@@ -175,7 +182,7 @@ impl Commands {
     /// Begins `f`'s pass, clearing colour to `f.clear` and depth to the far plane, with the
     /// viewport and scissor over the whole extent.
     fn begin_pass(&self, f: &FrameRecording) {
-        let clears = [
+        let mut clears = vec![
             vk::ClearValue {
                 color: vk::ClearColorValue { float32: f.clear },
             },
@@ -184,6 +191,7 @@ impl Commands {
                 depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
             },
         ];
+        clears.extend(f.extras.iter().map(|&(_, _, color)| vk::ClearValue { color }));
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent: f.extent,
@@ -260,8 +268,12 @@ impl Commands {
             f.readback.map(|b| (f.color, b, vk::ImageAspectFlags::COLOR)),
             f.depth.map(|(image, b)| (image, b, vk::ImageAspectFlags::DEPTH)),
         ];
+        let extras = f
+            .extras
+            .iter()
+            .map(|&(image, b, _)| (image, b, vk::ImageAspectFlags::COLOR));
         let mut barriers = Vec::new();
-        for (image, buffer, aspect) in copies.into_iter().flatten() {
+        for (image, buffer, aspect) in copies.into_iter().flatten().chain(extras) {
             let region = copy_region(f.extent, aspect);
             // SAFETY: recording, outside the pass, which left both attachments in
             // TRANSFER_SRC_OPTIMAL; the buffer holds the whole extent.

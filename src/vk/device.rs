@@ -167,6 +167,8 @@ pub struct Device {
     pub(crate) wide_lines: bool,
     /// Whether `sampleRateShading` is on: fragments may run once per sample.
     pub(crate) sample_rate_shading: bool,
+    /// Whether `independentBlend` is on: silhouettes can leave the output passes unwritten.
+    pub(crate) independent_blend: bool,
     /// Valid bits of the graphics queue's timestamps (0: no timestamps).
     pub(crate) timestamp_bits: u32,
     /// Colour formats the renderer may render into linear, host-visible images that the host
@@ -229,10 +231,12 @@ impl Device {
         // SAFETY: plain query.
         let supported = unsafe { instance.raw.get_physical_device_features(physical) };
         // Wide lines only for silhouettes wider than 1 px, sample-rate shading only for
-        // `Scene::sample_shading`; everything else needs no feature.
+        // `Scene::sample_shading`, independent blend only for silhouettes beside output
+        // passes; everything else needs no feature.
         let features = vk::PhysicalDeviceFeatures::default()
             .wide_lines(supported.wide_lines == vk::TRUE)
-            .sample_rate_shading(supported.sample_rate_shading == vk::TRUE);
+            .sample_rate_shading(supported.sample_rate_shading == vk::TRUE)
+            .independent_blend(supported.independent_blend == vk::TRUE);
         let create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .enabled_features(&features);
@@ -299,6 +303,7 @@ impl Device {
             limits: props.limits,
             wide_lines: features.wide_lines == vk::TRUE,
             sample_rate_shading: features.sample_rate_shading == vk::TRUE,
+            independent_blend: features.independent_blend == vk::TRUE,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
             mappable_device_memory: mappable_device_memory(&memory),

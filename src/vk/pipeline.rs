@@ -43,6 +43,11 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Run the fragment shader once per sample (minSampleShading 1), not once per pixel;
     /// needs the device's `sampleRateShading`.
     pub sample_shading: bool,
+    /// Colour attachments after the first in the pass (its output passes).
+    pub extra_attachments: usize,
+    /// Whether the fragment stage writes them (fragment outputs 1, 2, …); a pipeline that
+    /// does not leaves them as they were (its write mask there is empty).
+    pub writes_extras: bool,
 }
 
 /// Creates a pipeline with reversed-Z depth, `desc.cull`, and dynamic viewport and scissor
@@ -117,8 +122,17 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         } else {
             vk::CompareOp::GREATER
         });
-    let blend_attachments =
-        [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let extra_mask = if desc.writes_extras {
+        vk::ColorComponentFlags::RGBA
+    } else {
+        vk::ColorComponentFlags::empty()
+    };
+    let mut blend_attachments =
+        vec![vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    blend_attachments.resize(
+        1 + desc.extra_attachments,
+        vk::PipelineColorBlendAttachmentState::default().color_write_mask(extra_mask),
+    );
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
     let dynamic_states = [
         vk::DynamicState::VIEWPORT,

@@ -19,14 +19,22 @@ use crate::{Error, Result};
 /// colour is resolved (box filter, averaging the samples) into a third, single-sample
 /// attachment that is read back instead. With `host_read` (one sample, a linear host-visible
 /// colour image), colour is left in GENERAL and made visible to the host, which reads it in
-/// place.
+/// place. `extras` are the colour attachments of fragment outputs 1, 2, … (the output passes;
+/// `None` leaves a location unused), single-sample only, each cleared, stored and left in
+/// TRANSFER_SRC_OPTIMAL after the others.
 pub fn create_render_pass(
     device: &Arc<Device>,
     color: vk::Format,
     samples: vk::SampleCountFlags,
     host_read: bool,
+    extras: &[Option<vk::Format>],
 ) -> Result<RenderPass> {
     let single = samples == vk::SampleCountFlags::TYPE_1;
+    if !single && !extras.is_empty() {
+        return Err(Error::Unsupported(
+            "output passes beyond colour in a multisampled frame (render them at 1 sample)".into(),
+        ));
+    }
     let host_read = host_read && single;
     let attachment = |format, samples, store: bool, final_layout| {
         vk::AttachmentDescription::default()
@@ -71,10 +79,22 @@ pub fn create_render_pass(
             attachment(color, vk::SampleCountFlags::TYPE_1, true, readable).load_op(vk::AttachmentLoadOp::DONT_CARE),
         );
     }
-    let color_ref = [vk::AttachmentReference {
+    let mut color_ref = vec![vk::AttachmentReference {
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
+    for extra in extras {
+        color_ref.push(vk::AttachmentReference {
+            attachment: match extra {
+                Some(format) => {
+                    attachments.push(attachment(*format, samples, true, readable));
+                    attachments.len() as u32 - 1
+                }
+                None => vk::ATTACHMENT_UNUSED,
+            },
+            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        });
+    }
     let resolve_ref = [vk::AttachmentReference {
         attachment: 2,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -139,17 +159,20 @@ pub fn create_render_pass(
 }
 
 impl Framebuffer {
-    /// A framebuffer of `color`, `depth` and, for multisampled passes, `resolve`.
+    /// A framebuffer of `color`, `depth`, for multisampled passes `resolve`, then the
+    /// pass's `extras` that are used, in order.
     pub fn new(
         device: &Arc<Device>,
         pass: &RenderPass,
         color: &Image,
         depth: &Image,
         resolve: Option<&Image>,
+        extras: &[&Image],
         extent: vk::Extent2D,
     ) -> Result<Framebuffer> {
         let mut views = vec![color.view, depth.view];
         views.extend(resolve.map(|r| r.view));
+        views.extend(extras.iter().map(|e| e.view));
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(pass.raw)
             .attachments(&views)

@@ -214,7 +214,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             "nothing to render: no triangles in the scene's nodes",
         ));
     }
-    frame_all(&mut scene);
+    scene.frame_all();
     let rest: Vec<animation::Local> = document.nodes().map(|n| animation::Local::of(&n)).collect();
     let mut morphs = false;
     for a in document.animations() {
@@ -400,29 +400,10 @@ fn read_mesh(
             m.name().map_or_else(|| format!("mesh {}", m.index()), str::to_string),
             p.index()
         );
-        // Averaged face normals, vertices at one position counted as one (as for OBJ), so a
-        // texture seam does not split them.
-        let mut first_at = std::collections::HashMap::new();
-        let same_point: Vec<usize> = (0..n)
-            .map(|i| *first_at.entry(positions[i].map(|c| (c + 0.0).to_bits())).or_insert(i))
-            .collect();
-        let averaged = crate::mesh::vertex_normals(&positions, &indices, &same_point);
-        let normals = match normals {
-            Some(v) => {
-                same_length(&v, "NORMAL")?;
-                // A zero or non-finite given normal gets the averaged one, as for OBJ.
-                crate::mesh::given_or_averaged(&v, &averaged)
-            }
-            None => averaged,
-        };
-        let mut mesh = Mesh {
-            name,
-            positions,
-            normals,
-            texcoords,
-            indices,
-            known_closure: None,
-        };
+        if let Some(v) = &normals {
+            same_length(v, "NORMAL")?;
+        }
+        let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         if mesh.indices.is_empty() {
             skipped.push(format!("{at} (no whole triangle)"));
             continue;
@@ -466,20 +447,6 @@ fn triangles(mode: gltf::mesh::Mode, list: &[u32]) -> Vec<u32> {
         Mode::TriangleFan => (2..list.len()).flat_map(|i| [list[0], list[i - 1], list[i]]).collect(),
         _ => list[..list.len() - list.len() % 3].to_vec(),
     }
-}
-
-/// The camera framing every object, as an OBJ is framed.
-fn frame_all(scene: &mut Scene) {
-    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for o in &scene.objects {
-        for p in &o.mesh.positions {
-            let w = o
-                .transform
-                .transform_point3(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64));
-            (lo, hi) = (lo.min(w), hi.max(w));
-        }
-    }
-    scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
 }
 
 /// The bytes of buffer `b`: the GLB's binary chunk, a data URI, or a file beside the glTF.
