@@ -1,14 +1,20 @@
 //! `import ashade`: the renderer from Python, its images as numpy arrays.
 //!
-//! A [`PyRenderer`] holds one `ashade::Renderer` (device, pipelines, samplers), so repeated
-//! renders reuse everything that can be; the device works with the GIL released. Every
-//! error is an `ashade.Error` carrying the message the command line prints.
+//! A [`PyRenderer`] holds one `ashade::Renderer` (device, pipelines, samplers) and the last
+//! scene it prepared (its buffers), so repeated renders of a scene re-upload nothing; the
+//! device works with the GIL released. Every error is an `ashade.Error` carrying the message
+//! the command line prints, a Rust panic included.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
-use numpy::{PyArray1, PyArrayMethods};
+use ashade::scene::{Camera, Falloff, Light, MeshSource, Object, OutputFormat};
+use glam::{DMat4, DVec3};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 pyo3::create_exception!(
     _ashade,
@@ -16,7 +22,6 @@ pyo3::create_exception!(
     PyException,
     "An ashade error: bad input, or a device failure."
 );
-
 pyo3::create_exception!(
     _ashade,
     InvalidInput,
@@ -54,33 +59,387 @@ fn invalid(message: impl std::fmt::Display) -> PyErr {
     InvalidInput::new_err(message.to_string())
 }
 
+/// Runs `f`, turning a panic into an `ashade.Error` (a bug in ashade, never the caller's).
+fn guarded<T>(f: impl FnOnce() -> ashade::Result<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(result) => result.map_err(err),
+        Err(payload) => {
+            let what = (payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            Err(Error::new_err(format!("internal error (a bug in ashade): {what}")))
+        }
+    }
+}
+
+/// A fresh identity for each scene built, so a renderer knows a scene it prepared.
+fn next_id() -> u64 {
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
+}
+
+/// `array` as a contiguous list of `T` with rows of `width`, checked against the shape
+/// (n, width) (or flat, when `flat_ok`); `what` names it in errors.
+fn rows<'py, T: numpy::Element + Copy>(
+    array: &Bound<'py, PyAny>,
+    what: &str,
+    width: usize,
+    flat_ok: bool,
+) -> PyResult<Vec<T>>
+where
+    for<'a> PyArrayLikeDyn<'py, T, AllowTypeChange>: FromPyObject<'a, 'py>,
+{
+    let a: PyArrayLikeDyn<'py, T, AllowTypeChange> = array
+        .extract()
+        .map_err(|_| invalid(format!("{what}: not an array of numbers")))?;
+    let view = a.as_array();
+    let shape = view.shape().to_vec();
+    let ok = match shape[..] {
+        [_, w] => w == width,
+        [n] => flat_ok && n % width == 0,
+        _ => false,
+    };
+    if !ok {
+        return Err(invalid(format!(
+            "{what}: shape {shape:?}, expected (n, {width}){}",
+            if flat_ok { " or flat" } else { "" }
+        )));
+    }
+    Ok(view.iter().copied().collect())
+}
+
+fn vec3(v: [f64; 3], what: &str) -> PyResult<DVec3> {
+    let v = DVec3::from_array(v);
+    match v.is_finite() {
+        true => Ok(v),
+        false => Err(invalid(format!("{what} = {v:?}: expected finite numbers"))),
+    }
+}
+
+/// A triangle mesh from arrays.
+#[pyclass(name = "Mesh", module = "ashade", frozen)]
+struct PyMesh {
+    mesh: Arc<ashade::mesh::Mesh>,
+}
+
+#[pymethods]
+impl PyMesh {
+    /// `positions` (n, 3) and `indices` (m, 3) or flat, any numeric dtypes; `normals` (n, 3),
+    /// normalised here (a zero one, and all when None, the average of the faces' normals at
+    /// its position); `uvs` (n, 2) texture coordinates.
+    #[new]
+    #[pyo3(signature = (positions, indices, normals = None, uvs = None, name = "mesh".to_string()))]
+    fn new(
+        positions: &Bound<'_, PyAny>,
+        indices: &Bound<'_, PyAny>,
+        normals: Option<&Bound<'_, PyAny>>,
+        uvs: Option<&Bound<'_, PyAny>>,
+        name: String,
+    ) -> PyResult<PyMesh> {
+        let triples = |v: Vec<f32>| -> Vec<[f32; 3]> { v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
+        let positions = triples(rows::<f32>(positions, "positions", 3, false)?);
+        let wide = rows::<i64>(indices, "indices", 3, true)?;
+        let n = positions.len();
+        let indices = (wide.iter())
+            .map(|&i| u32::try_from(i).ok().filter(|&i| (i as usize) < n))
+            .collect::<Option<Vec<u32>>>()
+            .ok_or_else(|| {
+                let bad = wide.iter().find(|&&i| i < 0 || i as usize >= n).copied().unwrap_or(-1);
+                invalid(format!("indices: {bad} is not a vertex (the mesh has {n})"))
+            })?;
+        let normals = match normals {
+            Some(a) => {
+                let given = triples(rows::<f32>(a, "normals", 3, false)?);
+                if given.len() != n {
+                    return Err(invalid(format!("normals: {} for {n} positions", given.len())));
+                }
+                Some(given)
+            }
+            None => None,
+        };
+        let texcoords = match uvs {
+            Some(a) => {
+                let uv: Vec<[f32; 2]> = (rows::<f32>(a, "uvs", 2, false)?.chunks_exact(2))
+                    .map(|c| [c[0], c[1]])
+                    .collect();
+                if uv.len() != n {
+                    return Err(invalid(format!("uvs: {} for {n} positions", uv.len())));
+                }
+                Some(uv)
+            }
+            None => None,
+        };
+        let mesh = ashade::mesh::Mesh::from_arrays(name, positions, indices, normals, texcoords);
+        guarded(|| mesh.validate())?;
+        Ok(PyMesh { mesh: Arc::new(mesh) })
+    }
+
+    /// A `trimesh.Trimesh`'s vertices, faces, vertex normals and, where its visual has them,
+    /// texture coordinates (trimesh itself is not a dependency of ashade).
+    #[staticmethod]
+    fn from_trimesh(m: &Bound<'_, PyAny>) -> PyResult<PyMesh> {
+        let get = |name: &str| {
+            m.getattr(name)
+                .map_err(|_| invalid(format!("from_trimesh: the mesh has no {name} (not a trimesh.Trimesh?)")))
+        };
+        let uvs = m
+            .getattr("visual")
+            .and_then(|v| v.getattr("uv"))
+            .ok()
+            .filter(|uv| !uv.is_none());
+        let name = m
+            .getattr("metadata")
+            .and_then(|d| d.get_item("file_name"))
+            .and_then(|n| n.extract::<String>())
+            .unwrap_or_else(|_| "trimesh".into());
+        PyMesh::new(
+            &get("vertices")?,
+            &get("faces")?,
+            Some(&get("vertex_normals")?),
+            uvs.as_ref(),
+            name,
+        )
+    }
+
+    /// Vertices.
+    #[getter]
+    fn vertices(&self) -> usize {
+        self.mesh.positions.len()
+    }
+
+    /// Triangles.
+    #[getter]
+    fn triangles(&self) -> usize {
+        self.mesh.triangle_count()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ashade.Mesh({:?}, {} vertices, {} triangles)",
+            self.mesh.name,
+            self.vertices(),
+            self.triangles()
+        )
+    }
+}
+
+/// A mesh placed in the world, with its material and mode.
+#[pyclass(name = "Object", module = "ashade", frozen)]
+#[derive(Clone)]
+struct PyObject {
+    object: Object,
+}
+
+#[pymethods]
+impl PyObject {
+    /// `transform`: 4×4 object → world (row-major, numpy's layout), identity when None;
+    /// `color`: c_r; `mode`: flat, gouraud, phong, blinn-phong, textured, gooch (None: the
+    /// scene's default, flat).
+    #[new]
+    #[pyo3(signature = (mesh, transform = None, color = None, mode = None))]
+    fn new(
+        mesh: &PyMesh,
+        transform: Option<&Bound<'_, PyAny>>,
+        color: Option<[f32; 3]>,
+        mode: Option<&str>,
+    ) -> PyResult<PyObject> {
+        let scene = ashade::Scene::lecture_sphere(2).map_err(err)?;
+        let mut object = scene.objects[0].clone();
+        object.source = MeshSource::File(PathBuf::from(&mesh.mesh.name));
+        object.mesh = mesh.mesh.clone();
+        if let Some(t) = transform {
+            let m = rows::<f64>(t, "transform", 4, false)?;
+            if m.len() != 16 || m.iter().any(|x| !x.is_finite()) {
+                return Err(invalid("transform: expected a finite 4x4 matrix"));
+            }
+            // Row-major in, column-major glam: the transpose of the columns read as rows.
+            object.transform = DMat4::from_cols_slice(&m).transpose();
+        }
+        if let Some(c) = color {
+            object.material.color = c;
+        }
+        if let Some(m) = mode {
+            let preset: ashade::shading::Preset = ashade::shading::parse_name("mode", m).map_err(invalid)?;
+            object.shading = preset.shading();
+            object.silhouettes = preset.silhouettes().then(Default::default);
+        }
+        Ok(PyObject { object })
+    }
+}
+
+/// A light: `Light.directional(direction)` or `Light.point(position)`.
+#[pyclass(name = "Light", module = "ashade", frozen)]
+#[derive(Clone)]
+struct PyLight {
+    light: Light,
+}
+
+#[pymethods]
+impl PyLight {
+    /// A distant light; `direction` points toward it.
+    #[staticmethod]
+    #[pyo3(signature = (direction, color = [0.8; 3]))]
+    fn directional(direction: [f64; 3], color: [f32; 3]) -> PyResult<PyLight> {
+        let d = vec3(direction, "light direction")?;
+        if d.length() == 0.0 {
+            return Err(invalid("light direction: expected a non-zero vector"));
+        }
+        Ok(PyLight {
+            light: Light::Directional {
+                direction: d.normalize(),
+                color,
+            },
+        })
+    }
+
+    /// A point light at `position`; `inverse_square`: c_l / d² (glTF's), else no falloff
+    /// (the lecture's).
+    #[staticmethod]
+    #[pyo3(signature = (position, color = [0.8; 3], inverse_square = false))]
+    fn point(position: [f64; 3], color: [f32; 3], inverse_square: bool) -> PyResult<PyLight> {
+        Ok(PyLight {
+            light: Light::Point {
+                position: vec3(position, "light position")?,
+                color,
+                falloff: match inverse_square {
+                    true => Falloff::InverseSquare { range: None },
+                    false => Falloff::None,
+                },
+            },
+        })
+    }
+}
+
+/// A camera: `Camera.look_at(...)` or `Camera.orthographic(...)`.
+#[pyclass(name = "Camera", module = "ashade", frozen)]
+#[derive(Clone)]
+struct PyCamera {
+    camera: Camera,
+}
+
+#[pymethods]
+impl PyCamera {
+    /// A perspective camera at `eye` looking at `target`, `fov_y` degrees high.
+    #[staticmethod]
+    #[pyo3(signature = (eye, target, up = [0.0, 1.0, 0.0], fov_y = 45.0, near = 0.1, far = 100.0))]
+    fn look_at(eye: [f64; 3], target: [f64; 3], up: [f64; 3], fov_y: f64, near: f64, far: f64) -> PyResult<PyCamera> {
+        PyCamera::checked(Camera {
+            eye: vec3(eye, "camera eye")?,
+            target: vec3(target, "camera target")?,
+            up: vec3(up, "camera up")?,
+            fov_y_deg: fov_y,
+            ortho: None,
+            near,
+            far,
+        })
+    }
+
+    /// An orthographic camera whose view is 2 `half_height` high.
+    #[staticmethod]
+    #[pyo3(signature = (eye, target, half_height, up = [0.0, 1.0, 0.0], near = 0.0, far = 100.0))]
+    fn orthographic(
+        eye: [f64; 3],
+        target: [f64; 3],
+        half_height: f64,
+        up: [f64; 3],
+        near: f64,
+        far: f64,
+    ) -> PyResult<PyCamera> {
+        PyCamera::checked(Camera {
+            eye: vec3(eye, "camera eye")?,
+            target: vec3(target, "camera target")?,
+            up: vec3(up, "camera up")?,
+            fov_y_deg: 45.0,
+            ortho: Some(half_height),
+            near,
+            far,
+        })
+    }
+}
+
+impl PyCamera {
+    fn checked(camera: Camera) -> PyResult<PyCamera> {
+        camera.validate().map_err(err)?;
+        Ok(PyCamera { camera })
+    }
+}
+
 /// A scene: camera, lights and objects, ready to render.
-#[pyclass(name = "Scene", module = "ashade")]
+#[pyclass(name = "Scene", module = "ashade", frozen)]
 #[derive(Clone)]
 struct PyScene {
     scene: ashade::Scene,
+    /// Who it is, for the renderer's cache of prepared scenes.
+    id: u64,
+}
+
+impl PyScene {
+    fn wrap(scene: ashade::Scene) -> PyScene {
+        PyScene { scene, id: next_id() }
+    }
 }
 
 #[pymethods]
 impl PyScene {
+    /// A scene of `objects` (Object or Mesh), seen by `camera` (None: framing them all, 45°)
+    /// under `lights` (None: the lecture's light from (1, 1, 1)).
+    #[new]
+    #[pyo3(signature = (objects, camera = None, lights = None, size = (512, 512), ambient = [0.1; 3], background = [0.0; 3]))]
+    fn new(
+        objects: Vec<Bound<'_, PyAny>>,
+        camera: Option<Bound<'_, PyCamera>>,
+        lights: Option<Vec<Bound<'_, PyLight>>>,
+        size: (u32, u32),
+        ambient: [f32; 3],
+        background: [f32; 3],
+    ) -> PyResult<PyScene> {
+        if objects.is_empty() {
+            return Err(invalid("objects: a scene needs at least one"));
+        }
+        let mut scene = ashade::Scene::lecture_sphere(2).map_err(err)?;
+        scene.objects = objects
+            .iter()
+            .map(|o| match (o.cast::<PyObject>(), o.cast::<PyMesh>()) {
+                (Ok(o), _) => Ok(o.get().object.clone()),
+                (_, Ok(m)) => PyObject::new(m.get(), None, None, None).map(|o| o.object),
+                _ => Err(invalid("objects: each must be an ashade.Object or an ashade.Mesh")),
+            })
+            .collect::<PyResult<_>>()?;
+        scene.size = size;
+        scene.ambient = ambient;
+        scene.background = background;
+        if let Some(l) = lights {
+            scene.lights = l.iter().map(|l| l.get().light).collect();
+        }
+        match camera {
+            Some(c) => scene.camera = c.get().camera,
+            None => scene.frame_all(),
+        }
+        guarded(|| scene.validate())?;
+        Ok(PyScene::wrap(scene))
+    }
+
     /// A scene file (.toml), a mesh (.obj) or a glTF 2.0 file (.gltf, .glb); files it names
     /// must lie in its folder unless `allow_outside_paths`.
     #[staticmethod]
     #[pyo3(signature = (path, allow_outside_paths = false))]
     fn load(py: Python<'_>, path: PathBuf, allow_outside_paths: bool) -> PyResult<PyScene> {
-        let scene = py
-            .detach(|| ashade::Scene::open(&path, allow_outside_paths))
-            .map_err(err)?;
-        Ok(PyScene { scene })
+        let scene = py.detach(|| guarded(|| ashade::Scene::open(&path, allow_outside_paths)))?;
+        Ok(PyScene::wrap(scene))
     }
 
     /// The lecture's canonical scene: a unit sphere of `stacks` stacks lit from (1, 1, 1).
     #[staticmethod]
     #[pyo3(signature = (stacks = 64))]
     fn lecture_sphere(stacks: u32) -> PyResult<PyScene> {
-        Ok(PyScene {
-            scene: ashade::Scene::lecture_sphere(stacks).map_err(err)?,
-        })
+        Ok(PyScene::wrap(guarded(|| ashade::Scene::lecture_sphere(stacks))?))
+    }
+
+    /// This scene seen by another camera (its buffers stay the renderer's).
+    fn with_camera(&self, camera: &PyCamera) -> PyScene {
+        let mut s = self.clone();
+        s.scene.camera = camera.camera;
+        s
     }
 
     /// The output size, (width, height).
@@ -93,6 +452,12 @@ impl PyScene {
     #[getter]
     fn triangles(&self) -> usize {
         self.scene.triangle_count()
+    }
+
+    /// The objects' names, in scene order: the id pass's values index this list.
+    #[getter]
+    fn objects(&self) -> Vec<String> {
+        self.scene.objects.iter().map(|o| o.mesh.name.clone()).collect()
     }
 
     /// What loading noticed and went on without (one line each).
@@ -111,25 +476,71 @@ impl PyScene {
     }
 }
 
-/// One rendered frame.
-#[pyclass(name = "Frame", module = "ashade")]
+/// One rendered frame; each pass not asked for is None.
+#[pyclass(name = "Frame", module = "ashade", frozen)]
 struct PyFrame {
-    /// uint8 (height, width, 3): the 8-bit colour the PNG would hold; None without the
-    /// "color" pass.
+    /// (height, width, 3): uint8, the 8-bit colour the PNG would hold; float32, the unclamped
+    /// linear colour, when rendered with `float=True`.
     #[pyo3(get)]
     color: Option<Py<PyAny>>,
-    /// float32 (height, width): distance along the view axis, +inf where nothing is drawn;
-    /// None without the "depth" pass.
+    /// float32 (height, width): distance along the view axis, +inf where nothing is drawn.
     #[pyo3(get)]
     depth: Option<Py<PyAny>>,
+    /// float32 (height, width): distance from the eye along each pixel's ray, +inf where
+    /// nothing is drawn.
+    #[pyo3(get)]
+    depth_ray: Option<Py<PyAny>>,
+    /// float32 (height, width, 3): the shading normal in world space, 0 where nothing is drawn.
+    #[pyo3(get)]
+    normal: Option<Py<PyAny>>,
+    /// uint32 (height, width): the index in the scene of the object drawn, 2**32 - 1 where none.
+    #[pyo3(get)]
+    id: Option<Py<PyAny>>,
     /// Device time of the frame in seconds, where the queue has timestamps.
     #[pyo3(get)]
     gpu_seconds: Option<f64>,
 }
 
+/// What `render` was asked for.
+#[derive(Clone, Copy, Default)]
+struct Passes {
+    color: bool,
+    depth: bool,
+    depth_ray: bool,
+    normal: bool,
+    id: bool,
+}
+
+impl Passes {
+    fn parse(names: &[String]) -> PyResult<Passes> {
+        let mut p = Passes::default();
+        for name in names {
+            match name.as_str() {
+                "color" => p.color = true,
+                "depth" => p.depth = true,
+                "depth-ray" => p.depth_ray = true,
+                "normal" => p.normal = true,
+                "id" => p.id = true,
+                other => {
+                    return Err(invalid(format!(
+                        "pass {other:?}: expected one of color, depth, depth-ray, normal, id"
+                    )))
+                }
+            }
+        }
+        Ok(p)
+    }
+}
+
+/// The key of a prepared scene: the scene, and what `render` changed that the buffers and
+/// pipelines depend on (the camera is not: a new one only rewrites uniforms).
+type PreparedKey = (u64, (u32, u32), Option<String>, Option<u32>, bool);
+
 /// A renderer on one Vulkan device. Create it once and reuse it.
 #[pyclass(name = "Renderer", module = "ashade")]
 struct PyRenderer {
+    // Field order is drop order: the prepared scene holds the device.
+    last: Option<(PreparedKey, ashade::Prepared)>,
     renderer: ashade::Renderer,
 }
 
@@ -145,35 +556,33 @@ impl PyRenderer {
             desc.device = ashade::vk::DeviceSelector::parse(d.trim());
         }
         desc.validation |= validation;
-        let renderer = py.detach(|| ashade::Renderer::new(&desc)).map_err(err)?;
-        Ok(PyRenderer { renderer })
+        let renderer = py.detach(|| guarded(|| ashade::Renderer::new(&desc)))?;
+        Ok(PyRenderer { last: None, renderer })
     }
 
     /// Renders `scene`, with these changes to a copy of it: `size` (width, height), a `mode`
-    /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel; `passes`
-    /// names the arrays to return: "color", "depth" (one sample per pixel).
-    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()]))]
+    /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel, a `camera`;
+    /// `passes` names the arrays to return: "color", "depth", "depth-ray", "normal", "id"
+    /// (all but colour at one sample per pixel); `float`: colour as float32, unclamped.
+    /// Rendering the same scene again (any camera) reuses its buffers.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None))]
     fn render(
         &mut self,
         py: Python<'_>,
         scene: &PyScene,
         size: Option<(u32, u32)>,
-        mode: Option<&str>,
+        mode: Option<String>,
         samples: Option<u32>,
         passes: Vec<String>,
+        float: bool,
+        camera: Option<Bound<'_, PyCamera>>,
     ) -> PyResult<PyFrame> {
-        let (mut color, mut depth) = (false, false);
-        for p in &passes {
-            match p.as_str() {
-                "color" => color = true,
-                "depth" => depth = true,
-                other => return Err(invalid(format!("pass {other:?}: expected one of color, depth"))),
-            }
-        }
+        let want = Passes::parse(&passes)?;
         let mut s = scene.scene.clone();
         let overrides = ashade::scene::Overrides {
             size,
-            mode: mode
+            mode: (mode.as_deref())
                 .map(|m| ashade::shading::parse_name("mode", m))
                 .transpose()
                 .map_err(invalid)?,
@@ -181,33 +590,68 @@ impl PyRenderer {
             ..Default::default()
         };
         s.apply(&overrides).map_err(err)?;
-        let renderer = &mut self.renderer;
+        if float {
+            s.output = OutputFormat::Float;
+        }
+        if let Some(c) = camera {
+            s.camera = c.get().camera;
+        }
+        let key: PreparedKey = (scene.id, s.size, mode, samples, float);
         let options = ashade::DrawOptions {
-            depth,
+            depth: want.depth || want.depth_ray,
+            normal: want.normal,
+            id: want.id,
             ..Default::default()
         };
-        let frame = py
-            .detach(|| {
-                let prepared = renderer.prepare(&s)?;
-                renderer.draw_with(&prepared, options)
+        let (renderer, last) = (&mut self.renderer, &mut self.last);
+        let frame = py.detach(|| {
+            guarded(|| {
+                match last {
+                    Some((k, p)) if *k == key => renderer.update(p, &s)?,
+                    _ => {
+                        *last = None; // the old scene's buffers go before the new one's come
+                        *last = Some((key, renderer.prepare(&s)?));
+                    }
+                }
+                let Some((_, prepared)) = last.as_ref() else {
+                    return Err(ashade::Error::Internal("no prepared scene".into()));
+                };
+                renderer.draw_with(prepared, options)
             })
-            .map_err(err)?;
+        })?;
         let (w, h) = (frame.width as usize, frame.height as usize);
         // One copy per pass, from the readback into memory that numpy then owns.
-        let color = match color {
-            true => {
+        let color = match (want.color, &frame.float) {
+            (false, _) => None,
+            (true, Some(raw)) => {
+                let rgb: Vec<f32> = raw.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+                Some(PyArray1::from_vec(py, rgb).reshape([h, w, 3])?.into_any().unbind())
+            }
+            (true, None) => {
                 let rgb = ashade::metrics::rgba_to_rgb(&frame.rgba);
                 Some(PyArray1::from_vec(py, rgb).reshape([h, w, 3])?.into_any().unbind())
             }
-            false => None,
         };
-        let depth = match frame.view_depth(&s.camera) {
-            Some(d) => Some(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()),
+        let plane = |v: Option<Vec<f32>>| -> PyResult<Option<Py<PyAny>>> {
+            v.map(|d| Ok(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()))
+                .transpose()
+        };
+        let depth = plane(frame.view_depth(&s.camera).filter(|_| want.depth))?;
+        let depth_ray = plane(frame.ray_depth(&s.camera).filter(|_| want.depth_ray))?;
+        let normal = match frame.normal {
+            Some(n) => Some(PyArray1::from_vec(py, n).reshape([h, w, 3])?.into_any().unbind()),
+            None => None,
+        };
+        let id = match frame.ids {
+            Some(i) => Some(PyArray1::from_vec(py, i).reshape([h, w])?.into_any().unbind()),
             None => None,
         };
         Ok(PyFrame {
             color,
             depth,
+            depth_ray,
+            normal,
+            id,
             gpu_seconds: frame.gpu_time.map(|t| t.as_secs_f64()),
         })
     }
@@ -223,6 +667,76 @@ impl PyRenderer {
         let log = self.renderer.validation_log();
         (log.errors(), log.warnings())
     }
+
+    /// Runs the conformance cases whose names match the shell glob `filter` (all when None),
+    /// as `ashade conform --filter` does, on this renderer's device: a list of dicts with
+    /// name, status (Pass, Fail, NotSupported), detail and seconds.
+    #[pyo3(signature = (filter = None))]
+    fn conform<'py>(&mut self, py: Python<'py>, filter: Option<String>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let pattern = (filter.as_deref())
+            .map(|f| glob::Pattern::new(f).map_err(|e| invalid(format!("filter = {f:?}: not a glob ({e})"))))
+            .transpose()?;
+        let cases: Vec<_> = (ashade::conform::cases().into_iter())
+            .filter(|c| pattern.as_ref().is_none_or(|p| p.matches(&c.name)))
+            .collect();
+        let renderer = &mut self.renderer;
+        let outcomes =
+            py.detach(|| guarded(|| cases.iter().map(|c| c.run(renderer)).collect::<Result<Vec<_>, _>>()))?;
+        (cases.iter().zip(outcomes))
+            .map(|(c, o)| {
+                let d = PyDict::new(py);
+                d.set_item("name", &c.name)?;
+                d.set_item("status", format!("{:?}", o.status))?;
+                d.set_item("detail", o.detail)?;
+                d.set_item("seconds", o.time.as_secs_f64())?;
+                Ok(d)
+            })
+            .collect()
+    }
+}
+
+/// The CLI's `compare` figures of two 8-bit colour images (height, width, 3): max, rmse,
+/// psnr and flip_mean, in [0, 1] of linear colour.
+#[pyfunction]
+fn compare<'py>(
+    py: Python<'py>,
+    actual: &Bound<'py, PyAny>,
+    expected: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let image = |a: &Bound<'py, PyAny>, what: &str| -> PyResult<image::RgbImage> {
+        let arr: numpy::PyReadonlyArray3<u8> = a
+            .extract()
+            .map_err(|_| invalid(format!("{what}: expected a uint8 array of shape (height, width, 3)")))?;
+        let shape = arr.shape().to_vec();
+        if shape[2] != 3 {
+            return Err(invalid(format!("{what}: shape {shape:?}, expected (height, width, 3)")));
+        }
+        let data: Vec<u8> = arr.as_array().iter().copied().collect();
+        image::RgbImage::from_raw(shape[1] as u32, shape[0] as u32, data)
+            .ok_or_else(|| invalid(format!("{what}: shape {shape:?}")))
+    };
+    let (a, e) = (image(actual, "actual")?, image(expected, "expected")?);
+    if a.dimensions() != e.dimensions() {
+        return Err(invalid(format!(
+            "actual is {:?}, but expected is {:?}",
+            a.dimensions(),
+            e.dimensions()
+        )));
+    }
+    use ashade::metrics;
+    let stats = metrics::error_stats(
+        a.width(),
+        a.height(),
+        &metrics::to_linear(&a),
+        &metrics::to_linear(&e),
+        None,
+    );
+    let d = PyDict::new(py);
+    d.set_item("max", stats.max)?;
+    d.set_item("rmse", stats.rmse)?;
+    d.set_item("psnr", stats.psnr)?;
+    d.set_item("flip_mean", stats.flip_mean)?;
+    Ok(d)
 }
 
 #[pymodule]
@@ -231,8 +745,13 @@ fn _ashade(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InvalidInput", m.py().get_type::<InvalidInput>())?;
     m.add("DeviceError", m.py().get_type::<DeviceError>())?;
     m.add("Unsupported", m.py().get_type::<Unsupported>())?;
+    m.add_class::<PyMesh>()?;
+    m.add_class::<PyObject>()?;
+    m.add_class::<PyLight>()?;
+    m.add_class::<PyCamera>()?;
     m.add_class::<PyScene>()?;
     m.add_class::<PyFrame>()?;
     m.add_class::<PyRenderer>()?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
 }

@@ -122,13 +122,10 @@ def test_the_gil_is_released_while_the_device_renders(renderer):
     assert len(inside) > 100, (len(inside), t1 - t0)
 
 
-def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
-    # 512 stacks: the tessellation lies within 1e-5 of the unit sphere.
-    size = 64
-    frame = renderer.render(ashade.Scene.lecture_sphere(512), size=(size, size), passes=("color", "depth"))
-    assert frame.depth.shape == (size, size) and frame.depth.dtype == np.float32
-    assert frame.color.shape == (size, size, 3)
-    # The canonical camera: eye (0, 0, 3) looking down -z, 45° vertical field of view.
+def sphere_rays(size):
+    """The canonical camera's (eye (0, 0, 3) looking down -z, 45° high) unit rays through the
+    pixel centres, and their hits on the exact unit sphere: (directions, distances, hit
+    mask, discriminant)."""
     t = np.tan(np.radians(22.5))
     x = (2 * (np.arange(size) + 0.5) / size - 1) * t
     dx, dy = np.meshgrid(x, -x)
@@ -137,8 +134,16 @@ def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
     eye = np.array([0.0, 0.0, 3.0])
     b = d @ eye
     disc = b * b - (eye @ eye - 1.0)
-    hit = disc > 0
-    ray = -b - np.sqrt(np.where(hit, disc, 0))
+    return d, -b - np.sqrt(np.where(disc > 0, disc, 0)), disc > 0, disc
+
+
+def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
+    # 512 stacks: the tessellation lies within 1e-5 of the unit sphere.
+    size = 64
+    frame = renderer.render(ashade.Scene.lecture_sphere(512), size=(size, size), passes=("color", "depth"))
+    assert frame.depth.shape == (size, size) and frame.depth.dtype == np.float32
+    assert frame.color.shape == (size, size, 3)
+    d, ray, hit, disc = sphere_rays(size)
     expected = ray * -d[..., 2]  # along the view axis
     # Interior pixels: rays well inside the outline, where the tessellation's sag (which
     # grazing rays magnify: 1.6e-5 at the rim) stays below 1e-5 of the distance.
@@ -149,17 +154,195 @@ def test_depth_is_the_exact_spheres_distance_along_the_view_axis(renderer):
     assert np.isinf(frame.depth[~hit]).all(), "background is +inf"
 
 
-def test_a_depth_pass_of_a_multisampled_frame_is_refused(renderer):
-    with pytest.raises(ashade.Unsupported, match="multisampled"):
-        renderer.render(ashade.Scene.lecture_sphere(8), samples=4, passes=("depth",))
+def test_normals_and_ray_depth_are_the_exact_spheres(renderer):
+    size = 64
+    frame = renderer.render(
+        ashade.Scene.lecture_sphere(512), size=(size, size), mode="phong", passes=("normal", "depth-ray")
+    )
+    assert frame.color is None and frame.depth is None
+    d, ray, hit, disc = sphere_rays(size)
+    exact = np.array([0.0, 0.0, 3.0]) + d * ray[..., None]  # the hit point is its own normal
+    interior = disc > 0.15
+    err = np.linalg.norm(frame.normal.astype(np.float64) - exact, axis=-1)
+    assert err[interior].max() < 5e-5, err[interior].max()  # 2.1e-5 measured: the tessellation
+    assert (frame.normal[~hit] == 0).all(), "background normal is 0"
+    rel = np.abs(frame.depth_ray[interior] - ray[interior]) / ray[interior]
+    assert rel.max() < 1e-5, rel.max()
+    assert np.isinf(frame.depth_ray[~hit]).all()
+
+
+def two_squares():
+    """Two unit squares side by side in z = 0 (ids 0 and 1) under an orthographic camera
+    whose pixel centres never fall on an edge: every pixel's id is known exactly."""
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float64)
+    faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64)
+    left = ashade.Object(ashade.Mesh(quad + [-1.3, -0.5, 0], faces), color=(0.2, 0.6, 0.9))
+    right = ashade.Object(ashade.Mesh(quad + [0.3, -0.5, 0], faces, name="right"), mode="phong")
+    camera = ashade.Camera.orthographic(eye=(0, 0, 5), target=(0, 0, 0), half_height=1.0)
+    return ashade.Scene([left, right], camera=camera, size=(40, 20))
+
+
+def test_ids_are_exact_on_two_objects_and_every_pass_has_its_shape_and_dtype(renderer):
+    scene = two_squares()
+    assert scene.objects == ["mesh", "right"]
+    f = renderer.render(scene, passes=("color", "depth", "depth-ray", "normal", "id"))
+    assert f.color.shape == (20, 40, 3) and f.color.dtype == np.uint8
+    for a in (f.depth, f.depth_ray):
+        assert a.shape == (20, 40) and a.dtype == np.float32
+    assert f.normal.shape == (20, 40, 3) and f.normal.dtype == np.float32
+    assert f.id.shape == (20, 40) and f.id.dtype == np.uint32
+    # Pixel centres: x = (i + 0.5) / 10 - 2, y = 1 - (j + 0.5) / 10.
+    x = (np.arange(40) + 0.5) / 10 - 2
+    y = 1 - (np.arange(20) + 0.5) / 10
+    X, Y = np.meshgrid(x, y)
+    inside_y = np.abs(Y) < 0.5
+    want = np.full((20, 40), 2**32 - 1, dtype=np.uint32)
+    want[inside_y & (X > -1.3) & (X < -0.3)] = 0
+    want[inside_y & (X > 0.3) & (X < 1.3)] = 1
+    assert np.array_equal(f.id, want)
+    drawn = want != 2**32 - 1
+    assert np.allclose(f.normal[drawn], [0, 0, 1]) and np.allclose(f.depth[drawn], 5.0)
+    assert np.isinf(f.depth[~drawn]).all()
+    f32 = renderer.render(scene, float=True)
+    assert f32.color.dtype == np.float32 and f32.color.shape == (20, 40, 3)
+
+
+def test_float_colour_is_the_command_lines_float_pass(renderer, tmp_path):
+    import OpenEXR
+
+    png = tmp_path / "f.png"
+    subprocess.run([BIN, "render", "--size", "48x32", "--mode", "phong", "--float", "-o", str(png)], check=True)
+    with OpenEXR.File(str(tmp_path / "f.exr")) as exr:
+        cli = exr.channels()["RGB"].pixels  # R, G and B, joined by OpenEXR's module
+    frame = renderer.render(ashade.Scene.lecture_sphere(64), size=(48, 32), mode="phong", float=True)
+    assert cli.dtype == np.float32 and np.array_equal(frame.color, cli)
+    assert frame.color.max() > 1.0, "unclamped: the highlight adds to the diffuse"
+
+
+def test_the_command_lines_pass_files_hold_the_arrays(renderer, tmp_path):
+    import OpenEXR
+
+    png = tmp_path / "p.png"
+    subprocess.run([BIN, "render", "--size", "40x24", "--passes", "depth,normal,id", "-o", str(png)], check=True)
+    frame = renderer.render(ashade.Scene.lecture_sphere(64), size=(40, 24), passes=("depth", "normal", "id"))
+    with OpenEXR.File(str(tmp_path / "p-depth.exr")) as exr:
+        assert np.array_equal(exr.channels()["Z"].pixels, frame.depth)
+    with OpenEXR.File(str(tmp_path / "p-normal.exr")) as exr:
+        assert np.array_equal(exr.channels()["RGB"].pixels, frame.normal)
+    ids = read_png16(tmp_path / "p-id.png")
+    assert np.array_equal(ids, np.minimum(frame.id, 65535))
+
+
+def read_png16(path):
+    """A 16-bit greyscale, non-interlaced PNG as a (h, w) uint16 array (any row filter)."""
+    data = Path(path).read_bytes()
+    pos, idat, width, height = 8, b"", 0, 0
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
+        if kind == b"IHDR":
+            width, height, depth, colour = struct.unpack(">IIBB", body[:10])
+            assert (depth, colour) == (16, 0), "16-bit grey"
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    raw, stride, bpp = zlib.decompress(idat), width * 2, 2
+    out = np.zeros((height, stride), dtype=np.int32)
+    for y in range(height):
+        f = raw[y * (stride + 1)]
+        line = np.frombuffer(raw, np.uint8, stride, y * (stride + 1) + 1).astype(np.int32)
+        up = out[y - 1] if y else np.zeros(stride, np.int32)
+        row = np.zeros(stride, np.int32)
+        for x in range(stride):
+            a = row[x - bpp] if x >= bpp else 0
+            b, c = up[x], (up[x - bpp] if x >= bpp else 0)
+            p = a + b - c
+            pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+            pred = [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]
+            row[x] = (line[x] + pred) % 256
+        out[y] = row
+    return (out[:, 0::2] * 256 + out[:, 1::2]).astype(np.uint16)
+
+
+def test_every_exception_kind_from_bad_arrays_scenes_and_sample_counts(renderer):
+    tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    with pytest.raises(ashade.InvalidInput, match="non-finite"):
+        ashade.Mesh(np.array([[0, 0, 0], [1, np.nan, 0], [0, 1, 0]]), [0, 1, 2])
+    with pytest.raises(ashade.InvalidInput, match=r"shape \[3, 2\]"):
+        ashade.Mesh(tri[:, :2], [0, 1, 2])
+    with pytest.raises(ashade.InvalidInput, match="3 is not a vertex"):
+        ashade.Mesh(tri, [0, 1, 3])
+    with pytest.raises(ashade.InvalidInput, match="-1 is not a vertex"):
+        ashade.Mesh(tri, [[0, 1, -1]])
+    with pytest.raises(ashade.InvalidInput, match="not an array"):
+        ashade.Mesh("positions", [0, 1, 2])
+    with pytest.raises(ashade.InvalidInput, match="each must be"):
+        ashade.Scene([tri])
+    with pytest.raises(ashade.InvalidInput, match="camera up"):
+        ashade.Camera.look_at(eye=(0, 0, 3), target=(0, 0, 0), up=(0, 0, 1))
+    with pytest.raises(ashade.Unsupported, match="64 samples"):
+        renderer.render(ashade.Scene.lecture_sphere(8), samples=64)
+    with pytest.raises(ashade.InvalidInput, match="samples per pixel with a depth"):
+        renderer.render(ashade.Scene.lecture_sphere(8), samples=4, passes=("id",))
     with pytest.raises(ashade.InvalidInput, match="expected one of"):
-        renderer.render(ashade.Scene.lecture_sphere(8), passes=("normal",))
+        renderer.render(ashade.Scene.lecture_sphere(8), passes=("albedo",))
+
+
+def test_a_scene_from_arrays_is_the_same_scene_from_a_file(renderer, tmp_path):
+    # The OBJ's vertices and faces, given as arrays: the very pixels of loading the file.
+    path = ROOT / "assets/models/teapot.obj"
+    v, f = [], []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if parts[:1] == ["v"]:
+            v.append([float(p) for p in parts[1:4]])
+        elif parts[:1] == ["f"]:
+            f.append([int(p.split("/")[0]) - 1 for p in parts[1:4]])
+    loaded = ashade.Scene.load(path)
+    if loaded.triangles != len(f):
+        pytest.fail(f"teapot.obj: {loaded.triangles} triangles loaded, {len(f)} faces read")
+    mesh = ashade.Mesh(np.array(v), np.array(f))
+    made = ashade.Scene([mesh], size=(64, 64))
+    a = renderer.render(made, mode="gouraud").color
+    b = renderer.render(loaded, size=(64, 64), mode="gouraud").color
+    assert np.array_equal(a, b)
+    assert a.reshape(-1, 3).any(axis=1).sum() > 500
+
+
+def test_renders_of_one_scene_reuse_its_buffers_and_follow_its_camera(renderer):
+    scene = ashade.Scene.lecture_sphere(32)
+    first = renderer.render(scene, size=(48, 48)).color
+    other = renderer.render(ashade.Scene.lecture_sphere(8), size=(48, 48)).color
+    assert (first != other).any()
+    side = ashade.Camera.look_at(eye=(3, 0, 0), target=(0, 0, 0))
+    turned = renderer.render(scene, size=(48, 48), camera=side).color
+    assert (turned != first).any(), "the camera reaches the reused scene"
+    assert np.array_equal(renderer.render(scene.with_camera(side), size=(48, 48)).color, turned)
+    assert np.array_equal(renderer.render(scene, size=(48, 48)).color, first)
+
+
+def test_mesh_from_trimesh():
+    trimesh = pytest.importorskip("trimesh", reason="trimesh is not installed (make test installs it)")
+    m = ashade.Mesh.from_trimesh(trimesh.creation.icosphere(subdivisions=2))
+    assert (m.vertices, m.triangles) == (162, 320)
+
+
+def test_compare_and_conform():
+    a = np.zeros((8, 8, 3), np.uint8)
+    b = a.copy()
+    b[0, 0] = 255
+    stats = ashade.compare(a, b)
+    assert stats["max"] == 1.0 and ashade.compare(a, a)["rmse"] == 0.0
+    with pytest.raises(ashade.InvalidInput, match="expected"):
+        ashade.compare(a, b[:4])
+    results = ashade.conform(filter="matrix.flat.sphere.distant.1x")
+    assert [r["status"] for r in results] == ["Pass"], results
 
 
 def test_every_stubbed_name_exists_and_every_exception_is_an_ashade_error():
     stub = (Path(ashade.__file__).parent / "__init__.pyi").read_text()
     for name in ashade.__all__:
-        assert hasattr(ashade, name) and f"class {name}" in stub, name
+        assert hasattr(ashade, name) and (f"class {name}" in stub or f"def {name}(" in stub), name
     for e in (ashade.InvalidInput, ashade.DeviceError, ashade.Unsupported):
         assert issubclass(e, ashade.Error)
     with pytest.raises(ashade.DeviceError, match="device"):
