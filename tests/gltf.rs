@@ -422,6 +422,7 @@ fn a_gltf_camera_views_the_scene_as_the_camera_it_describes() {
         up: DVec3::Y,
         fov_y_deg: 0.7f64.to_degrees(),
         ortho: None,
+        intrinsics: None,
         near: 0.1,
         far: 50.0,
     };

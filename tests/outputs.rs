@@ -228,13 +228,19 @@ fn reordered_solids_render_byte_identical() {
 /// `--passes color,depth,depth-ray` writes the PNG and OpenEXR `Z` channels beside it whose
 /// values are the distance along the view axis (`depth`) and along the pixel's ray
 /// (`depth-ray`) to the drawn mesh — the reference's ray-cast of the same triangles — within
-/// 1e-5 wherever the surface is not steep, through a perspective and an orthographic camera,
-/// and +inf where nothing is drawn.
+/// 1e-5 wherever the surface is not steep, through a perspective, an orthographic and an
+/// off-centre intrinsic camera (principal point 10 px right and 6.5 px above the centre), and
+/// +inf where nothing is drawn.
 #[test]
 fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the_png() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("depth-pass");
     std::fs::create_dir_all(&dir).unwrap();
-    for (name, camera) in [("perspective", ""), ("orthographic", "ortho = 1.3\n")] {
+    let off_centre = "fx = 52.0\nfy = 47.0\ncx = 34.0\ncy = 13.5\n";
+    for (name, camera) in [
+        ("perspective", ""),
+        ("orthographic", "ortho = 1.3\n"),
+        ("off-centre", off_centre),
+    ] {
         let scene_path = dir.join(format!("{name}.toml"));
         let toml = format!(
             "[output]\nsize = [48, 40]\n[camera]\neye = [0.4, 0.3, 3.0]\ntarget = [0.0, 0.0, 0.0]\n{camera}\

@@ -65,8 +65,10 @@ pub(super) struct View {
     aspect: f64,
     near: f64,
     far: f64,
-    /// tan(fov_y / 2) of a perspective view, or the half-height of an orthographic one.
+    /// The half-height of an orthographic view.
     half: f64,
+    /// A perspective view's lens, (fx / w, fy / h, cx / w, cy / h) ([`Camera::lens`]).
+    lens: [f64; 4],
     ortho: bool,
 }
 
@@ -83,9 +85,8 @@ impl View {
             aspect: width as f64 / height as f64,
             near: camera.near,
             far: camera.far,
-            half: camera
-                .ortho
-                .unwrap_or_else(|| (camera.fov_y_deg * std::f64::consts::PI / 360.0).tan()),
+            half: camera.ortho.unwrap_or(1.0),
+            lens: camera.lens(width as f64 / height as f64),
             ortho: camera.ortho.is_some(),
         }
     }
@@ -113,18 +114,21 @@ impl View {
         } else {
             affine(self.near)
         };
-        let focal = 1.0 / self.half;
-        DVec4::new(x * focal / self.aspect, -y * focal, depth, ahead)
+        let [fx, fy, cx, cy] = self.lens;
+        let shift = |c: f64| (2.0 * c - 1.0) * ahead;
+        DVec4::new(2.0 * fx * x + shift(cx), -2.0 * fy * y + shift(cy), depth, ahead)
     }
 
     /// The world ray (origin, unit direction) through image point (x, y) in pixels (centres
     /// at +0.5).
     pub(super) fn ray(&self, x: f64, y: f64, width: u32, height: u32) -> (DVec3, DVec3) {
-        let sx = (2.0 * x / width as f64 - 1.0) * self.half * self.aspect;
-        let sy = (1.0 - 2.0 * y / height as f64) * self.half;
         if self.ortho {
+            let sx = (2.0 * x / width as f64 - 1.0) * self.half * self.aspect;
+            let sy = (1.0 - 2.0 * y / height as f64) * self.half;
             (self.eye + self.right * sx + self.up * sy, -self.back)
         } else {
+            let [fx, fy, cx, cy] = self.lens;
+            let (sx, sy) = ((x / width as f64 - cx) / fx, (cy - y / height as f64) / fy);
             (self.eye, (self.right * sx + self.up * sy - self.back).normalize())
         }
     }

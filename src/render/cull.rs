@@ -127,9 +127,9 @@ fn near_plane_reaches(object: &Object, bounds: (DVec3, DVec3), camera: &Camera, 
         whi = whi.max(w);
     }
     let nearest = camera.eye.clamp(wlo, whi);
-    let h = camera.half_height_at(camera.near);
+    let (hw, hh) = camera.half_extents_at(camera.near, aspect);
     // The farthest a near-plane point lies from the eye, with a margin for rounding.
-    let reach = (camera.near.powi(2) + h * h * (1.0 + aspect * aspect)).sqrt() * 1.01 + 1e-9 * camera.eye.length();
+    let reach = (camera.near.powi(2) + hw * hw + hh * hh).sqrt() * 1.01 + 1e-9 * camera.eye.length();
     (nearest - camera.eye).length() <= reach
 }
 

@@ -26,6 +26,12 @@ pub struct Camera {
     /// `Some(h)`: an orthographic camera whose view is 2h high (glTF's `ymag` is h), in world
     /// units; `fov_y_deg` is then unused. `None`: perspective.
     pub ortho: Option<f64>,
+    /// A perspective camera given as pinhole intrinsics in the OpenCV convention, relative to
+    /// the image: (fx / w, fy / h, cx / w, cy / h), the principal point (cx, cy) measured
+    /// from the top-left corner, y down. They replace `fov_y_deg` (which
+    /// [`Camera::from_intrinsics`] sets to fy's equivalent) and the image's aspect, and scale
+    /// with the output size.
+    pub intrinsics: Option<[f64; 4]>,
     /// Near plane distance, > 0.
     pub near: f64,
     /// Far plane distance, > near.
@@ -63,6 +69,16 @@ impl Camera {
                 format!("{:?}", self.up),
                 "a direction not parallel to the view direction",
             ));
+        }
+        if let Some(k) = self.intrinsics {
+            let ok = k.iter().all(|v| v.is_finite()) && k[0] > 0.0 && k[1] > 0.0 && self.ortho.is_none();
+            if !ok {
+                return Err(Error::limit(
+                    "camera intrinsics (fx/w, fy/h, cx/w, cy/h)",
+                    format!("{k:?}"),
+                    "finite, fx and fy > 0, and a perspective camera",
+                ));
+            }
         }
         match self.ortho {
             None if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) => {
@@ -109,6 +125,41 @@ impl Camera {
         DMat3::from_cols(r, u, b).transpose()
     }
 
+    /// A perspective camera at `eye` with OpenCV intrinsics `fx, fy, cx, cy` in pixels of a
+    /// `width × height` image, looking along `forward` (OpenCV's +z) with image rows running
+    /// along `down` (its +y).
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_intrinsics(
+        [fx, fy, cx, cy]: [f64; 4],
+        (width, height): (u32, u32),
+        eye: DVec3,
+        forward: DVec3,
+        down: DVec3,
+        near: f64,
+        far: f64,
+    ) -> Camera {
+        let (w, h) = (width as f64, height as f64);
+        Camera {
+            eye,
+            target: eye + forward,
+            up: -down,
+            fov_y_deg: 2.0 * (h / (2.0 * fy)).atan().to_degrees(),
+            ortho: None,
+            intrinsics: Some([fx / w, fy / h, cx / w, cy / h]),
+            near,
+            far,
+        }
+    }
+
+    /// The perspective lens (fx / w, fy / h, cx / w, cy / h) at output aspect w / h: the
+    /// intrinsics, or the centred ones of `fov_y_deg`.
+    pub fn lens(&self, aspect: f64) -> [f64; 4] {
+        self.intrinsics.unwrap_or_else(|| {
+            let t = (self.fov_y_deg.to_radians() * 0.5).tan();
+            [0.5 / (t * aspect), 0.5 / t, 0.5, 0.5]
+        })
+    }
+
     /// View space → clip space, reversed-Z, y flipped for Vulkan.
     pub fn projection(&self, aspect: f64) -> DMat4 {
         if let Some(h) = self.ortho {
@@ -121,7 +172,7 @@ impl Camera {
                 DVec4::new(0.0, 0.0, self.far / d, 1.0),
             );
         }
-        let f = 1.0 / (self.fov_y_deg.to_radians() * 0.5).tan();
+        let [fx, fy, cx, cy] = self.lens(aspect);
         let (n, fa) = (self.near, self.far);
         // z_ndc = (a z + b) / -z with a = n/(f-n), b = n f/(f-n): 1 at z = -n, 0 at z = -far.
         // An infinite far plane (a = 0, b = n) is the limit, and the most precise: z_clip = n
@@ -131,10 +182,11 @@ impl Camera {
         } else {
             (n / (fa - n), n * fa / (fa - n))
         };
+        // x_ndc = 2 fx x / d + 2 cx − 1 at distance d = −z in front, y (down) alike.
         DMat4::from_cols(
-            DVec4::new(f / aspect, 0.0, 0.0, 0.0),
-            DVec4::new(0.0, -f, 0.0, 0.0),
-            DVec4::new(0.0, 0.0, a, -1.0),
+            DVec4::new(2.0 * fx, 0.0, 0.0, 0.0),
+            DVec4::new(0.0, -2.0 * fy, 0.0, 0.0),
+            DVec4::new(1.0 - 2.0 * cx, 1.0 - 2.0 * cy, a, -1.0),
             DVec4::new(0.0, 0.0, b, 0.0),
         )
     }
@@ -170,8 +222,9 @@ impl Camera {
         match self.ortho {
             Some(h) => (self.eye + r * (ndc_x * h * aspect) - u * (ndc_y * h), -b),
             None => {
-                let t = (self.fov_y_deg.to_radians() * 0.5).tan();
-                (self.eye, (r * (ndc_x * t * aspect) - u * (ndc_y * t) - b).normalize())
+                let [fx, fy, cx, cy] = self.lens(aspect);
+                let (sx, sy) = ((x / width as f64 - cx) / fx, (y / height as f64 - cy) / fy);
+                (self.eye, (r * sx - u * sy - b).normalize())
             }
         }
     }
@@ -192,10 +245,17 @@ impl Camera {
         }
     }
 
-    /// Half the height of the view at `distance` in front of the eye, in world units.
-    pub fn half_height_at(&self, distance: f64) -> f64 {
-        self.ortho
-            .unwrap_or_else(|| distance * (self.fov_y_deg.to_radians() * 0.5).tan())
+    /// How far the view reaches from its axis sideways and up or down (the larger side of an
+    /// off-centre view) at `distance` in front of the eye, at output aspect `aspect`, in world
+    /// units.
+    pub fn half_extents_at(&self, distance: f64, aspect: f64) -> (f64, f64) {
+        match self.ortho {
+            Some(h) => (h * aspect, h),
+            None => {
+                let [fx, fy, cx, cy] = self.lens(aspect);
+                (distance * cx.max(1.0 - cx) / fx, distance * cy.max(1.0 - cy) / fy)
+            }
+        }
     }
 
     /// The camera moved `k / n` of the way round a circle about the target, around the up
@@ -225,6 +285,7 @@ impl Camera {
             up: DVec3::Y,
             fov_y_deg,
             ortho: None,
+            intrinsics: None,
             near: (distance - radius * 1.5).max(distance * 1e-3),
             far: distance + radius * 1.5,
         }
@@ -313,5 +374,36 @@ mod tests {
                 assert!(c.view_depth(0.0).is_infinite());
             }
         }
+    }
+
+    #[test]
+    fn an_off_centre_intrinsic_camera_projects_each_ray_to_its_own_pixel() {
+        let (w, h) = (64, 48);
+        let c = Camera::from_intrinsics(
+            [70.0, 55.0, 40.5, 20.0],
+            (w, h),
+            DVec3::new(0.2, 0.1, 3.0),
+            DVec3::new(-0.1, 0.0, -1.0),
+            -DVec3::Y,
+            0.1,
+            100.0,
+        );
+        c.validate().unwrap();
+        let m = c.view_projection(w as f64 / h as f64);
+        for (x, y) in [(0.5, 0.5), (40.5, 20.0), (63.5, 47.5), (10.0, 30.0)] {
+            let (o, d) = c.ray(x, y, w, h);
+            let p = m * (o + d * 2.5 - c.eye).extend(1.0);
+            let (u, v) = ((p.x / p.w + 1.0) * 0.5 * w as f64, (p.y / p.w + 1.0) * 0.5 * h as f64);
+            assert!((u - x).abs() < 1e-9 && (v - y).abs() < 1e-9, "({x}, {y}) -> ({u}, {v})");
+        }
+        // The principal point's ray is the view axis; fy gives the equivalent field of view.
+        let (_, axis) = c.ray(40.5, 20.0, w, h);
+        assert!((axis + c.basis().2).length() < 1e-12);
+        assert!((c.fov_y_deg - 2.0 * (24.0f64 / 55.0).atan().to_degrees()).abs() < 1e-12);
+        let bad = Camera {
+            intrinsics: Some([0.0, 1.0, 0.5, 0.5]),
+            ..c
+        };
+        assert!(bad.validate().is_err());
     }
 }

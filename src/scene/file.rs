@@ -51,6 +51,10 @@ struct CameraFile {
     ortho: Option<f64>,
     near: Option<f64>,
     far: Option<f64>,
+    fx: Option<f64>,
+    fy: Option<f64>,
+    cx: Option<f64>,
+    cy: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -172,6 +176,7 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         up: v3(c.up.unwrap_or([0., 1., 0.])),
         fov_y_deg: c.fov_y.unwrap_or(45.0),
         ortho: c.ortho,
+        intrinsics: None,
         near: c.near.unwrap_or(0.1),
         far: c.far.unwrap_or(100.0),
     };
@@ -179,6 +184,17 @@ pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         scene.ambient = a;
     }
     l.output(&file.output, &mut scene)?;
+    // Intrinsics are in pixels of the file's output size (another --size scales them).
+    match (c.fx, c.fy, c.cx, c.cy) {
+        (Some(fx), Some(fy), Some(cx), Some(cy)) => {
+            let cam = &scene.camera;
+            let (forward, down) = (cam.target - cam.eye, -cam.basis().1);
+            scene.camera =
+                Camera::from_intrinsics([fx, fy, cx, cy], scene.size, cam.eye, forward, down, cam.near, cam.far);
+        }
+        (None, None, None, None) => {}
+        _ => return Err(l.err("[camera]: fx, fy, cx and cy go together (OpenCV intrinsics, in pixels)".into())),
+    }
     if !file.light.is_empty() {
         scene.lights = l.lights(&file.light)?;
     }

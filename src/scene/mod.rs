@@ -390,6 +390,7 @@ impl Scene {
                 up: DVec3::Y,
                 fov_y_deg: 45.,
                 ortho: None,
+                intrinsics: None,
                 near: 0.1,
                 far: 100.,
             },

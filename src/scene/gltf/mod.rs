@@ -276,6 +276,7 @@ fn camera(path: &Path, c: &gltf::Camera, world: DMat4) -> Result<(String, Camera
         up: world.transform_vector3(DVec3::Y),
         fov_y_deg: fov_y.to_degrees(),
         ortho,
+        intrinsics: None,
         near: near as f64,
         far: far.map_or(f64::INFINITY, |f| f as f64),
     };
