@@ -79,6 +79,19 @@ class Camera:
     ) -> "Camera":
         """A perspective camera, `fov_y` degrees high."""
     @staticmethod
+    def intrinsics(
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        size: Tuple[int, int],
+        pose: Optional[npt.ArrayLike] = None,
+        near: float = 0.1,
+        far: float = 100.0,
+    ) -> "Camera":
+        """OpenCV intrinsics in pixels of `size`; `pose`: 4x4 camera -> world in OpenCV axes
+        (x right, y down, z forward), identity when None."""
+    @staticmethod
     def orthographic(
         eye: Vec3,
         target: Vec3,
@@ -158,6 +171,8 @@ class Renderer:
     @property
     def device(self) -> str:
         """The device's name."""
+    def stage_times(self) -> list[Tuple[str, float]]:
+        """Seconds of each stage the last time it ran ("frame on the device", "readback", ...)."""
     def validation_messages(self) -> Tuple[int, int]:
         """Validation-layer (errors, warnings) so far."""
     def conform(self, filter: Optional[str] = None) -> list[dict[str, Any]]:

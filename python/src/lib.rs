@@ -329,9 +329,53 @@ impl PyCamera {
             up: vec3(up, "camera up")?,
             fov_y_deg: fov_y,
             ortho: None,
+            intrinsics: None,
             near,
             far,
         })
+    }
+
+    /// A pinhole camera from OpenCV intrinsics `fx, fy, cx, cy` in pixels of an image of
+    /// `size` (width, height) — rendering at another size scales them — placed by `pose`, the
+    /// 4×4 camera → world matrix in OpenCV's axes (x right, y down, z forward; identity when
+    /// None).
+    #[staticmethod]
+    #[pyo3(signature = (fx, fy, cx, cy, size, pose = None, near = 0.1, far = 100.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn intrinsics(
+        fx: f64,
+        fy: f64,
+        cx: f64,
+        cy: f64,
+        size: (u32, u32),
+        pose: Option<&Bound<'_, PyAny>>,
+        near: f64,
+        far: f64,
+    ) -> PyResult<PyCamera> {
+        let pose = match pose {
+            Some(p) => {
+                let m = rows::<f64>(p, "pose", 4, false)?;
+                if m.len() != 16 {
+                    return Err(invalid("pose: expected a 4x4 matrix"));
+                }
+                DMat4::from_cols_slice(&m).transpose()
+            }
+            None => DMat4::IDENTITY,
+        };
+        if size.0 == 0 || size.1 == 0 {
+            return Err(invalid(format!("size = {size:?}: expected a width and height > 0")));
+        }
+        let eye = vec3(pose.w_axis.truncate().to_array(), "pose translation")?;
+        let (forward, down) = (pose.z_axis.truncate(), pose.y_axis.truncate());
+        PyCamera::checked(Camera::from_intrinsics(
+            [fx, fy, cx, cy],
+            size,
+            eye,
+            forward,
+            down,
+            near,
+            far,
+        ))
     }
 
     /// An orthographic camera whose view is 2 `half_height` high.
@@ -351,6 +395,7 @@ impl PyCamera {
             up: vec3(up, "camera up")?,
             fov_y_deg: 45.0,
             ortho: Some(half_height),
+            intrinsics: None,
             near,
             far,
         })
@@ -536,11 +581,16 @@ impl Passes {
 /// pipelines depend on (the camera is not: a new one only rewrites uniforms).
 type PreparedKey = (u64, (u32, u32), Option<String>, Option<u32>, bool);
 
+/// How many prepared scenes (scene, size, mode, samples, float) a renderer keeps: a few, for
+/// callers alternating between sizes or modes.
+const PREPARED_KEPT: usize = 4;
+
 /// A renderer on one Vulkan device. Create it once and reuse it.
 #[pyclass(name = "Renderer", module = "ashade")]
 struct PyRenderer {
-    // Field order is drop order: the prepared scene holds the device.
-    last: Option<(PreparedKey, ashade::Prepared)>,
+    // Field order is drop order: the prepared scenes hold the device.
+    /// The last few scenes prepared, most recent last (see [`PREPARED_KEPT`]).
+    prepared: Vec<(PreparedKey, ashade::Prepared)>,
     renderer: ashade::Renderer,
 }
 
@@ -557,7 +607,10 @@ impl PyRenderer {
         }
         desc.validation |= validation;
         let renderer = py.detach(|| guarded(|| ashade::Renderer::new(&desc)))?;
-        Ok(PyRenderer { last: None, renderer })
+        Ok(PyRenderer {
+            prepared: Vec::new(),
+            renderer,
+        })
     }
 
     /// Renders `scene`, with these changes to a copy of it: `size` (width, height), a `mode`
@@ -603,19 +656,26 @@ impl PyRenderer {
             id: want.id,
             ..Default::default()
         };
-        let (renderer, last) = (&mut self.renderer, &mut self.last);
+        let (renderer, kept) = (&mut self.renderer, &mut self.prepared);
         let frame = py.detach(|| {
             guarded(|| {
-                match last {
-                    Some((k, p)) if *k == key => renderer.update(p, &s)?,
-                    _ => {
-                        *last = None; // the old scene's buffers go before the new one's come
-                        *last = Some((key, renderer.prepare(&s)?));
+                match kept.iter().position(|(k, _)| *k == key) {
+                    Some(i) => {
+                        let entry = kept.remove(i);
+                        kept.push(entry);
+                    }
+                    None => {
+                        if kept.len() >= PREPARED_KEPT {
+                            kept.remove(0); // the oldest's buffers go before the new one's come
+                        }
+                        let p = renderer.prepare(&s)?;
+                        kept.push((key, p));
                     }
                 }
-                let Some((_, prepared)) = last.as_ref() else {
+                let Some((_, prepared)) = kept.last_mut() else {
                     return Err(ashade::Error::Internal("no prepared scene".into()));
                 };
+                renderer.update(prepared, &s)?;
                 renderer.draw_with(prepared, options)
             })
         })?;
@@ -636,8 +696,8 @@ impl PyRenderer {
             v.map(|d| Ok(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()))
                 .transpose()
         };
-        let depth = plane(frame.view_depth(&s.camera).filter(|_| want.depth))?;
-        let depth_ray = plane(frame.ray_depth(&s.camera).filter(|_| want.depth_ray))?;
+        let depth = plane(want.depth.then(|| frame.view_depth(&s.camera)).flatten())?;
+        let depth_ray = plane(want.depth_ray.then(|| frame.ray_depth(&s.camera)).flatten())?;
         let normal = match frame.normal {
             Some(n) => Some(PyArray1::from_vec(py, n).reshape([h, w, 3])?.into_any().unbind()),
             None => None,
@@ -660,6 +720,15 @@ impl PyRenderer {
     #[getter]
     fn device(&self) -> String {
         self.renderer.device().info().name.clone()
+    }
+
+    /// Seconds each stage of the renderer's work took the last time it ran: instance,
+    /// device, pipelines, adjacency, upload, "frame on the device" and readback (the last two:
+    /// what the command line spends per frame).
+    fn stage_times(&self) -> Vec<(String, f64)> {
+        (self.renderer.stage_times().iter())
+            .map(|(s, d)| (s.to_string(), d.as_secs_f64()))
+            .collect()
     }
 
     /// Validation-layer (errors, warnings) so far; (0, 0) without the layer.

@@ -164,11 +164,37 @@ def test_normals_and_ray_depth_are_the_exact_spheres(renderer):
     exact = np.array([0.0, 0.0, 3.0]) + d * ray[..., None]  # the hit point is its own normal
     interior = disc > 0.15
     err = np.linalg.norm(frame.normal.astype(np.float64) - exact, axis=-1)
-    assert err[interior].max() < 5e-5, err[interior].max()  # 2.1e-5 measured: the tessellation
+    assert err[interior].max() < 5e-5, err[interior].max()
     assert (frame.normal[~hit] == 0).all(), "background normal is 0"
     rel = np.abs(frame.depth_ray[interior] - ray[interior]) / ray[interior]
     assert rel.max() < 1e-5, rel.max()
     assert np.isinf(frame.depth_ray[~hit]).all()
+
+
+def test_an_off_centre_intrinsic_camera_sees_the_exact_sphere_along_opencv_rays(renderer):
+    # OpenCV pose: camera at (0.3, -0.2, 3) looking down world -z, image y along world -y.
+    w, h, fx, fy, cx, cy = 64, 48, 60.0, 56.0, 41.0, 19.5
+    pose = np.array([[1, 0, 0, 0.3], [0, -1, 0, -0.2], [0, 0, -1, 3.0], [0, 0, 0, 1]], dtype=np.float64)
+    cam = ashade.Camera.intrinsics(fx, fy, cx, cy, size=(w, h), pose=pose)
+    frame = renderer.render(ashade.Scene.lecture_sphere(512), size=(w, h), camera=cam, passes=("depth-ray", "color"))
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    rays = np.stack([(u - cx) / fx, (v - cy) / fy, np.ones_like(u)], axis=-1) @ pose[:3, :3].T
+    rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
+    eye = pose[:3, 3]
+    b = rays @ eye
+    disc = b * b - (eye @ eye - 1.0)
+    interior = disc > 0.15
+    exact = -b - np.sqrt(np.where(disc > 0, disc, 0))
+    rel = np.abs(frame.depth_ray[interior] - exact[interior]) / exact[interior]
+    assert interior.sum() > 500 and rel.max() < 1e-5, rel.max()
+    assert np.isinf(frame.depth_ray[disc < -0.05]).all()
+    # Centred intrinsics of the 45° camera give the canonical image.
+    f = h / 2 / np.tan(np.radians(22.5))
+    centred = ashade.Camera.intrinsics(f, f, w / 2, h / 2, size=(w, h), pose=pose)
+    canonical = ashade.Camera.look_at(eye=tuple(eye), target=(0.3, -0.2, 0.0))
+    a = renderer.render(ashade.Scene.lecture_sphere(64), size=(w, h), camera=centred).color
+    c = renderer.render(ashade.Scene.lecture_sphere(64), size=(w, h), camera=canonical).color
+    assert ashade.compare(a, c)["max"] <= 1 / 255
 
 
 def two_squares():
