@@ -113,8 +113,17 @@ impl Frame {
     /// camera the frame was drawn with), +inf where nothing was drawn; `None` unless drawn
     /// with [`crate::DrawOptions::depth`].
     pub fn view_depth(&self, camera: &crate::scene::Camera) -> Option<Vec<f32>> {
-        let depth = self.depth_ndc.as_ref()?;
-        Some(depth.iter().map(|&z| camera.view_depth(z as f64) as f32).collect())
+        let mut depth = self.depth_ndc.clone()?;
+        depth.iter_mut().for_each(|z| *z = camera.view_depth(*z as f64) as f32);
+        Some(depth)
+    }
+
+    /// [`Frame::view_depth`] converted in place of [`Frame::depth_ndc`], which it takes: no
+    /// copy beyond the readback's.
+    pub fn take_view_depth(&mut self, camera: &crate::scene::Camera) -> Option<Vec<f32>> {
+        let mut depth = self.depth_ndc.take()?;
+        depth.iter_mut().for_each(|z| *z = camera.view_depth(*z as f64) as f32);
+        Some(depth)
     }
 
     /// The depth pass as the distance from the eye along each pixel's ray through its centre

@@ -140,7 +140,8 @@ class Frame:
     """One rendered frame; each pass not asked for is None."""
 
     color: Optional[Union[npt.NDArray[np.uint8], npt.NDArray[np.float32]]]
-    """(height, width, 3): uint8 as the PNG holds it, or float32 unclamped with float=True."""
+    """(height, width, 3): uint8 as the PNG holds it, or float32 unclamped with float=True;
+    an RGB view of the RGBA readback (4 values a pixel apart)."""
     depth: Optional[npt.NDArray[np.float32]]
     """(height, width): distance along the view axis, +inf where nothing is drawn."""
     depth_ray: Optional[npt.NDArray[np.float32]]

@@ -14,7 +14,7 @@ use glam::{DMat4, DVec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyEllipsis, PySlice};
 
 pyo3::create_exception!(
     _ashade,
@@ -525,7 +525,8 @@ impl PyScene {
 #[pyclass(name = "Frame", module = "ashade", frozen)]
 struct PyFrame {
     /// (height, width, 3): uint8, the 8-bit colour the PNG would hold; float32, the unclamped
-    /// linear colour, when rendered with `float=True`.
+    /// linear colour, when rendered with `float=True`. An RGB view of the RGBA readback (a
+    /// pixel's stride is 4 values): `np.ascontiguousarray` makes it dense.
     #[pyo3(get)]
     color: Option<Py<PyAny>>,
     /// float32 (height, width): distance along the view axis, +inf where nothing is drawn.
@@ -679,25 +680,29 @@ impl PyRenderer {
                 renderer.draw_with(prepared, options)
             })
         })?;
+        let mut frame = frame;
         let (w, h) = (frame.width as usize, frame.height as usize);
-        // One copy per pass, from the readback into memory that numpy then owns.
-        let color = match (want.color, &frame.float) {
+        // One copy per pass, from the readback into memory that numpy then owns: the colour
+        // is the RGBA readback itself, seen through an RGB view.
+        let rgb = |rgba: Bound<'_, PyAny>| -> PyResult<Py<PyAny>> {
+            let rgb = rgba.get_item((PyEllipsis::get(py), PySlice::new(py, 0, 3, 1)))?;
+            Ok(rgb.unbind())
+        };
+        let color = match (want.color, frame.float.take()) {
             (false, _) => None,
-            (true, Some(raw)) => {
-                let rgb: Vec<f32> = raw.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
-                Some(PyArray1::from_vec(py, rgb).reshape([h, w, 3])?.into_any().unbind())
-            }
-            (true, None) => {
-                let rgb = ashade::metrics::rgba_to_rgb(&frame.rgba);
-                Some(PyArray1::from_vec(py, rgb).reshape([h, w, 3])?.into_any().unbind())
-            }
+            (true, Some(raw)) => Some(rgb(PyArray1::from_vec(py, raw.into_flattened())
+                .reshape([h, w, 4])?
+                .into_any())?),
+            (true, None) => Some(rgb(PyArray1::from_vec(py, std::mem::take(&mut frame.rgba))
+                .reshape([h, w, 4])?
+                .into_any())?),
         };
         let plane = |v: Option<Vec<f32>>| -> PyResult<Option<Py<PyAny>>> {
             v.map(|d| Ok(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()))
                 .transpose()
         };
-        let depth = plane(want.depth.then(|| frame.view_depth(&s.camera)).flatten())?;
         let depth_ray = plane(want.depth_ray.then(|| frame.ray_depth(&s.camera)).flatten())?;
+        let depth = plane(want.depth.then(|| frame.take_view_depth(&s.camera)).flatten())?;
         let normal = match frame.normal {
             Some(n) => Some(PyArray1::from_vec(py, n).reshape([h, w, 3])?.into_any().unbind()),
             None => None,

@@ -237,9 +237,10 @@ impl Renderer {
     }
 
     /// What `update` and each frame of a sequence require of a new `scene` for `p`: valid
-    /// numbers, the same objects and the same output size.
+    /// numbers, the same objects and the same output size. The vertices are `p`'s, checked
+    /// when it was prepared.
     fn check_update(p: &Prepared, scene: &Scene) -> Result<()> {
-        scene.validate()?;
+        scene.validate_with(false)?;
         if scene.objects.len() != p.sets.len() || (scene.size.0, scene.size.1) != (p.extent.width, p.extent.height) {
             return Err(Error::Scene {
                 path: None,

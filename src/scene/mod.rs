@@ -657,6 +657,12 @@ impl Scene {
 
     /// Checks every number the GPU will see, so no NaN or undefined case reaches it.
     pub fn validate(&self) -> Result<()> {
+        self.validate_with(true)
+    }
+
+    /// [`Scene::validate`], the meshes' vertices included only with `meshes` (a scene whose
+    /// meshes were prepared already needs its other numbers checked alone).
+    pub(crate) fn validate_with(&self, meshes: bool) -> Result<()> {
         self.camera.validate()?;
         let (w, h) = self.size;
         if w == 0 || h == 0 {
@@ -688,7 +694,9 @@ impl Scene {
             });
         }
         for o in &self.objects {
-            o.mesh.validate()?;
+            if meshes {
+                o.mesh.validate()?;
+            }
             o.normal_matrix()?;
             if !o.spin.is_finite() {
                 return Err(Error::limit(
