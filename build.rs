@@ -10,7 +10,7 @@
 //! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
 //! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
-//! interface variant (see `shaders/common.glsl`), and each single-sample one again with the
+//! interface variant (see `shaders/common.glsl`), and each one again with the
 //! output passes. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
@@ -93,10 +93,10 @@ fn run() -> Result<(), String> {
             macros: macros.to_vec(),
         });
     }
-    // Each single-sample mesh stage once more with the output passes' fragment outputs
-    // (OUTPUT_PASSES: normal and id), named `<stem>-passes`.
+    // Each mesh stage once more with the output passes' fragment outputs (OUTPUT_PASSES:
+    // normal, id, multisampled depth), named `<stem>-passes`.
     let with_passes: Vec<Job> = (jobs.iter())
-        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh") && !per_sample(j))
+        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh"))
         .map(|j| {
             let name = j.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
             let (stem, ext) = name.split_once('.').unwrap_or((name, ""));

@@ -13,10 +13,13 @@ layout(binding = 1) uniform sampler2D Texture0;
 
 layout(location = 0) out vec4 color;
 #ifdef OUTPUT_PASSES
-// The output passes (render/program.rs, Outputs): the shading normal in world space and the
+// The output passes (render/program.rs, Outputs): the shading normal in world space, the
 // object's index; a pass not drawn leaves its location unused.
 layout(location = 1) out vec4 outNormal;
 layout(location = 2) out uint outId;
+// A multisampled frame's depth pass: the fragment's depth bits, resolved as an integer (one
+// sample's value, not an average of the surface's and the background's).
+layout(location = 3) out uint outDepth;
 #endif
 
 void main()
@@ -60,5 +63,6 @@ void main()
 #ifdef OUTPUT_PASSES
     outNormal = vec4(n, 0.0);
     outId = objectIds.x;
+    outDepth = floatBitsToUint(gl_FragCoord.z);
 #endif
 }

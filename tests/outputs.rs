@@ -316,15 +316,8 @@ fn the_depth_pass_is_the_meshs_distance_along_the_view_axis_in_an_exr_beside_the
     }
 }
 
-/// The normal and id passes come from the same draw as the colour: each pixel's id is the
-/// index of the object the reference's ray-cast hits there (u32::MAX on the background), and
-/// its normal the one the mode lights with — the face's for flat shading, the interpolated
-/// vertex normal otherwise — in world space, within 1e-3: the vertices' snap to the
-/// sub-pixel grid shifts the interpolation by up to about 1/256 pixel, over which these coarse
-/// meshes' normals turn by some 1e-4. Pixel centres within that snap of an edge may fall
-/// either side of it; only those may differ, and fewer than one in fifty. The colour is the colour-only frame's, byte for byte.
-#[test]
-fn normal_and_id_passes_match_the_reference_hit_in_every_mode() {
+/// A sphere and a squashed torus side by side, partly overlapping in view, 64 × 48.
+fn two_objects() -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("normal-id-pass");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("two.toml");
@@ -336,6 +329,19 @@ fn normal_and_id_passes_match_the_reference_hit_in_every_mode() {
          scale = [1.0, 0.6, 1.0]\n",
     )
     .unwrap();
+    path
+}
+
+/// The normal and id passes come from the same draw as the colour: each pixel's id is the
+/// index of the object the reference's ray-cast hits there (u32::MAX on the background), and
+/// its normal the one the mode lights with — the face's for flat shading, the interpolated
+/// vertex normal otherwise — in world space, within 1e-3: the vertices' snap to the
+/// sub-pixel grid shifts the interpolation by up to about 1/256 pixel, over which these coarse
+/// meshes' normals turn by some 1e-4. Pixel centres within that snap of an edge may fall
+/// either side of it; only those may differ, and fewer than one in fifty. The colour is the colour-only frame's, byte for byte.
+#[test]
+fn normal_and_id_passes_match_the_reference_hit_in_every_mode() {
+    let path = two_objects();
     let mut r = renderer();
     for preset in [Preset::Flat, Preset::Gouraud, Preset::Phong, Preset::Gooch] {
         let mut scene = Scene::load(&path).unwrap();
@@ -460,4 +466,93 @@ fn the_cli_writes_normal_id_and_float_colour_files_with_the_frames_values() {
     let want: Vec<u16> = frame.ids.unwrap().iter().map(|&i| i.min(65535) as u16).collect();
     assert_eq!(ids.into_raw(), want);
     assert!(want.contains(&0) && want.contains(&1) && want.contains(&65535));
+}
+
+/// At 4× MSAA the passes come from the same multisampled draw, on two tilted squares (each
+/// one plane, one normal): the colour is the colour-only frame's byte for byte; inside a
+/// square (a 3 × 3 neighbourhood of one object at one sample) normal, id and depth are the
+/// single-sample frame's — the fragment is shaded once at the pixel centre — and on an
+/// outline the normal is the square's (the resolve's mean of it and the background's 0, made
+/// unit length again), the id and depth one sample's: a square seen nearby, or the background.
+#[test]
+fn multisampled_passes_resolve_normal_and_take_one_samples_id_and_depth() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("msaa-passes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("squares.toml");
+    std::fs::write(
+        &path,
+        "[output]\nsize = [64, 48]\nsamples = 4\n[camera]\neye = [0.0, 0.5, 4.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[object]]\nmesh = \"plane\"\ntranslate = [-1.1, 0.0, 0.0]\nrotate = [70.0, 25.0, 0.0]\n\
+         [[object]]\nmesh = \"plane\"\ntranslate = [1.0, 0.2, -0.5]\nrotate = [80.0, -30.0, 10.0]\n",
+    )
+    .unwrap();
+    let mut scene = Scene::load(&path).unwrap();
+    scene.set_preset(Preset::Phong);
+    let mut r = renderer();
+    let options = ashade::DrawOptions {
+        depth: true,
+        normal: true,
+        id: true,
+        ..Default::default()
+    };
+    let p = r.prepare(&scene).unwrap();
+    let four = r.draw_with(&p, options).unwrap();
+    assert_eq!(four.rgba, r.draw(&p).unwrap().rgba, "the passes changed the colour");
+    drop(p);
+    scene.samples = 1;
+    let p = r.prepare(&scene).unwrap();
+    let one = r.draw_with(&p, options).unwrap();
+    drop(p);
+    assert_clean(r);
+    let (w, h) = (scene.size.0 as i64, scene.size.1 as i64);
+    let (ids1, ids4) = (one.ids.as_ref().unwrap(), four.ids.as_ref().unwrap());
+    let (n1, n4) = (one.normal.as_ref().unwrap(), four.normal.as_ref().unwrap());
+    let (d1, d4) = (one.depth_ndc.as_ref().unwrap(), four.depth_ndc.as_ref().unwrap());
+    let normal_of = |n: &[f32], i: usize| glam::Vec3::from_slice(&n[3 * i..3 * i + 3]);
+    // Each square's one normal, from the single-sample frame.
+    let square = |k: u32| {
+        (0..ids1.len())
+            .find(|&i| ids1[i] == k)
+            .map(|i| normal_of(n1, i))
+            .unwrap()
+    };
+    let (mut inside, mut outline) = (0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let near: Vec<u32> = (-1..=1)
+                .flat_map(|dy| (-1..=1).map(move |dx| (x + dx, y + dy)))
+                .filter(|(u, v)| (0..w).contains(u) && (0..h).contains(v))
+                .map(|(u, v)| ids1[(v * w + u) as usize])
+                .collect();
+            let (n, id) = (normal_of(n4, i), ids4[i]);
+            if near.len() == 9 && near.iter().all(|&k| k == ids1[i]) {
+                inside += 1;
+                assert_eq!(id, ids1[i], "id at ({x}, {y})");
+                assert!((d4[i] - d1[i]).abs() <= 1e-6 * d1[i], "depth at ({x}, {y})");
+                assert!((n - normal_of(n1, i)).length() < 1e-6, "normal at ({x}, {y})");
+            } else {
+                outline += 1;
+                // An outline's sample may show the background even where no pixel centre does.
+                assert!(
+                    id == u32::MAX || near.contains(&id),
+                    "id {id} at ({x}, {y}) is none seen nearby"
+                );
+                assert_eq!(id == u32::MAX, d4[i] == 0.0, "id and depth from one sample");
+                // Some sample of the pixel shows a square: the mean of its normal and the
+                // background's zeros, renormalised, is that normal.
+                let seen: Vec<u32> = near.iter().copied().filter(|&k| k != u32::MAX).collect();
+                if n != glam::Vec3::ZERO {
+                    assert!(
+                        seen.iter().any(|&k| (n - square(k)).length() < 1e-5),
+                        "normal {n} at ({x}, {y}) is no square's"
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        inside > 1500 && outline > 100,
+        "{inside} inside, {outline} on an outline"
+    );
 }

@@ -168,7 +168,8 @@ class Renderer:
         camera: Optional[Camera] = None,
     ) -> Frame:
         """Renders a copy of `scene` with these changes. `passes`: color, depth, depth-ray,
-        normal, id (all but colour at 1 sample). The same scene again reuses its buffers."""
+        normal, id (with samples > 1, depth and id are one sample's). The same scene again
+        reuses its buffers."""
     @property
     def device(self) -> str:
         """The device's name."""

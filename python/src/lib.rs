@@ -617,7 +617,8 @@ impl PyRenderer {
     /// Renders `scene`, with these changes to a copy of it: `size` (width, height), a `mode`
     /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel, a `camera`;
     /// `passes` names the arrays to return: "color", "depth", "depth-ray", "normal", "id"
-    /// (all but colour at one sample per pixel); `float`: colour as float32, unclamped.
+    /// (multisampled: colour and normal resolved, depth and id one sample's); `float`: colour
+    /// as float32, unclamped.
     /// Rendering the same scene again (any camera) reuses its buffers.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None))]

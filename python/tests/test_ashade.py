@@ -231,6 +231,17 @@ def test_ids_are_exact_on_two_objects_and_every_pass_has_its_shape_and_dtype(ren
     assert np.isinf(f.depth[~drawn]).all()
     f32 = renderer.render(scene, float=True)
     assert f32.color.dtype == np.float32 and f32.color.shape == (20, 40, 3)
+    # At 4 samples: the same squares' ids inside, one sample's on the edges (the background
+    # or the square there), normals resolved and unit length.
+    m = renderer.render(scene, samples=4, passes=("depth", "normal", "id"))
+    edge = np.zeros_like(drawn)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            edge |= np.roll(drawn, shift, axis=axis) != drawn
+    assert np.array_equal(m.id[~edge], want[~edge])
+    assert np.isin(m.id[edge], [0, 1, 2**32 - 1]).all()
+    assert np.allclose(m.normal[m.id != 2**32 - 1], [0, 0, 1])
+    assert np.allclose(m.depth[~edge & drawn], 5.0)
 
 
 def test_float_colour_is_the_command_lines_float_pass(renderer, tmp_path):
@@ -308,8 +319,6 @@ def test_every_exception_kind_from_bad_arrays_scenes_and_sample_counts(renderer)
         ashade.Camera.look_at(eye=(0, 0, 3), target=(0, 0, 0), up=(0, 0, 1))
     with pytest.raises(ashade.Unsupported, match="64 samples"):
         renderer.render(ashade.Scene.lecture_sphere(8), samples=64)
-    with pytest.raises(ashade.InvalidInput, match="samples per pixel with a depth"):
-        renderer.render(ashade.Scene.lecture_sphere(8), samples=4, passes=("id",))
     with pytest.raises(ashade.InvalidInput, match="expected one of"):
         renderer.render(ashade.Scene.lecture_sphere(8), passes=("albedo",))
 

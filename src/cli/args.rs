@@ -220,8 +220,8 @@ pub struct RenderArgs {
     /// adjacency, upload, first frame on the device, readback, encode, write.
     #[arg(long)]
     pub timings: bool,
-    /// The passes to write, comma-separated, all from one draw (single frames at 1 sample
-    /// beyond `color`): `color` (the PNG at -o); `depth`, each pixel's distance along the view
+    /// The passes to write, comma-separated, all from one draw (single frames only; with
+    /// --samples, normal is resolved, depth and id are one sample's): `color` (the PNG at -o); `depth`, each pixel's distance along the view
     /// axis, +inf on the background (OUTPUT-depth.exr, 32-bit float channel Z); `depth-ray`,
     /// the distance from the eye along the pixel's ray (OUTPUT-depth-ray.exr, Z); `normal`, the
     /// shading normal in world space, 0 on the background (OUTPUT-normal.exr, float R, G, B

@@ -131,7 +131,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             say_part!("{c}");
         }
         let mut plan = renderer.plan(&scene);
-        plan.add_passes(scene.size, pass_options(args));
+        plan.add_passes(scene.size, scene.samples, pass_options(args));
         say!("{plan}");
         return Ok(());
     }

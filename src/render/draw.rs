@@ -18,9 +18,36 @@ fn frame_pass(p: &Prepared, options: DrawOptions) -> PassKey {
         outputs: Outputs {
             normal: options.normal,
             id: options.id,
+            // The depth attachment of a multisampled frame is not read back (Vulkan copies
+            // no multisampled image): its depth pass comes from a fragment output instead.
+            depth: options.depth && p.pass.samples != vk::SampleCountFlags::TYPE_1,
         },
         ..p.pass
     }
+}
+
+/// The clear values of `t`'s attachments after colour and depth: a resolve attachment's (not
+/// used), then each pass's, its resolve's after it. Background: normal 0, id and depth bits
+/// u32::MAX and 0 (the far plane).
+fn extra_clears(t: &super::target::Target) -> Vec<vk::ClearValue> {
+    let colour = |float32| vk::ClearValue {
+        color: vk::ClearColorValue { float32 },
+    };
+    let uint = |v| vk::ClearValue {
+        color: vk::ClearColorValue { uint32: [v; 4] },
+    };
+    let mut clears: Vec<vk::ClearValue> = t.resolve.iter().map(|_| colour([0.0; 4])).collect();
+    for (pass, clear) in [
+        (&t.normal, colour([0.0; 4])),
+        (&t.id, uint(u32::MAX)),
+        (&t.depth_bits, uint(0)),
+    ] {
+        if let Some(pass) = pass {
+            clears.push(clear);
+            clears.extend(pass.resolve.iter().map(|_| clear));
+        }
+    }
+    clears
 }
 
 impl Renderer {
@@ -28,14 +55,22 @@ impl Renderer {
     /// buffer and uniform blocks), without waiting. The slot must be idle.
     pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
         let pass_key = frame_pass(p, options);
-        let depth_read = options.coverage || options.depth;
-        if (depth_read || pass_key.outputs.any()) && p.pass.samples != vk::SampleCountFlags::TYPE_1 {
-            return Err(Error::limit(
-                "samples per pixel with a depth, normal or id pass",
-                p.pass.samples.as_raw(),
-                "1 (these passes take one sample per pixel)",
+        let single = p.pass.samples == vk::SampleCountFlags::TYPE_1;
+        if options.coverage && !single {
+            return Err(Error::Unsupported(
+                "a coverage readback of a multisampled frame (render it at 1 sample)".into(),
             ));
         }
+        let integer = pass_key.outputs.id || pass_key.outputs.depth;
+        if integer && !self.device.integer_color_samples.contains(p.pass.samples) {
+            return Err(Error::Unsupported(format!(
+                "{} samples of an integer colour attachment, which the id and multisampled depth passes need \
+                 (it supports {:?}); render them at 1 sample",
+                p.pass.samples.as_raw(),
+                self.device.integer_color_samples
+            )));
+        }
+        let depth_read = options.coverage || options.depth && single;
         // This frame's cull decisions pick the mesh pipelines; one not needed before (the
         // camera moved inside a mesh, say) is created now.
         let kind_of = |d: &DrawItem| match d.kind {
@@ -91,6 +126,7 @@ impl Renderer {
                 line_width: d.line_width,
             });
         }
+        let extra_clears = extra_clears(t);
         self.commands[slot].record_frame(&FrameRecording {
             render_pass: pass,
             framebuffer: &t.framebuffer,
@@ -101,17 +137,12 @@ impl Renderer {
                 .into_iter()
                 .flatten()
                 .collect(),
-            // Background: a zero normal, and id u32::MAX.
-            extras: [
-                t.normal
-                    .as_ref()
-                    .map(|(i, b)| (i, b, vk::ClearColorValue { float32: [0.0; 4] })),
-                t.id.as_ref()
-                    .map(|(i, b)| (i, b, vk::ClearColorValue { uint32: [u32::MAX; 4] })),
-            ]
-            .into_iter()
-            .flatten()
-            .collect(),
+            extra_clears,
+            extras: [&t.normal, &t.id, &t.depth_bits]
+                .into_iter()
+                .flatten()
+                .map(|o| (o.read(), &o.readback))
+                .collect(),
             readback: t.readback.as_ref(),
             uniforms: &p.uniforms[slot],
             depth: if depth_read {
@@ -152,7 +183,16 @@ impl Renderer {
         let covered = (depth.as_ref())
             .filter(|_| options.coverage)
             .map(|d| d.iter().map(|&z| z > 0.0).collect());
-        let depth_ndc = depth.filter(|_| options.depth);
+        let words = |b: &[u8]| -> Vec<u32> {
+            b.chunks_exact(4)
+                .map(|w| u32::from_ne_bytes([w[0], w[1], w[2], w[3]]))
+                .collect()
+        };
+        // A multisampled frame's depth arrives as one sample's bits.
+        let depth_ndc = match &t.depth_bits {
+            Some(o) => Some(words(o.readback.bytes()?).into_iter().map(f32::from_bits).collect()),
+            None => depth.filter(|_| options.depth),
+        };
         // The pixels, from the readback buffer or, read in place, from the colour image.
         let bytes: Vec<u8> = match &t.readback {
             Some(b) => b.bytes()?.to_vec(),
@@ -164,22 +204,25 @@ impl Renderer {
                 ))?,
         };
         let (rgba, float) = decode(bytes, p.pass.format);
-        let words = |b: &[u8]| -> Vec<u32> {
-            b.chunks_exact(4)
-                .map(|w| u32::from_ne_bytes([w[0], w[1], w[2], w[3]]))
-                .collect()
-        };
+        // A multisampled normal is the mean of its samples' (the background's 0 among them),
+        // made unit length again.
         let normal = match &t.normal {
-            Some((_, b)) => Some(
-                b.bytes()?
+            Some(o) => Some(
+                o.readback
+                    .bytes()?
                     .chunks_exact(16)
-                    .flat_map(|px| (0..3).map(move |c| f32::from_ne_bytes(std::array::from_fn(|k| px[4 * c + k]))))
+                    .flat_map(|px| {
+                        let n: [f32; 3] =
+                            std::array::from_fn(|c| f32::from_ne_bytes(std::array::from_fn(|k| px[4 * c + k])));
+                        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                        n.map(|c| if len > 0.0 { c / len } else { 0.0 })
+                    })
                     .collect(),
             ),
             None => None,
         };
         let ids = match &t.id {
-            Some((_, b)) => Some(words(b.bytes()?)),
+            Some(o) => Some(words(o.readback.bytes()?)),
             None => None,
         };
         Ok(Frame {

@@ -86,12 +86,12 @@ impl RendererDesc {
 pub struct DrawOptions {
     /// Also read the depth attachment back, as a coverage mask (single-sample frames only).
     pub coverage: bool,
-    /// Also read the depth attachment back as it is stored ([`crate::Frame::depth_ndc`];
-    /// single-sample frames only).
+    /// Also read the depth back as it is stored ([`crate::Frame::depth_ndc`]; a multisampled
+    /// frame's is one sample's, drawn into an extra attachment).
     pub depth: bool,
-    /// Also draw the normal pass ([`crate::Frame::normal`]; single-sample frames only).
+    /// Also draw the normal pass ([`crate::Frame::normal`]; multisampled: resolved).
     pub normal: bool,
-    /// Also draw the id pass ([`crate::Frame::ids`]; single-sample frames only).
+    /// Also draw the id pass ([`crate::Frame::ids`]; multisampled: one sample's).
     pub id: bool,
     /// Record no draws: the clear, the copy and the readback alone (the frame's fixed cost).
     pub clear_only: bool,

@@ -70,26 +70,39 @@ impl Plan {
         self.upload_bytes() + self.targets.iter().map(|r| r.bytes).sum::<u64>()
     }
 
-    /// Adds what the output passes of `options` create at `size` (nothing for colour alone):
-    /// their attachments, in the same render pass, and readback buffers.
-    pub fn add_passes(&mut self, size: (u32, u32), options: crate::DrawOptions) {
+    /// Adds what the output passes of `options` create at `size` and `samples` per pixel
+    /// (nothing for colour alone): their attachments, in the same render pass, and readback
+    /// buffers.
+    pub fn add_passes(&mut self, size: (u32, u32), samples: u32, options: crate::DrawOptions) {
         let pixels = size.0 as u64 * size.1 as u64;
-        let mut add = |what: &str, bytes: u64| {
+        let ms = samples > 1;
+        let mut add = |what: String, bytes: u64| {
             self.targets.push(PlannedResource {
-                what: what.into(),
+                what,
                 bytes: pixels * bytes,
             })
         };
-        if options.depth {
-            add("depth readback buffer (the depth pass)", 4);
+        let mut passes = vec![];
+        match (options.depth, ms) {
+            (true, false) => add("depth readback buffer (the depth pass)".into(), 4),
+            (true, true) => passes.push(("depth-bits", "R32_UINT", 4)),
+            _ => {}
         }
         if options.normal {
-            add("normal attachment R32G32B32A32_SFLOAT (the normal pass)", 16);
-            add("normal readback buffer", 16);
+            passes.push(("normal", "R32G32B32A32_SFLOAT", 16));
         }
         if options.id {
-            add("id attachment R32_UINT (the id pass)", 4);
-            add("id readback buffer", 4);
+            passes.push(("id", "R32_UINT", 4));
+        }
+        for (name, format, bytes) in passes {
+            add(
+                format!("{name} attachment {format} ({samples} sample)"),
+                bytes * samples as u64,
+            );
+            if ms {
+                add(format!("{name} resolve attachment"), bytes);
+            }
+            add(format!("{name} readback buffer"), bytes);
         }
     }
 }

@@ -47,13 +47,16 @@ pub(crate) struct PassKey {
 }
 
 /// The output passes beyond colour and depth a frame draws, each an extra colour attachment
-/// of the same render pass (fragment outputs 1 and 2), created only when asked for.
+/// of the same render pass (fragment outputs 1 to 3), created only when asked for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub(crate) struct Outputs {
     /// The shading normal in world space (`NORMAL_FORMAT`).
     pub normal: bool,
     /// The object's index in the scene (`ID_FORMAT`).
     pub id: bool,
+    /// A multisampled frame's depth, as the bits of a sample's depth (`ID_FORMAT`, resolved
+    /// like an id: one sample's value), where the depth attachment cannot be read back.
+    pub depth: bool,
 }
 
 /// The normal pass's format: xyz and an unused w, 32-bit float.
@@ -64,20 +67,24 @@ pub(crate) const ID_FORMAT: vk::Format = vk::Format::R32_UINT;
 impl Outputs {
     /// Whether any is drawn.
     pub fn any(self) -> bool {
-        self.normal || self.id
+        self.normal || self.id || self.depth
     }
 
-    /// The formats of fragment outputs 1 and 2 (`None`: unused), or none at all.
+    /// The formats of fragment outputs 1, 2 and 3 (`None`: unused), or none at all.
     pub fn formats(self) -> Vec<Option<vk::Format>> {
         match self.any() {
-            true => vec![self.normal.then_some(NORMAL_FORMAT), self.id.then_some(ID_FORMAT)],
+            true => vec![
+                self.normal.then_some(NORMAL_FORMAT),
+                self.id.then_some(ID_FORMAT),
+                self.depth.then_some(ID_FORMAT),
+            ],
             false => Vec::new(),
         }
     }
 }
 
 /// `name` (`mesh-uv.frag.spv`, say) compiled with the output passes' fragment outputs
-/// (`mesh-uv-passes.frag.spv`): build.rs compiles one per single-sample mesh variant.
+/// (`mesh-uv-passes.frag.spv`): build.rs compiles one per mesh variant.
 fn with_outputs(name: &'static str) -> Result<&'static str> {
     let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
     let wanted = format!("{stem}-passes.{ext}");
@@ -85,9 +92,7 @@ fn with_outputs(name: &'static str) -> Result<&'static str> {
         .iter()
         .map(|(n, _)| *n)
         .find(|n| *n == wanted)
-        .ok_or(Error::Unsupported(format!(
-            "output passes with the shader {name} (shaded per sample: render them at 1 sample)"
-        )))
+        .ok_or(Error::Internal(format!("no output-pass variant of {name}")))
 }
 
 /// What a pipeline draws.

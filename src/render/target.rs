@@ -34,9 +34,31 @@ pub(super) struct Target {
     pub(super) readback: Option<Buffer>,
     /// Allocated the first time a frame asks for coverage.
     pub(super) depth_readback: Option<Buffer>,
-    /// The output passes' attachments and readback buffers, normal then id, those drawn.
-    pub(super) normal: Option<(Image, Buffer)>,
-    pub(super) id: Option<(Image, Buffer)>,
+    /// The output passes drawn: normal, id, and a multisampled frame's depth.
+    pub(super) normal: Option<PassTarget>,
+    pub(super) id: Option<PassTarget>,
+    pub(super) depth_bits: Option<PassTarget>,
+}
+
+/// One output pass's attachment and readback.
+pub(super) struct PassTarget {
+    /// Drawn into: multisampled when the frame is.
+    pub(super) attachment: Image,
+    /// A multisampled attachment's resolve (Vulkan's rule per format), read back instead.
+    pub(super) resolve: Option<Image>,
+    pub(super) readback: Buffer,
+}
+
+impl PassTarget {
+    /// The single-sample image the host's copy reads.
+    pub(super) fn read(&self) -> &Image {
+        self.resolve.as_ref().unwrap_or(&self.attachment)
+    }
+
+    /// The framebuffer's views of it: the attachment, then its resolve.
+    fn views(&self) -> impl Iterator<Item = &Image> {
+        std::iter::once(&self.attachment).chain(self.resolve.as_ref())
+    }
 }
 
 impl Renderer {
@@ -127,21 +149,34 @@ impl Renderer {
                 },
             )
         };
-        let pass_output = |asked: bool, name, format, bytes| -> Result<Option<(Image, Buffer)>> {
+        let pass_output = |asked: bool, name, format, bytes| -> Result<Option<PassTarget>> {
             if !asked {
                 return Ok(None);
             }
-            let usage = colour_usage | readable;
-            let attachment = image(name, format, usage, vk::ImageAspectFlags::COLOR, samples, false)?;
-            Ok(Some((attachment, readback_of("pass readback", bytes)?)))
+            let colour = vk::ImageAspectFlags::COLOR;
+            let attachment = image(name, format, colour_usage | colour_extra, colour, samples, false)?;
+            let one = vk::SampleCountFlags::TYPE_1;
+            let resolve = (!single)
+                .then(|| image("pass resolve", format, colour_usage | readable, colour, one, false))
+                .transpose()?;
+            Ok(Some(PassTarget {
+                attachment,
+                resolve,
+                readback: readback_of("pass readback", bytes)?,
+            }))
         };
         let normal = pass_output(outputs.normal, "normal attachment", NORMAL_FORMAT, 16)?;
         let id = pass_output(outputs.id, "id attachment", ID_FORMAT, 4)?;
+        let depth_bits = pass_output(outputs.depth, "depth-bits attachment", ID_FORMAT, 4)?;
         let pass = self
             .passes
             .get(&pass_key)
             .ok_or(Error::Internal(format!("no render pass for {pass_key:?}")))?;
-        let extras: Vec<&Image> = [&normal, &id].into_iter().flatten().map(|(i, _)| i).collect();
+        let extras: Vec<&Image> = [&normal, &id, &depth_bits]
+            .into_iter()
+            .flatten()
+            .flat_map(PassTarget::views)
+            .collect();
         let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
         let readback = match host_read {
             true => None,
@@ -158,6 +193,7 @@ impl Renderer {
             depth_readback: None,
             normal,
             id,
+            depth_bits,
         });
         Ok(())
     }

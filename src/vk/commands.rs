@@ -44,9 +44,12 @@ pub struct FrameRecording<'a> {
     pub uniforms: &'a Buffer,
     /// The depth attachment and a buffer to copy it into, when coverage is wanted.
     pub depth: Option<(&'a Image, &'a Buffer)>,
-    /// The output passes' attachments after colour and depth, in attachment order: each
-    /// cleared to its value and copied into its buffer after the pass.
-    pub extras: Vec<(&'a Image, &'a Buffer, vk::ClearColorValue)>,
+    /// The clear values of the attachments after colour and depth, in attachment order (a
+    /// resolve attachment's is not used).
+    pub extra_clears: Vec<vk::ClearValue>,
+    /// The output passes' images (single-sample, in TRANSFER_SRC_OPTIMAL after the pass),
+    /// each copied into its buffer after the pass.
+    pub extras: Vec<(&'a Image, &'a Buffer)>,
     /// The draws, in order.
     pub draws: Vec<RecordedDraw<'a>>,
 }
@@ -121,7 +124,7 @@ impl Commands {
         for b in [f.readback, f.depth.map(|d| d.1)].into_iter().flatten() {
             b.last_use.stamp(by, n);
         }
-        for (image, b, _) in &f.extras {
+        for (image, b) in &f.extras {
             image.last_use.stamp(by, n);
             b.last_use.stamp(by, n);
         }
@@ -191,7 +194,7 @@ impl Commands {
                 depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
             },
         ];
-        clears.extend(f.extras.iter().map(|&(_, _, color)| vk::ClearValue { color }));
+        clears.extend(&f.extra_clears);
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent: f.extent,
@@ -271,7 +274,7 @@ impl Commands {
         let extras = f
             .extras
             .iter()
-            .map(|&(image, b, _)| (image, b, vk::ImageAspectFlags::COLOR));
+            .map(|&(image, b)| (image, b, vk::ImageAspectFlags::COLOR));
         let mut barriers = Vec::new();
         for (image, buffer, aspect) in copies.into_iter().flatten().chain(extras) {
             let region = copy_region(f.extent, aspect);

@@ -169,6 +169,9 @@ pub struct Device {
     pub(crate) sample_rate_shading: bool,
     /// Whether `independentBlend` is on: silhouettes can leave the output passes unwritten.
     pub(crate) independent_blend: bool,
+    /// The sample counts of a multisampled R32_UINT colour attachment (the id pass; Vulkan
+    /// guarantees none beyond 1).
+    pub(crate) integer_color_samples: vk::SampleCountFlags,
     /// Valid bits of the graphics queue's timestamps (0: no timestamps).
     pub(crate) timestamp_bits: u32,
     /// Colour formats the renderer may render into linear, host-visible images that the host
@@ -258,6 +261,18 @@ impl Device {
                 instance.raw.get_physical_device_queue_family_properties(physical),
             )
         };
+        // SAFETY: plain query; an error (the format not supported so) means one sample only.
+        let integer_color_samples = unsafe {
+            instance.raw.get_physical_device_image_format_properties(
+                physical,
+                vk::Format::R32_UINT,
+                vk::ImageType::TYPE_2D,
+                vk::ImageTiling::OPTIMAL,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                vk::ImageCreateFlags::empty(),
+            )
+        }
+        .map_or(vk::SampleCountFlags::TYPE_1, |p| p.sample_counts);
         let host_targets = if props.device_type == vk::PhysicalDeviceType::CPU {
             [
                 vk::Format::R8G8B8A8_UNORM,
@@ -304,6 +319,7 @@ impl Device {
             wide_lines: features.wide_lines == vk::TRUE,
             sample_rate_shading: features.sample_rate_shading == vk::TRUE,
             independent_blend: features.independent_blend == vk::TRUE,
+            integer_color_samples,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
             mappable_device_memory: mappable_device_memory(&memory),

@@ -20,8 +20,10 @@ use crate::{Error, Result};
 /// attachment that is read back instead. With `host_read` (one sample, a linear host-visible
 /// colour image), colour is left in GENERAL and made visible to the host, which reads it in
 /// place. `extras` are the colour attachments of fragment outputs 1, 2, … (the output passes;
-/// `None` leaves a location unused), single-sample only, each cleared, stored and left in
-/// TRANSFER_SRC_OPTIMAL after the others.
+/// `None` leaves a location unused), after the others: each cleared, and stored (or, with
+/// several samples, resolved into a single-sample attachment after it, which is stored) and
+/// left in TRANSFER_SRC_OPTIMAL. Vulkan resolves an integer format by taking one sample's
+/// value, any other by averaging.
 pub fn create_render_pass(
     device: &Arc<Device>,
     color: vk::Format,
@@ -30,11 +32,6 @@ pub fn create_render_pass(
     extras: &[Option<vk::Format>],
 ) -> Result<RenderPass> {
     let single = samples == vk::SampleCountFlags::TYPE_1;
-    if !single && !extras.is_empty() {
-        return Err(Error::Unsupported(
-            "output passes beyond colour in a multisampled frame (render them at 1 sample)".into(),
-        ));
-    }
     let host_read = host_read && single;
     let attachment = |format, samples, store: bool, final_layout| {
         vk::AttachmentDescription::default()
@@ -83,22 +80,36 @@ pub fn create_render_pass(
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
-    for extra in extras {
-        color_ref.push(vk::AttachmentReference {
-            attachment: match extra {
-                Some(format) => {
-                    attachments.push(attachment(*format, samples, true, readable));
-                    attachments.len() as u32 - 1
-                }
-                None => vk::ATTACHMENT_UNUSED,
-            },
-            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        });
-    }
-    let resolve_ref = [vk::AttachmentReference {
+    let mut resolve_ref = vec![vk::AttachmentReference {
         attachment: 2,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
+    let reference = |attachment| vk::AttachmentReference {
+        attachment,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    };
+    for extra in extras {
+        let Some(format) = *extra else {
+            color_ref.push(reference(vk::ATTACHMENT_UNUSED));
+            resolve_ref.push(reference(vk::ATTACHMENT_UNUSED));
+            continue;
+        };
+        if single {
+            attachments.push(attachment(format, samples, true, readable));
+            color_ref.push(reference(attachments.len() as u32 - 1));
+        } else {
+            attachments.push(attachment(
+                format,
+                samples,
+                false,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ));
+            color_ref.push(reference(attachments.len() as u32 - 1));
+            let resolved = attachment(format, vk::SampleCountFlags::TYPE_1, true, readable);
+            attachments.push(resolved.load_op(vk::AttachmentLoadOp::DONT_CARE));
+            resolve_ref.push(reference(attachments.len() as u32 - 1));
+        }
+    }
     let depth_ref = vk::AttachmentReference {
         attachment: 1,
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
@@ -160,7 +171,8 @@ pub fn create_render_pass(
 
 impl Framebuffer {
     /// A framebuffer of `color`, `depth`, for multisampled passes `resolve`, then the
-    /// pass's `extras` that are used, in order.
+    /// pass's `extras` that are used, in order (each followed by its resolve attachment in a
+    /// multisampled pass).
     pub fn new(
         device: &Arc<Device>,
         pass: &RenderPass,
