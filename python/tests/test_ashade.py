@@ -397,3 +397,14 @@ def test_two_thousand_renders_grow_resident_memory_by_less_than_5_mb(renderer):
         frame = renderer.render(scene, size=(32, 32))
     assert frame.color.shape == (32, 32, 3)
     assert rss_mb() - before < 5.0
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    pytest.importorskip("trimesh", reason="trimesh is not installed (make test installs it)")
+    readme = (ROOT / "README.md").read_text()
+    code = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    color, depth = np.load(tmp_path / "color.npy"), np.load(tmp_path / "depth.npy")
+    assert color.shape == (480, 640, 3) and depth.dtype == np.float32
+    assert np.isfinite(depth).sum() > 10000, "the icosphere is in view"
