@@ -249,7 +249,7 @@ pub fn save_id_png(path: &Path, width: u32, height: u32, ids: &[u32]) -> Result<
 
 /// Writes `bytes` to `path` so that the file appears complete or not at all: a temporary file
 /// in the same folder, synced, then renamed over `path`.
-fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write as _;
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,

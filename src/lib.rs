@@ -19,6 +19,7 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 #![cfg_attr(not(test), warn(clippy::unwrap_used))]
 
+pub mod batch;
 pub mod bench;
 pub mod budget;
 pub mod conform;
@@ -26,6 +27,7 @@ mod error;
 mod frame;
 pub mod mesh;
 pub mod metrics;
+pub mod passes;
 pub mod paths;
 pub mod reference;
 mod render;
@@ -37,6 +39,7 @@ pub mod vk;
 
 pub use error::{Error, Result};
 pub use frame::{save_exr, save_id_png, ExrChannel, Frame, PngCompression, PngTimes};
+pub use passes::Pass;
 pub use render::{plan, sequence};
 pub use render::{
     Cull, CullChoice, CullReason, DrawOptions, NormalFormat, PrepareOptions, Prepared, Readback, Renderer,

@@ -38,6 +38,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => cli::compare::compare(a),
         Command::Bench(a) => cli::bench::bench(a).map(|()| 0),
         Command::Conform(a) => cli::conform::conform(a),
+        Command::Batch(a) => cli::batch::batch(a),
     };
     #[cfg(feature = "fault-injection")]
     ashade::vk::faults::report_to_env_file();

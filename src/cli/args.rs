@@ -31,6 +31,39 @@ pub enum Command {
     /// case (Pass, Fail, NotSupported), the images of each failure, a JUnit report; exit 3
     /// when a case fails.
     Conform(ConformArgs),
+    /// Render a JSONL manifest of assets with one renderer: a record per item in a results
+    /// JSONL, resumable, shardable for job arrays; exit 4 when an item failed.
+    Batch(BatchArgs),
+}
+
+#[derive(Args)]
+pub struct BatchArgs {
+    /// The manifest: one JSON object per line (see docs/batch.md).
+    pub manifest: PathBuf,
+    /// Folder the outputs go under.
+    #[arg(long, default_value = "batch-out", value_name = "DIR")]
+    pub out: PathBuf,
+    /// The records file [default: DIR/records.jsonl, or DIR/records-I-of-N.jsonl for a shard].
+    #[arg(long, value_name = "FILE")]
+    pub records: Option<PathBuf>,
+    /// Render only the items k with k mod n = i; `auto` reads the shard from a Slurm job
+    /// array's or a Kubernetes Indexed Job's environment.
+    #[arg(long, value_name = "i/n|auto")]
+    pub shard: Option<String>,
+    /// With `--shard auto` under a Kubernetes Indexed Job: the number of shards (its
+    /// completions; also ASHADE_SHARD_COUNT).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u32>,
+    /// Instead of rendering: join these shards' records into --records, checking that every
+    /// item is recorded exactly once.
+    #[arg(long, value_name = "RECORDS", num_args = 1..)]
+    pub merge: Vec<PathBuf>,
+    /// Vulkan device: an index or a name substring (see `ashade devices`).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// No progress lines.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 #[derive(Args)]
@@ -235,22 +268,7 @@ pub struct RenderArgs {
         default_value = "color",
         value_name = "PASS,..."
     )]
-    pub passes: Vec<Pass>,
-}
-
-/// An output pass of `--passes`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Pass {
-    /// The colour image.
-    Color,
-    /// Distance along the view axis.
-    Depth,
-    /// Distance along the pixel's ray.
-    DepthRay,
-    /// The shading normal in world space.
-    Normal,
-    /// The object's index in the scene.
-    Id,
+    pub passes: Vec<ashade::Pass>,
 }
 
 /// A fixed tessellation, or one chosen by the error budget.

@@ -1,5 +1,5 @@
 //! The `ashade` binary's parts: the arguments (`args`), the commands (`render`, `bench`,
-//! `compare`, `conform`) and the one progress reporter. Everything they compute is the library's; these
+//! `compare`, `conform`, `batch`) and the one progress reporter. Everything they compute is the library's; these
 //! parse, call, print and pick exit codes.
 
 /// `println!` that gives up quietly when stdout is closed (`ashade … | head`), as Unix
@@ -20,6 +20,7 @@ macro_rules! say_part {
 }
 
 pub mod args;
+pub mod batch;
 pub mod bench;
 pub mod compare;
 pub mod conform;

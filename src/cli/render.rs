@@ -7,8 +7,9 @@ use ashade::budget::Sampling;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
-use super::args::{DeviceArgs, Pass, RenderArgs, Tessellation};
+use super::args::{DeviceArgs, RenderArgs, Tessellation};
 use super::progress::Progress;
+use ashade::Pass;
 
 pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
     let mut desc = RendererDesc::from_env();
@@ -131,7 +132,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             say_part!("{c}");
         }
         let mut plan = renderer.plan(&scene);
-        plan.add_passes(scene.size, scene.samples, pass_options(args));
+        plan.add_passes(scene.size, scene.samples, Pass::draw_options(&args.passes));
         say!("{plan}");
         return Ok(());
     }
@@ -160,7 +161,7 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
-    let frame = renderer.draw_with(&prepared, pass_options(args))?;
+    let frame = renderer.draw_with(&prepared, Pass::draw_options(&args.passes))?;
     drop(prepared);
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
@@ -390,18 +391,6 @@ fn apply_budget(
     Ok(choice)
 }
 
-/// Where pass `name` of an image written to `output` goes: beside it, `stem-name.ext`.
-/// What a frame draws beside its colour for the passes `args` asks for.
-fn pass_options(args: &RenderArgs) -> ashade::DrawOptions {
-    let asked = |p: Pass| args.passes.contains(&p);
-    ashade::DrawOptions {
-        depth: asked(Pass::Depth) || asked(Pass::DepthRay),
-        normal: asked(Pass::Normal),
-        id: asked(Pass::Id),
-        ..Default::default()
-    }
-}
-
 /// Writes the passes `args` asks for from `frame` beside `output`, saying each but the
 /// colour PNG (the caller's summary names it); gives the PNG's timings and the main file.
 fn write_passes(
@@ -410,71 +399,17 @@ fn write_passes(
     output: &std::path::Path,
     args: &RenderArgs,
 ) -> anyhow::Result<(ashade::PngTimes, PathBuf)> {
-    use ashade::ExrChannel::{F32, U32};
-    let (w, h) = (frame.width, frame.height);
-    let mut wrote = Vec::new();
-    for pass in &args.passes {
-        let path = match pass {
-            Pass::Color => continue,
-            Pass::Depth | Pass::DepthRay => {
-                let ray = *pass == Pass::DepthRay;
-                let depth = match ray {
-                    true => frame.ray_depth(&scene.camera),
-                    false => frame.view_depth(&scene.camera),
-                };
-                let Some(depth) = depth else { continue };
-                let path = pass_path(output, if ray { "depth-ray" } else { "depth" }, "exr");
-                ashade::save_exr(&path, w, h, &[("Z", F32(&depth))])?;
-                path
-            }
-            Pass::Normal => {
-                let Some(n) = &frame.normal else { continue };
-                let channel = |c: usize| -> Vec<f32> { n.iter().skip(c).step_by(3).copied().collect() };
-                let (x, y, z) = (channel(0), channel(1), channel(2));
-                let path = pass_path(output, "normal", "exr");
-                ashade::save_exr(&path, w, h, &[("R", F32(&x)), ("G", F32(&y)), ("B", F32(&z))])?;
-                path
-            }
-            Pass::Id => {
-                let Some(ids) = &frame.ids else { continue };
-                let png = pass_path(output, "id", "png");
-                if ashade::save_id_png(&png, w, h, ids)? {
-                    png
-                } else {
-                    let exr = pass_path(output, "id", "exr");
-                    ashade::save_exr(&exr, w, h, &[("id", U32(ids))])?;
-                    exr
-                }
-            }
-        };
-        wrote.push(path);
-    }
-    let mut times = ashade::PngTimes::default();
-    if args.passes.contains(&Pass::Color) {
-        match &frame.float {
-            Some(raw) if args.float => {
-                let path = output.with_extension("exr");
-                let channel = |c: usize| -> Vec<f32> { raw.iter().map(|p| p[c]).collect() };
-                let (r, g, b) = (channel(0), channel(1), channel(2));
-                ashade::save_exr(&path, w, h, &[("R", F32(&r)), ("G", F32(&g)), ("B", F32(&b))])?;
-                wrote.insert(0, path);
-            }
-            _ => {
-                times = frame.save_png_with(output, args.png_compression)?;
-                wrote.insert(0, output.to_path_buf());
-            }
-        }
-    }
-    for path in wrote.iter().skip(1) {
+    let w = ashade::passes::write_passes(
+        frame,
+        &scene.camera,
+        output,
+        &args.passes,
+        args.float,
+        args.png_compression,
+    )?;
+    for path in w.files.iter().skip(args.passes.contains(&Pass::Color) as usize) {
         say!("wrote {}", path.display());
     }
-    let main = wrote.into_iter().next().unwrap_or_else(|| output.to_path_buf());
-    Ok((times, main))
-}
-
-fn pass_path(output: &std::path::Path, name: &str, ext: &str) -> PathBuf {
-    let stem = output
-        .file_stem()
-        .map_or_else(|| "ashade".into(), |s| s.to_string_lossy().into_owned());
-    output.with_file_name(format!("{stem}-{name}.{ext}"))
+    let main = w.files.first().cloned().unwrap_or_else(|| output.to_path_buf());
+    Ok((w.png, main))
 }

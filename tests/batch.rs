@@ -1,0 +1,330 @@
+//! `ashade batch`: every item recorded once, bad assets failing alone, resuming after a kill,
+//! shards merging into the unsharded run, the shard from a job array's environment, and a
+//! renderer's memory flat over a long batch.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ashade::batch::{self, BatchOptions, Manifest, Record};
+
+fn ashade() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ashade"))
+}
+
+/// A fresh folder with the teapot, a broken OBJ and a manifest of `lines`.
+fn folder(name: &str, lines: &[&str]) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/teapot.obj");
+    std::fs::copy(teapot, dir.join("teapot.obj")).unwrap();
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(dir.join("m.jsonl"), lines.join("\n")).unwrap();
+    dir
+}
+
+fn records(path: &Path) -> Vec<Record> {
+    let mut r: Vec<Record> = batch::read_records(path).unwrap().into_values().collect();
+    r.sort_by_key(|r| r.item);
+    r
+}
+
+/// Records without their timings, and errors without the folder, for comparing runs.
+fn untimed(mut r: Vec<Record>, dir: &Path) -> Vec<Record> {
+    let folder = dir.display().to_string();
+    for r in &mut r {
+        r.seconds = None;
+        r.error = r.error.as_ref().map(|e| e.replace(&folder, ""));
+    }
+    r
+}
+
+const MIXED: &[&str] = &[
+    r#"{"defaults": {"size": [48, 32], "modes": ["flat", "gooch"]}}"#,
+    r#"{"asset": "teapot.obj", "views": 3}"#,
+    r#"{"asset": "bad.obj"}"#,
+    r#"{"asset": "missing.obj"}"#,
+    r#"{"asset": "teapot.obj", "name": "passes", "modes": ["phong"], "passes": ["color", "depth", "id"]}"#,
+];
+
+#[test]
+fn a_mixed_batch_writes_every_good_output_and_records_every_item() {
+    let dir = folder("batch-mixed", MIXED);
+    let out = ashade()
+        .arg("batch")
+        .arg(dir.join("m.jsonl"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = records(&dir.join("out/records.jsonl"));
+    let status: Vec<(&str, &str)> = r.iter().map(|r| (r.name.as_str(), r.status.as_str())).collect();
+    assert_eq!(
+        status,
+        [
+            ("teapot", "ok"),
+            ("bad", "failed"),
+            ("missing", "failed"),
+            ("passes", "ok")
+        ]
+    );
+    assert!(r[1].error.as_ref().unwrap().contains("bad.obj:2"), "{:?}", r[1].error);
+    assert!(r[2].error.as_ref().unwrap().contains("missing.obj"));
+    assert_eq!(r[0].outputs.len(), 6, "2 modes x 3 views");
+    assert_eq!(
+        r[3].outputs,
+        [
+            "passes/phong-0.png",
+            "passes/phong-0-depth.exr",
+            "passes/phong-0-id.png"
+        ]
+    );
+    for o in r.iter().flat_map(|r| &r.outputs) {
+        assert!(dir.join("out").join(o).is_file(), "{o}");
+    }
+    assert_eq!(r[0].triangles, Some(6320));
+    // A bad manifest line is named.
+    std::fs::write(dir.join("worse.jsonl"), "{\"asset\": \"teapot.obj\"}\n{\"asset\": 3}\n").unwrap();
+    let out = ashade().arg("batch").arg(dir.join("worse.jsonl")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("line 2"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn a_batch_killed_midway_resumes_without_redoing_a_finished_item() {
+    let lines: Vec<String> = (0..12)
+        .map(|k| format!(r#"{{"asset": "teapot.obj", "name": "t{k}", "size": [160, 120], "views": 8}}"#))
+        .collect();
+    let dir = folder("batch-resume", &lines.iter().map(String::as_str).collect::<Vec<_>>());
+    let rec = dir.join("out/records.jsonl");
+    let spawn = || {
+        let mut c = ashade();
+        c.arg("batch")
+            .arg(dir.join("m.jsonl"))
+            .arg("--out")
+            .arg(dir.join("out"))
+            .arg("-q");
+        c.spawn().unwrap()
+    };
+    let wait_for = |n: usize| {
+        let started = std::time::Instant::now();
+        while records(&rec).len() < n {
+            assert!(started.elapsed().as_secs() < 120, "not {n} records after 2 minutes");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    };
+    // SIGTERM: the item in flight is finished and recorded, then the batch stops (exit 130).
+    let mut child = spawn();
+    wait_for(1);
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let stopped = records(&rec).len();
+    assert!((1..12).contains(&stopped), "{stopped} records after SIGTERM");
+    // SIGKILL, with no chance to clean up, once two more items are recorded.
+    let mut child = spawn();
+    wait_for(stopped + 2);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let first = records(&rec);
+    assert!(
+        first.len() < 12,
+        "the batch finished before the kill: make the items slower"
+    );
+    let stamp = |r: &Record| {
+        std::fs::metadata(dir.join("out").join(&r.outputs[0]))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let before: Vec<_> = first.iter().map(stamp).collect();
+    let out = ashade()
+        .arg("batch")
+        .arg(dir.join("m.jsonl"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains(&format!("{} done before", first.len())), "{said}");
+    let all = records(&rec);
+    assert_eq!(all.len(), 12);
+    assert!(all.iter().all(|r| r.status == "ok"));
+    // Finished items were not rendered again, and each item has exactly one ok line.
+    for (r, t) in first.iter().zip(before) {
+        assert_eq!(stamp(r), t, "{} was redone", r.name);
+    }
+    let text = std::fs::read_to_string(&rec).unwrap();
+    for k in 0..12 {
+        let ok = text
+            .lines()
+            .filter(|l| l.contains(&format!("\"name\":\"t{k}\"")) && l.contains("\"ok\""))
+            .count();
+        assert_eq!(ok, 1, "t{k}: {ok} ok records");
+    }
+}
+
+#[test]
+fn two_shards_merged_equal_one_unsharded_run() {
+    let whole = folder("batch-whole", MIXED);
+    let split = folder("batch-split", MIXED);
+    let run = |dir: &Path, shard: Option<&str>| {
+        let mut c = ashade();
+        c.arg("batch")
+            .arg(dir.join("m.jsonl"))
+            .arg("--out")
+            .arg(dir.join("out"))
+            .arg("-q");
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        c.output().unwrap().status.code()
+    };
+    assert_eq!(run(&whole, None), Some(4));
+    assert_eq!(run(&split, Some("0/2")), Some(4)); // items 0 and 2: 2 is missing.obj
+    assert_eq!(run(&split, Some("1/2")), Some(4)); // items 1 and 3: 1 is bad.obj
+    let shards = [
+        split.join("out/records-0-of-2.jsonl"),
+        split.join("out/records-1-of-2.jsonl"),
+    ];
+    // One shard alone does not cover the manifest.
+    let out = ashade()
+        .arg("batch")
+        .arg(split.join("m.jsonl"))
+        .arg("--merge")
+        .arg(&shards[0])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("missing items 1 (bad), 3 (passes)"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = ashade()
+        .arg("batch")
+        .arg(split.join("m.jsonl"))
+        .arg("--out")
+        .arg(split.join("out"))
+        .arg("--merge")
+        .args(&shards)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
+    let (a, b) = (
+        records(&whole.join("out/records.jsonl")),
+        records(&split.join("out/records.jsonl")),
+    );
+    assert_eq!(untimed(a.clone(), &whole), untimed(b, &split));
+    for o in a.iter().flat_map(|r| &r.outputs) {
+        let (x, y) = (
+            std::fs::read(whole.join("out").join(o)).unwrap(),
+            std::fs::read(split.join("out").join(o)).unwrap(),
+        );
+        assert!(x == y, "{o} differs");
+    }
+}
+
+#[test]
+fn the_shard_comes_from_a_slurm_array_or_an_indexed_job() {
+    let dir = folder("batch-env", MIXED);
+    let run = |env: &[(&str, &str)], extra: &[&str]| {
+        let mut c = ashade();
+        c.arg("batch")
+            .arg(dir.join("m.jsonl"))
+            .arg("--out")
+            .arg(dir.join("out"))
+            .args(["--shard", "auto", "-q"]);
+        c.args(extra);
+        for k in [
+            "SLURM_ARRAY_TASK_ID",
+            "SLURM_ARRAY_TASK_COUNT",
+            "SLURM_ARRAY_TASK_MIN",
+            "JOB_COMPLETION_INDEX",
+            "ASHADE_SHARD_COUNT",
+        ] {
+            c.env_remove(k);
+        }
+        c.envs(env.iter().copied());
+        let out = c.output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+        )
+    };
+    let (code, err, _) = run(&[], &[]);
+    assert_eq!(code, Some(2));
+    assert!(
+        err.contains("SLURM_ARRAY_TASK_ID") && err.contains("JOB_COMPLETION_INDEX"),
+        "{err}"
+    );
+    let (_, err, said) = run(
+        &[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "3"),
+        ],
+        &[],
+    );
+    assert!(err.contains("shard 1/2 from the Slurm job array"), "{err}");
+    assert!(said.contains("(1/2)"), "{said}");
+    let (code, err, _) = run(&[("JOB_COMPLETION_INDEX", "0")], &[]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--shard-count"), "{err}");
+    let (_, err, _) = run(&[("JOB_COMPLETION_INDEX", "1"), ("ASHADE_SHARD_COUNT", "3")], &[]);
+    assert!(err.contains("shard 1/3 from the Kubernetes Indexed Job"), "{err}");
+    let (_, err, _) = run(&[("JOB_COMPLETION_INDEX", "2")], &["--shard-count", "3"]);
+    assert!(err.contains("shard 2/3"), "{err}");
+}
+
+/// One renderer over a long batch: its pipelines, samplers and allocator blocks are reused
+/// and each item's meshes released, so resident memory stays flat after the first items.
+#[test]
+fn resident_memory_stays_flat_over_a_long_batch() {
+    let lines: Vec<String> = (0..150)
+        .map(|k| format!(r#"{{"asset": "s.toml", "name": "s{k}", "modes": ["phong"]}}"#))
+        .collect();
+    let dir = folder("batch-memory", &lines.iter().map(String::as_str).collect::<Vec<_>>());
+    std::fs::write(
+        dir.join("s.toml"),
+        "[output]\nsize = [32, 32]\n[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\
+         [[object]]\nmesh = \"sphere\"\nstacks = 32\n",
+    )
+    .unwrap();
+    let rss_kb = || {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap();
+        let line = status.lines().find(|l| l.starts_with("VmRSS")).unwrap();
+        line.split_whitespace().nth(1).unwrap().parse::<u64>().unwrap()
+    };
+    let manifest = Manifest::load(&dir.join("m.jsonl")).unwrap();
+    let mut r = common::renderer();
+    let (out, rec) = (dir.join("out"), dir.join("out/records.jsonl"));
+    let options = BatchOptions {
+        shard: ashade::sequence::Shard::ALL,
+        out: &out,
+        records: &rec,
+        stop: None,
+        compression: ashade::PngCompression::default(),
+    };
+    let mut marks = Vec::new();
+    let mut progress = |done: usize, _: usize, _: &Record| {
+        if done == 30 || done == 150 {
+            marks.push(rss_kb());
+        }
+    };
+    let s = batch::run(&mut r, &manifest, options, &mut progress).unwrap();
+    assert_eq!((s.ok, s.failed), (150, 0));
+    let growth = marks[1] as i64 - marks[0] as i64;
+    println!("resident memory from item 30 to 150: {:+} KiB", growth);
+    assert!(growth < 2048, "resident memory grew by {growth} KiB over 120 items");
+    common::assert_clean(r);
+}
