@@ -225,6 +225,8 @@ pub fn read_records(path: &Path) -> Result<HashMap<usize, Record>> {
 pub struct BatchOptions<'a> {
     /// Which items this process renders.
     pub shard: Shard,
+    /// Of those, only these item numbers (a Ray actor's chunk, say); all when `None`.
+    pub items: Option<&'a [usize]>,
     /// The folder outputs go under.
     pub out: &'a Path,
     /// The records file.
@@ -267,6 +269,7 @@ pub fn run(
     let earlier = read_records(options.records)?;
     let mine: Vec<&Item> = (manifest.items.iter())
         .filter(|it| it.index as u32 % options.shard.count == options.shard.index)
+        .filter(|it| options.items.is_none_or(|only| only.contains(&it.index)))
         .collect();
     let mut summary = Summary {
         items: mine.len(),

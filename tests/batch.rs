@@ -310,6 +310,7 @@ fn resident_memory_stays_flat_over_a_long_batch() {
     let (out, rec) = (dir.join("out"), dir.join("out/records.jsonl"));
     let options = BatchOptions {
         shard: ashade::sequence::Shard::ALL,
+        items: None,
         out: &out,
         records: &rec,
         stop: None,
@@ -327,4 +328,28 @@ fn resident_memory_stays_flat_over_a_long_batch() {
     println!("resident memory from item 30 to 150: {:+} KiB", growth);
     assert!(growth < 2048, "resident memory grew by {growth} KiB over 120 items");
     common::assert_clean(r);
+}
+
+/// deploy/slurm.sbatch, run as a Slurm array task would run it, renders its shard and
+/// succeeds though an item of the shard fails (that item has its record).
+#[test]
+fn the_slurm_script_renders_its_task_s_shard() {
+    let dir = folder("batch-slurm", MIXED);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/slurm.sbatch");
+    let bin = Path::new(env!("CARGO_BIN_EXE_ashade")).parent().unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let out = Command::new("bash")
+        .arg(&script)
+        .arg(dir.join("m.jsonl"))
+        .arg(dir.join("out"))
+        .env("PATH", path)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_ARRAY_TASK_COUNT", "2")
+        .env("SLURM_ARRAY_TASK_MIN", "0")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = records(&dir.join("out/records-1-of-2.jsonl"));
+    let names: Vec<&str> = r.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["bad", "passes"], "items 1 and 3");
 }

@@ -26,6 +26,8 @@ from ._ashade import (
     Scene,
     Unsupported,
     compare,
+    manifest_items,
+    merge_records,
 )
 
 
@@ -49,4 +51,6 @@ __all__ = [
     "Unsupported",
     "compare",
     "conform",
+    "manifest_items",
+    "merge_records",
 ]

@@ -177,11 +177,28 @@ class Renderer:
         """Seconds of each stage the last time it ran ("frame on the device", "readback", ...)."""
     def validation_messages(self) -> Tuple[int, int]:
         """Validation-layer (errors, warnings) so far."""
+    def batch(
+        self,
+        manifest: Union[str, PathLike[str]],
+        out: Union[str, PathLike[str]] = "batch-out",
+        records: Optional[Union[str, PathLike[str]]] = None,
+        shard: Optional[str] = None,
+        items: Optional[Sequence[int]] = None,
+    ) -> dict[str, Any]:
+        """Runs a batch manifest (ashade batch) on this renderer; a summary dict."""
     def conform(self, filter: Optional[str] = None) -> list[dict[str, Any]]:
         """The conformance cases whose names contain `filter`, run on this device."""
 
 def compare(actual: npt.NDArray[np.uint8], expected: npt.NDArray[np.uint8]) -> dict[str, float]:
     """The CLI's compare figures (max, rmse, psnr, flip_mean) of two (h, w, 3) uint8 images."""
+
+def manifest_items(manifest: Union[str, PathLike[str]]) -> list[str]:
+    """The names of a batch manifest's items, in order."""
+
+def merge_records(
+    manifest: Union[str, PathLike[str]], files: Sequence[Union[str, PathLike[str]]], out: Union[str, PathLike[str]]
+) -> list[dict[str, Any]]:
+    """Joins shards' record files into `out`, every item exactly once (ashade batch --merge)."""
 
 def conform(device: Optional[str] = None, filter: Optional[str] = None) -> list[dict[str, Any]]:
     """The conformance cases (names containing `filter`) on a new renderer on `device`."""
@@ -200,4 +217,6 @@ __all__ = [
     "Unsupported",
     "compare",
     "conform",
+    "manifest_items",
+    "merge_records",
 ]

@@ -728,6 +728,51 @@ impl PyRenderer {
         self.renderer.device().info().name.clone()
     }
 
+    /// Runs a batch manifest (`ashade batch`; see docs/batch.md) on this renderer: its items
+    /// of `shard` (\"i/n\", default all), only `items` (item numbers) when given, outputs under
+    /// `out`, a record per item appended to `records` (default `out`/records.jsonl); items
+    /// recorded ok whose files exist are skipped. Gives a summary dict.
+    #[pyo3(signature = (manifest, out = PathBuf::from("batch-out"), records = None, shard = None, items = None))]
+    fn batch<'py>(
+        &mut self,
+        py: Python<'py>,
+        manifest: PathBuf,
+        out: PathBuf,
+        records: Option<PathBuf>,
+        shard: Option<String>,
+        items: Option<Vec<usize>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let shard = match shard {
+            Some(s) => ashade::sequence::Shard::parse(&s).map_err(err)?,
+            None => ashade::sequence::Shard::ALL,
+        };
+        let records = records.unwrap_or_else(|| out.join("records.jsonl"));
+        self.prepared.clear(); // a batch releases each item's buffers; so does the cache's
+        let renderer = &mut self.renderer;
+        let summary = py.detach(|| {
+            guarded(|| {
+                let m = ashade::batch::Manifest::load(&manifest)?;
+                let options = ashade::batch::BatchOptions {
+                    shard,
+                    items: items.as_deref(),
+                    out: &out,
+                    records: &records,
+                    stop: None,
+                    compression: ashade::PngCompression::default(),
+                };
+                ashade::batch::run(renderer, &m, options, &mut |_, _, _| {})
+            })
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("items", summary.items)?;
+        d.set_item("ok", summary.ok)?;
+        d.set_item("failed", summary.failed)?;
+        d.set_item("skipped", summary.skipped)?;
+        d.set_item("seconds", summary.seconds)?;
+        d.set_item("records", records)?;
+        Ok(d)
+    }
+
     /// Seconds each stage of the renderer's work took the last time it ran: instance,
     /// device, pipelines, adjacency, upload, "frame on the device" and readback (the last two:
     /// what the command line spends per frame).
@@ -768,6 +813,49 @@ impl PyRenderer {
             })
             .collect()
     }
+}
+
+/// A record as a dict: item, name, status, and outputs, triangles, seconds or error.
+fn record_dict<'py>(py: Python<'py>, r: &ashade::batch::Record) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("item", r.item)?;
+    d.set_item("name", &r.name)?;
+    d.set_item("status", &r.status)?;
+    if r.status == "ok" {
+        d.set_item("outputs", &r.outputs)?;
+        d.set_item("triangles", r.triangles)?;
+        d.set_item("seconds", r.seconds)?;
+    } else {
+        d.set_item("error", &r.error)?;
+    }
+    Ok(d)
+}
+
+/// The names of a batch manifest's items, in order (an item's number is its index here).
+#[pyfunction]
+fn manifest_items(py: Python<'_>, manifest: PathBuf) -> PyResult<Vec<String>> {
+    let m = py.detach(|| guarded(|| ashade::batch::Manifest::load(&manifest)))?;
+    Ok(m.items.into_iter().map(|i| i.name).collect())
+}
+
+/// Joins the record files of a manifest's shards into `out` (JSONL), checking that every item
+/// is recorded exactly once (`ashade batch --merge`); gives the records in item order.
+#[pyfunction]
+fn merge_records<'py>(
+    py: Python<'py>,
+    manifest: PathBuf,
+    files: Vec<PathBuf>,
+    out: PathBuf,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let records = py.detach(|| {
+        guarded(|| {
+            let m = ashade::batch::Manifest::load(&manifest)?;
+            let records = ashade::batch::merge(&m, &files)?;
+            ashade::batch::save_records(&out, &records)?;
+            Ok(records)
+        })
+    })?;
+    records.iter().map(|r| record_dict(py, r)).collect()
 }
 
 /// The CLI's `compare` figures of two 8-bit colour images (height, width, 3): max, rmse,
@@ -828,5 +916,7 @@ fn _ashade(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFrame>()?;
     m.add_class::<PyRenderer>()?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(manifest_items, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_records, m)?)?;
     Ok(())
 }

@@ -408,3 +408,68 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
     color, depth = np.load(tmp_path / "color.npy"), np.load(tmp_path / "depth.npy")
     assert color.shape == (480, 640, 3) and depth.dtype == np.float32
     assert np.isfinite(depth).sum() > 10000, "the icosphere is in view"
+
+
+def batch_folder(tmp_path):
+    """The teapot, a broken OBJ and a manifest of 5 items (one bad) with two modes."""
+    (tmp_path / "teapot.obj").write_bytes((ROOT / "assets/models/teapot.obj").read_bytes())
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nf 1 2 3\n")
+    lines = ['{"defaults": {"size": [48, 32], "modes": ["flat", "gooch"], "views": 2}}']
+    lines += [f'{{"asset": "teapot.obj", "name": "t{k}"}}' for k in range(4)]
+    lines.insert(3, '{"asset": "bad.obj"}')
+    (tmp_path / "m.jsonl").write_text("\n".join(lines) + "\n")
+    return tmp_path / "m.jsonl"
+
+
+def same_batches(a_dir, a_records, b_dir, b_records):
+    """Records equal but for timings and folders, and every output byte for byte."""
+    def plain(records, folder):
+        out = []
+        for r in sorted(records, key=lambda r: r["item"]):
+            r = {k: v for k, v in r.items() if k != "seconds"}
+            if "error" in r:
+                r["error"] = r["error"].replace(str(folder), "")
+            out.append(r)
+        return out
+
+    assert plain(a_records, a_dir) == plain(b_records, b_dir)
+    for r in a_records:
+        for o in r.get("outputs", []):
+            assert (a_dir / "out" / o).read_bytes() == (b_dir / "out" / o).read_bytes(), o
+
+
+def read_records(path):
+    import json
+
+    return [json.loads(line) for line in Path(path).read_text().splitlines()]
+
+
+def test_a_batch_from_python_is_the_command_lines(renderer, tmp_path):
+    cli, py = tmp_path / "cli", tmp_path / "py"
+    cli.mkdir(), py.mkdir()
+    mc, mp = batch_folder(cli), batch_folder(py)
+    run = subprocess.run([BIN, "batch", str(mc), "--out", str(cli / "out"), "-q"], capture_output=True)
+    assert run.returncode == 4, run.stderr
+    s = renderer.batch(mp, out=py / "out")
+    assert (s["items"], s["ok"], s["failed"], s["skipped"]) == (5, 4, 1, 0)
+    same_batches(cli, read_records(cli / "out/records.jsonl"), py, read_records(py / "out/records.jsonl"))
+    assert renderer.batch(mp, out=py / "out")["skipped"] == 4, "a rerun skips what is done"
+    assert ashade.manifest_items(mp) == ["t0", "t1", "bad", "t2", "t3"]
+
+
+def test_ray_with_two_actors_equals_a_serial_batch(tmp_path):
+    ray = pytest.importorskip("ray", reason="Ray cannot be installed here (make test installs it)")
+    import ashade.ray
+
+    serial, pooled = tmp_path / "serial", tmp_path / "ray"
+    serial.mkdir(), pooled.mkdir()
+    ms, mr = batch_folder(serial), batch_folder(pooled)
+    subprocess.run([BIN, "batch", str(ms), "--out", str(serial / "out"), "-q"], capture_output=True)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        records = ashade.ray.run(mr, out=pooled / "out", actors=2, chunk=1)
+    finally:
+        ray.shutdown()
+    assert [r["status"] for r in records] == ["ok", "ok", "failed", "ok", "ok"]
+    assert len(list((pooled / "out").glob("records-ray-*.jsonl"))) == 2, "both actors worked"
+    same_batches(serial, read_records(serial / "out/records.jsonl"), pooled, records)

@@ -45,6 +45,7 @@ pub fn batch(args: &BatchArgs) -> anyhow::Result<u8> {
     }
     let options = BatchOptions {
         shard,
+        items: None,
         out: &args.out,
         records: &records,
         stop: Some(&stop),
