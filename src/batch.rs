@@ -103,6 +103,16 @@ pub struct Manifest {
 impl Manifest {
     /// Reads a JSONL manifest; errors name its line.
     pub fn load(path: &Path) -> Result<Manifest> {
+        Manifest::load_with(path, None)
+    }
+
+    /// [`Manifest::load`] with `defaults` (a JSON object of item fields, the command line's)
+    /// over the manifest's own `defaults` line, under each item's fields.
+    pub fn load_with(path: &Path, defaults: Option<serde_json::Value>) -> Result<Manifest> {
+        let given: Fields = match defaults {
+            Some(v) => serde_json::from_value(v).map_err(|e| Error::limit("batch defaults", e, "item fields"))?,
+            None => Fields::default(),
+        };
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
@@ -123,12 +133,12 @@ impl Manifest {
                 if !items.is_empty() || value.as_object().is_some_and(|o| o.len() != 1) {
                     return Err(at(n, "`defaults` goes alone on the first line".into()));
                 }
-                defaults = serde_json::from_value(d.clone()).map_err(|e| at(n, format!("defaults: {e}")))?;
+                defaults = serde_json::from_value::<Fields>(d.clone()).map_err(|e| at(n, format!("defaults: {e}")))?;
                 continue;
             }
             let fields = serde_json::from_value::<Fields>(value)
                 .map_err(|e| at(n, e.to_string()))?
-                .or(&defaults);
+                .or(&given.clone().or(&defaults));
             let asset = fields
                 .asset
                 .clone()

@@ -353,3 +353,39 @@ fn the_slurm_script_renders_its_task_s_shard() {
     let names: Vec<&str> = r.iter().map(|r| r.name.as_str()).collect();
     assert_eq!(names, ["bad", "passes"], "items 1 and 3");
 }
+
+/// The command's flags give defaults over the manifest's `defaults` line; an item's own
+/// fields win over both.
+#[test]
+fn flags_default_every_item_and_items_keep_their_own_fields() {
+    let dir = folder(
+        "batch-flags",
+        &[
+            r#"{"defaults": {"size": [20, 10], "modes": ["flat"]}}"#,
+            r#"{"asset": "teapot.obj"}"#,
+            r#"{"asset": "teapot.obj", "name": "own", "modes": ["gooch"], "size": [30, 20]}"#,
+        ],
+    );
+    let out = ashade()
+        .arg("batch")
+        .arg(dir.join("m.jsonl"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .args([
+            "--size",
+            "40x30",
+            "--modes",
+            "phong,gouraud",
+            "--output",
+            "{name}-{mode}.png",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = records(&dir.join("out/records.jsonl"));
+    assert_eq!(r[0].outputs, ["teapot-phong.png", "teapot-gouraud.png"]);
+    assert_eq!(r[1].outputs, ["own-gooch.png"]);
+    let size = |o: &str| image::image_dimensions(dir.join("out").join(o)).unwrap();
+    assert_eq!((size("teapot-phong.png"), size("own-gooch.png")), ((40, 30), (30, 20)));
+}

@@ -64,6 +64,25 @@ pub struct BatchArgs {
     /// No progress lines.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Defaults for every item, over the manifest's `defaults` line and under each item's own
+    /// fields: output size.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub size: Option<(u32, u32)>,
+    /// Default modes, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "MODE,...")]
+    pub modes: Vec<String>,
+    /// Default turntable views.
+    #[arg(long, value_name = "N")]
+    pub views: Option<u32>,
+    /// Default MSAA samples.
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u32>,
+    /// Default passes, comma-separated (color, depth, depth-ray, normal, id).
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "PASS,...")]
+    pub passes: Vec<ashade::Pass>,
+    /// Default output pattern under --out, with {name}, {mode} and {view}.
+    #[arg(long, value_name = "PATTERN")]
+    pub output: Option<String>,
 }
 
 #[derive(Args)]

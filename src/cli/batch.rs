@@ -15,7 +15,7 @@ const ITEM_FAILED: u8 = 4;
 const INTERRUPTED: u8 = 130;
 
 pub fn batch(args: &BatchArgs) -> anyhow::Result<u8> {
-    let manifest = Manifest::load(&args.manifest)?;
+    let manifest = Manifest::load_with(&args.manifest, Some(defaults(args)))?;
     if !args.merge.is_empty() {
         return merge(args, &manifest);
     }
@@ -88,6 +88,33 @@ pub fn batch(args: &BatchArgs) -> anyhow::Result<u8> {
         (false, 0) => 0,
         _ => ITEM_FAILED,
     })
+}
+
+/// The item fields the command's flags give, as the manifest's JSON would.
+fn defaults(args: &BatchArgs) -> serde_json::Value {
+    let mut d = serde_json::Map::new();
+    if let Some((w, h)) = args.size {
+        d.insert("size".into(), serde_json::json!([w, h]));
+    }
+    if !args.modes.is_empty() {
+        d.insert("modes".into(), serde_json::json!(args.modes));
+    }
+    if let Some(v) = args.views {
+        d.insert("views".into(), v.into());
+    }
+    if let Some(n) = args.samples {
+        d.insert("samples".into(), n.into());
+    }
+    if !args.passes.is_empty() {
+        let names: Vec<String> = (args.passes.iter())
+            .filter_map(|p| clap::ValueEnum::to_possible_value(p).map(|v| v.get_name().to_string()))
+            .collect();
+        d.insert("passes".into(), serde_json::json!(names));
+    }
+    if let Some(o) = &args.output {
+        d.insert("output".into(), o.clone().into());
+    }
+    serde_json::Value::Object(d)
 }
 
 /// `--merge`: the shards' records joined into `--records`, every item exactly once.
