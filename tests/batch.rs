@@ -13,6 +13,16 @@ fn ashade() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ashade"))
 }
 
+/// `ashade batch DIR/m.jsonl --out DIR/out`.
+fn batch_in(dir: &Path) -> Command {
+    let mut c = ashade();
+    c.arg("batch")
+        .arg(dir.join("m.jsonl"))
+        .arg("--out")
+        .arg(dir.join("out"));
+    c
+}
+
 /// A fresh folder with the teapot, a broken OBJ and a manifest of `lines`.
 fn folder(name: &str, lines: &[&str]) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
@@ -52,13 +62,7 @@ const MIXED: &[&str] = &[
 #[test]
 fn a_mixed_batch_writes_every_good_output_and_records_every_item() {
     let dir = folder("batch-mixed", MIXED);
-    let out = ashade()
-        .arg("batch")
-        .arg(dir.join("m.jsonl"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = batch_in(&dir).output().unwrap();
     assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
     let r = records(&dir.join("out/records.jsonl"));
     let status: Vec<(&str, &str)> = r.iter().map(|r| (r.name.as_str(), r.status.as_str())).collect();
@@ -105,12 +109,8 @@ fn a_batch_killed_midway_resumes_without_redoing_a_finished_item() {
     let dir = folder("batch-resume", &lines.iter().map(String::as_str).collect::<Vec<_>>());
     let rec = dir.join("out/records.jsonl");
     let spawn = || {
-        let mut c = ashade();
-        c.arg("batch")
-            .arg(dir.join("m.jsonl"))
-            .arg("--out")
-            .arg(dir.join("out"))
-            .arg("-q");
+        let mut c = batch_in(&dir);
+        c.arg("-q");
         c.spawn().unwrap()
     };
     let wait_for = |n: usize| {
@@ -145,13 +145,7 @@ fn a_batch_killed_midway_resumes_without_redoing_a_finished_item() {
             .unwrap()
     };
     let before: Vec<_> = first.iter().map(stamp).collect();
-    let out = ashade()
-        .arg("batch")
-        .arg(dir.join("m.jsonl"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = batch_in(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let said = String::from_utf8_lossy(&out.stdout);
     assert!(said.contains(&format!("{} done before", first.len())), "{said}");
@@ -177,12 +171,8 @@ fn two_shards_merged_equal_one_unsharded_run() {
     let whole = folder("batch-whole", MIXED);
     let split = folder("batch-split", MIXED);
     let run = |dir: &Path, shard: Option<&str>| {
-        let mut c = ashade();
-        c.arg("batch")
-            .arg(dir.join("m.jsonl"))
-            .arg("--out")
-            .arg(dir.join("out"))
-            .arg("-q");
+        let mut c = batch_in(dir);
+        c.arg("-q");
         if let Some(s) = shard {
             c.args(["--shard", s]);
         }
@@ -209,15 +199,7 @@ fn two_shards_merged_equal_one_unsharded_run() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = ashade()
-        .arg("batch")
-        .arg(split.join("m.jsonl"))
-        .arg("--out")
-        .arg(split.join("out"))
-        .arg("--merge")
-        .args(&shards)
-        .output()
-        .unwrap();
+    let out = batch_in(&split).arg("--merge").args(&shards).output().unwrap();
     assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
     let (a, b) = (
         records(&whole.join("out/records.jsonl")),
@@ -237,12 +219,8 @@ fn two_shards_merged_equal_one_unsharded_run() {
 fn the_shard_comes_from_a_slurm_array_or_an_indexed_job() {
     let dir = folder("batch-env", MIXED);
     let run = |env: &[(&str, &str)], extra: &[&str]| {
-        let mut c = ashade();
-        c.arg("batch")
-            .arg(dir.join("m.jsonl"))
-            .arg("--out")
-            .arg(dir.join("out"))
-            .args(["--shard", "auto", "-q"]);
+        let mut c = batch_in(&dir);
+        c.args(["--shard", "auto", "-q"]);
         c.args(extra);
         for k in [
             "SLURM_ARRAY_TASK_ID",
@@ -366,11 +344,7 @@ fn flags_default_every_item_and_items_keep_their_own_fields() {
             r#"{"asset": "teapot.obj", "name": "own", "modes": ["gooch"], "size": [30, 20]}"#,
         ],
     );
-    let out = ashade()
-        .arg("batch")
-        .arg(dir.join("m.jsonl"))
-        .arg("--out")
-        .arg(dir.join("out"))
+    let out = batch_in(&dir)
         .args([
             "--size",
             "40x30",

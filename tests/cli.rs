@@ -522,6 +522,55 @@ fn conform_on_a_broken_renderer_exits_3_and_writes_each_failures_images() {
     assert_eq!((cases, failures), (6, failed.len()));
 }
 
+/// Shading defects of one or a few percent in each term, every one below the per-pixel
+/// tolerance (max at most 3/255, no pixel beyond 4/255), are caught by the bias bound in the
+/// modes whose shading uses the term, and only there.
+#[test]
+#[cfg(feature = "fault-injection")]
+fn conform_catches_defects_of_a_few_percent_below_the_per_pixel_tolerance() {
+    let (lambert, highlights, textured, gooch) = (
+        ["flat", "gouraud"].as_slice(),
+        ["phong", "blinn-phong"].as_slice(),
+        ["textured"].as_slice(),
+        ["gooch"].as_slice(),
+    );
+    let cases: [(&str, Vec<&str>); 6] = [
+        ("ambient-x1.1", [lambert, highlights].concat()),
+        ("albedo-x1.015", [lambert, highlights, gooch].concat()),
+        ("specular-x0.985", [highlights, gooch].concat()),
+        ("exponent-x1.03", [highlights, gooch].concat()),
+        ("gooch-x1.02", gooch.to_vec()),
+        ("light-x1.01", [lambert, highlights, textured, gooch].concat()),
+    ];
+    for (fault, modes) in cases {
+        let run = ashade()
+            .env("ASHADE_FAULT", format!("shading-{fault}"))
+            .args(["conform", "--filter", "matrix.*.sphere.distant.1x", "--out"])
+            .arg(out_dir("conform-bias"))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let failed: Vec<&str> = stdout.lines().filter(|l| l.contains(" ... Fail (")).collect();
+        let names: Vec<String> = modes.iter().map(|m| format!("matrix.{m}.sphere.distant.1x")).collect();
+        let got: Vec<&str> = failed.iter().filter_map(|l| l.split(" ... ").next()).collect();
+        assert_eq!(got, names, "{fault}:\n{stdout}");
+        for line in failed {
+            assert!(
+                line.contains(" 0 px beyond") && line.contains("outside"),
+                "{fault}: {line}"
+            );
+            let max: u32 = line
+                .split("max ")
+                .nth(1)
+                .and_then(|m| m.split('/').next())
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!(max <= 3, "{fault}: {line}");
+        }
+    }
+}
+
 #[test]
 fn conform_refuses_a_filter_that_selects_nothing_or_is_no_glob() {
     for filter in ["no-such-case", "[oops"] {

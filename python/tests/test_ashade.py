@@ -17,21 +17,23 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = os.environ.get("ASHADE_BIN", str(Path.home() / ".cache/ashade/target/debug/ashade"))
 
 
-def read_png(path):
-    """An 8-bit RGB, non-interlaced PNG (what ashade writes) as a (h, w, 3) uint8 array."""
+def png_rows(path):
+    """A non-interlaced PNG's (bit depth, colour type) and its unfiltered rows, as a (height,
+    bytes per row) int32 array."""
     data = Path(path).read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat, width, height = 8, b"", 0, 0
+    pos, idat = 8, b""
     while pos < len(data):
         (length,) = struct.unpack(">I", data[pos : pos + 4])
         kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
         if kind == b"IHDR":
             width, height, depth, colour = struct.unpack(">IIBB", body[:10])
-            assert (depth, colour, body[12]) == (8, 2, 0), "8-bit RGB, not interlaced"
+            assert body[12] == 0, "not interlaced"
         elif kind == b"IDAT":
             idat += body
         pos += 12 + length
-    raw, stride = zlib.decompress(idat), width * 3
+    bpp = {(8, 2): 3, (16, 0): 2}[(depth, colour)]
+    raw, stride = zlib.decompress(idat), width * bpp
     out = np.zeros((height, stride), dtype=np.int32)
     for y in range(height):
         f, line = raw[y * (stride + 1)], np.frombuffer(raw, np.uint8, stride, y * (stride + 1) + 1).astype(np.int32)
@@ -43,19 +45,28 @@ def read_png(path):
         else:  # Sub, Average and Paeth depend on the pixel to the left: one at a time.
             row = np.zeros(stride, np.int32)
             for x in range(stride):
-                a = row[x - 3] if x >= 3 else 0
-                b, c = up[x], (up[x - 3] if x >= 3 else 0)
-                if f == 1:
-                    pred = a
-                elif f == 3:
-                    pred = (a + b) // 2
-                else:
-                    p = a + b - c
-                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-                    pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                a = row[x - bpp] if x >= bpp else 0
+                b, c = up[x], (up[x - bpp] if x >= bpp else 0)
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]
                 row[x] = (line[x] + pred) % 256
             out[y] = row
-    return out.astype(np.uint8).reshape(height, width, 3)
+    return (depth, colour), out
+
+
+def read_png(path):
+    """An 8-bit RGB PNG (what ashade writes) as a (h, w, 3) uint8 array."""
+    kind, rows = png_rows(path)
+    assert kind == (8, 2), "8-bit RGB"
+    return rows.astype(np.uint8).reshape(rows.shape[0], -1, 3)
+
+
+def read_png16(path):
+    """A 16-bit greyscale PNG (the id pass) as a (h, w) uint16 array."""
+    kind, rows = png_rows(path)
+    assert kind == (16, 0), "16-bit grey"
+    return (rows[:, 0::2] * 256 + rows[:, 1::2]).astype(np.uint16)
 
 
 @pytest.fixture(scope="module")
@@ -268,37 +279,6 @@ def test_the_command_lines_pass_files_hold_the_arrays(renderer, tmp_path):
         assert np.array_equal(exr.channels()["RGB"].pixels, frame.normal)
     ids = read_png16(tmp_path / "p-id.png")
     assert np.array_equal(ids, np.minimum(frame.id, 65535))
-
-
-def read_png16(path):
-    """A 16-bit greyscale, non-interlaced PNG as a (h, w) uint16 array (any row filter)."""
-    data = Path(path).read_bytes()
-    pos, idat, width, height = 8, b"", 0, 0
-    while pos < len(data):
-        (length,) = struct.unpack(">I", data[pos : pos + 4])
-        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
-        if kind == b"IHDR":
-            width, height, depth, colour = struct.unpack(">IIBB", body[:10])
-            assert (depth, colour) == (16, 0), "16-bit grey"
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + length
-    raw, stride, bpp = zlib.decompress(idat), width * 2, 2
-    out = np.zeros((height, stride), dtype=np.int32)
-    for y in range(height):
-        f = raw[y * (stride + 1)]
-        line = np.frombuffer(raw, np.uint8, stride, y * (stride + 1) + 1).astype(np.int32)
-        up = out[y - 1] if y else np.zeros(stride, np.int32)
-        row = np.zeros(stride, np.int32)
-        for x in range(stride):
-            a = row[x - bpp] if x >= bpp else 0
-            b, c = up[x], (up[x - bpp] if x >= bpp else 0)
-            p = a + b - c
-            pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-            pred = [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]
-            row[x] = (line[x] + pred) % 256
-        out[y] = row
-    return (out[:, 0::2] * 256 + out[:, 1::2]).astype(np.uint16)
 
 
 def test_every_exception_kind_from_bad_arrays_scenes_and_sample_counts(renderer):

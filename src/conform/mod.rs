@@ -449,7 +449,130 @@ fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
     let leeway = EdgeLeeway {
         alternatives: &alternatives,
     };
-    Ok(judge(&actual, &expected, Some(leeway), IMAGE_TOLERANCE))
+    let mut outcome = judge(&actual, &expected, Some(leeway), IMAGE_TOLERANCE);
+    if s.output != OutputFormat::Float {
+        // Interior: covered, no edge in doubt, and within the per-pixel threshold (a pixel
+        // matched only through the position deviation, where a line ends a pixel off, is that
+        // rule's to judge).
+        let t = IMAGE_TOLERANCE.threshold;
+        let interior: Vec<bool> = (0..reference.alternatives.len())
+            .map(|i| {
+                let (x, y) = (i as u32 % s.size.0, i as u32 / s.size.0);
+                let (a, e) = (actual.get_pixel(x, y), expected.get_pixel(x, y));
+                reference.strict.covered[i]
+                    && reference.alternatives[i].is_empty()
+                    && (0..3).all(|c| a[c].abs_diff(e[c]) <= t)
+            })
+            .collect();
+        let b = bias(&actual, &reference.strict.color, &interior, s.output);
+        if let Some((largest, worst)) = b {
+            outcome.detail.push_str(&format!(
+                ", tile bias {:+.2}/255 in [{:+.2}, {:+.2}]",
+                largest.mean, largest.lo, largest.hi
+            ));
+            if worst.slack < 0.0 {
+                outcome.detail.push_str(&format!(
+                    " but {:+.2}/255 outside [{:+.2}, {:+.2}] at tile ({}, {})",
+                    worst.mean, worst.lo, worst.hi, worst.x, worst.y
+                ));
+                if outcome.status == Status::Pass {
+                    outcome.status = Status::Fail;
+                    let (w, h) = s.size;
+                    let mut marked = actual.clone();
+                    for y in worst.y..(worst.y + BIAS_TILE).min(h) {
+                        for x in worst.x..(worst.x + BIAS_TILE).min(w) {
+                            marked.put_pixel(x, y, image::Rgb([255, 0, 0]));
+                        }
+                    }
+                    outcome.images = Some([expected, actual, marked]);
+                }
+            }
+        }
+    }
+    Ok(outcome)
+}
+
+/// The side of the square tiles the bias is bounded over, pixels.
+const BIAS_TILE: u32 = 8;
+/// Interior pixels a tile needs for its bias to be bounded.
+const BIAS_MIN_PIXELS: usize = 16;
+/// What the device's fp32 shading may add to a tile's mean, in 8-bit steps (docs/conformance.md).
+const BIAS_ARITHMETIC: f64 = 0.05;
+
+/// The tile whose mean signed difference sits closest to (or furthest past) the bound.
+#[derive(Clone, Copy, Debug)]
+struct BiasTile {
+    x: u32,
+    y: u32,
+    mean: f64,
+    lo: f64,
+    hi: f64,
+    /// Distance inside the nearer bound, steps; negative: outside.
+    slack: f64,
+}
+
+/// The mean signed difference device − reference, per channel and per 8 × 8 tile of interior
+/// pixels, against what the conversion to 8 bits allows: Vulkan returns either integer
+/// nearest the exact r = 255 c (r itself where it is one), so a pixel's error is −frac(r) or
+/// 1 − frac(r), and a tile's mean lies in [−mean frac, mean (1 − frac)], widened by the
+/// arithmetic's share. Gives the tile-channel of the largest |mean| and the one nearest to (or
+/// furthest past) its bound, or `None` when no tile has enough interior pixels.
+fn bias(
+    actual: &RgbImage,
+    reference: &[DVec3],
+    interior: &[bool],
+    format: OutputFormat,
+) -> Option<(BiasTile, BiasTile)> {
+    let (w, h) = actual.dimensions();
+    let exact = |c: f64| {
+        let v = c.clamp(0.0, 1.0);
+        255.0
+            * if format == OutputFormat::Srgb {
+                srgb_encode(v)
+            } else {
+                v
+            }
+    };
+    let (mut worst, mut largest): (Option<BiasTile>, Option<BiasTile>) = (None, None);
+    for ty in (0..h).step_by(BIAS_TILE as usize) {
+        for tx in (0..w).step_by(BIAS_TILE as usize) {
+            let pixels: Vec<(u32, u32)> = (ty..(ty + BIAS_TILE).min(h))
+                .flat_map(|y| (tx..(tx + BIAS_TILE).min(w)).map(move |x| (x, y)))
+                .filter(|&(x, y)| interior[(y * w + x) as usize])
+                .collect();
+            if pixels.len() < BIAS_MIN_PIXELS {
+                continue;
+            }
+            for c in 0..3 {
+                let (mut sum, mut down, mut up) = (0.0, 0.0, 0.0);
+                for &(x, y) in &pixels {
+                    let r = exact(reference[(y * w + x) as usize].to_array()[c]);
+                    let f = r - r.floor();
+                    sum += actual.get_pixel(x, y)[c] as f64 - r;
+                    if f > 0.0 {
+                        (down, up) = (down + f, up + 1.0 - f);
+                    }
+                }
+                let n = pixels.len() as f64;
+                let (mean, lo, hi) = (sum / n, -down / n - BIAS_ARITHMETIC, up / n + BIAS_ARITHMETIC);
+                let tile = BiasTile {
+                    x: tx,
+                    y: ty,
+                    mean,
+                    lo,
+                    hi,
+                    slack: (mean - lo).min(hi - mean),
+                };
+                if worst.is_none_or(|t| tile.slack < t.slack) {
+                    worst = Some(tile);
+                }
+                if largest.is_none_or(|t| tile.mean.abs() > t.mean.abs()) {
+                    largest = Some(tile);
+                }
+            }
+        }
+    }
+    largest.zip(worst)
 }
 
 /// Threshold comparison with position deviation and edge leeway, the largest plain

@@ -290,23 +290,27 @@ pub(crate) struct DrawUniforms {
     ids: [u32; 4],
 }
 
-/// `ASHADE_FAULT=shading-ambient-x2`: the GPU path uploads twice the ambient term, a
-/// shading defect the reference does not share. It exists so that a test can show `ashade
-/// conform` failing, with its images, on a deliberately broken renderer. 1 otherwise.
+/// `ASHADE_FAULT=shading-TERM-xF`: the GPU path uploads term TERM of the shading scaled by F
+/// (`ambient` c_a, `albedo` c_r, `specular` the highlight colour, `exponent` p, `gooch` the
+/// blend weights alpha and beta, `light` c_l), a defect the reference does not share. It
+/// exists so that tests can show `ashade conform` failing on a deliberately broken renderer,
+/// with defects below the per-pixel tolerance too. 1 for every other term.
 #[cfg(feature = "fault-injection")]
-fn ambient_fault() -> f32 {
-    static FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
-    *FACTOR.get_or_init(|| {
-        if crate::vk::faults::asked("shading-ambient-x2") {
-            2.0
-        } else {
-            1.0
-        }
-    })
+fn fault(term: &str) -> f32 {
+    static FAULT: std::sync::OnceLock<Option<(String, f32)>> = std::sync::OnceLock::new();
+    let parsed = FAULT.get_or_init(|| {
+        let v = std::env::var(crate::vk::faults::FAULT_ENV).ok()?;
+        let (term, factor) = v.strip_prefix("shading-")?.split_once("-x")?;
+        Some((term.to_string(), factor.parse().ok()?))
+    });
+    match parsed {
+        Some((t, f)) if t == term => *f,
+        _ => 1.0,
+    }
 }
 
 #[cfg(not(feature = "fault-injection"))]
-fn ambient_fault() -> f32 {
+fn fault(_: &str) -> f32 {
     1.0
 }
 
@@ -337,7 +341,7 @@ impl DrawUniforms {
                 Falloff::None => -1.0,
                 Falloff::InverseSquare { range } => range.map_or(0.0, |r| r.powi(-4) as f32),
             };
-            light_color[k] = rgb1(light.color(), falloff);
+            light_color[k] = rgb1(light.color().map(|c| c * fault("light")), falloff);
             // The spot cone as (axis · scale, offset): clamp(axis · (−l) scale + offset)², 1
             // for a light without a cone.
             light_cone[k] = match *light {
@@ -363,11 +367,19 @@ impl DrawUniforms {
             light_vec,
             light_color,
             light_cone,
-            ambient: rgb1(scene.ambient.map(|a| a * ambient_fault()), 0.0),
+            ambient: rgb1(scene.ambient.map(|a| a * fault("ambient")), 0.0),
             // w: the alpha cutoff (with ALPHA_MASK).
-            albedo: rgb1(m.color, m.alpha_cutoff.unwrap_or(0.0)),
-            specular: rgb1(m.specular, m.shininess),
-            gooch: [m.gooch.b, m.gooch.y, m.gooch.alpha, m.gooch.beta],
+            albedo: rgb1(m.color.map(|c| c * fault("albedo")), m.alpha_cutoff.unwrap_or(0.0)),
+            specular: rgb1(
+                m.specular.map(|c| c * fault("specular")),
+                m.shininess * fault("exponent"),
+            ),
+            gooch: [
+                m.gooch.b,
+                m.gooch.y,
+                m.gooch.alpha * fault("gooch"),
+                m.gooch.beta * fault("gooch"),
+            ],
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
             eye: cam.eye_vector(true).as_vec4().to_array(),
             ids: [index as u32, 0, 0, 0],

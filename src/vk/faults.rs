@@ -27,7 +27,7 @@ use ash::vk;
 ///   destroyed, after every device — what a leak report at teardown looks like, for the tests
 ///   that check a path counts the messages that arrive last;
 /// - `vk-call:K`: the K-th fallible Vulkan call fails;
-/// - `shading-ambient-x2`: the GPU path uploads twice the ambient term (`ashade conform`'s
+/// - `shading-TERM-xF`, e.g. `shading-ambient-x2`: the GPU path uploads one shading term scaled (`ashade conform`'s
 ///   broken-renderer test).
 pub const FAULT_ENV: &str = "ASHADE_FAULT";
 
