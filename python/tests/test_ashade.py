@@ -376,7 +376,9 @@ def test_two_thousand_renders_grow_resident_memory_by_less_than_5_mb(renderer):
     for _ in range(2000):
         frame = renderer.render(scene, size=(32, 32))
     assert frame.color.shape == (32, 32, 3)
-    assert rss_mb() - before < 5.0
+    growth = rss_mb() - before
+    print(f"resident memory over 2,000 renders: {growth:+.2f} MB")
+    assert growth < 5.0
 
 
 def test_the_readme_example_runs(tmp_path, monkeypatch):
