@@ -87,23 +87,6 @@ fn bad_input_exits_2_with_one_line_and_no_file() {
 }
 
 #[test]
-fn help_explains_every_option() {
-    let out = ashade().args(["render", "--help"]).output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    for opt in [
-        "--output",
-        "--size",
-        "--mode",
-        "--tessellation",
-        "--srgb",
-        "--device",
-        "--validation",
-    ] {
-        assert!(text.contains(opt), "render --help lacks {opt}");
-    }
-}
-
-#[test]
 fn compare_prints_figures_and_exits_3_past_the_threshold() {
     let dir = out_dir("cli-compare");
     let (a, b) = (dir.join("a.png"), dir.join("b.png"));

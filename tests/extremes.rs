@@ -628,7 +628,15 @@ fn case_21_planes_near_ten_thousand_keep_their_order_to_the_f32_limit() {
         let (a, b) = (depth(s, 0), depth(s, 1));
         (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
     };
-    let red = |r: &mut Renderer, s: &Scene| render_finite(r, s).pixel(16, 16)[..3] == [255, 0, 0];
+    // The pixel shows one plane or the other, whole: red (the nearer) or green.
+    let red = |r: &mut Renderer, s: &Scene| {
+        let px = render_finite(r, s).pixel(16, 16);
+        assert!(
+            px[..3] == [255, 0, 0] || px[..3] == [0, 255, 0],
+            "one plane or the other, not {px:?}"
+        );
+        px[..3] == [255, 0, 0]
+    };
     for far in [1e7, f64::INFINITY] {
         for (gap, want_steps) in [(0.0, 0), (1e-3, 1), (2e-3, 2), (1e-2, 11)] {
             let (first, second) = (scene(gap, far, true), scene(gap, far, false));
@@ -636,9 +644,17 @@ fn case_21_planes_near_ten_thousand_keep_their_order_to_the_f32_limit() {
             let (near_first, near_second) = (red(&mut r, &first), red(&mut r, &second));
             match want_steps {
                 0 => assert!(near_first && !near_second, "coincident: the plane drawn first stays"),
+                // One f32 step apart, drawn second, the nearer plane may lose: depths one step
+                // apart may compare either way once interpolated (the spec's rasterisation
+                // precision), so either plane is allowed there, and the test says which.
                 1 => {
                     assert!(near_first, "1e-3 apart, nearer first, far {far}");
-                    println!("1e-3 apart (one f32 step), nearer drawn second, far {far}: resolved = {near_second}");
+                    let shown = if near_second {
+                        "the nearer plane"
+                    } else {
+                        "the farther plane"
+                    };
+                    println!("1e-3 apart (one f32 step), nearer drawn second, far {far}: {shown} shows");
                 }
                 _ => assert!(near_first && near_second, "{gap} apart ({want_steps} steps), far {far}"),
             }

@@ -356,3 +356,44 @@ pub fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
     }
     Ok(c)
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    /// Every subcommand and every option of the command line, read from clap's own
+    /// definition, has its help text, and every option of `render` and `batch` is in the
+    /// README or the page of docs/ that explains it.
+    #[test]
+    fn every_flag_is_documented() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let read = |p: &str| std::fs::read_to_string(root.join(p)).unwrap_or_default();
+        let docs = [
+            "README.md",
+            "docs/passes.md",
+            "docs/batch.md",
+            "docs/sequences.md",
+            "docs/gltf.md",
+            "docs/scene-format.md",
+        ]
+        .map(read)
+        .concat();
+        let cli = super::Cli::command();
+        let mut checked = 0;
+        for sub in cli.get_subcommands() {
+            assert!(sub.get_about().is_some(), "{} has no help", sub.get_name());
+            for arg in sub.get_arguments() {
+                let name = arg
+                    .get_long()
+                    .map_or_else(|| arg.get_id().to_string(), |l| format!("--{l}"));
+                assert!(arg.get_help().is_some(), "{} {name} has no help", sub.get_name());
+                let user_facing = ["render", "batch"].contains(&sub.get_name()) && arg.get_long().is_some();
+                if user_facing {
+                    assert!(docs.contains(&name), "{} {name} is in no page", sub.get_name());
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 40, "only {checked} options of render and batch found");
+    }
+}
