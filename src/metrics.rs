@@ -141,6 +141,13 @@ pub fn error_stats(
     s
 }
 
+/// [`error_stats`] of two 8-bit images of one size, over every pixel: what `ashade compare`
+/// prints.
+pub fn image_error_stats(actual: &RgbImage, expected: &RgbImage) -> ErrorStats {
+    let (w, h) = actual.dimensions();
+    error_stats(w, h, &to_linear(actual), &to_linear(expected), None)
+}
+
 /// Mean FLIP error of `test` against `reference` (same size), at the default viewing
 /// distance (67 pixels per degree).
 pub fn flip_mean(test: &RgbImage, reference: &RgbImage) -> f64 {

@@ -886,14 +886,7 @@ fn compare<'py>(
             e.dimensions()
         )));
     }
-    use ashade::metrics;
-    let stats = metrics::error_stats(
-        a.width(),
-        a.height(),
-        &metrics::to_linear(&a),
-        &metrics::to_linear(&e),
-        None,
-    );
+    let stats = ashade::metrics::image_error_stats(&a, &e);
     let d = PyDict::new(py);
     d.set_item("max", stats.max)?;
     d.set_item("rmse", stats.rmse)?;

@@ -27,13 +27,7 @@ pub fn compare(args: &CompareArgs) -> anyhow::Result<u8> {
         }
         .into());
     }
-    let stats = metrics::error_stats(
-        a.width(),
-        a.height(),
-        &metrics::to_linear(&a),
-        &metrics::to_linear(&e),
-        None,
-    );
+    let stats = metrics::image_error_stats(&a, &e);
     say!("{stats}");
     let mut different = false;
     if let Some(t) = args.threshold {

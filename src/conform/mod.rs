@@ -34,7 +34,7 @@ use glam::{DMat4, DQuat, DVec3, EulerRot};
 use image::RgbImage;
 
 use crate::metrics::{
-    error_stats, srgb_encode, threshold_compare, threshold_compare_at_edges, to_linear, unorm8, EdgeLeeway,
+    image_error_stats, srgb_encode, threshold_compare, threshold_compare_at_edges, unorm8, EdgeLeeway,
 };
 use crate::reference::{exact_supersampled, rasterize_with_margin};
 use crate::scene::{Light, MeshSource, OutputFormat};
@@ -578,9 +578,8 @@ fn bias(
 /// Threshold comparison with position deviation and edge leeway, the largest plain
 /// difference, and FLIP.
 fn judge(actual: &RgbImage, expected: &RgbImage, leeway: Option<EdgeLeeway<'_>>, t: Tolerance) -> Outcome {
-    let (w, h) = actual.dimensions();
     let cmp = threshold_compare_at_edges(actual, expected, leeway, t.threshold, t.deviation);
-    let stats = error_stats(w, h, &to_linear(actual), &to_linear(expected), None);
+    let stats = image_error_stats(actual, expected);
     let max = actual
         .pixels()
         .zip(expected.pixels())
