@@ -48,7 +48,7 @@ lint:
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --features ashade/fault-injection -- -D warnings
 
-# Breaks one thing at a time, reports which tests catch it, and writes docs/testing/mutants.md (about half an hour).
+# Breaks one thing at a time, reports which tests and conform cases catch it, and writes docs/testing/mutants.md (about 45 minutes).
 mutants: deps
 	python3 scripts/mutants.py
 

@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""Mutation check of the test suite: breaks one thing at a time (a shading term, a shared
-constant, a piece of geometry, the viewport), rebuilds, runs the suites, and reports which
-tests caught it. Every file is restored afterwards, also on Ctrl-C. The table of a full run
-is written to docs/testing/mutants.md, with the commit it ran on; that file is the committed
-run. Exit 1 when any mutation survives.
+"""Mutation check of the test suite and of `ashade conform`: breaks one thing at a time (a
+shading term, a shared constant, a piece of geometry, the viewport), rebuilds, runs the
+suites and conform, and reports which tests and how many conform cases caught it. Every file
+is restored afterwards, also on Ctrl-C. The table of a full run is written to
+docs/testing/mutants.md, with the commit it ran on; that file is the committed run. Exit 1
+when any mutation survives.
 
-    python3 scripts/mutants.py            # all mutations (about half an hour on 2 cores)
+    python3 scripts/mutants.py            # all mutations (about 45 minutes on 2 cores)
     python3 scripts/mutants.py ambient    # those whose name contains 'ambient' (no table)
 """
 import datetime
@@ -69,6 +70,28 @@ MUTATIONS = [
     ("flat list wound backwards (every triangle)", [("src/render/pack.rs",
      ".flat_map(|&t| mesh.triangle(t as usize).map(|i| i as u32))",
      ".flat_map(|&t| { let [a, b, c] = mesh.triangle(t as usize); [a as u32, c as u32, b as u32] })")]),
+    # Defects of a few percent in one term, each below the per-pixel tolerance: the bias
+    # bound of `ashade conform` is what must catch them.
+    ("ambient 10 % high", [("shaders/common.glsl",
+     "vec3 c = albedo.rgb * (ambient.rgb + diffuse);",
+     "vec3 c = albedo.rgb * (1.1 * ambient.rgb + diffuse);")]),
+    ("diffuse 1.5 % high", [("shaders/common.glsl",
+     "diffuse += cl * max(nl, 0.0);", "diffuse += 1.015 * cl * max(nl, 0.0);")]),
+    ("Phong exponent 3 % high", [("shaders/common.glsl",
+     "float p = specular.w;", "float p = 1.03 * specular.w;")]),
+    ("highlight colour 1.5 % low", [
+        ("shaders/common.glsl",
+         "return mix(cool, warm, goochT) + specular.rgb * highlight;",
+         "return mix(cool, warm, goochT) + 0.985 * specular.rgb * highlight;"),
+        ("shaders/common.glsl",
+         "c += specular.rgb * highlight;", "c += 0.985 * specular.rgb * highlight;"),
+    ]),
+    ("Gooch blend 2 % toward warm", [("shaders/common.glsl",
+     "goochT = (1.0 + nl) * 0.5;", "goochT = min((1.0 + nl) * 0.51, 1.0);")]),
+    ("lecture ambient 0.11 instead of 0.1", [("shaders/common.glsl",
+     "lecture += 0.1 * cl + max(nl, 0.0) * cl;", "lecture += 0.11 * cl + max(nl, 0.0) * cl;")]),
+    ("lecture specular strength 0.49 instead of 0.5", [("shaders/common.glsl",
+     "lecture += 0.5 * specPow", "lecture += 0.49 * specPow")]),
     ("viewport shifted one pixel right", [("src/vk/commands.rs",
      "        let viewport = vk::Viewport {\n            x: 0.0,",
      "        let viewport = vk::Viewport {\n            x: 1.0,")]),
@@ -78,7 +101,23 @@ SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat",
 TABLE = os.path.join(ROOT, "docs", "testing", "mutants.md")
 
 
+def conform(env):
+    """`ashade conform` of the mutated build: which cases fail, and how many of them have no
+    pixel beyond the per-pixel tolerance (caught by the bias bound or FLIP alone)."""
+    exe = os.path.join(env["CARGO_TARGET_DIR"], "debug", "ashade")
+    out = os.path.join(env["CARGO_TARGET_DIR"], "mutants-conform")
+    p = subprocess.run([exe, "conform", "--out", out], cwd=ROOT, env=env, capture_output=True, text=True)
+    failed = [l for l in p.stdout.splitlines() if " ... Fail (" in l]
+    if p.returncode not in (0, 3) or (p.returncode == 3) != bool(failed):
+        return "RUN ERROR: " + (p.stderr.strip().splitlines() or ["?"])[-1]
+    if not failed:
+        return "SURVIVED (every case passes)"
+    below = sum(" 0 px beyond" in l for l in failed)
+    return f"{len(failed)} cases fail, {below} of them with no pixel beyond the per-pixel tolerance"
+
+
 def run(name, edits):
+    """(conform's result, the tests that failed) with `edits` applied."""
     originals = {}
     try:
         for path, old, new in edits:
@@ -87,7 +126,7 @@ def run(name, edits):
             originals.setdefault(full, text)
             current = open(full).read()
             if old not in current:
-                return f"NOT APPLIED (pattern not found in {path})"
+                return "", f"NOT APPLIED (pattern not found in {path})"
             open(full, "w").write(current.replace(old, new, 1))
         env = dict(os.environ, ASHADE_VALIDATION="1")
         # The same build directory as the Makefile, so nothing is built twice.
@@ -96,11 +135,16 @@ def run(name, edits):
                            capture_output=True, text=True)
         failed = sorted(set(re.findall(r"^test (\S+) \.\.\. FAILED", p.stdout, re.M)))
         if p.returncode != 0 and not failed:
-            return "BUILD OR RUN ERROR: " + (p.stderr.strip().splitlines() or ["?"])[-1]
-        return ", ".join(failed) if failed else "SURVIVED (no test failed)"
+            return "", "BUILD OR RUN ERROR: " + (p.stderr.strip().splitlines() or ["?"])[-1]
+        # `cargo test` built the binary with the mutation.
+        return conform(env), ", ".join(failed) if failed else "SURVIVED (no test failed)"
     finally:
         for full, text in originals.items():
             open(full, "w").write(text)
+
+
+def shader_side(edits):
+    return any(path.startswith("shaders/") for path, _, _ in edits)
 
 
 def main():
@@ -108,12 +152,16 @@ def main():
     rows = []
     for name, edits in MUTATIONS:
         if pick in name:
-            result = run(name, edits)
-            rows.append((name, result))
-            print(f"{name}: {result}", flush=True)
-    table = "| mutation | caught by |\n|---|---|\n" + "".join(f"| {n} | {r} |\n" for n, r in rows)
+            by_conform, by_tests = run(name, edits)
+            # A shader-side defect must be caught by `ashade conform`, the rest by the tests.
+            needed = by_conform if shader_side(edits) else by_tests
+            caught = bool(needed) and not needed.startswith(("SURVIVED", "NOT APPLIED", "BUILD", "RUN ERROR"))
+            rows.append((name, "shaders" if shader_side(edits) else "host", by_conform, by_tests, caught))
+            print(f"{name}: conform: {by_conform or '-'}; tests: {by_tests}", flush=True)
+    table = "| mutation | side | `ashade conform` | tests that fail |\n|---|---|---|---|\n" + "".join(
+        f"| {n} | {side} | {c or '-'} | {t} |\n" for n, side, c, t, _ in rows)
     print("\n" + table)
-    survived = [r for r in rows if not r[1] or r[1].startswith(("SURVIVED", "NOT APPLIED", "BUILD"))]
+    survived = [r for r in rows if not r[4]]
     if not pick:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                                 text=True).stdout.strip()
@@ -123,8 +171,10 @@ def main():
         with open(TABLE, "w") as f:
             f.write("# Mutation run\n\n")
             f.write(f"Written by `make mutants` (scripts/mutants.py) on {datetime.date.today()}, at commit "
-                    f"{commit}{' with local changes' if dirty else ''}. Each row is one mutation, applied alone; "
-                    f"the suites run are `cargo test {' '.join(SUITES)}`. ")
+                    f"{commit}{' with local changes' if dirty else ''}. Each row is one mutation, applied alone, "
+                    f"then `cargo test {' '.join(SUITES)}` and `ashade conform` (every case) of that build. "
+                    "A mutation of the shaders counts as caught when `ashade conform` fails a case, one of "
+                    "the host code when a test fails. ")
             f.write(f"{len(rows) - len(survived)} of {len(rows)} caught.\n\n")
             f.write(table)
         print(f"wrote {os.path.relpath(TABLE, ROOT)}")
