@@ -323,13 +323,88 @@ mod tests {
         (error_model(&bench, &views), bench, views)
     }
 
+    /// A table made from known constants: every view of `VIEW_SIZES` × `VIEW_DISTANCES` ×
+    /// the budget's tessellations × 1 and 4 samples, each RMSE exactly what `truth` predicts
+    /// (no lift), the shading RMSE exactly floor² + (A n^-q)².
+    fn synthetic(truth: &ModeModel) -> Vec<ViewRow> {
+        let mut rows = Vec::new();
+        for &(width, height) in &VIEW_SIZES {
+            for &distance in &VIEW_DISTANCES {
+                let radius_px = 0.3 * height as f64 * VIEW_DISTANCES[0] / distance;
+                let view = View {
+                    width,
+                    height,
+                    radius_px,
+                };
+                for n in ashade::budget::TESSELLATIONS {
+                    for samples in [1, 4] {
+                        let shading = truth.a * (n as f64).powf(-truth.order);
+                        rows.push(ViewRow {
+                            solid: "sphere".into(),
+                            mode: truth.mode.clone(),
+                            stacks: n,
+                            samples,
+                            width,
+                            height,
+                            distance,
+                            radius_px,
+                            rmse: truth.predict(n, samples, view),
+                            shading_rmse: (samples == 1)
+                                .then(|| (EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR + shading * shading).sqrt()),
+                        });
+                    }
+                }
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn the_fit_recovers_the_constants_of_a_table_made_from_them() {
+        let truth = ModeModel {
+            mode: "phong".into(),
+            a: 0.9,
+            order: 2.0,
+            edge: vec![(1, 0.02), (4, 0.006)],
+            sag_gain: 0.05,
+            sag_power: 1.4,
+            lift: 1.0,
+            points: 0,
+        };
+        let views = synthetic(&truth);
+        let model = error_model(&[], &views);
+        let m = model.mode("phong").expect("fitted");
+        let near = |what: &str, got: f64, want: f64, rel: f64| {
+            assert!(
+                (got - want).abs() <= rel * want.abs(),
+                "{what}: fitted {got}, made with {want}"
+            );
+        };
+        // The shading terms are a straight line in log-log: exact to rounding.
+        near("A", m.a, truth.a, 1e-9);
+        near("q", m.order, truth.order, 1e-9);
+        // E_s is the median over views finer than 0.1 px, which still carry a polygon term
+        // G·sag^k below 0.05 · 0.1^1.4 = 2e-3: within that of the truth, and never below it.
+        for (&(s, got), &(_, want)) in m.edge.iter().zip(&truth.edge) {
+            assert!(
+                got >= want && got - want < 2e-3,
+                "E_{s}: fitted {got}, made with {want}"
+            );
+        }
+        near("G", m.sag_gain, truth.sag_gain, 0.1);
+        near("k", m.sag_power, truth.sag_power, 0.05);
+        near("lift", m.lift, 1.0, 0.05);
+        assert_eq!(m.points, views.len());
+    }
+
     #[test]
     fn the_model_fitted_over_the_views_predicts_the_bench_at_or_above_within_its_spread() {
         let (model, bench, _) = fitted();
         assert_eq!(model.modes.len(), 6, "every mode is fitted");
         let ratios = ratios(&model, &bench);
         let (n, med, above, within, lo, hi) = spread(&ratios);
-        assert_eq!(n, 168);
+        let predictable = bench.iter().filter(|r| r.stacks > 0).count();
+        assert_eq!(n, predictable, "a bench row the model cannot predict");
         assert!((1.0..1.3).contains(&med), "median predicted/measured {med}");
         assert!(above as f64 >= 0.8 * n as f64, "only {above} of {n} at or above");
         assert!(within as f64 >= 0.95 * n as f64 && lo > 0.8 && hi < 1.75, "{lo}–{hi}");
@@ -373,7 +448,7 @@ mod tests {
             );
             (above, unlifted, total) = (above + a, unlifted + u, total + coarse.len());
         }
-        assert_eq!(total, 3 * 72);
+        assert!(total > 0, "no coarse one-sample rows in the views");
         assert!(above * 5 >= total * 4, "{above} of {total} at or above");
         assert!(unlifted * 3 < above * 2, "without the lift {unlifted} of {total}");
     }

@@ -547,6 +547,33 @@ mod tests {
     }
 
     #[test]
+    fn every_modes_level_of_detail_errs_more_at_each_coarser_level() {
+        // Over the levels the chooser picks from (the full mesh, then LOD_ERRORS finest to
+        // coarsest), at one sample and at four, in a thumbnail and a large view.
+        for preset in Preset::ALL {
+            let sphere = model().mode(preset.name()).expect("a sphere model per mode");
+            let lod = lod_models()
+                .iter()
+                .find(|l| l.mode == preset.name())
+                .expect("a level model per mode");
+            for view in [View::canonical(192, 192), View::canonical(1024, 1024)] {
+                for samples in [1, 4] {
+                    let mut last = lod.share(sphere, 0.0, samples, view, 1.0);
+                    for &e in LOD_ERRORS.iter().rev() {
+                        let share = lod.share(sphere, e as f64, samples, view, 1.0);
+                        assert!(
+                            share > last,
+                            "{}: level {e} predicts {share:e} ≤ {last:e}",
+                            preset.name()
+                        );
+                        last = share;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_canonical_radius_is_the_benchs() {
         let s = Scene::lecture_sphere(8).unwrap();
         let r = projected_radius(&s, &s.objects[0]);
