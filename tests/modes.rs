@@ -32,7 +32,10 @@ fn every_preset_matches_the_reference_with_both_lights() {
             // evaluation of pow and normalize against f64 (spec: pow inherits exp2/log2's
             // 3 ULP-class error; near a p = 32 highlight that reaches about 1/255).
             let c = compare_with_reference(&scene, &frame, 3, 2, faceted);
-            println!("{preset} / {light_name}: {} pixels, worst {} / 255", c.checked, c.worst);
+            println!(
+                "{preset} / {light_name}: {} pixels, worst {} / 255, mean {:+.3?}",
+                c.checked, c.worst, c.mean
+            );
             // 160² pixels, step 3, the sphere covers ~57%: ~1600 points; face shading keeps only
             // those clear of every facet edge.
             let least = if faceted { 400 } else { 1000 };
@@ -205,7 +208,10 @@ fn the_textured_asset_renders_with_its_mtl_texture() {
     let mut r = renderer();
     let frame = r.render(&scene).unwrap();
     let c = compare_with_reference(&scene, &frame, 2, 2, false);
-    println!("spot textured: {} pixels, worst {}", c.checked, c.worst);
+    println!(
+        "spot textured: {} pixels, worst {}, mean {:+.3?}",
+        c.checked, c.worst, c.mean
+    );
     assert!(c.checked > 300, "only {} pixels", c.checked);
     assert_clean(r);
 }

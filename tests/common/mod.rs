@@ -68,13 +68,62 @@ pub struct Compared {
     pub checked: usize,
     /// Largest difference in 1/255 steps.
     pub worst: i32,
+    /// Mean signed difference GPU − 255 × reference per channel, steps.
+    pub mean: [f64; 3],
+}
+
+/// What the f32 shading may add to a mean signed difference beyond 8-bit rounding, steps
+/// (the tests' share of the bound docs/conformance.md derives for `ashade conform`).
+pub const MEAN_ARITHMETIC: f64 = 0.1;
+
+/// The signed differences of one channel against exact values r = 255 c: their mean, and the
+/// range 8-bit conversion allows it (each pixel −frac(r) or 1 − frac(r); see
+/// docs/conformance.md).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct SignedMean {
+    sum: f64,
+    down: f64,
+    up: f64,
+    n: usize,
+}
+
+impl SignedMean {
+    /// Adds a stored 8-bit value against exact `c` in [0, 1].
+    pub fn add(&mut self, stored: u8, c: f64) {
+        let r = 255.0 * c.clamp(0.0, 1.0);
+        let f = r - r.floor();
+        self.sum += stored as f64 - r;
+        if f > 0.0 {
+            (self.down, self.up) = (self.down + f, self.up + 1.0 - f);
+        }
+        self.n += 1;
+    }
+
+    /// The mean; panics, naming `what`, when it lies outside what rounding allows widened by
+    /// [`MEAN_ARITHMETIC`].
+    pub fn check(&self, what: &str) -> f64 {
+        let n = self.n.max(1) as f64;
+        let (mean, lo, hi) = (
+            self.sum / n,
+            -self.down / n - MEAN_ARITHMETIC,
+            self.up / n + MEAN_ARITHMETIC,
+        );
+        assert!(
+            (lo..=hi).contains(&mean),
+            "{what}: mean signed difference {mean:+.3}/255 over {} pixels outside [{lo:+.3}, {hi:+.3}]",
+            self.n
+        );
+        mean
+    }
 }
 
 /// Compares `frame` with the reference at every `step`-th pixel centre that the reference
 /// sees on a surface. With `stable_faces`, only pixels whose neighbours one pixel away hit the
 /// same triangle count (face shading is discontinuous across edges, where a rasteriser may
 /// pick either side); otherwise only pixels whose neighbours hit the same object (no
-/// silhouette edge nearby). Panics past `tolerance` steps of 1/255.
+/// silhouette edge nearby). Panics past `tolerance` steps of 1/255, or where a channel's mean
+/// signed difference, over the image or over a block of it, lies outside what 8-bit rounding
+/// allows (see [`SignedMean`]).
 pub fn compare_with_reference(
     scene: &ashade::Scene,
     frame: &ashade::Frame,
@@ -84,6 +133,8 @@ pub fn compare_with_reference(
 ) -> Compared {
     use ashade::reference::{shade_hit, trace_pixel};
     let mut out = Compared::default();
+    let mut means = [SignedMean::default(); 3];
+    let mut blocks = std::collections::BTreeMap::new();
     let (w, h) = scene.size;
     for y in (1..h - 1).step_by(step) {
         for x in (1..w - 1).step_by(step) {
@@ -100,6 +151,11 @@ pub fn compare_with_reference(
             let want = shade_hit(scene, &scene.objects[k], &hit);
             let got = frame.pixel(x, y);
             for c in 0..3 {
+                means[c].add(got[c], want[c]);
+                blocks
+                    .entry((x / MEAN_BLOCK, y / MEAN_BLOCK))
+                    .or_insert([SignedMean::default(); 3])[c]
+                    .add(got[c], want[c]);
                 let d = (got[c] as i32 - unorm(want[c])).abs();
                 out.worst = out.worst.max(d);
                 assert!(
@@ -112,8 +168,26 @@ pub fn compare_with_reference(
             out.checked += 1;
         }
     }
+    for (c, m) in means.iter().enumerate() {
+        out.mean[c] = m.check(&format!("channel {c}"));
+    }
+    // A defect confined to a highlight moves too few pixels to show in the image's mean.
+    for ((bx, by), block) in blocks {
+        for (c, m) in block.iter().enumerate().filter(|(_, m)| m.n >= MEAN_MIN_PIXELS) {
+            m.check(&format!(
+                "channel {c} of the {MEAN_BLOCK}-pixel block at ({}, {})",
+                bx * MEAN_BLOCK,
+                by * MEAN_BLOCK
+            ));
+        }
+    }
     out
 }
+
+/// The side of the square blocks [`compare_with_reference`] bounds the mean over, pixels.
+const MEAN_BLOCK: u32 = 24;
+/// Samples a block needs for its mean to be bounded.
+const MEAN_MIN_PIXELS: usize = 24;
 
 /// Writes `<name>-expected.png`, `-actual.png` and `-difference.png` under the target
 /// folder's test scratch space and returns a line naming them, for a failure message.
