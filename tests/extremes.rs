@@ -13,7 +13,7 @@ use ashade::reference::rasterize;
 use ashade::scene::{Light, MeshSource, Object, OutputFormat, Texture};
 use ashade::shading::{Interpolation, Model, Preset, Shading};
 use ashade::{Frame, Renderer, Scene};
-use common::{assert_clean, assert_matches, png_header, renderer};
+use common::{assert_clean, assert_matches, assert_matches_reference, png_header, renderer};
 use glam::{DMat4, DVec3};
 
 fn dir(name: &str) -> PathBuf {
@@ -479,7 +479,7 @@ fn case_17_viewer_exactly_opposite_the_light() {
             "centre {centre:?}, want {ambient:?}"
         );
     }
-    assert_matches("case17", &f.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
+    assert_matches_reference("case17", &f.to_rgb8(), &rasterize(&s), 4, 1, 0.01);
     assert_clean(r);
 }
 
@@ -522,10 +522,10 @@ fn case_19_phong_exponent_extremes_are_finite_monotone_and_match_the_reference()
             s.set_silhouettes(None);
             s.objects[0].material.shininess = p;
             let f = render_finite(&mut r, &s);
-            assert_matches(
+            assert_matches_reference(
                 &format!("case19-{preset}-p{p}"),
                 &f.to_rgb8(),
-                &rasterize(&s).to_rgb8(),
+                &rasterize(&s),
                 4,
                 1,
                 0.01,
@@ -560,7 +560,7 @@ fn case_20_non_uniform_scale_uses_the_inverse_transpose_and_zero_scale_is_refuse
     let want = 0.8 * (0.1 + 0.8 * l.z) as f32;
     let centre = f.float.as_ref().unwrap()[32 * 64 + 20];
     assert!((centre[0] - want).abs() < 0.02, "{centre:?} against {want}");
-    assert_matches("case20", &f.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
+    assert_matches_reference("case20", &f.to_rgb8(), &rasterize(&s), 4, 1, 0.01);
     s.objects[0].transform = DMat4::from_scale(DVec3::new(1.0, 1.0, 0.0));
     assert!(s.validate().unwrap_err().to_string().contains("determinant"));
     assert_clean(r);
@@ -788,7 +788,7 @@ fn case_24_overbright_light_and_ambient_are_clamped() {
     assert!(f.float.as_ref().unwrap().iter().any(|v| v[0] > 1.0));
     s.output = OutputFormat::Unorm;
     let stored = r.render(&s).unwrap();
-    assert_matches("case24", &stored.to_rgb8(), &rasterize(&s).to_rgb8(), 4, 1, 0.01);
+    assert_matches_reference("case24", &stored.to_rgb8(), &rasterize(&s), 4, 1, 0.01);
     assert_clean(r);
 }
 

@@ -6,7 +6,7 @@ mod common;
 use ashade::reference::ray_cast;
 use ashade::scene::Light;
 use ashade::Scene;
-use common::{assert_clean, renderer, unorm};
+use common::{assert_clean, renderer, unorm, SignedMean};
 use glam::DVec3;
 
 /// c = c_r (c_a + c_l max(0, n·l)) for the canonical material and light.
@@ -34,6 +34,7 @@ fn canonical_sphere_flat_matches_the_cpu_formula() {
         ray_cast(mesh, &glam::DMat4::IDENTITY, cam.eye, cam.ray_direction(x, y, 512, 512)).map(|h| h.triangle)
     };
     let (mut checked, mut background, mut worst) = (0, 0, 0);
+    let mut means = [SignedMean::default(); 3];
     for py in (4..512).step_by(12) {
         for px in (4..512).step_by(12) {
             let (x, y) = (px as f64 + 0.5, py as f64 + 0.5);
@@ -56,6 +57,7 @@ fn canonical_sphere_flat_matches_the_cpu_formula() {
                     let n = mesh.face_normal(t).expect("sphere has no degenerate triangles");
                     let want = lambert(&scene, n);
                     for k in 0..3 {
+                        means[k].add(got[k], want[k]);
                         let d = (got[k] as i32 - unorm(want[k])).abs();
                         worst = worst.max(d);
                         // Float → UNORM may round either way (Vulkan spec): ±1.
@@ -72,7 +74,11 @@ fn canonical_sphere_flat_matches_the_cpu_formula() {
             }
         }
     }
-    println!("flat: {checked} surface pixels within ±1/255 (worst {worst}), {background} background pixels");
+    // A defect of a fraction of a step on every face passes ±1 but moves the mean.
+    let mean = means.map(|m| m.check("flat, canonical sphere"));
+    println!(
+        "flat: {checked} surface pixels within ±1/255 (worst {worst}, mean {mean:+.3?}), {background} background pixels"
+    );
     // The sphere covers about 57% of the frame and the grid has 43×43 points; with facets
     // about 10 px across, some 450 of its ~1050 surface points sit clear of every edge.
     assert!(checked > 300, "only {checked} surface pixels checked");

@@ -133,8 +133,7 @@ pub fn compare_with_reference(
 ) -> Compared {
     use ashade::reference::{shade_hit, trace_pixel};
     let mut out = Compared::default();
-    let mut means = [SignedMean::default(); 3];
-    let mut blocks = std::collections::BTreeMap::new();
+    let mut means = Means::default();
     let (w, h) = scene.size;
     for y in (1..h - 1).step_by(step) {
         for x in (1..w - 1).step_by(step) {
@@ -151,11 +150,7 @@ pub fn compare_with_reference(
             let want = shade_hit(scene, &scene.objects[k], &hit);
             let got = frame.pixel(x, y);
             for c in 0..3 {
-                means[c].add(got[c], want[c]);
-                blocks
-                    .entry((x / MEAN_BLOCK, y / MEAN_BLOCK))
-                    .or_insert([SignedMean::default(); 3])[c]
-                    .add(got[c], want[c]);
+                means.add(x, y, c, got[c], want[c]);
                 let d = (got[c] as i32 - unorm(want[c])).abs();
                 out.worst = out.worst.max(d);
                 assert!(
@@ -168,26 +163,77 @@ pub fn compare_with_reference(
             out.checked += 1;
         }
     }
-    for (c, m) in means.iter().enumerate() {
-        out.mean[c] = m.check(&format!("channel {c}"));
-    }
-    // A defect confined to a highlight moves too few pixels to show in the image's mean.
-    for ((bx, by), block) in blocks {
-        for (c, m) in block.iter().enumerate().filter(|(_, m)| m.n >= MEAN_MIN_PIXELS) {
-            m.check(&format!(
-                "channel {c} of the {MEAN_BLOCK}-pixel block at ({}, {})",
-                bx * MEAN_BLOCK,
-                by * MEAN_BLOCK
-            ));
-        }
-    }
+    out.mean = means.check("the reference");
     out
 }
 
-/// The side of the square blocks [`compare_with_reference`] bounds the mean over, pixels.
+/// The side of the square blocks [`Means`] bounds the mean over, pixels.
 const MEAN_BLOCK: u32 = 24;
 /// Samples a block needs for its mean to be bounded.
 const MEAN_MIN_PIXELS: usize = 24;
+
+/// The signed means of a comparison per channel, over the image and per block of
+/// [`MEAN_BLOCK`] pixels: a defect confined to a highlight moves too few pixels to show in
+/// the image's mean.
+#[derive(Default)]
+pub struct Means {
+    image: [SignedMean; 3],
+    blocks: std::collections::BTreeMap<(u32, u32), [SignedMean; 3]>,
+}
+
+impl Means {
+    /// Adds pixel (x, y)'s stored channel `c` against exact `value`.
+    pub fn add(&mut self, x: u32, y: u32, c: usize, stored: u8, value: f64) {
+        self.image[c].add(stored, value);
+        let block = self.blocks.entry((x / MEAN_BLOCK, y / MEAN_BLOCK)).or_default();
+        block[c].add(stored, value);
+    }
+
+    /// The image's mean per channel; panics, naming `what` and the block, where the image's
+    /// or a block's lies outside what rounding allows.
+    pub fn check(&self, what: &str) -> [f64; 3] {
+        for ((bx, by), block) in &self.blocks {
+            for (c, m) in block.iter().enumerate().filter(|(_, m)| m.n >= MEAN_MIN_PIXELS) {
+                let (x, y) = (bx * MEAN_BLOCK, by * MEAN_BLOCK);
+                m.check(&format!(
+                    "{what}, channel {c}, the {MEAN_BLOCK}-pixel block at ({x}, {y})"
+                ));
+            }
+        }
+        [0, 1, 2].map(|c| self.image[c].check(&format!("{what}, channel {c}")))
+    }
+}
+
+/// [`assert_matches`] against the reference rasteriser's image, and the signed [`Means`] of
+/// its interior: pixels covered, with their four neighbours covered, within `threshold`.
+pub fn assert_matches_reference(
+    name: &str,
+    actual: &image::RgbImage,
+    reference: &ashade::reference::RefImage,
+    threshold: u8,
+    deviation: u32,
+    flip_limit: f64,
+) -> [f64; 3] {
+    let expected = reference.to_rgb8();
+    assert_matches(name, actual, &expected, threshold, deviation, flip_limit);
+    let (w, h) = actual.dimensions();
+    let covered = |x: u32, y: u32| reference.covered[(y * w + x) as usize];
+    let mut means = Means::default();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            let (a, e) = (actual.get_pixel(x, y), expected.get_pixel(x, y));
+            let inside =
+                covered(x, y) && covered(x - 1, y) && covered(x + 1, y) && covered(x, y - 1) && covered(x, y + 1);
+            if inside && (0..3).all(|c| a[c].abs_diff(e[c]) <= threshold) {
+                let value = reference.color[(y * w + x) as usize].to_array();
+                (0..3).for_each(|c| means.add(x, y, c, a[c], value[c]));
+            }
+        }
+    }
+    let mean = means.check(name);
+    println!("{name}: mean signed difference {mean:+.3?}/255 over the interior");
+    mean
+}
 
 /// Writes `<name>-expected.png`, `-actual.png` and `-difference.png` under the target
 /// folder's test scratch space and returns a line naming them, for a failure message.
