@@ -203,3 +203,66 @@ fn the_scene_key_double_sided_reaches_the_object_and_the_plan() {
     let err = scene_with("double_sided = \"yes\"").unwrap_err().to_string();
     assert!(err.contains("line 6"), "{err}");
 }
+
+/// The near-plane rule on both sides of where the near plane starts to cut a closed mesh. A
+/// cube's corner is put δ inside the near-plane rectangle's corner, then δ beyond the near
+/// plane: the first shows the cube's inner faces through the cut (culling them would leave a
+/// hole, which `double_sided = false` shows), the second cuts nothing and is culled. A reach
+/// that left out the rectangle's half-extents, or its margin, would cull the first. The eye
+/// just inside and just outside a face tests the eye's own reach likewise.
+#[test]
+fn culling_is_right_on_both_sides_of_the_near_plane_and_eye_reach() {
+    let mut r = renderer();
+    let mut s = Scene::lecture_sphere(8).unwrap();
+    s.size = (96, 96);
+    s.set_preset(Preset::Flat);
+    s.objects[0].mesh = Arc::new(mesh::cube());
+    s.camera.eye = DVec3::ZERO;
+    s.camera.target = DVec3::NEG_Z;
+    s.camera.near = 0.5;
+    s.camera.far = 100.0;
+    let (hw, hh) = s.camera.half_extents_at(s.camera.near, 1.0);
+    let delta = 0.2 * hw;
+    // The cube's (-1, -1, +1) corner at the near rectangle's top-right corner, moved by
+    // (-δ, -δ, `along`).
+    let place = |s: &mut Scene, along: f64| {
+        let corner = DVec3::new(hw - delta, hh - delta, -s.camera.near + along);
+        s.objects[0].transform = DMat4::from_translation(corner + DVec3::new(1.0, 1.0, -1.0));
+    };
+    let culled_by_force = |r: &mut Renderer, s: &Scene| {
+        let mut forced = s.clone();
+        forced.objects[0].double_sided = Some(false);
+        let p = r.prepare(&forced).unwrap();
+        r.draw(&p).unwrap()
+    };
+
+    place(&mut s, delta);
+    let (off, on, cull) = both(&mut r, &s);
+    assert_eq!(cull, Cull::None, "the near plane cuts the cube");
+    assert_eq!(differing_pixels(&off, &on), 0);
+    let hole = differing_pixels(&off, &culled_by_force(&mut r, &s));
+    assert!(hole > 20, "the cut shows the inner faces ({hole} pixels would be lost)");
+
+    place(&mut s, -delta);
+    let (off, on, cull) = both(&mut r, &s);
+    assert_eq!(cull, Cull::Back, "nothing is cut δ beyond the near plane");
+    assert!(lit_pixels(&on) > 500, "the cube is in view");
+    assert_eq!(differing_pixels(&off, &on), 0);
+
+    // The eye a hair inside the cube's +Z face, then a hair outside it (the near plane
+    // nearer still), looking at the cube.
+    s.objects[0].transform = DMat4::IDENTITY;
+    s.camera.near = 1e-3;
+    for (z, want) in [(1.0 - 1e-2, Cull::None), (1.0 + 1e-2, Cull::Back)] {
+        s.camera.eye = DVec3::new(0.1, 0.2, z);
+        s.camera.target = DVec3::new(0.1, 0.2, -1.0);
+        let (off, on, cull) = both(&mut r, &s);
+        assert_eq!(cull, want, "eye at z = {z}");
+        assert_eq!(differing_pixels(&off, &on), 0, "eye at z = {z}");
+        if want == Cull::None {
+            let lost = differing_pixels(&off, &culled_by_force(&mut r, &s));
+            assert!(lost > 1000, "from inside only the inner faces show ({lost} pixels)");
+        }
+    }
+    assert_clean(r);
+}
