@@ -320,3 +320,77 @@ fn shading_each_sample_smooths_a_minified_texture_that_msaa_leaves_aliased() {
     );
     assert_clean(r);
 }
+
+/// The budget's reach — the sphere round a mesh's vertices, from its bounds' centre — on both
+/// sides. The projected radius the model predicts from holds every drawn pixel of the object:
+/// a fine sphere's outline lies within a pixel inside it, and a cube, whose corners reach √3
+/// where its faces reach 1, stays inside it however it turns. With the eye just inside the
+/// reach the object is taken to fill the view; just outside, the radius is still at least
+/// the view (never NaN, never small).
+#[test]
+fn the_projected_radius_holds_the_drawn_object_on_both_sides_of_its_reach() {
+    use std::sync::Arc;
+    let mut r = renderer();
+    // The farthest drawn pixel centre from the image centre (the object's centre is there).
+    let farthest = |f: &ashade::Frame| {
+        let (w, h) = (f.width, f.height);
+        let mut far = 0.0f64;
+        for y in 0..h {
+            for x in 0..w {
+                if f.pixel(x, y)[..3] != [0, 0, 0] {
+                    let (dx, dy) = (x as f64 + 0.5 - w as f64 / 2.0, y as f64 + 0.5 - h as f64 / 2.0);
+                    far = far.max(dx.hypot(dy));
+                }
+            }
+        }
+        far
+    };
+    let mut s = ashade::Scene::lecture_sphere(256).unwrap();
+    s.size = (256, 256);
+    let radius = budget::projected_radius(&s, &s.objects[0]);
+    let drawn = farthest(&r.render(&s).unwrap());
+    assert!(
+        drawn <= radius && drawn >= radius - 1.5,
+        "sphere: drawn out to {drawn:.2} px, projected radius {radius:.2}"
+    );
+    let mut cube = s.clone();
+    cube.objects[0].mesh = Arc::new(ashade::mesh::cube());
+    let mut widest = 0.0f64;
+    let mut radius = 0.0;
+    for (axis, degrees) in [
+        (glam::DVec3::Y, 0.0f64),
+        (glam::DVec3::Y, 45.0),
+        (glam::DVec3::new(1.0, 1.0, 0.0), 54.7),
+        (glam::DVec3::new(1.0, -2.0, 0.5), 70.0),
+    ] {
+        cube.objects[0].transform = glam::DMat4::from_axis_angle(axis.normalize(), degrees.to_radians())
+            * glam::DMat4::from_scale(glam::DVec3::splat(0.5));
+        radius = budget::projected_radius(&cube, &cube.objects[0]);
+        let drawn = farthest(&r.render(&cube).unwrap());
+        assert!(
+            drawn <= radius,
+            "cube turned {degrees}° about {axis}: drawn out to {drawn:.2} px, projected radius {radius:.2}"
+        );
+        widest = widest.max(drawn);
+    }
+    // A reach of the faces' 1 instead of the corners' √3 would be 0.5 of this.
+    assert!(
+        widest > 0.75 * radius,
+        "the cube's corners reach {widest:.2} px of {radius:.2}"
+    );
+
+    let view = s.size.1 as f64;
+    for (d, inside) in [(0.98, true), (1.02, false)] {
+        s.camera.eye = glam::DVec3::new(0.0, 0.0, d);
+        let radius = budget::projected_radius(&s, &s.objects[0]);
+        if inside {
+            assert_eq!(radius, view, "eye {d} from the centre: the sphere fills the view");
+        } else {
+            assert!(
+                radius.is_finite() && radius >= view,
+                "eye {d} from the centre: {radius}"
+            );
+        }
+    }
+    assert_clean(r);
+}
