@@ -170,3 +170,38 @@ fn bad_scene_files_give_one_line_with_line_and_column() {
         );
     }
 }
+
+/// Framing (the camera an OBJ or glTF without a camera gets) on both sides of its depth
+/// range: two small squares at the two ends of the scene's bounds along the view axis, the
+/// nearest and the farthest thing the near and far planes must keep. Framed, the image equals
+/// the one with the near plane a hundred times nearer and the far plane at infinity. Planes
+/// at 0.85 of the bounding sphere's radius from its centre, instead of 1.5, cut a square.
+#[test]
+fn framing_keeps_the_nearest_and_farthest_vertex_of_the_bounds() {
+    use glam::{DMat4, DVec3};
+    let mut s = Scene::lecture_sphere(8).unwrap();
+    s.size = (128, 128);
+    // Two small squares facing the eye, at the two ends of the bounds along the view axis.
+    let mut far_square = s.objects[0].clone();
+    far_square.mesh = std::sync::Arc::new(ashade::mesh::plane());
+    far_square.source = ashade::scene::MeshSource::Plane;
+    let mut near_square = far_square.clone();
+    let small = DMat4::from_rotation_x(std::f64::consts::FRAC_PI_2) * DMat4::from_scale(DVec3::splat(0.05));
+    near_square.transform = DMat4::from_translation(DVec3::new(-0.5, 0.0, 1.0)) * small;
+    far_square.transform = DMat4::from_translation(DVec3::new(0.5, 0.0, -1.0)) * small;
+    s.objects = vec![near_square, far_square];
+    s.frame_all();
+    let mut r = renderer();
+    let framed = r.render(&s).unwrap();
+    let mut open = s.clone();
+    open.camera.near /= 100.0;
+    open.camera.far = f64::INFINITY;
+    let unclipped = r.render(&open).unwrap();
+    assert!(common::lit_pixels(&unclipped) > 40, "both squares are in view");
+    assert_eq!(
+        common::differing_pixels(&framed, &unclipped),
+        0,
+        "framing clipped a square"
+    );
+    assert_clean(r);
+}
