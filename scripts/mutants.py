@@ -58,9 +58,8 @@ MUTATIONS = [
         ("shaders/common.glsl",
          "lecture += 0.1 * cl + max(nl, 0.0) * cl;", "lecture += max(nl, 0.0) * cl;"),
         ("shaders/mesh.frag",
-         "c *= texture(Texture0, TexCoord).rgb;",
-         "c = c * texture(Texture0, TexCoord).rgb"
-         " + (MODEL == MODEL_LECTURE ? 0.1 * lightColor[0].rgb : vec3(0.0));"),
+         "c *= texel.rgb;",
+         "c = c * texel.rgb + (MODEL == MODEL_LECTURE ? 0.1 * lightColor[0].rgb : vec3(0.0));"),
     ]),
     ("Gooch t from n.e instead of n.l", [("shaders/common.glsl",
      "goochT = (1.0 + nl) * 0.5;", "goochT = (1.0 + dot(n, e)) * 0.5;")]),
@@ -92,12 +91,25 @@ MUTATIONS = [
      "lecture += 0.1 * cl + max(nl, 0.0) * cl;", "lecture += 0.11 * cl + max(nl, 0.0) * cl;")]),
     ("lecture specular strength 0.49 instead of 0.5", [("shaders/common.glsl",
      "lecture += 0.5 * specPow", "lecture += 0.49 * specPow")]),
+    # Conservative rules made looser: each has a test on both sides of its boundary.
+    ("culling's reach without the near rectangle's half-extents", [("src/render/cull.rs",
+     "let reach = (camera.near.powi(2) + hw * hw + hh * hh).sqrt() * 1.01",
+     "let reach = (camera.near.powi(2) + 0.0 * (hw * hw + hh * hh)).sqrt() * 1.01")]),
+    ("the budget's reach of the faces, not the corners", [("src/budget/levels.rs",
+     ".map(|i| (mesh.position(i) - middle).length())",
+     ".map(|i| (mesh.position(i) - middle).abs().max_element())")]),
+    ("the budget's eye inside at half the reach", [("src/budget/levels.rs",
+     "if distance <= radius {", "if distance <= 0.5 * radius {")]),
+    ("framing's far plane at 0.85 of the radius", [("src/scene/camera.rs",
+     "far: distance + radius * 1.5,", "far: distance + radius * 0.85,")]),
+    ("framing's near plane at 0.85 of the radius", [("src/scene/camera.rs",
+     "near: (distance - radius * 1.5)", "near: (distance - radius * 0.85)")]),
     ("viewport shifted one pixel right", [("src/vk/commands.rs",
      "        let viewport = vk::Viewport {\n            x: 0.0,",
      "        let viewport = vk::Viewport {\n            x: 1.0,")]),
 ]
 SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat", "--test", "extremes",
-          "--test", "outputs"]
+          "--test", "outputs", "--test", "culling", "--test", "budget", "--test", "scenes"]
 TABLE = os.path.join(ROOT, "docs", "testing", "mutants.md")
 
 
