@@ -109,7 +109,7 @@ MUTATIONS = [
      "        let viewport = vk::Viewport {\n            x: 1.0,")]),
 ]
 SUITES = ["--lib", "--test", "conformance", "--test", "modes", "--test", "flat", "--test", "extremes",
-          "--test", "outputs", "--test", "culling", "--test", "budget", "--test", "scenes"]
+          "--test", "outputs", "--test", "culling", "--test", "budget", "--test", "scenes", "--test", "golden"]
 TABLE = os.path.join(ROOT, "docs", "testing", "mutants.md")
 
 

@@ -1,8 +1,9 @@
 //! The conformance suite: the library's case list (`ashade::conform::cases`, the very list
 //! `ashade conform` runs) — every preset × {sphere, torus, cube, Spot (OBJ + MTL + texture)} ×
 //! {distant, point, two lights}, MSAA at each sample count the device offers, UNORM and sRGB
-//! outputs, and the extremes with a reference image; golden images; and the exact ground truth
-//! that tessellated renders converge to.
+//! outputs, and the extremes with a reference image; and the exact ground truth that
+//! tessellated renders converge to. (The golden images, renders of an earlier build, are
+//! regression checks and live in tests/golden.rs.)
 //!
 //! Tolerances, and what bounds them (stated again in `ashade::conform`, docs/conformance.md):
 //! - 4/255 per channel within 1 px, both ways (VK-GL-CTS `intThresholdPositionDeviationCompare`
@@ -20,12 +21,11 @@
 
 mod common;
 
-use std::path::Path;
 
 use ashade::conform::{self, Shape, Status};
 use ashade::reference::exact;
 use ashade::shading::Preset;
-use common::{assert_clean, assert_matches, renderer};
+use common::{assert_clean, renderer};
 
 const SIZE: (u32, u32) = (128, 128);
 
@@ -89,46 +89,6 @@ fn the_tests_above_run_every_case_of_the_list() {
             "{n}: in no test, or in two"
         );
     }
-}
-
-/// Golden images: a handful of renders kept in tests/golden/. `ASHADE_BLESS=1 cargo test
-/// --test conformance golden` rewrites them; a missing one fails.
-#[test]
-fn golden_images() {
-    let bless = std::env::var("ASHADE_BLESS").is_ok_and(|v| v == "1");
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
-    let mut r = renderer();
-    let cases: [(&str, Shape, Preset); 5] = [
-        ("sphere-flat", Shape::Sphere, Preset::Flat),
-        ("sphere-phong", Shape::Sphere, Preset::Phong),
-        ("sphere-gooch", Shape::Sphere, Preset::Gooch),
-        ("torus-blinn-phong", Shape::Torus, Preset::BlinnPhong),
-        ("spot-textured", Shape::Spot, Preset::Textured),
-    ];
-    for (name, shape, preset) in cases {
-        let mut scene = conform::shape_scene(shape).unwrap();
-        scene.set_preset(preset);
-        let actual = r.render(&scene).unwrap().to_rgb8();
-        let path = dir.join(format!("{name}.png"));
-        if bless {
-            std::fs::create_dir_all(&dir).unwrap();
-            ashade::Frame::from_rgb8(&actual).save_png(&path).unwrap();
-            println!("blessed {}", path.display());
-            continue;
-        }
-        let golden = image::open(&path)
-            .unwrap_or_else(|e| {
-                panic!(
-                    "golden {} missing or unreadable ({e}); run ASHADE_BLESS=1",
-                    path.display()
-                )
-            })
-            .to_rgb8();
-        // llvmpipe is deterministic on one machine but not bit-identical across CPUs (its
-        // LLVM code generation follows the host's vector width): 2/255 within 1 px.
-        assert_matches(&format!("golden-{name}"), &actual, &golden, 2, 1, 0.005);
-    }
-    assert_clean(r);
 }
 
 /// The exact surfaces are what tessellation converges to: for per-pixel shading the error
