@@ -468,6 +468,20 @@ fn conform_lists_the_library_cases_runs_them_all_and_writes_junit() {
         stdout.starts_with("device: "),
         "the report opens with the device and its limits"
     );
+    // Every reference case passes with its bias inside the bound, and the report says how
+    // far inside the nearest one is.
+    let margin: f64 = stdout
+        .split("tile bias: the nearest to its bound lies ")
+        .nth(1)
+        .and_then(|t| t.split('/').next())
+        .and_then(|m| m.parse().ok())
+        .unwrap_or_else(|| panic!("no bias margin in the report:\n{stdout}"));
+    assert!(margin >= 0.0, "{margin}");
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("tile bias +") || xml.contains("tile bias -"),
+        "the JUnit report carries the bias"
+    );
     assert_eq!(junit_counts(&junit), (want.len(), 0, not_supported));
 }
 

@@ -58,6 +58,8 @@ pub fn conform(args: &ConformArgs) -> anyhow::Result<u8> {
     let log = renderer.validation_log();
     say!("{}", header(&renderer));
     let (mut report_cases, mut counts) = (Vec::new(), [0usize; 3]);
+    // The case whose bias lies nearest its bound: how much room the device leaves.
+    let mut tightest: Option<(f64, &str)> = None;
     for case in &chosen {
         let outcome = case.run(&mut renderer).with_context(|| format!("case {}", case.name))?;
         let (word, k) = match outcome.status {
@@ -66,6 +68,11 @@ pub fn conform(args: &ConformArgs) -> anyhow::Result<u8> {
             Status::NotSupported => ("NotSupported", 2),
         };
         counts[k] += 1;
+        if let Some(m) = outcome.bias_margin {
+            if tightest.is_none_or(|(t, _)| m < t) {
+                tightest = Some((m, case.name.as_str()));
+            }
+        }
         let mut line = format!("{} ... {word} ({})", case.name, outcome.detail);
         if let Some(images) = &outcome.images {
             std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -95,6 +102,9 @@ pub fn conform(args: &ConformArgs) -> anyhow::Result<u8> {
         counts[2],
         took.as_secs_f64()
     );
+    if let Some((margin, name)) = tightest {
+        say!("tile bias: the nearest to its bound lies {margin:+.2}/255 inside it ({name})");
+    }
     if let Some(path) = &args.junit {
         write_junit(path, report_cases, took)?;
         say!("wrote {}", path.display());

@@ -340,6 +340,9 @@ pub struct Outcome {
     pub images: Option<[RgbImage; 3]>,
     /// Wall time of the case, render and reference.
     pub time: Duration,
+    /// How far inside its bias bound the nearest tile-channel lies, 8-bit steps (negative:
+    /// outside); `None` where the case bounds no bias.
+    pub bias_margin: Option<f64>,
 }
 
 impl Outcome {
@@ -349,6 +352,7 @@ impl Outcome {
             detail,
             images: None,
             time: start.elapsed(),
+            bias_margin: None,
         }
     }
 }
@@ -466,6 +470,7 @@ fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
             .collect();
         let b = bias(&actual, &reference.strict.color, &interior, s.output);
         if let Some((largest, worst)) = b {
+            outcome.bias_margin = Some(worst.slack);
             outcome.detail.push_str(&format!(
                 ", tile bias {:+.2}/255 in [{:+.2}, {:+.2}]",
                 largest.mean, largest.lo, largest.hi
@@ -595,6 +600,7 @@ fn judge(actual: &RgbImage, expected: &RgbImage, leeway: Option<EdgeLeeway<'_>>,
         ),
         images: (!pass).then(|| [expected.clone(), actual.clone(), cmp.difference]),
         time: Duration::ZERO,
+        bias_margin: None,
     }
 }
 
@@ -661,6 +667,7 @@ fn msaa(r: &mut Renderer, preset: Preset, samples: u32) -> Result<Outcome> {
         ),
         images,
         time: Duration::ZERO,
+        bias_margin: None,
     })
 }
 
