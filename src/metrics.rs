@@ -231,3 +231,40 @@ pub fn threshold_compare_at_edges(
     }
     ThresholdResult { failed, difference }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::{frame_error, RefImage};
+
+    /// The figures the bench and the budget report, against values worked out by hand.
+    #[test]
+    fn error_figures_of_a_known_difference() {
+        let grey = DVec3::splat(0.5);
+        // One pixel 0.3 off in red alone; the others equal.
+        let actual = [grey, DVec3::new(0.8, 0.5, 0.5), DVec3::ZERO, DVec3::ONE];
+        let expected = [grey, grey, DVec3::ZERO, DVec3::ONE];
+        let s = error_stats(2, 2, &actual, &expected, None);
+        let rmse = (0.09f64 / 12.0).sqrt(); // 0.3² over 4 pixels × 3 channels
+        assert!((s.max - 0.3).abs() < 1e-12 && (s.rmse - rmse).abs() < 1e-12, "{s:?}");
+        assert!((s.psnr - 20.0 * (1.0 / rmse).log10()).abs() < 1e-9);
+        assert_eq!((s.both, s.only_actual, s.only_expected), (4, 0, 0));
+        // Coverage: pixel 2 in `actual` alone, pixel 3 in `expected` alone.
+        let (ca, ce) = ([true, true, true, false], [true, true, false, true]);
+        let s = error_stats(2, 2, &actual, &expected, Some((&ca, &ce)));
+        assert_eq!((s.both, s.only_actual, s.only_expected), (2, 1, 1));
+        assert!((s.rmse - (0.09f64 / 6.0).sqrt()).abs() < 1e-12, "{s:?}");
+
+        // A frame of 8-bit 128 against exact 0.5 everywhere: 0.5/255 off in every channel.
+        let frame = crate::Frame::from_rgb8(&RgbImage::from_pixel(3, 2, image::Rgb([128; 3])));
+        let half = RefImage {
+            width: 3,
+            height: 2,
+            color: vec![grey; 6],
+            covered: vec![true; 6],
+        };
+        let (all, shading) = frame_error(&frame, &half, &half);
+        assert!((all.rmse - 0.5 / 255.0).abs() < 1e-12, "{all:?}");
+        assert!(shading.is_none(), "a frame without coverage has no shading figure");
+    }
+}
