@@ -10,8 +10,8 @@
 //! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
 //! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
-//! interface variant (see `shaders/common.glsl`), and each one again with the
-//! output passes. A compile error fails the build with the
+//! interface variant (see `shaders/common.glsl`), each again for meshes with vertex colours,
+//! and all of those again with the output passes. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
 use std::path::{Path, PathBuf};
@@ -93,25 +93,35 @@ fn run() -> Result<(), String> {
             macros: macros.to_vec(),
         });
     }
+    // Each mesh stage once more for meshes with a colour per vertex (VERTEX_ALBEDO), named
+    // `<stem>-rgb`.
+    let with_colors: Vec<Job> = (jobs.iter())
+        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh"))
+        .map(|j| suffixed(&out, j, "rgb", "VERTEX_ALBEDO"))
+        .collect();
+    jobs.extend(with_colors);
     // Each mesh stage once more with the output passes' fragment outputs (OUTPUT_PASSES:
     // normal, id, multisampled depth), named `<stem>-passes`.
     let with_passes: Vec<Job> = (jobs.iter())
         .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh"))
-        .map(|j| {
-            let name = j.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-            let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
-            let mut macros = j.macros.clone();
-            macros.push("OUTPUT_PASSES");
-            Job {
-                source: j.source.clone(),
-                out: out.join(format!("{stem}-passes.{ext}")),
-                macros,
-            }
-        })
+        .map(|j| suffixed(&out, j, "passes", "OUTPUT_PASSES"))
         .collect();
     jobs.extend(with_passes);
     compile_all(&dir, &jobs)?;
     write_table(&out, &jobs)
+}
+
+/// `job` once more with `mac` defined, its output `<stem>-<suffix>.<ext>`.
+fn suffixed(out: &Path, job: &Job, suffix: &str, mac: &'static str) -> Job {
+    let name = job.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+    let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
+    let mut macros = job.macros.clone();
+    macros.push(mac);
+    Job {
+        source: job.source.clone(),
+        out: out.join(format!("{stem}-{suffix}.{ext}")),
+        macros,
+    }
 }
 
 /// Writes `spirv.rs`: the table of every compiled file, so the renderer's list of SPIR-V is

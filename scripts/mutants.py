@@ -19,8 +19,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # (name, [(file, text, replacement), ...]): every edit of a mutation is applied together.
 MUTATIONS = [
     ("drop ambient", [("shaders/common.glsl",
-     "vec3 c = albedo.rgb * (ambient.rgb + diffuse);",
-     "vec3 c = albedo.rgb * diffuse;")]),
+     "vec3 c = cr * (ambient.rgb + diffuse);",
+     "vec3 c = cr * diffuse;")]),
     ("swap e and l", [("shaders/common.glsl",
      "vec3 l = safeNormalize(toLight, n);",
      "vec3 l = e; e = safeNormalize(toLight, n);")]),
@@ -72,8 +72,8 @@ MUTATIONS = [
     # Defects of a few percent in one term, each below the per-pixel tolerance: the bias
     # bound of `ashade conform` is what must catch them.
     ("ambient 10 % high", [("shaders/common.glsl",
-     "vec3 c = albedo.rgb * (ambient.rgb + diffuse);",
-     "vec3 c = albedo.rgb * (1.1 * ambient.rgb + diffuse);")]),
+     "vec3 c = cr * (ambient.rgb + diffuse);",
+     "vec3 c = cr * (1.1 * ambient.rgb + diffuse);")]),
     ("diffuse 1.5 % high", [("shaders/common.glsl",
      "diffuse += cl * max(nl, 0.0);", "diffuse += 1.015 * cl * max(nl, 0.0);")]),
     ("Phong exponent 3 % high", [("shaders/common.glsl",

@@ -4,7 +4,7 @@
 // Variants: what changes the *interface* of a stage (which vertex attributes and varyings
 // exist, whether a sampler is bound) is chosen by build.rs with a macro: where lighting is
 // evaluated (FACE_DATA per face, VERTEX_COLOR per vertex, neither per pixel), FACE_POINT,
-// TEXCOORDS. An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
+// TEXCOORDS, VERTEX_ALBEDO (a colour per vertex multiplying c_r, glTF's COLOR_0). An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
 // varying the fragments never read still costs the rasteriser its setup per triangle. What
 // changes only the *computation* (which model, how many lights) is a specialization constant,
 // so one SPIR-V serves many modes and each mode gets its own VkPipeline. A mode is never a
@@ -80,12 +80,14 @@ float attenuation(int i, vec3 toLight, vec3 l) {
 }
 
 // The colour at camera-relative point `pos` with unit normal `n`, before any texture, summed
-// over the lights: c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
+// over the lights, with c_r = albedo.rgb times `tint`, the vertex colour (1 where the mesh has
+// none): c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
 // warm by the first light and adds every light's highlight; the lecture's shader adds its
 // ambient 0.1 c_l per light, as its one light does.
-vec3 shade(vec3 n, vec3 pos) {
+vec3 shade(vec3 n, vec3 pos, vec3 tint) {
+    vec3 cr = albedo.rgb * tint;
     if (MODEL == MODEL_UNLIT) {
-        return albedo.rgb;
+        return cr;
     }
     // Toward the eye; a point at the eye itself has no direction, and then takes the
     // normal's (normalize(0) is undefined).
@@ -123,14 +125,15 @@ vec3 shade(vec3 n, vec3 pos) {
         }
     }
     if (MODEL == MODEL_LECTURE) {
-        return lecture;
+        // No c_r here: the vertex colour multiplies the colour as the texture does.
+        return lecture * tint;
     }
     if (MODEL == MODEL_GOOCH) {
-        vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * albedo.rgb;
-        vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * albedo.rgb;
+        vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * cr;
+        vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * cr;
         return mix(cool, warm, goochT) + specular.rgb * highlight;
     }
-    vec3 c = albedo.rgb * (ambient.rgb + diffuse);
+    vec3 c = cr * (ambient.rgb + diffuse);
     if (MODEL == MODEL_PHONG || MODEL == MODEL_BLINN_PHONG) {
         c += specular.rgb * highlight;
     }

@@ -20,6 +20,9 @@ VARYING vec3 vecColor;
 // lit per pixel, from the interpolated normal at the interpolated point.
 VARYING vec3 Normal;   // interpolated normal
 VARYING vec3 FragPos;  // camera-relative world position
+#ifdef VERTEX_ALBEDO
+VARYING vec3 Albedo;   // the vertex colour, interpolated (shade()'s tint)
+#endif
 #endif
 #ifdef TEXCOORDS
 VARYING vec2 TexCoord;

@@ -41,7 +41,11 @@ void main()
         vec3 e = toEye(FragPos, vec3(0.0, 0.0, 1.0));
         n = safeNormalize(dot(geometric, e) < 0.0 ? -geometric : geometric, e);
     }
-    vec3 c = shade(n, FragPos);
+#ifdef VERTEX_ALBEDO
+    vec3 c = shade(n, FragPos, Albedo);
+#else
+    vec3 c = shade(n, FragPos, vec3(1.0));
+#endif
 #endif
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
     vec3 n = safeNormalize(PassNormal, vec3(0.0, 0.0, 1.0));

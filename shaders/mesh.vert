@@ -5,6 +5,7 @@
 // lights once per face; the colour reaches the fragments as a flat varying). FACE_POINT: aFacePoint is the face centroid, where that lighting is evaluated
 // when the point matters (a point light, a highlight); without it, Lambert under distant
 // lights, the point is not used. TEXCOORDS: the mesh carries texture coordinates.
+// VERTEX_ALBEDO: it carries a colour per vertex, which multiplies c_r (see shade()).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -18,6 +19,10 @@ layout(location = 2) in vec3 aFacePoint;
 #endif
 #ifdef TEXCOORDS
 layout(location = 3) in vec2 aTexCoord;
+#endif
+#ifdef VERTEX_ALBEDO
+// The vertex's colour; on a face's provoking vertex, the face's (the mean of its corners').
+layout(location = 4) in vec3 aAlbedo;
 #endif
 
 // The unit vector an octahedral code e in [-1, 1]^2 stands for: the octahedron |x|+|y|+|z| = 1
@@ -39,13 +44,18 @@ void main()
 #ifdef TEXCOORDS
     TexCoord = aTexCoord;
 #endif
+#ifdef VERTEX_ALBEDO
+    vec3 tint = aAlbedo;
+#else
+    vec3 tint = vec3(1.0);
+#endif
 #if defined(FACE_DATA)
 #ifdef FACE_POINT
     vec3 faceCentre = (model * vec4(aFacePoint, 1.0)).xyz;
 #else
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
-    vecColor = shade(n, faceCentre);
+    vecColor = shade(n, faceCentre, tint);
 #ifndef TEXCOORDS
     // One colour for the whole face: the documented clamp (see mesh.frag) once per face here
     // rather than once per fragment there. (Not where a texture multiplies it: clamp(c)·t is
@@ -53,10 +63,13 @@ void main()
     vecColor = RAW_OUTPUT ? vecColor : clamp(vecColor, 0.0, 1.0);
 #endif
 #elif defined(VERTEX_COLOR)
-    vecColor = shade(n, world.xyz);
+    vecColor = shade(n, world.xyz, tint);
 #else
     FragPos = world.xyz;
     Normal = n;
+#ifdef VERTEX_ALBEDO
+    Albedo = aAlbedo;
+#endif
 #endif
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
     PassNormal = n;

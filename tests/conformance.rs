@@ -21,7 +21,6 @@
 
 mod common;
 
-
 use ashade::conform::{self, Shape, Status};
 use ashade::reference::exact;
 use ashade::shading::Preset;

@@ -707,6 +707,7 @@ fn case_23_interpolated_normals_that_cancel_make_no_nan() {
         positions,
         normals,
         texcoords: None,
+        colors: None,
         indices: vec![0, 1, 2],
         known_closure: None,
     };

@@ -168,6 +168,7 @@ fn the_same_mesh_as_obj_and_as_gltf_renders_byte_identically() {
         positions: round(&mesh.positions),
         normals: round(&mesh.normals),
         texcoords: None,
+        colors: None,
         ..mesh
     };
     std::fs::write(dir.join("torus.obj"), obj_text(&mesh)).unwrap();
@@ -707,7 +708,6 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
         uv(&mut b, &[[9.0, 9.0]; 3]),
         uv(&mut b, &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
     );
-    let colors = b.floats(&[[1.0; 3]; 3]);
     let mut png = Vec::new();
     image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
@@ -721,9 +721,9 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
         "images": [{"bufferView": image, "mimeType": "image/png"}],
         "samplers": [{"wrapS": 33071, "magFilter": 9728}],
         "textures": [{"source": 0, "sampler": 0}],
-        "materials": [{"alphaMode": "MASK", "pbrMetallicRoughness": {"baseColorTexture": {
+        "materials": [{"alphaMode": "MASK", "normalTexture": {"index": 0}, "pbrMetallicRoughness": {"baseColorTexture": {
             "index": 0, "extensions": {"KHR_texture_transform": transform}}}}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1, "COLOR_0": colors},
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1},
             "indices": ix, "material": 0}]}],
         "nodes": [{"mesh": 0}],
         "scenes": [{"nodes": [0]}],
@@ -740,7 +740,10 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
     }
     assert_eq!(s.objects[0].shading, Preset::Textured.shading());
     let warned = s.warnings.join("\n");
-    assert!(warned.contains("COLOR_0"), "no warning names COLOR_0: {warned}");
+    assert!(
+        warned.contains("normal textures"),
+        "no warning names the normal texture: {warned}"
+    );
     assert_eq!(s.warnings.len(), 1, "one warning: {warned}");
     // The sampler's CLAMP_TO_EDGE along u and NEAREST magnification are kept.
     let sampling = s.objects[0].material.texture.as_ref().unwrap().sampling;
@@ -1064,5 +1067,82 @@ fn a_sampler_clamps_as_the_reference_does_and_mipmaps_average_a_minified_checker
         far_flat * 4 > n_flat,
         "unmipmapped aliases: only {far_flat} of {n_flat} far from the mean"
     );
+    assert_clean(r);
+}
+
+/// `COLOR_0` multiplies the base colour factor per vertex: read as floats (RGB) and as
+/// normalised bytes (RGBA, alpha unread), and drawn in every mode that reads c_r as the
+/// reference draws it — face shading with its corners' mean at the centroid, Gouraud lit per
+/// vertex with each vertex's own, per-pixel modes with the interpolated colour.
+#[test]
+fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
+    let dir = out_dir("gltf-colors");
+    let sphere = ashade::mesh::uv_sphere(16).unwrap();
+    // A colour that varies over the sphere: its position mapped to [0.2, 1].
+    let rgb: Vec<[f32; 3]> = sphere.positions.iter().map(|p| p.map(|c| 0.6 + 0.4 * c)).collect();
+    let bytes: Vec<[u8; 4]> = rgb
+        .iter()
+        .map(|c| [c[0], c[1], c[2], 0.5].map(|v| (v * 255.0).round() as u8))
+        .collect();
+    let mut r = renderer();
+    for (name, bytes_not_floats) in [("floats", false), ("bytes", true)] {
+        let mut b = Builder::new();
+        let mut rest = mesh_json(&mut b, &sphere, [0.9, 0.8, 0.7]);
+        let colors = if bytes_not_floats {
+            let raw: Vec<u8> = bytes.iter().flatten().copied().collect();
+            b.accessor(&raw, 5121, "VEC4", bytes.len(), json!({"normalized": true}))
+        } else {
+            b.floats(&rgb)
+        };
+        rest["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = json!(colors);
+        let doc = merged(
+            b.document(rest),
+            json!({"nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}),
+        );
+        let mut s = Scene::from_gltf(&write(&dir, &format!("{name}.gltf"), &doc)).unwrap();
+        assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
+        let got = s.objects[0].mesh.colors.clone().expect("COLOR_0 read");
+        let want: Vec<[f32; 3]> = match bytes_not_floats {
+            true => bytes
+                .iter()
+                .map(|c| [c[0], c[1], c[2]].map(|v| v as f32 / 255.0))
+                .collect(),
+            false => rgb.clone(),
+        };
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((0..3).all(|k| (g[k] - w[k]).abs() < 1e-6), "{name}: {g:?} != {w:?}");
+        }
+        s.size = (96, 96);
+        for preset in [
+            Preset::Flat,
+            Preset::Gouraud,
+            Preset::Phong,
+            Preset::BlinnPhong,
+            Preset::Gooch,
+        ] {
+            s.set_preset(preset);
+            s.set_silhouettes(None);
+            let frame = r.render(&s).unwrap();
+            common::assert_matches_reference(
+                &format!("gltf-colors-{name}-{preset}"),
+                &frame.to_rgb8(),
+                &ashade::reference::rasterize(&s),
+                4,
+                1,
+                0.01,
+            );
+            // The colours change the image: without them it is another one.
+            let mut plain = s.clone();
+            let mut mesh = (*plain.objects[0].mesh).clone();
+            mesh.colors = None;
+            plain.objects[0].mesh = std::sync::Arc::new(mesh);
+            let differ = differing_pixels(&frame, &r.render(&plain).unwrap());
+            assert!(
+                differ > 1000,
+                "{name} {preset}: only {differ} pixels change with the colours"
+            );
+        }
+    }
     assert_clean(r);
 }

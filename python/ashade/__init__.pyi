@@ -30,10 +30,12 @@ class Mesh:
         normals: Optional[npt.ArrayLike] = None,
         uvs: Optional[npt.ArrayLike] = None,
         name: str = "mesh",
+        colors: Optional[npt.ArrayLike] = None,
     ) -> None:
         """`positions` (n, 3), `indices` (m, 3) or flat; `normals` (n, 3), averaged face
-        normals when None; `uvs` (n, 2). Any numeric dtypes; NaN, a wrong shape or an index
-        out of range raise InvalidInput."""
+        normals when None; `uvs` (n, 2); `colors` (n, 3) linear RGB per vertex, multiplying
+        the material's colour. Any numeric dtypes; NaN, a negative colour, a wrong shape or
+        an index out of range raise InvalidInput."""
     @staticmethod
     def from_trimesh(m: Any) -> "Mesh":
         """A trimesh.Trimesh's vertices, faces, vertex normals and texture coordinates."""

@@ -126,15 +126,17 @@ struct PyMesh {
 impl PyMesh {
     /// `positions` (n, 3) and `indices` (m, 3) or flat, any numeric dtypes; `normals` (n, 3),
     /// normalised here (a zero one, and all when None, the average of the faces' normals at
-    /// its position); `uvs` (n, 2) texture coordinates.
+    /// its position); `uvs` (n, 2) texture coordinates; `colors` (n, 3) linear RGB per vertex,
+    /// which multiplies the material's colour (glTF's COLOR_0).
     #[new]
-    #[pyo3(signature = (positions, indices, normals = None, uvs = None, name = "mesh".to_string()))]
+    #[pyo3(signature = (positions, indices, normals = None, uvs = None, name = "mesh".to_string(), colors = None))]
     fn new(
         positions: &Bound<'_, PyAny>,
         indices: &Bound<'_, PyAny>,
         normals: Option<&Bound<'_, PyAny>>,
         uvs: Option<&Bound<'_, PyAny>>,
         name: String,
+        colors: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyMesh> {
         let triples = |v: Vec<f32>| -> Vec<[f32; 3]> { v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
         let positions = triples(rows::<f32>(positions, "positions", 3, false)?);
@@ -169,7 +171,18 @@ impl PyMesh {
             }
             None => None,
         };
-        let mesh = ashade::mesh::Mesh::from_arrays(name, positions, indices, normals, texcoords);
+        let colors = match colors {
+            Some(a) => {
+                let rgb = triples(rows::<f32>(a, "colors", 3, false)?);
+                if rgb.len() != n {
+                    return Err(invalid(format!("colors: {} for {n} positions", rgb.len())));
+                }
+                Some(rgb)
+            }
+            None => None,
+        };
+        let mut mesh = ashade::mesh::Mesh::from_arrays(name, positions, indices, normals, texcoords);
+        mesh.colors = colors;
         guarded(|| mesh.validate())?;
         Ok(PyMesh { mesh: Arc::new(mesh) })
     }
@@ -198,6 +211,7 @@ impl PyMesh {
             Some(&get("vertex_normals")?),
             uvs.as_ref(),
             name,
+            None,
         )
     }
 

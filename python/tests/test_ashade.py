@@ -324,6 +324,35 @@ def test_a_scene_from_arrays_is_the_same_scene_from_a_file(renderer, tmp_path):
     assert a.reshape(-1, 3).any(axis=1).sum() > 500
 
 
+def test_vertex_colours_multiply_the_material_colour(renderer):
+    # c = c_r (c_a + c_l max(0, n.l)) is linear in c_r: colours of 0.5 halve every channel
+    # (within a step of rounding each way), and pure red leaves green and blue dark.
+    v, f = [], []
+    for line in (ROOT / "assets/models/teapot.obj").read_text().splitlines():
+        parts = line.split()
+        if parts[:1] == ["v"]:
+            v.append([float(p) for p in parts[1:4]])
+        elif parts[:1] == ["f"]:
+            f.append([int(p.split("/")[0]) - 1 for p in parts[1:4]])
+    v = np.array(v)
+    plain = renderer.render(ashade.Scene([ashade.Mesh(v, np.array(f))], size=(64, 64)), mode="gouraud")
+    plain = plain.color.astype(int)
+
+    def coloured(rgb):
+        mesh = ashade.Mesh(v, np.array(f), colors=np.tile(rgb, (len(v), 1)))
+        return renderer.render(ashade.Scene([mesh], size=(64, 64)), mode="gouraud").color.astype(int)
+
+    lit = plain.sum(axis=2) > 0
+    assert lit.sum() > 500
+    assert np.abs(coloured([0.5, 0.5, 0.5]) - plain / 2.0)[lit].max() <= 1.0
+    red = coloured([1.0, 0.0, 0.0])
+    assert np.array_equal(red[..., 0], plain[..., 0]) and not red[..., 1:].any()
+    with pytest.raises(ashade.InvalidInput, match="colour"):
+        ashade.Mesh(v, np.array(f), colors=np.full((len(v), 3), -1.0))
+    with pytest.raises(ashade.InvalidInput, match="colors: 2 for"):
+        ashade.Mesh(v, np.array(f), colors=np.ones((2, 3)))
+
+
 def test_renders_of_one_scene_reuse_its_buffers_and_follow_its_camera(renderer):
     scene = ashade.Scene.lecture_sphere(32)
     first = renderer.render(scene, size=(48, 48)).color

@@ -6,7 +6,8 @@
 //! computed in f64 from those f32 values.
 //!
 //! Invariants, checked by [`Mesh::validate`]: at least one triangle; every index in range;
-//! every position finite; every normal finite and unit length (within 1e-3).
+//! every position finite; every normal finite and unit length (within 1e-3); every colour
+//! finite and non-negative.
 
 mod adjacency;
 mod obj;
@@ -41,6 +42,9 @@ pub struct Mesh {
     pub normals: Vec<[f32; 3]>,
     /// Texture coordinates, one per position, when the mesh has them.
     pub texcoords: Option<Vec<[f32; 2]>>,
+    /// Linear RGB per position that multiplies the material's c_r (glTF's `COLOR_0`), when
+    /// the mesh has them.
+    pub colors: Option<Vec<[f32; 3]>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// How the mesh closes, where whoever built it knows (the procedural meshes, by
@@ -100,6 +104,7 @@ impl Mesh {
             positions,
             normals,
             texcoords,
+            colors: None,
             indices,
             known_closure: None,
         }
@@ -166,6 +171,7 @@ impl Mesh {
         self.positions = order.iter().map(|&i| self.positions[i]).collect();
         self.normals = order.iter().map(|&i| self.normals[i]).collect();
         self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
+        self.colors = self.colors.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
         for i in &mut self.indices {
             *i = remap[*i as usize];
         }
@@ -217,6 +223,7 @@ impl Mesh {
             positions: corners().map(|i| self.positions[i]).collect(),
             normals: corners().map(|i| self.normals[i]).collect(),
             texcoords: self.texcoords.as_ref().map(|t| corners().map(|i| t[i]).collect()),
+            colors: self.colors.as_ref().map(|c| corners().map(|i| c[i]).collect()),
             indices: (0..self.indices.len() as u32).collect(),
             known_closure: None,
         }
@@ -241,6 +248,10 @@ impl Mesh {
             h.write_usize(t.len());
             h.write(bytemuck::cast_slice(t));
         }
+        if let Some(c) = &self.colors {
+            h.write_usize(c.len());
+            h.write(bytemuck::cast_slice(c));
+        }
         h.finish()
     }
 
@@ -261,7 +272,10 @@ impl Mesh {
             )));
         }
         let n = self.positions.len();
-        if self.normals.len() != n || self.texcoords.as_ref().is_some_and(|t| t.len() != n) {
+        if self.normals.len() != n
+            || self.texcoords.as_ref().is_some_and(|t| t.len() != n)
+            || self.colors.as_ref().is_some_and(|c| c.len() != n)
+        {
             return Err(err("attribute arrays differ in length".into()));
         }
         if let Some(&bad) = self.indices.iter().find(|&&i| i as usize >= n) {
@@ -282,6 +296,11 @@ impl Mesh {
         if let Some(t) = &self.texcoords {
             if let Some(i) = t.iter().position(|c| c.iter().any(|x| !x.is_finite())) {
                 return Err(err(format!("vertex {i} has a non-finite texture coordinate")));
+            }
+        }
+        if let Some(c) = &self.colors {
+            if let Some(i) = c.iter().position(|c| c.iter().any(|x| !(x.is_finite() && *x >= 0.0))) {
+                return Err(err(format!("vertex {i} has a colour {:?} outside [0, ∞)", c[i])));
             }
         }
         Ok(())
@@ -385,6 +404,7 @@ mod tests {
             positions: vec![[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 6.0, 0.0]],
             normals: vec![[0.0, 0.0, 1.0]; 3],
             texcoords: None,
+            colors: None,
             indices: vec![0, 1, 2],
             known_closure: None,
         };

@@ -78,6 +78,7 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
             positions,
             normals,
             texcoords: Some(texcoords),
+            colors: None,
             indices,
             known_closure: None,
         },
@@ -105,6 +106,7 @@ pub fn torus(segments: u32) -> Result<Mesh> {
     let mut m = Mesh {
         name: format!("torus({segments} segments)"),
         texcoords: Some(Vec::new()),
+        colors: None,
         ..Mesh::default()
     };
     for i in 0..=around {
@@ -149,6 +151,7 @@ pub fn cube() -> Mesh {
     let mut m = Mesh {
         name: "cube".into(),
         texcoords: Some(Vec::new()),
+        colors: None,
         ..Mesh::default()
     };
     for (f, (n, u, v)) in faces.iter().enumerate() {
@@ -208,6 +211,7 @@ pub fn plane() -> Mesh {
         positions: vec![[-1., 0., 1.], [1., 0., 1.], [1., 0., -1.], [-1., 0., -1.]],
         normals: vec![[0., 1., 0.]; 4],
         texcoords: Some(vec![[0., 1.], [1., 1.], [1., 0.], [0., 0.]]),
+        colors: None,
         indices: vec![0, 1, 2, 0, 2, 3],
         known_closure: None,
     }

@@ -195,7 +195,8 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
             }
             let n = (normal_matrices[k] * hit.normal).normalize();
             let p = object.transform.transform_point3(hit.point);
-            let mut c = shade(scene, object, object.shading.model, n, p);
+            // The exact solids carry no vertex colours.
+            let mut c = shade(scene, object, object.shading.model, n, p, glam::DVec3::ONE);
             if object.shading.textured {
                 if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
                     c *= sample_bilinear(t, uv);

@@ -82,12 +82,14 @@ fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
 }
 
 /// The lighting equation of `model` at world point `p` with unit normal `n`, summed over the
-/// scene's lights, before any texture and before clamping: the f64 twin of `shade()` in
-/// shaders/common.glsl (Gooch blends by the first light and adds every light's highlight).
-pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -> DVec3 {
+/// scene's lights, before any texture and before clamping, with c_r the material's times
+/// `tint`, the vertex colour (1 where the mesh has none; the lecture's shader, which has no
+/// c_r, is multiplied by it): the f64 twin of `shade()` in shaders/common.glsl (Gooch blends
+/// by the first light and adds every light's highlight).
+pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, tint: DVec3) -> DVec3 {
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-    let (cr, ca, cs) = (v3(m.color), v3(scene.ambient), v3(m.specular));
+    let (cr, ca, cs) = (v3(m.color) * tint, v3(scene.ambient), v3(m.specular));
     let e = to_eye(scene, p).try_normalize().unwrap_or(n);
     let pw = m.shininess as f64;
     let (mut diffuse, mut highlight, mut lecture) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
@@ -121,7 +123,7 @@ pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3) -
             let warm = DVec3::new(g.y as f64, g.y as f64, 0.0) + g.beta as f64 * cr;
             cool.lerp(warm, gooch_t) + cs * highlight
         }
-        Model::Lecture => lecture,
+        Model::Lecture => lecture * tint,
         Model::Unlit => cr,
     }
 }
@@ -202,16 +204,21 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
     };
     let point = |i: usize| m.transform_point3(mesh.position(i));
     let model = object.shading.model;
+    let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+    // The vertex colour of vertex i, 1 where the mesh has none.
+    let tint = |i: usize| mesh.colors.as_ref().map_or(DVec3::ONE, |c| v3(c[i]));
     let mut c = match object.shading.interpolation {
         Interpolation::Face => {
             let [a, b, c] = geometry::corners(mesh, hit.triangle);
             let n = geometry::face_normal(a, b, c).map(world_n).unwrap_or(DVec3::Z);
-            shade(scene, object, model, n, m.transform_point3((a + b + c) / 3.0))
+            // Lit at the centroid, with the colour there: the corners' mean.
+            let mean = corners.iter().map(|&i| tint(i)).sum::<DVec3>() / 3.0;
+            shade(scene, object, model, n, m.transform_point3((a + b + c) / 3.0), mean)
         }
         Interpolation::Vertex => corners
             .iter()
             .zip(hit.bary)
-            .map(|(&i, w)| w * shade(scene, object, model, vertex_n(i), point(i)))
+            .map(|(&i, w)| w * shade(scene, object, model, vertex_n(i), point(i), tint(i)))
             .sum(),
         Interpolation::Pixel => {
             let n: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * vertex_n(i)).sum();
@@ -228,7 +235,8 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
                     g
                 }
             });
-            shade(scene, object, model, n, p)
+            let colour: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * tint(i)).sum();
+            shade(scene, object, model, n, p, colour)
         }
     };
     if object.shading.textured {

@@ -2,13 +2,14 @@
 //!
 //! Only what the shading needs is packed ([`VertexFormat`]): position and normal always, the
 //! face centroid for face shading that depends on the lit point, texture coordinates when
-//! textured.
+//! textured, a colour when the mesh has vertex colours (on a provoking vertex, its face's).
 //!
 //! Flat (face) shading carries each triangle's face values on its *provoking vertex*, the first
 //! one, whose outputs a `flat` varying takes. meshoptimizer's provoking index buffer
 //! ([`Provoking`]) gives every triangle a provoking vertex of its own whose index is the
-//! triangle's primitive id, so each face is lit with exactly its own normal and centroid: the
-//! image is the one three vertices per triangle would give, from about one vertex per triangle.
+//! triangle's primitive id, so each face is lit with exactly its own normal, centroid and
+//! colour: the image is the one three vertices per triangle would give, from about one vertex
+//! per triangle.
 
 use ash::vk;
 
@@ -117,10 +118,21 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
     } else {
         None
     };
+    let colors = match (format.colors, &mesh.colors) {
+        (true, Some(c)) => Some(c),
+        (true, None) => {
+            return Err(Error::Internal(format!(
+                "{}: a colour format for a mesh without colours",
+                mesh.name
+            )))
+        }
+        (false, _) => None,
+    };
     let floats = format.layout().stride as usize / 4;
     let normals = format.normals;
     let mut data = Vec::new();
-    let push = |data: &mut Vec<f32>, i: usize, normal: &[f32; 3], face: Option<&[f32; 3]>| {
+    // `face`: the face's centroid and colour, on the vertex that provokes it.
+    let push = |data: &mut Vec<f32>, i: usize, normal: &[f32; 3], face: Option<(&[f32; 3], [f32; 3])>| {
         data.extend_from_slice(&mesh.positions[i]);
         match normals {
             NormalFormat::F32 => data.extend_from_slice(normal),
@@ -128,11 +140,14 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
             // little-endian (as every Vulkan host ashade builds for).
             NormalFormat::Oct16 => data.push(f32::from_bits(oct16(*normal).to_le())),
         }
-        if let (true, Some(c)) = (format.face_point, face) {
+        if let (true, Some((c, _))) = (format.face_point, face) {
             data.extend_from_slice(c);
         }
         if let Some(uv) = uv {
             data.extend_from_slice(&uv[i]);
+        }
+        if let Some(colors) = colors {
+            data.extend_from_slice(&face.map_or(colors[i], |f| f.1));
         }
     };
     if !format.face {
@@ -155,13 +170,19 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
             Some((
                 n.as_vec3().to_array(),
                 mesh.face_centroid(t as usize).as_vec3().to_array(),
+                face_color(mesh, t as usize),
             ))
         });
         match face {
-            Some((n, c)) => push(&mut data, src, &n, Some(&c)),
+            Some((n, c, rgb)) => push(&mut data, src, &n, Some((&c, rgb))),
             // A vertex that provokes no triangle feeds no flat colour; its own normal keeps
             // the vertex shader's arithmetic finite.
-            None => push(&mut data, src, &mesh.normals[src], Some(&mesh.positions[src])),
+            None => push(
+                &mut data,
+                src,
+                &mesh.normals[src],
+                Some((&mesh.positions[src], [1.0; 3])),
+            ),
         }
     }
     Ok(Packed {
@@ -169,6 +190,14 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         indices: list.indices,
         vertices: list.source.len(),
     })
+}
+
+/// The colour face shading lights triangle `t` with: the mean of its corners' (the colour at
+/// the centroid, where it is lit), or 1 where the mesh has none.
+fn face_color(mesh: &Mesh, t: usize) -> [f32; 3] {
+    let Some(c) = &mesh.colors else { return [1.0; 3] };
+    let [a, b, d] = mesh.triangle(t);
+    std::array::from_fn(|k| ((c[a][k] as f64 + c[b][k] as f64 + c[d][k] as f64) / 3.0) as f32)
 }
 
 #[cfg(test)]
@@ -220,7 +249,7 @@ mod tests {
     fn every_triangle_provokes_its_own_vertex_with_its_own_face_values() {
         for m in [uv_sphere(16).unwrap(), cube()] {
             for point in [false, true] {
-                let format = VertexFormat::new(Preset::Flat.shading(), point, NormalFormat::F32);
+                let format = VertexFormat::new(Preset::Flat.shading(), point, false, NormalFormat::F32);
                 let packed = vertex_data(&m, format).unwrap();
                 let floats = format.layout().stride as usize / 4;
                 let ix = packed.indices;

@@ -135,7 +135,12 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
     let mut sets = 0;
     for object in &scene.objects {
         let s = object.shading;
-        let format = VertexFormat::new(s, scene.has_point_light(), NormalFormat::default());
+        let format = VertexFormat::new(
+            s,
+            scene.has_point_light(),
+            object.mesh.colors.is_some(),
+            NormalFormat::default(),
+        );
         let name = pipeline_name(s, scene.lights.len());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {

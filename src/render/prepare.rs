@@ -393,7 +393,12 @@ impl Renderer {
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
         b.facts.push(fact);
         let started = Instant::now();
-        let format = VertexFormat::new(object.shading, scene.has_point_light(), options.normals);
+        let format = VertexFormat::new(
+            object.shading,
+            scene.has_point_light(),
+            object.mesh.colors.is_some(),
+            options.normals,
+        );
         // The draw's cull mode is the frame's (see `submit_frame`); the prepared kind has none.
         let pipeline = MeshPipeline {
             shading: object.shading,

@@ -83,16 +83,17 @@ impl Outputs {
     }
 }
 
-/// `name` (`mesh-uv.frag.spv`, say) compiled with the output passes' fragment outputs
-/// (`mesh-uv-passes.frag.spv`): build.rs compiles one per mesh variant.
-fn with_outputs(name: &'static str) -> Result<&'static str> {
+/// `name` (`mesh-uv.frag.spv`, say) compiled once more with a macro, as build.rs compiles
+/// each mesh variant: `rgb` with vertex colours (`mesh-uv-rgb.frag.spv`), `passes` with the
+/// output passes' fragment outputs.
+fn variant(name: &'static str, suffix: &str) -> Result<&'static str> {
     let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
-    let wanted = format!("{stem}-passes.{ext}");
+    let wanted = format!("{stem}-{suffix}.{ext}");
     SPIRV
         .iter()
         .map(|(n, _)| *n)
         .find(|n| *n == wanted)
-        .ok_or(Error::Internal(format!("no output-pass variant of {name}")))
+        .ok_or(Error::Internal(format!("no {suffix} variant of {name}")))
 }
 
 /// What a pipeline draws.
@@ -144,18 +145,23 @@ pub(crate) struct VertexFormat {
     pub face_point: bool,
     /// Texture coordinates (`TEXCOORDS`).
     pub textured: bool,
+    /// A colour per vertex multiplying c_r (`VERTEX_ALBEDO`; the lecture's shader, which
+    /// has no c_r, multiplies its colour by it as by its texture).
+    pub colors: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
 }
 
 impl VertexFormat {
-    /// The format `shading` needs under a scene with (`point_lights`) or without point lights.
-    pub fn new(shading: Shading, point_lights: bool, normals: NormalFormat) -> VertexFormat {
+    /// The format `shading` needs under a scene with (`point_lights`) or without point
+    /// lights, for a mesh with or without vertex `colors`.
+    pub fn new(shading: Shading, point_lights: bool, colors: bool, normals: NormalFormat) -> VertexFormat {
         let face = shading.interpolation == Interpolation::Face;
         VertexFormat {
             face,
             face_point: VertexFormat::face_point(shading, point_lights),
             textured: shading.textured,
+            colors,
             normals,
         }
     }
@@ -184,6 +190,10 @@ impl VertexFormat {
             attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
             stride += 8;
         }
+        if self.colors {
+            attributes.push((4, f3, stride));
+            stride += 12;
+        }
         VertexLayout { stride, attributes }
     }
 
@@ -195,6 +205,9 @@ impl VertexFormat {
         }
         if self.textured {
             a.push("texcoord");
+        }
+        if self.colors {
+            a.push(if self.face { "face colour" } else { "colour" });
         }
         a
     }
@@ -252,8 +265,11 @@ impl PipelineKind {
                 alpha_mask,
             }) => {
                 let (mut vert, mut frag) = vertex.shaders(shading.interpolation, per_sample);
+                if vertex.colors {
+                    (vert, frag) = (variant(vert, "rgb")?, variant(frag, "rgb")?);
+                }
                 if pass.outputs.any() {
-                    (vert, frag) = (with_outputs(vert)?, with_outputs(frag)?);
+                    (vert, frag) = (variant(vert, "passes")?, variant(frag, "passes")?);
                 }
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
@@ -523,12 +539,19 @@ mod tests {
                             face,
                             face_point,
                             textured,
+                            colors: false,
                             normals,
                         };
                         for per_sample in [false, true] {
                             let (vert, frag) = f.shaders(interpolation, per_sample);
                             for name in [vert, frag] {
                                 assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
+                                for names in [vec!["rgb"], vec!["passes"], vec!["rgb", "passes"]] {
+                                    let mut v = name;
+                                    for suffix in names {
+                                        v = variant(v, suffix).unwrap_or_else(|e| panic!("{f:?}: {e}"));
+                                    }
+                                }
                             }
                         }
                     }
@@ -541,19 +564,21 @@ mod tests {
     fn the_centroid_is_packed_only_where_the_lit_point_matters() {
         let flat = Preset::Flat.shading();
         let f32n = NormalFormat::F32;
-        assert_eq!(VertexFormat::new(flat, false, f32n).layout().stride, 24);
-        assert_eq!(VertexFormat::new(flat, true, f32n).layout().stride, 36);
+        assert_eq!(VertexFormat::new(flat, false, false, f32n).layout().stride, 24);
+        assert_eq!(VertexFormat::new(flat, true, false, f32n).layout().stride, 36);
         // A highlight needs the eye direction from the centroid even under distant lights.
         let face_phong = Shading {
             model: Model::Phong,
             ..flat
         };
-        assert!(VertexFormat::new(face_phong, false, f32n).face_point);
+        assert!(VertexFormat::new(face_phong, false, false, f32n).face_point);
         // Vertex and pixel shading never carry it.
         let gouraud = Preset::Gouraud.shading();
-        assert!(!VertexFormat::new(gouraud, true, f32n).face_point);
+        assert!(!VertexFormat::new(gouraud, true, false, f32n).face_point);
         assert_eq!(
-            VertexFormat::new(gouraud, true, NormalFormat::Oct16).layout().stride,
+            VertexFormat::new(gouraud, true, false, NormalFormat::Oct16)
+                .layout()
+                .stride,
             16
         );
     }

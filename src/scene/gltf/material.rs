@@ -106,9 +106,6 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
         AlphaMode::Opaque | AlphaMode::Mask => {}
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
     }
-    if p.get(&gltf::Semantic::Colors(0)).is_some() {
-        note("COLOR_0 is not applied");
-    }
     if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() || m.normal_texture().is_some() {
         note("metallic-roughness and normal textures are not applied");
     }

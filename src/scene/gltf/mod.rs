@@ -330,7 +330,7 @@ struct PrimitiveMesh {
 }
 
 /// The triangle primitives of mesh `m`; the others' JSON paths go to `skipped`.
-/// What is read but not drawn (alpha modes, vertex colours, sampler modes) goes to `notes`.
+/// What is read but not drawn (alpha modes, sampler modes) goes to `notes`.
 fn read_mesh(
     src: &Source,
     m: &gltf::Mesh,
@@ -390,6 +390,25 @@ fn read_mesh(
             }
             None => None,
         };
+        // COLOR_0: RGB or RGBA (alpha not read), float or normalised integers, linear.
+        let colors = match p.get(&gltf::Semantic::Colors(0)) {
+            Some(a) => {
+                let width = a.dimensions().multiplicity().clamp(3, 4);
+                let rgb: Vec<[f32; 3]> = match width {
+                    3 => read_floats::<3>(src, &a, &attr("COLOR_0"))?,
+                    _ => (read_floats::<4>(src, &a, &attr("COLOR_0"))?.iter())
+                        .map(|c| [c[0], c[1], c[2]])
+                        .collect(),
+                };
+                same_length(&rgb, "COLOR_0")?;
+                if let Some(i) = rgb.iter().position(|c| c.iter().any(|&x| x < 0.0)) {
+                    let message = format!("element {i} is negative: {:?}", rgb[i]);
+                    return Err(located(src.path, &attr("COLOR_0"), message));
+                }
+                Some(rgb)
+            }
+            None => None,
+        };
         notes.extend(material::unsupported(&p, &at));
         let list: Vec<u32> = match p.indices() {
             Some(a) => read_indices(src, &a, &format!("{at}.indices"), n)?,
@@ -405,6 +424,7 @@ fn read_mesh(
             same_length(v, "NORMAL")?;
         }
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
+        mesh.colors = colors;
         if mesh.indices.is_empty() {
             skipped.push(format!("{at} (no whole triangle)"));
             continue;
