@@ -80,10 +80,10 @@ MUTATIONS = [
      "float p = specular.w;", "float p = 1.03 * specular.w;")]),
     ("highlight colour 1.5 % low", [
         ("shaders/common.glsl",
-         "return mix(cool, warm, goochT) + specular.rgb * highlight;",
-         "return mix(cool, warm, goochT) + 0.985 * specular.rgb * highlight;"),
+         "return mix(cool, warm, goochT) + cs * highlight;",
+         "return mix(cool, warm, goochT) + 0.985 * cs * highlight;"),
         ("shaders/common.glsl",
-         "c += specular.rgb * highlight;", "c += 0.985 * specular.rgb * highlight;"),
+         "c += cs * highlight;", "c += 0.985 * cs * highlight;"),
     ]),
     ("Gooch blend 2 % toward warm", [("shaders/common.glsl",
      "goochT = (1.0 + nl) * 0.5;", "goochT = min((1.0 + nl) * 0.51, 1.0);")]),

@@ -49,6 +49,7 @@ layout(std140, binding = 0) uniform Draw {
     vec4 edgeColor;    // silhouette colour (rgb)
     vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
                        // the origin, (back, 0) for an orthographic view
+    vec4 metalTint;    // rgb: the share of specular.rgb the vertex colour scales (a glTF metal)
     uvec4 objectIds;   // x: the object's index in the scene (the id pass)
 };
 
@@ -81,11 +82,12 @@ float attenuation(int i, vec3 toLight, vec3 l) {
 
 // The colour at camera-relative point `pos` with unit normal `n`, before any texture, summed
 // over the lights, with c_r = albedo.rgb times `tint`, the vertex colour (1 where the mesh has
-// none): c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
+// none), and a glTF metal's highlight colour scaled by it too (metalTint): c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
 // warm by the first light and adds every light's highlight; the lecture's shader adds its
 // ambient 0.1 c_l per light, as its one light does.
 vec3 shade(vec3 n, vec3 pos, vec3 tint) {
     vec3 cr = albedo.rgb * tint;
+    vec3 cs = specular.rgb + metalTint.rgb * (tint - 1.0);
     if (MODEL == MODEL_UNLIT) {
         return cr;
     }
@@ -131,11 +133,11 @@ vec3 shade(vec3 n, vec3 pos, vec3 tint) {
     if (MODEL == MODEL_GOOCH) {
         vec3 cool = vec3(0.0, 0.0, gooch.x) + gooch.z * cr;
         vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * cr;
-        return mix(cool, warm, goochT) + specular.rgb * highlight;
+        return mix(cool, warm, goochT) + cs * highlight;
     }
     vec3 c = cr * (ambient.rgb + diffuse);
     if (MODEL == MODEL_PHONG || MODEL == MODEL_BLINN_PHONG) {
-        c += specular.rgb * highlight;
+        c += cs * highlight;
     }
     return c;
 }

@@ -1085,9 +1085,13 @@ fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
         .map(|c| [c[0], c[1], c[2], 0.5].map(|v| (v * 255.0).round() as u8))
         .collect();
     let mut r = renderer();
-    for (name, bytes_not_floats) in [("floats", false), ("bytes", true)] {
+    // (file, colours as normalised bytes, metallic): a metal's highlight is its base colour,
+    // which COLOR_0 multiplies too.
+    for (name, bytes_not_floats, metallic) in [("floats", false, 0.0), ("bytes", true, 0.0), ("metal", false, 1.0)] {
         let mut b = Builder::new();
         let mut rest = mesh_json(&mut b, &sphere, [0.9, 0.8, 0.7]);
+        rest["materials"][0]["pbrMetallicRoughness"]["metallicFactor"] = json!(metallic);
+        rest["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.6);
         let colors = if bytes_not_floats {
             let raw: Vec<u8> = bytes.iter().flatten().copied().collect();
             b.accessor(&raw, 5121, "VEC4", bytes.len(), json!({"normalized": true}))
@@ -1114,18 +1118,35 @@ fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
             assert!((0..3).all(|k| (g[k] - w[k]).abs() < 1e-6), "{name}: {g:?} != {w:?}");
         }
         s.size = (96, 96);
-        for preset in [
-            Preset::Flat,
-            Preset::Gouraud,
-            Preset::Phong,
-            Preset::BlinnPhong,
-            Preset::Gooch,
-        ] {
+        let material = s.objects[0].material.clone();
+        // Every preset that reads c_r or the highlight colour, and the lecture's shader
+        // untextured, which the colour multiplies as its texture would. A metal has no c_r:
+        // only its highlights take the colour.
+        let lecture = (ashade::shading::Model::Lecture, Preset::Phong);
+        let modes: Vec<(&str, Preset, Option<ashade::shading::Model>)> = match metallic > 0.0 {
+            false => vec![
+                ("flat", Preset::Flat, None),
+                ("gouraud", Preset::Gouraud, None),
+                ("phong", Preset::Phong, None),
+                ("blinn-phong", Preset::BlinnPhong, None),
+                ("gooch", Preset::Gooch, None),
+                ("lecture", lecture.1, Some(lecture.0)),
+            ],
+            true => vec![
+                ("phong", Preset::Phong, None),
+                ("blinn-phong", Preset::BlinnPhong, None),
+            ],
+        };
+        for (mode, preset, model) in modes {
             s.set_preset(preset);
             s.set_silhouettes(None);
+            s.objects[0].material = material.clone();
+            if let Some(m) = model {
+                s.objects[0].shading.model = m;
+            }
             let frame = r.render(&s).unwrap();
             common::assert_matches_reference(
-                &format!("gltf-colors-{name}-{preset}"),
+                &format!("gltf-colors-{name}-{mode}"),
                 &frame.to_rgb8(),
                 &ashade::reference::rasterize(&s),
                 4,
@@ -1138,9 +1159,10 @@ fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
             mesh.colors = None;
             plain.objects[0].mesh = std::sync::Arc::new(mesh);
             let differ = differing_pixels(&frame, &r.render(&plain).unwrap());
+            let least = if metallic > 0.0 { 300 } else { 1000 };
             assert!(
-                differ > 1000,
-                "{name} {preset}: only {differ} pixels change with the colours"
+                differ > least,
+                "{name} {mode}: only {differ} pixels change with the colours"
             );
         }
     }

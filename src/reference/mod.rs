@@ -84,12 +84,13 @@ fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
 /// The lighting equation of `model` at world point `p` with unit normal `n`, summed over the
 /// scene's lights, before any texture and before clamping, with c_r the material's times
 /// `tint`, the vertex colour (1 where the mesh has none; the lecture's shader, which has no
-/// c_r, is multiplied by it): the f64 twin of `shade()` in shaders/common.glsl (Gooch blends
+/// c_r, is multiplied by it; a glTF metal's highlight colour scales with it too): the f64 twin of `shade()` in shaders/common.glsl (Gooch blends
 /// by the first light and adds every light's highlight).
 pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, tint: DVec3) -> DVec3 {
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-    let (cr, ca, cs) = (v3(m.color) * tint, v3(scene.ambient), v3(m.specular));
+    let (cr, ca) = (v3(m.color) * tint, v3(scene.ambient));
+    let cs = v3(m.specular) + v3(m.metal_tint) * (tint - DVec3::ONE);
     let e = to_eye(scene, p).try_normalize().unwrap_or(n);
     let pw = m.shininess as f64;
     let (mut diffuse, mut highlight, mut lecture) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);

@@ -254,6 +254,10 @@ pub struct Material {
     /// Textured shading discards the fragments whose texture alpha (bilinear, linear) is
     /// below this, in [0, 1] (glTF's `alphaMode` MASK); `None`: every fragment is kept.
     pub alpha_cutoff: Option<f32>,
+    /// The share of `specular` a vertex colour scales, per channel: a glTF metal's highlight
+    /// is its base colour, which COLOR_0 multiplies, so with tint t the highlight colour is
+    /// specular + metal_tint · (t − 1). 0 for every material but a glTF metallic one.
+    pub metal_tint: [f32; 3],
 }
 
 impl Default for Material {
@@ -265,6 +269,7 @@ impl Default for Material {
             gooch: Gooch::default(),
             texture: None,
             alpha_cutoff: None,
+            metal_tint: [0.0; 3],
         }
     }
 }

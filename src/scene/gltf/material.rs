@@ -37,6 +37,8 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
     let mut material = Material {
         color: base.map(|c| c * (1.0 - metallic)),
         specular: base.map(|c| 0.04 + (c - 0.04) * metallic),
+        // F0 = mix(0.04, baseColor · COLOR_0, metallic): COLOR_0 scales the metal's share.
+        metal_tint: base.map(|c| c * metallic),
         shininess: shininess(pbr.roughness_factor()),
         ..Material::default()
     };
