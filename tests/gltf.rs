@@ -1168,3 +1168,56 @@ fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
     }
     assert_clean(r);
 }
+
+/// Morph targets at the default weights: the mesh's, or a node's own, which win; each
+/// target's displacements times its weight added to the base. Animated weights are not
+/// applied, and say so.
+#[test]
+fn morph_targets_are_drawn_at_their_default_weights() {
+    let dir = out_dir("gltf-morph");
+    let mut b = Builder::new();
+    let base = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let pos = b.floats(&base);
+    let ix = b.indices(&[0, 1, 2]);
+    let up = b.floats(&[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 2.0, 0.0]]);
+    let out = b.floats(&[[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
+    let scalars = |b: &mut Builder, v: &[f32]| {
+        let bytes: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(&bytes, 5126, "SCALAR", v.len(), json!({"min": [0.0], "max": [1.0]}))
+    };
+    let (times, keys) = (scalars(&mut b, &[0.0, 1.0]), scalars(&mut b, &[0.0, 0.0, 1.0, 1.0]));
+    let rest = json!({
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos}, "indices": ix,
+            "targets": [{"POSITION": up}, {"POSITION": out}]}], "weights": [0.5, 0.25]}],
+        "nodes": [{"mesh": 0}, {"mesh": 0, "weights": [1.0, 0.0], "translation": [5.0, 0.0, 0.0]}],
+        "scenes": [{"nodes": [0, 1]}],
+    });
+    let s = Scene::from_gltf(&write(&dir, "morph.gltf", &b.document(rest.clone()))).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // The node at x = 5 has weights of its own.
+    let positions = |own: bool| {
+        let o = s.objects.iter().find(|o| (o.transform.w_axis.x == 5.0) == own).unwrap();
+        let mut p = o.mesh.positions.clone();
+        p.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        p
+    };
+    // The mesh's weights: (1,0,0) + 0.25·(4,0,0) and (0,1,0) + 0.5·(0,2,0).
+    assert_eq!(
+        positions(false),
+        vec![[0.0, 0.0, 0.0], [0.0, 2.0, 0.0], [2.0, 0.0, 0.0]]
+    );
+    assert_eq!(positions(true), vec![[0.0, 0.0, 0.0], [0.0, 3.0, 0.0], [1.0, 0.0, 0.0]]);
+    let animated = merged(
+        rest,
+        json!({"animations": [{"samplers": [{"input": times, "output": keys}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]}),
+    );
+    let s = Scene::from_gltf(&write(&dir, "animated.gltf", &b.document(animated))).unwrap();
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("animated morph target weights are not applied")),
+        "{:?}",
+        s.warnings
+    );
+}

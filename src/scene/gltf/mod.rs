@@ -128,7 +128,8 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
     };
     let mut scene = Scene::lecture_sphere(2)?;
     scene.objects.clear();
-    let mut meshes: Vec<Option<Vec<PrimitiveMesh>>> = vec![None; document.meshes().len()];
+    // Each mesh read once per set of morph weights its nodes give it.
+    let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
     let mut notes = Vec::new();
     let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
@@ -170,11 +171,14 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             lights.push((node.index(), light));
         }
         if let Some(m) = node.mesh() {
-            let slot = &mut meshes[m.index()];
-            if slot.is_none() {
-                *slot = Some(read_mesh(&src, &m, &mut skipped, &mut notes)?);
+            // The node's morph weights, else the mesh's, else none.
+            let weights: Vec<f32> = node.weights().or(m.weights()).unwrap_or(&[]).to_vec();
+            let key = (m.index(), weights.iter().map(|w| w.to_bits()).collect());
+            if !meshes.contains_key(&key) {
+                let read = read_mesh(&src, &m, &weights, &mut skipped, &mut notes)?;
+                meshes.insert(key.clone(), read);
             }
-            for p in slot.iter().flatten() {
+            for p in meshes.get(&key).into_iter().flatten() {
                 paths.push(path_to.clone());
                 scene.objects.push(Object {
                     source: MeshSource::File(path.to_path_buf()),
@@ -224,7 +228,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
     }
     if morphs {
         scene.warnings.push(format!(
-            "{}: morph target weights are not applied; the rest shape is drawn",
+            "{}: animated morph target weights are not applied; the default weights are drawn",
             path.display()
         ));
     }
@@ -334,6 +338,7 @@ struct PrimitiveMesh {
 fn read_mesh(
     src: &Source,
     m: &gltf::Mesh,
+    weights: &[f32],
     skipped: &mut Vec<String>,
     notes: &mut Vec<String>,
 ) -> Result<Vec<PrimitiveMesh>> {
@@ -350,7 +355,7 @@ fn read_mesh(
         let position = p
             .get(&gltf::Semantic::Positions)
             .ok_or_else(|| located(src.path, &attr("POSITION"), "missing"))?;
-        let positions = read_floats::<3>(src, &position, &attr("POSITION"))?;
+        let mut positions = read_floats::<3>(src, &position, &attr("POSITION"))?;
         let n = positions.len();
         let same_length = |v: &Vec<[f32; 3]>, name: &str| -> Result<()> {
             match v.len() == n {
@@ -362,10 +367,34 @@ fn read_mesh(
                 )),
             }
         };
-        let normals = match p.get(&gltf::Semantic::Normals) {
+        let mut normals = match p.get(&gltf::Semantic::Normals) {
             Some(a) => Some(read_floats::<3>(src, &a, &attr("NORMAL"))?),
             None => None,
         };
+        // Morph targets at their weights: each target's displacements, times its weight, added.
+        for (k, target) in p.morph_targets().enumerate() {
+            let w = weights.get(k).copied().unwrap_or(0.0);
+            if w == 0.0 {
+                continue;
+            }
+            let at = |name: &str| format!("{at}.targets[{k}].{name}");
+            let mut add = |into: &mut Vec<[f32; 3]>, a: Option<gltf::Accessor>, name: &str| -> Result<()> {
+                let Some(a) = a else { return Ok(()) };
+                let d = read_floats::<3>(src, &a, &at(name))?;
+                if d.len() != into.len() {
+                    let message = format!("{} elements for {} vertices", d.len(), into.len());
+                    return Err(located(src.path, &at(name), message));
+                }
+                for (v, d) in into.iter_mut().zip(d) {
+                    *v = std::array::from_fn(|c| v[c] + w * d[c]);
+                }
+                Ok(())
+            };
+            add(&mut positions, target.positions(), "POSITION")?;
+            if let Some(nrm) = normals.as_mut() {
+                add(nrm, target.normals(), "NORMAL")?;
+            }
+        }
         let (set, transform) = material::texcoord_set(&p.material());
         let uv_name = format!("TEXCOORD_{set}");
         let texcoords = match p.get(&gltf::Semantic::TexCoords(set)) {
