@@ -32,10 +32,11 @@ use crate::{Error, Result};
 use accessor::{read_floats, read_indices};
 
 /// The extensions a file may require: those read here.
-pub const SUPPORTED_EXTENSIONS: [&str; 4] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
     "KHR_mesh_quantization",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_materials_unlit",
     "EXT_meshopt_compression",
 ];
 
@@ -378,7 +379,7 @@ fn read_mesh(
                 continue;
             }
             let at = |name: &str| format!("{at}.targets[{k}].{name}");
-            let mut add = |into: &mut Vec<[f32; 3]>, a: Option<gltf::Accessor>, name: &str| -> Result<()> {
+            let add = |into: &mut Vec<[f32; 3]>, a: Option<gltf::Accessor>, name: &str| -> Result<()> {
                 let Some(a) = a else { return Ok(()) };
                 let d = read_floats::<3>(src, &a, &at(name))?;
                 if d.len() != into.len() {
