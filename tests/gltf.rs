@@ -1221,3 +1221,29 @@ fn morph_targets_are_drawn_at_their_default_weights() {
         s.warnings
     );
 }
+
+/// A skin is not applied: the rest pose is drawn, with one warning naming the first skin.
+#[test]
+fn a_skin_draws_the_rest_pose_and_names_itself() {
+    let dir = out_dir("gltf-skin");
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.5; 3]);
+    let doc = merged(
+        b.document(rest),
+        json!({"nodes": [{"mesh": 0, "skin": 0}, {"name": "root"}], "skins": [{"name": "rig", "joints": [1]}],
+            "scenes": [{"nodes": [0, 1]}]}),
+    );
+    let s = Scene::from_gltf(&write(&dir, "skin.gltf", &doc)).unwrap();
+    let said: Vec<&String> = s
+        .warnings
+        .iter()
+        .filter(|w| w.contains("skins are not applied"))
+        .collect();
+    assert_eq!(said.len(), 1, "{:?}", s.warnings);
+    assert!(said[0].contains("skins[0] (\"rig\"), of 1"), "{}", said[0]);
+    assert_eq!(
+        s.objects[0].mesh.positions,
+        ashade::mesh::cube().positions,
+        "the rest pose"
+    );
+}

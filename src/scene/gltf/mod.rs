@@ -233,10 +233,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             path.display()
         ));
     }
-    if document.skins().next().is_some() {
+    if let Some(skin) = document.skins().next() {
+        let name = skin.name().map_or(String::new(), |n| format!(" ({n:?})"));
         scene.warnings.push(format!(
-            "{}: skins are not applied; the rest pose is drawn",
-            path.display()
+            "{}: skins are not applied (first at skins[{}]{name}, of {}); the rest pose is drawn",
+            path.display(),
+            skin.index(),
+            document.skins().len()
         ));
     }
     scene.animation = scene.animations.first().cloned();
