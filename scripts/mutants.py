@@ -36,7 +36,7 @@ MUTATIONS = [
     ("lecture specular strength 1.0", [("shaders/common.glsl",
      "lecture += 0.5 * specPow", "lecture += 1.0 * specPow")]),
     ("flat lit at the vertex, not the centroid", [("shaders/mesh.vert",
-     "vecColor = shade(n, faceCentre);", "vecColor = shade(n, world.xyz);")]),
+     "vecColor = shade(n, faceCentre, tint);", "vecColor = shade(n, world.xyz, tint);")]),
     ("silhouette test sign flipped", [("shaders/edge.vert",
      "if (facing > 0.0) {", "if (facing < 0.0) {")]),
     ("point-lit flat without its centroid variant", [("src/render/program.rs",

@@ -149,38 +149,18 @@ impl PyMesh {
                 let bad = wide.iter().find(|&&i| i < 0 || i as usize >= n).copied().unwrap_or(-1);
                 invalid(format!("indices: {bad} is not a vertex (the mesh has {n})"))
             })?;
-        let normals = match normals {
-            Some(a) => {
-                let given = triples(rows::<f32>(a, "normals", 3, false)?);
-                if given.len() != n {
-                    return Err(invalid(format!("normals: {} for {n} positions", given.len())));
-                }
-                Some(given)
+        // An optional per-vertex array of `width` components, one row per position.
+        let per_vertex = |a: Option<&Bound<'_, PyAny>>, what: &str, width: usize| -> PyResult<Option<Vec<f32>>> {
+            let Some(a) = a else { return Ok(None) };
+            let v = rows::<f32>(a, what, width, false)?;
+            match v.len() / width == n {
+                true => Ok(Some(v)),
+                false => Err(invalid(format!("{what}: {} for {n} positions", v.len() / width))),
             }
-            None => None,
         };
-        let texcoords = match uvs {
-            Some(a) => {
-                let uv: Vec<[f32; 2]> = (rows::<f32>(a, "uvs", 2, false)?.chunks_exact(2))
-                    .map(|c| [c[0], c[1]])
-                    .collect();
-                if uv.len() != n {
-                    return Err(invalid(format!("uvs: {} for {n} positions", uv.len())));
-                }
-                Some(uv)
-            }
-            None => None,
-        };
-        let colors = match colors {
-            Some(a) => {
-                let rgb = triples(rows::<f32>(a, "colors", 3, false)?);
-                if rgb.len() != n {
-                    return Err(invalid(format!("colors: {} for {n} positions", rgb.len())));
-                }
-                Some(rgb)
-            }
-            None => None,
-        };
+        let normals = per_vertex(normals, "normals", 3)?.map(triples);
+        let texcoords = per_vertex(uvs, "uvs", 2)?.map(|v| v.chunks_exact(2).map(|c| [c[0], c[1]]).collect());
+        let colors = per_vertex(colors, "colors", 3)?.map(triples);
         let mut mesh = ashade::mesh::Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
         guarded(|| mesh.validate())?;
