@@ -172,8 +172,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             lights.push((node.index(), light));
         }
         if let Some(m) = node.mesh() {
-            // The node's morph weights, else the mesh's, else none.
-            let weights: Vec<f32> = node.weights().or(m.weights()).unwrap_or(&[]).to_vec();
+            // The node's morph weights, else the mesh's, else none (and none where no
+            // primitive has targets, so a mesh is read once whatever its nodes say).
+            let morphs = m.primitives().any(|p| p.morph_targets().next().is_some());
+            let weights: Vec<f32> = match morphs {
+                true => node.weights().or(m.weights()).unwrap_or(&[]).to_vec(),
+                false => Vec::new(),
+            };
             let key = (m.index(), weights.iter().map(|w| w.to_bits()).collect());
             if !meshes.contains_key(&key) {
                 let read = read_mesh(&src, &m, &weights, &mut skipped, &mut notes)?;
