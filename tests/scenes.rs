@@ -104,6 +104,31 @@ fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
     assert_clean(r);
 }
 
+/// A mesh with vertex colours has a vertex format, and so a pipeline, of its own: beside the
+/// same mode without them the plan lists both, as preparing creates both.
+#[test]
+fn vertex_colours_plan_a_pipeline_of_their_own() {
+    let mut scene = Scene::lecture_sphere(8).unwrap();
+    let mut coloured = scene.objects[0].clone();
+    let mut mesh = (*coloured.mesh).clone();
+    mesh.colors = Some(vec![[0.5, 1.0, 0.25]; mesh.positions.len()]);
+    coloured.mesh = std::sync::Arc::new(mesh);
+    scene.objects.push(coloured);
+    let mut r = renderer();
+    let plan = r.plan(&scene);
+    let names: Vec<&str> = plan.pipelines.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["face × lambert, 1 light", "face × lambert × vertex colour, 1 light"]
+    );
+    assert!(plan.pipelines[1].attributes.contains(&"face colour"), "{plan}");
+    let prepared = r.prepare(&scene).unwrap();
+    assert_eq!(r.pipelines_created(), plan.pipelines.len());
+    assert_eq!(prepared.uploaded_bytes(), plan.upload_bytes(), "{plan}");
+    drop(prepared);
+    assert_clean(r);
+}
+
 #[test]
 fn bad_scene_files_give_one_line_with_line_and_column() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-scenes");

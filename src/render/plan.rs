@@ -141,7 +141,7 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
             object.mesh.colors.is_some(),
             NormalFormat::default(),
         );
-        let name = pipeline_name(s, scene.lights.len());
+        let name = pipeline_name(s, format.colors, scene.lights.len());
         if !pipelines.iter().any(|p| p.name == name) {
             pipelines.push(PlannedPipeline {
                 name,
@@ -202,12 +202,13 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
 }
 
 /// A mesh pipeline's name in the plan, e.g. `face × lambert, 1 light`.
-fn pipeline_name(s: Shading, lights: usize) -> String {
+fn pipeline_name(s: Shading, colors: bool, lights: usize) -> String {
     format!(
-        "{:?} × {}{}, {lights} light{}",
+        "{:?} × {}{}{}, {lights} light{}",
         s.interpolation,
         model_name(s.model),
         if s.textured { " × texture" } else { "" },
+        if colors { " × vertex colour" } else { "" },
         if lights == 1 { "" } else { "s" }
     )
     .to_lowercase()
