@@ -24,12 +24,8 @@ impl PngCompression {
     pub const ALL: [PngCompression; 3] = [PngCompression::Fast, PngCompression::Default, PngCompression::Best];
 
     /// The name `--png-compression` takes.
-    pub fn name(self) -> &'static str {
-        match self {
-            PngCompression::Fast => "fast",
-            PngCompression::Default => "default",
-            PngCompression::Best => "best",
-        }
+    pub fn name(self) -> String {
+        crate::shading::name_of(&self)
     }
 
     /// The `image` PNG encoder settings this compression stands for.

@@ -101,16 +101,9 @@ impl Preset {
         Preset::Gooch,
     ];
 
-    /// The preset's name as `--mode` spells it (clap's kebab-case of the variant).
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Flat => "flat",
-            Preset::Gouraud => "gouraud",
-            Preset::Phong => "phong",
-            Preset::BlinnPhong => "blinn-phong",
-            Preset::Textured => "textured",
-            Preset::Gooch => "gooch",
-        }
+    /// The preset's name as `--mode` spells it.
+    pub fn name(self) -> String {
+        name_of(&self)
     }
 
     /// What the preset means.
@@ -138,8 +131,14 @@ impl Preset {
 
 impl fmt::Display for Preset {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.write_str(&self.name())
     }
+}
+
+/// `v`'s name as the command line spells it (clap's kebab-case of the variant).
+pub fn name_of<T: ValueEnum>(v: &T) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// Parses `s` as one of `T`'s names (as `--help` lists them), or says which it expected; `what`

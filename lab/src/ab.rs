@@ -204,7 +204,7 @@ pub fn culling_ab(
             rows.push(CullRow {
                 scene: name.clone(),
                 triangles: s.triangle_count(),
-                mode: mode.name().into(),
+                mode: mode.name(),
                 size: size_name(size),
                 choice,
                 before_ms: t[2],
@@ -335,7 +335,7 @@ pub fn normals_ab(
             }
             let max_difference = max_step(&images[0], &images[1]);
             rows.push(NormalsRow {
-                mode: mode.name().into(),
+                mode: mode.name(),
                 stacks: n,
                 size: size_name(size),
                 f32_ms: t[0],

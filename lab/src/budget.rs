@@ -154,7 +154,7 @@ pub fn budget_grid(
                     .unwrap_or((0, 0.0, Sampling::plain(0), f64::NAN, 0.0));
                 rows.push(BudgetRow {
                     mesh: mesh.into(),
-                    mode: preset.name().into(),
+                    mode: preset.name(),
                     width: size.0,
                     height: size.1,
                     distance,

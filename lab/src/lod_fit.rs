@@ -94,7 +94,7 @@ pub fn lod_calibration(
             for (_, lod, s, rmse, _) in measure_lods(r, cfg, &scene, &samples)? {
                 rows.push(LodRow {
                     mesh: mesh.into(),
-                    mode: preset.name().into(),
+                    mode: preset.name(),
                     width: size.0,
                     height: size.1,
                     distance,

@@ -59,7 +59,7 @@ pub fn mesh_order(
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default(),
                 triangles,
-                mode: mode.name().into(),
+                mode: mode.name(),
                 file_order_ms: times[0],
                 optimized_ms: times[1],
                 same_image: images[0] == images[1],

@@ -97,7 +97,7 @@ pub fn solid_views_at(
                     let (all, shading) = frame_error(&frame, &boxed, &centre);
                     rows.push(ViewRow {
                         solid: solid.into(),
-                        mode: preset.name().into(),
+                        mode: preset.name(),
                         stacks: n,
                         samples: s,
                         width: size.0,

@@ -404,7 +404,7 @@ fn cell_rows(
         let (all, interior) = frame_error(&t.last, boxed, centre);
         let (q1, median, q3) = t.wall;
         rows.push(BenchRow {
-            mode: preset.name().into(),
+            mode: preset.name(),
             stacks,
             samples,
             width: size.0,

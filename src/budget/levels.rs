@@ -8,6 +8,7 @@ use super::{lod_models, ModeModel, Sampling, View, LOD_ERRORS, TESSELLATIONS};
 use crate::mesh::Mesh;
 use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Object, Scene};
+use crate::shading::Preset;
 
 /// An object's projected radius in pixels: its world bounding sphere seen from the camera.
 pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
@@ -193,17 +194,17 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling
 }
 
 /// The preset whose fitted model stands for `o`'s shading.
-pub(super) fn preset_name(o: &Object) -> &'static str {
+pub(super) fn nearest_preset(o: &Object) -> Preset {
     use crate::shading::{Interpolation, Model};
     let s = o.shading;
     if s.textured {
-        return "textured";
+        return Preset::Textured;
     }
     match (s.interpolation, s.model) {
-        (Interpolation::Face, _) => "flat",
-        (Interpolation::Vertex, _) => "gouraud",
-        (_, Model::Phong) | (_, Model::Lecture) => "phong",
-        (_, Model::BlinnPhong) | (_, Model::Lambert) | (_, Model::Unlit) => "blinn-phong",
-        (_, Model::Gooch) => "gooch",
+        (Interpolation::Face, _) => Preset::Flat,
+        (Interpolation::Vertex, _) => Preset::Gouraud,
+        (_, Model::Phong) | (_, Model::Lecture) => Preset::Phong,
+        (_, Model::BlinnPhong) | (_, Model::Lambert) | (_, Model::Unlit) => Preset::BlinnPhong,
+        (_, Model::Gooch) => Preset::Gooch,
     }
 }

@@ -40,7 +40,7 @@ pub use calibrate::{
     calibrate, full_mesh_reference, needs_calibration, on_camera, simplified_shared, Calibration, MEASURED_UP_TO,
 };
 pub use levels::{bounding_sphere, projected_radius, silhouette_px};
-use levels::{contrast, options, preset_name, Options};
+use levels::{contrast, nearest_preset, options, Options};
 pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
 
 /// The stacks (or torus segments) a budget chooses from.
@@ -249,7 +249,7 @@ impl Setup {
             .iter()
             .enumerate()
             .filter_map(|(k, o)| {
-                let m = model.mode(preset_name(o)).or(fallback)?;
+                let m = model.mode(&nearest_preset(o).name()).or(fallback)?;
                 let view = View {
                     width: w,
                     height: h,
@@ -515,15 +515,15 @@ mod tests {
         // several, with 1/4 and 1/2/4/8 samples.
         for preset in Preset::ALL {
             let s = canonical(preset);
-            assert_monotone(preset.name(), &s, &[1, 4]);
-            assert_monotone(preset.name(), &s, &[1, 2, 4, 8]);
+            assert_monotone(&preset.name(), &s, &[1, 4]);
+            assert_monotone(&preset.name(), &s, &[1, 2, 4, 8]);
             let mut two = s.clone();
             let mut far = two.objects[0].clone();
             far.source = MeshSource::Torus { segments: 8 };
             far.mesh = std::sync::Arc::new(crate::mesh::torus(8).unwrap());
             far.transform = glam::DMat4::from_translation(glam::DVec3::new(1.5, 0.0, -4.0));
             two.objects.push(far);
-            assert_monotone(preset.name(), &two, &[1, 4]);
+            assert_monotone(&preset.name(), &two, &[1, 4]);
         }
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models/spot/spot.obj");
         for preset in [Preset::Flat, Preset::Phong, Preset::Textured] {
@@ -551,7 +551,7 @@ mod tests {
         // Over the levels the chooser picks from (the full mesh, then LOD_ERRORS finest to
         // coarsest), at one sample and at four, in a thumbnail and a large view.
         for preset in Preset::ALL {
-            let sphere = model().mode(preset.name()).expect("a sphere model per mode");
+            let sphere = model().mode(&preset.name()).expect("a sphere model per mode");
             let lod = lod_models()
                 .iter()
                 .find(|l| l.mode == preset.name())

@@ -38,8 +38,9 @@ use crate::metrics::{
 };
 use crate::reference::{exact_supersampled, rasterize_with_margin};
 use crate::scene::{Light, MeshSource, OutputFormat};
-use crate::shading::Preset;
+use crate::shading::{name_of, Preset};
 use crate::{Renderer, Result, Scene};
+use clap::ValueEnum as _;
 
 /// What a case must meet.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,7 +61,7 @@ pub const IMAGE_TOLERANCE: Tolerance = Tolerance {
 };
 
 /// The mesh a matrix case draws.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Shape {
     /// The canonical unit sphere, 24 stacks.
     Sphere,
@@ -72,21 +73,8 @@ pub enum Shape {
     Spot,
 }
 
-impl Shape {
-    const ALL: [Shape; 4] = [Shape::Sphere, Shape::Torus, Shape::Cube, Shape::Spot];
-
-    fn name(self) -> &'static str {
-        match self {
-            Shape::Sphere => "sphere",
-            Shape::Torus => "torus",
-            Shape::Cube => "cube",
-            Shape::Spot => "spot",
-        }
-    }
-}
-
 /// The lights a case shines.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Lights {
     /// The canonical distant light toward normalize(1, 1, 1), colour 0.8.
     Distant,
@@ -97,16 +85,6 @@ pub enum Lights {
 }
 
 impl Lights {
-    const ALL: [Lights; 3] = [Lights::Distant, Lights::Point, Lights::Two];
-
-    fn name(self) -> &'static str {
-        match self {
-            Lights::Distant => "distant",
-            Lights::Point => "point",
-            Lights::Two => "two",
-        }
-    }
-
     fn of(self, scene: &Scene) -> Vec<Light> {
         let target = scene.camera.target;
         let d = (scene.camera.eye - target).length();
@@ -176,10 +154,10 @@ pub const MSAA_COUNTS: [u32; 6] = [2, 4, 8, 16, 32, 64];
 pub fn cases() -> Vec<Case> {
     let mut out = Vec::new();
     for preset in Preset::ALL {
-        for shape in Shape::ALL {
-            for lights in Lights::ALL {
+        for &shape in Shape::value_variants() {
+            for &lights in Lights::value_variants() {
                 out.push(Case {
-                    name: format!("matrix.{}.{}.{}.1x", preset.name(), shape.name(), lights.name()),
+                    name: format!("matrix.{}.{}.{}.1x", preset.name(), name_of(&shape), name_of(&lights)),
                     spec: Spec::Matrix { preset, shape, lights },
                 });
             }
@@ -215,7 +193,10 @@ pub fn cases() -> Vec<Case> {
         (Some(Preset::Gooch), "orthographic"),
     ] {
         out.push(Case {
-            name: format!("gltf.{}.sphere.{camera}.1x", preset.map_or("material", |p| p.name())),
+            name: format!(
+                "gltf.{}.sphere.{camera}.1x",
+                preset.map_or("material".into(), Preset::name)
+            ),
             spec: Spec::Gltf { preset, camera },
         });
     }

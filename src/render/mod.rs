@@ -253,7 +253,7 @@ impl Renderer {
     /// Writes slot `slot`'s uniform blocks from `scene`, and decides for its camera what each
     /// object's frame culls.
     fn write_uniforms(p: &mut Prepared, slot: usize, scene: &Scene) -> Result<()> {
-        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+        let aspect = scene.aspect();
         p.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object, k)?;

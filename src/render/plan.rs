@@ -17,7 +17,7 @@ use std::sync::Arc;
 use super::pack::Provoking;
 use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
 use super::{choose_cull, edge_layout, Cull, CullChoice, NormalFormat, SceneAnalysis};
-use crate::shading::{Model, Shading};
+use crate::shading::{name_of, Shading};
 use crate::Scene;
 
 /// One pipeline the scene needs.
@@ -107,17 +107,6 @@ impl Plan {
     }
 }
 
-fn model_name(m: Model) -> &'static str {
-    match m {
-        Model::Lambert => "lambert",
-        Model::Phong => "phong",
-        Model::BlinnPhong => "blinn-phong",
-        Model::Gooch => "gooch",
-        Model::Lecture => "lecture",
-        Model::Unlit => "unlit",
-    }
-}
-
 /// The plan for `scene`, with uniform blocks aligned to `uniform_alignment` bytes (the
 /// device's `minUniformBufferOffsetAlignment`), on a device that copies frames to a readback
 /// buffer.
@@ -204,14 +193,13 @@ pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> P
 /// A mesh pipeline's name in the plan, e.g. `face × lambert, 1 light`.
 fn pipeline_name(s: Shading, colors: bool, lights: usize) -> String {
     format!(
-        "{:?} × {}{}{}, {lights} light{}",
-        s.interpolation,
-        model_name(s.model),
+        "{} × {}{}{}, {lights} light{}",
+        name_of(&s.interpolation),
+        name_of(&s.model),
         if s.textured { " × texture" } else { "" },
         if colors { " × vertex colour" } else { "" },
         if lights == 1 { "" } else { "s" }
     )
-    .to_lowercase()
 }
 
 /// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them.
@@ -242,7 +230,7 @@ fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResou
 
 /// Per object, what its draw culls and why, from the same analysis `prepare` uses.
 fn culling(scene: &Scene) -> Vec<(String, CullChoice)> {
-    let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+    let aspect = scene.aspect();
     let analysis = SceneAnalysis::of(scene);
     scene
         .objects

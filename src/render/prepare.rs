@@ -386,7 +386,7 @@ impl Renderer {
         pass_key: PassKey,
     ) -> Result<()> {
         let object = &scene.objects[k];
-        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+        let aspect = scene.aspect();
         let started = Instant::now();
         let fact = analysis.facts(k, object);
         b.adjacency_time += started.elapsed();

@@ -340,7 +340,7 @@ impl DrawUniforms {
     /// The block of `object`, the scene's object number `index`.
     pub(super) fn new(scene: &Scene, object: &Object, index: usize) -> Result<DrawUniforms> {
         let cam = &scene.camera;
-        let aspect = scene.size.0 as f64 / scene.size.1 as f64;
+        let aspect = scene.aspect();
         // Camera-relative in f64: subtract the eye before anything becomes f32.
         let model = DMat4::from_translation(-cam.eye) * object.transform;
         let normal = DMat4::from_mat3(object.normal_matrix()?);

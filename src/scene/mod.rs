@@ -379,6 +379,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Width over height of the output.
+    pub fn aspect(&self) -> f64 {
+        self.size.0 as f64 / self.size.1 as f64
+    }
+
     /// Whether fragments run once per sample: [`Scene::sample_shading`] with more than one.
     pub fn shades_per_sample(&self) -> bool {
         self.sample_shading && self.samples > 1
@@ -444,7 +449,7 @@ impl Scene {
             warnings,
         } = mesh::load_obj_with(path, None, policy)?;
         let (lo, hi) = mesh.bounds();
-        scene.camera = Camera::framing(lo, hi, 45.0, scene.size.0 as f64 / scene.size.1 as f64);
+        scene.camera = Camera::framing(lo, hi, 45.0, scene.aspect());
         let object = &mut scene.objects[0];
         object.source = MeshSource::File(path.to_path_buf());
         object.mesh = Arc::new(mesh);
@@ -597,7 +602,7 @@ impl Scene {
                 (lo, hi) = (lo.min(w), hi.max(w));
             }
         }
-        self.camera = Camera::framing(lo, hi, 45.0, self.size.0 as f64 / self.size.1 as f64);
+        self.camera = Camera::framing(lo, hi, 45.0, self.aspect());
     }
 
     /// Shades every object with a preset, silhouettes included (on for Gooch, off otherwise).
