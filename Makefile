@@ -46,6 +46,7 @@ check-fresh: deps
 
 lint:
 	cargo fmt --all -- --check
+	python3 scripts/module-cycles.py
 	cargo clippy --workspace --all-targets --features ashade/fault-injection -- -D warnings
 
 # Breaks one thing at a time, reports which tests and conform cases catch it, and writes docs/testing/mutants.md (about 45 minutes).

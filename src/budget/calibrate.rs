@@ -14,10 +14,9 @@
 //! rate the two show (see [`carried`]). Images at most [`MEASURED_UP_TO`] pixels high are
 //! measured at their own size instead.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
-use super::levels::Options;
+use super::levels::{simplified_shared, Options};
 use super::{Sampling, LOD_ERRORS};
 use crate::mesh::Mesh;
 use crate::reference::RefImage;
@@ -73,23 +72,6 @@ impl Calibration {
 /// Whether choosing for `scene` measures thumbnails first: it has an OBJ mesh.
 pub fn needs_calibration(scene: &Scene) -> bool {
     scene.objects.iter().any(|o| matches!(o.source, MeshSource::File(_)))
-}
-
-/// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
-pub fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
-    /// (the mesh's fingerprint, level).
-    type Key = (u64, u32);
-    static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Mesh>>>> = OnceLock::new();
-    let key = (mesh.fingerprint(), e.to_bits());
-    let cache = CACHE.get_or_init(Default::default);
-    if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
-        return m;
-    }
-    let lod = Arc::new(mesh.simplified(e).0);
-    if let Ok(mut c) = cache.lock() {
-        c.insert(key, lod.clone());
-    }
-    lod
 }
 
 /// Draws `scene`'s only object at `size` against its full mesh's 16-sample reference: each

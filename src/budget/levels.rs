@@ -2,6 +2,9 @@
 //! its own mesh), each with its predicted share of the image's error, and how the object lands
 //! in the image (projected radius, silhouette length, contrast).
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
 use glam::DVec3;
 
 use super::{lod_models, ModeModel, Sampling, View, LOD_ERRORS, TESSELLATIONS};
@@ -73,7 +76,7 @@ pub(super) struct Options {
 /// once per process and shared with the thumbnails that measure the levels).
 fn lod_triangle_constant(mesh: &Mesh) -> f64 {
     let anchor = 1.0 / 1024.0;
-    super::simplified_shared(mesh, anchor).triangle_count() as f64 * anchor as f64
+    simplified_shared(mesh, anchor).triangle_count() as f64 * anchor as f64
 }
 
 /// The projected length, in pixels, of the silhouette edges of `o`'s mesh seen from the
@@ -191,6 +194,23 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling
         share,
         measured_on: None,
     }
+}
+
+/// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
+pub fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
+    /// (the mesh's fingerprint, level).
+    type Key = (u64, u32);
+    static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Mesh>>>> = OnceLock::new();
+    let key = (mesh.fingerprint(), e.to_bits());
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
+        return m;
+    }
+    let lod = Arc::new(mesh.simplified(e).0);
+    if let Ok(mut c) = cache.lock() {
+        c.insert(key, lod.clone());
+    }
+    lod
 }
 
 /// The preset whose fitted model stands for `o`'s shading.

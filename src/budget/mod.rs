@@ -36,10 +36,8 @@ use std::sync::OnceLock;
 use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Scene};
 use calibrate::measured;
-pub use calibrate::{
-    calibrate, full_mesh_reference, needs_calibration, on_camera, simplified_shared, Calibration, MEASURED_UP_TO,
-};
-pub use levels::{bounding_sphere, projected_radius, silhouette_px};
+pub use calibrate::{calibrate, full_mesh_reference, needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
+pub use levels::{bounding_sphere, projected_radius, silhouette_px, simplified_shared};
 use levels::{contrast, nearest_preset, options, Options};
 pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
 

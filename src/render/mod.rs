@@ -34,9 +34,9 @@ mod target;
 pub use analysis::SceneAnalysis;
 pub(crate) use cull::choose as choose_cull;
 pub use cull::{Cull, CullChoice, CullReason};
-pub(crate) use pack::edge_layout;
-pub use pack::NormalFormat;
 pub use prepare::{PrepareOptions, Prepared};
+pub(crate) use program::edge_layout;
+pub use program::NormalFormat;
 pub use target::Readback;
 
 use std::collections::HashMap;

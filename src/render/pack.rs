@@ -11,24 +11,9 @@
 //! colour: the image is the one three vertices per triangle would give, from about one vertex
 //! per triangle.
 
-use ash::vk;
-
-use super::program::VertexFormat;
+use super::program::{NormalFormat, VertexFormat};
 use crate::mesh::Mesh;
-use crate::vk::VertexLayout;
 use crate::{Error, Result};
-
-/// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
-/// (`ashade-lab ab` times both and measures their error against the exact sphere).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
-pub enum NormalFormat {
-    /// Three 32-bit floats (12 bytes).
-    #[default]
-    F32,
-    /// Octahedral encoding in two 16-bit SNORM components (4 bytes); the decoded direction is
-    /// within 7e-5 rad of the original (6.4e-5 is the worst seen over random directions).
-    Oct16,
-}
 
 /// The octahedral code of unit vector `n`, as two SNORM16 values packed low-first in a u32.
 pub(crate) fn oct16(n: [f32; 3]) -> u32 {
@@ -41,15 +26,6 @@ pub(crate) fn oct16(n: [f32; 3]) -> u32 {
     }
     let q = |c: f64| ((c.clamp(-1.0, 1.0) * 32767.0).round() as i16) as u16 as u32;
     q(u) | (q(v) << 16)
-}
-
-/// The layout of the silhouette edge lines: position, edge midpoint, two face normals.
-pub(crate) fn edge_layout() -> VertexLayout {
-    let f3 = vk::Format::R32G32B32_SFLOAT;
-    VertexLayout {
-        stride: 48,
-        attributes: vec![(0, f3, 0), (1, f3, 12), (2, f3, 24), (3, f3, 36)],
-    }
 }
 
 /// Two vertices per edge of `edges`, in `edge_layout()`; a boundary edge's n1 is zero.

@@ -9,8 +9,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec4};
 
-use super::pack::edge_layout;
-use super::{Cull, NormalFormat, Renderer};
+use super::{Cull, Renderer};
 use crate::scene::{Falloff, Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
 use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
@@ -94,6 +93,27 @@ fn variant(name: &'static str, suffix: &str) -> Result<&'static str> {
         .map(|(n, _)| *n)
         .find(|n| *n == wanted)
         .ok_or(Error::Internal(format!("no {suffix} variant of {name}")))
+}
+
+/// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
+/// (`ashade-lab ab` times both and measures their error against the exact sphere).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
+pub enum NormalFormat {
+    /// Three 32-bit floats (12 bytes).
+    #[default]
+    F32,
+    /// Octahedral encoding in two 16-bit SNORM components (4 bytes); the decoded direction is
+    /// within 7e-5 rad of the original (6.4e-5 is the worst seen over random directions).
+    Oct16,
+}
+
+/// The layout of the silhouette edge lines: position, edge midpoint, two face normals.
+pub(crate) fn edge_layout() -> VertexLayout {
+    let f3 = vk::Format::R32G32B32_SFLOAT;
+    VertexLayout {
+        stride: 48,
+        attributes: vec![(0, f3, 0), (1, f3, 12), (2, f3, 24), (3, f3, 36)],
+    }
 }
 
 /// What a pipeline draws.
