@@ -292,19 +292,19 @@ impl Loader<'_> {
                 super::MAX_LIGHTS
             )));
         }
+        let unit = |k: usize, d: &[f64; 3]| {
+            v3(*d)
+                .try_normalize()
+                .ok_or_else(|| self.err(format!("light {}: direction {d:?} has no length", k + 1)))
+        };
         lights
             .iter()
             .enumerate()
             .map(|(k, one)| match one {
-                LightFile::Directional { direction, color } => {
-                    let n = v3(*direction)
-                        .try_normalize()
-                        .ok_or_else(|| self.err(format!("light {}: direction {direction:?} has no length", k + 1)))?;
-                    Ok(Light::Directional {
-                        direction: n,
-                        color: color.unwrap_or([0.8; 3]),
-                    })
-                }
+                LightFile::Directional { direction, color } => Ok(Light::Directional {
+                    direction: unit(k, direction)?,
+                    color: color.unwrap_or([0.8; 3]),
+                }),
                 LightFile::Point {
                     position,
                     color,
@@ -325,9 +325,7 @@ impl Loader<'_> {
                     range,
                 } => Ok(Light::Spot {
                     position: v3(*position),
-                    direction: v3(*direction)
-                        .try_normalize()
-                        .ok_or_else(|| self.err(format!("light {}: direction {direction:?} has no length", k + 1)))?,
+                    direction: unit(k, direction)?,
                     inner_deg: inner_cone.unwrap_or(0.0),
                     outer_deg: outer_cone.unwrap_or(45.0),
                     color: color.unwrap_or([0.8; 3]),

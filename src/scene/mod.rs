@@ -493,63 +493,15 @@ impl Scene {
     /// Views the scene through the file's camera named `which`, or at index `which`
     /// (`--camera`); the error lists the cameras there are.
     pub fn use_camera(&mut self, which: &str) -> Result<()> {
-        let found = match which.parse::<usize>() {
-            Ok(i) => self.cameras.get(i),
-            Err(_) => self.cameras.iter().find(|(name, _)| name == which),
-        };
-        match found {
-            Some((_, c)) => {
-                self.camera = *c;
-                Ok(())
-            }
-            None => {
-                let names: Vec<String> = self
-                    .cameras
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (n, _))| format!("{i}: {n}"))
-                    .collect();
-                let there = if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(", ")
-                };
-                Err(Error::limit("camera", which, format!("a camera of the file ({there})")))
-            }
-        }
+        self.camera = pick(&self.cameras, |(n, _)| n, which, "camera", "a camera")?.1;
+        Ok(())
     }
 
     /// Plays the file's animation named `which`, or at index `which` (`--animation`); the
     /// error lists the animations there are.
     pub fn use_animation(&mut self, which: &str) -> Result<()> {
-        let found = match which.parse::<usize>() {
-            Ok(i) => self.animations.get(i),
-            Err(_) => self.animations.iter().find(|a| a.name == which),
-        };
-        match found {
-            Some(a) => {
-                self.animation = Some(a.clone());
-                Ok(())
-            }
-            None => {
-                let names: Vec<String> = self
-                    .animations
-                    .iter()
-                    .enumerate()
-                    .map(|(i, a)| format!("{i}: {}", a.name))
-                    .collect();
-                let there = if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(", ")
-                };
-                Err(Error::limit(
-                    "animation",
-                    which,
-                    format!("an animation of the file ({there})"),
-                ))
-            }
-        }
+        self.animation = Some(pick(&self.animations, |a| &a.name, which, "animation", "an animation")?.clone());
+        Ok(())
     }
 
     /// The scene at frame `k` of an animation: a file's animation sampled at k / fps, each
@@ -752,6 +704,28 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The item of `items` named `which`, or at index `which`; the error (about the `what`,
+/// `one` being "a camera", say) lists every item by index and name.
+fn pick<'a, T>(items: &'a [T], name: impl Fn(&T) -> &str, which: &str, what: &str, one: &str) -> Result<&'a T> {
+    let found = match which.parse::<usize>() {
+        Ok(i) => items.get(i),
+        Err(_) => items.iter().find(|t| name(t) == which),
+    };
+    found.ok_or_else(|| {
+        let names: Vec<String> = items
+            .iter()
+            .enumerate()
+            .map(|(i, t)| format!("{i}: {}", name(t)))
+            .collect();
+        let there = if names.is_empty() {
+            "none".into()
+        } else {
+            names.join(", ")
+        };
+        Error::limit(what, which, format!("{one} of the file ({there})"))
+    })
 }
 
 /// Builds the mesh a procedural source names. An OBJ source is loaded with its material by
