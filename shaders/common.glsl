@@ -29,6 +29,9 @@ layout(constant_id = 3) const int LIGHT_COUNT = 1;
 layout(constant_id = 4) const bool NORMAL_OCT = false;
 // Textured fragments whose alpha is below albedo.w are discarded (glTF's alphaMode MASK).
 layout(constant_id = 5) const bool ALPHA_MASK = false;
+// Some light is a point or a spot light: c_l is attenuated by distance and cone. Off, every
+// light is distant and its c_l reaches every point unchanged (the lecture's lights).
+layout(constant_id = 6) const bool ATTENUATED = true;
 #define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
@@ -87,7 +90,11 @@ float attenuation(int i, vec3 toLight, vec3 l) {
 // ambient 0.1 c_l per light, as its one light does.
 vec3 shade(vec3 n, vec3 pos, vec3 tint) {
     vec3 cr = albedo.rgb * tint;
+#ifdef VERTEX_ALBEDO
     vec3 cs = specular.rgb + metalTint.rgb * (tint - 1.0);
+#else
+    vec3 cs = specular.rgb;
+#endif
     if (MODEL == MODEL_UNLIT) {
         return cr;
     }
@@ -103,7 +110,7 @@ vec3 shade(vec3 n, vec3 pos, vec3 tint) {
         // Toward the light; a point light at the surface point itself falls back likewise.
         vec3 toLight = lightVec[i].xyz - lightVec[i].w * pos;
         vec3 l = safeNormalize(toLight, n);
-        vec3 cl = lightColor[i].rgb * attenuation(i, toLight, l);
+        vec3 cl = ATTENUATED ? lightColor[i].rgb * attenuation(i, toLight, l) : lightColor[i].rgb;
         float nl = dot(n, l);
         if (i == 0) {
             goochT = (1.0 + nl) * 0.5;

@@ -15,7 +15,8 @@
 //! of that many views around the scene's camera (default 1: the camera itself), `cameras` a
 //! list of explicit `{"eye", "target", "up", "fov_y"}` views before them; `modes` (default:
 //! the scene's own shading, named `scene`), `size`, `samples`, `passes` (default colour) and
-//! `output`, a path under the output folder with `{name}`, `{mode}` and `{view}`.
+//! `output`, a path under the output folder with `{name}`, `{mode}` and `{view}`, and
+//! `max_error`, an error budget over the scene's own (see [`crate::budget`]).
 //!
 //! A record is one JSON line per item: `{"item", "name", "status": "ok", "outputs",
 //! "triangles", "seconds"}` or `{"item", "name", "status": "failed", "error"}`. Records are
@@ -50,6 +51,7 @@ struct Fields {
     samples: Option<u32>,
     passes: Option<Vec<Pass>>,
     output: Option<String>,
+    max_error: Option<f64>,
 }
 
 /// An explicit view.
@@ -75,6 +77,7 @@ impl Fields {
             samples: self.samples.or(d.samples),
             passes: self.passes.or_else(|| d.passes.clone()),
             output: self.output.or_else(|| d.output.clone()),
+            max_error: self.max_error.or(d.max_error),
         }
     }
 }
@@ -352,7 +355,7 @@ pub fn run(
 }
 
 /// Renders every view of every mode of `item`; its outputs relative to `options.out`, and the
-/// triangles per image.
+/// triangles the largest of its images drew (modes may budget differently).
 fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> Result<(Vec<String>, usize)> {
     let f = &item.fields;
     let mut base = Scene::open(&item.asset, false)?;
@@ -361,6 +364,9 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
     }
     if let Some(n) = f.samples {
         base.samples = n;
+    }
+    if let Some(e) = f.max_error {
+        base.max_error = Some(e);
     }
     let views = f.views.unwrap_or(1);
     if views == 0 && f.cameras.as_ref().is_none_or(Vec::is_empty) {
@@ -391,13 +397,20 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
     };
     let passes = f.passes.clone().unwrap_or_else(|| vec![Pass::Color]);
     let pattern = f.output.as_deref().unwrap_or("{name}/{mode}-{view}.png");
-    let mut outputs = Vec::new();
+    let (mut outputs, mut triangles) = (Vec::new(), 0);
     for (mode_name, mode) in modes {
         let mut scene = base.clone();
         if let Some(m) = mode {
             scene.set_preset(m);
         }
-        let mut prepared = renderer.prepare(&scene)?;
+        // The scene's error budget, if any, is chosen for its own camera, as `ashade render`
+        // chooses it, and kept for every view.
+        let prepare = crate::PrepareOptions {
+            draw: Pass::draw_options(&passes),
+            ..Default::default()
+        };
+        let mut prepared = renderer.prepare_with(&scene, prepare)?;
+        triangles = triangles.max(prepared.triangles());
         for (v, camera) in cameras.iter().enumerate() {
             scene.camera = *camera;
             renderer.update(&mut prepared, &scene)?;
@@ -419,7 +432,7 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
             }
         }
     }
-    Ok((outputs, base.triangle_count()))
+    Ok((outputs, triangles))
 }
 
 /// Joins the records of several shards: every item of `manifest` must be recorded exactly

@@ -42,7 +42,7 @@ pub use frame::{save_exr, save_id_png, ExrChannel, Frame, PngCompression, PngTim
 pub use passes::Pass;
 pub use render::{plan, sequence};
 pub use render::{
-    Cull, CullChoice, CullReason, DrawOptions, NormalFormat, PrepareOptions, Prepared, Readback, Renderer,
-    RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
+    Cull, CullChoice, CullReason, DrawOptions, NormalFormat, Plan, PrepareOptions, Prepared, Progress, Readback,
+    Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,
 };
 pub use scene::Scene;

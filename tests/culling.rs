@@ -193,9 +193,13 @@ fn the_scene_key_double_sided_reaches_the_object_and_the_plan() {
     assert_eq!(scene_with("").unwrap().objects[0].double_sided, None);
     let forced = scene_with("double_sided = true").unwrap();
     assert_eq!(forced.objects[0].double_sided, Some(true));
-    let plan = ashade::plan::plan(&forced, 256).to_string();
+    let mut r = common::renderer();
+    let plan = r.plan(&forced, Default::default()).unwrap().to_string();
     assert!(plan.contains("both sides drawn (double_sided = true)"), "{plan}");
-    let auto = ashade::plan::plan(&scene_with("").unwrap(), 256).to_string();
+    let auto = r
+        .plan(&scene_with("").unwrap(), Default::default())
+        .unwrap()
+        .to_string();
     assert!(
         auto.contains("back faces culled (closed, wound outward, by construction)"),
         "{auto}"

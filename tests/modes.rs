@@ -42,9 +42,9 @@ fn every_preset_matches_the_reference_with_both_lights() {
             assert!(c.checked > least, "{preset}: only {} pixels compared", c.checked);
         }
     }
-    // One pipeline per preset, created once, whatever the light; flat has a second one for
-    // the point light, whose vertices carry the face centroid (distant light: normal only).
-    assert_eq!(r.pipelines_created(), Preset::ALL.len() + 1);
+    // Two pipelines per preset, each created once: under the distant light no fragment
+    // evaluates a falloff or a cone (ATTENUATED off), under the point light it does.
+    assert_eq!(r.pipelines_created(), 2 * Preset::ALL.len());
     assert_clean(r);
 }
 

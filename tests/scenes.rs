@@ -40,12 +40,12 @@ fn the_showcase_renders_in_one_pass_and_matches_the_reference() {
 fn a_matte_scene_plans_one_pipeline_and_position_normal_vertices() {
     let scene = Scene::load(&asset("scenes/matte.toml")).unwrap();
     let mut r = renderer();
-    let plan = r.plan(&scene);
+    let plan = r.plan(&scene, Default::default()).unwrap();
     assert_eq!(plan.pipelines.len(), 1, "{plan}");
     assert_eq!(plan.pipelines[0].attributes, ["position", "normal"]);
     assert_eq!(plan.pipelines[0].bytes_per_vertex, 24);
     assert!(!plan.pipelines[0].textured);
-    assert_eq!(plan.descriptor_sets, 1);
+    assert_eq!(plan.descriptor_sets_per_slot, 1);
     let prepared = r.prepare(&scene).unwrap();
     assert_eq!(r.pipelines_created(), 1);
     assert_eq!(prepared.uploaded_bytes(), plan.upload_bytes(), "{plan}");
@@ -57,17 +57,17 @@ fn a_matte_scene_plans_one_pipeline_and_position_normal_vertices() {
 fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
     let scene = Scene::load(&asset("showcase.toml")).unwrap();
     let mut r = renderer();
-    let plan = r.plan(&scene);
+    let plan = r.plan(&scene, Default::default()).unwrap();
     let names: Vec<&str> = plan.pipelines.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
         names,
         [
-            "face × lambert, 2 lights",
-            "vertex × lambert, 2 lights",
-            "pixel × phong, 2 lights",
-            "pixel × blinn-phong, 2 lights",
-            "pixel × lecture × texture, 2 lights",
-            "pixel × gooch, 2 lights",
+            "face × lambert, 2 lights, back faces culled, attenuated lights",
+            "vertex × lambert, 2 lights, back faces culled, attenuated lights",
+            "pixel × phong, 2 lights, back faces culled, attenuated lights",
+            "pixel × blinn-phong, 2 lights, back faces culled, attenuated lights",
+            "pixel × lecture × texture, 2 lights, back faces culled, attenuated lights",
+            "pixel × gooch, 2 lights, back faces culled, attenuated lights",
             "silhouette edges",
         ]
     );
@@ -115,11 +115,14 @@ fn vertex_colours_plan_a_pipeline_of_their_own() {
     coloured.mesh = std::sync::Arc::new(mesh);
     scene.objects.push(coloured);
     let mut r = renderer();
-    let plan = r.plan(&scene);
+    let plan = r.plan(&scene, Default::default()).unwrap();
     let names: Vec<&str> = plan.pipelines.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
         names,
-        ["face × lambert, 1 light", "face × lambert × vertex colour, 1 light"]
+        [
+            "face × lambert, 1 light, back faces culled",
+            "face × lambert × vertex colour, 1 light, back faces culled"
+        ]
     );
     assert!(plan.pipelines[1].attributes.contains(&"face colour"), "{plan}");
     let prepared = r.prepare(&scene).unwrap();

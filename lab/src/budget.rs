@@ -244,7 +244,7 @@ fn timed(r: &mut Renderer, cfg: &BenchConfig, scene: &Scene) -> Result<(f64, ash
 
 /// Every level of detail the chooser can pick for `scene`'s OBJ mesh, and the full mesh, at
 /// each of `samples`, measured against the full mesh's reference. Levels are simplified once
-/// per mesh and process ([`budget::simplified_shared`], shared with the chooser's thumbnails).
+/// per call ([`budget::LodCache`]).
 pub(super) fn measure_lods(
     r: &mut Renderer,
     cfg: &BenchConfig,
@@ -254,10 +254,11 @@ pub(super) fn measure_lods(
     let (boxed, centre) = full_mesh_reference(r, scene)?;
     let full = scene.objects[0].mesh.clone();
     let mut measured = Vec::new();
+    let lods = budget::LodCache::default();
     for lod in LOD_ERRORS.iter().map(|&e| Some(e)).chain([None]) {
         let mesh = match lod {
             None => full.clone(),
-            Some(e) => budget::simplified_shared(&full, e),
+            Some(e) => lods.simplified(&full, e),
         };
         for &s in samples {
             let mut case = scene.clone();

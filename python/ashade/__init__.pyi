@@ -1,7 +1,7 @@
 """Type stubs of ashade (its compiled module, ashade._ashade), for editors and type checkers."""
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -168,10 +168,25 @@ class Renderer:
         passes: Sequence[str] = ("color",),
         float: bool = False,
         camera: Optional[Camera] = None,
+        max_error: Optional[float] = None,
     ) -> Frame:
         """Renders a copy of `scene` with these changes. `passes`: color, depth, depth-ray,
-        normal, id (with samples > 1, depth and id are one sample's). The same scene again
-        reuses its buffers."""
+        normal, id (with samples > 1, depth and id are one sample's); `max_error`: an error
+        budget over the scene's own. The same scene again reuses its buffers."""
+        ...
+    def plan(
+        self,
+        scene: Scene,
+        size: Optional[Tuple[int, int]] = None,
+        mode: Optional[str] = None,
+        samples: Optional[int] = None,
+        passes: Sequence[str] = ("color",),
+        float: bool = False,
+        max_error: Optional[float] = None,
+    ) -> Dict[str, Any]:
+        """What rendering `scene` so creates on this device, as `ashade render --explain`
+        prints it (`text`): pipelines, uploads, targets, descriptor sets, culling, the
+        budget's choice."""
     @property
     def device(self) -> str:
         """The device's name."""

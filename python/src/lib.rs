@@ -552,6 +552,16 @@ struct Passes {
 }
 
 impl Passes {
+    /// What the renderer reads back for them.
+    fn draw_options(self) -> ashade::DrawOptions {
+        ashade::DrawOptions {
+            depth: self.depth || self.depth_ray,
+            normal: self.normal,
+            id: self.id,
+            ..Default::default()
+        }
+    }
+
     fn parse(names: &[String]) -> PyResult<Passes> {
         let mut p = Passes::default();
         for name in names {
@@ -572,9 +582,45 @@ impl Passes {
     }
 }
 
+/// A copy of `scene` with what `render` and `plan` change: (size, mode, samples), float colour,
+/// an error budget.
+fn changed(
+    scene: &PyScene,
+    (size, mode, samples): (Option<(u32, u32)>, Option<&str>, Option<u32>),
+    float: bool,
+    max_error: Option<f64>,
+) -> PyResult<ashade::Scene> {
+    let mut s = scene.scene.clone();
+    let overrides = ashade::scene::Overrides {
+        size,
+        mode: mode
+            .map(|m| ashade::shading::parse_name("mode", m))
+            .transpose()
+            .map_err(invalid)?,
+        samples,
+        ..Default::default()
+    };
+    s.apply(&overrides).map_err(err)?;
+    if float {
+        s.output = OutputFormat::Float;
+    }
+    if max_error.is_some() {
+        s.max_error = max_error;
+    }
+    Ok(s)
+}
+
 /// The key of a prepared scene: the scene, and what `render` changed that the buffers and
 /// pipelines depend on (the camera is not: a new one only rewrites uniforms).
-type PreparedKey = (u64, (u32, u32), Option<String>, Option<u32>, bool);
+type PreparedKey = (
+    u64,
+    (u32, u32),
+    Option<String>,
+    Option<u32>,
+    bool,
+    Option<u64>,
+    [bool; 3],
+);
 
 /// How many prepared scenes (scene, size, mode, samples, float) a renderer keeps: a few, for
 /// callers alternating between sizes or modes.
@@ -612,10 +658,11 @@ impl PyRenderer {
     /// (flat, gouraud, phong, blinn-phong, textured, gooch), `samples` per pixel, a `camera`;
     /// `passes` names the arrays to return: "color", "depth", "depth-ray", "normal", "id"
     /// (multisampled: colour and normal resolved, depth and id one sample's); `float`: colour
-    /// as float32, unclamped.
+    /// as float32, unclamped; `max_error`: an error budget (RMSE) over the scene's own, chosen
+    /// for the camera of the first render, as `ashade render` and `ashade batch` choose it.
     /// Rendering the same scene again (any camera) reuses its buffers.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None))]
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None, max_error = None))]
     fn render(
         &mut self,
         py: Python<'_>,
@@ -626,32 +673,24 @@ impl PyRenderer {
         passes: Vec<String>,
         float: bool,
         camera: Option<Bound<'_, PyCamera>>,
+        max_error: Option<f64>,
     ) -> PyResult<PyFrame> {
         let want = Passes::parse(&passes)?;
-        let mut s = scene.scene.clone();
-        let overrides = ashade::scene::Overrides {
-            size,
-            mode: (mode.as_deref())
-                .map(|m| ashade::shading::parse_name("mode", m))
-                .transpose()
-                .map_err(invalid)?,
-            samples,
-            ..Default::default()
-        };
-        s.apply(&overrides).map_err(err)?;
-        if float {
-            s.output = OutputFormat::Float;
-        }
+        let mut s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
         if let Some(c) = camera {
             s.camera = c.get().camera;
         }
-        let key: PreparedKey = (scene.id, s.size, mode, samples, float);
-        let options = ashade::DrawOptions {
-            depth: want.depth || want.depth_ray,
-            normal: want.normal,
-            id: want.id,
-            ..Default::default()
-        };
+        let options = want.draw_options();
+        let outputs = [options.depth, options.normal, options.id];
+        let key: PreparedKey = (
+            scene.id,
+            s.size,
+            mode,
+            samples,
+            float,
+            max_error.map(f64::to_bits),
+            outputs,
+        );
         let (renderer, kept) = (&mut self.renderer, &mut self.prepared);
         let frame = py.detach(|| {
             guarded(|| {
@@ -664,7 +703,11 @@ impl PyRenderer {
                         if kept.len() >= PREPARED_KEPT {
                             kept.remove(0); // the oldest's buffers go before the new one's come
                         }
-                        let p = renderer.prepare(&s)?;
+                        let prepare = ashade::PrepareOptions {
+                            draw: options,
+                            ..Default::default()
+                        };
+                        let p = renderer.prepare_with(&s, prepare)?;
                         kept.push((key, p));
                     }
                 }
@@ -714,6 +757,62 @@ impl PyRenderer {
             id,
             gpu_seconds: frame.gpu_time.map(|t| t.as_secs_f64()),
         })
+    }
+
+    /// What rendering `scene` with these changes (as `render` takes them) creates on this
+    /// device, as `ashade render --explain` prints it: a dict of the budget's choice,
+    /// pipelines, uploads, the target, descriptor sets and culling, and `text`, the printout.
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, max_error = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn plan<'py>(
+        &mut self,
+        py: Python<'py>,
+        scene: &PyScene,
+        size: Option<(u32, u32)>,
+        mode: Option<String>,
+        samples: Option<u32>,
+        passes: Vec<String>,
+        float: bool,
+        max_error: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let draw = Passes::parse(&passes)?.draw_options();
+        let s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
+        let renderer = &mut self.renderer;
+        let options = ashade::PrepareOptions {
+            draw,
+            ..Default::default()
+        };
+        let plan = py.detach(|| guarded(|| renderer.plan(&s, options)))?;
+        let d = PyDict::new(py);
+        let resources = |list: &[ashade::plan::PlannedResource]| -> PyResult<Vec<Bound<'py, PyDict>>> {
+            list.iter()
+                .map(|r| {
+                    let e = PyDict::new(py);
+                    e.set_item("what", &r.what)?;
+                    e.set_item("bytes", r.bytes)?;
+                    e.set_item("kind", format!("{:?}", r.kind))?;
+                    Ok(e)
+                })
+                .collect()
+        };
+        let pipelines: Vec<&str> = plan.pipelines.iter().map(|p| p.name.as_str()).collect();
+        d.set_item("pipelines", pipelines)?;
+        d.set_item("shader_modules", plan.shader_modules.clone())?;
+        d.set_item("uploads", resources(&plan.uploads)?)?;
+        d.set_item("upload_bytes", plan.upload_bytes())?;
+        d.set_item("upload_submissions", plan.upload_submissions)?;
+        d.set_item("targets", resources(&plan.targets)?)?;
+        d.set_item("samplers", plan.samplers)?;
+        d.set_item("descriptor_sets", plan.descriptor_sets())?;
+        let culling: Vec<(String, String)> = (plan.culling.iter())
+            .map(|(what, c)| (what.clone(), c.to_string()))
+            .collect();
+        d.set_item("culling", culling)?;
+        d.set_item("budget", plan.budget.as_ref().map(|c| c.to_string()))?;
+        d.set_item("samples", plan.scene().samples)?;
+        d.set_item("triangles", plan.scene().triangle_count())?;
+        d.set_item("text", plan.to_string())?;
+        Ok(d)
     }
 
     /// The device's name.

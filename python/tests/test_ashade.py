@@ -484,3 +484,42 @@ def test_ray_with_two_actors_equals_a_serial_batch(tmp_path):
     assert [r["status"] for r in records] == ["ok", "ok", "failed", "ok", "ok"]
     assert len(list((pooled / "out").glob("records-ray-*.jsonl"))) == 2, "both actors worked"
     same_batches(serial, read_records(serial / "out/records.jsonl"), pooled, records)
+
+
+def budgeted_scene(tmp_path, budget_line):
+    text = (ROOT / "assets/scenes/lecture-sphere.toml").read_text().replace("[output]\n", "[output]\n" + budget_line)
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_scenes_budget_gives_the_command_lines_image(renderer, tmp_path):
+    """A file's max_error is followed from Python as by `ashade render`: the same choice,
+    the same pixels; `max_error=` over the file's is the same as the file saying it."""
+    path = budgeted_scene(tmp_path, "max_error = 0.02\n")
+    out = tmp_path / "cli.png"
+    subprocess.run([BIN, "render", "--quiet", "--mode", "phong", "-o", str(out), str(path)], check=True)
+    scene = ashade.Scene.load(path)
+    frame = renderer.render(scene, mode="phong")
+    assert np.array_equal(frame.color, read_png(out))
+    plain = ashade.Scene.load(budgeted_scene(tmp_path, ""))
+    asked = renderer.render(plain, mode="phong", max_error=0.02)
+    assert np.array_equal(asked.color, frame.color)
+    plan = renderer.plan(scene, mode="phong")
+    assert plan["budget"] is not None and plan["triangles"] < scene.triangles
+    assert renderer.plan(plain, mode="phong")["budget"] is None
+
+
+def test_the_plan_is_the_command_lines_explain(renderer):
+    """Renderer.plan holds what `ashade render --explain` prints: 16 B a vertex with oct16 is
+    not asked here, so position + normal in f32, 24 B; two descriptor sets, one per slot."""
+    scene = ashade.Scene.lecture_sphere(16)
+    plan = renderer.plan(scene, mode="phong", passes=["color", "normal"])
+    assert len(plan["pipelines"]) == 1 and "24 bytes per vertex" in plan["text"]
+    assert plan["descriptor_sets"] == 2
+    assert any("normal attachment" in t["what"] for t in plan["targets"])
+    explained = subprocess.run(
+        [BIN, "render", "--explain", "--mode", "phong", "--tessellation", "16", "--passes", "color,normal"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    assert plan["text"] in explained

@@ -16,7 +16,7 @@
 
 use std::sync::Arc;
 
-use super::levels::{simplified_shared, Options};
+use super::levels::{LodCache, Options};
 use super::{Sampling, LOD_ERRORS};
 use crate::mesh::Mesh;
 use crate::reference::RefImage;
@@ -32,6 +32,9 @@ pub const MEASURED_UP_TO: u32 = 128;
 #[derive(Clone, Debug, Default)]
 pub struct Calibration {
     pub(super) objects: Vec<ObjectCalibration>,
+    /// Where levels of detail are simplified and kept: the measuring renderer's, or a
+    /// cache of its own for a choice made without a device.
+    pub(super) lods: Arc<LodCache>,
 }
 
 /// One object's thumbnails.
@@ -178,6 +181,7 @@ pub fn calibrate(
         .filter(|&k| matches!(scene.objects[k].source, MeshSource::File(_)))
         .collect();
     let mut objects = Vec::new();
+    let lods = r.lod_cache();
     for (done, &k) in objs.iter().enumerate() {
         progress(
             done,
@@ -194,7 +198,7 @@ pub fn calibrate(
         alone.objects = vec![scene.objects[k].clone()];
         let meshes: Vec<Arc<Mesh>> = LOD_ERRORS
             .iter()
-            .map(|&e| simplified_shared(&scene.objects[k].mesh, e))
+            .map(|&e| lods.simplified(&scene.objects[k].mesh, e))
             .collect();
         let at_big = thumbnail(r, &alone, big, &samples, &meshes)?;
         let at_half = match half {
@@ -210,7 +214,7 @@ pub fn calibrate(
         });
     }
     progress(objs.len(), objs.len(), "levels of detail measured");
-    Ok(Calibration { objects })
+    Ok(Calibration { objects, lods })
 }
 
 /// Replaces an OBJ object's shares, `options`, by what `c` measured; its levels' triangles

@@ -2,8 +2,8 @@
 //! its own mesh), each with its predicted share of the image's error, and how the object lands
 //! in the image (projected radius, silhouette length, contrast).
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
 
 use glam::DVec3;
 
@@ -72,11 +72,11 @@ pub(super) struct Options {
 }
 
 /// Triangles of a level of detail at `e`, estimated as `k / e` (capped at the full mesh),
-/// with `k` from one simplification of the mesh at 1/1024 (one of [`LOD_ERRORS`], simplified
-/// once per process and shared with the thumbnails that measure the levels).
-fn lod_triangle_constant(mesh: &Mesh) -> f64 {
+/// with `k` from one simplification of the mesh at 1/1024 (one of [`LOD_ERRORS`], taken from
+/// `lods`, which the thumbnails that measure the levels share).
+fn lod_triangle_constant(mesh: &Arc<Mesh>, lods: &LodCache) -> f64 {
     let anchor = 1.0 / 1024.0;
-    simplified_shared(mesh, anchor).triangle_count() as f64 * anchor as f64
+    lods.simplified(mesh, anchor).triangle_count() as f64 * anchor as f64
 }
 
 /// The projected length, in pixels, of the silhouette edges of `o`'s mesh seen from the
@@ -113,7 +113,13 @@ pub(super) fn contrast(o: &Object, background: [f32; 3]) -> f64 {
 /// procedural solids, whose model was fitted with their own outline). The model knows
 /// nothing of shading per sample: there it predicts the count's error shaded once per pixel,
 /// so only a measured object ([`super::calibrate`]) gains from it.
-pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling], outline_scale: f64) -> Options {
+pub(super) fn options(
+    o: &Object,
+    m: &ModeModel,
+    view: View,
+    (samples, outline_scale): (&[Sampling], f64),
+    lods: &LodCache,
+) -> Options {
     let floor2 = EIGHT_BIT_FLOOR * EIGHT_BIT_FLOOR;
     let above = |rmse: f64| (rmse * rmse - floor2).max(0.0);
     let full = o.mesh.triangle_count() as f64;
@@ -136,7 +142,7 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling
             let (lo, hi) = o.mesh.bounds();
             let extent = (hi - lo).max_element();
             let (_, reach) = bounding_sphere(&o.mesh);
-            let k = lod_triangle_constant(&o.mesh);
+            let k = lod_triangle_constant(&o.mesh, lods);
             let lod_model = lod_models().iter().find(|l| l.mode == m.mode);
             // A level's share, at relative error `rel` (ε·D/ρ; 0 for the full mesh): the
             // calibrated model, or where a mode has none, the sphere whose chord sag is the same
@@ -196,21 +202,58 @@ pub(super) fn options(o: &Object, m: &ModeModel, view: View, samples: &[Sampling
     }
 }
 
-/// `mesh` simplified to within `e` of its extent, simplified once per process and mesh.
-pub fn simplified_shared(mesh: &Mesh, e: f32) -> Arc<Mesh> {
-    /// (the mesh's fingerprint, level).
-    type Key = (u64, u32);
-    static CACHE: OnceLock<Mutex<HashMap<Key, Arc<Mesh>>>> = OnceLock::new();
-    let key = (mesh.fingerprint(), e.to_bits());
-    let cache = CACHE.get_or_init(Default::default);
-    if let Some(m) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
-        return m;
+/// How many simplified meshes a [`LodCache`] keeps: a few levels of a few meshes.
+pub const LOD_CACHE_ENTRIES: usize = 32;
+
+/// Simplified meshes, each kept beside the mesh it was made from: a renderer's (every budget
+/// it applies and every thumbnail it measures share it), bounded to [`LOD_CACHE_ENTRIES`],
+/// the oldest going first. A hit needs the very source mesh or one equal to it, never just
+/// an equal fingerprint.
+#[derive(Default)]
+pub struct LodCache {
+    /// Oldest first.
+    entries: Mutex<VecDeque<LodEntry>>,
+}
+
+/// (the source's fingerprint, the level's bits, the source, the source simplified).
+type LodEntry = (u64, u32, Arc<Mesh>, Arc<Mesh>);
+
+impl std::fmt::Debug for LodCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.entries.lock().map_or(0, |e| e.len());
+        write!(f, "LodCache({n} meshes)")
     }
-    let lod = Arc::new(mesh.simplified(e).0);
-    if let Ok(mut c) = cache.lock() {
-        c.insert(key, lod.clone());
+}
+
+impl LodCache {
+    /// `mesh` simplified to within `e` of its extent, from the cache where it holds it.
+    pub fn simplified(&self, mesh: &Arc<Mesh>, e: f32) -> Arc<Mesh> {
+        let key = (mesh.fingerprint(), e.to_bits());
+        let same = |source: &Arc<Mesh>| Arc::ptr_eq(source, mesh) || **source == **mesh;
+        if let Ok(entries) = self.entries.lock() {
+            if let Some((.., lod)) = (entries.iter()).find(|(f, l, source, _)| (*f, *l) == key && same(source)) {
+                return lod.clone();
+            }
+        }
+        let lod = Arc::new(mesh.simplified(e).0);
+        if let Ok(mut entries) = self.entries.lock() {
+            if entries.len() >= LOD_CACHE_ENTRIES {
+                entries.pop_front();
+            }
+            entries.push_back((key.0, key.1, mesh.clone(), lod.clone()));
+        }
+        lod
     }
-    lod
+
+    /// How many simplified meshes it holds.
+    pub fn len(&self) -> usize {
+        self.entries.lock().map_or(0, |e| e.len())
+    }
+
+    /// Whether it holds none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// The preset whose fitted model stands for `o`'s shading.

@@ -37,9 +37,110 @@ use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Scene};
 use calibrate::measured;
 pub use calibrate::{calibrate, full_mesh_reference, needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
-pub use levels::{bounding_sphere, projected_radius, silhouette_px, simplified_shared};
+pub use levels::{bounding_sphere, projected_radius, silhouette_px, LodCache, LOD_CACHE_ENTRIES};
 use levels::{contrast, nearest_preset, options, Options};
 pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
+
+/// Which error budget a render follows: the one rule every door (the command line, batches,
+/// Python) reaches through [`crate::PrepareOptions`], so one scene gives one choice.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Budget {
+    /// The scene's own `max_error`, choosing the sample count too; none where it has none.
+    #[default]
+    Scene,
+    /// None, whatever the scene says.
+    Off,
+    /// Within `max_error`, choosing the sample count among the device's when
+    /// `choose_samples`, else keeping the scene's (`--tessellation auto`).
+    Within {
+        /// The RMSE to stay within.
+        max_error: f64,
+        /// Whether the sample count is chosen too.
+        choose_samples: bool,
+    },
+}
+
+impl Budget {
+    /// The RMSE and whether samples are chosen, for `scene`; an error for a budget that is
+    /// not a positive number.
+    pub fn resolve(self, scene: &Scene) -> crate::Result<Option<(f64, bool)>> {
+        let asked = match self {
+            Budget::Scene => scene.max_error.map(|e| (e, true)),
+            Budget::Off => None,
+            Budget::Within {
+                max_error,
+                choose_samples,
+            } => Some((max_error, choose_samples)),
+        };
+        match asked {
+            Some((e, _)) if !(e.is_finite() && e > 0.0) => {
+                Err(crate::Error::limit("max_error", e, "a positive RMSE, e.g. 0.006"))
+            }
+            a => Ok(a),
+        }
+    }
+}
+
+/// Applies the budget `rule` asks of `scene` on `r`'s device: the samplings it offers, OBJ
+/// meshes' levels measured on thumbnails first, then the choice. A budget out of reach, or
+/// thumbnails that could not be drawn, add a warning to `scene.warnings`; the budgeted scene
+/// asks for no budget of its own any more.
+pub(crate) fn apply_on(r: &mut crate::Renderer, scene: &mut Scene, rule: Budget) -> crate::Result<Option<Choice>> {
+    let Some((max_error, choose_samples)) = rule.resolve(scene)? else {
+        return Ok(None);
+    };
+    scene.max_error = None;
+    let samples = match choose_samples {
+        true => Sampling::options(&r.supported_sample_counts(), r.device().sample_rate_shading()),
+        false => vec![Sampling {
+            samples: scene.samples,
+            per_sample: scene.shades_per_sample(),
+        }],
+    };
+    let mut calibration = Calibration {
+        lods: r.lod_cache(),
+        ..Calibration::default()
+    };
+    if needs_calibration(scene) {
+        let started = std::time::Instant::now();
+        let say = r.progress();
+        let said = |what: &str| {
+            if let Some(say) = &say {
+                say(&format!("error budget: {what}"));
+            }
+        };
+        match calibrate(r, scene, &samples, &mut |done, total, what| {
+            if done < total {
+                said(what);
+            }
+        }) {
+            Ok(c) => {
+                if !c.is_empty() {
+                    said(&format!(
+                        "levels of detail measured in {:.2} s",
+                        started.elapsed().as_secs_f64()
+                    ));
+                }
+                calibration = c
+            }
+            // The model can still choose; a device that cannot draw the render itself fails
+            // later with its own error.
+            Err(e) => scene.warnings.push(format!(
+                "the error budget could not measure the levels of detail ({e}); choosing by the error model alone"
+            )),
+        }
+        r.record_stage("budget thumbnails", started.elapsed());
+    }
+    let mut choice = choose_with(scene, max_error, &samples, &calibration);
+    if !choice.reachable {
+        scene.warnings.push(format!(
+            "the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
+            choice.predicted
+        ));
+    }
+    apply_with(scene, &mut choice, &calibration)?;
+    Ok(Some(choice))
+}
 
 /// The stacks (or torus segments) a budget chooses from.
 pub const TESSELLATIONS: [u32; 13] = [4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
@@ -257,7 +358,7 @@ impl Setup {
                     MeshSource::Sphere { .. } | MeshSource::Torus { .. } => 1.0,
                     _ => (silhouette_px(scene, o) / (2.0 * std::f64::consts::PI * view.radius_px).max(1e-9)).max(1.0),
                 };
-                let mut options = options(o, m, view, &samples, outline_scale);
+                let mut options = options(o, m, view, (&samples, outline_scale), &calibration.lods);
                 match calibration.object(k, &samples) {
                     Some(c) => measured(&mut options, c),
                     None => {
@@ -441,7 +542,7 @@ pub fn apply_with(scene: &mut Scene, choice: &mut Choice, calibration: &Calibrat
             (None, Some(e), MeshSource::File(_)) => {
                 let lod = calibration
                     .mesh(c.object, e)
-                    .unwrap_or_else(|| std::sync::Arc::new(o.mesh.simplified(e).0));
+                    .unwrap_or_else(|| calibration.lods.simplified(&o.mesh, e));
                 c.triangles = lod.triangle_count() as f64;
                 o.mesh = lod;
             }

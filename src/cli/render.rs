@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use ashade::budget::Sampling;
+use ashade::budget::Budget;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
@@ -70,20 +70,11 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let desc = renderer_desc(args.device.as_deref(), args.validation);
     let (renderer, loaded) = std::thread::scope(|s| {
         let cpu = s.spawn(|| -> anyhow::Result<_> {
-            let mut scene = build_scene(args)?;
-            // A budget that keeps the sample count needs no device: chosen here, so the meshes
-            // are built and analysed once, at the chosen tessellation.
-            let asked = budget_asked(args, &scene)?;
-            let mut choice = None;
-            if let Some((e, false)) = asked {
-                if !ashade::budget::needs_calibration(&scene) {
-                    let samples = [fixed_sampling(&scene)];
-                    choice = Some(apply_budget(&mut scene, e, &samples, None, args.quiet, &mut None)?);
-                }
-            }
+            let scene = build_scene(args)?;
+            let budget = budget_asked(args, &scene)?;
             let mesh_build = started.elapsed();
             let analysis = ashade::SceneAnalysis::of(&scene);
-            Ok((scene, mesh_build, analysis, asked, choice))
+            Ok((scene, mesh_build, analysis, budget))
         });
         let renderer = Renderer::new(&desc);
         let loaded = cpu
@@ -91,52 +82,13 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|_| Err(anyhow::anyhow!("loading the scene panicked")));
         (renderer, loaded)
     });
-    let (mut scene, mesh_build, analysis, asked, mut choice) = loaded?;
-    for w in &scene.warnings {
-        eprintln!("warning: {w}");
-    }
+    let (scene, mesh_build, analysis, budget) = loaded?;
     let mut renderer = renderer?;
-    // A budget that chooses the sample count too needs the device's counts (the objects whose
-    // mesh changes are analysed again in prepare), and so does one that measures OBJ meshes'
-    // levels of detail on thumbnails.
-    let mut measuring = None;
-    let on_device = match asked {
-        Some((e, true)) => Some((
-            e,
-            Sampling::options(
-                &renderer.supported_sample_counts(),
-                renderer.device().sample_rate_shading(),
-            ),
-        )),
-        Some((e, false)) if choice.is_none() => Some((e, vec![fixed_sampling(&scene)])),
-        _ => None,
-    };
-    if let Some((e, samples)) = on_device {
-        let (r, quiet) = (Some(&mut renderer), args.quiet);
-        choice = Some(apply_budget(&mut scene, e, &samples, r, quiet, &mut measuring)?);
+    if !args.quiet {
+        renderer.set_progress(Some(std::sync::Arc::new(|what: &str| eprintln!("ashade: {what}"))));
     }
-    if args.explain {
-        scene.validate()?;
-        let (w, h) = scene.size;
-        let what = args
-            .scene
-            .as_ref()
-            .map_or("the canonical scene".into(), |p| p.display().to_string());
-        say!(
-            "plan for {what}: {w}x{h}, {}, {} object(s), {} light(s)",
-            fixed_sampling(&scene),
-            scene.objects.len(),
-            scene.lights.len()
-        );
-        if let Some(c) = &choice {
-            say_part!("{c}");
-        }
-        let mut plan = renderer.plan(&scene);
-        plan.add_passes(scene.size, scene.samples, Pass::draw_options(&args.passes));
-        say!("{plan}");
-        return Ok(());
-    }
-    if args.passes != [Pass::Color] && (args.turntable.is_some() || args.frames.is_some()) {
+    let sequence_asked = args.turntable.is_some() || args.frames.is_some();
+    if args.passes != [Pass::Color] && sequence_asked {
         return Err(ashade::Error::limit(
             "--passes",
             "given",
@@ -144,43 +96,68 @@ pub fn render(args: &RenderArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    if args.turntable.is_some() || args.frames.is_some() {
+    if args.shard.is_some() && !sequence_asked {
+        return Err(ashade::Error::limit("--shard", "given", "only with --turntable or --frames").into());
+    }
+    let options = ashade::PrepareOptions {
+        normals: args.normals,
+        draw: Pass::draw_options(&args.passes),
+        budget,
+        ..Default::default()
+    };
+    // The library applies the budget while planning: the choice, and so the image, is the
+    // same through `ashade batch` and Python.
+    let plan = renderer.plan_analysed(&scene, options, Some(&analysis))?;
+    for w in &plan.scene().warnings {
+        eprintln!("warning: {w}");
+    }
+    if args.explain {
+        let s = plan.scene();
+        let (w, h) = s.size;
+        let what = args
+            .scene
+            .as_ref()
+            .map_or("the canonical scene".into(), |p| p.display().to_string());
+        say!(
+            "plan for {what}: {w}x{h}, {}, {} object(s), {} light(s)",
+            ashade::budget::Sampling {
+                samples: s.samples,
+                per_sample: s.shades_per_sample(),
+            },
+            s.objects.len(),
+            s.lights.len()
+        );
+        if let Some(c) = &plan.budget {
+            say_part!("{c}");
+        }
+        say!("{plan}");
+        return Ok(());
+    }
+    if sequence_asked {
         let log = renderer.validation_log();
-        let result = sequence(&mut renderer, &scene, &analysis, args);
+        let result = sequence(&mut renderer, &plan, args);
         // Every Vulkan object destroyed before the log is read: leak reports arrive last.
         drop(renderer);
         result?;
         return validation_clean(&log);
     }
-    if args.shard.is_some() {
-        return Err(ashade::Error::limit("--shard", "given", "only with --turntable or --frames").into());
-    }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from("ashade.png"));
-    let options = ashade::PrepareOptions {
-        normals: args.normals,
-        ..Default::default()
-    };
-    let prepared = renderer.prepare_analysed(&scene, options, &analysis)?;
-    let frame = renderer.draw_with(&prepared, Pass::draw_options(&args.passes))?;
+    let prepared = renderer.prepare_plan(&plan)?;
+    let frame = renderer.draw_with(&prepared, options.draw)?;
     drop(prepared);
     let log = renderer.validation_log();
     let device = renderer.device().info().name.clone();
     let stages = renderer.stage_times().to_vec();
+    let scene = plan.scene();
     // The frame is the host's now: the renderer is torn down (every Vulkan object destroyed,
     // the layer's leak reports counted in `log`) on a second thread while this one encodes
     // and writes the files.
     let (png, wrote) = std::thread::scope(|s| {
         s.spawn(move || drop(renderer));
-        write_passes(&frame, &scene, &output, args)
+        write_passes(&frame, scene, &output, args)
     })?;
     if args.timings {
-        print_timings(
-            &stages,
-            (mesh_build, analysis.took()),
-            measuring,
-            &png,
-            started.elapsed(),
-        );
+        print_timings(&stages, (mesh_build, analysis.took()), &png, started.elapsed());
     }
     say!(
         "wrote {} ({}x{}, {} triangles, {device}, {:.1} ms on the device)",
@@ -203,11 +180,9 @@ pub(super) fn validation_clean(log: &ashade::vk::ValidationLog) -> anyhow::Resul
 
 /// One line per stage of a single render, in the order they run, then the total.
 /// `beside` is the mesh build and adjacency, which ran beside instance and device creation;
-/// `measuring`, the error budget's thumbnails of OBJ meshes, where it drew them.
 fn print_timings(
     stages: &[(&'static str, std::time::Duration)],
     beside: (std::time::Duration, std::time::Duration),
-    measuring: Option<std::time::Duration>,
     png: &ashade::PngTimes,
     total: std::time::Duration,
 ) {
@@ -216,10 +191,11 @@ fn print_timings(
     let rows = [
         ("instance", stage("instance")),
         ("device", stage("device")),
-        ("pipelines", stage("pipelines")),
         ("mesh build", Some(beside.0)),
-        ("adjacency", Some(beside.1 + stage("adjacency").unwrap_or_default())),
-        ("error budget's thumbnails", measuring),
+        ("adjacency", Some(beside.1)),
+        ("error budget's thumbnails", stage("budget thumbnails")),
+        ("plan", stage("plan")),
+        ("pipelines", stage("pipelines")),
         ("upload", stage("upload")),
         ("first frame on the device", stage("frame on the device")),
         ("readback", stage("readback")),
@@ -241,12 +217,8 @@ fn print_timings(
 
 /// Renders a sequence — a turntable, an animation, or both: the scene is prepared once and
 /// only its uniforms change per frame.
-fn sequence(
-    renderer: &mut Renderer,
-    scene: &Scene,
-    analysis: &ashade::SceneAnalysis,
-    args: &RenderArgs,
-) -> anyhow::Result<()> {
+fn sequence(renderer: &mut Renderer, plan_of_scene: &ashade::Plan, args: &RenderArgs) -> anyhow::Result<()> {
+    let scene = plan_of_scene.scene();
     let plan = ashade::sequence::SequencePlan::new(
         args.turntable,
         args.frames,
@@ -255,11 +227,7 @@ fn sequence(
     )?;
     plan.create_folder()?;
     let frames = &plan.frames;
-    let options = ashade::PrepareOptions {
-        normals: args.normals,
-        ..Default::default()
-    };
-    let mut prepared = renderer.prepare_analysed(scene, options, analysis)?;
+    let mut prepared = renderer.prepare_plan(plan_of_scene)?;
     let progress = Progress::new(args.quiet);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let report = || {
@@ -312,83 +280,26 @@ pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The error budget asked for, if any (`--max-error`, the scene's `max_error`, or the default
-/// with `--tessellation auto`), and whether the sample count is chosen too (then among the
-/// device's; with `--tessellation auto` alone the scene's count stays).
-fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Option<(f64, bool)>> {
-    match (args.max_error.or(scene.max_error), args.tessellation) {
-        (Some(_), Some(Tessellation::Stacks(n))) => {
-            Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into())
-        }
+/// The error budget the command line asks for: `--max-error` (samples chosen too), or the
+/// default with `--tessellation auto` (the scene's sample count kept); else the scene's own.
+fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Budget> {
+    if let (Some(_), Some(Tessellation::Stacks(n))) = (args.max_error.or(scene.max_error), args.tessellation) {
+        return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into());
+    }
+    Ok(match (args.max_error, args.tessellation) {
         (Some(e), _) if !(e.is_finite() && e > 0.0) => {
-            Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into())
+            return Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into())
         }
-        (Some(e), _) => Ok(Some((e, true))),
-        (None, Some(Tessellation::Auto)) => Ok(Some((ashade::budget::DEFAULT_MAX_ERROR, false))),
-        _ => Ok(None),
-    }
-}
-
-/// The sampling a scene that fixes its sample count asks for.
-fn fixed_sampling(scene: &Scene) -> Sampling {
-    Sampling {
-        samples: scene.samples,
-        per_sample: scene.shades_per_sample(),
-    }
-}
-
-/// The cheapest configuration within `max_error` with a sampling among `samples`,
-/// applied to `scene`; one line on stderr when the budget is out of reach. With `renderer`,
-/// OBJ meshes' levels of detail are first measured on thumbnails (a line says so; `took`
-/// gets how long that took).
-fn apply_budget(
-    scene: &mut Scene,
-    max_error: f64,
-    samples: &[Sampling],
-    renderer: Option<&mut Renderer>,
-    quiet: bool,
-    took: &mut Option<std::time::Duration>,
-) -> anyhow::Result<ashade::budget::Choice> {
-    let calibration = match renderer {
-        Some(r) if ashade::budget::needs_calibration(scene) => {
-            let started = std::time::Instant::now();
-            let mut said = None;
-            let measured = ashade::budget::calibrate(r, scene, samples, &mut |done, total, what| {
-                if done < total && !quiet {
-                    eprintln!("ashade: error budget: {what}");
-                }
-                said.get_or_insert(total);
-            });
-            *took = Some(started.elapsed());
-            match measured {
-                Ok(c) => {
-                    if !quiet && said.is_some_and(|n| n > 0) {
-                        eprintln!(
-                            "ashade: error budget: levels of detail measured in {:.2} s",
-                            started.elapsed().as_secs_f64()
-                        );
-                    }
-                    c
-                }
-                // The model can still choose; a device that cannot draw the render itself
-                // fails below with its own error.
-                Err(e) => {
-                    eprintln!("warning: the error budget could not measure the levels of detail ({e}); choosing by the error model alone");
-                    ashade::budget::Calibration::default()
-                }
-            }
-        }
-        _ => ashade::budget::Calibration::default(),
-    };
-    let mut choice = ashade::budget::choose_with(scene, max_error, samples, &calibration);
-    if !choice.reachable {
-        eprintln!(
-            "ashade: the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
-            choice.predicted
-        );
-    }
-    ashade::budget::apply_with(scene, &mut choice, &calibration)?;
-    Ok(choice)
+        (Some(max_error), _) => Budget::Within {
+            max_error,
+            choose_samples: true,
+        },
+        (None, Some(Tessellation::Auto)) if scene.max_error.is_none() => Budget::Within {
+            max_error: ashade::budget::DEFAULT_MAX_ERROR,
+            choose_samples: false,
+        },
+        _ => Budget::Scene,
+    })
 }
 
 /// Writes the passes `args` asks for from `frame` beside `output`, saying each but the

@@ -14,7 +14,7 @@ use crate::scene::{Object, Scene};
 /// What preparing learns about a scene's meshes on the CPU alone — whether each is closed,
 /// its bounds, its silhouette edges — so that it can be computed while the
 /// renderer is being created (the `ashade` binary does) and handed to
-/// [`Renderer::prepare_analysed`].
+/// [`crate::Renderer::plan_analysed`].
 pub struct SceneAnalysis {
     /// Per object: the mesh analysed and what was learnt (`None`: not needed).
     pub(super) objects: Vec<(Arc<Mesh>, Option<MeshFacts>)>,

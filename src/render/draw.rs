@@ -4,26 +4,18 @@ use std::time::Instant;
 
 use ash::vk;
 
-use super::prepare::DrawItem;
-use super::program::{bytes_per_pixel, MeshPipeline, Outputs, PassKey, PipelineKind};
+use super::plan::DrawItem;
+use super::program::PassKey;
+use super::program::{MeshPipeline, PipelineKind};
 use super::target::decode;
 use super::{DrawOptions, Prepared, Renderer};
-use crate::vk::{Buffer, BufferDesc, FrameRecording, MemoryUse, RecordedDraw};
+use crate::vk::{FrameRecording, RecordedDraw};
 use crate::{Error, Frame, Result};
 
 /// The pass a frame of `p` is drawn in: the prepared one, with the output passes `options`
 /// ask for.
 fn frame_pass(p: &Prepared, options: DrawOptions) -> PassKey {
-    PassKey {
-        outputs: Outputs {
-            normal: options.normal,
-            id: options.id,
-            // The depth attachment of a multisampled frame is not read back (Vulkan copies
-            // no multisampled image): its depth pass comes from a fragment output instead.
-            depth: options.depth && p.pass.samples != vk::SampleCountFlags::TYPE_1,
-        },
-        ..p.pass
-    }
+    super::plan::frame_pass(p.pass, options)
 }
 
 /// The clear values of `t`'s attachments after colour and depth: a resolve attachment's (not
@@ -55,21 +47,8 @@ impl Renderer {
     /// buffer and uniform blocks), without waiting. The slot must be idle.
     pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
         let pass_key = frame_pass(p, options);
+        super::plan::check_frame(pass_key, options, &self.device)?;
         let single = p.pass.samples == vk::SampleCountFlags::TYPE_1;
-        if options.coverage && !single {
-            return Err(Error::Unsupported(
-                "a coverage readback of a multisampled frame (render it at 1 sample)".into(),
-            ));
-        }
-        let integer = pass_key.outputs.id || pass_key.outputs.depth;
-        if integer && !self.device.integer_color_samples.contains(p.pass.samples) {
-            return Err(Error::Unsupported(format!(
-                "{} samples of an integer colour attachment, which the id and multisampled depth passes need \
-                 (it supports {:?}); render them at 1 sample",
-                p.pass.samples.as_raw(),
-                self.device.integer_color_samples
-            )));
-        }
         let depth_read = options.coverage || options.depth && single;
         // This frame's cull decisions pick the mesh pipelines; one not needed before (the
         // camera moved inside a mesh, say) is created now.
@@ -84,23 +63,7 @@ impl Renderer {
             self.ensure_pipeline(kind_of(d), pass_key)?;
         }
         self.ensure_pass(pass_key)?;
-        self.ensure_target(slot, p.extent, pass_key)?;
-        if depth_read {
-            let (extent, pass) = (p.extent, pass_key);
-            let slot_targets = &mut self.targets[slot];
-            if let Some(t) = slot_targets
-                .iter_mut()
-                .find(|t| t.extent == extent && t.pass == pass && t.depth_readback.is_none())
-            {
-                let desc = BufferDesc {
-                    name: "depth readback",
-                    size: t.extent.width as u64 * t.extent.height as u64 * 4,
-                    usage: vk::BufferUsageFlags::TRANSFER_DST,
-                    memory: MemoryUse::Readback,
-                };
-                t.depth_readback = Some(Buffer::new(&self.device, &desc)?);
-            }
-        }
+        self.ensure_target(slot, p.extent, pass_key, depth_read)?;
         let t = self.targets[slot]
             .iter()
             .find(|t| t.extent == p.extent && t.pass == pass_key);
@@ -198,7 +161,7 @@ impl Renderer {
             Some(b) => b.bytes()?.to_vec(),
             None => t
                 .color
-                .read_pixels(bytes_per_pixel(p.pass.format) as usize)?
+                .read_pixels(super::target::format_bytes(p.pass.format) as usize)?
                 .ok_or(Error::Internal(
                     "an in-place readback of an image the host cannot see".into(),
                 ))?,

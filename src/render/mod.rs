@@ -18,8 +18,7 @@
 //! - `pack`: vertex and edge buffers' contents (flat's provoking vertices, octahedral normals);
 //! - `cull`: which faces a frame may skip, and why;
 //! - `target`: attachments and readback; `draw`: recording, submitting and reading a frame;
-//! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`];
-//! - [`plan`]: what `prepare` will build, derived from the same rules.
+//! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`].
 
 mod analysis;
 mod cull;
@@ -32,9 +31,9 @@ pub mod sequence;
 mod target;
 
 pub use analysis::SceneAnalysis;
-pub(crate) use cull::choose as choose_cull;
 pub use cull::{Cull, CullChoice, CullReason};
-pub use prepare::{PrepareOptions, Prepared};
+pub use plan::{Plan, PrepareOptions};
+pub use prepare::Prepared;
 pub(crate) use program::edge_layout;
 pub use program::NormalFormat;
 pub use target::Readback;
@@ -51,8 +50,11 @@ use crate::vk::{
     RenderPass, Sampler, ValidationLog,
 };
 use crate::{Error, Frame, Result};
-use program::{output_format, DrawUniforms, Modules, PassKey, PipelineKind};
+use program::{DrawUniforms, Modules, PassKey, PipelineKind};
 use target::Target;
+
+/// A sink for one-line progress messages.
+pub type Progress = Arc<dyn Fn(&str) + Send + Sync>;
 
 /// Frames a sequence keeps in flight: while one is read back and encoded, the next renders.
 pub const FRAMES_IN_FLIGHT: usize = 2;
@@ -116,6 +118,10 @@ pub struct Renderer {
     pipelines_created: usize,
     /// The latest duration of each stage (see [`Renderer::stage_times`]).
     stage_times: Vec<(&'static str, Duration)>,
+    /// The levels of detail the error budget simplified (see [`crate::budget::LodCache`]).
+    lods: Arc<crate::budget::LodCache>,
+    /// Where long work (the budget's thumbnails) says what it is doing.
+    progress: Option<Progress>,
     device: Arc<Device>,
     log: Arc<ValidationLog>,
 }
@@ -173,6 +179,8 @@ impl Renderer {
                 .map(|_| Commands::new(&device))
                 .collect::<Result<_>>()?,
             pipelines_created: 0,
+            lods: Default::default(),
+            progress: None,
             stage_times: vec![
                 ("instance", instance_time),
                 ("device", started.elapsed() - instance_time),
@@ -183,13 +191,28 @@ impl Renderer {
     }
 
     /// How long each stage of the renderer's work took the last time it ran: `instance`,
-    /// `device` (with the long-lived objects), `pipelines`, `adjacency` (closure and
-    /// silhouette edges), `upload`, `frame on the device` and `readback`.
+    /// `device` (with the long-lived objects), `budget thumbnails`, `plan` (adjacency and
+    /// packing), `pipelines`, `upload`, `frame on the device` and `readback`.
     pub fn stage_times(&self) -> &[(&'static str, Duration)] {
         &self.stage_times
     }
 
-    fn record_stage(&mut self, stage: &'static str, took: Duration) {
+    /// Says each step of long work (the error budget's thumbnails) to `progress`; `None`:
+    /// silence (the default).
+    pub fn set_progress(&mut self, progress: Option<Progress>) {
+        self.progress = progress;
+    }
+
+    pub(crate) fn progress(&self) -> Option<Progress> {
+        self.progress.clone()
+    }
+
+    /// The levels of detail this renderer's budgets have simplified, kept for the next.
+    pub(crate) fn lod_cache(&self) -> Arc<crate::budget::LodCache> {
+        self.lods.clone()
+    }
+
+    pub(crate) fn record_stage(&mut self, stage: &'static str, took: Duration) {
         match self.stage_times.iter_mut().find(|(s, _)| *s == stage) {
             Some(entry) => entry.1 = took,
             None => self.stage_times.push((stage, took)),
@@ -212,16 +235,6 @@ impl Renderer {
     /// what the layer reported while the device was destroyed (leaks).
     pub fn validation_log(&self) -> Arc<ValidationLog> {
         self.log.clone()
-    }
-
-    /// What preparing `scene` on this device will build (see [`crate::plan`]).
-    pub fn plan(&self, scene: &Scene) -> plan::Plan {
-        let format = output_format(scene);
-        plan::plan_on(
-            scene,
-            self.device.limits.min_uniform_buffer_offset_alignment,
-            self.device.host_target(format),
-        )
     }
 
     /// Re-writes the uniforms of a prepared scene from `scene` — camera, lights, transforms

@@ -1,29 +1,91 @@
-//! The render plan: from a scene, exactly what the GPU must be given — pipelines (mode × light
-//! count × pass), the vertex layout each needs, buffers and their sizes, textures, descriptor
-//! sets, attachments — derived from the rules [`crate::Renderer::prepare`] itself follows (the
-//! vertex format, uniform stride and colour format of `program`, the cull choice of `cull`),
-//! so `ashade render --explain` says what a render will build and a test checks the two agree.
+//! The render plan: from a scene, the device's capabilities and the options, everything a
+//! render will create, as data — the budget's choice, every pipeline with its full key, every
+//! buffer and image with its size and memory, descriptor sets, the target's attachments and
+//! readback, and what each object culls and why. It is the one derivation: `prepare` creates
+//! exactly what the plan lists (see `Renderer::prepare_plan`), `ashade render --explain` and
+//! Python's `Renderer.plan` print it, and a test compares it with what the Vulkan layer counts.
 //!
 //! What a scene does not use is not built: texture coordinates only for textured objects,
 //! per-face data (the face normal and centroid, on one provoking vertex per triangle) only
 //! for face shading, edge adjacency only with silhouettes, a texture binding only in textured
-//! pipelines, one pipeline per distinct mode and cull mode, a mesh shared by objects in one
-//! layout uploaded once — and no back face of a closed mesh seen from outside.
+//! pipelines, one pipeline per distinct key, a mesh shared by objects in one layout uploaded
+//! once — and no back face of a closed mesh seen from outside.
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 use std::fmt;
+use std::hash::Hash;
 use std::sync::Arc;
 
-use super::pack::Provoking;
-use super::program::{bytes_per_pixel, output_format, uniform_stride, VertexFormat};
-use super::{choose_cull, edge_layout, Cull, CullChoice, NormalFormat, SceneAnalysis};
-use crate::shading::{name_of, Shading};
-use crate::Scene;
+use ash::vk;
 
-/// One pipeline the scene needs.
+use super::cull::{self, MeshFacts};
+use super::pack::{edge_data, vertex_data};
+use super::program::{
+    output_format, sample_flags, uniform_stride, MeshPipeline, Outputs, PassKey, PipelineKind, VertexFormat,
+};
+use super::target::{ImageSpec, TargetSpec};
+use super::{Cull, CullChoice, DrawOptions, NormalFormat, Readback, SceneAnalysis, FRAMES_IN_FLIGHT};
+use crate::budget::{Budget, Choice};
+use crate::scene::{Light, Object, Scene, Texture};
+use crate::shading::name_of;
+use crate::vk::{Device, SamplerDesc};
+use crate::{Error, Result};
+
+/// How [`crate::Renderer::prepare_with`] lays a scene out.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PrepareOptions {
+    /// How the frame reaches the host.
+    pub readback: Readback,
+    /// How normals are stored.
+    pub normals: NormalFormat,
+    /// Upload meshes to device-local memory through a staging buffer even where the host can
+    /// write that memory in place: the path a discrete GPU takes, on any device.
+    pub staged: bool,
+    /// What its frames read back beyond colour: the output passes decide the render pass and
+    /// so the pipelines prepared (a frame may still ask for others; they are built then).
+    pub draw: DrawOptions,
+    /// The error budget it follows (by default the scene's own `max_error`).
+    pub budget: Budget,
+}
+
+/// Where a planned buffer lives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Memory {
+    /// Host-visible device memory the host writes in place (uniforms; meshes where the
+    /// device's memory is mappable).
+    Mapped,
+    /// Device-local, filled by a copy from the staging buffer.
+    Device,
+    /// Host-visible, holding everything copied to device-local memory, freed after the copy.
+    Staging,
+    /// Written by the GPU, read by the host.
+    Readback,
+}
+
+/// What a planned resource is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A `VkBuffer`.
+    Buffer(Memory),
+    /// A `VkImage` (a texture or an attachment).
+    Image,
+}
+
+/// One GPU buffer or image the plan creates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedResource {
+    /// What it holds.
+    pub what: String,
+    /// Its size in bytes.
+    pub bytes: u64,
+    /// Buffer (and where) or image.
+    pub kind: Kind,
+}
+
+/// One pipeline the plan creates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannedPipeline {
-    /// What it draws, e.g. `flat (face × lambert), 1 light` or `silhouettes`.
+    /// Its full key in words, e.g. `pixel × phong, 1 light, back faces culled`.
     pub name: String,
     /// The vertex attributes, in order.
     pub attributes: Vec<&'static str>,
@@ -31,252 +93,660 @@ pub struct PlannedPipeline {
     pub bytes_per_vertex: u32,
     /// Whether it binds a texture.
     pub textured: bool,
+    /// Its vertex and fragment shaders (SPIR-V file names).
+    pub shaders: (&'static str, &'static str),
+    pub(super) key: (PipelineKind, PassKey),
 }
 
-/// One GPU buffer or image the scene needs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlannedResource {
-    /// What it holds.
-    pub what: String,
-    /// Its size in bytes.
-    pub bytes: u64,
+/// One draw of the plan: which pipeline (its prepared kind, the cull mode left to each
+/// frame), which object's uniforms, which mesh upload.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct DrawItem {
+    pub(super) kind: PipelineKind,
+    pub(super) object: usize,
+    pub(super) mesh: usize,
+    pub(super) line_width: Option<f32>,
 }
 
-/// Everything a scene needs on the GPU.
-#[derive(Clone, Debug, PartialEq)]
+/// The contents of one mesh's buffers in one layout.
+pub(super) struct MeshUpload {
+    pub(super) vertices: Vec<u8>,
+    /// `None` for silhouette lines, drawn without indices.
+    pub(super) indices: Option<Vec<u32>>,
+    /// Indices (or line vertices) drawn.
+    pub(super) count: u32,
+    /// Vertices in `vertices` (0 for silhouette lines: they are not mesh vertices).
+    pub(super) mesh_vertices: usize,
+}
+
+/// One texture: its levels packed one after another, and its sampler.
+pub(super) struct TextureUpload {
+    pub(super) texture: Arc<Texture>,
+    pub(super) bytes: Vec<u8>,
+    /// Each level's byte offset in `bytes` and size, level 0 first.
+    pub(super) levels: Vec<(u64, vk::Extent2D)>,
+    pub(super) sampler: SamplerDesc,
+}
+
+/// Everything a render of one scene creates on the GPU, and why (see the module docs).
 pub struct Plan {
+    /// The scene as it is drawn: the budget's choice applied.
+    pub(super) scene: Scene,
+    /// The error budget's choice, where the scene or the options ask for one.
+    pub budget: Option<Choice>,
     /// Pipelines, in the order they are first used.
     pub pipelines: Vec<PlannedPipeline>,
-    /// Vertex, index and edge buffers, textures and the uniform buffer: what `prepare`
-    /// uploads (their sum is [`crate::Prepared::uploaded_bytes`]).
+    /// The shader modules the pipelines use, each once.
+    pub shader_modules: Vec<&'static str>,
+    /// What `prepare` creates: uniform, vertex, index and edge buffers, textures and the
+    /// staging buffer (their sum less staging is [`crate::Prepared::uploaded_bytes`]).
     pub uploads: Vec<PlannedResource>,
-    /// Attachments and readback buffers, allocated once per output size (a second set when a
-    /// sequence keeps two frames in flight).
+    /// What one frame slot's target holds: attachments and readback buffers, created at the
+    /// first frame of this size and pass (a sequence keeps [`FRAMES_IN_FLIGHT`] slots).
     pub targets: Vec<PlannedResource>,
-    /// Descriptor sets.
-    pub descriptor_sets: usize,
-    /// Per object: its name and what its draw culls, and why.
+    /// Distinct samplers.
+    pub samplers: usize,
+    /// Descriptor sets per frame slot (`prepare` allocates them for every slot).
+    pub descriptor_sets_per_slot: usize,
+    /// Queue submissions `prepare` makes: one for all its copies, or none.
+    pub upload_submissions: usize,
+    /// Per object: its name and what its first frame culls, and why.
     pub culling: Vec<(String, CullChoice)>,
+    pub(super) pass: PassKey,
+    pub(super) meshes: Vec<MeshUpload>,
+    pub(super) textures: Vec<TextureUpload>,
+    /// Per object: its texture in `textures`, if it is textured.
+    pub(super) object_textures: Vec<Option<usize>>,
+    pub(super) draws: Vec<DrawItem>,
+    pub(super) facts: Vec<Option<MeshFacts>>,
+    pub(super) uniform_stride: u64,
+    pub(super) staged: bool,
 }
 
 impl Plan {
-    /// Bytes uploaded to prepare the scene.
-    pub fn upload_bytes(&self) -> u64 {
-        self.uploads.iter().map(|r| r.bytes).sum()
+    /// The scene the plan draws: the one given, with the budget's choice applied.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
     }
 
-    /// Everything, uploads and targets.
+    /// Bytes `prepare` writes into GPU buffers and images (the staging copy not counted twice).
+    pub fn upload_bytes(&self) -> u64 {
+        (self.uploads.iter())
+            .filter(|r| r.kind != Kind::Buffer(Memory::Staging))
+            .map(|r| r.bytes)
+            .sum()
+    }
+
+    /// GPU memory held while the scene is drawn: uploads (not the staging buffer) and one
+    /// frame slot's target.
     pub fn total_bytes(&self) -> u64 {
         self.upload_bytes() + self.targets.iter().map(|r| r.bytes).sum::<u64>()
     }
 
-    /// Adds what the output passes of `options` create at `size` and `samples` per pixel
-    /// (nothing for colour alone): their attachments, in the same render pass, and readback
-    /// buffers.
-    pub fn add_passes(&mut self, size: (u32, u32), samples: u32, options: crate::DrawOptions) {
-        let pixels = size.0 as u64 * size.1 as u64;
-        let ms = samples > 1;
-        let mut add = |what: String, bytes: u64| {
-            self.targets.push(PlannedResource {
-                what,
-                bytes: pixels * bytes,
-            })
-        };
-        let mut passes = vec![];
-        match (options.depth, ms) {
-            (true, false) => add("depth readback buffer (the depth pass)".into(), 4),
-            (true, true) => passes.push(("depth-bits", "R32_UINT", 4)),
-            _ => {}
-        }
-        if options.normal {
-            passes.push(("normal", "R32G32B32A32_SFLOAT", 16));
-        }
-        if options.id {
-            passes.push(("id", "R32_UINT", 4));
-        }
-        for (name, format, bytes) in passes {
-            add(
-                format!("{name} attachment {format} ({samples} sample)"),
-                bytes * samples as u64,
-            );
-            if ms {
-                add(format!("{name} resolve attachment"), bytes);
-            }
-            add(format!("{name} readback buffer"), bytes);
-        }
+    /// How many of `kind` a first frame of this plan creates on a renderer that has built
+    /// nothing yet: prepare's, and one frame slot's target.
+    pub fn count(&self, kind: Kind) -> usize {
+        self.uploads
+            .iter()
+            .chain(&self.targets)
+            .filter(|r| r.kind == kind)
+            .count()
+    }
+
+    /// Buffers of any memory a first frame creates.
+    pub fn buffers(&self) -> usize {
+        (self.uploads.iter().chain(&self.targets))
+            .filter(|r| matches!(r.kind, Kind::Buffer(_)))
+            .count()
+    }
+
+    /// Descriptor sets `prepare` allocates, in every frame slot.
+    pub fn descriptor_sets(&self) -> usize {
+        self.descriptor_sets_per_slot * FRAMES_IN_FLIGHT
     }
 }
 
-/// The plan for `scene`, with uniform blocks aligned to `uniform_alignment` bytes (the
-/// device's `minUniformBufferOffsetAlignment`), on a device that copies frames to a readback
-/// buffer.
-pub fn plan(scene: &Scene, uniform_alignment: u64) -> Plan {
-    plan_on(scene, uniform_alignment, false)
+/// The plan for `scene` (already validated and budgeted) on `device` with `options`, its
+/// meshes' culling facts from `analysis` where it analysed the same meshes.
+pub(super) fn build(
+    scene: Scene,
+    budget: Option<Choice>,
+    device: &Device,
+    options: PrepareOptions,
+    analysis: &SceneAnalysis,
+) -> Result<Plan> {
+    let pass = pass_for(&scene, device, options)?;
+    let staged = options.staged || !device.mappable_device_memory;
+    let stride = uniform_stride(device.limits.min_uniform_buffer_offset_alignment);
+    let n = scene.objects.len();
+    let mut b = Builder {
+        max_texture: device.max_image_dimension(),
+        ..Builder::default()
+    };
+    for slot in 0..FRAMES_IN_FLIGHT {
+        b.uploads.push(PlannedResource {
+            what: format!("uniforms, frame slot {slot}: {n} objects × {stride} B"),
+            bytes: stride * n as u64,
+            kind: Kind::Buffer(Memory::Mapped),
+        });
+    }
+    let aspect = scene.aspect();
+    let mut sets = 0;
+    let mut object_textures = Vec::with_capacity(n);
+    for (k, object) in scene.objects.iter().enumerate() {
+        sets += 1 + object.shading.textured as usize;
+        let fact = analysis.facts(k, object);
+        let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
+        b.facts.push(fact);
+        b.culling
+            .push((format!("object {} ({})", k + 1, object.mesh.name), choice));
+        b.mesh(&scene, k, options, pass, choice.cull, staged)?;
+        object_textures.push(match object.shading.textured {
+            true => Some(b.texture(k, object)?),
+            false => None,
+        });
+    }
+    // Silhouettes go last, over every surface.
+    for (k, object) in scene.objects.iter().enumerate() {
+        if let Some(style) = object.silhouettes {
+            let widest = device.max_line_width();
+            if style.width > widest {
+                return Err(Error::limit(
+                    "silhouette width",
+                    style.width,
+                    format!("at most {widest} px on this device (wideLines / lineWidthRange)"),
+                ));
+            }
+            b.edges(k, object, style.width, pass, analysis, staged)?;
+        }
+    }
+    let staging: u64 = (b.uploads.iter())
+        .filter(|r| r.kind == Kind::Buffer(Memory::Device) || r.kind == Kind::Image)
+        .map(|r| staging_span(r.bytes))
+        .sum();
+    if staging > 0 {
+        b.uploads.push(PlannedResource {
+            what: "staging: every device-local copy of this prepare, in one submission".into(),
+            bytes: staging,
+            kind: Kind::Buffer(Memory::Staging),
+        });
+    }
+    let depth_read = options.draw.coverage || options.draw.depth && pass.samples == vk::SampleCountFlags::TYPE_1;
+
+    let mut shader_modules = Vec::new();
+    for p in &b.pipelines {
+        for s in [p.shaders.0, p.shaders.1] {
+            if !shader_modules.contains(&s) {
+                shader_modules.push(s);
+            }
+        }
+    }
+    Ok(Plan {
+        budget,
+        pipelines: b.pipelines,
+        shader_modules,
+        uploads: b.uploads,
+        targets: target_resources(&TargetSpec::new(pass, depth_read), scene.size),
+        samplers: b.samplers.len(),
+        descriptor_sets_per_slot: sets,
+        upload_submissions: (staging > 0) as usize,
+        culling: b.culling,
+        pass,
+        meshes: b.meshes,
+        textures: b.textures,
+        object_textures,
+        draws: b.draws,
+        facts: b.facts,
+        uniform_stride: stride,
+        staged,
+        scene,
+    })
 }
 
-/// [`plan`] on a device that reads single-sample frames in place when `reads_in_place` (see
-/// [`crate::Readback`]): then there is no readback buffer.
-pub fn plan_on(scene: &Scene, uniform_alignment: u64, reads_in_place: bool) -> Plan {
-    let mut pipelines: Vec<PlannedPipeline> = Vec::new();
-    let mut uploads = Vec::new();
-    let mut seen_mesh: HashSet<(*const crate::mesh::Mesh, Option<VertexFormat>)> = HashSet::new();
-    let mut seen_texture: HashSet<*const crate::scene::Texture> = HashSet::new();
-    let mut sets = 0;
-    for object in &scene.objects {
-        let s = object.shading;
+/// The images and buffers of the target `t` at `size`, as the plan lists them.
+fn target_resources(t: &TargetSpec, size: (u32, u32)) -> Vec<PlannedResource> {
+    let extent = vk::Extent2D {
+        width: size.0,
+        height: size.1,
+    };
+    let pixels = size.0 as u64 * size.1 as u64;
+    let image = |s: &ImageSpec| PlannedResource {
+        what: format!(
+            "{} {:?}, {}{}",
+            s.name,
+            s.format,
+            samples_words(s.samples),
+            if s.host_readable {
+                ", linear, read by the host in place"
+            } else {
+                ""
+            }
+        ),
+        bytes: s.bytes(extent),
+        kind: Kind::Image,
+    };
+    let buffer = |what: &str, bpp: u64| PlannedResource {
+        what: what.into(),
+        bytes: pixels * bpp,
+        kind: Kind::Buffer(Memory::Readback),
+    };
+    let mut r = vec![image(&t.color), image(&t.depth)];
+    r.extend(t.resolve.iter().map(image));
+    r.extend(t.readback_bpp.map(|bpp| buffer("colour readback", bpp)));
+    if t.depth_readback {
+        r.push(buffer("depth readback", 4));
+    }
+    for p in t.passes.iter().flatten() {
+        r.push(image(&p.attachment));
+        r.extend(p.resolve.iter().map(image));
+        r.push(buffer(&format!("{} readback", p.attachment.name), p.readback_bpp));
+    }
+    r
+}
+
+/// Bytes a copy of `bytes` takes in the staging buffer: each copy starts 16-byte aligned
+/// (a multiple of every texel size copied).
+pub(super) fn staging_span(bytes: u64) -> u64 {
+    bytes.div_ceil(16) * 16
+}
+
+/// The render pass `scene` draws into on `device`, after checking its size, sample count and
+/// output passes against it.
+fn pass_for(scene: &Scene, device: &Device, options: PrepareOptions) -> Result<PassKey> {
+    let (w, h) = scene.size;
+    let max = device.max_image_dimension();
+    if w > max || h > max {
+        return Err(Error::limit(
+            "output size",
+            format!("{w}x{h}"),
+            format!("1x1 to {max}x{max} (maxImageDimension2D of this device)"),
+        ));
+    }
+    let format = output_format(scene);
+    let samples = sample_flags(scene.samples)
+        .ok_or_else(|| Error::limit("samples (MSAA)", scene.samples, "1, 2, 4, 8, 16, 32 or 64"))?;
+    let supported = device.limits.framebuffer_color_sample_counts & device.limits.framebuffer_depth_sample_counts;
+    if !supported.contains(samples) {
+        return Err(Error::Unsupported(format!(
+            "{} samples per pixel (colour and depth support {supported:?})",
+            scene.samples
+        )));
+    }
+    if scene.shades_per_sample() && !device.sample_rate_shading() {
+        return Err(Error::Unsupported(
+            "sample shading (the device lacks the sampleRateShading feature)".into(),
+        ));
+    }
+    let host_read =
+        options.readback == Readback::Auto && samples == vk::SampleCountFlags::TYPE_1 && device.host_target(format);
+    let pass = PassKey {
+        format,
+        samples,
+        host_read,
+        outputs: Outputs::default(),
+    };
+    let pass = frame_pass(pass, options.draw);
+    check_frame(pass, options.draw, device)?;
+    Ok(pass)
+}
+
+/// An error where `device` cannot draw a frame with `options` in `pass`.
+pub(super) fn check_frame(pass: PassKey, options: DrawOptions, device: &Device) -> Result<()> {
+    if options.coverage && pass.samples != vk::SampleCountFlags::TYPE_1 {
+        return Err(Error::Unsupported(
+            "a coverage readback of a multisampled frame (render it at 1 sample)".into(),
+        ));
+    }
+    if (pass.outputs.id || pass.outputs.depth) && !device.integer_color_samples.contains(pass.samples) {
+        return Err(Error::Unsupported(format!(
+            "{} samples of an integer colour attachment, which the id and multisampled depth passes need \
+             (it supports {:?}); render them at 1 sample",
+            pass.samples.as_raw(),
+            device.integer_color_samples
+        )));
+    }
+    Ok(())
+}
+
+/// The pass a frame drawn with `options` uses: `prepared`'s, with the output passes asked for.
+pub(super) fn frame_pass(prepared: PassKey, options: DrawOptions) -> PassKey {
+    PassKey {
+        outputs: Outputs {
+            normal: options.normal,
+            id: options.id,
+            // The depth attachment of a multisampled frame is not read back (Vulkan copies
+            // no multisampled image): its depth pass comes from a fragment output instead.
+            depth: options.depth && prepared.samples != vk::SampleCountFlags::TYPE_1,
+        },
+        ..prepared
+    }
+}
+
+/// What `build` gathers object by object.
+#[derive(Default)]
+struct Builder {
+    pipelines: Vec<PlannedPipeline>,
+    uploads: Vec<PlannedResource>,
+    meshes: Vec<MeshUpload>,
+    /// Per (mesh, vertex format; `None` for silhouette edges): its index in `meshes`, or
+    /// `None` when it has nothing to draw.
+    mesh_index: HashMap<(*const crate::mesh::Mesh, Option<VertexFormat>), Option<usize>>,
+    textures: Vec<TextureUpload>,
+    texture_index: HashMap<*const Texture, Option<usize>>,
+    samplers: Vec<SamplerDesc>,
+    draws: Vec<DrawItem>,
+    facts: Vec<Option<MeshFacts>>,
+    culling: Vec<(String, CullChoice)>,
+    /// The device's maxImageDimension2D.
+    max_texture: u32,
+}
+
+impl Builder {
+    fn pipeline(&mut self, kind: PipelineKind, pass: PassKey) -> Result<()> {
+        if self.pipelines.iter().any(|p| p.key == (kind, pass)) {
+            return Ok(());
+        }
+        let program = kind.program(pass)?;
+        let (name, attributes, textured) = match kind {
+            PipelineKind::Mesh(m) => (pipeline_name(m), m.format.attribute_names(), m.shading.textured),
+            PipelineKind::Edges => (
+                "silhouette edges".into(),
+                vec!["position", "edge midpoint", "face normal 0", "face normal 1"],
+                false,
+            ),
+        };
+        self.pipelines.push(PlannedPipeline {
+            name,
+            attributes,
+            bytes_per_vertex: program.2.stride,
+            textured,
+            shaders: (program.0, program.1),
+            key: (kind, pass),
+        });
+        Ok(())
+    }
+
+    /// Object `k`'s surface: its pipeline for the first frame's cull mode, and its vertex
+    /// buffers, shared with every object of the same mesh and vertex format.
+    fn mesh(
+        &mut self,
+        scene: &Scene,
+        k: usize,
+        options: PrepareOptions,
+        pass: PassKey,
+        cull: Cull,
+        staged: bool,
+    ) -> Result<()> {
+        let object = &scene.objects[k];
         let format = VertexFormat::new(
-            s,
+            object.shading,
             scene.has_point_light(),
             object.mesh.colors.is_some(),
-            NormalFormat::default(),
+            options.normals,
         );
-        let name = pipeline_name(s, format.colors, scene.lights.len());
-        if !pipelines.iter().any(|p| p.name == name) {
-            pipelines.push(PlannedPipeline {
-                name,
-                attributes: format.attribute_names(),
-                bytes_per_vertex: format.layout().stride,
-                textured: s.textured,
+        // The draw's cull mode is each frame's (see `submit_frame`); the prepared kind has none.
+        let prepared = MeshPipeline {
+            shading: object.shading,
+            lights: scene.lights.len() as u32,
+            cull: Cull::None,
+            format,
+            // A flat colour without a texture is the same at every sample: shaded once.
+            per_sample: scene.shades_per_sample() && (format.textured || !format.face),
+            alpha_mask: format.textured && object.material.alpha_cutoff.is_some(),
+            attenuated: scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })),
+        };
+        self.pipeline(PipelineKind::Mesh(MeshPipeline { cull, ..prepared }), pass)?;
+        let key = (Arc::as_ptr(&object.mesh), Some(format));
+        let memory = if staged { Memory::Device } else { Memory::Mapped };
+        let (uploads, meshes) = (&mut self.uploads, &mut self.meshes);
+        let mesh = shared(&mut self.mesh_index, meshes, key, || {
+            let packed = vertex_data(&object.mesh, format)?;
+            // Flat shading drops degenerate triangles; a mesh of nothing else draws nothing
+            // (as its other modes draw nothing visible), with no zero-sized buffer.
+            if packed.vertices == 0 || packed.indices.is_empty() {
+                return Ok(None);
+            }
+            let stride = format.layout().stride;
+            let per_triangle = match format.face {
+                true => format!(
+                    " ({:.2} per triangle, each triangle's first its own provoking vertex)",
+                    packed.vertices as f64 / (packed.indices.len() / 3).max(1) as f64
+                ),
+                false => String::new(),
+            };
+            let vertices: Vec<u8> = bytemuck::cast_slice(&packed.data).to_vec();
+            uploads.push(PlannedResource {
+                what: format!(
+                    "{}: {} vertices × {stride} B{per_triangle}",
+                    object.mesh.name, packed.vertices
+                ),
+                bytes: vertices.len() as u64,
+                kind: Kind::Buffer(memory),
+            });
+            uploads.push(PlannedResource {
+                what: format!("{}: {} indices × 4 B", object.mesh.name, packed.indices.len()),
+                bytes: packed.indices.len() as u64 * 4,
+                kind: Kind::Buffer(memory),
+            });
+            Ok(Some(MeshUpload {
+                vertices,
+                count: packed.indices.len() as u32,
+                indices: Some(packed.indices),
+                mesh_vertices: packed.vertices,
+            }))
+        })?;
+        if let Some(mesh) = mesh {
+            self.draws.push(DrawItem {
+                kind: PipelineKind::Mesh(prepared),
+                object: k,
+                mesh,
+                line_width: None,
             });
         }
-        sets += 1 + s.textured as usize;
-        if seen_mesh.insert((Arc::as_ptr(&object.mesh), Some(format))) {
-            uploads.extend(mesh_uploads(&object.mesh, format));
-        }
-        if let (true, Some(t)) = (s.textured, &object.material.texture) {
-            if seen_texture.insert(Arc::as_ptr(t)) {
-                uploads.push(PlannedResource {
-                    what: format!("texture {} ({}x{} RGBA8)", t.name, t.width, t.height),
-                    bytes: t.width as u64 * t.height as u64 * 4,
-                });
-            }
-        }
+        Ok(())
     }
-    for object in scene.objects.iter().filter(|o| o.silhouettes.is_some()) {
-        let layout = edge_layout();
-        if !pipelines.iter().any(|p| p.name == "silhouette edges") {
-            pipelines.push(PlannedPipeline {
-                name: "silhouette edges".into(),
-                attributes: vec!["position", "edge midpoint", "face normal 0", "face normal 1"],
-                bytes_per_vertex: layout.stride,
-                textured: false,
+
+    /// Object `k`'s texture, uploaded once however many materials share it; its index.
+    fn texture(&mut self, k: usize, object: &Object) -> Result<usize> {
+        let t = object.material.texture.as_ref().ok_or_else(|| Error::Scene {
+            path: None,
+            message: format!("object {}: textured shading without a texture", k + 1),
+        })?;
+        let max = self.max_texture;
+        if t.width > max || t.height > max {
+            return Err(Error::Image {
+                path: t.name.clone().into(),
+                message: format!(
+                    "texture is {}x{}, larger than this device's maxImageDimension2D {max}",
+                    t.width, t.height
+                ),
             });
         }
-        if seen_mesh.insert((Arc::as_ptr(&object.mesh), None)) {
-            let edges = crate::mesh::edges(&object.mesh).len() as u64;
-            if edges > 0 {
-                uploads.push(PlannedResource {
-                    what: format!("{}: {edges} edges × 2 vertices × {} B", object.mesh.name, layout.stride),
-                    bytes: edges * 2 * layout.stride as u64,
-                });
+        let (uploads, textures) = (&mut self.uploads, &mut self.textures);
+        let index = shared(&mut self.texture_index, textures, Arc::as_ptr(t), || {
+            let extent = vk::Extent2D {
+                width: t.width,
+                height: t.height,
+            };
+            let chain = match t.sampling.mipmaps {
+                Some(_) => t.mip_chain(),
+                None => Vec::new(),
+            };
+            // Level 0, then the chain, packed one after another (RGBA8 rows stay 4-byte aligned).
+            let mut bytes = t.rgba.clone();
+            let mut levels = vec![(0u64, extent)];
+            for (width, height, texels) in &chain {
+                levels.push((
+                    bytes.len() as u64,
+                    vk::Extent2D {
+                        width: *width,
+                        height: *height,
+                    },
+                ));
+                bytes.extend_from_slice(texels);
             }
+            uploads.push(PlannedResource {
+                what: format!(
+                    "texture {} ({}x{} {}, {} level{})",
+                    t.name,
+                    t.width,
+                    t.height,
+                    if t.srgb { "RGBA8 sRGB" } else { "RGBA8" },
+                    levels.len(),
+                    if levels.len() == 1 { "" } else { "s" }
+                ),
+                bytes: bytes.len() as u64,
+                kind: Kind::Image,
+            });
+            Ok(Some(TextureUpload {
+                texture: t.clone(),
+                bytes,
+                levels,
+                sampler: sampler_desc(&t.sampling),
+            }))
+        })?
+        .ok_or(Error::Internal("a texture with nothing to upload".into()))?;
+        let desc = self.textures[index].sampler;
+        if !self.samplers.contains(&desc) {
+            self.samplers.push(desc);
         }
+        Ok(index)
     }
-    let stride = uniform_stride(uniform_alignment);
-    let slots = super::FRAMES_IN_FLIGHT as u64;
-    uploads.push(PlannedResource {
-        what: format!(
-            "uniforms: {} objects × {stride} B × {slots} frames in flight",
-            scene.objects.len()
-        ),
-        bytes: stride * scene.objects.len() as u64 * slots,
-    });
-    Plan {
-        pipelines,
-        uploads,
-        targets: targets(scene, reads_in_place),
-        descriptor_sets: sets,
-        culling: culling(scene),
+
+    /// Object `k`'s silhouette edges, `width` px wide: one line list per mesh (none for a mesh
+    /// without edges).
+    fn edges(
+        &mut self,
+        k: usize,
+        object: &Object,
+        width: f32,
+        pass: PassKey,
+        analysis: &SceneAnalysis,
+        staged: bool,
+    ) -> Result<()> {
+        self.pipeline(PipelineKind::Edges, pass)?;
+        let key = (Arc::as_ptr(&object.mesh), None);
+        let memory = if staged { Memory::Device } else { Memory::Mapped };
+        let (uploads, meshes) = (&mut self.uploads, &mut self.meshes);
+        let mesh = shared(&mut self.mesh_index, meshes, key, || {
+            let data = match analysis.edges(&object.mesh) {
+                Some(edges) => edge_data(&edges),
+                None => edge_data(&crate::mesh::edges(&object.mesh)),
+            };
+            if data.is_empty() {
+                return Ok(None);
+            }
+            let stride = super::edge_layout().stride;
+            let lines = (data.len() / 12) as u32;
+            uploads.push(PlannedResource {
+                what: format!("{}: {} edges × 2 vertices × {stride} B", object.mesh.name, lines / 2),
+                bytes: data.len() as u64 * 4,
+                kind: Kind::Buffer(memory),
+            });
+            Ok(Some(MeshUpload {
+                vertices: bytemuck::cast_slice(&data).to_vec(),
+                indices: None,
+                count: lines,
+                mesh_vertices: 0,
+            }))
+        })?;
+        if let Some(mesh) = mesh {
+            self.draws.push(DrawItem {
+                kind: PipelineKind::Edges,
+                object: k,
+                mesh,
+                line_width: Some(width),
+            });
+        }
+        Ok(())
     }
 }
 
-/// A mesh pipeline's name in the plan, e.g. `face × lambert, 1 light`.
-fn pipeline_name(s: Shading, colors: bool, lights: usize) -> String {
-    format!(
-        "{} × {}{}{}, {lights} light{}",
+/// The one dedupe of uploads: the index in `items` of what `key` names, made by `make` the
+/// first time (`None`: nothing to upload, remembered as such).
+fn shared<K: Eq + Hash, T>(
+    index: &mut HashMap<K, Option<usize>>,
+    items: &mut Vec<T>,
+    key: K,
+    make: impl FnOnce() -> Result<Option<T>>,
+) -> Result<Option<usize>> {
+    if let Some(&i) = index.get(&key) {
+        return Ok(i);
+    }
+    let i = make()?.map(|item| {
+        items.push(item);
+        items.len() - 1
+    });
+    index.insert(key, i);
+    Ok(i)
+}
+
+/// The Vulkan sampler of a texture's sampling (a renderer keeps one per distinct kind).
+fn sampler_desc(s: &crate::scene::Sampling) -> SamplerDesc {
+    use crate::scene::Wrap;
+    let filter = |nearest| {
+        if nearest {
+            vk::Filter::NEAREST
+        } else {
+            vk::Filter::LINEAR
+        }
+    };
+    let wrap = |w| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+    };
+    SamplerDesc {
+        mag: filter(s.nearest_mag),
+        min: filter(s.nearest_min),
+        mipmap: s.mipmaps.map(|linear| {
+            if linear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            }
+        }),
+        wrap: s.wrap.map(wrap),
+    }
+}
+
+/// A mesh pipeline's full key in words, e.g. `pixel × phong, 1 light, back faces culled`.
+fn pipeline_name(m: MeshPipeline) -> String {
+    let s = m.shading;
+    let mut name = format!(
+        "{} × {}{}{}, {} light{}, {}",
         name_of(&s.interpolation),
         name_of(&s.model),
         if s.textured { " × texture" } else { "" },
-        if colors { " × vertex colour" } else { "" },
-        if lights == 1 { "" } else { "s" }
-    )
-}
-
-/// The vertex and index buffers of `mesh` in `format`, as `prepare` packs them.
-fn mesh_uploads(mesh: &crate::mesh::Mesh, format: VertexFormat) -> [PlannedResource; 2] {
-    let stride = format.layout().stride as u64;
-    let (vertices, indices, per_triangle) = if format.face {
-        let p = Provoking::new(mesh);
-        let triangles = p.indices.len() as u64 / 3;
-        let note = format!(
-            " ({:.2} per triangle, each triangle's first its own provoking vertex)",
-            p.source.len() as f64 / triangles.max(1) as f64
-        );
-        (p.source.len() as u64, p.indices.len() as u64, note)
-    } else {
-        (mesh.positions.len() as u64, mesh.indices.len() as u64, String::new())
-    };
-    [
-        PlannedResource {
-            what: format!("{}: {vertices} vertices × {stride} B{per_triangle}", mesh.name),
-            bytes: vertices * stride,
-        },
-        PlannedResource {
-            what: format!("{}: {indices} indices × 4 B", mesh.name),
-            bytes: indices * 4,
-        },
-    ]
-}
-
-/// Per object, what its draw culls and why, from the same analysis `prepare` uses.
-fn culling(scene: &Scene) -> Vec<(String, CullChoice)> {
-    let aspect = scene.aspect();
-    let analysis = SceneAnalysis::of(scene);
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(k, o)| {
-            let f = analysis.facts(k, o);
-            (
-                format!("object {} ({})", k + 1, o.mesh.name),
-                choose_cull(o, f.as_ref(), &scene.camera, aspect),
-            )
-        })
-        .collect()
-}
-
-/// The attachments (and readback buffer) of one output size and format.
-fn targets(scene: &Scene, reads_in_place: bool) -> Vec<PlannedResource> {
-    let (w, h) = scene.size;
-    let pixels = w as u64 * h as u64;
-    let samples = scene.samples.max(1) as u64;
-    let bpp = bytes_per_pixel(output_format(scene));
-    let mut targets = vec![
-        PlannedResource {
-            what: format!("colour attachment ({samples} sample)"),
-            bytes: pixels * bpp * samples,
-        },
-        PlannedResource {
-            what: format!("depth attachment D32 ({samples} sample)"),
-            bytes: pixels * 4 * samples,
-        },
-    ];
-    if samples > 1 {
-        targets.push(PlannedResource {
-            what: "resolve attachment".into(),
-            bytes: pixels * bpp,
-        });
+        if m.format.colors { " × vertex colour" } else { "" },
+        m.lights,
+        if m.lights == 1 { "" } else { "s" },
+        cull_words(m.cull),
+    );
+    if m.per_sample {
+        name.push_str(", shaded per sample");
     }
-    if reads_in_place && samples == 1 {
-        targets[0].what = "colour attachment (1 sample, linear, read by the host in place)".into();
-    } else {
-        targets.push(PlannedResource {
-            what: "readback buffer".into(),
-            bytes: pixels * bpp,
-        });
+    if m.alpha_mask {
+        name.push_str(", alpha mask");
     }
-    targets
+    if m.attenuated {
+        name.push_str(", attenuated lights");
+    }
+    name
+}
+
+/// `1 sample`, `4 samples`.
+pub(super) fn samples_words(samples: vk::SampleCountFlags) -> String {
+    let n = samples.as_raw();
+    format!("{n} sample{}", if n == 1 { "" } else { "s" })
+}
+
+fn cull_words(c: Cull) -> &'static str {
+    match c {
+        Cull::None => "both sides drawn",
+        Cull::Back => "back faces culled",
+        Cull::Front => "front faces culled",
+    }
 }
 
 fn size(bytes: u64) -> String {
@@ -289,36 +759,74 @@ fn size(bytes: u64) -> String {
     }
 }
 
+fn kind_words(k: Kind) -> &'static str {
+    match k {
+        Kind::Buffer(Memory::Mapped) => "buffer, mapped",
+        Kind::Buffer(Memory::Device) => "buffer, device-local",
+        Kind::Buffer(Memory::Staging) => "buffer, staging",
+        Kind::Buffer(Memory::Readback) => "buffer, readback",
+        Kind::Image => "image",
+    }
+}
+
 impl fmt::Display for Plan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = &self.pass;
+        let mut outputs: Vec<&str> = vec!["colour"];
+        for (on, name) in [
+            (p.outputs.normal, "normal"),
+            (p.outputs.id, "id"),
+            (p.outputs.depth, "depth bits"),
+        ] {
+            if on {
+                outputs.push(name);
+            }
+        }
+        writeln!(
+            f,
+            "render pass: {:?}, {}, {}; outputs {}",
+            p.format,
+            samples_words(p.samples),
+            if p.host_read {
+                "read by the host in place"
+            } else {
+                "copied to a readback buffer"
+            },
+            outputs.join(" + ")
+        )?;
         writeln!(f, "pipelines ({}):", self.pipelines.len())?;
         for p in &self.pipelines {
             writeln!(
                 f,
-                "  {}: {} ({} bytes per vertex){}",
+                "  {}: {} ({} bytes per vertex){}; {} + {}",
                 p.name,
                 p.attributes.join(" + "),
                 p.bytes_per_vertex,
-                if p.textured { ", texture bound" } else { "" }
+                if p.textured { ", texture bound" } else { "" },
+                p.shaders.0,
+                p.shaders.1,
             )?;
         }
+        writeln!(f, "shader modules: {}", self.shader_modules.len())?;
         writeln!(f, "uploads ({}):", size(self.upload_bytes()))?;
         for r in &self.uploads {
-            writeln!(f, "  {}: {}", r.what, size(r.bytes))?;
+            writeln!(f, "  {}: {} ({})", r.what, size(r.bytes), kind_words(r.kind))?;
         }
-        writeln!(f, "targets:")?;
+        writeln!(f, "upload submissions: {}", self.upload_submissions)?;
+        writeln!(f, "target, per frame slot:")?;
         for r in &self.targets {
-            writeln!(f, "  {}: {}", r.what, size(r.bytes))?;
+            writeln!(f, "  {}: {} ({})", r.what, size(r.bytes), kind_words(r.kind))?;
         }
-        writeln!(f, "descriptor sets: {}", self.descriptor_sets)?;
+        writeln!(f, "samplers: {}", self.samplers)?;
+        writeln!(
+            f,
+            "descriptor sets: {} per frame slot × {FRAMES_IN_FLIGHT} slots = {}",
+            self.descriptor_sets_per_slot,
+            self.descriptor_sets()
+        )?;
         writeln!(f, "culling:")?;
         for (what, c) in &self.culling {
-            let culled = match c.cull {
-                Cull::None => "both sides drawn",
-                Cull::Back => "back faces culled",
-                Cull::Front => "front faces culled",
-            };
-            writeln!(f, "  {what}: {culled} ({c})")?;
+            writeln!(f, "  {what}: {} ({c})", cull_words(c.cull))?;
         }
         write!(f, "GPU memory in total: {}", size(self.total_bytes()))
     }

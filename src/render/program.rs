@@ -30,6 +30,8 @@ pub(crate) mod spec {
     pub const NORMAL_OCT: u32 = 4;
     /// `ALPHA_MASK`: fragments whose texture alpha is below the cutoff are discarded.
     pub const ALPHA_MASK: u32 = 5;
+    /// `ATTENUATED`: some light is a point or spot light, whose c_l falls off or is coned.
+    pub const ATTENUATED: u32 = 6;
 }
 
 /// What a render pass (and so a pipeline and a target) is made for.
@@ -140,6 +142,9 @@ pub(crate) struct MeshPipeline {
     /// Discards below the material's alpha cutoff (a specialization constant, so no other
     /// pipeline carries a `discard`, which would cost it early depth testing).
     pub(crate) alpha_mask: bool,
+    /// Some light is a point or spot light (a specialization constant: under distant lights
+    /// alone no fragment evaluates a falloff or a cone).
+    pub(crate) attenuated: bool,
 }
 
 impl PipelineKind {
@@ -273,7 +278,7 @@ type Program = (&'static str, &'static str, VertexLayout, Vec<(u32, i32)>, Cull)
 impl PipelineKind {
     /// The shaders, vertex layout, specialization constants and cull mode of this pipeline in
     /// the pass `pass`.
-    fn program(self, pass: PassKey) -> Result<Program> {
+    pub(super) fn program(self, pass: PassKey) -> Result<Program> {
         let format = pass.format;
         Ok(match self {
             PipelineKind::Mesh(MeshPipeline {
@@ -283,6 +288,7 @@ impl PipelineKind {
                 format: vertex,
                 per_sample,
                 alpha_mask,
+                attenuated,
             }) => {
                 let (mut vert, mut frag) = vertex.shaders(shading.interpolation, per_sample);
                 if vertex.colors {
@@ -297,6 +303,7 @@ impl PipelineKind {
                     (spec::LIGHT_COUNT, lights as i32),
                     (spec::NORMAL_OCT, (vertex.normals == NormalFormat::Oct16) as i32),
                     (spec::ALPHA_MASK, alpha_mask as i32),
+                    (spec::ATTENUATED, attenuated as i32),
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
@@ -448,15 +455,6 @@ pub(crate) fn output_format(scene: &Scene) -> vk::Format {
 /// The Vulkan flag for `n` samples per pixel, if `n` is a power of two up to 64.
 pub(crate) fn sample_flags(n: u32) -> Option<vk::SampleCountFlags> {
     (n.is_power_of_two() && n <= 64).then(|| vk::SampleCountFlags::from_raw(n))
-}
-
-/// Bytes per texel of the colour formats the renderer reads back.
-pub(crate) fn bytes_per_pixel(format: vk::Format) -> u64 {
-    if format == FLOAT_FORMAT {
-        16
-    } else {
-        4
-    }
 }
 
 impl Renderer {

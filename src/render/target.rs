@@ -3,7 +3,7 @@
 
 use ash::vk;
 
-use super::program::{bytes_per_pixel, PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
+use super::program::{PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
 use super::Renderer;
 use crate::vk::{self as gpu, Buffer, BufferDesc, Framebuffer, Image, ImageDesc, MemoryUse};
 use crate::{Error, Result};
@@ -61,6 +61,110 @@ impl PassTarget {
     }
 }
 
+/// One image of a target, as it is created.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct ImageSpec {
+    pub(super) name: &'static str,
+    pub(super) format: vk::Format,
+    pub(super) usage: vk::ImageUsageFlags,
+    pub(super) aspect: vk::ImageAspectFlags,
+    pub(super) samples: vk::SampleCountFlags,
+    pub(super) host_readable: bool,
+}
+
+impl ImageSpec {
+    pub(super) fn bytes(&self, extent: vk::Extent2D) -> u64 {
+        extent.width as u64 * extent.height as u64 * format_bytes(self.format) * self.samples.as_raw() as u64
+    }
+}
+
+/// One output pass's images and its readback buffer's bytes per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct PassSpec {
+    pub(super) attachment: ImageSpec,
+    pub(super) resolve: Option<ImageSpec>,
+    pub(super) readback_bpp: u64,
+}
+
+/// What a frame slot's target for one pass holds: the one description `ensure_target`
+/// creates from and the plan lists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct TargetSpec {
+    pub(super) color: ImageSpec,
+    pub(super) depth: ImageSpec,
+    pub(super) resolve: Option<ImageSpec>,
+    /// Bytes per pixel of the colour readback buffer; `None` when the host reads in place.
+    pub(super) readback_bpp: Option<u64>,
+    /// A buffer the depth attachment is copied into (coverage, a single-sample depth pass).
+    pub(super) depth_readback: bool,
+    /// The normal, id and depth-bits passes.
+    pub(super) passes: [Option<PassSpec>; 3],
+}
+
+/// Bytes per texel of the formats targets and textures use.
+pub(super) fn format_bytes(format: vk::Format) -> u64 {
+    match format {
+        FLOAT_FORMAT => 16,
+        _ => 4,
+    }
+}
+
+impl TargetSpec {
+    /// The target of `pass`, with a depth readback buffer when `depth_readback`.
+    pub(super) fn new(pass: PassKey, depth_readback: bool) -> TargetSpec {
+        let PassKey {
+            format,
+            samples,
+            host_read,
+            outputs,
+        } = pass;
+        let single = samples == vk::SampleCountFlags::TYPE_1;
+        let one = vk::SampleCountFlags::TYPE_1;
+        let colour = vk::ImageAspectFlags::COLOR;
+        let attach = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        let readable = vk::ImageUsageFlags::TRANSFER_SRC;
+        // Multisampled attachments live only inside the pass.
+        let extra = match single {
+            true => readable,
+            false => vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+        };
+        let spec = |name, format, usage, aspect, samples, host_readable| ImageSpec {
+            name,
+            format,
+            usage,
+            aspect,
+            samples,
+            host_readable,
+        };
+        let pass_spec = |asked: bool, name, format| {
+            asked.then(|| PassSpec {
+                attachment: spec(name, format, attach | extra, colour, samples, false),
+                resolve: (!single).then(|| spec("pass resolve", format, attach | readable, colour, one, false)),
+                readback_bpp: format_bytes(format),
+            })
+        };
+        TargetSpec {
+            color: spec("colour attachment", format, attach | extra, colour, samples, host_read),
+            depth: spec(
+                "depth attachment",
+                gpu::DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | extra,
+                vk::ImageAspectFlags::DEPTH,
+                samples,
+                false,
+            ),
+            resolve: (!single).then(|| spec("resolve attachment", format, attach | readable, colour, one, false)),
+            readback_bpp: (!host_read).then(|| format_bytes(format)),
+            depth_readback: depth_readback && single,
+            passes: [
+                pass_spec(outputs.normal, "normal attachment", NORMAL_FORMAT),
+                pass_spec(outputs.id, "id attachment", ID_FORMAT),
+                pass_spec(outputs.depth, "depth-bits attachment", ID_FORMAT),
+            ],
+        }
+    }
+}
+
 impl Renderer {
     /// Slot `slot`'s target for `extent` and `pass_key`, if it has one.
     pub(super) fn target(&self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Option<&Target> {
@@ -69,105 +173,75 @@ impl Renderer {
             .find(|t| t.extent == extent && t.pass == pass_key)
     }
 
-    /// Makes sure slot `slot` (idle) has a target for `extent` and `pass_key`.
-    pub(super) fn ensure_target(&mut self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Result<()> {
-        if self.target(slot, extent, pass_key).is_some() {
-            return Ok(());
-        }
-        if self.targets[slot].len() >= 2 {
-            self.targets[slot].remove(0);
-        }
-        let PassKey {
-            format,
-            samples,
-            host_read,
-            outputs,
-        } = pass_key;
-        let single = samples == vk::SampleCountFlags::TYPE_1;
-        let image = |name, format, usage, aspect, samples, host_readable| {
-            Image::new(
-                &self.device,
-                &ImageDesc {
-                    name,
-                    extent,
-                    format,
-                    usage,
-                    aspect,
-                    samples,
-                    host_readable,
-                    mip_levels: 1,
-                },
-            )
-        };
-        let colour_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
-        let readable = vk::ImageUsageFlags::TRANSFER_SRC;
-        // Multisampled attachments live only inside the pass.
-        let (colour_extra, depth_extra) = if single {
-            (readable, readable)
-        } else {
-            (
-                vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-            )
-        };
-        let color = image(
-            "colour attachment",
-            format,
-            colour_usage | colour_extra,
-            vk::ImageAspectFlags::COLOR,
-            samples,
-            host_read,
-        )?;
-        let depth = image(
-            "depth attachment",
-            gpu::DEPTH_FORMAT,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | depth_extra,
-            vk::ImageAspectFlags::DEPTH,
-            samples,
-            false,
-        )?;
-        let resolve = if single {
-            None
-        } else {
-            Some(image(
-                "resolve attachment",
-                format,
-                colour_usage | readable,
-                vk::ImageAspectFlags::COLOR,
-                vk::SampleCountFlags::TYPE_1,
-                false,
-            )?)
-        };
-        let readback_of = |name, bytes_per_pixel| {
+    /// Makes sure slot `slot` (idle) has a target for `extent` and `pass_key`, with a depth
+    /// readback buffer when `depth_read`.
+    pub(super) fn ensure_target(
+        &mut self,
+        slot: usize,
+        extent: vk::Extent2D,
+        pass_key: PassKey,
+        depth_read: bool,
+    ) -> Result<()> {
+        let readback_of = |device, name, bpp| {
             Buffer::new(
-                &self.device,
+                device,
                 &BufferDesc {
                     name,
-                    size: extent.width as u64 * extent.height as u64 * bytes_per_pixel,
+                    size: extent.width as u64 * extent.height as u64 * bpp,
                     usage: vk::BufferUsageFlags::TRANSFER_DST,
                     memory: MemoryUse::Readback,
                 },
             )
         };
-        let pass_output = |asked: bool, name, format, bytes| -> Result<Option<PassTarget>> {
-            if !asked {
-                return Ok(None);
+        if let Some(t) = (self.targets[slot].iter_mut()).find(|t| t.extent == extent && t.pass == pass_key) {
+            // A later frame asking for depth gets its buffer then.
+            if depth_read && t.depth_readback.is_none() {
+                t.depth_readback = Some(readback_of(&self.device, "depth readback", 4)?);
             }
-            let colour = vk::ImageAspectFlags::COLOR;
-            let attachment = image(name, format, colour_usage | colour_extra, colour, samples, false)?;
-            let one = vk::SampleCountFlags::TYPE_1;
-            let resolve = (!single)
-                .then(|| image("pass resolve", format, colour_usage | readable, colour, one, false))
-                .transpose()?;
-            Ok(Some(PassTarget {
-                attachment,
-                resolve,
-                readback: readback_of("pass readback", bytes)?,
-            }))
+            return Ok(());
+        }
+        if self.targets[slot].len() >= 2 {
+            self.targets[slot].remove(0);
+        }
+        let spec = TargetSpec::new(pass_key, depth_read);
+        let device = &self.device;
+        let image = |s: &ImageSpec| {
+            Image::new(
+                device,
+                &ImageDesc {
+                    name: s.name,
+                    extent,
+                    format: s.format,
+                    usage: s.usage,
+                    aspect: s.aspect,
+                    samples: s.samples,
+                    host_readable: s.host_readable,
+                    mip_levels: 1,
+                },
+            )
         };
-        let normal = pass_output(outputs.normal, "normal attachment", NORMAL_FORMAT, 16)?;
-        let id = pass_output(outputs.id, "id attachment", ID_FORMAT, 4)?;
-        let depth_bits = pass_output(outputs.depth, "depth-bits attachment", ID_FORMAT, 4)?;
+        let color = image(&spec.color)?;
+        let depth = image(&spec.depth)?;
+        let resolve = spec.resolve.as_ref().map(image).transpose()?;
+        let readback = (spec.readback_bpp)
+            .map(|bpp| readback_of(device, "readback", bpp))
+            .transpose()?;
+        let depth_readback = (spec.depth_readback)
+            .then(|| readback_of(device, "depth readback", 4))
+            .transpose()?;
+        let mut passes = spec.passes.iter().map(|p| -> Result<Option<PassTarget>> {
+            let Some(p) = p else { return Ok(None) };
+            Ok(Some(PassTarget {
+                attachment: image(&p.attachment)?,
+                resolve: p.resolve.as_ref().map(image).transpose()?,
+                readback: readback_of(device, "pass readback", p.readback_bpp)?,
+            }))
+        });
+        let (normal, id, depth_bits) = (
+            passes.next().transpose()?.flatten(),
+            passes.next().transpose()?.flatten(),
+            passes.next().transpose()?.flatten(),
+        );
         let pass = self
             .passes
             .get(&pass_key)
@@ -177,11 +251,7 @@ impl Renderer {
             .flatten()
             .flat_map(PassTarget::views)
             .collect();
-        let framebuffer = Framebuffer::new(&self.device, pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
-        let readback = match host_read {
-            true => None,
-            false => Some(readback_of("readback", bytes_per_pixel(format))?),
-        };
+        let framebuffer = Framebuffer::new(device, pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
         self.targets[slot].push(Target {
             extent,
             pass: pass_key,
@@ -190,7 +260,7 @@ impl Renderer {
             resolve,
             depth,
             readback,
-            depth_readback: None,
+            depth_readback,
             normal,
             id,
             depth_bits,

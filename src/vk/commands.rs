@@ -307,20 +307,38 @@ impl Commands {
         }
     }
 
-    /// Copies all of `staging` into `dst` (as large) and makes it visible to vertex input;
-    /// submits and waits.
-    pub fn upload_buffer(&mut self, staging: &Buffer, dst: &Buffer) -> Result<()> {
-        self.begin()?;
-        let (d, cmd) = (&self.device.raw, self.cmd);
-        let region = vk::BufferCopy::default().size(staging.size().min(dst.size()));
+    /// Begins recording a batch of uploads: [`Commands::copy_buffer`] and
+    /// [`Commands::copy_image`] calls, then [`Commands::finish_uploads`], one submission for
+    /// them all.
+    pub fn begin_uploads(&mut self) -> Result<()> {
+        self.begin()
+    }
+
+    /// Records a copy of `dst.size()` bytes from `staging` at `offset` into `dst`.
+    pub fn copy_buffer(&mut self, staging: &Buffer, offset: u64, dst: &Buffer) -> Result<()> {
+        if offset.checked_add(dst.size()).is_none_or(|end| end > staging.size()) {
+            return Err(Error::Internal("a staged copy beyond its staging buffer".into()));
+        }
+        let region = vk::BufferCopy::default().src_offset(offset).size(dst.size());
+        // SAFETY: recording (begin_uploads); both buffers are live, the region lies inside both.
+        unsafe {
+            self.device
+                .raw
+                .cmd_copy_buffer(self.cmd, staging.raw, dst.raw, &[region])
+        };
+        Ok(())
+    }
+
+    /// Makes every copy recorded visible to vertex input, index reads and fragment shaders,
+    /// submits the batch and waits for it.
+    pub fn finish_uploads(&mut self) -> Result<()> {
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
             .dst_access_mask(vk::AccessFlags::VERTEX_ATTRIBUTE_READ | vk::AccessFlags::INDEX_READ);
-        // SAFETY: recording; both buffers are live, the region lies inside both.
+        // SAFETY: recording (begin_uploads), outside any render pass.
         unsafe {
-            d.cmd_copy_buffer(cmd, staging.raw, dst.raw, &[region]);
-            d.cmd_pipeline_barrier(
-                cmd,
+            self.device.raw.cmd_pipeline_barrier(
+                self.cmd,
                 vk::PipelineStageFlags::TRANSFER,
                 vk::PipelineStageFlags::VERTEX_INPUT,
                 vk::DependencyFlags::empty(),
@@ -333,11 +351,10 @@ impl Commands {
         self.submit_and_wait()
     }
 
-    /// Copies `staging` (tightly packed RGBA8, level after level: `levels` gives each one's
-    /// byte offset and size, level 0 first) into `image` and leaves every level in
-    /// SHADER_READ_ONLY_OPTIMAL for fragment shaders; submits and waits.
-    pub fn upload_image(&mut self, staging: &Buffer, image: &Image, levels: &[(u64, vk::Extent2D)]) -> Result<()> {
-        self.begin()?;
+    /// Records a copy of `staging` (tightly packed RGBA8, level after level: `levels` gives
+    /// each one's byte offset in `staging` and size, level 0 first) into `image`, leaving
+    /// every level in SHADER_READ_ONLY_OPTIMAL for fragment shaders.
+    pub fn copy_image(&mut self, staging: &Buffer, image: &Image, levels: &[(u64, vk::Extent2D)]) -> Result<()> {
         let (d, cmd) = (&self.device.raw, self.cmd);
         // One layout transition with its stages: the copy waits for nothing, the fragment
         // shaders wait for the copy.
@@ -402,8 +419,7 @@ impl Commands {
             vk::PipelineStageFlags::TRANSFER,
             vk::PipelineStageFlags::FRAGMENT_SHADER,
         );
-        self.end()?;
-        self.submit_and_wait()
+        Ok(())
     }
 
     /// The device time between the last recorded frame's first and last command, from GPU
@@ -450,6 +466,7 @@ impl Commands {
                 .queue_submit(self.device.queue, &[submit], self.submissions.fence().raw)
         }
         .map_err(Error::vk("vkQueueSubmit"))?;
+        self.device.count(vk::ObjectType::QUEUE);
         self.submissions.submitted();
         Ok(())
     }

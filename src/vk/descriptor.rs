@@ -62,10 +62,12 @@ impl DescriptorPool {
         // SAFETY: pool and layout are live; the pool was sized for this set.
         let sets =
             unsafe { device.raw.allocate_descriptor_sets(&info) }.map_err(Error::vk("vkAllocateDescriptorSets"))?;
-        sets.into_iter().next().ok_or(Error::Vulkan {
+        let set = sets.into_iter().next().ok_or(Error::Vulkan {
             call: "vkAllocateDescriptorSets",
             result: vk::Result::ERROR_UNKNOWN,
-        })
+        })?;
+        device.set_name(set, "descriptor set");
+        Ok(set)
     }
 }
 

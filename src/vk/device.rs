@@ -183,6 +183,8 @@ pub struct Device {
     pub(crate) mappable_device_memory: bool,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     info: DeviceInfo,
+    /// What has been created on this device, by kind (see [`Device::created`]).
+    created: std::sync::Mutex<Vec<(vk::ObjectType, u64)>>,
     /// Sub-allocates every buffer's and image's memory from a few large blocks
     /// (`gpu-allocator`), instead of one `vkAllocateMemory` each: `maxMemoryAllocationCount`
     /// is 4096 on many GPUs. `None` only while the device is being destroyed.
@@ -325,6 +327,7 @@ impl Device {
             mappable_device_memory: mappable_device_memory(&memory),
             debug_utils,
             info,
+            created: Default::default(),
             allocator: std::sync::Mutex::new(Some(allocator)),
             _instance: instance.clone(),
         }))
@@ -376,7 +379,10 @@ impl Device {
     }
 
     /// Gives `handle` a debug name, when validation (and so debug utils) is on.
+    /// Names a newly created object for the validation layer's messages, and counts it: every
+    /// object the renderer creates passes here once.
     pub(crate) fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        self.count(H::TYPE);
         let Some(du) = &self.debug_utils else { return };
         let Ok(name) = std::ffi::CString::new(name) else { return };
         let info = vk::DebugUtilsObjectNameInfoEXT::default()
@@ -384,6 +390,26 @@ impl Device {
             .object_name(&name);
         // SAFETY: `handle` is a live object of this device; naming failure is harmless.
         let _ = unsafe { du.set_debug_utils_object_name(&info) };
+    }
+}
+
+impl Device {
+    /// Counts one more of `kind` (queue submissions count as `ObjectType::QUEUE`).
+    pub(crate) fn count(&self, kind: vk::ObjectType) {
+        if let Ok(mut c) = self.created.lock() {
+            match c.iter_mut().find(|(k, _)| *k == kind) {
+                Some(entry) => entry.1 += 1,
+                None => c.push((kind, 1)),
+            }
+        }
+    }
+
+    /// How many objects of `kind` this device has created so far (buffers, images, pipelines,
+    /// descriptor sets, ...; `ObjectType::QUEUE`: queue submissions). What tests compare with
+    /// the render plan.
+    pub fn created(&self, kind: vk::ObjectType) -> u64 {
+        let c = self.created.lock().map(|c| c.clone()).unwrap_or_default();
+        c.iter().find(|(k, _)| *k == kind).map_or(0, |(_, n)| *n)
     }
 }
 
