@@ -72,6 +72,15 @@ impl Calibration {
     }
 }
 
+/// What the thumbnails and the reference are drawn with: the very meshes and samples asked
+/// for, whatever budget the scene names.
+fn unbudgeted() -> crate::PrepareOptions {
+    crate::PrepareOptions {
+        budget: super::Budget::Off,
+        ..Default::default()
+    }
+}
+
 /// Whether choosing for `scene` measures thumbnails first: it has an OBJ mesh.
 pub fn needs_calibration(scene: &Scene) -> bool {
     scene.objects.iter().any(|o| matches!(o.source, MeshSource::File(_)))
@@ -101,7 +110,7 @@ fn thumbnail(
                     case.objects[0].mesh = m.clone();
                     case.samples = s.samples;
                     case.sample_shading = s.per_sample;
-                    let p = r.prepare(&case)?;
+                    let p = r.prepare_with(&case, unbudgeted())?;
                     let frame = r.draw(&p)?;
                     Ok(crate::reference::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
                 })
@@ -255,7 +264,7 @@ pub fn full_mesh_reference(r: &mut Renderer, scene: &Scene) -> Result<(RefImage,
         s.size = size;
         s.samples = 1;
         s.output = OutputFormat::Float;
-        let p = r.prepare(&s)?;
+        let p = r.prepare_with(&s, unbudgeted())?;
         r.draw_with(
             &p,
             DrawOptions {
