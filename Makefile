@@ -12,7 +12,7 @@ export CARGO_TARGET_DIR
 # Tests always run with the validation layer and count its messages.
 TEST_ENV := ASHADE_VALIDATION=1
 # The tests' fault hooks (ASHADE_FAULT) exist only in builds with this feature.
-TEST_FEATURES := --workspace --features ashade/fault-injection
+TEST_FEATURES := --workspace --features ashade/fault-injection,ashade-cli/fault-injection
 
 OUT ?= ashade.png
 BENCH_OUT ?= bench
@@ -20,7 +20,7 @@ BENCH_OUT ?= bench
 .PHONY: deps render test install check-fresh bench bench-quick criterion mutants gallery lint
 
 ifeq ($(ASHADE_SHADERC),crate)
-FEATURES := --features shaderc-crate
+FEATURES := --features ashade/shaderc-crate
 endif
 
 deps:
@@ -38,7 +38,7 @@ test: deps
 # A release ashade in ~/.cargo/bin (on PATH where rustup installed cargo).
 install: deps
 	@echo "install: building a release ashade (about 3 minutes the first time)" >&2
-	cargo install --path . --locked $(FEATURES)
+	cargo install --path cli --locked $(FEATURES)
 
 # The shader route from an empty target directory (CI runs this after `make test`).
 check-fresh: deps
@@ -47,7 +47,7 @@ check-fresh: deps
 lint:
 	cargo fmt --all -- --check
 	python3 scripts/module-cycles.py
-	cargo clippy --workspace --all-targets --features ashade/fault-injection -- -D warnings
+	cargo clippy --workspace --all-targets --features ashade/fault-injection,ashade-cli/fault-injection -- -D warnings
 
 # Breaks one thing at a time, reports which tests and conform cases catch it, and writes docs/testing/mutants.md (about 45 minutes).
 mutants: deps

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 target=${CARGO_TARGET_DIR:-target}
 features=()
-[ "${ASHADE_SHADERC:-glslc}" = crate ] && features=(--features shaderc-crate)
+[ "${ASHADE_SHADERC:-glslc}" = crate ] && features=(--features ashade/shaderc-crate)
 if [ ! -e "$target/debug/ashade" ]; then
   if [ "${ASHADE_SHADERC:-glslc}" = crate ]; then
     echo "build: first build in $target: ashade, its dependencies and shaderc from source (about 15 minutes on 2 cores, once per machine)" >&2

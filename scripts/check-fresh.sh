@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 fresh=$(mktemp -d "${TMPDIR:-/tmp}/ashade-fresh.XXXXXX")
 trap 'rm -rf "$fresh"' EXIT
 features=()
-[ "${ASHADE_SHADERC:-glslc}" = crate ] && features=(--features shaderc-crate)
+[ "${ASHADE_SHADERC:-glslc}" = crate ] && features=(--features ashade/shaderc-crate)
 echo "check-fresh: building in an empty target directory ($fresh), about 3 minutes" >&2
 start=$(date +%s)
 CARGO_TARGET_DIR="$fresh" cargo build --quiet "${features[@]}"

@@ -5,18 +5,27 @@ use std::time::{Duration, Instant};
 
 use crate::{Error, Result};
 
-/// How hard the PNG encoder works: a trade of encode time against file size (the table in
-/// docs/bench/README.md, from `ashade-lab png`, gives both).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum PngCompression {
-    /// fdeflate's fast DEFLATE with the `Up` filter: several times quicker than `default`, for
-    /// a somewhat larger file. The default.
-    #[default]
-    Fast,
-    /// zlib-style balanced DEFLATE with adaptive filtering (the encoder's own default).
-    Default,
-    /// The strongest DEFLATE level, adaptive filtering: smallest file, slowest.
-    Best,
+named! {
+    /// How hard the PNG encoder works: a trade of encode time against file size (the table in
+    /// docs/bench/README.md, from `ashade-lab png`, gives both).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum PngCompression {
+        /// fdeflate's fast DEFLATE with the `Up` filter: several times quicker than `default`, for
+        /// a somewhat larger file. The default.
+        Fast = "fast",
+        /// zlib-style balanced DEFLATE with adaptive filtering (the encoder's own default).
+        Default = "default",
+        /// The strongest DEFLATE level, adaptive filtering: smallest file, slowest.
+        Best = "best",
+    }
+}
+
+// `named!` takes doc comments alone on its variants, so no `#[default]` there.
+#[allow(clippy::derivable_impls)]
+impl Default for PngCompression {
+    fn default() -> PngCompression {
+        PngCompression::Fast
+    }
 }
 
 impl PngCompression {

@@ -19,12 +19,16 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 #![cfg_attr(not(test), warn(clippy::unwrap_used))]
 
+#[macro_use]
+pub mod names;
 pub mod batch;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod budget;
 pub mod conform;
 mod error;
 mod frame;
+pub mod import;
 pub mod mesh;
 pub mod metrics;
 pub mod passes;
@@ -40,7 +44,7 @@ pub mod vk;
 pub use error::{Error, Result};
 pub use frame::{save_exr, save_id_png, ExrChannel, Frame, PngCompression, PngTimes};
 pub use passes::Pass;
-pub use render::{plan, sequence};
+pub use render::{calibrate, plan, sequence};
 pub use render::{
     Cull, CullChoice, CullReason, DrawOptions, NormalFormat, Plan, PrepareOptions, Prepared, Progress, Readback,
     Renderer, RendererDesc, SceneAnalysis, FRAMES_IN_FLIGHT,

@@ -92,6 +92,47 @@ pub fn to_rgb8(width: u32, height: u32, color: &[DVec3]) -> RgbImage {
     RgbImage::from_raw(width, height, data).unwrap_or_else(|| RgbImage::new(width, height))
 }
 
+/// The mean signed difference of stored 8-bit values against exact ones r = 255 c (in
+/// steps), and the range conversion to 8 bits allows it: Vulkan returns either integer nearest
+/// r (r itself where it is one), so each value errs by −frac(r) or 1 − frac(r), and a mean lies
+/// in [−mean frac, mean (1 − frac)] (docs/conformance.md). `ashade conform` bounds it per
+/// tile, the tests per block and image, each widened by its own share for the arithmetic.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SignedMean {
+    sum: f64,
+    down: f64,
+    up: f64,
+    n: usize,
+}
+
+impl SignedMean {
+    /// Adds a stored value against its exact value `r`, in steps (255 c, after any encoding).
+    pub fn add(&mut self, stored: u8, r: f64) {
+        let f = r - r.floor();
+        self.sum += stored as f64 - r;
+        if f > 0.0 {
+            (self.down, self.up) = (self.down + f, self.up + 1.0 - f);
+        }
+        self.n += 1;
+    }
+
+    /// Values added.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether none was added.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The mean and the bounds rounding allows it, widened by `arithmetic` steps each way.
+    pub fn bounds(&self, arithmetic: f64) -> (f64, f64, f64) {
+        let n = self.n.max(1) as f64;
+        (self.sum / n, -self.down / n - arithmetic, self.up / n + arithmetic)
+    }
+}
+
 /// The RMSE that rounding to 8 bits alone gives: a uniform error of ±1/2 step.
 pub const EIGHT_BIT_FLOOR: f64 = 1.0 / (255.0 * 3.464_101_615_137_754_6);
 
@@ -236,6 +277,21 @@ pub fn threshold_compare_at_edges(
 mod tests {
     use super::*;
     use crate::reference::{frame_error, RefImage};
+
+    /// The bias bound, worked by hand: exact 127.25 stored as 127 and 128 (−0.25, +0.75),
+    /// and exact 10 stored as 10 (no rounding): mean 0.5 / 3, bounds −0.5 / 3 and 1.5 / 3.
+    #[test]
+    fn a_signed_mean_and_its_rounding_bounds() {
+        let mut m = SignedMean::default();
+        for (stored, r) in [(127, 127.25), (128, 127.25), (10, 10.0)] {
+            m.add(stored, r);
+        }
+        let (mean, lo, hi) = m.bounds(0.1);
+        assert_eq!(m.len(), 3);
+        assert!((mean - 0.5 / 3.0).abs() < 1e-12, "{mean}");
+        assert!((lo - (-0.5 / 3.0 - 0.1)).abs() < 1e-12, "{lo}");
+        assert!((hi - (1.5 / 3.0 + 0.1)).abs() < 1e-12, "{hi}");
+    }
 
     /// The figures the bench and the budget report, against values worked out by hand.
     #[test]

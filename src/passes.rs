@@ -6,20 +6,22 @@ use std::path::{Path, PathBuf};
 use crate::frame::{save_exr, save_id_png, ExrChannel};
 use crate::{DrawOptions, Frame, PngCompression, PngTimes, Result};
 
-/// An output pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Pass {
-    /// The colour image.
-    Color,
-    /// Distance along the view axis.
-    Depth,
-    /// Distance along the pixel's ray.
-    DepthRay,
-    /// The shading normal in world space.
-    Normal,
-    /// The object's index in the scene.
-    Id,
+named! {
+    /// An output pass.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Pass {
+        /// The colour image.
+        Color = "color",
+        /// Distance along the view axis.
+        Depth = "depth",
+        /// Distance along the pixel's ray.
+        DepthRay = "depth-ray",
+        /// The shading normal in world space.
+        Normal = "normal",
+        /// The object's index in the scene.
+        Id = "id",
+    }
 }
 
 impl Pass {

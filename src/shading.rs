@@ -6,35 +6,39 @@
 
 use std::fmt;
 
-use clap::ValueEnum;
+pub use crate::names::{name_of, parse_name};
 
-/// Where the lighting equation is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, ValueEnum)]
-pub enum Interpolation {
-    /// Once per triangle, with its face normal, at its centroid (flat shading).
-    Face,
-    /// At each vertex with the vertex normal; colours interpolated (Gouraud).
-    Vertex,
-    /// At each pixel with the interpolated, renormalised normal (Phong shading).
-    Pixel,
+named! {
+    /// Where the lighting equation is evaluated.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum Interpolation {
+        /// Once per triangle, with its face normal, at its centroid (flat shading).
+        Face = "face",
+        /// At each vertex with the vertex normal; colours interpolated (Gouraud).
+        Vertex = "vertex",
+        /// At each pixel with the interpolated, renormalised normal (Phong shading).
+        Pixel = "pixel",
+    }
 }
 
-/// Which lighting equation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, ValueEnum)]
-pub enum Model {
-    /// c = c_r (c_a + c_l max(0, n·l)).
-    Lambert,
-    /// Lambert + c_l max(0, e·r)^p with r = −l + 2(l·n)n.
-    Phong,
-    /// Lambert + c_l (h·n)^p with h = (e+l)/|e+l|.
-    BlinnPhong,
-    /// Gooch cool-to-warm: k_cool = (0,0,b) + α c_r, k_warm = (y,y,0) + β c_r, blended by
-    /// t = (1 + n·l)/2, plus a Phong highlight.
-    Gooch,
-    /// The lecture's example fragment shader: (0.1 c_l + max(n·l,0) c_l + 0.5 max(e·r,0)^32 c_l).
-    Lecture,
-    /// The colour alone, c = c_r, whatever the lights (glTF's `KHR_materials_unlit`).
-    Unlit,
+named! {
+    /// Which lighting equation.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum Model {
+        /// c = c_r (c_a + c_l max(0, n·l)).
+        Lambert = "lambert",
+        /// Lambert + c_l max(0, e·r)^p with r = −l + 2(l·n)n.
+        Phong = "phong",
+        /// Lambert + c_l (h·n)^p with h = (e+l)/|e+l|.
+        BlinnPhong = "blinn-phong",
+        /// Gooch cool-to-warm: k_cool = (0,0,b) + α c_r, k_warm = (y,y,0) + β c_r, blended by
+        /// t = (1 + n·l)/2, plus a Phong highlight.
+        Gooch = "gooch",
+        /// The lecture's example fragment shader: (0.1 c_l + max(n·l,0) c_l + 0.5 max(e·r,0)^32 c_l).
+        Lecture = "lecture",
+        /// The colour alone, c = c_r, whatever the lights (glTF's `KHR_materials_unlit`).
+        Unlit = "unlit",
+    }
 }
 
 impl Model {
@@ -73,21 +77,23 @@ impl Default for Silhouettes {
     }
 }
 
-/// The lecture's named shading methods, as `--mode` takes them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
-pub enum Preset {
-    /// Face × Lambert (slides 5–9).
-    Flat,
-    /// Vertex × Lambert, colours interpolated barycentrically (slides 10–11).
-    Gouraud,
-    /// Pixel × Phong: normals interpolated and renormalised per pixel (slides 12–18).
-    Phong,
-    /// Pixel × Blinn-Phong: the lecture's final equation (slides 15–17).
-    BlinnPhong,
-    /// Pixel × the lecture's example fragment shader, times a texture (slides 19–20).
-    Textured,
-    /// Pixel × Gooch cool-to-warm, with silhouettes (slide 21).
-    Gooch,
+named! {
+    /// The lecture's named shading methods, as `--mode` takes them.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Preset {
+        /// Face × Lambert (slides 5–9).
+        Flat = "flat",
+        /// Vertex × Lambert, colours interpolated barycentrically (slides 10–11).
+        Gouraud = "gouraud",
+        /// Pixel × Phong: normals interpolated and renormalised per pixel (slides 12–18).
+        Phong = "phong",
+        /// Pixel × Blinn-Phong: the lecture's final equation (slides 15–17).
+        BlinnPhong = "blinn-phong",
+        /// Pixel × the lecture's example fragment shader, times a texture (slides 19–20).
+        Textured = "textured",
+        /// Pixel × Gooch cool-to-warm, with silhouettes (slide 21).
+        Gooch = "gooch",
+    }
 }
 
 impl Preset {
@@ -133,23 +139,4 @@ impl fmt::Display for Preset {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name())
     }
-}
-
-/// `v`'s name as the command line spells it (clap's kebab-case of the variant).
-pub fn name_of<T: ValueEnum>(v: &T) -> String {
-    v.to_possible_value()
-        .map_or_else(String::new, |p| p.get_name().to_string())
-}
-
-/// Parses `s` as one of `T`'s names (as `--help` lists them), or says which it expected; `what`
-/// names the setting in the message.
-pub fn parse_name<T: ValueEnum>(what: &str, s: &str) -> Result<T, String> {
-    T::from_str(s, false).map_err(|_| {
-        let names: Vec<String> = T::value_variants()
-            .iter()
-            .filter_map(|v| v.to_possible_value())
-            .map(|p| p.get_name().to_string())
-            .collect();
-        format!("unknown {what} {s:?}; expected one of: {}", names.join(", "))
-    })
 }

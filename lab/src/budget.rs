@@ -13,7 +13,8 @@ use serde::Serialize;
 
 use crate::ms;
 use ashade::bench::{scene_for, BenchConfig};
-use ashade::budget::{self, full_mesh_reference, on_camera, Sampling, LOD_ERRORS, TESSELLATIONS};
+use ashade::budget::{self, on_camera, Sampling, LOD_ERRORS, TESSELLATIONS};
+use ashade::calibrate::full_mesh_reference;
 use ashade::mesh::Mesh;
 use ashade::reference::exact_supersampled;
 use ashade::reference::frame_error;
@@ -129,7 +130,7 @@ pub fn budget_grid(
             };
             // The chooser measures an OBJ mesh's levels on thumbnails first, as `render` does.
             let calibration = if obj.is_some() {
-                budget::calibrate(r, &probe, &samples, &mut |_, _, _| {})?
+                ashade::calibrate::calibrate(r, &probe, &samples, &mut |_, _, _| {})?
             } else {
                 budget::Calibration::default()
             };

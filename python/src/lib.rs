@@ -541,45 +541,11 @@ struct PyFrame {
     gpu_seconds: Option<f64>,
 }
 
-/// What `render` was asked for.
-#[derive(Clone, Copy, Default)]
-struct Passes {
-    color: bool,
-    depth: bool,
-    depth_ray: bool,
-    normal: bool,
-    id: bool,
-}
-
-impl Passes {
-    /// What the renderer reads back for them.
-    fn draw_options(self) -> ashade::DrawOptions {
-        ashade::DrawOptions {
-            depth: self.depth || self.depth_ray,
-            normal: self.normal,
-            id: self.id,
-            ..Default::default()
-        }
-    }
-
-    fn parse(names: &[String]) -> PyResult<Passes> {
-        let mut p = Passes::default();
-        for name in names {
-            match name.as_str() {
-                "color" => p.color = true,
-                "depth" => p.depth = true,
-                "depth-ray" => p.depth_ray = true,
-                "normal" => p.normal = true,
-                "id" => p.id = true,
-                other => {
-                    return Err(invalid(format!(
-                        "pass {other:?}: expected one of color, depth, depth-ray, normal, id"
-                    )))
-                }
-            }
-        }
-        Ok(p)
-    }
+/// The passes `render` is asked for, by the names `ashade render --passes` takes.
+fn parse_passes(names: &[String]) -> PyResult<Vec<ashade::Pass>> {
+    (names.iter())
+        .map(|n| ashade::shading::parse_name("pass", n).map_err(invalid))
+        .collect()
 }
 
 /// A copy of `scene` with what `render` and `plan` change: (size, mode, samples), float colour,
@@ -675,12 +641,12 @@ impl PyRenderer {
         camera: Option<Bound<'_, PyCamera>>,
         max_error: Option<f64>,
     ) -> PyResult<PyFrame> {
-        let want = Passes::parse(&passes)?;
+        let want = parse_passes(&passes)?;
         let mut s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
         if let Some(c) = camera {
             s.camera = c.get().camera;
         }
-        let options = want.draw_options();
+        let options = ashade::Pass::draw_options(&want);
         let outputs = [options.depth, options.normal, options.id];
         let key: PreparedKey = (
             scene.id,
@@ -726,7 +692,7 @@ impl PyRenderer {
             let rgb = rgba.get_item((PyEllipsis::get(py), PySlice::new(py, 0, 3, 1)))?;
             Ok(rgb.unbind())
         };
-        let color = match (want.color, frame.float.take()) {
+        let color = match (want.contains(&ashade::Pass::Color), frame.float.take()) {
             (false, _) => None,
             (true, Some(raw)) => Some(rgb(PyArray1::from_vec(py, raw.into_flattened())
                 .reshape([h, w, 4])?
@@ -739,8 +705,16 @@ impl PyRenderer {
             v.map(|d| Ok(PyArray1::from_vec(py, d).reshape([h, w])?.into_any().unbind()))
                 .transpose()
         };
-        let depth_ray = plane(want.depth_ray.then(|| frame.ray_depth(&s.camera)).flatten())?;
-        let depth = plane(want.depth.then(|| frame.take_view_depth(&s.camera)).flatten())?;
+        let depth_ray = plane(
+            want.contains(&ashade::Pass::DepthRay)
+                .then(|| frame.ray_depth(&s.camera))
+                .flatten(),
+        )?;
+        let depth = plane(
+            want.contains(&ashade::Pass::Depth)
+                .then(|| frame.take_view_depth(&s.camera))
+                .flatten(),
+        )?;
         let normal = match frame.normal {
             Some(n) => Some(PyArray1::from_vec(py, n).reshape([h, w, 3])?.into_any().unbind()),
             None => None,
@@ -775,7 +749,7 @@ impl PyRenderer {
         float: bool,
         max_error: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let draw = Passes::parse(&passes)?.draw_options();
+        let draw = ashade::Pass::draw_options(&parse_passes(&passes)?);
         let s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
         let renderer = &mut self.renderer;
         let options = ashade::PrepareOptions {

@@ -1,4 +1,5 @@
-//! Measuring an OBJ mesh's share of the error on thumbnails, before choosing.
+//! What thumbnails measured of an OBJ mesh's share of the error, before choosing (they are
+//! drawn by [`crate::calibrate`]), and how a thumbnail's figures carry on to the asked size.
 //!
 //! The level-of-detail model is fitted on two smooth meshes (the teapot and fandisk). On the
 //! scanned bunny it breaks where it matters: the chooser takes the coarsest level predicted
@@ -19,10 +20,8 @@ use std::sync::Arc;
 use super::levels::{LodCache, Options};
 use super::{Sampling, LOD_ERRORS};
 use crate::mesh::Mesh;
-use crate::reference::RefImage;
-use crate::scene::{MeshSource, OutputFormat, Scene};
+use crate::scene::{MeshSource, Scene};
 use crate::shading::Preset;
-use crate::{DrawOptions, Renderer, Result};
 
 /// Images up to this height are measured at their own size: their thumbnails would be too
 /// small to tell how the error grows.
@@ -31,15 +30,15 @@ pub const MEASURED_UP_TO: u32 = 128;
 /// What the thumbnails measured, per OBJ object of a scene.
 #[derive(Clone, Debug, Default)]
 pub struct Calibration {
-    pub(super) objects: Vec<ObjectCalibration>,
+    pub(crate) objects: Vec<ObjectCalibration>,
     /// Where levels of detail are simplified and kept: the measuring renderer's, or a
     /// cache of its own for a choice made without a device.
-    pub(super) lods: Arc<LodCache>,
+    pub(crate) lods: Arc<LodCache>,
 }
 
 /// One object's thumbnails.
 #[derive(Clone, Debug)]
-pub(super) struct ObjectCalibration {
+pub(crate) struct ObjectCalibration {
     /// Object index in the scene.
     pub object: usize,
     /// The larger thumbnail's size (the asked size, where that was measured).
@@ -72,57 +71,9 @@ impl Calibration {
     }
 }
 
-/// What the thumbnails and the reference are drawn with: the very meshes and samples asked
-/// for, whatever budget the scene names.
-fn unbudgeted() -> crate::PrepareOptions {
-    crate::PrepareOptions {
-        budget: super::Budget::Off,
-        ..Default::default()
-    }
-}
-
 /// Whether choosing for `scene` measures thumbnails first: it has an OBJ mesh.
 pub fn needs_calibration(scene: &Scene) -> bool {
     scene.objects.iter().any(|o| matches!(o.source, MeshSource::File(_)))
-}
-
-/// Draws `scene`'s only object at `size` against its full mesh's 16-sample reference: each
-/// of `meshes` and then the full mesh, at each of `samples`. `mse[mesh][k]`.
-fn thumbnail(
-    r: &mut Renderer,
-    scene: &Scene,
-    size: (u32, u32),
-    samples: &[Sampling],
-    meshes: &[Arc<Mesh>],
-) -> Result<Vec<Vec<f64>>> {
-    let mut thumb = scene.clone();
-    thumb.size = size;
-    let (boxed, centre) = full_mesh_reference(r, &thumb)?;
-    let full = thumb.objects[0].mesh.clone();
-    meshes
-        .iter()
-        .chain([&full])
-        .map(|m| {
-            samples
-                .iter()
-                .map(|&s| {
-                    let mut case = thumb.clone();
-                    case.objects[0].mesh = m.clone();
-                    case.samples = s.samples;
-                    case.sample_shading = s.per_sample;
-                    let p = r.prepare_with(&case, unbudgeted())?;
-                    let frame = r.draw(&p)?;
-                    Ok(crate::reference::frame_error(&frame, &boxed, &centre).0.rmse.powi(2))
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// The size `height` pixels high with the aspect of `size`.
-fn with_height(size: (u32, u32), height: u32) -> (u32, u32) {
-    let (w, h) = (size.0.max(1) as u64, size.1.max(1) as u64);
-    (((w * height as u64 + h / 2) / h).max(1) as u32, height.max(1))
 }
 
 /// How a configuration's MSE may change per doubling of the height, as a power of 2:
@@ -140,7 +91,7 @@ const LEVEL_RATE: (f64, f64) = (0.0, 1.0);
 /// [`LEVEL_RATE`] (the full mesh, last, within [`FULL_RATE`]); then made never smaller for a
 /// coarser level (what a thumbnail happens to hide at one level is not trusted to stay hidden
 /// at the asked size), and taken above the 8-bit floor.
-fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u32) -> Vec<Vec<f64>> {
+pub(crate) fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u32) -> Vec<Vec<f64>> {
     let mut mse = at_big.to_vec();
     let doublings = (asked as f64 / big.max(1) as f64).log2().max(0.0);
     let full = mse.len().saturating_sub(1);
@@ -164,66 +115,6 @@ fn carried(at_big: &[Vec<f64>], at_half: Option<&[Vec<f64>]>, big: u32, asked: u
     mse.iter()
         .map(|l| l.iter().map(|m| (m - floor2).max(0.0)).collect())
         .collect()
-}
-
-/// Measures every OBJ object of `scene` on its thumbnails (see the module docs), at each of
-/// `supported` sample counts (those [`super::choose_with`] will choose among), for `scene`'s
-/// own size. `progress(done, total, what)` is called before each object.
-pub fn calibrate(
-    r: &mut Renderer,
-    scene: &Scene,
-    supported: &[Sampling],
-    progress: &mut dyn FnMut(usize, usize, &str),
-) -> Result<Calibration> {
-    let samples: Vec<Sampling> = if supported.is_empty() {
-        vec![Sampling::plain(1)]
-    } else {
-        supported.to_vec()
-    };
-    let h = scene.size.1.max(1);
-    let (big, half) = if h <= MEASURED_UP_TO {
-        (scene.size, None)
-    } else {
-        (with_height(scene.size, h / 2), Some(with_height(scene.size, h / 4)))
-    };
-    let objs: Vec<usize> = (0..scene.objects.len())
-        .filter(|&k| matches!(scene.objects[k].source, MeshSource::File(_)))
-        .collect();
-    let mut objects = Vec::new();
-    let lods = r.lod_cache();
-    for (done, &k) in objs.iter().enumerate() {
-        progress(
-            done,
-            objs.len(),
-            &format!(
-                "measuring object {}'s {} levels of detail on a {}x{} thumbnail",
-                k + 1,
-                LOD_ERRORS.len(),
-                big.0,
-                big.1
-            ),
-        );
-        let mut alone = scene.clone();
-        alone.objects = vec![scene.objects[k].clone()];
-        let meshes: Vec<Arc<Mesh>> = LOD_ERRORS
-            .iter()
-            .map(|&e| lods.simplified(&scene.objects[k].mesh, e))
-            .collect();
-        let at_big = thumbnail(r, &alone, big, &samples, &meshes)?;
-        let at_half = match half {
-            Some(size) => Some(thumbnail(r, &alone, size, &samples, &meshes)?),
-            None => None,
-        };
-        objects.push(ObjectCalibration {
-            object: k,
-            size: big,
-            samples: samples.clone(),
-            share: carried(&at_big, at_half.as_deref(), big.1, h),
-            meshes,
-        });
-    }
-    progress(objs.len(), objs.len(), "levels of detail measured");
-    Ok(Calibration { objects, lods })
 }
 
 /// Replaces an OBJ object's shares, `options`, by what `c` measured; its levels' triangles
@@ -252,65 +143,6 @@ pub fn on_camera(obj: &Scene, base: &Scene, preset: Preset) -> Scene {
     scene.set_silhouettes(None);
     scene.warnings.clear();
     scene
-}
-
-/// The full mesh of `scene` drawn at 4×4 its resolution in float, clamped to [0, 1] per
-/// sample like a UNORM target and box-filtered back: the reference an OBJ's levels of detail
-/// are measured against. Also the full mesh at the pixel centres, with its coverage.
-pub fn full_mesh_reference(r: &mut Renderer, scene: &Scene) -> Result<(RefImage, RefImage)> {
-    let (w, h) = scene.size;
-    let mut float = |size: (u32, u32)| -> Result<crate::Frame> {
-        let mut s = scene.clone();
-        s.size = size;
-        s.samples = 1;
-        s.output = OutputFormat::Float;
-        let p = r.prepare_with(&s, unbudgeted())?;
-        r.draw_with(
-            &p,
-            DrawOptions {
-                coverage: true,
-                ..Default::default()
-            },
-        )
-    };
-    let missing = || crate::Error::Internal("no float readback for the full-mesh reference".into());
-    let colour = |v: [f32; 4]| {
-        glam::DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64).clamp(glam::DVec3::ZERO, glam::DVec3::ONE)
-    };
-    let big = float((4 * w, 4 * h))?;
-    let big_px = big.float.as_ref().ok_or_else(missing)?;
-    let mut boxed = Vec::with_capacity(w as usize * h as usize);
-    for y in 0..h as usize {
-        for x in 0..w as usize {
-            let mut sum = glam::DVec3::ZERO;
-            for sy in 0..4 {
-                for sx in 0..4 {
-                    sum += colour(big_px[(4 * y + sy) * 4 * w as usize + 4 * x + sx]);
-                }
-            }
-            boxed.push(sum / 16.0);
-        }
-    }
-    let small = float((w, h))?;
-    let centre = RefImage {
-        width: w,
-        height: h,
-        color: small
-            .float
-            .as_ref()
-            .ok_or_else(missing)?
-            .iter()
-            .map(|&v| colour(v))
-            .collect(),
-        covered: small.covered.clone().ok_or_else(missing)?,
-    };
-    let boxed = RefImage {
-        width: w,
-        height: h,
-        color: boxed,
-        covered: centre.covered.clone(),
-    };
-    Ok((boxed, centre))
 }
 
 #[cfg(test)]

@@ -36,7 +36,8 @@ use std::sync::OnceLock;
 use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Scene};
 use calibrate::measured;
-pub use calibrate::{calibrate, full_mesh_reference, needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
+pub(crate) use calibrate::{carried, ObjectCalibration};
+pub use calibrate::{needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
 pub use levels::{bounding_sphere, projected_radius, silhouette_px, LodCache, LOD_CACHE_ENTRIES};
 use levels::{contrast, nearest_preset, options, Options};
 pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
@@ -79,67 +80,6 @@ impl Budget {
             a => Ok(a),
         }
     }
-}
-
-/// Applies the budget `rule` asks of `scene` on `r`'s device: the samplings it offers, OBJ
-/// meshes' levels measured on thumbnails first, then the choice. A budget out of reach, or
-/// thumbnails that could not be drawn, add a warning to `scene.warnings`; the budgeted scene
-/// asks for no budget of its own any more.
-pub(crate) fn apply_on(r: &mut crate::Renderer, scene: &mut Scene, rule: Budget) -> crate::Result<Option<Choice>> {
-    let Some((max_error, choose_samples)) = rule.resolve(scene)? else {
-        return Ok(None);
-    };
-    scene.max_error = None;
-    let samples = match choose_samples {
-        true => Sampling::options(&r.supported_sample_counts(), r.device().sample_rate_shading()),
-        false => vec![Sampling {
-            samples: scene.samples,
-            per_sample: scene.shades_per_sample(),
-        }],
-    };
-    let mut calibration = Calibration {
-        lods: r.lod_cache(),
-        ..Calibration::default()
-    };
-    if needs_calibration(scene) {
-        let started = std::time::Instant::now();
-        let say = r.progress();
-        let said = |what: &str| {
-            if let Some(say) = &say {
-                say(&format!("error budget: {what}"));
-            }
-        };
-        match calibrate(r, scene, &samples, &mut |done, total, what| {
-            if done < total {
-                said(what);
-            }
-        }) {
-            Ok(c) => {
-                if !c.is_empty() {
-                    said(&format!(
-                        "levels of detail measured in {:.2} s",
-                        started.elapsed().as_secs_f64()
-                    ));
-                }
-                calibration = c
-            }
-            // The model can still choose; a device that cannot draw the render itself fails
-            // later with its own error.
-            Err(e) => scene.warnings.push(format!(
-                "the error budget could not measure the levels of detail ({e}); choosing by the error model alone"
-            )),
-        }
-        r.record_stage("budget thumbnails", started.elapsed());
-    }
-    let mut choice = choose_with(scene, max_error, &samples, &calibration);
-    if !choice.reachable {
-        scene.warnings.push(format!(
-            "the error budget {max_error} is below what this device reaches (predicted RMSE {:.5} at best); rendering the best it can",
-            choice.predicted
-        ));
-    }
-    apply_with(scene, &mut choice, &calibration)?;
-    Ok(Some(choice))
 }
 
 /// The stacks (or torus segments) a budget chooses from.

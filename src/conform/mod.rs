@@ -36,11 +36,11 @@ use image::RgbImage;
 use crate::metrics::{
     image_error_stats, srgb_encode, threshold_compare, threshold_compare_at_edges, unorm8, EdgeLeeway,
 };
+use crate::names::Named as _;
 use crate::reference::{exact_supersampled, rasterize_with_margin};
 use crate::scene::{Light, MeshSource, OutputFormat};
 use crate::shading::{name_of, Preset};
 use crate::{Renderer, Result, Scene};
-use clap::ValueEnum as _;
 
 /// What a case must meet.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,28 +60,32 @@ pub const IMAGE_TOLERANCE: Tolerance = Tolerance {
     flip: 0.01,
 };
 
-/// The mesh a matrix case draws.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Shape {
-    /// The canonical unit sphere, 24 stacks.
-    Sphere,
-    /// The torus, 16 segments, tilted 40°.
-    Torus,
-    /// The cube, turned to show three faces.
-    Cube,
-    /// Spot (Keenan Crane, CC0): an OBJ with an MTL and its texture, built into the binary.
-    Spot,
+named! {
+    /// The mesh a matrix case draws.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Shape {
+        /// The canonical unit sphere, 24 stacks.
+        Sphere = "sphere",
+        /// The torus, 16 segments, tilted 40°.
+        Torus = "torus",
+        /// The cube, turned to show three faces.
+        Cube = "cube",
+        /// Spot (Keenan Crane, CC0): an OBJ with an MTL and its texture, built into the binary.
+        Spot = "spot",
+    }
 }
 
-/// The lights a case shines.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Lights {
-    /// The canonical distant light toward normalize(1, 1, 1), colour 0.8.
-    Distant,
-    /// A point light up, right and in front of the target, colour 0.8.
-    Point,
-    /// Both, colour 0.5 each: the sum over lights.
-    Two,
+named! {
+    /// The lights a case shines.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum Lights {
+        /// The canonical distant light toward normalize(1, 1, 1), colour 0.8.
+        Distant = "distant",
+        /// A point light up, right and in front of the target, colour 0.8.
+        Point = "point",
+        /// Both, colour 0.5 each: the sum over lights.
+        Two = "two",
+    }
 }
 
 impl Lights {
@@ -154,8 +158,8 @@ pub const MSAA_COUNTS: [u32; 6] = [2, 4, 8, 16, 32, 64];
 pub fn cases() -> Vec<Case> {
     let mut out = Vec::new();
     for preset in Preset::ALL {
-        for &shape in Shape::value_variants() {
-            for &lights in Lights::value_variants() {
+        for &shape in Shape::VALUES {
+            for &lights in Lights::VALUES {
                 out.push(Case {
                     name: format!("matrix.{}.{}.{}.1x", preset.name(), name_of(&shape), name_of(&lights)),
                     spec: Spec::Matrix { preset, shape, lights },
@@ -211,7 +215,7 @@ const CONFORM_GLB: &[u8] = include_bytes!("../../assets/conform/sphere.glb");
 fn gltf_scene(preset: Option<Preset>, camera: &str) -> Result<Scene> {
     let path = std::path::Path::new("built-in conform/sphere.glb");
     let policy = crate::paths::PathPolicy::confined_to_folder_of(path);
-    let mut s = crate::scene::gltf::load_bytes(path, CONFORM_GLB, &policy)?;
+    let mut s = crate::import::gltf::load_bytes(path, CONFORM_GLB, &policy)?;
     s.use_camera(camera)?;
     s.size = (128, 128);
     if let Some(p) = preset {
@@ -530,17 +534,14 @@ fn bias(
                 continue;
             }
             for c in 0..3 {
-                let (mut sum, mut down, mut up) = (0.0, 0.0, 0.0);
+                let mut m = crate::metrics::SignedMean::default();
                 for &(x, y) in &pixels {
-                    let r = exact(reference[(y * w + x) as usize].to_array()[c]);
-                    let f = r - r.floor();
-                    sum += actual.get_pixel(x, y)[c] as f64 - r;
-                    if f > 0.0 {
-                        (down, up) = (down + f, up + 1.0 - f);
-                    }
+                    m.add(
+                        actual.get_pixel(x, y)[c],
+                        exact(reference[(y * w + x) as usize].to_array()[c]),
+                    );
                 }
-                let n = pixels.len() as f64;
-                let (mean, lo, hi) = (sum / n, -down / n - BIAS_ARITHMETIC, up / n + BIAS_ARITHMETIC);
+                let (mean, lo, hi) = m.bounds(BIAS_ARITHMETIC);
                 let tile = BiasTile {
                     x: tx,
                     y: ty,

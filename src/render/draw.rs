@@ -134,26 +134,17 @@ impl Renderer {
         let Some(t) = self.target(slot, p.extent, frame_pass(p, options)) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
+        // Mapped memory's alignment is the allocator's: copied out, not cast in place.
         let depth: Option<Vec<f32>> = match (&t.depth_readback, options.coverage || options.depth) {
-            (Some(b), true) => Some(
-                b.bytes()?
-                    .chunks_exact(4)
-                    .map(|d| f32::from_ne_bytes([d[0], d[1], d[2], d[3]]))
-                    .collect(),
-            ),
+            (Some(b), true) => Some(bytemuck::pod_collect_to_vec(b.bytes()?)),
             _ => None,
         };
         let covered = (depth.as_ref())
             .filter(|_| options.coverage)
             .map(|d| d.iter().map(|&z| z > 0.0).collect());
-        let words = |b: &[u8]| -> Vec<u32> {
-            b.chunks_exact(4)
-                .map(|w| u32::from_ne_bytes([w[0], w[1], w[2], w[3]]))
-                .collect()
-        };
         // A multisampled frame's depth arrives as one sample's bits.
         let depth_ndc = match &t.depth_bits {
-            Some(o) => Some(words(o.readback.bytes()?).into_iter().map(f32::from_bits).collect()),
+            Some(o) => Some(bytemuck::pod_collect_to_vec::<u8, f32>(o.readback.bytes()?)),
             None => depth.filter(|_| options.depth),
         };
         // The pixels, from the readback buffer or, read in place, from the colour image.
@@ -171,21 +162,18 @@ impl Renderer {
         // made unit length again.
         let normal = match &t.normal {
             Some(o) => Some(
-                o.readback
-                    .bytes()?
-                    .chunks_exact(16)
-                    .flat_map(|px| {
-                        let n: [f32; 3] =
-                            std::array::from_fn(|c| f32::from_ne_bytes(std::array::from_fn(|k| px[4 * c + k])));
-                        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                        n.map(|c| if len > 0.0 { c / len } else { 0.0 })
+                bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(o.readback.bytes()?)
+                    .into_iter()
+                    .flat_map(|[x, y, z, _]| {
+                        let len = (x * x + y * y + z * z).sqrt();
+                        [x, y, z].map(|c| if len > 0.0 { c / len } else { 0.0 })
                     })
                     .collect(),
             ),
             None => None,
         };
         let ids = match &t.id {
-            Some(o) => Some(words(o.readback.bytes()?)),
+            Some(o) => Some(bytemuck::pod_collect_to_vec(o.readback.bytes()?)),
             None => None,
         };
         Ok(Frame {

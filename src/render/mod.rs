@@ -21,6 +21,7 @@
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`].
 
 mod analysis;
+pub mod calibrate;
 mod cull;
 mod draw;
 mod pack;

@@ -115,7 +115,7 @@ impl Renderer {
     ) -> Result<Plan> {
         scene.validate()?;
         let mut scene = scene.clone();
-        let budget = crate::budget::apply_on(self, &mut scene, options.budget)?;
+        let budget = super::calibrate::apply_budget(self, &mut scene, options.budget)?;
         let started = Instant::now();
         let own;
         let analysis = match analysis {

@@ -97,16 +97,25 @@ fn variant(name: &'static str, suffix: &str) -> Result<&'static str> {
         .ok_or(Error::Internal(format!("no {suffix} variant of {name}")))
 }
 
-/// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
-/// (`ashade-lab ab` times both and measures their error against the exact sphere).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
-pub enum NormalFormat {
-    /// Three 32-bit floats (12 bytes).
-    #[default]
-    F32,
-    /// Octahedral encoding in two 16-bit SNORM components (4 bytes); the decoded direction is
-    /// within 7e-5 rad of the original (6.4e-5 is the worst seen over random directions).
-    Oct16,
+named! {
+    /// How vertex normals are stored: a measured trade of bytes per vertex against accuracy
+    /// (`ashade-lab ab` times both and measures their error against the exact sphere).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum NormalFormat {
+        /// Three 32-bit floats (12 bytes).
+        F32 = "f32",
+        /// Octahedral encoding in two 16-bit SNORM components (4 bytes); the decoded direction is
+        /// within 7e-5 rad of the original (6.4e-5 is the worst seen over random directions).
+        Oct16 = "oct16",
+    }
+}
+
+// `named!` takes doc comments alone on its variants, so no `#[default]` there.
+#[allow(clippy::derivable_impls)]
+impl Default for NormalFormat {
+    fn default() -> NormalFormat {
+        NormalFormat::F32
+    }
 }
 
 /// The layout of the silhouette edge lines: position, edge midpoint, two face normals.

@@ -275,10 +275,7 @@ pub(super) fn decode(bytes: Vec<u8>, format: vk::Format) -> (Vec<u8>, Option<Vec
     if format != FLOAT_FORMAT {
         return (bytes, None);
     }
-    let raw: Vec<[f32; 4]> = bytes
-        .chunks_exact(16)
-        .map(|px| std::array::from_fn(|c| f32::from_ne_bytes([px[4 * c], px[4 * c + 1], px[4 * c + 2], px[4 * c + 3]])))
-        .collect();
+    let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
     let rgba = raw
         .iter()
         .flat_map(|p| p.map(|v| crate::metrics::unorm8(v as f64)))

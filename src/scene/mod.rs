@@ -4,9 +4,8 @@
 //! trust it. It comes from a scene file ([`Scene::load`]), from a bare OBJ with a framing
 //! camera ([`Scene::from_obj`]), or is the built-in canonical scene ([`Scene::lecture_sphere`]).
 
+pub mod animation;
 mod camera;
-mod file;
-pub mod gltf;
 mod overrides;
 mod texture;
 
@@ -366,14 +365,14 @@ pub struct Scene {
     pub max_error: Option<f64>,
     /// Messages worth showing the user (a missing MTL, say).
     pub warnings: Vec<String>,
-    /// The cameras a file defines (a glTF's), by name; `camera` is the first unless
+    /// The cameras a file defines, by name; `camera` is the first unless
     /// [`Scene::use_camera`] picks another.
     pub cameras: Vec<(String, Camera)>,
-    /// The animations a file defines (a glTF's).
-    pub animations: Vec<Arc<gltf::Animation>>,
+    /// The animations a file defines.
+    pub animations: Vec<Arc<animation::Animation>>,
     /// The one [`Scene::at_frame`] plays (the first, unless [`Scene::use_animation`] picks
     /// another), at [`Scene::fps`].
-    pub animation: Option<Arc<gltf::Animation>>,
+    pub animation: Option<Arc<animation::Animation>>,
     /// Frames per second of a played animation (`--fps`).
     pub fps: f64,
 }
@@ -459,35 +458,6 @@ impl Scene {
         }
         scene.validate()?;
         Ok(scene)
-    }
-
-    /// Loads a scene file (TOML; see the README for the format). Files it names must lie in
-    /// its folder.
-    pub fn load(path: &Path) -> Result<Scene> {
-        file::load(path, &PathPolicy::confined_to_folder_of(path))
-    }
-
-    /// A glTF 2.0 scene (`.gltf` or `.glb`; see [`gltf`]), lit like the canonical
-    /// scene, framed by the camera. Files it names must lie in its folder.
-    pub fn from_gltf(path: &Path) -> Result<Scene> {
-        gltf::load(path, &PathPolicy::confined_to_folder_of(path))
-    }
-
-    /// Loads `path` as an OBJ when it ends in `.obj`, as glTF when it ends in `.gltf` or
-    /// `.glb`, else as a scene file; with `allow_outside_paths` the files it names may lie
-    /// anywhere.
-    pub fn open(path: &Path, allow_outside_paths: bool) -> Result<Scene> {
-        let policy = if allow_outside_paths {
-            PathPolicy::unrestricted()
-        } else {
-            PathPolicy::confined_to_folder_of(path)
-        };
-        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-        match ext.as_deref() {
-            Some("obj") => Scene::from_obj_with(path, &policy),
-            Some("gltf" | "glb") => gltf::load(path, &policy),
-            _ => file::load(path, &policy),
-        }
     }
 
     /// Views the scene through the file's camera named `which`, or at index `which`
@@ -744,7 +714,7 @@ pub fn build_mesh(source: &MeshSource) -> Result<Mesh> {
 }
 
 /// Takes `Kd`, `Ks`, `Ns` and `map_Kd` from an MTL material.
-fn apply_mtl(
+pub(crate) fn apply_mtl(
     material: &mut Material,
     m: &mesh::ObjMaterial,
     obj: &Path,

@@ -76,42 +76,26 @@ pub struct Compared {
 /// (the tests' share of the bound docs/conformance.md derives for `ashade conform`).
 pub const MEAN_ARITHMETIC: f64 = 0.1;
 
-/// The signed differences of one channel against exact values r = 255 c: their mean, and the
-/// range 8-bit conversion allows it (each pixel −frac(r) or 1 − frac(r); see
-/// docs/conformance.md).
+/// The signed differences of one channel against exact values r = 255 c: the library's
+/// [`ashade::metrics::SignedMean`], checked against the range 8-bit conversion allows widened
+/// by [`MEAN_ARITHMETIC`].
 #[derive(Debug, Default, Clone, Copy)]
-pub struct SignedMean {
-    sum: f64,
-    down: f64,
-    up: f64,
-    n: usize,
-}
+pub struct SignedMean(ashade::metrics::SignedMean);
 
 impl SignedMean {
     /// Adds a stored 8-bit value against exact `c` in [0, 1].
     pub fn add(&mut self, stored: u8, c: f64) {
-        let r = 255.0 * c.clamp(0.0, 1.0);
-        let f = r - r.floor();
-        self.sum += stored as f64 - r;
-        if f > 0.0 {
-            (self.down, self.up) = (self.down + f, self.up + 1.0 - f);
-        }
-        self.n += 1;
+        self.0.add(stored, 255.0 * c.clamp(0.0, 1.0));
     }
 
     /// The mean; panics, naming `what`, when it lies outside what rounding allows widened by
     /// [`MEAN_ARITHMETIC`].
     pub fn check(&self, what: &str) -> f64 {
-        let n = self.n.max(1) as f64;
-        let (mean, lo, hi) = (
-            self.sum / n,
-            -self.down / n - MEAN_ARITHMETIC,
-            self.up / n + MEAN_ARITHMETIC,
-        );
+        let (mean, lo, hi) = self.0.bounds(MEAN_ARITHMETIC);
         assert!(
             (lo..=hi).contains(&mean),
             "{what}: mean signed difference {mean:+.3}/255 over {} pixels outside [{lo:+.3}, {hi:+.3}]",
-            self.n
+            self.0.len()
         );
         mean
     }
@@ -193,7 +177,7 @@ impl Means {
     /// or a block's lies outside what rounding allows.
     pub fn check(&self, what: &str) -> [f64; 3] {
         for ((bx, by), block) in &self.blocks {
-            for (c, m) in block.iter().enumerate().filter(|(_, m)| m.n >= MEAN_MIN_PIXELS) {
+            for (c, m) in block.iter().enumerate().filter(|(_, m)| m.0.len() >= MEAN_MIN_PIXELS) {
                 let (x, y) = (bx * MEAN_BLOCK, by * MEAN_BLOCK);
                 m.check(&format!(
                     "{what}, channel {c}, the {MEAN_BLOCK}-pixel block at ({x}, {y})"

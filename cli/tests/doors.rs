@@ -17,7 +17,7 @@ fn folder(name: &str, text: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/teapot.obj");
+    let teapot = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/teapot.obj");
     std::fs::copy(teapot, dir.join("teapot.obj")).unwrap();
     std::fs::write(dir.join("scene.toml"), text).unwrap();
     dir
@@ -88,9 +88,11 @@ fn check(name: &str, text: &str, mode: &str) -> usize {
 
 #[test]
 fn the_canonical_scene_with_a_budget_is_the_same_through_every_door() {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/lecture-sphere.toml"))
-        .unwrap()
-        .replace("[output]\n", "[output]\nmax_error = 0.02\n");
+    let text = std::fs::read_to_string(
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/scenes/lecture-sphere.toml"),
+    )
+    .unwrap()
+    .replace("[output]\n", "[output]\nmax_error = 0.02\n");
     let triangles = check("doors-canonical", &text, "phong");
     // The budget chose: 64 stacks (16,128 triangles) is what the file asks without one.
     assert!(triangles < 16_128, "{triangles} triangles: the budget was not followed");

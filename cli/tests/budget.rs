@@ -1,6 +1,7 @@
 //! The error budget, checked against the exact surface: what the model chooses meets the
 //! budget when rendered (within the 1.5x the issue allows for any one case).
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use ashade::bench::scene_for;
@@ -93,7 +94,7 @@ fn a_budget_below_the_floor_renders_the_best_it_can_and_says_so() {
 
 #[test]
 fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mesh() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/spot/spot.obj");
     let mut r = renderer();
     let supported = samplings(&r);
     let mut report = Vec::new();
@@ -103,7 +104,7 @@ fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mes
         scene.set_preset(preset);
         scene.set_silhouettes(None);
         let full = scene.objects[0].mesh.triangle_count();
-        let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
+        let (boxed, centre) = ashade::calibrate::full_mesh_reference(&mut r, &scene).unwrap();
         let mut choice = budget::choose(&scene, max_error, &supported);
         assert!(choice.reachable, "{preset} {max_error}: {choice}");
         assert!(
@@ -130,7 +131,8 @@ fn an_obj_mesh_gets_a_level_of_detail_that_meets_its_budget_against_the_full_mes
 /// The bunny as `ashade bench --budget` frames it: its bounding sphere the canonical unit
 /// sphere, seen from `distance` by the canonical camera, at `size`.
 fn bunny_on_camera(preset: Preset, size: (u32, u32), distance: f64) -> ashade::Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/stanford-bunny.obj");
+    let path =
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/stanford-bunny.obj");
     let bunny = ashade::Scene::from_obj(&path).unwrap();
     let mut base = scene_for(preset, 8, 1, size).unwrap();
     base.camera.eye = glam::DVec3::Z * distance;
@@ -151,9 +153,9 @@ fn a_scanned_mesh_measured_on_thumbnails_meets_its_budget() {
         (Preset::BlinnPhong, (512, 512), 3.5, 0.01),
     ] {
         let mut scene = bunny_on_camera(preset, size, distance);
-        let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
+        let (boxed, centre) = ashade::calibrate::full_mesh_reference(&mut r, &scene).unwrap();
         let model_alone = budget::choose(&scene, max_error, &supported);
-        let calibration = budget::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
+        let calibration = ashade::calibrate::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
         assert!(!calibration.is_empty());
         let mut choice = budget::choose_with(&scene, max_error, &supported, &calibration);
         assert!(choice.reachable, "{preset} {max_error}: {choice}");
@@ -186,7 +188,7 @@ fn render_measures_an_obj_meshs_levels_before_choosing_and_explain_says_so() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
         .env("ASHADE_VALIDATION", "1")
         .arg("render")
-        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj"))
+        .arg(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/spot/spot.obj"))
         .args([
             "--mode",
             "phong",
@@ -212,7 +214,7 @@ fn render_measures_an_obj_meshs_levels_before_choosing_and_explain_says_so() {
 
 #[test]
 fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coarser_level() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/spot/spot.obj");
     let mut r = renderer();
     let supported = samplings(&r);
     for preset in [Preset::Flat, Preset::Phong, Preset::Textured] {
@@ -220,7 +222,7 @@ fn with_measured_levels_a_smaller_budget_never_chooses_fewer_samples_nor_a_coars
         scene.size = (320, 240);
         scene.set_preset(preset);
         scene.set_silhouettes(None);
-        let calibration = budget::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
+        let calibration = ashade::calibrate::calibrate(&mut r, &scene, &supported, &mut |_, _, _| {}).unwrap();
         // Finer is larger: samples, then the level (the full mesh finest of all).
         let fineness = |c: &budget::Choice| {
             let lod = c.objects[0].lod.map_or(u32::MAX, |e| (1.0 / e) as u32);
@@ -262,7 +264,7 @@ fn a_failed_thumbnail_falls_back_to_the_model_and_says_so() {
             .env("ASHADE_VALIDATION", "1")
             .env("ASHADE_FAULT", format!("vk-call:{k}"))
             .arg("render")
-            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj"))
+            .arg(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/spot/spot.obj"))
             .args(["--size", "160x160", "--max-error", "0.02", "-o"])
             .arg(&png)
             .output()
@@ -292,12 +294,12 @@ fn shading_each_sample_smooths_a_minified_texture_that_msaa_leaves_aliased() {
         r.device().sample_rate_shading(),
         "lavapipe shades per sample; this test needs a device that does"
     );
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/spot/spot.obj");
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/spot/spot.obj");
     let spot = ashade::Scene::from_obj(&path).unwrap();
     let mut base = scene_for(Preset::Textured, 8, 1, (256, 256)).unwrap();
     base.camera.eye = glam::DVec3::Z * 2.5;
     let mut scene = ashade::budget::on_camera(&spot, &base, Preset::Textured);
-    let (boxed, centre) = ashade::budget::full_mesh_reference(&mut r, &scene).unwrap();
+    let (boxed, centre) = ashade::calibrate::full_mesh_reference(&mut r, &scene).unwrap();
     scene.samples = 4;
     let mut render = |s: &ashade::Scene| {
         let p = r.prepare(s).unwrap();

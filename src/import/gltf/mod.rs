@@ -17,8 +17,6 @@ mod animation;
 mod compression;
 mod material;
 
-pub use animation::Animation;
-
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -154,7 +152,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             ));
         }
         path_to.push(node.index());
-        let world = parent * animation::Local::of(&node).matrix();
+        let world = parent * animation::local_of(&node).matrix();
         if !world.is_finite() {
             return Err(located(
                 path,
@@ -225,10 +223,10 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         ));
     }
     scene.frame_all();
-    let rest: Vec<animation::Local> = document.nodes().map(|n| animation::Local::of(&n)).collect();
+    let rest: Vec<crate::scene::animation::Local> = document.nodes().map(|n| animation::local_of(&n)).collect();
     let mut morphs = false;
     for a in document.animations() {
-        let (a, m) = Animation::read(&src, &a, rest.clone(), paths.clone())?;
+        let (a, m) = animation::read(&src, &a, rest.clone(), paths.clone())?;
         morphs |= m;
         scene.animations.push(Arc::new(a));
     }

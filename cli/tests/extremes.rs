@@ -3,6 +3,7 @@
 //! (`OutputFormat::Float`), so any NaN or Inf the shading makes is seen, and each one is
 //! checked for it; where a reference exists the image is compared with it.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -392,7 +393,11 @@ fn case_13_texture_above_max_image_dimension() {
 #[test]
 fn case_14_truncated_garbage_or_empty_texture_is_an_error() {
     let d = dir("c14");
-    let good = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/textures/checker.png")).unwrap();
+    let good = std::fs::read(concat!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/.."),
+        "/assets/textures/checker.png"
+    ))
+    .unwrap();
     for (name, bytes) in [
         ("truncated.png", good[..good.len() / 2].to_vec()),
         ("garbage.png", b"not an image at all".to_vec()),

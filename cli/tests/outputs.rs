@@ -1,6 +1,7 @@
 //! What the output options do to the pixels: MSAA against a supersampled exact image, sRGB
 //! encoding against its formula, and the vertex-cache reorder of an OBJ changing nothing.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use ashade::metrics::{srgb_encode, unorm8};
@@ -143,7 +144,7 @@ fn srgb_output_is_the_srgb_formula_of_the_linear_colour() {
 #[test]
 fn reordered_and_file_order_obj_renders_are_byte_identical() {
     let mut r = renderer();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models");
     for name in ["fandisk.obj", "spot/spot.obj", "teapot.obj"] {
         let path = root.join(name);
         let base = Scene::from_obj(&path).unwrap();

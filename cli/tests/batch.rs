@@ -2,6 +2,7 @@
 //! shards merging into the unsharded run, the shard from a job array's environment, and a
 //! renderer's memory flat over a long batch.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -28,7 +29,7 @@ fn folder(name: &str, lines: &[&str]) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/teapot.obj");
+    let teapot = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/models/teapot.obj");
     std::fs::copy(teapot, dir.join("teapot.obj")).unwrap();
     std::fs::write(dir.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     std::fs::write(dir.join("m.jsonl"), lines.join("\n")).unwrap();
@@ -313,7 +314,7 @@ fn resident_memory_stays_flat_over_a_long_batch() {
 #[test]
 fn the_slurm_script_renders_its_task_s_shard() {
     let dir = folder("batch-slurm", MIXED);
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/slurm.sbatch");
+    let script = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("deploy/slurm.sbatch");
     let bin = Path::new(env!("CARGO_BIN_EXE_ashade")).parent().unwrap();
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
     let out = Command::new("bash")

@@ -366,7 +366,7 @@ mod tests {
     /// README or the page of docs/ that explains it.
     #[test]
     fn every_flag_is_documented() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
         let read = |p: &str| std::fs::read_to_string(root.join(p)).unwrap_or_default();
         let docs = [
             "README.md",

@@ -10,9 +10,12 @@ use glam::{DMat4, DQuat, DVec3, EulerRot};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{apply_mtl, build_mesh, Camera, Gooch, Light, Material, MeshSource, Object, OutputFormat, Scene, Texture};
 use crate::mesh;
 use crate::paths::PathPolicy;
+use crate::scene::{
+    apply_mtl, build_mesh, Camera, Falloff, Gooch, Light, Material, MeshSource, Object, OutputFormat, Scene, Texture,
+    MAX_LIGHTS,
+};
 use crate::shading::{Preset, Silhouettes};
 use crate::{Error, Result};
 
@@ -148,7 +151,7 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-pub(super) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
+pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -285,11 +288,11 @@ impl Loader<'_> {
 
     /// The `[[light]]` tables, at most `MAX_LIGHTS`, directions normalised.
     fn lights(&self, lights: &[LightFile]) -> Result<Vec<Light>> {
-        if lights.len() > super::MAX_LIGHTS {
+        if lights.len() > MAX_LIGHTS {
             return Err(self.err(format!(
                 "{} lights given; at most {} are supported",
                 lights.len(),
-                super::MAX_LIGHTS
+                MAX_LIGHTS
             )));
         }
         let unit = |k: usize, d: &[f64; 3]| {
@@ -336,13 +339,13 @@ impl Loader<'_> {
     }
 
     /// Light `k`'s `falloff` (default none, as the lecture's lights) and its `range`.
-    fn falloff(&self, k: usize, falloff: Option<FalloffFile>, range: Option<f64>) -> Result<super::Falloff> {
+    fn falloff(&self, k: usize, falloff: Option<FalloffFile>, range: Option<f64>) -> Result<Falloff> {
         match (falloff.unwrap_or(FalloffFile::None), range) {
-            (FalloffFile::None, None) => Ok(super::Falloff::None),
+            (FalloffFile::None, None) => Ok(Falloff::None),
             (FalloffFile::None, Some(_)) => {
                 Err(self.err(format!("light {}: range needs falloff = \"inverse-square\"", k + 1)))
             }
-            (FalloffFile::InverseSquare, range) => Ok(super::Falloff::InverseSquare { range }),
+            (FalloffFile::InverseSquare, range) => Ok(Falloff::InverseSquare { range }),
         }
     }
 

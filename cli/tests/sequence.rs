@@ -1,6 +1,7 @@
 //! Turntables: each frame of a sequence, drawn from one prepared scene with only its uniforms
 //! re-written, equals a fresh render at the same camera; shards split a sequence exactly.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::process::Command;

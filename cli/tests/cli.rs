@@ -1,5 +1,6 @@
 //! The binary end to end: what a user types, what files appear, what exit codes come back.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -7,7 +8,8 @@ use std::process::Command;
 
 fn ashade() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_ashade"));
-    c.env("ASHADE_VALIDATION", "1").current_dir(env!("CARGO_MANIFEST_DIR"));
+    c.env("ASHADE_VALIDATION", "1")
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     c
 }
 
@@ -161,7 +163,11 @@ fn every_bad_input_case_exits_2_with_one_line_and_no_file() {
     png("huge.png", &common::png_header(20000, 20000));
     let wide = image::RgbImage::new(16385, 1);
     wide.save(dir.join("wide.png")).unwrap();
-    let checker = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/textures/checker.png")).unwrap();
+    let checker = std::fs::read(concat!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/.."),
+        "/assets/textures/checker.png"
+    ))
+    .unwrap();
     png("truncated.png", &checker[..checker.len() / 2]);
     std::fs::write(dir.join("m-5.mtl"), "newmtl m\nNs -5\n").unwrap();
     let textured =

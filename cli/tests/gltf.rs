@@ -2,6 +2,7 @@
 //! node hierarchy composes its transforms; quantised and sparse accessors decode; a GLB
 //! renders through the binary; every malformed file gives one located error.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -602,7 +603,7 @@ fn an_animated_cube_at_half_a_second_is_the_interpolated_transform() {
 #[test]
 fn an_orthographic_camera_and_a_spot_light_read_the_same_from_toml_as_from_gltf() {
     let dir = out_dir("gltf-ortho-spot");
-    let glb = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/conform/sphere.glb");
+    let glb = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/conform/sphere.glb");
     let mut g = Scene::from_gltf(&glb).unwrap();
     g.use_camera("orthographic").unwrap();
     let c = g.camera;

@@ -1,0 +1,153 @@
+//! Animations of node transforms, as ashade holds them whatever file they came from:
+//! translation, rotation and scale channels with linear (rotations by slerp), step and cubic
+//! spline interpolation, sampled at a time in seconds. [`crate::Scene::at_frame`] samples the
+//! scene's animation at frame / fps and recomputes each object's transform down its node path.
+
+use glam::{DMat4, DQuat, DVec3, DVec4};
+
+/// A node's own transform: a matrix, or translation, rotation and scale (which channels
+/// animate).
+#[derive(Clone, Copy, Debug)]
+pub enum Local {
+    /// A matrix, which no channel animates.
+    Matrix(DMat4),
+    /// Translation, rotation and scale.
+    Trs(DVec3, DQuat, DVec3),
+}
+
+impl Local {
+    /// The transform as a matrix.
+    pub fn matrix(self) -> DMat4 {
+        match self {
+            Local::Matrix(m) => m,
+            Local::Trs(t, r, s) => DMat4::from_scale_rotation_translation(s, r, t),
+        }
+    }
+}
+
+/// What a channel animates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Property {
+    /// The node's translation.
+    Translation,
+    /// Its rotation, a quaternion (x, y, z, w).
+    Rotation,
+    /// Its scale.
+    Scale,
+}
+
+/// How a channel's values go from one key to the next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Straight lines (a rotation's by slerp).
+    Linear,
+    /// Each key held until the next.
+    Step,
+    /// Hermite splines: three values a key, in-tangent, value, out-tangent.
+    CubicSpline,
+}
+
+/// One channel: its node, property, interpolation and keys (a cubic spline's values in
+/// triples: in-tangent, value, out-tangent).
+#[derive(Clone, Debug)]
+pub struct Channel {
+    /// The node it animates.
+    pub node: usize,
+    /// What of the node.
+    pub property: Property,
+    /// Between keys.
+    pub interpolation: Interpolation,
+    /// Key times, seconds, not decreasing.
+    pub times: Vec<f64>,
+    /// Values, one a key (three with a cubic spline); a vector in xyz, a rotation in xyzw.
+    pub values: Vec<DVec4>,
+}
+
+/// One animation, with what it needs to place the scene's objects at any time.
+#[derive(Clone, Debug)]
+pub struct Animation {
+    /// The animation's name (or `animation K`).
+    pub name: String,
+    /// The time of its last key, seconds.
+    pub duration: f64,
+    /// Per node, its rest transform.
+    pub rest: Vec<Local>,
+    /// Its channels.
+    pub channels: Vec<Channel>,
+    /// Per object of the scene, in order: the nodes from the root down to its own.
+    pub paths: Vec<Vec<usize>>,
+}
+
+impl Animation {
+    /// The animation `name` of `channels` over nodes at rest as `rest`, the scene's objects
+    /// placed by `paths`; it lasts until its last key.
+    pub fn new(name: String, rest: Vec<Local>, channels: Vec<Channel>, paths: Vec<Vec<usize>>) -> Animation {
+        let duration = channels
+            .iter()
+            .filter_map(|c| c.times.last())
+            .fold(0.0, |a: f64, &b| a.max(b));
+        Animation {
+            name,
+            duration,
+            rest,
+            channels,
+            paths,
+        }
+    }
+
+    /// The world transform of each of the scene's objects at time `t` seconds.
+    pub fn transforms_at(&self, t: f64) -> Vec<DMat4> {
+        let mut local = self.rest.clone();
+        for c in &self.channels {
+            let v = c.sample(t);
+            let Local::Trs(tr, r, s) = local[c.node] else {
+                continue;
+            };
+            local[c.node] = match c.property {
+                Property::Translation => Local::Trs(v.truncate(), r, s),
+                Property::Rotation => Local::Trs(tr, DQuat::from_vec4(v).normalize(), s),
+                Property::Scale => Local::Trs(tr, r, v.truncate()),
+            };
+        }
+        self.paths
+            .iter()
+            .map(|path| path.iter().fold(DMat4::IDENTITY, |m, &n| m * local[n].matrix()))
+            .collect()
+    }
+}
+
+impl Channel {
+    /// The channel's value at `t`, held at the first and last keys outside them.
+    fn sample(&self, t: f64) -> DVec4 {
+        use Interpolation as I;
+        let cubic = self.interpolation == I::CubicSpline;
+        let value = |k: usize| if cubic { self.values[3 * k + 1] } else { self.values[k] };
+        let last = self.times.len() - 1;
+        if t <= self.times[0] {
+            return value(0);
+        }
+        if t >= self.times[last] {
+            return value(last);
+        }
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let dt = self.times[k + 1] - self.times[k];
+        let u = if dt > 0.0 { (t - self.times[k]) / dt } else { 0.0 };
+        match self.interpolation {
+            I::Step => value(k),
+            I::Linear if self.property == Property::Rotation => {
+                let (a, b) = (DQuat::from_vec4(value(k)), DQuat::from_vec4(value(k + 1)));
+                DVec4::from(a.normalize().slerp(b.normalize(), u))
+            }
+            I::Linear => value(k).lerp(value(k + 1), u),
+            I::CubicSpline => {
+                let (p0, m0) = (value(k), self.values[3 * k + 2] * dt);
+                let (p1, m1) = (value(k + 1), self.values[3 * (k + 1)] * dt);
+                let (u2, u3) = (u * u, u * u * u);
+                p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+                    + m0 * (u3 - 2.0 * u2 + u)
+                    + p1 * (-2.0 * u3 + 3.0 * u2)
+                    + m1 * (u3 - u2)
+            }
+        }
+    }
+}
