@@ -127,12 +127,17 @@ fn suffixed(out: &Path, job: &Job, suffix: &str, mac: &'static str) -> Job {
 /// Writes `spirv.rs`: the table of every compiled file, so the renderer's list of SPIR-V is
 /// this build's and cannot drift from it.
 fn write_table(out: &Path, jobs: &[Job]) -> Result<(), String> {
-    let mut table = String::from("/// (file name, SPIR-V) of every shader and variant build.rs compiled.\n");
-    table.push_str("const SPIRV: &[(&str, &[u8])] = &[\n");
+    let mut table = String::from(
+        "/// (file name, source file, macros, SPIR-V) of every shader and variant build.rs compiled:\n\
+         /// the one table of variants, which the renderer looks up by source and macros.\n",
+    );
+    table.push_str("const SPIRV: &[(&str, &str, &[&str], &[u8])] = &[\n");
     for job in jobs {
         let name = job.out.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        let source = job.source.file_name().and_then(|n| n.to_str()).unwrap_or_default();
         table.push_str(&format!(
-            "    ({name:?}, include_bytes!({:?})),\n",
+            "    ({name:?}, {source:?}, &{:?}, include_bytes!({:?})),\n",
+            job.macros,
             job.out.display().to_string()
         ));
     }

@@ -32,6 +32,9 @@ layout(constant_id = 5) const bool ALPHA_MASK = false;
 // Some light is a point or a spot light: c_l is attenuated by distance and cone. Off, every
 // light is distant and its c_l reaches every point unchanged (the lecture's lights).
 layout(constant_id = 6) const bool ATTENUATED = true;
+// The eye is a perspective one at the origin: toward it is -pos (eyeVec is (0, 0, 0, 1)).
+// Off, eyeVec says (an orthographic view's direction); the silhouette edges never set it.
+layout(constant_id = 7) const bool PERSPECTIVE_EYE = false;
 #define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
@@ -69,7 +72,7 @@ float specPow(float x, float p) {
 
 // Toward the eye from camera-relative `pos`, unit; `fallback` where that has no direction.
 vec3 toEye(vec3 pos, vec3 fallback) {
-    return safeNormalize(eyeVec.xyz - eyeVec.w * pos, fallback);
+    return safeNormalize(PERSPECTIVE_EYE ? -pos : eyeVec.xyz - eyeVec.w * pos, fallback);
 }
 
 // What c_l of light i is multiplied by at the end of `toLight` (unnormalised, from the

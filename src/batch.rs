@@ -373,14 +373,15 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
         return Err(Error::limit("views", 0, "at least 1, or some cameras"));
     }
     let mut cameras: Vec<Camera> = (f.cameras.iter().flatten())
-        .map(|c| Camera {
-            eye: DVec3::from_array(c.eye),
-            target: DVec3::from_array(c.target),
-            up: DVec3::from_array(c.up.unwrap_or([0.0, 1.0, 0.0])),
-            fov_y_deg: c.fov_y.unwrap_or(45.0),
-            ortho: None,
-            intrinsics: None,
-            ..base.camera
+        .map(|c| {
+            let d = Camera::look_at(DVec3::from_array(c.eye), DVec3::from_array(c.target));
+            Camera {
+                up: c.up.map_or(d.up, DVec3::from_array),
+                fov_y_deg: c.fov_y.unwrap_or(d.fov_y_deg),
+                near: base.camera.near,
+                far: base.camera.far,
+                ..d
+            }
         })
         .collect();
     cameras.extend((0..views).map(|k| base.camera.orbit(k, views)));

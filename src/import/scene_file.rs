@@ -170,18 +170,16 @@ pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         })
     })?;
     let scene_mode = l.mode(file.mode.as_ref(), Preset::Flat)?;
-    let mut scene = Scene::lecture_sphere(2)?;
-    scene.objects.clear();
+    let mut scene = Scene::default();
     let c = &file.camera;
+    let d = Camera::look_at(v3(c.eye), v3(c.target));
     scene.camera = Camera {
-        eye: v3(c.eye),
-        target: v3(c.target),
-        up: v3(c.up.unwrap_or([0., 1., 0.])),
-        fov_y_deg: c.fov_y.unwrap_or(45.0),
+        up: c.up.map_or(d.up, v3),
+        fov_y_deg: c.fov_y.unwrap_or(d.fov_y_deg),
         ortho: c.ortho,
-        intrinsics: None,
-        near: c.near.unwrap_or(0.1),
-        far: c.far.unwrap_or(100.0),
+        near: c.near.unwrap_or(d.near),
+        far: c.far.unwrap_or(d.far),
+        ..d
     };
     if let Some(a) = file.ambient {
         scene.ambient = a;

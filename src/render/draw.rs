@@ -55,32 +55,30 @@ impl Renderer {
         let kind_of = |d: &DrawItem| match d.kind {
             PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
                 cull: p.culls[slot][d.object].cull,
+                orthographic: p.orthographic[slot],
                 ..m
             }),
             k => k,
         };
         for d in &p.draws {
-            self.ensure_pipeline(kind_of(d), pass_key)?;
+            self.cache.ensure_pipeline(kind_of(d), pass_key)?;
         }
-        self.ensure_pass(pass_key)?;
-        self.ensure_target(slot, p.extent, pass_key, depth_read)?;
-        let t = self.targets[slot]
-            .iter()
-            .find(|t| t.extent == p.extent && t.pass == pass_key);
-        let (Some(t), Some(pass)) = (t, self.passes.get(&pass_key)) else {
+        self.cache.ensure_pass(pass_key)?;
+        let render_pass = (self.cache.pass(pass_key)).ok_or(Error::Internal("no render pass for the frame".into()))?;
+        self.slots[slot].ensure_target(&self.device, render_pass, p.extent, pass_key, depth_read)?;
+        let (commands, t) = self.slots[slot].parts(p.extent, pass_key);
+        let (Some(t), Some(pass)) = (t, self.cache.pass(pass_key)) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         let mut draws = Vec::with_capacity(p.draws.len());
         for d in p.draws.iter().filter(|_| !options.clear_only) {
-            let pipeline = self
-                .pipelines
-                .get(&(kind_of(d), pass_key))
+            let pipeline = (self.cache.pipeline(kind_of(d), pass_key))
                 .ok_or(Error::Internal("a scene prepared by another renderer".into()))?;
             let (sets, uniform_offset) = p.sets[d.object];
             let m = &p.meshes[d.mesh];
             draws.push(RecordedDraw {
                 pipeline,
-                layout: &self.layouts[d.kind.layout()].0,
+                layout: self.cache.pipeline_layout(d.kind.layout()),
                 set: sets[slot][d.kind.layout()],
                 uniform_offset,
                 vertices: &m.vertices,
@@ -90,7 +88,7 @@ impl Renderer {
             });
         }
         let extra_clears = extra_clears(t);
-        self.commands[slot].record_frame(&FrameRecording {
+        commands.record_frame(&FrameRecording {
             render_pass: pass,
             framebuffer: &t.framebuffer,
             extent: p.extent,
@@ -116,7 +114,7 @@ impl Renderer {
             draws,
         })?;
         let started = Instant::now();
-        self.commands[slot].submit()?;
+        commands.submit()?;
         Ok(started)
     }
 
@@ -128,10 +126,10 @@ impl Renderer {
         options: DrawOptions,
         started: Instant,
     ) -> Result<Frame> {
-        self.commands[slot].wait()?;
+        self.slots[slot].wait()?;
         let gpu_wall = started.elapsed();
-        let gpu_time = self.commands[slot].frame_gpu_time()?;
-        let Some(t) = self.target(slot, p.extent, frame_pass(p, options)) else {
+        let gpu_time = self.slots[slot].commands().frame_gpu_time()?;
+        let Some(t) = self.slots[slot].target(p.extent, frame_pass(p, options)) else {
             return Err(Error::Internal("no render target for the prepared pass".into()));
         };
         // Mapped memory's alignment is the allocator's: copied out, not cast in place.

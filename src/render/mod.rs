@@ -12,15 +12,18 @@
 //!
 //! The rooms:
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
-//!   specialization constants, uniform block, colour format — and the pipeline cache;
+//!   specialization constants, uniform block, colour format; `cache`: the pipeline cache
+//!   ([`cache::PipelineCache`] owns modules, layouts, passes, pipelines, samplers);
 //! - `prepare`: [`Prepared`], uploads; `analysis`: what the CPU learns of the meshes first
 //!   ([`SceneAnalysis`]);
 //! - `pack`: vertex and edge buffers' contents (flat's provoking vertices, octahedral normals);
 //! - `cull`: which faces a frame may skip, and why;
-//! - `target`: attachments and readback; `draw`: recording, submitting and reading a frame;
+//! - `target`: a frame slot ([`target::FrameSlot`]: its commands, attachments and readback);
+//!   `draw`: recording, submitting and reading a frame;
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`].
 
 mod analysis;
+mod cache;
 pub mod calibrate;
 mod cull;
 mod draw;
@@ -39,20 +42,17 @@ pub(crate) use program::edge_layout;
 pub use program::NormalFormat;
 pub use target::Readback;
 
-use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ash::vk;
 
 use crate::scene::Scene;
-use crate::vk::{
-    Commands, DescriptorSetLayout, Device, DeviceSelector, Instance, InstanceDesc, Pipeline, PipelineLayout,
-    RenderPass, Sampler, ValidationLog,
-};
+use crate::vk::{Commands, Device, DeviceSelector, Instance, InstanceDesc, ValidationLog};
 use crate::{Error, Frame, Result};
-use program::{DrawUniforms, Modules, PassKey, PipelineKind};
-use target::Target;
+use cache::PipelineCache;
+use program::DrawUniforms;
+use target::FrameSlot;
 
 /// A sink for one-line progress messages.
 pub type Progress = Arc<dyn Fn(&str) + Send + Sync>;
@@ -100,23 +100,14 @@ pub struct DrawOptions {
     pub clear_only: bool,
 }
 
-/// The offscreen renderer.
+/// The offscreen renderer: its device, the pipeline cache, a frame slot per frame in flight,
+/// and the command buffer its uploads are recorded in.
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
-    /// Per frame in flight, the attachments and readback buffers of the last two (size, pass)
-    /// drawn — two, so that A/B runs alternating between them do not rebuild targets per frame.
-    targets: [Vec<Target>; FRAMES_IN_FLIGHT],
-    pipelines: HashMap<(PipelineKind, PassKey), Pipeline>,
-    /// One sampler per kind of texture sampling met so far.
-    samplers: HashMap<crate::vk::SamplerDesc, Sampler>,
-    passes: HashMap<PassKey, RenderPass>,
-    modules: Modules,
-    /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
-    /// than one with an unwritten texture binding, which crashes lavapipe (Mesa 22.3).
-    layouts: [(PipelineLayout, DescriptorSetLayout); 2],
-    /// One command buffer and fence per frame in flight; slot 0 also uploads textures.
-    commands: Vec<Commands>,
-    pipelines_created: usize,
+    slots: [FrameSlot; FRAMES_IN_FLIGHT],
+    cache: PipelineCache,
+    /// What `prepare` records its copies to device-local memory in (one submission each).
+    uploads: Commands,
     /// The latest duration of each stage (see [`Renderer::stage_times`]).
     stage_times: Vec<(&'static str, Duration)>,
     /// The levels of detail the error budget simplified (see [`crate::budget::LodCache`]).
@@ -131,9 +122,10 @@ impl Drop for Renderer {
     fn drop(&mut self) {
         // Nothing a pending frame uses (framebuffers, pipelines, passes, pools) may go while
         // it runs: wait for every slot first. Errors were the frames' to report.
-        for c in &self.commands {
-            let _ = c.wait();
+        for s in &self.slots {
+            let _ = s.wait();
         }
+        let _ = self.uploads.wait();
     }
 }
 
@@ -147,39 +139,10 @@ impl Renderer {
         let log = instance.validation_log();
         let instance_time = started.elapsed();
         let device = Device::new(&instance, &desc.device)?;
-        let ubo = vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
-        let texture = vk::DescriptorSetLayoutBinding::default()
-            .binding(1)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT);
-        let plain = DescriptorSetLayout::new(&device, &[ubo], "uniforms set layout")?;
-        let textured = DescriptorSetLayout::new(&device, &[ubo, texture], "textured set layout")?;
-        let layouts = [
-            (
-                PipelineLayout::new(&device, &[&plain], "uniforms pipeline layout")?,
-                plain,
-            ),
-            (
-                PipelineLayout::new(&device, &[&textured], "textured pipeline layout")?,
-                textured,
-            ),
-        ];
         Ok(Renderer {
-            targets: std::array::from_fn(|_| Vec::new()),
-            pipelines: HashMap::new(),
-            samplers: HashMap::new(),
-            passes: HashMap::new(),
-            modules: HashMap::new(),
-            layouts,
-            commands: (0..FRAMES_IN_FLIGHT)
-                .map(|_| Commands::new(&device))
-                .collect::<Result<_>>()?,
-            pipelines_created: 0,
+            slots: [FrameSlot::new(&device)?, FrameSlot::new(&device)?],
+            cache: PipelineCache::new(&device)?,
+            uploads: Commands::new(&device)?,
             lods: Default::default(),
             progress: None,
             stage_times: vec![
@@ -268,6 +231,7 @@ impl Renderer {
     /// object's frame culls.
     fn write_uniforms(p: &mut Prepared, slot: usize, scene: &Scene) -> Result<()> {
         let aspect = scene.aspect();
+        p.orthographic[slot] = scene.camera.ortho.is_some();
         p.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object, k)?;
@@ -290,7 +254,7 @@ impl Renderer {
 
     /// How many pipelines this renderer has created so far.
     pub fn pipelines_created(&self) -> usize {
-        self.pipelines_created
+        self.cache.created()
     }
 
     /// Renders `scene` once: prepare + draw.

@@ -484,7 +484,8 @@ impl Builder {
             object.mesh.colors.is_some(),
             options.normals,
         );
-        // The draw's cull mode is each frame's (see `submit_frame`); the prepared kind has none.
+        // The draw's cull mode and projection are each frame's (see `submit_frame`); the
+        // prepared kind has neither.
         let prepared = MeshPipeline {
             shading: object.shading,
             lights: scene.lights.len() as u32,
@@ -494,8 +495,14 @@ impl Builder {
             per_sample: scene.shades_per_sample() && (format.textured || !format.face),
             alpha_mask: format.textured && object.material.alpha_cutoff.is_some(),
             attenuated: scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })),
+            orthographic: false,
         };
-        self.pipeline(PipelineKind::Mesh(MeshPipeline { cull, ..prepared }), pass)?;
+        let first = MeshPipeline {
+            cull,
+            orthographic: scene.camera.ortho.is_some(),
+            ..prepared
+        };
+        self.pipeline(PipelineKind::Mesh(first), pass)?;
         let key = (Arc::as_ptr(&object.mesh), Some(format));
         let memory = if staged { Memory::Device } else { Memory::Mapped };
         let (uploads, meshes) = (&mut self.uploads, &mut self.meshes);
@@ -731,6 +738,9 @@ fn pipeline_name(m: MeshPipeline) -> String {
     }
     if m.attenuated {
         name.push_str(", attenuated lights");
+    }
+    if m.orthographic {
+        name.push_str(", orthographic");
     }
     name
 }

@@ -12,7 +12,7 @@ use super::plan::{self, DrawItem, Plan, PrepareOptions};
 use super::program::{DrawUniforms, PassKey};
 use super::{CullChoice, Renderer, SceneAnalysis, FRAMES_IN_FLIGHT};
 use crate::scene::Scene;
-use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryUse, Sampler};
+use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryUse};
 use crate::{Error, Result};
 
 /// The GPU copy of one mesh in one vertex layout.
@@ -29,6 +29,8 @@ pub struct Prepared {
     pub(super) facts: Vec<Option<MeshFacts>>,
     /// Per frame-in-flight slot, per object: the faces its frame culls, and why.
     pub(super) culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
+    /// Per frame-in-flight slot: whether its frame's camera is orthographic.
+    pub(super) orthographic: [bool; FRAMES_IN_FLIGHT],
     /// Vertices uploaded for mesh draws (not silhouettes).
     pub(super) mesh_vertices: usize,
     pub(super) meshes: Vec<MeshBuffers>,
@@ -150,9 +152,9 @@ impl Renderer {
     /// uniforms.
     pub fn prepare_plan(&mut self, plan: &Plan) -> Result<Prepared> {
         let started = Instant::now();
-        self.ensure_pass(plan.pass)?;
+        self.cache.ensure_pass(plan.pass)?;
         for p in &plan.pipelines {
-            self.ensure_pipeline(p.key.0, p.key.1)?;
+            self.cache.ensure_pipeline(p.key.0, p.key.1)?;
         }
         let pipeline_time = started.elapsed();
         let started = Instant::now();
@@ -189,6 +191,7 @@ impl Renderer {
             draws: plan.draws.clone(),
             facts: plan.facts.clone(),
             culls: std::array::from_fn(|_| Vec::new()),
+            orthographic: [false; FRAMES_IN_FLIGHT],
             mesh_vertices: plan.meshes.iter().map(|m| m.mesh_vertices).sum(),
             meshes,
             sets,
@@ -233,7 +236,7 @@ impl Renderer {
             next: 0,
         };
         if belt.buffer.is_some() {
-            self.commands[0].begin_uploads()?;
+            self.uploads.begin_uploads()?;
         }
         let mut meshes = Vec::with_capacity(plan.meshes.len());
         for m in &plan.meshes {
@@ -278,11 +281,11 @@ impl Renderer {
             )?;
             let (staging, offset) = belt.put(&t.bytes)?;
             let levels: Vec<_> = t.levels.iter().map(|&(o, e)| (offset + o, e)).collect();
-            self.commands[0].copy_image(staging, &image, &levels)?;
+            self.uploads.copy_image(staging, &image, &levels)?;
             textures.push(image);
         }
         if belt.buffer.is_some() {
-            self.commands[0].finish_uploads()?;
+            self.uploads.finish_uploads()?;
         }
         Ok((meshes, textures))
     }
@@ -312,7 +315,7 @@ impl Renderer {
         desc.memory = MemoryUse::Device;
         let dst = Buffer::new(&self.device, &desc)?;
         let (staging, offset) = belt.put(bytes)?;
-        self.commands[0].copy_buffer(staging, offset, &dst)?;
+        self.uploads.copy_buffer(staging, offset, &dst)?;
         Ok(dst)
     }
 
@@ -343,18 +346,15 @@ impl Renderer {
         texture: Option<(&Image, &gpu::SamplerDesc)>,
     ) -> Result<[vk::DescriptorSet; 2]> {
         let block = std::mem::size_of::<DrawUniforms>() as u64;
-        let plain = pool.allocate(&self.device, &self.layouts[0].1)?;
+        let plain = pool.allocate(&self.device, self.cache.set_layout(0))?;
         gpu::write_uniform_descriptor(&self.device, plain, 0, uniforms, block);
         let Some((image, desc)) = texture else {
             return Ok([plain, plain]);
         };
-        if !self.samplers.contains_key(desc) {
-            let sampler = Sampler::new(&self.device, desc)?;
-            self.samplers.insert(*desc, sampler);
-        }
-        let textured = pool.allocate(&self.device, &self.layouts[1].1)?;
+        let textured = pool.allocate(&self.device, self.cache.set_layout(1))?;
         gpu::write_uniform_descriptor(&self.device, textured, 0, uniforms, block);
-        gpu::write_texture_descriptor(&self.device, textured, 1, image, &self.samplers[desc]);
+        let sampler = self.cache.sampler(desc)?;
+        gpu::write_texture_descriptor(&self.device, textured, 1, image, sampler);
         Ok([plain, textured])
     }
 }

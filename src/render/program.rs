@@ -3,19 +3,18 @@
 //! here as in `shaders/common.glsl`), its cull mode, the per-draw uniform block, the colour
 //! format and the pipeline cache. `prepare`, the draw and the plan all read these rules here.
 
-use std::collections::HashMap;
-
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec4};
 
-use super::{Cull, Renderer};
+use super::Cull;
 use crate::scene::{Falloff, Light, Object, OutputFormat, Scene, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model, Shading};
-use crate::vk::{self as gpu, GraphicsPipelineDesc, ShaderModule, VertexLayout};
+use crate::vk::VertexLayout;
 use crate::{Error, Result};
 
-// The SPIR-V compiled by build.rs: `SPIRV`, (file name, bytes) for every stage and variant.
+// The SPIR-V compiled by build.rs: `SPIRV`, (file name, source, macros, bytes) for every stage
+// and variant.
 include!(concat!(env!("OUT_DIR"), "/spirv.rs"));
 
 /// The specialization constants of `shaders/common.glsl`, by `constant_id`.
@@ -32,6 +31,8 @@ pub(crate) mod spec {
     pub const ALPHA_MASK: u32 = 5;
     /// `ATTENUATED`: some light is a point or spot light, whose c_l falls off or is coned.
     pub const ATTENUATED: u32 = 6;
+    /// `PERSPECTIVE_EYE`: the frame's camera is a perspective one (the eye at the origin).
+    pub const PERSPECTIVE_EYE: u32 = 7;
 }
 
 /// What a render pass (and so a pipeline and a target) is made for.
@@ -84,17 +85,18 @@ impl Outputs {
     }
 }
 
-/// `name` (`mesh-uv.frag.spv`, say) compiled once more with a macro, as build.rs compiles
-/// each mesh variant: `rgb` with vertex colours (`mesh-uv-rgb.frag.spv`), `passes` with the
-/// output passes' fragment outputs.
-fn variant(name: &'static str, suffix: &str) -> Result<&'static str> {
-    let (stem, ext) = name.split_once('.').unwrap_or((name, ""));
-    let wanted = format!("{stem}-{suffix}.{ext}");
+/// The SPIR-V build.rs compiled as `name`.
+pub(super) fn spirv(name: &str) -> Option<&'static [u8]> {
+    SPIRV.iter().find(|(n, ..)| *n == name).map(|(.., b)| *b)
+}
+
+/// The name of `source` (`mesh.frag`) compiled with exactly `macros`, from build.rs's table.
+fn compiled(source: &str, macros: &[&str]) -> Result<&'static str> {
     SPIRV
         .iter()
-        .map(|(n, _)| *n)
-        .find(|n| *n == wanted)
-        .ok_or(Error::Internal(format!("no {suffix} variant of {name}")))
+        .find(|(_, s, m, _)| *s == source && m.len() == macros.len() && macros.iter().all(|x| m.contains(x)))
+        .map(|(n, ..)| *n)
+        .ok_or_else(|| Error::Internal(format!("build.rs compiled no {source} with {macros:?}")))
 }
 
 named! {
@@ -154,6 +156,9 @@ pub(crate) struct MeshPipeline {
     /// Some light is a point or spot light (a specialization constant: under distant lights
     /// alone no fragment evaluates a falloff or a cone).
     pub(crate) attenuated: bool,
+    /// The frame's camera is orthographic (each frame's, as its cull mode: a specialization
+    /// constant, so a perspective frame computes the eye direction as -pos alone).
+    pub(crate) orthographic: bool,
 }
 
 impl PipelineKind {
@@ -247,36 +252,47 @@ impl VertexFormat {
     }
 
     /// The SPIR-V of the vertex and fragment stages for lighting evaluated per
-    /// `interpolation` (face shading always has the face format). build.rs compiles each
-    /// variant; each passes only the varyings its fragments read.
-    pub fn shaders(self, interpolation: Interpolation, per_sample: bool) -> (&'static str, &'static str) {
-        let vert = match (interpolation, self.face_point, self.textured) {
-            (Interpolation::Pixel, _, false) => "mesh.vert.spv",
-            (Interpolation::Pixel, _, true) => "mesh-uv.vert.spv",
-            (Interpolation::Vertex, _, false) => "mesh-vertex.vert.spv",
-            (Interpolation::Vertex, _, true) => "mesh-vertex-uv.vert.spv",
-            (Interpolation::Face, false, false) => "mesh-face.vert.spv",
-            (Interpolation::Face, false, true) => "mesh-face-uv.vert.spv",
-            (Interpolation::Face, true, false) => "mesh-face-point.vert.spv",
-            (Interpolation::Face, true, true) => "mesh-face-point-uv.vert.spv",
-        };
-        // Face shading's colour is a `flat` input there, taken from the provoking vertex; the
-        // centroid never reaches the fragment stage.
+    /// `interpolation` (face shading always has the face format), shaded per sample or not,
+    /// with the output passes or not: the macros this format means, looked up in build.rs's
+    /// table of what it compiled (each variant passes only the varyings its fragments read).
+    pub fn shaders(
+        self,
+        interpolation: Interpolation,
+        per_sample: bool,
+        passes: bool,
+    ) -> Result<(&'static str, &'static str)> {
+        let (mut vert, mut frag) = (Vec::new(), Vec::new());
+        match interpolation {
+            Interpolation::Pixel => {}
+            Interpolation::Vertex => {
+                vert.push("VERTEX_COLOR");
+                frag.push("VERTEX_COLOR");
+            }
+            // Face shading's colour is a `flat` input, taken from the provoking vertex; the
+            // centroid never reaches the fragment stage.
+            Interpolation::Face => {
+                vert.push("FACE_DATA");
+                frag.push("FACE_DATA");
+                if self.face_point {
+                    vert.push("FACE_POINT");
+                }
+            }
+        }
+        for (on, m) in [
+            (self.textured, "TEXCOORDS"),
+            (self.colors, "VERTEX_ALBEDO"),
+            (passes, "OUTPUT_PASSES"),
+        ] {
+            if on {
+                vert.push(m);
+                frag.push(m);
+            }
+        }
         // Shaded per sample, the inputs are read at each sample (a flat colour has none to).
-        let frag = match (interpolation, self.textured, per_sample) {
-            (Interpolation::Pixel, false, false) => "mesh.frag.spv",
-            (Interpolation::Pixel, true, false) => "mesh-uv.frag.spv",
-            (Interpolation::Vertex, false, false) => "mesh-vertex.frag.spv",
-            (Interpolation::Vertex, true, false) => "mesh-vertex-uv.frag.spv",
-            (Interpolation::Face, false, _) => "mesh-face.frag.spv",
-            (Interpolation::Face, true, false) => "mesh-face-uv.frag.spv",
-            (Interpolation::Pixel, false, true) => "mesh-sample.frag.spv",
-            (Interpolation::Pixel, true, true) => "mesh-uv-sample.frag.spv",
-            (Interpolation::Vertex, false, true) => "mesh-vertex-sample.frag.spv",
-            (Interpolation::Vertex, true, true) => "mesh-vertex-uv-sample.frag.spv",
-            (Interpolation::Face, true, true) => "mesh-face-uv-sample.frag.spv",
-        };
-        (vert, frag)
+        if per_sample && (interpolation != Interpolation::Face || self.textured) {
+            frag.push("PER_SAMPLE");
+        }
+        Ok((compiled("mesh.vert", &vert)?, compiled("mesh.frag", &frag)?))
     }
 }
 
@@ -298,14 +314,9 @@ impl PipelineKind {
                 per_sample,
                 alpha_mask,
                 attenuated,
+                orthographic,
             }) => {
-                let (mut vert, mut frag) = vertex.shaders(shading.interpolation, per_sample);
-                if vertex.colors {
-                    (vert, frag) = (variant(vert, "rgb")?, variant(frag, "rgb")?);
-                }
-                if pass.outputs.any() {
-                    (vert, frag) = (variant(vert, "passes")?, variant(frag, "passes")?);
-                }
+                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, pass.outputs.any())?;
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
@@ -313,6 +324,7 @@ impl PipelineKind {
                     (spec::NORMAL_OCT, (vertex.normals == NormalFormat::Oct16) as i32),
                     (spec::ALPHA_MASK, alpha_mask as i32),
                     (spec::ATTENUATED, attenuated as i32),
+                    (spec::PERSPECTIVE_EYE, !orthographic as i32),
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
@@ -466,123 +478,31 @@ pub(crate) fn sample_flags(n: u32) -> Option<vk::SampleCountFlags> {
     (n.is_power_of_two() && n <= 64).then(|| vk::SampleCountFlags::from_raw(n))
 }
 
-impl Renderer {
-    pub(super) fn module(&mut self, name: &'static str) -> Result<vk::ShaderModule> {
-        if let Some(m) = self.modules.get(name) {
-            return Ok(m.raw);
-        }
-        let spv = SPIRV
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, b)| *b)
-            .ok_or(Error::Shader {
-                name,
-                message: "not embedded".into(),
-            })?;
-        let m = ShaderModule::new(&self.device, name, spv)?;
-        let raw = m.raw;
-        self.modules.insert(name, m);
-        Ok(raw)
-    }
-
-    /// Creates the render pass `pass_key` describes, once per renderer.
-    pub(super) fn ensure_pass(&mut self, pass_key: PassKey) -> Result<()> {
-        if !self.passes.contains_key(&pass_key) {
-            let pass = gpu::create_render_pass(
-                &self.device,
-                pass_key.format,
-                pass_key.samples,
-                pass_key.host_read,
-                &pass_key.outputs.formats(),
-            )?;
-            self.passes.insert(pass_key, pass);
-        }
-        Ok(())
-    }
-
-    /// Creates the pipeline `kind` in `pass_key`'s render pass, once per renderer.
-    pub(super) fn ensure_pipeline(&mut self, kind: PipelineKind, pass_key: PassKey) -> Result<()> {
-        if self.pipelines.contains_key(&(kind, pass_key)) {
-            return Ok(());
-        }
-        self.ensure_pass(pass_key)?;
-        if kind == PipelineKind::Edges && pass_key.outputs.any() && !self.device.independent_blend {
-            return Err(Error::Unsupported(
-                "silhouettes beside the normal or id pass (the device lacks the independentBlend feature)".into(),
-            ));
-        }
-        let (vert, frag, layout, spec, cull) = kind.program(pass_key)?;
-        self.module(vert)?;
-        self.module(frag)?;
-        let (Some(vm), Some(fm), Some(pass)) = (
-            self.modules.get(vert),
-            self.modules.get(frag),
-            self.passes.get(&pass_key),
-        ) else {
-            return Err(Error::Shader {
-                name: "mesh",
-                message: "module missing".into(),
-            });
-        };
-        let name = format!("pipeline {kind:?} {pass_key:?}");
-        let pipeline = gpu::create_graphics_pipeline(
-            &self.device,
-            &GraphicsPipelineDesc {
-                name: &name,
-                vertex: vm,
-                fragment: fm,
-                spec_constants: &spec,
-                layout: &layout,
-                pipeline_layout: &self.layouts[kind.layout()].0,
-                render_pass: pass,
-                lines: kind == PipelineKind::Edges,
-                cull: cull.flags(),
-                samples: pass_key.samples,
-                sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
-                extra_attachments: pass_key.outputs.formats().len(),
-                writes_extras: kind != PipelineKind::Edges,
-            },
-        )?;
-        self.pipelines.insert((kind, pass_key), pipeline);
-        self.pipelines_created += 1;
-        Ok(())
-    }
-}
-
-/// The shader modules a renderer has loaded, by file name.
-pub(crate) type Modules = HashMap<&'static str, ShaderModule>;
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::shading::Preset;
 
     #[test]
-    fn every_vertex_format_names_shaders_that_build_rs_compiled() {
+    fn every_vertex_format_finds_shaders_that_build_rs_compiled() {
         use crate::shading::Interpolation;
         for interpolation in [Interpolation::Face, Interpolation::Vertex, Interpolation::Pixel] {
             let face = interpolation == Interpolation::Face;
             for face_point in [false, face] {
-                for textured in [false, true] {
+                for (textured, colors) in [(false, false), (true, false), (false, true), (true, true)] {
                     for normals in [NormalFormat::F32, NormalFormat::Oct16] {
                         let f = VertexFormat {
                             face,
                             face_point,
                             textured,
-                            colors: false,
+                            colors,
                             normals,
                         };
-                        for per_sample in [false, true] {
-                            let (vert, frag) = f.shaders(interpolation, per_sample);
-                            for name in [vert, frag] {
-                                assert!(SPIRV.iter().any(|(n, _)| *n == name), "{f:?}: {name} not compiled");
-                                for names in [vec!["rgb"], vec!["passes"], vec!["rgb", "passes"]] {
-                                    let mut v = name;
-                                    for suffix in names {
-                                        v = variant(v, suffix).unwrap_or_else(|e| panic!("{f:?}: {e}"));
-                                    }
-                                }
-                            }
+                        for (per_sample, passes) in [(false, false), (true, false), (false, true), (true, true)] {
+                            let (vert, frag) = f
+                                .shaders(interpolation, per_sample, passes)
+                                .unwrap_or_else(|e| panic!("{f:?}: {e}"));
+                            assert!(spirv(vert).is_some() && spirv(frag).is_some(), "{f:?}");
                         }
                     }
                 }

@@ -380,7 +380,7 @@ impl Renderer {
         if result.is_err() {
             for (slot, job) in pending.iter().enumerate() {
                 if job.is_some() {
-                    let _ = self.commands[slot].wait();
+                    let _ = self.slots[slot].wait();
                 }
             }
         }

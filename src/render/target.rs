@@ -4,9 +4,12 @@
 use ash::vk;
 
 use super::program::{PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
-use super::Renderer;
-use crate::vk::{self as gpu, Buffer, BufferDesc, Framebuffer, Image, ImageDesc, MemoryUse};
-use crate::{Error, Result};
+use std::sync::Arc;
+
+use crate::vk::{
+    self as gpu, Buffer, BufferDesc, Commands, Device, Framebuffer, Image, ImageDesc, MemoryUse, RenderPass,
+};
+use crate::Result;
 
 /// How a frame's pixels reach the host.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -165,19 +168,52 @@ impl TargetSpec {
     }
 }
 
-impl Renderer {
-    /// Slot `slot`'s target for `extent` and `pass_key`, if it has one.
-    pub(super) fn target(&self, slot: usize, extent: vk::Extent2D, pass_key: PassKey) -> Option<&Target> {
-        self.targets[slot]
-            .iter()
-            .find(|t| t.extent == extent && t.pass == pass_key)
+/// One frame in flight: its command buffer and fence, and the targets of the last two (size,
+/// pass) it drew — two, so that A/B runs alternating between them do not rebuild targets per
+/// frame. Its invariant: nothing of it is changed or dropped while its frame is pending
+/// ([`FrameSlot::wait`] first).
+pub(super) struct FrameSlot {
+    // Drop order: the targets, then the commands (which wait for their submission).
+    targets: Vec<Target>,
+    commands: Commands,
+}
+
+impl FrameSlot {
+    pub(super) fn new(device: &Arc<Device>) -> Result<FrameSlot> {
+        Ok(FrameSlot {
+            targets: Vec::new(),
+            commands: Commands::new(device)?,
+        })
     }
 
-    /// Makes sure slot `slot` (idle) has a target for `extent` and `pass_key`, with a depth
-    /// readback buffer when `depth_read`.
+    /// Its command buffer.
+    pub(super) fn commands(&mut self) -> &mut Commands {
+        &mut self.commands
+    }
+
+    /// Waits for its frame, if one is pending.
+    pub(super) fn wait(&self) -> Result<()> {
+        self.commands.wait()
+    }
+
+    /// Its command buffer, and its target for `extent` and `pass_key` if it has one: what a
+    /// frame records.
+    pub(super) fn parts(&mut self, extent: vk::Extent2D, pass_key: PassKey) -> (&mut Commands, Option<&Target>) {
+        let t = self.targets.iter().find(|t| t.extent == extent && t.pass == pass_key);
+        (&mut self.commands, t)
+    }
+
+    /// Its target for `extent` and `pass_key`, if it has one.
+    pub(super) fn target(&self, extent: vk::Extent2D, pass_key: PassKey) -> Option<&Target> {
+        self.targets.iter().find(|t| t.extent == extent && t.pass == pass_key)
+    }
+
+    /// Makes sure this slot (idle) has a target for `extent` and `pass_key` in `render_pass`,
+    /// with a depth readback buffer when `depth_read`.
     pub(super) fn ensure_target(
         &mut self,
-        slot: usize,
+        device: &Arc<Device>,
+        render_pass: &RenderPass,
         extent: vk::Extent2D,
         pass_key: PassKey,
         depth_read: bool,
@@ -193,18 +229,17 @@ impl Renderer {
                 },
             )
         };
-        if let Some(t) = (self.targets[slot].iter_mut()).find(|t| t.extent == extent && t.pass == pass_key) {
+        if let Some(t) = (self.targets.iter_mut()).find(|t| t.extent == extent && t.pass == pass_key) {
             // A later frame asking for depth gets its buffer then.
             if depth_read && t.depth_readback.is_none() {
-                t.depth_readback = Some(readback_of(&self.device, "depth readback", 4)?);
+                t.depth_readback = Some(readback_of(device, "depth readback", 4)?);
             }
             return Ok(());
         }
-        if self.targets[slot].len() >= 2 {
-            self.targets[slot].remove(0);
+        if self.targets.len() >= 2 {
+            self.targets.remove(0);
         }
         let spec = TargetSpec::new(pass_key, depth_read);
-        let device = &self.device;
         let image = |s: &ImageSpec| {
             Image::new(
                 device,
@@ -242,17 +277,13 @@ impl Renderer {
             passes.next().transpose()?.flatten(),
             passes.next().transpose()?.flatten(),
         );
-        let pass = self
-            .passes
-            .get(&pass_key)
-            .ok_or(Error::Internal(format!("no render pass for {pass_key:?}")))?;
         let extras: Vec<&Image> = [&normal, &id, &depth_bits]
             .into_iter()
             .flatten()
             .flat_map(PassTarget::views)
             .collect();
-        let framebuffer = Framebuffer::new(device, pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
-        self.targets[slot].push(Target {
+        let framebuffer = Framebuffer::new(device, render_pass, &color, &depth, resolve.as_ref(), &extras, extent)?;
+        self.targets.push(Target {
             extent,
             pass: pass_key,
             framebuffer,

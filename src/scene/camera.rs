@@ -38,7 +38,29 @@ pub struct Camera {
     pub far: f64,
 }
 
+impl Default for Camera {
+    /// The canonical camera: at (0, 0, 3) looking at the origin.
+    fn default() -> Camera {
+        Camera::look_at(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO)
+    }
+}
+
 impl Camera {
+    /// A perspective camera at `eye` looking at `target` with the defaults every loader
+    /// shares: +Y up, a 45° vertical field of view, near 0.1, far 100.
+    pub fn look_at(eye: DVec3, target: DVec3) -> Camera {
+        Camera {
+            eye,
+            target,
+            up: DVec3::Y,
+            fov_y_deg: 45.0,
+            ortho: None,
+            intrinsics: None,
+            near: 0.1,
+            far: 100.0,
+        }
+    }
+
     /// Checks that the camera defines a projection.
     pub fn validate(&self) -> Result<()> {
         let v = |what: &str, x: DVec3| {
@@ -297,7 +319,7 @@ mod tests {
     use super::*;
 
     fn canonical() -> Camera {
-        crate::Scene::lecture_sphere(2).unwrap().camera
+        Camera::default()
     }
 
     #[test]

@@ -11,7 +11,7 @@ mod texture;
 
 pub use camera::Camera;
 
-pub use overrides::Overrides;
+pub use overrides::{parse_rgb, parse_size, parse_tessellation, Overrides, Tessellation};
 pub use texture::{Sampling, Texture, Wrap};
 
 use std::path::{Path, PathBuf};
@@ -319,6 +319,21 @@ pub struct Object {
 }
 
 impl Object {
+    /// `mesh` from `source` with every other field at its default: no transform, the default
+    /// material, flat shading, no silhouettes, no spin, culling decided by the mesh.
+    pub fn new(mesh: Arc<Mesh>, source: MeshSource) -> Object {
+        Object {
+            mesh,
+            source,
+            transform: DMat4::IDENTITY,
+            material: Material::default(),
+            shading: Preset::Flat.shading(),
+            silhouettes: None,
+            spin: DVec3::ZERO,
+            double_sided: None,
+        }
+    }
+
     /// The inverse-transpose of the transform's upper 3×3, for normals. Errors when the
     /// transform is singular (a zero scale), where no normal transform exists.
     pub fn normal_matrix(&self) -> Result<DMat3> {
@@ -377,6 +392,34 @@ pub struct Scene {
     pub fps: f64,
 }
 
+impl Default for Scene {
+    /// The canonical scene without its sphere: the camera at (0, 0, 3) with a 45° field of
+    /// view, one distant light from normalize(1, 1, 1) of colour 0.8, ambient 0.1, 512×512,
+    /// black. Every loader starts here, so defaults are written once.
+    fn default() -> Scene {
+        Scene {
+            camera: Camera::default(),
+            lights: vec![Light::Directional {
+                direction: DVec3::ONE.normalize(),
+                color: [0.8; 3],
+            }],
+            ambient: [0.1; 3],
+            objects: Vec::new(),
+            background: [0.0; 3],
+            size: (512, 512),
+            output: OutputFormat::Unorm,
+            samples: 1,
+            max_error: None,
+            sample_shading: false,
+            warnings: Vec::new(),
+            cameras: Vec::new(),
+            animations: Vec::new(),
+            animation: None,
+            fps: 30.0,
+        }
+    }
+}
+
 impl Scene {
     /// Width over height of the output.
     pub fn aspect(&self) -> f64 {
@@ -393,42 +436,8 @@ impl Scene {
     pub fn lecture_sphere(stacks: u32) -> Result<Scene> {
         let source = MeshSource::Sphere { stacks };
         Ok(Scene {
-            camera: Camera {
-                eye: DVec3::new(0., 0., 3.),
-                target: DVec3::ZERO,
-                up: DVec3::Y,
-                fov_y_deg: 45.,
-                ortho: None,
-                intrinsics: None,
-                near: 0.1,
-                far: 100.,
-            },
-            lights: vec![Light::Directional {
-                direction: DVec3::ONE.normalize(),
-                color: [0.8; 3],
-            }],
-            ambient: [0.1; 3],
-            objects: vec![Object {
-                mesh: Arc::new(build_mesh(&source)?),
-                source,
-                transform: DMat4::IDENTITY,
-                material: Material::default(),
-                shading: Preset::Flat.shading(),
-                silhouettes: None,
-                spin: DVec3::ZERO,
-                double_sided: None,
-            }],
-            background: [0.0; 3],
-            size: (512, 512),
-            output: OutputFormat::Unorm,
-            samples: 1,
-            max_error: None,
-            sample_shading: false,
-            warnings: Vec::new(),
-            cameras: Vec::new(),
-            animations: Vec::new(),
-            animation: None,
-            fps: 30.0,
+            objects: vec![Object::new(Arc::new(build_mesh(&source)?), source)],
+            ..Scene::default()
         })
     }
 
@@ -441,7 +450,7 @@ impl Scene {
 
     /// [`Scene::from_obj`] with the rule for paths the OBJ and MTL name.
     pub fn from_obj_with(path: &Path, policy: &PathPolicy) -> Result<Scene> {
-        let mut scene = Scene::lecture_sphere(2)?;
+        let mut scene = Scene::default();
         let mesh::LoadedObj {
             mesh,
             material: mtl,
@@ -449,13 +458,12 @@ impl Scene {
         } = mesh::load_obj_with(path, None, policy)?;
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.aspect());
-        let object = &mut scene.objects[0];
-        object.source = MeshSource::File(path.to_path_buf());
-        object.mesh = Arc::new(mesh);
+        let mut object = Object::new(Arc::new(mesh), MeshSource::File(path.to_path_buf()));
         scene.warnings = warnings;
         if let Some(m) = mtl {
             apply_mtl(&mut object.material, &m, path, policy, &mut scene.warnings)?;
         }
+        scene.objects.push(object);
         scene.validate()?;
         Ok(scene)
     }

@@ -4,35 +4,113 @@ use super::Scene;
 use crate::shading::{Interpolation, Model, Preset};
 use crate::Result;
 
-/// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
+/// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value. With the
+/// `clap` feature it is also the command line's group of those flags (`ashade render`
+/// flattens it), so each is declared once, here.
 #[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct Overrides {
-    /// Output size.
+    /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_size, value_name = "WxH"))]
     pub size: Option<(u32, u32)>,
-    /// A shading preset for every object.
+    /// Shading preset for every object (default: the scene's; flat for OBJ files).
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub mode: Option<Preset>,
-    /// Where lighting is evaluated, for every object (after `mode`).
+    /// Where lighting is evaluated, overriding the mode's.
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub interpolation: Option<Interpolation>,
-    /// Which lighting model, for every object (after `mode`).
+    /// Lighting model, overriding the mode's.
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub model: Option<Model>,
-    /// Silhouettes on for every object.
+    /// Draw silhouette edges ((e·n0)(e·n1) <= 0) over any mode.
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "no_silhouettes"))]
     pub silhouettes: bool,
-    /// Silhouette width for every object (turns them on).
+    /// Silhouette line width in pixels (turns them on).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "PX"))]
     pub silhouette_width: Option<f32>,
-    /// Silhouettes off for every object (wins over the two above).
+    /// Draw no silhouette edges, even in gooch mode (wins over the two above).
+    #[cfg_attr(feature = "clap", arg(long))]
     pub no_silhouettes: bool,
-    /// Clear colour.
+    /// Background colour as R,G,B in [0, 1] (default: the scene's; black).
+    #[cfg_attr(feature = "clap", arg(long, value_parser = parse_rgb, value_name = "R,G,B"))]
     pub background: Option<[f32; 3]>,
-    /// Stacks of every procedural sphere and segments of every torus.
-    pub tessellation: Option<u32>,
-    /// sRGB output.
+    /// Stacks of every procedural sphere (slices are twice this) and segments of every torus;
+    /// `auto`: the fewest that the error model predicts within the default budget
+    /// (RMSE 0.006; see docs/bench/error-model.md).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N|auto", value_parser = parse_tessellation))]
+    pub tessellation: Option<Tessellation>,
+    /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
+    #[cfg_attr(feature = "clap", arg(long))]
     pub srgb: bool,
-    /// MSAA samples per pixel.
+    /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N"))]
     pub samples: Option<u32>,
-    /// Shade once per sample.
+    /// With --samples above 1: shade every sample, not every pixel (the device's
+    /// sampleRateShading), so a minified texture or a sharp highlight is smoothed too, not
+    /// only the edges; costs a fragment shader run per sample.
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "max_error"))]
     pub sample_shading: bool,
-    /// Every light's c_l times 2^EV.
+    /// Multiply every light's c_l by 2^EV (a glTF light's c_l is its colour times its
+    /// intensity in lux or candela; see docs/gltf.md).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "EV", allow_hyphen_values = true))]
     pub exposure: Option<f64>,
+}
+
+/// A fixed tessellation, or one chosen by the error budget.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tessellation {
+    /// This many stacks (sphere) or segments (torus).
+    Stacks(u32),
+    /// The fewest within the budget (see [`crate::budget::Budget`]); applying it changes
+    /// nothing, the budget does.
+    Auto,
+}
+
+/// `N` stacks or `auto`.
+pub fn parse_tessellation(s: &str) -> std::result::Result<Tessellation, String> {
+    if s == "auto" {
+        return Ok(Tessellation::Auto);
+    }
+    s.parse()
+        .map(Tessellation::Stacks)
+        .map_err(|_| format!("{s:?} is neither a number of stacks nor `auto`"))
+}
+
+/// `WIDTHxHEIGHT`, each at least 1.
+pub fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{v:?} in {s:?} is not a whole number of pixels"))
+    };
+    let (w, h) = (n(w)?, n(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("{s:?}: width and height must be at least 1"));
+    }
+    Ok((w, h))
+}
+
+/// `R,G,B`, each in [0, 1].
+pub fn parse_rgb(s: &str) -> std::result::Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("{s:?} is not R,G,B"));
+    }
+    let mut c = [0.0f32; 3];
+    for (k, p) in parts.iter().enumerate() {
+        let v: f32 = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("{p:?} in {s:?} is not a number"))?;
+        if !(0.0..=1.0).contains(&v) {
+            return Err(format!("{v} in {s:?} is outside [0, 1]"));
+        }
+        c[k] = v;
+    }
+    Ok(c)
 }
 
 impl Scene {
@@ -64,7 +142,7 @@ impl Scene {
         if let Some(bg) = o.background {
             self.background = bg;
         }
-        if let Some(n) = o.tessellation {
+        if let Some(Tessellation::Stacks(n)) = o.tessellation {
             self.set_tessellation(n)?;
         }
         if o.srgb {
@@ -111,7 +189,7 @@ mod tests {
             mode: Some(Preset::Phong),
             model: Some(Model::BlinnPhong),
             silhouette_width: Some(3.0),
-            tessellation: Some(16),
+            tessellation: Some(Tessellation::Stacks(16)),
             samples: Some(4),
             ..Overrides::default()
         })
@@ -130,7 +208,7 @@ mod tests {
         assert!(s.objects[0].silhouettes.is_none());
         assert!(s
             .apply(&Overrides {
-                tessellation: Some(1),
+                tessellation: Some(Tessellation::Stacks(1)),
                 ..Overrides::default()
             })
             .is_err());

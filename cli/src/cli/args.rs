@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use ashade::shading::{Interpolation, Model, Preset};
+use ashade::scene::parse_size;
 use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
@@ -183,35 +183,10 @@ pub struct RenderArgs {
     /// No progress output.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Output size as WIDTHxHEIGHT (default: the scene's, 512x512 for OBJ files).
-    #[arg(long, value_parser = parse_size)]
-    pub size: Option<(u32, u32)>,
-    /// Shading preset for every object (default: the scene's; flat for OBJ files).
-    #[arg(long, value_enum)]
-    pub mode: Option<Preset>,
-    /// Where lighting is evaluated, overriding the mode's.
-    #[arg(long, value_enum)]
-    pub interpolation: Option<Interpolation>,
-    /// Lighting model, overriding the mode's.
-    #[arg(long, value_enum)]
-    pub model: Option<Model>,
-    /// Draw silhouette edges ((e·n0)(e·n1) <= 0) over any mode.
-    #[arg(long, conflicts_with = "no_silhouettes")]
-    pub silhouettes: bool,
-    /// Draw no silhouette edges, even in gooch mode.
-    #[arg(long)]
-    pub no_silhouettes: bool,
-    /// Silhouette line width in pixels.
-    #[arg(long, value_name = "PX")]
-    pub silhouette_width: Option<f32>,
-    /// Background colour as R,G,B in [0, 1] (default: the scene's; black).
-    #[arg(long, value_parser = parse_rgb, value_name = "R,G,B")]
-    pub background: Option<[f32; 3]>,
-    /// Stacks of every procedural sphere (slices are twice this) and segments of every torus;
-    /// `auto`: the fewest that the error model predicts within the default budget
-    /// (RMSE 0.006; see docs/bench/error-model.md).
-    #[arg(long, value_name = "N|auto", value_parser = parse_tessellation)]
-    pub tessellation: Option<Tessellation>,
+    /// What to change in the scene: size, mode, silhouettes, background, tessellation,
+    /// samples, sRGB, exposure (the library's own group of flags).
+    #[command(flatten)]
+    pub overrides: ashade::scene::Overrides,
     /// An error budget, RMSE in [0, 1] against the exact surface (for an OBJ mesh, its full
     /// mesh): renders at the cheapest tessellation, level of detail and sample count predicted
     /// within it (says so when the device cannot reach it). Spheres and tori by the error
@@ -219,17 +194,6 @@ pub struct RenderArgs {
     /// for a large mesh, once per render). --explain shows the choice.
     #[arg(long, value_name = "E", conflicts_with = "samples")]
     pub max_error: Option<f64>,
-    /// Samples per pixel (MSAA): 1, 2, 4 or 8, as the device allows.
-    #[arg(long, value_name = "N")]
-    pub samples: Option<u32>,
-    /// With --samples above 1: shade every sample, not every pixel (the device's
-    /// sampleRateShading), so a minified texture or a sharp highlight is smoothed too, not
-    /// only the edges; costs a fragment shader run per sample.
-    #[arg(long, conflicts_with = "max_error")]
-    pub sample_shading: bool,
-    /// Encode the output as sRGB; off by default, so pixels hold round(255 clamp(c, 0, 1)).
-    #[arg(long)]
-    pub srgb: bool,
     /// Write the colour as the unclamped linear c, 32-bit float: an OpenEXR file (R, G, B)
     /// at OUTPUT with the extension .exr, instead of the PNG.
     #[arg(long, conflicts_with = "srgb")]
@@ -250,10 +214,6 @@ pub struct RenderArgs {
     /// Play a glTF scene's animation of this name or index with --frames (default: its first).
     #[arg(long, value_name = "NAME|INDEX")]
     pub animation: Option<String>,
-    /// Multiply every light's c_l by 2^EV (a glTF light's c_l is its colour times its
-    /// intensity in lux or candela; see docs/gltf.md).
-    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
-    pub exposure: Option<f64>,
     /// Frames per second at which --frames samples a glTF animation.
     #[arg(long, default_value_t = 30.0, value_name = "FPS")]
     pub fps: f64,
@@ -290,40 +250,6 @@ pub struct RenderArgs {
     pub passes: Vec<ashade::Pass>,
 }
 
-/// A fixed tessellation, or one chosen by the error budget.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Tessellation {
-    /// This many stacks (sphere) or segments (torus).
-    Stacks(u32),
-    /// The fewest within the budget.
-    Auto,
-}
-
-pub fn parse_tessellation(s: &str) -> Result<Tessellation, String> {
-    if s == "auto" {
-        return Ok(Tessellation::Auto);
-    }
-    s.parse()
-        .map(Tessellation::Stacks)
-        .map_err(|_| format!("{s:?} is neither a number of stacks nor `auto`"))
-}
-
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
-    let n = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("{v:?} in {s:?} is not a whole number of pixels"))
-    };
-    let (w, h) = (n(w)?, n(h)?);
-    if w == 0 || h == 0 {
-        return Err(format!("{s:?}: width and height must be at least 1"));
-    }
-    Ok((w, h))
-}
-
 pub fn parse_range(s: &str) -> Result<(u32, u32), String> {
     let (a, b) = s.split_once("..").ok_or_else(|| format!("{s:?} is not A..B"))?;
     let n = |v: &str| {
@@ -336,25 +262,6 @@ pub fn parse_range(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("{s:?}: the range is empty (B must exceed A)"));
     }
     Ok((a, b))
-}
-
-pub fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 3 {
-        return Err(format!("{s:?} is not R,G,B"));
-    }
-    let mut c = [0.0f32; 3];
-    for (k, p) in parts.iter().enumerate() {
-        let v: f32 = p
-            .trim()
-            .parse()
-            .map_err(|_| format!("{p:?} in {s:?} is not a number"))?;
-        if !(0.0..=1.0).contains(&v) {
-            return Err(format!("{v} in {s:?} is outside [0, 1]"));
-        }
-        c[k] = v;
-    }
-    Ok(c)
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@ use ashade::budget::Budget;
 use ashade::vk::DeviceSelector;
 use ashade::{Renderer, RendererDesc, Scene};
 
-use super::args::{DeviceArgs, RenderArgs, Tessellation};
+use super::args::{DeviceArgs, RenderArgs};
 use super::progress::Progress;
+use ashade::scene::Tessellation;
 use ashade::Pass;
 
 pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
@@ -22,28 +23,17 @@ pub fn renderer_desc(device: Option<&str>, validation: bool) -> RendererDesc {
 
 /// The scene `args` name, with the command line's overrides applied.
 fn build_scene(args: &RenderArgs) -> anyhow::Result<Scene> {
-    let mut overrides = ashade::scene::Overrides {
-        size: args.size,
-        mode: args.mode,
-        interpolation: args.interpolation,
-        model: args.model,
-        silhouettes: args.silhouettes,
-        silhouette_width: args.silhouette_width,
-        no_silhouettes: args.no_silhouettes,
-        background: args.background,
-        tessellation: match args.tessellation {
-            Some(Tessellation::Stacks(n)) => Some(n),
-            _ => None,
-        },
-        srgb: args.srgb,
-        samples: args.samples,
-        sample_shading: args.sample_shading,
-        exposure: args.exposure,
-    };
+    let mut overrides = args.overrides.clone();
     let mut scene = match &args.scene {
         Some(path) => Scene::open(path, args.allow_outside_paths)?,
         // Built at the asked tessellation straight away, not at 64 stacks and again.
-        None => Scene::lecture_sphere(overrides.tessellation.take().unwrap_or(64))?,
+        None => match overrides.tessellation.take() {
+            Some(Tessellation::Stacks(n)) => Scene::lecture_sphere(n)?,
+            t => {
+                overrides.tessellation = t;
+                Scene::lecture_sphere(64)?
+            }
+        },
     };
     if let Some(which) = &args.camera {
         scene.use_camera(which)?;
@@ -283,10 +273,11 @@ pub fn devices(args: &DeviceArgs) -> anyhow::Result<()> {
 /// The error budget the command line asks for: `--max-error` (samples chosen too), or the
 /// default with `--tessellation auto` (the scene's sample count kept); else the scene's own.
 fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Budget> {
-    if let (Some(_), Some(Tessellation::Stacks(n))) = (args.max_error.or(scene.max_error), args.tessellation) {
+    if let (Some(_), Some(Tessellation::Stacks(n))) = (args.max_error.or(scene.max_error), args.overrides.tessellation)
+    {
         return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into());
     }
-    Ok(match (args.max_error, args.tessellation) {
+    Ok(match (args.max_error, args.overrides.tessellation) {
         (Some(e), _) if !(e.is_finite() && e > 0.0) => {
             return Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into())
         }

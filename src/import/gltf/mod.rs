@@ -125,8 +125,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         buffers,
         decoded,
     };
-    let mut scene = Scene::lecture_sphere(2)?;
-    scene.objects.clear();
+    let mut scene = Scene::default();
     // Each mesh read once per set of morph weights its nodes give it.
     let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
@@ -185,14 +184,11 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             for p in meshes.get(&key).into_iter().flatten() {
                 paths.push(path_to.clone());
                 scene.objects.push(Object {
-                    source: MeshSource::File(path.to_path_buf()),
-                    mesh: p.mesh.clone(),
                     transform: world,
                     material: p.material.clone(),
                     shading: p.shading,
-                    silhouettes: None,
-                    spin: DVec3::ZERO,
                     double_sided: p.double_sided.then_some(true),
+                    ..Object::new(p.mesh.clone(), MeshSource::File(path.to_path_buf()))
                 });
             }
         }
