@@ -15,7 +15,8 @@
 //! of that many views around the scene's camera (default 1: the camera itself), `cameras` a
 //! list of explicit `{"eye", "target", "up", "fov_y"}` views before them; `modes` (default:
 //! the scene's own shading, named `scene`), `size`, `samples`, `passes` (default colour) and
-//! `output`, a path under the output folder with `{name}`, `{mode}` and `{view}`, and
+//! `output`, a path under the output folder with `{name}`, `{mode}` and `{view}` (or
+//! `{view:0N}`; the pattern language of [`crate::paths::expand`]), and
 //! `max_error`, an error budget over the scene's own (see [`crate::budget`]).
 //!
 //! A record is one JSON line per item: `{"item", "name", "status": "ok", "outputs",
@@ -416,9 +417,13 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
             scene.camera = *camera;
             renderer.update(&mut prepared, &scene)?;
             let frame = renderer.draw_with(&prepared, Pass::draw_options(&passes))?;
-            let rel = (pattern.replace("{name}", &item.name))
-                .replace("{mode}", mode_name)
-                .replace("{view}", &v.to_string());
+            use crate::paths::{expand, Field};
+            let fields = [
+                ("name", Field::Text(&item.name)),
+                ("mode", Field::Text(mode_name)),
+                ("view", Field::Number(v as u64)),
+            ];
+            let rel = expand(pattern, &fields)?;
             let path = options.out.join(&rel);
             if let Some(parent) = path.parent() {
                 std::fs::create_dir_all(parent).map_err(|source| Error::Io {

@@ -510,6 +510,22 @@ def test_a_scenes_budget_gives_the_command_lines_image(renderer, tmp_path):
     assert renderer.plan(plain, mode="phong")["budget"] is None
 
 
+def test_a_budgeted_obj_gives_the_command_lines_image(renderer, tmp_path):
+    """An OBJ's levels of detail, measured on thumbnails first, are chosen alike from Python
+    and by `ashade render`: the same pixels, fewer triangles than the full mesh."""
+    (tmp_path / "teapot.obj").write_bytes((ROOT / "assets/models/teapot.obj").read_bytes())
+    path = tmp_path / "scene.toml"
+    path.write_text(
+        '[output]\nsize = [96, 96]\nmax_error = 0.03\n[camera]\neye = [0, 1, 6]\ntarget = [0, 0.5, 0]\n'
+        '[[light]]\ntype = "directional"\ndirection = [1, 1, 1]\n[[object]]\nmesh = "teapot.obj"\n'
+    )
+    out = tmp_path / "cli.png"
+    subprocess.run([BIN, "render", "--quiet", "--mode", "gouraud", "-o", str(out), str(path)], check=True)
+    scene = ashade.Scene.load(path)
+    assert np.array_equal(renderer.render(scene, mode="gouraud").color, read_png(out))
+    assert renderer.plan(scene, mode="gouraud")["triangles"] < scene.triangles
+
+
 def test_the_plan_is_the_command_lines_explain(renderer):
     """Renderer.plan holds what `ashade render --explain` prints: 16 B a vertex with oct16 is
     not asked here, so position + normal in f32, 24 B; two descriptor sets, one per slot."""

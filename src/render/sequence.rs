@@ -1,7 +1,7 @@
 //! Frame sequences: turntables, output names from a pattern, and shards.
 //!
-//! A pattern holds one placeholder, `{}` or `{:0N}` (zero-padded to N digits), replaced by the
-//! frame number: `out/frame-{:04}.png` → `out/frame-0007.png`. A shard `i/n` renders the frames
+//! A pattern ([`crate::paths::expand`]) names the frame number as `{}`, `{:0N}` (zero-padded to
+//! N digits) or `{frame}`: `out/frame-{:04}.png` → `out/frame-0007.png`. A shard `i/n` renders the frames
 //! k with k mod n = i, so n independent processes (a Slurm array, a Kubernetes Indexed Job)
 //! cover a sequence with no coordinator.
 
@@ -44,34 +44,21 @@ impl Shard {
     }
 }
 
-/// The path of frame `k` under `pattern`.
+/// The path of frame `k` under `pattern` ([`crate::paths::expand`], the frame number as `{}`,
+/// `{:0N}` or `{frame}`), which must name the frame.
 pub fn frame_path(pattern: &str, k: u32) -> Result<PathBuf> {
-    let start = pattern
-        .find('{')
-        .ok_or_else(|| Error::limit("output pattern", pattern, "one {} or {:0N} placeholder"))?;
-    let end = start
-        + pattern[start..]
-            .find('}')
-            .ok_or_else(|| Error::limit("output pattern", pattern, "a closing }"))?;
-    let spec = &pattern[start + 1..end];
-    let number = match spec {
-        "" => k.to_string(),
-        s if s.starts_with(":0") => {
-            let width: usize = s[2..]
-                .parse()
-                .map_err(|_| Error::limit("output pattern", pattern, "{:0N} with N digits"))?;
-            format!("{k:0width$}")
-        }
-        _ => return Err(Error::limit("output pattern", pattern, "{} or {:0N}")),
-    };
-    if pattern[end + 1..].contains('{') {
-        return Err(Error::limit("output pattern", pattern, "exactly one placeholder"));
+    use crate::paths::{expand, Field};
+    let fields = |n: u64| [("", Field::Number(n)), ("frame", Field::Number(n))];
+    let path = expand(pattern, &fields(k as u64))?;
+    // A pattern without the frame would write every frame to one file.
+    if expand(pattern, &fields(k as u64 + 1))? == path {
+        return Err(Error::limit(
+            "output pattern",
+            pattern,
+            "a {} or {:0N} placeholder for the frame number",
+        ));
     }
-    Ok(PathBuf::from(format!(
-        "{}{number}{}",
-        &pattern[..start],
-        &pattern[end + 1..]
-    )))
+    Ok(PathBuf::from(path))
 }
 
 /// A sequence as the command line asks for it: which frames this process renders (a
@@ -173,7 +160,9 @@ mod tests {
         );
         assert_eq!(frame_path("f{}.png", 12).unwrap(), PathBuf::from("f12.png"));
         assert!(frame_path("plain.png", 1).is_err());
-        assert!(frame_path("{}{}.png", 1).is_err());
+        assert_eq!(frame_path("{frame:03}/{}.png", 7).unwrap(), PathBuf::from("007/7.png"));
+        assert!(frame_path("{mode}-{}.png", 1).is_err());
+        assert!(frame_path("{:04.png", 1).is_err());
         assert!(frame_path("{:x}.png", 1).is_err());
         let s = Shard::parse("1/3").unwrap();
         assert_eq!(s.frames(8).collect::<Vec<_>>(), vec![1, 4, 7]);

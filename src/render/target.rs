@@ -173,16 +173,17 @@ impl TargetSpec {
 /// frame. Its invariant: nothing of it is changed or dropped while its frame is pending
 /// ([`FrameSlot::wait`] first).
 pub(super) struct FrameSlot {
-    // Drop order: the targets, then the commands (which wait for their submission).
-    targets: Vec<Target>,
+    // Drop order: the commands first, whose drop waits for their submission, then the
+    // targets that submission drew into.
     commands: Commands,
+    targets: Vec<Target>,
 }
 
 impl FrameSlot {
     pub(super) fn new(device: &Arc<Device>) -> Result<FrameSlot> {
         Ok(FrameSlot {
-            targets: Vec::new(),
             commands: Commands::new(device)?,
+            targets: Vec::new(),
         })
     }
 
