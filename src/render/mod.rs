@@ -1,21 +1,24 @@
 //! The renderer: turn a [`Scene`] into GPU buffers once ([`Renderer::prepare`]), then draw and
 //! read back as often as wanted ([`Renderer::draw`]), one frame or a sequence.
 //!
-//! The renderer owns the device, a command buffer and fence per frame in flight
-//! ([`FRAMES_IN_FLIGHT`]), the descriptor set layouts, one render pass per (colour format,
-//! sample count, host readback), one pipeline per (shading, light count, vertex format, cull
-//! mode, pass) — created the first time a scene needs it and reused afterwards — and the
-//! attachments of the last two output sizes per frame slot. A [`Prepared`] scene owns its
+//! The renderer owns the device, a frame slot per frame in flight ([`FRAMES_IN_FLIGHT`]: its
+//! command buffer, fence and the attachments of its last two output sizes), a command buffer
+//! for uploads, and the pipeline cache: layouts, one render pass per (colour format, sample
+//! count, host readback, output passes), one pipeline per full key (shading, lights, vertex
+//! format, cull mode, projection, pass), each created the first time a plan needs it. A [`Prepared`] scene owns its
 //! vertex, index and uniform buffers, and what it learnt about each mesh (closed or not,
 //! bounds), from which each frame decides, for its camera, which faces it may cull. Nothing is
-//! created per frame in `draw` unless the output size, the format or a cull decision changed.
+//! created per frame in `draw` unless the output size, the passes, a cull decision or the
+//! projection changed.
 //!
 //! The rooms:
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
 //!   specialization constants, uniform block, colour format; `cache`: the pipeline cache
 //!   ([`cache::PipelineCache`] owns modules, layouts, passes, pipelines, samplers);
-//! - `prepare`: [`Prepared`], uploads; `analysis`: what the CPU learns of the meshes first
-//!   ([`SceneAnalysis`]);
+//! - [`plan`]: everything a render creates, derived once ([`Plan`]: what `--explain` prints);
+//!   `prepare`: [`Prepared`], creating exactly what a plan lists, its copies in one staging
+//!   submission; `analysis`: what the CPU learns of the meshes first ([`SceneAnalysis`]);
+//! - [`calibrate`]: the error budget applied while planning, OBJ levels measured on thumbnails;
 //! - `pack`: vertex and edge buffers' contents (flat's provoking vertices, octahedral normals);
 //! - `cull`: which faces a frame may skip, and why;
 //! - `target`: a frame slot ([`target::FrameSlot`]: its commands, attachments and readback);
