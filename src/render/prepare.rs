@@ -175,7 +175,7 @@ impl Renderer {
             )
         };
         let uniforms: [Buffer; FRAMES_IN_FLIGHT] = [uniform_buffer(0)?, uniform_buffer(1)?];
-        let (meshes, textures) = self.upload(plan)?;
+        let (meshes, textures, texels) = self.upload(plan)?;
         let pool = self.descriptor_pool(plan)?;
         let mut sets = Vec::with_capacity(n);
         for (k, texture) in plan.object_textures.iter().enumerate() {
@@ -185,6 +185,14 @@ impl Renderer {
             }
             sets.push((slots, (plan.uniform_stride * k as u64) as u32));
         }
+        // What was created, counted apart from the plan's figures so that a test can compare
+        // the two: the buffers' sizes and the texels copied.
+        let buffers = (uniforms.iter()).chain(
+            meshes
+                .iter()
+                .flat_map(|m| std::iter::once(&m.vertices).chain(&m.indices)),
+        );
+        let uploaded_bytes = buffers.map(Buffer::size).sum::<u64>() + texels;
         let bg = plan.scene.background;
         let (w, h) = plan.scene.size;
         let mut prepared = Prepared {
@@ -203,7 +211,7 @@ impl Renderer {
             pass: plan.pass,
             clear: [bg[0], bg[1], bg[2], 1.0],
             triangles: plan.scene.triangle_count(),
-            uploaded_bytes: plan.upload_bytes(),
+            uploaded_bytes,
             staged: plan.staged,
         };
         for slot in 0..FRAMES_IN_FLIGHT {
@@ -216,7 +224,8 @@ impl Renderer {
 
     /// The plan's meshes and textures on the GPU: written in place where the plan maps them,
     /// else copied from one staging buffer in one submission.
-    fn upload(&mut self, plan: &Plan) -> Result<(Vec<MeshBuffers>, Vec<Image>)> {
+    /// Gives the mesh buffers, the textures and the bytes of texels copied into them.
+    fn upload(&mut self, plan: &Plan) -> Result<(Vec<MeshBuffers>, Vec<Image>, u64)> {
         let staging: u64 = (plan.uploads.iter())
             .filter(|r| r.kind == plan::Kind::Buffer(plan::Memory::Staging))
             .map(|r| r.bytes)
@@ -259,7 +268,7 @@ impl Renderer {
                 count: m.count,
             });
         }
-        let mut textures = Vec::with_capacity(plan.textures.len());
+        let (mut textures, mut texels) = (Vec::with_capacity(plan.textures.len()), 0);
         for t in &plan.textures {
             let texture = &t.texture;
             let image = Image::new(
@@ -280,6 +289,7 @@ impl Renderer {
                 },
             )?;
             let (staging, offset) = belt.put(&t.bytes)?;
+            texels += t.bytes.len() as u64;
             let levels: Vec<_> = t.levels.iter().map(|&(o, e)| (offset + o, e)).collect();
             self.uploads.copy_image(staging, &image, &levels)?;
             textures.push(image);
@@ -287,7 +297,7 @@ impl Renderer {
         if belt.buffer.is_some() {
             self.uploads.finish_uploads()?;
         }
-        Ok((meshes, textures))
+        Ok((meshes, textures, texels))
     }
 
     /// A static buffer of `bytes` the GPU alone reads: written in place, or when `staged`
