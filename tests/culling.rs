@@ -54,7 +54,7 @@ fn closed_scenes() -> Vec<(String, Scene)> {
 
 #[test]
 fn the_real_meshes_close_as_the_design_notes_say() {
-    let closure = |p: &str| mesh::closure(&mesh::load_obj(&asset(p)).unwrap().mesh);
+    let closure = |p: &str| mesh::closure(&mesh::load_obj(&asset(p), &Default::default()).unwrap().mesh);
     assert_eq!(closure("spot/spot.obj"), Closure::Closed { outward: true });
     assert_eq!(closure("fandisk.obj"), Closure::Closed { outward: true });
     for open in ["stanford-bunny.obj", "teapot.obj", "suzanne.obj"] {

@@ -150,7 +150,15 @@ fn reordered_and_file_order_obj_renders_are_byte_identical() {
         let base = Scene::from_obj(&path).unwrap();
         let [file_order, reordered] = [false, true].map(|optimize| {
             let mut s = base.clone();
-            let mesh = ashade::mesh::load_obj_ordered(&path, Some(optimize)).unwrap().mesh;
+            let mesh = ashade::mesh::load_obj(
+                &path,
+                &ashade::mesh::ObjOptions {
+                    reorder: Some(optimize),
+                    policy: None,
+                },
+            )
+            .unwrap()
+            .mesh;
             s.objects[0].mesh = std::sync::Arc::new(mesh);
             s.size = (160, 120);
             s

@@ -45,7 +45,14 @@ pub fn mesh_order(
             let mut triangles = 0;
             for optimize in [false, true] {
                 let mut scene = Scene::from_obj(path)?;
-                let mesh = ashade::mesh::load_obj_ordered(path, Some(optimize))?.mesh;
+                let mesh = ashade::mesh::load_obj(
+                    path,
+                    &ashade::mesh::ObjOptions {
+                        reorder: Some(optimize),
+                        policy: None,
+                    },
+                )?
+                .mesh;
                 triangles = mesh.triangle_count();
                 scene.objects[0].mesh = std::sync::Arc::new(mesh);
                 scene.size = size;

@@ -34,7 +34,7 @@ impl Scene {
         };
         let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
         match ext.as_deref() {
-            Some("obj") => Scene::from_obj_with(path, &policy),
+            Some("obj") => Scene::from_obj_in(path, &policy),
             Some("gltf" | "glb") => gltf::load(path, &policy),
             _ => scene_file::load(path, &policy),
         }

@@ -15,7 +15,7 @@ mod procedural;
 mod topology;
 
 pub use adjacency::{edges, Adjacency, Edge, Traversal};
-pub use obj::{load_obj, load_obj_ordered, load_obj_with, LoadedObj, ObjMaterial, REORDER_FROM_TRIANGLES};
+pub use obj::{load_obj, LoadedObj, ObjMaterial, ObjOptions, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
 pub use topology::{closure, closure_of, Closure, KnownClosure};
 

@@ -141,27 +141,34 @@ pub struct LoadedObj {
     pub warnings: Vec<String>,
 }
 
-/// Loads an OBJ file as one triangle mesh (all its groups merged), with vertex normals from
-/// the file where every face gives them and computed as averaged face normals otherwise, and
-/// the material of its first group (MTL problems are reported as warnings through the
-/// returned list, never silently ignored).
-pub fn load_obj(path: &Path) -> Result<LoadedObj> {
-    load_obj_with(path, None, &PathPolicy::confined_to_folder_of(path))
+/// How [`load_obj`] reads a file.
+#[derive(Clone, Debug, Default)]
+pub struct ObjOptions {
+    /// Reorder the mesh for the vertex cache and fetch (`Some(true)`), keep it in file order
+    /// (`Some(false)`, to measure what the reorder buys), or reorder from
+    /// [`REORDER_FROM_TRIANGLES`] up (`None`).
+    pub reorder: Option<bool>,
+    /// Where its `mtllib` may point; `None`: inside the OBJ's own folder.
+    pub policy: Option<PathPolicy>,
 }
 
 /// Meshes at least this large are reordered by default: below it the reorder bought nothing
 /// measurable (`ashade-lab mesh-order`, docs/bench/mesh-order.md).
 pub const REORDER_FROM_TRIANGLES: usize = 20_000;
 
-/// [`load_obj`], choosing whether the mesh is reordered for the vertex cache and fetch
-/// (`Some(true)`), kept in file order (`Some(false)`, to measure what the reorder buys), or
-/// reordered from [`REORDER_FROM_TRIANGLES`] up (`None`).
-pub fn load_obj_ordered(path: &Path, optimize: Option<bool>) -> Result<LoadedObj> {
-    load_obj_with(path, optimize, &PathPolicy::confined_to_folder_of(path))
-}
-
-/// [`load_obj_ordered`] with the rule for where its `mtllib` may point.
-pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -> Result<LoadedObj> {
+/// Loads an OBJ file as one triangle mesh (all its groups merged), with vertex normals from
+/// the file where every face gives them and computed as averaged face normals otherwise, and
+/// the material of its first group (MTL problems are reported as warnings through the
+/// returned list, never silently ignored).
+pub fn load_obj(path: &Path, options: &ObjOptions) -> Result<LoadedObj> {
+    let confined;
+    let policy = match &options.policy {
+        Some(p) => p,
+        None => {
+            confined = PathPolicy::confined_to_folder_of(path);
+            &confined
+        }
+    };
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -171,7 +178,7 @@ pub fn load_obj_with(path: &Path, optimize: Option<bool>, policy: &PathPolicy) -
     let (mut mesh, material_id) = merge(path, &models)?;
     // Scanned meshes come in file order, which is slow to rasterise on lavapipe (see the
     // mesh-order measurements in docs/bench/); the reorder changes no pixel.
-    if optimize.unwrap_or(mesh.triangle_count() >= REORDER_FROM_TRIANGLES) {
+    if (options.reorder).unwrap_or(mesh.triangle_count() >= REORDER_FROM_TRIANGLES) {
         mesh.optimize();
     }
     mesh.validate()?;
@@ -330,7 +337,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join(format!("t{}.obj", text.len()));
         std::fs::write(&p, text).unwrap();
-        load_obj(&p).map(|o| o.mesh)
+        load_obj(&p, &ObjOptions::default()).map(|o| o.mesh)
     }
 
     const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
@@ -380,7 +387,15 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("quad.obj");
         std::fs::write(&p, text).unwrap();
-        let m = load_obj_ordered(&p, Some(true)).unwrap().mesh;
+        let m = load_obj(
+            &p,
+            &ObjOptions {
+                reorder: Some(true),
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .mesh;
         assert_eq!(m.triangle_count(), 2);
         assert_eq!(m.positions.len(), 4, "the unused vertex is dropped");
         let mut tris: Vec<[[i32; 3]; 3]> = (0..2)

@@ -445,17 +445,23 @@ impl Scene {
     /// `Kd`, `Ks`, `Ns` and `map_Kd` set the material where present. Files it names must lie
     /// in its folder.
     pub fn from_obj(path: &Path) -> Result<Scene> {
-        Scene::from_obj_with(path, &PathPolicy::confined_to_folder_of(path))
+        Scene::from_obj_in(path, &PathPolicy::confined_to_folder_of(path))
     }
 
-    /// [`Scene::from_obj`] with the rule for paths the OBJ and MTL name.
-    pub fn from_obj_with(path: &Path, policy: &PathPolicy) -> Result<Scene> {
+    /// [`Scene::from_obj`] with the rule for paths the OBJ and MTL name (a scene file's).
+    pub(crate) fn from_obj_in(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         let mut scene = Scene::default();
         let mesh::LoadedObj {
             mesh,
             material: mtl,
             warnings,
-        } = mesh::load_obj_with(path, None, policy)?;
+        } = mesh::load_obj(
+            path,
+            &mesh::ObjOptions {
+                reorder: None,
+                policy: Some(policy.clone()),
+            },
+        )?;
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.aspect());
         let mut object = Object::new(Arc::new(mesh), MeshSource::File(path.to_path_buf()));
