@@ -11,31 +11,33 @@
 //! created per frame in `draw` unless the output size, the passes, a cull decision or the
 //! projection changed.
 //!
-//! The rooms:
+//! The rooms, each type the one owner of its fields (the plain records handed between them,
+//! a plan's items and the target specs, are values):
 //! - `program`: what one mode means on the GPU — shader variant, vertex format,
 //!   specialization constants, uniform block, colour format; `cache`: the pipeline cache
 //!   ([`cache::PipelineCache`] owns modules, layouts, passes, pipelines, samplers);
 //! - [`plan`]: everything a render creates, derived once ([`Plan`]: what `--explain` prints);
-//!   `prepare`: [`Prepared`], creating exactly what a plan lists, its copies in one staging
-//!   submission; `analysis`: what the CPU learns of the meshes first ([`SceneAnalysis`]);
+//!   `analysis`: what the CPU learns of the meshes first ([`SceneAnalysis`]);
 //! - [`calibrate`]: the error budget applied while planning, OBJ levels measured on thumbnails;
 //! - `pack`: vertex and edge buffers' contents (flat's provoking vertices, octahedral normals);
-//! - `cull`: which faces a frame may skip, and why;
-//! - `target`: a frame slot ([`target::FrameSlot`]: its commands, attachments and readback);
-//!   `draw`: recording, submitting and reading a frame;
+//! - `upload`: the uploader ([`upload::Uploader`]: a plan's meshes and textures, the staged
+//!   copies in one submission); `prepare`: [`Prepared`], a scene on the GPU, and per frame
+//!   slot its uniforms and cull decisions; `cull`: which faces a frame may skip, and why;
+//! - `target`: a frame slot ([`target::FrameSlot`]: its commands, attachments, recording and
+//!   readback); this file: the [`Renderer`] that holds them, and a frame's steps;
 //! - [`sequence`]: frames in flight, output patterns, shards, [`sequence::write_frames`].
 
 mod analysis;
 mod cache;
 pub mod calibrate;
 mod cull;
-mod draw;
 mod pack;
 pub mod plan;
 mod prepare;
 mod program;
 pub mod sequence;
 mod target;
+mod upload;
 
 pub use analysis::SceneAnalysis;
 pub use cull::{Cull, CullChoice, CullReason};
@@ -51,11 +53,11 @@ use std::time::{Duration, Instant};
 use ash::vk;
 
 use crate::scene::Scene;
-use crate::vk::{Commands, Device, DeviceSelector, Instance, InstanceDesc, ValidationLog};
+use crate::vk::{Device, DeviceSelector, Instance, InstanceDesc, ValidationLog};
 use crate::{Error, Frame, Result};
 use cache::PipelineCache;
-use program::DrawUniforms;
-use target::FrameSlot;
+use target::{FrameSlot, SlotFrame};
+use upload::Uploader;
 
 /// A sink for one-line progress messages.
 pub type Progress = Arc<dyn Fn(&str) + Send + Sync>;
@@ -104,13 +106,12 @@ pub struct DrawOptions {
 }
 
 /// The offscreen renderer: its device, the pipeline cache, a frame slot per frame in flight,
-/// and the command buffer its uploads are recorded in.
+/// and the uploader.
 pub struct Renderer {
     // Field order is drop order: everything that holds an `Arc<Device>` goes first.
     slots: [FrameSlot; FRAMES_IN_FLIGHT],
     cache: PipelineCache,
-    /// What `prepare` records its copies to device-local memory in (one submission each).
-    uploads: Commands,
+    uploader: Uploader,
     /// The latest duration of each stage (see [`Renderer::stage_times`]).
     stage_times: Vec<(&'static str, Duration)>,
     /// The levels of detail the error budget simplified (see [`crate::budget::LodCache`]).
@@ -128,7 +129,7 @@ impl Drop for Renderer {
         for s in &self.slots {
             let _ = s.wait();
         }
-        let _ = self.uploads.wait();
+        let _ = self.uploader.wait();
     }
 }
 
@@ -145,7 +146,7 @@ impl Renderer {
         Ok(Renderer {
             slots: [FrameSlot::new(&device)?, FrameSlot::new(&device)?],
             cache: PipelineCache::new(&device)?,
-            uploads: Commands::new(&device)?,
+            uploader: Uploader::new(&device)?,
             lods: Default::default(),
             progress: None,
             stage_times: vec![
@@ -204,45 +205,124 @@ impl Renderer {
         self.log.clone()
     }
 
+    /// Validates `scene`, applies its error budget, and plans it: everything preparing it will
+    /// create on this device (see [`Plan`]). CPU work, but for the budget's thumbnails of
+    /// OBJ meshes, which it draws on this device.
+    pub fn plan(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Plan> {
+        self.plan_analysed(scene, options, None)
+    }
+
+    /// [`Renderer::plan`] using an analysis made beforehand, on a second thread while the
+    /// renderer was created, say (objects whose mesh differs from the one analysed, the
+    /// budget's among them, are analysed again).
+    pub fn plan_analysed(
+        &mut self,
+        scene: &Scene,
+        options: PrepareOptions,
+        analysis: Option<&SceneAnalysis>,
+    ) -> Result<Plan> {
+        scene.validate()?;
+        let mut scene = scene.clone();
+        let budget = calibrate::apply_budget(self, &mut scene, options.budget)?;
+        let started = Instant::now();
+        let own;
+        let analysis = match analysis {
+            Some(a) => a,
+            None => {
+                own = SceneAnalysis::of(&scene);
+                &own
+            }
+        };
+        let plan = plan::build(scene, budget, &self.device, options, analysis)?;
+        self.record_stage("plan", started.elapsed());
+        Ok(plan)
+    }
+
+    /// Validates `scene`, creates the pipelines it needs (once per renderer), and uploads its
+    /// meshes, textures and uniforms. A mesh shared by several objects in the same vertex
+    /// layout, and a texture shared by several materials, is uploaded once. The scene's
+    /// `max_error`, if any, is followed.
+    pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared> {
+        self.prepare_with(scene, PrepareOptions::default())
+    }
+
+    /// [`Renderer::prepare`] with a choice of readback, normal storage, output passes and
+    /// budget.
+    pub fn prepare_with(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Prepared> {
+        let plan = self.plan(scene, options)?;
+        self.prepare_plan(&plan)
+    }
+
+    /// Creates what `plan` lists and nothing else (pipelines, samplers and the render pass
+    /// only where this renderer has not built them yet), and writes the first frame's
+    /// uniforms.
+    pub fn prepare_plan(&mut self, plan: &Plan) -> Result<Prepared> {
+        let started = Instant::now();
+        self.cache.ensure_pass(plan.pass)?;
+        for p in &plan.pipelines {
+            self.cache.ensure_pipeline(p.key.0, p.key.1)?;
+        }
+        self.record_stage("pipelines", started.elapsed());
+        let started = Instant::now();
+        let prepared = Prepared::create(&self.device, &mut self.cache, &mut self.uploader, plan)?;
+        self.record_stage("upload", started.elapsed());
+        Ok(prepared)
+    }
+
     /// Re-writes the uniforms of a prepared scene from `scene` — camera, lights, transforms
     /// and material numbers — without uploading meshes again or creating anything: what an
     /// animation or a turntable changes between frames. `scene` must have the objects `p` was
     /// prepared from (same count, same meshes and modes).
     pub fn update(&mut self, p: &mut Prepared, scene: &Scene) -> Result<()> {
-        Self::check_update(p, scene)?;
+        p.check_update(scene)?;
         for slot in 0..FRAMES_IN_FLIGHT {
-            Self::write_uniforms(p, slot, scene)?;
+            p.write_uniforms(slot, scene)?;
         }
         Ok(())
     }
 
-    /// What `update` and each frame of a sequence require of a new `scene` for `p`: valid
-    /// numbers, the same objects and the same output size. The vertices are `p`'s, checked
-    /// when it was prepared.
-    fn check_update(p: &Prepared, scene: &Scene) -> Result<()> {
-        scene.validate_with(false)?;
-        if scene.objects.len() != p.sets.len() || (scene.size.0, scene.size.1) != (p.extent.width, p.extent.height) {
-            return Err(Error::Scene {
-                path: None,
-                message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
-            });
+    /// Records and submits a frame of `p` in frame-in-flight `slot` (its attachments, command
+    /// buffer and uniform blocks), without waiting. The slot must be idle.
+    pub(super) fn submit_frame(&mut self, p: &Prepared, slot: usize, options: DrawOptions) -> Result<Instant> {
+        let pass_key = plan::frame_pass(p.pass(), options);
+        plan::check_frame(pass_key, options, &self.device)?;
+        let depth_read = options.coverage || options.depth && pass_key.samples == vk::SampleCountFlags::TYPE_1;
+        // This frame's cull decisions pick the mesh pipelines; one not needed before (the
+        // camera moved inside a mesh, say) is created now.
+        for kind in p.frame_pipelines(slot) {
+            self.cache.ensure_pipeline(kind, pass_key)?;
         }
-        Ok(())
+        self.cache.ensure_pass(pass_key)?;
+        let render_pass = (self.cache.pass(pass_key)).ok_or(Error::Internal("no render pass for the frame".into()))?;
+        self.slots[slot].ensure_target(&self.device, render_pass, p.extent(), pass_key, depth_read)?;
+        let frame = SlotFrame {
+            render_pass,
+            extent: p.extent(),
+            clear: p.clear(),
+            uniforms: p.uniforms(slot),
+            draws: match options.clear_only {
+                true => Vec::new(),
+                false => p.recorded_draws(slot, pass_key, &self.cache)?,
+            },
+        };
+        self.slots[slot].submit(frame, pass_key, depth_read)
     }
 
-    /// Writes slot `slot`'s uniform blocks from `scene`, and decides for its camera what each
-    /// object's frame culls.
-    fn write_uniforms(p: &mut Prepared, slot: usize, scene: &Scene) -> Result<()> {
-        let aspect = scene.aspect();
-        p.orthographic[slot] = scene.camera.ortho.is_some();
-        p.culls[slot].clear();
-        for (k, object) in scene.objects.iter().enumerate() {
-            let u = DrawUniforms::new(scene, object, k)?;
-            p.uniforms[slot].write(p.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
-            let choice = cull::choose(object, p.facts[k].as_ref(), &scene.camera, aspect);
-            p.culls[slot].push(choice);
-        }
-        Ok(())
+    /// Waits for the frame in `slot` (submitted at `started`) and reads it back.
+    pub(super) fn collect_frame(
+        &mut self,
+        p: &Prepared,
+        slot: usize,
+        options: DrawOptions,
+        started: Instant,
+    ) -> Result<Frame> {
+        let pass_key = plan::frame_pass(p.pass(), options);
+        self.slots[slot].read(p.extent(), pass_key, options, started)
+    }
+
+    /// Waits for the frame in `slot`, if one is pending.
+    pub(super) fn wait_frame(&self, slot: usize) -> Result<()> {
+        self.slots[slot].wait()
     }
 
     /// The MSAA sample counts colour and depth attachments support together.

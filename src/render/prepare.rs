@@ -1,57 +1,52 @@
-//! Preparing a scene: validate it, apply its error budget, plan it ([`super::plan`]), then
-//! create exactly what the plan lists — pipelines, buffers, textures, descriptor sets — with
-//! every copy to device-local memory in one staging buffer and one submission. What
-//! [`Prepared`] owns.
+//! [`Prepared`]: a scene on the GPU, created from its plan — uniform buffers, the uploader's
+//! meshes and textures, descriptor sets — and, per frame slot, the uniforms and cull
+//! decisions of the frame written last. Its invariant: a slot's uniforms and culls are
+//! written together, from one scene that matches the one planned.
 
-use std::time::Instant;
+use std::sync::Arc;
 
 use ash::vk;
 
-use super::cull::MeshFacts;
-use super::plan::{self, DrawItem, Plan, PrepareOptions};
-use super::program::{DrawUniforms, PassKey};
-use super::{CullChoice, Renderer, SceneAnalysis, FRAMES_IN_FLIGHT};
+use super::cache::PipelineCache;
+use super::cull::{self, MeshFacts};
+use super::plan::{DrawItem, Plan};
+use super::program::{DrawUniforms, MeshPipeline, PassKey, PipelineKind};
+use super::upload::{MeshBuffers, Uploaded, Uploader};
+use super::{CullChoice, FRAMES_IN_FLIGHT};
 use crate::scene::Scene;
-use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Image, ImageDesc, MemoryUse};
+use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Device, Image, MemoryUse, RecordedDraw};
 use crate::{Error, Result};
-
-/// The GPU copy of one mesh in one vertex layout.
-pub(super) struct MeshBuffers {
-    pub(super) vertices: Buffer,
-    pub(super) indices: Option<Buffer>,
-    pub(super) count: u32,
-}
 
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
 pub struct Prepared {
-    pub(super) draws: Vec<DrawItem>,
+    draws: Vec<DrawItem>,
     /// Per object: what its mesh's closure and bounds allow (`None`: never culled).
-    pub(super) facts: Vec<Option<MeshFacts>>,
+    facts: Vec<Option<MeshFacts>>,
     /// Per frame-in-flight slot, per object: the faces its frame culls, and why.
-    pub(super) culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
+    culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
     /// Per frame-in-flight slot: whether its frame's camera is orthographic.
-    pub(super) orthographic: [bool; FRAMES_IN_FLIGHT],
+    orthographic: [bool; FRAMES_IN_FLIGHT],
     /// Vertices uploaded for mesh draws (not silhouettes).
-    pub(super) mesh_vertices: usize,
-    pub(super) meshes: Vec<MeshBuffers>,
+    mesh_vertices: usize,
+    meshes: Vec<MeshBuffers>,
     /// Per object: per frame-in-flight slot, its descriptor set for each pipeline layout it
     /// is drawn with (see `PipelineKind::layout`); and its dynamic uniform offset.
-    pub(super) sets: Vec<([[vk::DescriptorSet; 2]; FRAMES_IN_FLIGHT], u32)>,
+    sets: Vec<([[vk::DescriptorSet; 2]; FRAMES_IN_FLIGHT], u32)>,
     /// Per frame-in-flight slot, the uniform blocks its frames read through the sets: one
     /// buffer a slot, so writing one slot's never waits for the other slot's frame.
-    pub(super) uniforms: [Buffer; FRAMES_IN_FLIGHT],
+    uniforms: [Buffer; FRAMES_IN_FLIGHT],
     /// Bytes between consecutive objects' uniform blocks.
-    pub(super) uniform_stride: u64,
-    pub(super) _textures: Vec<Image>,
+    uniform_stride: u64,
+    _textures: Vec<Image>,
     // Frees the sets.
-    pub(super) _pool: DescriptorPool,
-    pub(super) extent: vk::Extent2D,
-    pub(super) pass: PassKey,
-    pub(super) clear: [f32; 4],
-    pub(super) triangles: usize,
-    pub(super) uploaded_bytes: u64,
+    _pool: DescriptorPool,
+    extent: vk::Extent2D,
+    pass: PassKey,
+    clear: [f32; 4],
+    triangles: usize,
+    uploaded_bytes: u64,
     /// Whether its meshes went to device-local memory through a staging buffer.
-    pub(super) staged: bool,
+    staged: bool,
 }
 
 impl Drop for Prepared {
@@ -96,72 +91,20 @@ impl Prepared {
     pub fn culling(&self) -> &[CullChoice] {
         &self.culls[0]
     }
-}
 
-impl Renderer {
-    /// Validates `scene`, applies its error budget, and plans it: everything preparing it will
-    /// create on this device (see [`Plan`]). CPU work, but for the budget's thumbnails of
-    /// OBJ meshes, which it draws on this device.
-    pub fn plan(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Plan> {
-        self.plan_analysed(scene, options, None)
-    }
-
-    /// [`Renderer::plan`] using an analysis made beforehand, on a second thread while the
-    /// renderer was created, say (objects whose mesh differs from the one analysed, the
-    /// budget's among them, are analysed again).
-    pub fn plan_analysed(
-        &mut self,
-        scene: &Scene,
-        options: PrepareOptions,
-        analysis: Option<&SceneAnalysis>,
-    ) -> Result<Plan> {
-        scene.validate()?;
-        let mut scene = scene.clone();
-        let budget = super::calibrate::apply_budget(self, &mut scene, options.budget)?;
-        let started = Instant::now();
-        let own;
-        let analysis = match analysis {
-            Some(a) => a,
-            None => {
-                own = SceneAnalysis::of(&scene);
-                &own
-            }
-        };
-        let plan = plan::build(scene, budget, &self.device, options, analysis)?;
-        self.record_stage("plan", started.elapsed());
-        Ok(plan)
-    }
-
-    /// Validates `scene`, creates the pipelines it needs (once per renderer), and uploads its
-    /// meshes, textures and uniforms. A mesh shared by several objects in the same vertex
-    /// layout, and a texture shared by several materials, is uploaded once. The scene's
-    /// `max_error`, if any, is followed.
-    pub fn prepare(&mut self, scene: &Scene) -> Result<Prepared> {
-        self.prepare_with(scene, PrepareOptions::default())
-    }
-
-    /// [`Renderer::prepare`] with a choice of readback, normal storage, output passes and
-    /// budget.
-    pub fn prepare_with(&mut self, scene: &Scene, options: PrepareOptions) -> Result<Prepared> {
-        let plan = self.plan(scene, options)?;
-        self.prepare_plan(&plan)
-    }
-
-    /// Creates what `plan` lists and nothing else (pipelines, samplers and the render pass
-    /// only where this renderer has not built them yet), and writes the first frame's
-    /// uniforms.
-    pub fn prepare_plan(&mut self, plan: &Plan) -> Result<Prepared> {
-        let started = Instant::now();
-        self.cache.ensure_pass(plan.pass)?;
-        for p in &plan.pipelines {
-            self.cache.ensure_pipeline(p.key.0, p.key.1)?;
-        }
-        let pipeline_time = started.elapsed();
-        let started = Instant::now();
+    /// Creates what `plan` lists beyond its pipelines (built beforehand in `cache`): the
+    /// uniform buffers, the uploader's meshes and textures, the descriptor sets; and writes
+    /// every slot's uniforms for the plan's scene.
+    pub(super) fn create(
+        device: &Arc<Device>,
+        cache: &mut PipelineCache,
+        uploader: &mut Uploader,
+        plan: &Plan,
+    ) -> Result<Prepared> {
         let n = plan.scene.objects.len();
         let uniform_buffer = |slot: usize| {
             Buffer::new(
-                &self.device,
+                device,
                 &BufferDesc {
                     name: if slot == 0 {
                         "draw uniforms 0"
@@ -175,13 +118,18 @@ impl Renderer {
             )
         };
         let uniforms: [Buffer; FRAMES_IN_FLIGHT] = [uniform_buffer(0)?, uniform_buffer(1)?];
-        let (meshes, textures, texels) = self.upload(plan)?;
-        let pool = self.descriptor_pool(plan)?;
+        let Uploaded {
+            meshes,
+            textures,
+            texels,
+        } = uploader.upload(device, plan)?;
+        let pool = descriptor_pool(device, plan)?;
         let mut sets = Vec::with_capacity(n);
         for (k, texture) in plan.object_textures.iter().enumerate() {
             let mut slots = [[vk::DescriptorSet::null(); 2]; FRAMES_IN_FLIGHT];
             for (slot, u) in uniforms.iter().enumerate() {
-                slots[slot] = self.object_sets(&pool, u, texture.map(|t| (&textures[t], &plan.textures[t].sampler)))?;
+                let texture = texture.map(|t| (&textures[t], &plan.textures[t].sampler));
+                slots[slot] = object_sets(device, cache, &pool, u, texture)?;
             }
             sets.push((slots, (plan.uniform_stride * k as u64) as u32));
         }
@@ -215,177 +163,144 @@ impl Renderer {
             staged: plan.staged,
         };
         for slot in 0..FRAMES_IN_FLIGHT {
-            Self::write_uniforms(&mut prepared, slot, &plan.scene)?;
+            prepared.write_uniforms(slot, &plan.scene)?;
         }
-        self.record_stage("pipelines", pipeline_time);
-        self.record_stage("upload", started.elapsed());
         Ok(prepared)
     }
 
-    /// The plan's meshes and textures on the GPU: written in place where the plan maps them,
-    /// else copied from one staging buffer in one submission.
-    /// Gives the mesh buffers, the textures and the bytes of texels copied into them.
-    fn upload(&mut self, plan: &Plan) -> Result<(Vec<MeshBuffers>, Vec<Image>, u64)> {
-        let staging: u64 = (plan.uploads.iter())
-            .filter(|r| r.kind == plan::Kind::Buffer(plan::Memory::Staging))
-            .map(|r| r.bytes)
-            .sum();
-        let mut belt = Belt {
-            buffer: (staging > 0)
-                .then(|| {
-                    let desc = BufferDesc {
-                        name: "staging",
-                        size: staging,
-                        usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                        memory: MemoryUse::Upload,
-                    };
-                    Buffer::new(&self.device, &desc)
-                })
-                .transpose()?,
-            next: 0,
-        };
-        if belt.buffer.is_some() {
-            self.uploads.begin_uploads()?;
+    /// What a new `scene` for this one must keep to be drawn with it: valid numbers, the same
+    /// objects and the same output size. The vertices are this one's, checked when it was
+    /// prepared.
+    pub(super) fn check_update(&self, scene: &Scene) -> Result<()> {
+        scene.validate_with(false)?;
+        if scene.objects.len() != self.sets.len()
+            || (scene.size.0, scene.size.1) != (self.extent.width, self.extent.height)
+        {
+            return Err(Error::Scene {
+                path: None,
+                message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
+            });
         }
-        let mut meshes = Vec::with_capacity(plan.meshes.len());
-        for m in &plan.meshes {
-            let vertex = vk::BufferUsageFlags::VERTEX_BUFFER;
-            let name = if m.indices.is_some() { "vertices" } else { "edges" };
-            let vertices = self.static_buffer(&mut belt, name, &m.vertices, vertex, plan.staged)?;
-            let indices = match &m.indices {
-                Some(i) => Some(self.static_buffer(
-                    &mut belt,
-                    "indices",
-                    bytemuck::cast_slice(i),
-                    vk::BufferUsageFlags::INDEX_BUFFER,
-                    plan.staged,
-                )?),
-                None => None,
-            };
-            meshes.push(MeshBuffers {
-                vertices,
-                indices,
+        Ok(())
+    }
+
+    /// Writes slot `slot`'s uniform blocks from `scene` (checked), and decides for its camera
+    /// what each object's frame culls. The slot must be idle.
+    pub(super) fn write_uniforms(&mut self, slot: usize, scene: &Scene) -> Result<()> {
+        let aspect = scene.aspect();
+        self.orthographic[slot] = scene.camera.ortho.is_some();
+        self.culls[slot].clear();
+        for (k, object) in scene.objects.iter().enumerate() {
+            let u = DrawUniforms::new(scene, object, k)?;
+            self.uniforms[slot].write(self.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
+            let choice = cull::choose(object, self.facts[k].as_ref(), &scene.camera, aspect);
+            self.culls[slot].push(choice);
+        }
+        Ok(())
+    }
+
+    /// The pipeline of draw `d` in slot `slot`'s frame: its prepared kind with the slot's
+    /// cull decision and projection.
+    fn kind_in(&self, slot: usize, d: &DrawItem) -> PipelineKind {
+        match d.kind {
+            PipelineKind::Mesh(m) => PipelineKind::Mesh(MeshPipeline {
+                cull: self.culls[slot][d.object].cull,
+                orthographic: self.orthographic[slot],
+                ..m
+            }),
+            k => k,
+        }
+    }
+
+    /// The pipelines slot `slot`'s frame draws with, one per draw.
+    pub(super) fn frame_pipelines(&self, slot: usize) -> impl Iterator<Item = PipelineKind> + '_ {
+        self.draws.iter().map(move |d| self.kind_in(slot, d))
+    }
+
+    /// Slot `slot`'s draws in `pass_key`, their pipelines from `cache` (built beforehand).
+    pub(super) fn recorded_draws<'a>(
+        &'a self,
+        slot: usize,
+        pass_key: PassKey,
+        cache: &'a PipelineCache,
+    ) -> Result<Vec<RecordedDraw<'a>>> {
+        let draw = |d: &DrawItem| -> Result<RecordedDraw<'a>> {
+            let kind = self.kind_in(slot, d);
+            let pipeline = (cache.pipeline(kind, pass_key))
+                .ok_or(Error::Internal("a scene prepared by another renderer".into()))?;
+            let (sets, uniform_offset) = self.sets[d.object];
+            let m = &self.meshes[d.mesh];
+            Ok(RecordedDraw {
+                pipeline,
+                layout: cache.pipeline_layout(d.kind.layout()),
+                set: sets[slot][d.kind.layout()],
+                uniform_offset,
+                vertices: &m.vertices,
+                indices: m.indices.as_ref(),
                 count: m.count,
-            });
-        }
-        let (mut textures, mut texels) = (Vec::with_capacity(plan.textures.len()), 0);
-        for t in &plan.textures {
-            let texture = &t.texture;
-            let image = Image::new(
-                &self.device,
-                &ImageDesc {
-                    name: &texture.name,
-                    extent: t.levels[0].1,
-                    format: if texture.srgb {
-                        vk::Format::R8G8B8A8_SRGB
-                    } else {
-                        vk::Format::R8G8B8A8_UNORM
-                    },
-                    usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                    aspect: vk::ImageAspectFlags::COLOR,
-                    samples: vk::SampleCountFlags::TYPE_1,
-                    host_readable: false,
-                    mip_levels: t.levels.len() as u32,
-                },
-            )?;
-            let (staging, offset) = belt.put(&t.bytes)?;
-            texels += t.bytes.len() as u64;
-            let levels: Vec<_> = t.levels.iter().map(|&(o, e)| (offset + o, e)).collect();
-            self.uploads.copy_image(staging, &image, &levels)?;
-            textures.push(image);
-        }
-        if belt.buffer.is_some() {
-            self.uploads.finish_uploads()?;
-        }
-        Ok((meshes, textures, texels))
-    }
-
-    /// A static buffer of `bytes` the GPU alone reads: written in place, or when `staged`
-    /// created device-local and filled from `belt` by a recorded copy.
-    fn static_buffer(
-        &mut self,
-        belt: &mut Belt,
-        name: &str,
-        bytes: &[u8],
-        usage: vk::BufferUsageFlags,
-        staged: bool,
-    ) -> Result<Buffer> {
-        let mut desc = BufferDesc {
-            name,
-            size: bytes.len() as u64,
-            usage,
-            memory: MemoryUse::Upload,
+                line_width: d.line_width,
+            })
         };
-        if !staged {
-            let mut b = Buffer::new(&self.device, &desc)?;
-            b.write(0, bytes)?;
-            return Ok(b);
-        }
-        desc.usage |= vk::BufferUsageFlags::TRANSFER_DST;
-        desc.memory = MemoryUse::Device;
-        let dst = Buffer::new(&self.device, &desc)?;
-        let (staging, offset) = belt.put(bytes)?;
-        self.uploads.copy_buffer(staging, offset, &dst)?;
-        Ok(dst)
+        self.draws.iter().map(draw).collect()
     }
 
-    /// A pool with, per frame-in-flight slot, the plan's sets: a plain set per object (its
-    /// mesh or its silhouettes use it) and a textured set per textured object.
-    fn descriptor_pool(&mut self, plan: &Plan) -> Result<DescriptorPool> {
-        let set_count = plan.descriptor_sets() as u32;
-        let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().count()) as u32;
-        let mut sizes = vec![vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-            descriptor_count: set_count,
-        }];
-        if textured > 0 {
-            sizes.push(vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: textured,
-            });
-        }
-        DescriptorPool::new(&self.device, set_count, &sizes, "draw descriptor pool")
+    /// The output size.
+    pub(super) fn extent(&self) -> vk::Extent2D {
+        self.extent
     }
 
-    /// An object's descriptor sets for the plain and the textured pipeline layout (the same set
-    /// twice when it has no `texture`), their bindings written.
-    fn object_sets(
-        &mut self,
-        pool: &DescriptorPool,
-        uniforms: &Buffer,
-        texture: Option<(&Image, &gpu::SamplerDesc)>,
-    ) -> Result<[vk::DescriptorSet; 2]> {
-        let block = std::mem::size_of::<DrawUniforms>() as u64;
-        let plain = pool.allocate(&self.device, self.cache.set_layout(0))?;
-        gpu::write_uniform_descriptor(&self.device, plain, 0, uniforms, block);
-        let Some((image, desc)) = texture else {
-            return Ok([plain, plain]);
-        };
-        let textured = pool.allocate(&self.device, self.cache.set_layout(1))?;
-        gpu::write_uniform_descriptor(&self.device, textured, 0, uniforms, block);
-        let sampler = self.cache.sampler(desc)?;
-        gpu::write_texture_descriptor(&self.device, textured, 1, image, sampler);
-        Ok([plain, textured])
+    /// The render pass it was prepared for.
+    pub(super) fn pass(&self) -> PassKey {
+        self.pass
+    }
+
+    /// Its clear colour (linear).
+    pub(super) fn clear(&self) -> [f32; 4] {
+        self.clear
+    }
+
+    /// Slot `slot`'s uniform buffer.
+    pub(super) fn uniforms(&self, slot: usize) -> &Buffer {
+        &self.uniforms[slot]
     }
 }
 
-/// The staging buffer of one prepare, filled front to back.
-struct Belt {
-    buffer: Option<Buffer>,
-    next: u64,
+/// A pool with, per frame-in-flight slot, the plan's sets: a plain set per object (its
+/// mesh or its silhouettes use it) and a textured set per textured object.
+fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> {
+    let set_count = plan.descriptor_sets() as u32;
+    let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().count()) as u32;
+    let mut sizes = vec![vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+        descriptor_count: set_count,
+    }];
+    if textured > 0 {
+        sizes.push(vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: textured,
+        });
+    }
+    DescriptorPool::new(device, set_count, &sizes, "draw descriptor pool")
 }
 
-impl Belt {
-    /// Writes `bytes` at the next free offset; the buffer and that offset.
-    fn put(&mut self, bytes: &[u8]) -> Result<(&Buffer, u64)> {
-        let Some(buffer) = self.buffer.as_mut() else {
-            return Err(Error::Internal(
-                "a staged upload the plan has no staging buffer for".into(),
-            ));
-        };
-        let offset = self.next;
-        buffer.write(offset, bytes)?;
-        self.next += plan::staging_span(bytes.len() as u64);
-        Ok((buffer, offset))
-    }
+/// An object's descriptor sets for the plain and the textured pipeline layout (the same set
+/// twice when it has no `texture`), their bindings written.
+fn object_sets(
+    device: &Device,
+    cache: &mut PipelineCache,
+    pool: &DescriptorPool,
+    uniforms: &Buffer,
+    texture: Option<(&Image, &gpu::SamplerDesc)>,
+) -> Result<[vk::DescriptorSet; 2]> {
+    let block = std::mem::size_of::<DrawUniforms>() as u64;
+    let plain = pool.allocate(device, cache.set_layout(0))?;
+    gpu::write_uniform_descriptor(device, plain, 0, uniforms, block);
+    let Some((image, desc)) = texture else {
+        return Ok([plain, plain]);
+    };
+    let textured = pool.allocate(device, cache.set_layout(1))?;
+    gpu::write_uniform_descriptor(device, textured, 0, uniforms, block);
+    let sampler = cache.sampler(desc)?;
+    gpu::write_texture_descriptor(device, textured, 1, image, sampler);
+    Ok([plain, textured])
 }

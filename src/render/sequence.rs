@@ -331,7 +331,7 @@ impl Renderer {
                 // A frame's scene is checked as `update` checks it; a bad one stops the
                 // sequence like an interruption.
                 let checked = scene_for(k).and_then(|scene| {
-                    Self::check_update(p, &scene).map_err(|e| match e {
+                    p.check_update(&scene).map_err(|e| match e {
                         Error::Scene { path, message } => Error::Scene {
                             path,
                             message: format!("frame {k}: {message}"),
@@ -347,7 +347,7 @@ impl Renderer {
                         break;
                     }
                 };
-                Self::write_uniforms(p, slot, &scene)?;
+                p.write_uniforms(slot, &scene)?;
                 pending[slot] = Some((k, r.submit_frame(p, slot, options)?));
             }
             // The rest, oldest first; each stays pending until it is collected, so that an
@@ -369,7 +369,7 @@ impl Renderer {
         if result.is_err() {
             for (slot, job) in pending.iter().enumerate() {
                 if job.is_some() {
-                    let _ = self.slots[slot].wait();
+                    let _ = self.wait_frame(slot);
                 }
             }
         }

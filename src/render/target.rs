@@ -3,13 +3,16 @@
 
 use ash::vk;
 
-use super::program::{PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
 use std::sync::Arc;
+use std::time::Instant;
 
+use super::program::{PassKey, FLOAT_FORMAT, ID_FORMAT, NORMAL_FORMAT};
+use super::DrawOptions;
 use crate::vk::{
-    self as gpu, Buffer, BufferDesc, Commands, Device, Framebuffer, Image, ImageDesc, MemoryUse, RenderPass,
+    self as gpu, Buffer, BufferDesc, Commands, Device, FrameRecording, Framebuffer, Image, ImageDesc, MemoryUse,
+    RecordedDraw, RenderPass,
 };
-use crate::Result;
+use crate::{Error, Frame, Result};
 
 /// How a frame's pixels reach the host.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -24,37 +27,37 @@ pub enum Readback {
 }
 
 /// The attachments and readback buffer for one output size and format.
-pub(super) struct Target {
-    pub(super) extent: vk::Extent2D,
-    pub(super) pass: PassKey,
+struct Target {
+    extent: vk::Extent2D,
+    pass: PassKey,
     // Drop order: framebuffer before the images it refers to.
-    pub(super) framebuffer: Framebuffer,
-    pub(super) color: Image,
+    framebuffer: Framebuffer,
+    color: Image,
     /// The single-sample image a multisampled colour is resolved into.
-    pub(super) resolve: Option<Image>,
-    pub(super) depth: Image,
+    resolve: Option<Image>,
+    depth: Image,
     /// `None` when the host reads `color` in place.
-    pub(super) readback: Option<Buffer>,
+    readback: Option<Buffer>,
     /// Allocated the first time a frame asks for coverage.
-    pub(super) depth_readback: Option<Buffer>,
+    depth_readback: Option<Buffer>,
     /// The output passes drawn: normal, id, and a multisampled frame's depth.
-    pub(super) normal: Option<PassTarget>,
-    pub(super) id: Option<PassTarget>,
-    pub(super) depth_bits: Option<PassTarget>,
+    normal: Option<PassTarget>,
+    id: Option<PassTarget>,
+    depth_bits: Option<PassTarget>,
 }
 
 /// One output pass's attachment and readback.
-pub(super) struct PassTarget {
+struct PassTarget {
     /// Drawn into: multisampled when the frame is.
-    pub(super) attachment: Image,
+    attachment: Image,
     /// A multisampled attachment's resolve (Vulkan's rule per format), read back instead.
-    pub(super) resolve: Option<Image>,
-    pub(super) readback: Buffer,
+    resolve: Option<Image>,
+    readback: Buffer,
 }
 
 impl PassTarget {
     /// The single-sample image the host's copy reads.
-    pub(super) fn read(&self) -> &Image {
+    fn read(&self) -> &Image {
         self.resolve.as_ref().unwrap_or(&self.attachment)
     }
 
@@ -168,6 +171,41 @@ impl TargetSpec {
     }
 }
 
+/// What a frame draws, from its prepared scene: everything a slot records but its target.
+pub(super) struct SlotFrame<'a> {
+    pub(super) render_pass: &'a RenderPass,
+    pub(super) extent: vk::Extent2D,
+    pub(super) clear: [f32; 4],
+    pub(super) uniforms: &'a Buffer,
+    pub(super) draws: Vec<RecordedDraw<'a>>,
+}
+
+impl Target {
+    /// The clear values of its attachments after colour and depth: a resolve attachment's
+    /// (not used), then each pass's, its resolve's after it. Background: normal 0, id and
+    /// depth bits u32::MAX and 0 (the far plane).
+    fn extra_clears(&self) -> Vec<vk::ClearValue> {
+        let colour = |float32| vk::ClearValue {
+            color: vk::ClearColorValue { float32 },
+        };
+        let uint = |v| vk::ClearValue {
+            color: vk::ClearColorValue { uint32: [v; 4] },
+        };
+        let mut clears: Vec<vk::ClearValue> = self.resolve.iter().map(|_| colour([0.0; 4])).collect();
+        for (pass, clear) in [
+            (&self.normal, colour([0.0; 4])),
+            (&self.id, uint(u32::MAX)),
+            (&self.depth_bits, uint(0)),
+        ] {
+            if let Some(pass) = pass {
+                clears.push(clear);
+                clears.extend(pass.resolve.iter().map(|_| clear));
+            }
+        }
+        clears
+    }
+}
+
 /// One frame in flight: its command buffer and fence, and the targets of the last two (size,
 /// pass) it drew — two, so that A/B runs alternating between them do not rebuild targets per
 /// frame. Its invariant: nothing of it is changed or dropped while its frame is pending
@@ -187,26 +225,110 @@ impl FrameSlot {
         })
     }
 
-    /// Its command buffer.
-    pub(super) fn commands(&mut self) -> &mut Commands {
-        &mut self.commands
-    }
-
     /// Waits for its frame, if one is pending.
     pub(super) fn wait(&self) -> Result<()> {
         self.commands.wait()
     }
 
-    /// Its command buffer, and its target for `extent` and `pass_key` if it has one: what a
-    /// frame records.
-    pub(super) fn parts(&mut self, extent: vk::Extent2D, pass_key: PassKey) -> (&mut Commands, Option<&Target>) {
-        let t = self.targets.iter().find(|t| t.extent == extent && t.pass == pass_key);
-        (&mut self.commands, t)
+    /// Records and submits a frame of `draws` into its target for `extent` and `pass_key`
+    /// (made by `ensure_target`), reading the depth back when `depth_read`. The slot must be
+    /// idle; the submission's time.
+    pub(super) fn submit(&mut self, frame: SlotFrame<'_>, pass_key: PassKey, depth_read: bool) -> Result<Instant> {
+        let t = find_target(&self.targets, frame.extent, pass_key)?;
+        self.commands.record_frame(&FrameRecording {
+            render_pass: frame.render_pass,
+            framebuffer: &t.framebuffer,
+            extent: frame.extent,
+            clear: frame.clear,
+            color: t.resolve.as_ref().unwrap_or(&t.color),
+            attachments: [Some(&t.color), Some(&t.depth), t.resolve.as_ref()]
+                .into_iter()
+                .flatten()
+                .collect(),
+            extra_clears: t.extra_clears(),
+            extras: [&t.normal, &t.id, &t.depth_bits]
+                .into_iter()
+                .flatten()
+                .map(|o| (o.read(), &o.readback))
+                .collect(),
+            readback: t.readback.as_ref(),
+            uniforms: frame.uniforms,
+            depth: if depth_read {
+                t.depth_readback.as_ref().map(|b| (&t.depth, b))
+            } else {
+                None
+            },
+            draws: frame.draws,
+        })?;
+        let started = Instant::now();
+        self.commands.submit()?;
+        Ok(started)
     }
 
-    /// Its target for `extent` and `pass_key`, if it has one.
-    pub(super) fn target(&self, extent: vk::Extent2D, pass_key: PassKey) -> Option<&Target> {
-        self.targets.iter().find(|t| t.extent == extent && t.pass == pass_key)
+    /// Waits for the frame submitted at `started` into its target for `extent` and
+    /// `pass_key`, and reads back what `options` ask for.
+    pub(super) fn read(
+        &mut self,
+        extent: vk::Extent2D,
+        pass_key: PassKey,
+        options: DrawOptions,
+        started: Instant,
+    ) -> Result<Frame> {
+        self.commands.wait()?;
+        let gpu_wall = started.elapsed();
+        let gpu_time = self.commands.frame_gpu_time()?;
+        let t = find_target(&self.targets, extent, pass_key)?;
+        // Mapped memory's alignment is the allocator's: copied out, not cast in place.
+        let depth: Option<Vec<f32>> = match (&t.depth_readback, options.coverage || options.depth) {
+            (Some(b), true) => Some(bytemuck::pod_collect_to_vec(b.bytes()?)),
+            _ => None,
+        };
+        let covered = (depth.as_ref())
+            .filter(|_| options.coverage)
+            .map(|d| d.iter().map(|&z| z > 0.0).collect());
+        // A multisampled frame's depth arrives as one sample's bits.
+        let depth_ndc = match &t.depth_bits {
+            Some(o) => Some(bytemuck::pod_collect_to_vec::<u8, f32>(o.readback.bytes()?)),
+            None => depth.filter(|_| options.depth),
+        };
+        // The pixels, from the readback buffer or, read in place, from the colour image.
+        let bytes: Vec<u8> = match &t.readback {
+            Some(b) => b.bytes()?.to_vec(),
+            None => (t.color.read_pixels(format_bytes(pass_key.format) as usize)?).ok_or(Error::Internal(
+                "an in-place readback of an image the host cannot see".into(),
+            ))?,
+        };
+        let (rgba, float) = decode(bytes, pass_key.format);
+        // A multisampled normal is the mean of its samples' (the background's 0 among them),
+        // made unit length again.
+        let normal = match &t.normal {
+            Some(o) => Some(
+                bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(o.readback.bytes()?)
+                    .into_iter()
+                    .flat_map(|[x, y, z, _]| {
+                        let len = (x * x + y * y + z * z).sqrt();
+                        [x, y, z].map(|c| if len > 0.0 { c / len } else { 0.0 })
+                    })
+                    .collect(),
+            ),
+            None => None,
+        };
+        let ids = match &t.id {
+            Some(o) => Some(bytemuck::pod_collect_to_vec(o.readback.bytes()?)),
+            None => None,
+        };
+        Ok(Frame {
+            width: extent.width,
+            height: extent.height,
+            rgba,
+            gpu_wall,
+            gpu_time,
+            covered,
+            depth_ndc,
+            float,
+            normal,
+            ids,
+        })
     }
 
     /// Makes sure this slot (idle) has a target for `extent` and `pass_key` in `render_pass`,
@@ -301,9 +423,16 @@ impl FrameSlot {
     }
 }
 
+/// The target for `extent` and `pass_key` among `targets`.
+fn find_target(targets: &[Target], extent: vk::Extent2D, pass_key: PassKey) -> Result<&Target> {
+    (targets.iter())
+        .find(|t| t.extent == extent && t.pass == pass_key)
+        .ok_or(Error::Internal("no render target for the prepared pass".into()))
+}
+
 /// A frame's pixels as RGBA8, from the bytes read back in `format`; a float frame also keeps
 /// its raw values, and its RGBA8 is what a UNORM attachment would have stored.
-pub(super) fn decode(bytes: Vec<u8>, format: vk::Format) -> (Vec<u8>, Option<Vec<[f32; 4]>>) {
+fn decode(bytes: Vec<u8>, format: vk::Format) -> (Vec<u8>, Option<Vec<[f32; 4]>>) {
     if format != FLOAT_FORMAT {
         return (bytes, None);
     }
