@@ -1248,3 +1248,233 @@ fn a_skin_draws_the_rest_pose_and_names_itself() {
         "the rest pose"
     );
 }
+
+// docs/gltf.md's rows, each expected value from the specification's formula written out here
+// (never from the loader's own functions): these pin the mappings the reference reads too.
+
+/// One triangle in the XY plane with normals and texture coordinates, and its accessors.
+fn triangle(b: &mut Builder) -> Value {
+    let pos = b.floats(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let nrm = b.floats(&[[0.0, 0.0, 1.0]; 3]);
+    let uv: Vec<u8> = [[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]]
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let uv = b.accessor(&uv, 5126, "VEC2", 3, json!({}));
+    let ix = b.indices(&[0, 1, 2]);
+    json!({"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": ix})
+}
+
+/// c_r = base (1 − metallic), F0 = 0.04 (1 − metallic) + base · metallic, p = 2/α² − 2 with
+/// α = roughness², within 1..=10⁴, at four materials; doubleSided and unlit as stated.
+#[test]
+fn materials_map_by_the_specifications_formulas_at_several_inputs() {
+    let dir = out_dir("gltf-rule-materials");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let inputs = [
+        ([0.8f32, 0.5, 0.2], 0.0f32, 1.0f32),
+        ([0.9, 0.45, 0.3], 0.4, 0.45),
+        ([0.2, 0.6, 0.9], 1.0, 0.3),
+        ([1.0, 1.0, 1.0], 0.25, 0.05),
+    ];
+    let materials: Vec<Value> = (inputs.iter().enumerate())
+        .map(|(k, (base, metallic, roughness))| {
+            json!({"doubleSided": k == 1, "pbrMetallicRoughness": {
+                "baseColorFactor": [base[0], base[1], base[2], 1.0],
+                "metallicFactor": metallic, "roughnessFactor": roughness}})
+        })
+        .chain([json!({"extensions": {"KHR_materials_unlit": {}},
+            "pbrMetallicRoughness": {"baseColorFactor": [0.3, 0.2, 0.1, 1.0], "metallicFactor": 1.0}})])
+        .collect();
+    let meshes: Vec<Value> = (0..materials.len())
+        .map(|k| json!({"primitives": [merged(primitive.clone(), json!({"material": k}))]}))
+        .collect();
+    let nodes: Vec<Value> = (0..materials.len()).map(|k| json!({"mesh": k})).collect();
+    let doc = b.document(json!({
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "materials": materials, "meshes": meshes, "nodes": nodes,
+        "scenes": [{"nodes": (0..materials.len()).collect::<Vec<_>>()}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "materials.gltf", &doc)).unwrap();
+    assert_eq!(s.objects.len(), 5);
+    let close = |a: [f32; 3], b: [f64; 3]| (0..3).all(|i| (a[i] as f64 - b[i]).abs() < 1e-6);
+    for (k, (base, metallic, roughness)) in inputs.iter().enumerate() {
+        let m = &s.objects[k].material;
+        let (base, metallic, roughness) = (base.map(f64::from), *metallic as f64, *roughness as f64);
+        let c_r = base.map(|c| c * (1.0 - metallic));
+        let f0 = base.map(|c| 0.04 * (1.0 - metallic) + c * metallic);
+        let alpha = roughness * roughness;
+        let p = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1e4);
+        assert!(close(m.color, c_r), "material {k}: c_r {:?}, want {c_r:?}", m.color);
+        assert!(close(m.specular, f0), "material {k}: F0 {:?}, want {f0:?}", m.specular);
+        assert!(
+            (m.shininess as f64 - p).abs() <= 1e-4 * p,
+            "material {k}: p {}, want {p}",
+            m.shininess
+        );
+        assert_eq!(s.objects[k].shading, Preset::BlinnPhong.shading(), "material {k}");
+        // Single-sided materials leave the choice to culling (`None`).
+        assert_eq!(
+            s.objects[k].double_sided,
+            (k == 1).then_some(true),
+            "material {k}: doubleSided"
+        );
+    }
+    // Worked by hand: roughness 0.45 gives α = 0.2025 and p = 2/0.04100625 − 2 = 46.77…;
+    // 1 gives p = 0, kept at 1; 0.05 gives 319 998, kept at 10⁴.
+    let p: Vec<f32> = (0..4).map(|k| s.objects[k].material.shininess).collect();
+    assert!((p[1] - 46.7728).abs() < 1e-3 && p[0] == 1.0 && p[3] == 1e4, "{p:?}");
+    // Unlit: the base colour itself, whatever its metalness, per pixel.
+    let unlit = &s.objects[4];
+    assert!(
+        close(unlit.material.color, [0.3, 0.2, 0.1]),
+        "{:?}",
+        unlit.material.color
+    );
+    assert_eq!(unlit.shading.model, ashade::shading::Model::Unlit);
+}
+
+/// KHR_lights_punctual: c_l = colour × intensity; point and spot lights fall off as 1/d²
+/// within `range`; a spot's cone angles are its radians in degrees; every light shines down
+/// its node's −Z (here turned +90° about X, so toward +Y).
+#[test]
+fn lights_map_colour_times_intensity_their_range_and_their_cones_in_degrees() {
+    let dir = out_dir("gltf-rule-lights");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let h = 0.5f64.sqrt();
+    let turned = [h, 0.0, 0.0, h];
+    let doc = b.document(json!({
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [
+            {"type": "directional", "color": [1.0, 0.5, 0.25], "intensity": 2.0},
+            {"type": "point", "color": [0.2, 0.4, 0.8], "intensity": 5.0},
+            {"type": "spot", "color": [1.0, 1.0, 0.5], "intensity": 4.0, "range": 5.0,
+             "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.6}},
+        ]}},
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": [
+            {"mesh": 0},
+            {"rotation": turned, "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"translation": [1.0, 2.0, 3.0], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+            {"translation": [0.0, -1.0, 0.0], "rotation": turned, "extensions": {"KHR_lights_punctual": {"light": 2}}},
+        ],
+        "scenes": [{"nodes": [0, 1, 2, 3]}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "lights.gltf", &doc)).unwrap();
+    use ashade::scene::{Falloff, Light};
+    let near = |a: DVec3, b: [f64; 3]| (a - DVec3::from_array(b)).length() < 1e-6;
+    let [Light::Directional { direction, color: c0 }, Light::Point {
+        position,
+        color: c1,
+        falloff: f1,
+    }, Light::Spot {
+        position: p2,
+        direction: d2,
+        inner_deg,
+        outer_deg,
+        color: c2,
+        falloff: f2,
+    }] = s.lights[..]
+    else {
+        panic!("a distant, a point and a spot light: {:?}", s.lights);
+    };
+    // Rotating −Z by +90° about X: (0, −(−1)·sin 90°, −cos 90°) = (0, 1, 0); a distant
+    // light's direction points toward the light, against where it shines.
+    assert!(near(direction, [0.0, -1.0, 0.0]), "{direction:?}");
+    assert_eq!(c0, [2.0, 1.0, 0.5]);
+    assert!(near(position, [1.0, 2.0, 3.0]), "{position:?}");
+    assert_eq!(c1, [0.2f32 * 5.0, 0.4f32 * 5.0, 0.8f32 * 5.0]);
+    assert_eq!(f1, Falloff::InverseSquare { range: None });
+    assert!(near(p2, [0.0, -1.0, 0.0]) && near(d2, [0.0, 1.0, 0.0]), "{p2:?} {d2:?}");
+    let degrees = |r: f64| r * 180.0 / std::f64::consts::PI;
+    assert!((inner_deg - degrees(0.3)).abs() < 1e-5, "inner {inner_deg}");
+    assert!((outer_deg - degrees(0.6)).abs() < 1e-5, "outer {outer_deg}");
+    assert_eq!(c2, [4.0, 4.0, 2.0]);
+    assert_eq!(f2, Falloff::InverseSquare { range: Some(5.0) });
+}
+
+/// CUBICSPLINE per the specification: p(t) = (2u³ − 3u² + 1) p₀ + (u³ − 2u² + u) Δt b₀ +
+/// (−2u³ + 3u²) p₁ + (u³ − u²) Δt a₁, the tangents scaled by the key interval Δt (here 2 s).
+#[test]
+fn a_cubic_spline_scales_its_tangents_by_the_key_interval() {
+    let dir = out_dir("gltf-rule-cubic");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let floats = |b: &mut Builder, v: &[f32], kind: &str, n: usize, extra: Value| {
+        let bytes: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(&bytes, 5126, kind, n, extra)
+    };
+    let times = floats(&mut b, &[0.0, 2.0], "SCALAR", 2, json!({"min": [0.0], "max": [2.0]}));
+    // (in-tangent, value, out-tangent) per key, along x: key 0 (0, 0, 1.5), key 1 (−0.5, 1, 0).
+    #[rustfmt::skip]
+    let keys = floats(&mut b, &[
+        0.0, 0.0, 0.0,  0.0, 0.0, 0.0,  1.5, 0.0, 0.0,
+        -0.5, 0.0, 0.0,  1.0, 0.0, 0.0,  0.0, 0.0, 0.0,
+    ], "VEC3", 6, json!({}));
+    let doc = b.document(json!({
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "animations": [{"samplers": [{"input": times, "output": keys, "interpolation": "CUBICSPLINE"}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}],
+    }));
+    let mut s = Scene::from_gltf(&write(&dir, "cubic.gltf", &doc)).unwrap();
+    s.fps = 4.0;
+    let spline = |t: f64| {
+        let (dt, u) = (2.0, t / 2.0);
+        let (p0, b0, p1, a1) = (0.0, 1.5, 1.0, -0.5);
+        (2.0 * u * u * u - 3.0 * u * u + 1.0) * p0
+            + (u * u * u - 2.0 * u * u + u) * dt * b0
+            + (-2.0 * u * u * u + 3.0 * u * u) * p1
+            + (u * u * u - u * u) * dt * a1
+    };
+    // Worked by hand at 0.5 s and 1.5 s: 0.625 and 1.125.
+    assert!((spline(0.5) - 0.625).abs() < 1e-12 && (spline(1.5) - 1.125).abs() < 1e-12);
+    for frame in 0..=8 {
+        let x = s.at_frame(frame).objects[0].transform.w_axis.x;
+        let want = spline(frame as f64 / 4.0);
+        assert!((x - want).abs() < 1e-6, "frame {frame}: x {x}, want {want}");
+    }
+}
+
+/// Each sampler's wrap codes map one to one: 10497 REPEAT, 33071 CLAMP_TO_EDGE, 33648
+/// MIRRORED_REPEAT, along s and t.
+#[test]
+fn sampler_wrap_codes_map_one_to_one() {
+    let dir = out_dir("gltf-rule-samplers");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let image = b.view(&png);
+    let codes = [(10497, 33071), (33648, 10497), (33071, 33648)];
+    let doc = b.document(json!({
+        "images": [{"bufferView": image, "mimeType": "image/png"}],
+        "samplers": codes.iter().map(|(s, t)| json!({"wrapS": s, "wrapT": t})).collect::<Vec<_>>(),
+        "textures": (0..3).map(|k| json!({"source": 0, "sampler": k})).collect::<Vec<_>>(),
+        "materials": (0..3).map(|k| json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": k}}}))
+            .collect::<Vec<_>>(),
+        "meshes": (0..3).map(|k| json!({"primitives": [merged(primitive.clone(), json!({"material": k}))]}))
+            .collect::<Vec<_>>(),
+        "nodes": (0..3).map(|k| json!({"mesh": k})).collect::<Vec<_>>(),
+        "scenes": [{"nodes": [0, 1, 2]}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "samplers.gltf", &doc)).unwrap();
+    use ashade::scene::Wrap::{ClampToEdge, MirroredRepeat, Repeat};
+    let wraps: Vec<_> = (s.objects.iter())
+        .map(|o| o.material.texture.as_ref().unwrap().sampling.wrap)
+        .collect();
+    assert_eq!(
+        wraps,
+        [
+            [Repeat, ClampToEdge],
+            [MirroredRepeat, Repeat],
+            [ClampToEdge, MirroredRepeat]
+        ]
+    );
+}

@@ -140,8 +140,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
     let mut paths: Vec<Vec<usize>> = Vec::new();
     // A node has one parent at most, so reaching one twice means a cycle (or two parents).
     let mut reached = vec![false; document.nodes().len()];
-    let mut stack: Vec<(gltf::Node, DMat4, Vec<usize>)> =
-        roots.into_iter().map(|n| (n, DMat4::IDENTITY, Vec::new())).collect();
+    // Depth first, each node before its children and in the order they are listed (the
+    // stack holds them reversed): objects, and so ids, in node order.
+    let mut stack: Vec<(gltf::Node, DMat4, Vec<usize>)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, DMat4::IDENTITY, Vec::new()))
+        .collect();
     while let Some((node, parent, mut path_to)) = stack.pop() {
         if std::mem::replace(&mut reached[node.index()], true) {
             return Err(located(
@@ -192,7 +197,8 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
                 });
             }
         }
-        stack.extend(node.children().map(|c| (c, world, path_to.clone())));
+        let children: Vec<gltf::Node> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world, path_to.clone())));
     }
     if !skipped.is_empty() {
         scene.warnings.push(format!(
