@@ -364,3 +364,99 @@ fn flags_default_every_item_and_items_keep_their_own_fields() {
     let size = |o: &str| image::image_dimensions(dir.join("out").join(o)).unwrap();
     assert_eq!((size("teapot-phong.png"), size("own-gooch.png")), ((40, 30), (30, 20)));
 }
+
+/// docs/batch.md's rerun rule: an item whose last record is ok and whose files all exist is
+/// skipped; one whose file is gone is redone, and so is a failed one (its asset since fixed).
+#[test]
+fn a_rerun_redoes_an_item_whose_file_is_gone_and_every_failed_one() {
+    let dir = folder(
+        "batch-rerun",
+        &[
+            r#"{"defaults": {"size": [32, 24], "modes": ["flat"]}}"#,
+            r#"{"asset": "teapot.obj", "name": "kept"}"#,
+            r#"{"asset": "teapot.obj", "name": "lost"}"#,
+            r#"{"asset": "bad.obj"}"#,
+        ],
+    );
+    assert_eq!(batch_in(&dir).arg("-q").status().unwrap().code(), Some(4));
+    let out = dir.join("out");
+    let stamp = |o: &str| std::fs::metadata(out.join(o)).unwrap().modified().unwrap();
+    let kept = stamp("kept/flat-0.png");
+    std::fs::remove_file(out.join("lost/flat-0.png")).unwrap();
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let again = batch_in(&dir).output().unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let said = String::from_utf8_lossy(&again.stdout);
+    assert!(said.contains("1 done before"), "only `kept` is skipped: {said}");
+    assert_eq!(stamp("kept/flat-0.png"), kept, "kept was rendered again");
+    assert!(out.join("lost/flat-0.png").is_file(), "lost was not redone");
+    let r = records(&out.join("records.jsonl"));
+    assert_eq!(
+        r.iter().map(|r| r.status.as_str()).collect::<Vec<_>>(),
+        ["ok", "ok", "ok"],
+        "each item's last record"
+    );
+}
+
+/// A merge refuses records that cover an item twice, naming the items; a manifest stops
+/// before it starts at a repeated name or an unknown field, naming the line; a pattern's
+/// unknown placeholder fails its item alone, naming the placeholder.
+#[test]
+fn merge_refuses_an_item_twice_and_bad_lines_and_patterns_are_named() {
+    let dir = folder("batch-refusals", MIXED);
+    for shard in ["0/2", "1/2"] {
+        assert_eq!(
+            batch_in(&dir).args(["-q", "--shard", shard]).status().unwrap().code(),
+            Some(4)
+        );
+    }
+    let (zero, one) = (
+        dir.join("out/records-0-of-2.jsonl"),
+        dir.join("out/records-1-of-2.jsonl"),
+    );
+    let merged = batch_in(&dir)
+        .arg("--merge")
+        .args([&zero, &one, &zero])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&merged.stderr);
+    assert_eq!(merged.status.code(), Some(2), "{err}");
+    // Shard 0 of 2 holds items 0 and 2 (k mod 2 = 0).
+    assert!(err.contains("missing items none; recorded twice [0, 2]"), "{err}");
+    assert!(!dir.join("out/records.jsonl").exists(), "a refused merge wrote records");
+    let refused = |name: &str, lines: &[&str]| {
+        std::fs::write(dir.join(name), lines.join("\n")).unwrap();
+        let out = ashade()
+            .arg("batch")
+            .arg(dir.join(name))
+            .arg("--out")
+            .arg(dir.join("x"))
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (code, err) = refused(
+        "twice.jsonl",
+        &[
+            r#"{"asset": "teapot.obj"}"#,
+            r#"{"asset": "bad.obj", "name": "teapot"}"#,
+        ],
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("line 2") && err.contains("teapot"), "{err}");
+    let (code, err) = refused("field.jsonl", &[r#"{"asset": "teapot.obj", "view": 3}"#]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("line 1") && err.contains("view"), "{err}");
+    assert!(!dir.join("x").exists(), "a refused manifest started");
+    let dir = folder(
+        "batch-placeholder",
+        &[
+            r#"{"asset": "teapot.obj", "size": [32, 24], "output": "{name}-{frame}.png"}"#,
+            r#"{"asset": "teapot.obj", "name": "fine", "size": [32, 24]}"#,
+        ],
+    );
+    assert_eq!(batch_in(&dir).arg("-q").status().unwrap().code(), Some(4));
+    let r = records(&dir.join("out/records.jsonl"));
+    assert_eq!((r[0].status.as_str(), r[1].status.as_str()), ("failed", "ok"));
+    assert!(r[0].error.as_ref().unwrap().contains("{frame}"), "{:?}", r[0].error);
+}
