@@ -114,7 +114,8 @@ MUTATIONS = [
 
 # The doors' rules (docs/gltf.md, docs/batch.md, docs/passes.md, the intrinsics convention,
 # Python's conversions and exceptions), each broken in the smallest plausible way. Each row
-# names the group it breaks and the suite that should catch it (SUITE_SETS below); none of
+# names the group it breaks and the suite that should catch it (SUITE_SETS below, or its own
+# commands after its edits); none of
 # them needs `ashade conform`, whose cases do not go through these doors' rules.
 DOORS = [
     ("gltf materials", "p from alpha = roughness, not roughness squared", [("src/import/gltf/material.rs",
@@ -135,6 +136,10 @@ DOORS = [
     ("gltf lights", "spot inner cone read as its full angle", [("src/import/gltf/mod.rs",
      "inner_deg: (inner_cone_angle as f64).to_degrees(),",
      "inner_deg: (inner_cone_angle as f64).to_degrees() * 0.5,")]),
+    ("gltf lights", "the range window (d/range)^2, not ^4 (the reference's falloff)", [("src/scene/mod.rs",
+     "let window = range.map_or(1.0, |r| (1.0 - (d2 / (r * r)).powi(2)).clamp(0.0, 1.0));",
+     "let window = range.map_or(1.0, |r| (1.0 - d2 / (r * r)).clamp(0.0, 1.0));")],
+     [["cargo", "test", "--no-fail-fast", "--lib", "scene::"]]),
     ("gltf cameras", "yfov read as the half-angle", [("src/import/gltf/mod.rs",
      "fov_y_deg: fov_y.to_degrees(),", "fov_y_deg: (2.0 * fov_y).to_degrees(),")]),
     ("gltf cameras", "an absent zfar at 1000, not infinite", [("src/import/gltf/mod.rs",
@@ -183,7 +188,8 @@ SUITE_SETS = {
     "gltf": [CLI + ["--test", "gltf"]],
     "batch": [CLI + ["--test", "batch"]],
     "passes": [CLI + ["--test", "outputs"]],
-    "intrinsics": [CLI + ["--test", "outputs"]],
+    "intrinsics": [CLI + ["--test", "outputs"], ["cargo", "build", "-p", "ashade-cli"],
+                   ["bash", "scripts/python-test.sh"]],
     # The binding's tests compare with the binary: it is built with the mutation first.
     "python": [["cargo", "build", "-p", "ashade-cli"], ["bash", "scripts/python-test.sh"]],
 }
@@ -291,9 +297,9 @@ def main():
             ok = caught(by_conform if side == "shaders" else by_tests)
             rows.append((name, side, by_conform or "-", by_tests, ok))
             print(f"{name}: conform: {by_conform or '-'}; tests: {by_tests}", flush=True)
-    for group, name, edits in DOORS:
+    for group, name, edits, *own in DOORS:
         if pick in name or pick in group:
-            _, by_tests = run(name, edits, SUITE_SETS[group.split()[0]])
+            _, by_tests = run(name, edits, own[0] if own else SUITE_SETS[group.split()[0]])
             door_rows.append((group, name, by_tests, caught(by_tests)))
             print(f"{group}: {name}: tests: {by_tests}", flush=True)
     new = {}

@@ -1478,3 +1478,168 @@ fn sampler_wrap_codes_map_one_to_one() {
         ]
     );
 }
+
+/// Strips and fans become the triangles the specification lists (strip triangle i: v_i,
+/// v_{i+1+i%2}, v_{i+2−i%2}; fan: v_{i+1}, v_{i+2}, v_0), each keeping its winding: every
+/// face of a flat quad faces +Z as its first does.
+#[test]
+fn strips_and_fans_give_the_specifications_triangles_and_windings() {
+    let dir = out_dir("gltf-rule-strips");
+    for (mode, corners, want) in [
+        (
+            5,
+            [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]],
+            [[0, 1, 2], [1, 3, 2]],
+        ),
+        (
+            6,
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            [[1, 2, 0], [2, 3, 0]],
+        ),
+    ] {
+        let mut b = Builder::new();
+        let pos = b.floats(&corners);
+        let ix = b.indices(&[0, 1, 2, 3]);
+        let doc = b.document(json!({
+            "meshes": [{"primitives": [{"attributes": {"POSITION": pos}, "indices": ix, "mode": mode}]}],
+            "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+        }));
+        let s = Scene::from_gltf(&write(&dir, &format!("mode-{mode}.gltf"), &doc)).unwrap();
+        let m = &s.objects[0].mesh;
+        let triangles: Vec<[[f32; 3]; 3]> = m
+            .indices
+            .chunks_exact(3)
+            .map(|t| [0, 1, 2].map(|k| m.positions[t[k] as usize]))
+            .collect();
+        let expected: Vec<[[f32; 3]; 3]> = want.iter().map(|t| t.map(|k| corners[k])).collect();
+        assert_eq!(triangles.len(), 2, "mode {mode}");
+        for (got, want) in triangles.iter().zip(&expected) {
+            // The same triangle, up to where it starts (which keeps its winding).
+            let rotations = [0, 1, 2].map(|r| [0, 1, 2].map(|k| got[(k + r) % 3]));
+            assert!(rotations.contains(want), "mode {mode}: {got:?}, want {want:?}");
+            let [a, b, c] = got.map(|p| DVec3::from_array(p.map(f64::from)));
+            assert!((b - a).cross(c - a).z > 0.0, "mode {mode}: {got:?} faces away");
+        }
+    }
+}
+
+/// The default scene is `scene`'s (else the first, else every root node); the first camera
+/// in node order views it, whatever its index among the cameras; an animation holds its first
+/// key before it and its last after.
+#[test]
+fn the_default_scene_the_first_camera_in_node_order_and_held_keys() {
+    let dir = out_dir("gltf-rule-scene");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let bytes = |v: &[f32]| v.iter().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
+    let times = b.accessor(
+        &bytes(&[1.0, 2.0]),
+        5126,
+        "SCALAR",
+        2,
+        json!({"min": [1.0], "max": [2.0]}),
+    );
+    let keys = b.accessor(&bytes(&[3.0, 0.0, 0.0, 5.0, 0.0, 0.0]), 5126, "VEC3", 2, json!({}));
+    let doc = |scene: Option<usize>| {
+        let mut d = b.document(json!({
+            "meshes": [{"primitives": [primitive.clone()]}],
+            "cameras": [
+                {"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}},
+                {"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.1}},
+            ],
+            "nodes": [
+                {"camera": 1, "translation": [0.0, 0.0, 7.0]},
+                {"camera": 0, "translation": [0.0, 0.0, 9.0]},
+                {"mesh": 0, "translation": [10.0, 0.0, 0.0]},
+                {"mesh": 0},
+            ],
+            "scenes": [{"nodes": [0, 1, 2]}, {"nodes": [0, 1, 3]}],
+            "animations": [{"samplers": [{"input": times, "output": keys}],
+                "channels": [{"sampler": 0, "target": {"node": 3, "path": "translation"}}]}],
+        }));
+        if let Some(k) = scene {
+            d["scene"] = json!(k);
+        }
+        d
+    };
+    let first = Scene::from_gltf(&write(&dir, "first.gltf", &doc(None))).unwrap();
+    assert_eq!(first.objects.len(), 1);
+    assert_eq!(first.objects[0].transform.w_axis.x, 10.0, "no `scene`: the first scene");
+    // Node 0 holds camera 1: the first camera in node order.
+    assert_eq!(
+        (first.camera.eye.z, first.camera.fov_y_deg),
+        (7.0, (0.9f32 as f64).to_degrees())
+    );
+    let mut second = Scene::from_gltf(&write(&dir, "second.gltf", &doc(Some(1)))).unwrap();
+    assert_eq!(second.objects.len(), 1, "`scene`: 1, node 3 alone");
+    second.fps = 2.0;
+    // Frames 0..=6 at 2 fps: held at 3 until 1 s, 3 → 5 over 1..2 s, held at 5 after.
+    let xs: Vec<f64> = (0..=6)
+        .map(|k| second.at_frame(k).objects[0].transform.w_axis.x)
+        .collect();
+    assert_eq!(xs, [3.0, 3.0, 3.0, 4.0, 5.0, 5.0, 5.0]);
+}
+
+/// A `baseColorFactor` multiplies its texture in linear light, and the product is stored as
+/// 8-bit sRGB again: texel 200 under a factor 0.5 is round(255 · enc(0.5 · dec(200/255))).
+#[test]
+fn a_base_colour_factor_scales_its_texture_in_linear_light() {
+    let dir = out_dir("gltf-rule-factor");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 200, 10, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let image = b.view(&png);
+    let doc = b.document(json!({
+        "images": [{"bufferView": image, "mimeType": "image/png"}],
+        "textures": [{"source": 0}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+            "baseColorFactor": [0.5, 1.0, 0.25, 1.0]}}],
+        "meshes": [{"primitives": [merged(primitive, json!({"material": 0}))]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "factor.gltf", &doc)).unwrap();
+    // IEC 61966-2-1.
+    let dec = |c: f64| {
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let enc = |l: f64| {
+        if l <= 0.0031308 {
+            12.92 * l
+        } else {
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    let want = |texel: u8, factor: f64| (255.0 * enc(factor * dec(texel as f64 / 255.0))).round() as u8;
+    let t = s.objects[0].material.texture.as_ref().unwrap();
+    // 200 · 0.5 in linear light is 146, not 100 (what scaling the encoded value would give).
+    assert_eq!(want(200, 0.5), 146);
+    assert_eq!(&t.rgba[..4], &[want(200, 0.5), 200, want(10, 0.25), 255]);
+    assert!(t.srgb, "a base colour texture is sRGB");
+}
+
+/// An index past the primitive's vertices names `….indices`, the index and the count.
+#[test]
+fn an_index_past_the_vertices_is_refused_at_its_accessor() {
+    let dir = out_dir("gltf-rule-index");
+    let mut b = Builder::new();
+    let pos = b.floats(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let ix = b.indices(&[0, 1, 99]);
+    let doc = b.document(json!({
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos}, "indices": ix}]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+    }));
+    let e = Scene::from_gltf(&write(&dir, "index.gltf", &doc))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("meshes[0].primitives[0].indices") && e.contains("index 99") && e.contains("past the 3 vertices"),
+        "{e}"
+    );
+}

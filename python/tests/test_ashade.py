@@ -101,8 +101,12 @@ def test_errors_are_ashade_errors_with_the_command_lines_message(renderer, tmp_p
         ashade.Scene.load(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text('[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 400.0\n[[object]]\nmesh = "sphere"\n')
-    with pytest.raises(ashade.InvalidInput, match="fov_y"):
+    with pytest.raises(ashade.InvalidInput, match="fov_y") as raised:
         ashade.Scene.load(bad)
+    # The exception carries the very line the command line prints, and the command exits 2.
+    cli = subprocess.run([BIN, "render", "-o", str(tmp_path / "bad.png"), str(bad)], capture_output=True, text=True)
+    assert cli.returncode == 2 and str(raised.value) in cli.stderr, (str(raised.value), cli.stderr)
+    assert not (tmp_path / "bad.png").exists()
     with pytest.raises(ashade.InvalidInput, match="gooch"):
         renderer.render(ashade.Scene.lecture_sphere(8), mode="nope")
     with pytest.raises(ashade.InvalidInput, match="output size"):

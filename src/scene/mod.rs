@@ -806,4 +806,47 @@ mod tests {
         assert_eq!(a.objects[0].material, b.objects[0].material);
         assert_eq!(a.objects[0].source, b.objects[0].source);
     }
+
+    /// The reference lights with `Light::attenuation` (the shaders have their own copy): its
+    /// falloff, range window and spot blend at values worked by hand.
+    #[test]
+    fn attenuation_is_the_extensions_falloff_window_and_cone() {
+        let point = |range| Light::Point {
+            position: DVec3::ZERO,
+            color: [1.0; 3],
+            falloff: Falloff::InverseSquare { range },
+        };
+        let at = |d: f64| DVec3::new(0.0, d, 0.0);
+        // d = 2, range 4: (1 − (2/4)⁴) / 2² = (15/16) / 4.
+        assert!((point(Some(4.0)).attenuation(at(2.0)) - 0.234375).abs() < 1e-12);
+        assert!((point(None).attenuation(at(2.0)) - 0.25).abs() < 1e-12);
+        assert_eq!(point(Some(4.0)).attenuation(at(5.0)), 0.0, "beyond the range");
+        // A spot down −Y, cones 20° and 40°, a point 30° off its axis at distance 1:
+        // s = ((cos 30° − cos 40°) / (cos 20° − cos 40°))² = (0.0999810 / 0.1736482)² = 0.331508.
+        let spot = Light::Spot {
+            position: DVec3::ZERO,
+            direction: -DVec3::Y,
+            inner_deg: 20.0,
+            outer_deg: 40.0,
+            color: [1.0; 3],
+            falloff: Falloff::None,
+        };
+        let p = DVec3::new(30f64.to_radians().sin(), -30f64.to_radians().cos(), 0.0);
+        assert!((spot.attenuation(p) - 0.331508).abs() < 1e-6, "{}", spot.attenuation(p));
+        assert_eq!(
+            spot.attenuation(DVec3::new(0.0, -1.0, 0.0)),
+            1.0,
+            "inside the inner cone"
+        );
+        assert_eq!(
+            spot.attenuation(DVec3::new(1.0, -0.5, 0.0)),
+            0.0,
+            "outside the outer cone"
+        );
+        let sun = Light::Directional {
+            direction: DVec3::Y,
+            color: [1.0; 3],
+        };
+        assert_eq!(sun.attenuation(at(1e6)), 1.0, "a distant light does not fall off");
+    }
 }
