@@ -1643,3 +1643,39 @@ fn an_index_past_the_vertices_is_refused_at_its_accessor() {
         "{e}"
     );
 }
+
+/// Nine lights placed: the first 8 in node order are drawn, with one warning saying so.
+#[test]
+fn the_first_eight_lights_in_node_order_are_drawn() {
+    let dir = out_dir("gltf-rule-lights-limit");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let lights: Vec<Value> = (1..=9)
+        .map(|k| json!({"type": "point", "color": [1.0, 1.0, 1.0], "intensity": k as f64}))
+        .collect();
+    // Node k + 1 holds light 8 − k: node order and light order run opposite ways.
+    let nodes: Vec<Value> = std::iter::once(json!({"mesh": 0}))
+        .chain((0..9).map(|k| {
+            json!({"translation": [k as f64, 0.0, 1.0],
+            "extensions": {"KHR_lights_punctual": {"light": 8 - k}}})
+        }))
+        .collect();
+    let doc = b.document(json!({
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": lights}},
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": nodes,
+        "scenes": [{"nodes": (0..10).collect::<Vec<_>>()}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "nine.gltf", &doc)).unwrap();
+    // Nodes 1..=8 hold lights 8..=1, whose intensities are 9..=2.
+    let intensities: Vec<f32> = s.lights.iter().map(|l| l.color()[0]).collect();
+    assert_eq!(intensities, [9.0, 8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 2.0]);
+    let said: Vec<&String> = s.warnings.iter().filter(|w| w.contains("lights are placed")).collect();
+    assert_eq!(said.len(), 1, "{:?}", s.warnings);
+    assert!(
+        said[0].contains("9 lights") && said[0].contains("first 8"),
+        "{}",
+        said[0]
+    );
+}

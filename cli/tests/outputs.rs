@@ -565,3 +565,61 @@ fn multisampled_passes_resolve_normal_and_take_one_samples_id_and_depth() {
         "{inside} inside, {outline} on an outline"
     );
 }
+
+/// TOML intrinsics: fx, fy, cx and cy go together, in pixels of `[output] size`, so another
+/// `--size` scales them: a 48×40 file rendered at 96×80 is the same image as its intrinsics
+/// doubled at 96×80. Passes beyond colour are refused for a sequence.
+#[test]
+fn toml_intrinsics_go_together_and_scale_with_the_size() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("toml-intrinsics");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = |k: f64, size: u32, lens: &str| {
+        let lens = if lens.is_empty() {
+            format!(
+                "fx = {}\nfy = {}\ncx = {}\ncy = {}",
+                40.0 * k,
+                40.0 * k,
+                30.0 * k,
+                16.0 * k
+            )
+        } else {
+            lens.to_string()
+        };
+        format!(
+            "[output]\nsize = [{}, {}]\n[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n{lens}\n\
+             [[object]]\nmesh = \"sphere\"\nstacks = 24\nmode = \"phong\"\n",
+            48 * size,
+            40 * size
+        )
+    };
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let e = Scene::load(&write("alone.toml", scene(1.0, 1, "fx = 40.0")))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("fx, fy, cx and cy go together"), "{e}");
+    let render = |path: &std::path::Path, png: &str, extra: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+            .args(["render", "--quiet", "-o"])
+            .arg(dir.join(png))
+            .args(extra)
+            .arg(path)
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let small = write("small.toml", scene(1.0, 1, ""));
+    assert_eq!(render(&small, "scaled.png", &["--size", "96x80"]).0, Some(0));
+    assert_eq!(render(&write("big.toml", scene(2.0, 2, "")), "big.png", &[]).0, Some(0));
+    let (a, b) = (
+        std::fs::read(dir.join("scaled.png")).unwrap(),
+        std::fs::read(dir.join("big.png")).unwrap(),
+    );
+    assert!(a == b, "the scaled intrinsics and the doubled ones differ");
+    let (code, err) = render(&small, "seq-{}.png", &["--turntable", "2", "--passes", "color,depth"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("passes") && !dir.join("seq-0.png").exists(), "{err}");
+}

@@ -428,4 +428,45 @@ mod tests {
         };
         assert!(bad.validate().is_err());
     }
+
+    /// The GPU's projection and the reference's rays both start from `lens` and
+    /// `eye_vector`: their numbers, worked by hand.
+    #[test]
+    fn the_lens_and_the_eye_are_the_cameras_numbers() {
+        // 90° vertical field of view, tan 45° = 1, at aspect 2: fx/w = 0.5 / 2, fy/h = 0.5.
+        let c = Camera {
+            fov_y_deg: 90.0,
+            ..canonical()
+        };
+        let lens = c.lens(2.0);
+        assert!(
+            (0..4).all(|k| (lens[k] - [0.25, 0.5, 0.5, 0.5][k]).abs() < 1e-12),
+            "{lens:?}"
+        );
+        // OpenCV pixels over the image's size, the principal point from the top left.
+        let eye = DVec3::new(1.0, 2.0, 3.0);
+        let cv = Camera::from_intrinsics(
+            [100.0, 80.0, 30.0, 20.0],
+            (200, 100),
+            eye,
+            -DVec3::Z,
+            -DVec3::Y,
+            0.1,
+            50.0,
+        );
+        assert_eq!(cv.lens(2.0), [0.5, 0.8, 0.15, 0.2]);
+        // A perspective eye is a point (camera-relative: the origin); an orthographic one is
+        // the direction back toward it.
+        assert_eq!(cv.eye_vector(true), DVec4::W);
+        assert_eq!(cv.eye_vector(false), DVec4::new(1.0, 2.0, 3.0, 1.0));
+        let ortho = Camera {
+            eye: DVec3::new(0.0, 0.0, 5.0),
+            target: DVec3::ZERO,
+            ortho: Some(1.0),
+            ..canonical()
+        };
+        assert!(ortho
+            .eye_vector(false)
+            .abs_diff_eq(DVec4::new(0.0, 0.0, 1.0, 0.0), 1e-12));
+    }
 }
