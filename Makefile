@@ -17,7 +17,7 @@ TEST_FEATURES := --workspace --features ashade/fault-injection,ashade-cli/fault-
 OUT ?= ashade.png
 BENCH_OUT ?= bench
 
-.PHONY: deps render test install check-fresh bench bench-quick criterion mutants gallery lint
+.PHONY: deps render test install check-fresh cluster-test bench bench-quick criterion mutants gallery lint
 
 ifeq ($(ASHADE_SHADERC),crate)
 FEATURES := --features ashade/shaderc-crate
@@ -43,6 +43,11 @@ install: deps
 # The shader route from an empty target directory (CI runs this after `make test`).
 check-fresh: deps
 	@bash scripts/check-fresh.sh
+
+# deploy/slurm.sbatch on a single-node Slurm cluster it starts and stops (a few minutes).
+cluster-test: deps
+	@bash scripts/build.sh
+	@bash scripts/cluster-test.sh
 
 lint:
 	cargo fmt --all -- --check

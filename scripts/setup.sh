@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs the system packages ashade needs, only those missing, so it is safe to run every
+# Installs the system packages ashade needs (and those named as arguments), only those missing, so it is safe to run every
 # time (the Makefile does). Debian/Ubuntu only; elsewhere it prints what to install.
 #   lavapipe (Mesa's CPU Vulkan driver) ....... mesa-vulkan-drivers
 #   the Vulkan loader ......................... libvulkan1
@@ -10,7 +10,8 @@
 # shaderc from source needs: cmake, g++, python3, ninja-build.
 set -euo pipefail
 
-packages=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers glslc spirv-tools)
+# Extra packages a target needs (make cluster-test: slurm-wlm munge) come as arguments.
+packages=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers glslc spirv-tools "$@")
 if [ "${ASHADE_SHADERC:-glslc}" = crate ]; then
   packages+=(cmake g++ python3 ninja-build)
 fi
