@@ -17,7 +17,7 @@ TEST_FEATURES := --workspace --features ashade/fault-injection,ashade-cli/fault-
 OUT ?= ashade.png
 BENCH_OUT ?= bench
 
-.PHONY: deps render test install check-fresh cluster-test bench bench-quick criterion mutants gallery lint
+.PHONY: deps render test install check-fresh cluster-test image bench bench-quick criterion mutants gallery lint
 
 ifeq ($(ASHADE_SHADERC),crate)
 FEATURES := --features ashade/shaderc-crate
@@ -44,10 +44,17 @@ install: deps
 check-fresh: deps
 	@bash scripts/check-fresh.sh
 
-# deploy/slurm.sbatch on a single-node Slurm cluster it starts and stops (a few minutes).
+# deploy/slurm.sbatch on a single-node Slurm cluster it starts and stops, and
+# deploy/k8s-indexed-job.yaml validated and run as its pods would (a few minutes).
 cluster-test: deps
 	@bash scripts/build.sh
+	@bash scripts/k8s-job-test.sh
 	@bash scripts/cluster-test.sh
+
+# deploy/Containerfile built with buildah and run with podman, no registry contacted (about
+# 10 minutes the first time: the release binary and a debootstrapped Debian 12 base).
+image: deps
+	@bash scripts/image.sh
 
 lint:
 	cargo fmt --all -- --check
