@@ -1,6 +1,6 @@
 //! `ashade batch`: every item recorded once, bad assets failing alone, resuming after a kill,
-//! shards merging into the unsharded run, the shard from a job array's environment, and a
-//! renderer's memory flat over a long batch.
+//! shards merging into the unsharded run, the shard from a job array's environment, and the
+//! rules of docs/batch.md each on its own (the renderer's memory: batch_memory.rs).
 
 #[path = "../../tests/common/mod.rs"]
 mod common;
@@ -8,7 +8,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use ashade::batch::{self, BatchOptions, Manifest, Record};
+use ashade::batch::{self, Record};
 
 fn ashade() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ashade"))
@@ -263,50 +263,6 @@ fn the_shard_comes_from_a_slurm_array_or_an_indexed_job() {
     assert!(err.contains("shard 1/3 from the Kubernetes Indexed Job"), "{err}");
     let (_, err, _) = run(&[("JOB_COMPLETION_INDEX", "2")], &["--shard-count", "3"]);
     assert!(err.contains("shard 2/3"), "{err}");
-}
-
-/// One renderer over a long batch: its pipelines, samplers and allocator blocks are reused
-/// and each item's meshes released, so resident memory stays flat after the first items.
-#[test]
-fn resident_memory_stays_flat_over_a_long_batch() {
-    let lines: Vec<String> = (0..150)
-        .map(|k| format!(r#"{{"asset": "s.toml", "name": "s{k}", "modes": ["phong"]}}"#))
-        .collect();
-    let dir = folder("batch-memory", &lines.iter().map(String::as_str).collect::<Vec<_>>());
-    std::fs::write(
-        dir.join("s.toml"),
-        "[output]\nsize = [32, 32]\n[camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\
-         [[object]]\nmesh = \"sphere\"\nstacks = 32\n",
-    )
-    .unwrap();
-    let rss_kb = || {
-        let status = std::fs::read_to_string("/proc/self/status").unwrap();
-        let line = status.lines().find(|l| l.starts_with("VmRSS")).unwrap();
-        line.split_whitespace().nth(1).unwrap().parse::<u64>().unwrap()
-    };
-    let manifest = Manifest::load(&dir.join("m.jsonl")).unwrap();
-    let mut r = common::renderer();
-    let (out, rec) = (dir.join("out"), dir.join("out/records.jsonl"));
-    let options = BatchOptions {
-        shard: ashade::sequence::Shard::ALL,
-        items: None,
-        out: &out,
-        records: &rec,
-        stop: None,
-        compression: ashade::PngCompression::default(),
-    };
-    let mut marks = Vec::new();
-    let mut progress = |done: usize, _: usize, _: &Record| {
-        if done == 30 || done == 150 {
-            marks.push(rss_kb());
-        }
-    };
-    let s = batch::run(&mut r, &manifest, options, &mut progress).unwrap();
-    assert_eq!((s.ok, s.failed), (150, 0));
-    let growth = marks[1] as i64 - marks[0] as i64;
-    println!("resident memory from item 30 to 150: {:+} KiB", growth);
-    assert!(growth < 2048, "resident memory grew by {growth} KiB over 120 items");
-    common::assert_clean(r);
 }
 
 /// deploy/slurm.sbatch, run as a Slurm array task would run it, renders its shard and

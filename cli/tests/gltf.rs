@@ -1679,3 +1679,38 @@ fn the_first_eight_lights_in_node_order_are_drawn() {
         said[0]
     );
 }
+
+/// An accessor without a `bufferView` reads as zeros, with its sparse values on top (glTF
+/// 2.0 §5.1.2; gltf-json's `non_sparse_accessor_without_buffer_view.gltf`): here a morph
+/// target whose displacements are all zero but one vertex's, and vertex colours of zeros.
+#[test]
+fn an_accessor_without_a_buffer_view_reads_as_zeros_with_its_sparse_values() {
+    let dir = out_dir("gltf-rule-zeros");
+    let mut b = Builder::new();
+    let pos = b.floats(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let ix = b.indices(&[0, 1, 2]);
+    let sparse_ix = b.view(&1u32.to_le_bytes());
+    let sparse_v = b.view(
+        &[0.5f32, 0.0, 0.0]
+            .iter()
+            .flat_map(|c| c.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    );
+    let mut doc = b.document(json!({
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "COLOR_0": 3}, "indices": ix,
+            "targets": [{"POSITION": 2}]}], "weights": [1.0]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+    }));
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    accessors.push(json!({"componentType": 5126, "type": "VEC3", "count": 3,
+        "sparse": {"count": 1, "indices": {"bufferView": sparse_ix, "componentType": 5125},
+            "values": {"bufferView": sparse_v}}}));
+    accessors.push(json!({"componentType": 5126, "type": "VEC3", "count": 3}));
+    let s = Scene::from_gltf(&write(&dir, "zeros.gltf", &doc)).unwrap();
+    let mut p = s.objects[0].mesh.positions.clone();
+    p.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    // Vertex 1 moved by its sparse displacement (0.5, 0, 0); the others by zero.
+    assert_eq!(p, vec![[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.5, 0.0, 0.0]]);
+    let colours = s.objects[0].mesh.colors.clone().expect("COLOR_0 is read");
+    assert!(colours.iter().all(|c| *c == [0.0; 3]), "{colours:?}");
+}
