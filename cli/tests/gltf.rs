@@ -1714,3 +1714,77 @@ fn an_accessor_without_a_buffer_view_reads_as_zeros_with_its_sparse_values() {
     let colours = s.objects[0].mesh.colors.clone().expect("COLOR_0 is read");
     assert!(colours.iter().all(|c| *c == [0.0; 3]), "{colours:?}");
 }
+
+/// `EXT_texture_webp` is read (the `image` crate's WebP decoder), its image drawn over the
+/// texture's fallback; `KHR_draco_mesh_compression` and `KHR_texture_basisu`, when required,
+/// are refused at `extensionsRequired` with what to run instead; when only used, the fallback
+/// is drawn with one warning each.
+#[test]
+fn webp_is_read_and_draco_and_basisu_fall_back_or_say_what_to_run() {
+    let dir = out_dir("gltf-rule-extensions");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let encoded = |format: image::ImageFormat, rgba: [u8; 4]| {
+        let mut bytes = Vec::new();
+        image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba))
+            .write_to(&mut std::io::Cursor::new(&mut bytes), format)
+            .unwrap();
+        bytes
+    };
+    let png = b.view(&encoded(image::ImageFormat::Png, [10, 20, 30, 255]));
+    let webp = b.view(&encoded(image::ImageFormat::WebP, [200, 100, 50, 255]));
+    let doc = |extension: &str, required: bool| {
+        let mut d = b.document(json!({
+            "extensionsUsed": [extension],
+            "images": [{"bufferView": png, "mimeType": "image/png"}, {"bufferView": webp, "mimeType": "image/webp"}],
+            "textures": [{"source": 0, "extensions": {extension: {"source": 1}}}],
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+            "meshes": [{"primitives": [merged(primitive.clone(), json!({"material": 0}))]}],
+            "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+        }));
+        if required {
+            d["extensionsRequired"] = json!([extension]);
+        }
+        d
+    };
+    let texel = |s: &Scene| s.objects[0].material.texture.as_ref().unwrap().rgba[..4].to_vec();
+    let s = Scene::from_gltf(&write(&dir, "webp.gltf", &doc("EXT_texture_webp", true))).unwrap();
+    assert_eq!(texel(&s), [200, 100, 50, 255], "the WebP image, not the PNG fallback");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // Only used: the fallback PNG, with a warning.
+    let s = Scene::from_gltf(&write(&dir, "basisu.gltf", &doc("KHR_texture_basisu", false))).unwrap();
+    assert_eq!(texel(&s), [10, 20, 30, 255], "the fallback image");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("KHR_texture_basisu is used but not decoded")),
+        "{:?}",
+        s.warnings
+    );
+    let e = Scene::from_gltf(&write(&dir, "basisu-required.gltf", &doc("KHR_texture_basisu", true)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("extensionsRequired") && e.contains("gltf-transform ktxdecompress"),
+        "{e}"
+    );
+    let mut draco = doc("KHR_draco_mesh_compression", true);
+    draco["textures"] = json!([{"source": 0}]);
+    let e = Scene::from_gltf(&write(&dir, "draco.gltf", &draco))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("extensionsRequired") && e.contains("gltf-transform meshopt"),
+        "{e}"
+    );
+    draco["extensionsRequired"] = json!([]);
+    let s = Scene::from_gltf(&write(&dir, "draco-used.gltf", &draco)).unwrap();
+    assert_eq!(s.objects.len(), 1, "the uncompressed primitive is drawn");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("KHR_draco_mesh_compression is used but not decoded")),
+        "{:?}",
+        s.warnings
+    );
+}

@@ -48,7 +48,7 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
             "materials[{}].pbrMetallicRoughness.baseColorTexture",
             m.index().unwrap_or(0)
         );
-        let mut t = texture(src, info.texture().source().index(), &at)?;
+        let mut t = texture(src, image_of(src, &info.texture())?, &at)?;
         t.sampling = sampling(&info.texture().sampler());
         if base != [1.0; 3] {
             scale_srgb(&mut t, base);
@@ -138,6 +138,27 @@ fn sampling(s: &gltf::texture::Sampler) -> Sampling {
         nearest_min,
         mipmaps,
     }
+}
+
+/// The image texture `t` draws: its `EXT_texture_webp` source where it names one (decoded by
+/// the `image` crate's WebP reader), else its own `source` (a `KHR_texture_basisu` texture's
+/// fallback among them).
+fn image_of(src: &Source, t: &gltf::Texture) -> Result<usize> {
+    let at = format!("textures[{}]", t.index());
+    let webp = t.extension_value("EXT_texture_webp").and_then(|e| e.get("source"));
+    if let Some(v) = webp {
+        return match v.as_u64() {
+            Some(i) if (i as usize) < src.doc.images().len() => Ok(i as usize),
+            _ => Err(located(
+                src.path,
+                &format!("{at}.extensions.EXT_texture_webp.source"),
+                format!("{v} is not an image index"),
+            )),
+        };
+    }
+    t.source()
+        .map(|i| i.index())
+        .ok_or_else(|| located(src.path, &format!("{at}.source"), "no image to draw"))
 }
 
 /// Image `index`, decoded, marked sRGB.

@@ -30,12 +30,26 @@ use crate::{Error, Result};
 use accessor::{read_floats, read_indices};
 
 /// The extensions a file may require: those read here.
-pub const SUPPORTED_EXTENSIONS: [&str; 5] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
     "KHR_mesh_quantization",
     "KHR_texture_transform",
     "KHR_lights_punctual",
     "KHR_materials_unlit",
     "EXT_meshopt_compression",
+    "EXT_texture_webp",
+];
+
+/// Compressions ashade does not decode, and what makes such a file readable. A file that
+/// only uses one carries a fallback (uncompressed meshes, PNG or JPEG images): that is drawn.
+const CONVERT: [(&str, &str); 2] = [
+    (
+        "KHR_draco_mesh_compression",
+        "re-encode its meshes with `gltf-transform meshopt IN OUT` (EXT_meshopt_compression, which ashade reads)",
+    ),
+    (
+        "KHR_texture_basisu",
+        "decompress its KTX2 textures with `gltf-transform ktxdecompress IN OUT`",
+    ),
 ];
 
 /// The error for `what` in `path`'s JSON at `at`.
@@ -75,11 +89,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         .extensions_required()
         .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
     {
+        let advice = CONVERT.iter().find(|c| c.0 == ext).map(|c| format!("{}; ", c.1));
         return Err(located(
             path,
             "extensionsRequired",
             format!(
-                "{ext:?} is not supported (ashade reads {})",
+                "{ext:?} is not supported ({}ashade reads {})",
+                advice.unwrap_or_default(),
                 SUPPORTED_EXTENSIONS.join(", ")
             ),
         ));
@@ -105,7 +121,12 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         let mut first: Option<(String, String)> = None;
         root.validate(root, gltf::json::Path::new, &mut |at, what| {
             let at = at().to_string();
-            if first.is_none() && !at.starts_with("extensionsRequired") {
+            // An accessor without a view reads as zeros (the specification's §5.1.2), which
+            // the crate takes for missing data.
+            let zeros = at.starts_with("accessors[")
+                && at.ends_with("].bufferView")
+                && what == gltf::json::validation::Error::Missing;
+            if first.is_none() && !at.starts_with("extensionsRequired") && !zeros {
                 first = Some((at, what.to_string()));
             }
         });
@@ -126,6 +147,12 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         decoded,
     };
     let mut scene = Scene::default();
+    for (ext, _) in CONVERT.iter().filter(|c| document.extensions_used().any(|e| e == c.0)) {
+        scene.warnings.push(format!(
+            "{}: {ext} is used but not decoded: its fallback is drawn",
+            path.display()
+        ));
+    }
     // Each mesh read once per set of morph weights its nodes give it.
     let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
