@@ -56,6 +56,7 @@ layout(std140, binding = 0) uniform Draw {
     vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
                        // the origin, (back, 0) for an orthographic view
     vec4 metalTint;    // rgb: the share of specular.rgb the vertex colour scales (a glTF metal)
+    vec4 emissive;     // rgb: light the surface gives off, added before the clamp
     uvec4 objectIds;   // x: the object's index in the scene (the id pass)
 };
 

@@ -57,6 +57,10 @@ void main()
     }
     c *= texel.rgb;
 #endif
+#if !defined(FACE_DATA) || defined(TEXCOORDS)
+    // Added after the texture, as glTF adds it (an untextured face's was added per face).
+    c += emissive.rgb;
+#endif
     // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
     // untextured face's colour arrives clamped (mesh.vert).
 #if defined(FACE_DATA) && !defined(TEXCOORDS)

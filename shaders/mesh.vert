@@ -57,6 +57,7 @@ void main()
 #endif
     vecColor = shade(n, faceCentre, tint);
 #ifndef TEXCOORDS
+    vecColor += emissive.rgb;
     // One colour for the whole face: the documented clamp (see mesh.frag) once per face here
     // rather than once per fragment there. (Not where a texture multiplies it: clamp(c)·t is
     // not clamp(c·t); nor for Gouraud, whose colour is interpolated between clamps.)

@@ -1788,3 +1788,70 @@ fn webp_is_read_and_draco_and_basisu_fall_back_or_say_what_to_run() {
         s.warnings
     );
 }
+
+/// `emissiveFactor` × `KHR_materials_emissive_strength` is added to the shaded colour before
+/// the clamp, in every mode: under black lights and no ambient a black material shows the
+/// emissive colour alone, round(255 · (0.2, 0.1, 0.3) · 2) = (102, 51, 153) (Gooch, whose
+/// cool-to-warm colours need no light, aside); lit, each mode matches the reference.
+#[test]
+fn the_emissive_colour_is_added_in_every_mode() {
+    let dir = out_dir("gltf-rule-emissive");
+    let mut b = Builder::new();
+    let sphere = ashade::mesh::uv_sphere(24).unwrap();
+    let mut rest = mesh_json(&mut b, &sphere, [0.0; 3]);
+    let uv: Vec<u8> = (sphere.texcoords.as_ref().unwrap().iter())
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let uv = b.accessor(&uv, 5126, "VEC2", sphere.positions.len(), json!({}));
+    rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+    rest["materials"][0]["emissiveFactor"] = json!([0.2, 0.1, 0.3]);
+    rest["materials"][0]["extensions"] = json!({"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}});
+    let doc = merged(
+        b.document(rest),
+        json!({"extensionsUsed": ["KHR_materials_emissive_strength"], "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}),
+    );
+    let mut s = Scene::from_gltf(&write(&dir, "emissive.gltf", &doc)).unwrap();
+    assert_eq!(s.objects[0].material.emissive, [0.4, 0.2, 0.6]);
+    s.size = (64, 64);
+    let mut r = renderer();
+    for preset in Preset::ALL {
+        let mut lit = s.clone();
+        lit.set_preset(preset);
+        lit.fill_missing_textures();
+        let mut dark = lit.clone();
+        dark.ambient = [0.0; 3];
+        for l in &mut dark.lights {
+            if let ashade::scene::Light::Directional { color, .. } = l {
+                *color = [0.0; 3];
+            }
+        }
+        let f = r.render(&dark).unwrap();
+        let covered: Vec<&[u8]> = f.rgba.chunks_exact(4).filter(|p| p[..3] != [0, 0, 0]).collect();
+        // Gooch's cool and warm colours do not need light: it is held to the reference alone.
+        if preset == Preset::Gooch {
+            assert!(covered.len() > 500);
+        } else {
+            assert!(
+                covered.len() > 500,
+                "{preset:?}: the sphere is in view ({} pixels)",
+                covered.len()
+            );
+            assert!(
+                covered.iter().all(|p| p[..3] == [102, 51, 153]),
+                "{preset:?}: a pixel other than the emissive colour: {:?}",
+                covered.iter().find(|p| p[..3] != [102, 51, 153])
+            );
+        }
+        let name = format!("emissive-{}", preset.name());
+        common::assert_matches_reference(
+            &name,
+            &r.render(&lit).unwrap().to_rgb8(),
+            &ashade::reference::rasterize(&lit),
+            2,
+            1,
+            0.01,
+        );
+    }
+    assert_clean(r);
+}

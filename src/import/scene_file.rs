@@ -135,6 +135,7 @@ struct MaterialFile {
     color: Option<[f32; 3]>,
     specular: Option<[f32; 3]>,
     shininess: Option<f32>,
+    emissive: Option<[f32; 3]>,
     texture: Option<String>,
     gooch: Option<GoochFile>,
 }
@@ -493,6 +494,7 @@ impl Loader<'_> {
         material.color = m.color.unwrap_or(material.color);
         material.specular = m.specular.unwrap_or(material.specular);
         material.shininess = m.shininess.unwrap_or(material.shininess);
+        material.emissive = m.emissive.unwrap_or(material.emissive);
         if let Some(t) = &m.texture {
             // Named by the user: unreadable is an error, not a fallback.
             material.texture = Some(Arc::new(Texture::load(&self.policy.resolve(self.path, t)?)?));

@@ -202,7 +202,8 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
                     c *= sample_bilinear(t, uv);
                 }
             }
-            best = Some((hit.t, c.clamp(DVec3::ZERO, DVec3::ONE)));
+            let e = object.material.emissive.map(f64::from);
+            best = Some((hit.t, (c + DVec3::from_array(e)).clamp(DVec3::ZERO, DVec3::ONE)));
         }
         best.map(|(_, c)| c)
     };

@@ -250,7 +250,7 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
             c *= sample_bilinear(t, st);
         }
     }
-    c.clamp(DVec3::ZERO, DVec3::ONE)
+    (c + v3(object.material.emissive)).clamp(DVec3::ZERO, DVec3::ONE)
 }
 
 /// An image computed on the CPU in f64.

@@ -352,6 +352,8 @@ pub(crate) struct DrawUniforms {
     eye: [f32; 4],
     /// rgb: the share of the highlight colour a vertex colour scales.
     metal_tint: [f32; 4],
+    /// rgb: the emissive colour, added before the clamp.
+    emissive: [f32; 4],
     /// x: the object's index in the scene, the id pass's value.
     ids: [u32; 4],
 }
@@ -449,6 +451,7 @@ impl DrawUniforms {
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
             eye: cam.eye_vector(true).as_vec4().to_array(),
             metal_tint: rgb1(m.metal_tint, 0.0),
+            emissive: rgb1(m.emissive, 0.0),
             ids: [index as u32, 0, 0, 0],
         })
     }

@@ -257,6 +257,9 @@ pub struct Material {
     /// is its base colour, which COLOR_0 multiplies, so with tint t the highlight colour is
     /// specular + metal_tint · (t − 1). 0 for every material but a glTF metallic one.
     pub metal_tint: [f32; 3],
+    /// Light the surface gives off itself, added to its shaded (and textured) colour before
+    /// the clamp: glTF's `emissiveFactor` × `KHR_materials_emissive_strength`. 0 by default.
+    pub emissive: [f32; 3],
 }
 
 impl Default for Material {
@@ -269,6 +272,7 @@ impl Default for Material {
             texture: None,
             alpha_cutoff: None,
             metal_tint: [0.0; 3],
+            emissive: [0.0; 3],
         }
     }
 }
@@ -656,6 +660,7 @@ impl Scene {
             }
             colour(&format!("{}: material color", o.mesh.name), o.material.color)?;
             colour(&format!("{}: material specular", o.mesh.name), o.material.specular)?;
+            colour(&format!("{}: material emissive", o.mesh.name), o.material.emissive)?;
             if o.shading.textured {
                 if o.mesh.texcoords.is_none() {
                     return Err(Error::Mesh {

@@ -40,6 +40,7 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
         // F0 = mix(0.04, baseColor · COLOR_0, metallic): COLOR_0 scales the metal's share.
         metal_tint: base.map(|c| c * metallic),
         shininess: shininess(pbr.roughness_factor()),
+        emissive: m.emissive_factor().map(|e| e * m.emissive_strength().unwrap_or(1.0)),
         ..Material::default()
     };
     let mut preset = Preset::BlinnPhong;
@@ -110,6 +111,9 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
     }
     if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() || m.normal_texture().is_some() {
         note("metallic-roughness and normal textures are not applied");
+    }
+    if m.occlusion_texture().is_some() || m.emissive_texture().is_some() {
+        note("occlusion and emissive textures are not applied (emissiveFactor is)");
     }
     out
 }

@@ -30,11 +30,12 @@ use crate::{Error, Result};
 use accessor::{read_floats, read_indices};
 
 /// The extensions a file may require: those read here.
-pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 7] = [
     "KHR_mesh_quantization",
     "KHR_texture_transform",
     "KHR_lights_punctual",
     "KHR_materials_unlit",
+    "KHR_materials_emissive_strength",
     "EXT_meshopt_compression",
     "EXT_texture_webp",
 ];
@@ -48,7 +49,7 @@ const CONVERT: [(&str, &str); 2] = [
     ),
     (
         "KHR_texture_basisu",
-        "decompress its KTX2 textures with `gltf-transform ktxdecompress IN OUT`",
+        "decompress its KTX2 textures with `gltf-transform ktxdecompress IN OUT` (with KTX-Software installed)",
     ),
 ];
 
