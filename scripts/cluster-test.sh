@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make cluster-test: deploy/slurm.sbatch, unchanged, on a live single-node Slurm cluster that
 # this script starts and stops itself (munged, slurmctld, slurmd as child processes, their
-# configuration, state and logs in one temporary folder; no systemd, nothing in /etc).
+# configuration, state and logs in one temporary folder; no systemd, and the packages' own
+# configuration and services in /etc are not used). It runs as root, as CI does.
 #
 #  1. A 4-task array over a manifest of 48 items (good, failing, missing assets): every item
 #     recorded once, the merged outputs byte-identical to an unsharded `ashade batch`, the
@@ -16,6 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+[ "$(id -u)" -eq 0 ] || { echo "cluster-test: run as root (Slurm's daemons run as root here)" >&2; exit 1; }
 bash scripts/setup.sh slurm-wlm munge
 bin="${CARGO_TARGET_DIR:-$HOME/.cache/ashade/target}/debug"
 [ -x "$bin/ashade" ] || { echo "cluster-test: no $bin/ashade (make cluster-test builds it)" >&2; exit 1; }
@@ -24,7 +26,15 @@ export PATH="$bin:$PATH"
 work=$(mktemp -d /tmp/ashade-cluster.XXXXXX)
 pids=()
 stop() {
-    # Children first: the jobs' steps, then slurmd, slurmctld, munged, each by its pid.
+    # The jobs first, so that no step outlives its slurmd; then slurmd, slurmctld and munged,
+    # each by its pid.
+    if [ ${#pids[@]} -ge 3 ]; then
+        scancel --full --quiet --user=root 2>/dev/null || true
+        for _ in $(seq 100); do
+            [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break
+            sleep 0.2
+        done
+    fi
     for ((i = ${#pids[@]} - 1; i >= 0; i--)); do
         kill "${pids[i]}" 2>/dev/null || true
         wait "${pids[i]}" 2>/dev/null || true
@@ -54,7 +64,8 @@ for _ in $(seq 50); do [ -S "$work/munge/socket" ] && break; sleep 0.1; done
 
 node=$(hostname -s)
 cpus=$(nproc)
-# Ports from the ephemeral range this run is alone on (two runs at once would need others).
+# Fixed ports, away from the defaults (6817, 6818) a system Slurm would hold; two runs at
+# once would need others.
 ctl_port=${ASHADE_SLURMCTLD_PORT:-16817}
 d_port=${ASHADE_SLURMD_PORT:-16818}
 export SLURM_CONF="$work/slurm.conf"
@@ -156,11 +167,15 @@ mkdir -p "$work/serial"
 cp "$data"/{teapot.obj,bad.obj,m.jsonl} "$work/serial/"
 ashade batch "$work/serial/m.jsonl" --out "$work/serial/out" -q && code=0 || code=$?
 [ "$code" -eq 4 ] || fail "the unsharded batch exits $code, not 4"
+python3 -c "import json,sys; [print(o) for l in open(sys.argv[1]) for o in json.loads(l).get('outputs', [])]" \
+    "$data/out/records.jsonl" > "$work/outputs.txt"
 compared=0
 while read -r o; do
     cmp -s "$data/out/$o" "$work/serial/out/$o" || fail "$o differs from the unsharded run's"
     compared=$((compared + 1))
-done < <(python3 -c "import json,sys; [print(o) for l in open(sys.argv[1]) for o in json.loads(l).get('outputs', [])]" "$data/out/records.jsonl")
+done < "$work/outputs.txt"
+# 40 good items × 2 modes × 1, 2 or 3 views each.
+[ "$compared" -eq 144 ] || fail "$compared outputs compared, not 144"
 echo "cluster-test: $compared outputs byte-identical to an unsharded ashade batch"
 
 # Cancel a running task midway, requeue it, and check it resumes rather than redoes.
@@ -207,8 +222,8 @@ EOF
 echo "cluster-test: $before items finished before the cancel were not rendered again"
 
 stop
-if pgrep -f slurm >/dev/null; then
-    pgrep -af slurm >&2
-    fail "a Slurm process outlived the test"
+if pgrep -f "slurm|$work" >/dev/null; then
+    pgrep -af "slurm|$work" >&2
+    fail "a process of the test outlived it"
 fi
 echo "cluster-test: every daemon stopped; passed"

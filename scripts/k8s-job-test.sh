@@ -14,6 +14,7 @@ job=deploy/k8s-indexed-job.yaml
 echo "k8s-job-test: $job is a valid batch/v1 Job ($("$venv/bin/kubernetes-validate" --version))"
 
 bin="${CARGO_TARGET_DIR:-$HOME/.cache/ashade/target}/debug"
+[ -x "$bin/ashade" ] || { echo "k8s-job-test: no $bin/ashade (make cluster-test builds it)" >&2; exit 1; }
 export PATH="$bin:$PATH"
 data=$(mktemp -d /tmp/ashade-k8s.XXXXXX)
 trap 'rm -rf "$data"' EXIT
@@ -34,7 +35,8 @@ spec = job["spec"]
 container = spec["template"]["spec"]["containers"][0]
 mount = container["volumeMounts"][0]["mountPath"]
 env = " ".join(f"{e['name']}={shlex.quote(e['value'])}" for e in container.get("env", []))
-command = " ".join(shlex.quote(c.replace(mount, sys.argv[2])) for c in container["command"])
+# The volume's paths, and only those, point at the local folder.
+command = " ".join(shlex.quote(c.replace(mount + "/", sys.argv[2] + "/")) for c in container["command"])
 for index in range(spec["completions"]):
     print(f"JOB_COMPLETION_INDEX={index} {env} {command}")
 print(f"# {spec['completions']}")
@@ -43,7 +45,7 @@ completions=$(sed -n 's/^# //p' "$data/pods.sh")
 failed=0
 while read -r pod; do
     [[ $pod == \#* ]] && continue
-    env -u SLURM_ARRAY_TASK_ID bash -c "$pod" >>"$data/pods.log" 2>&1 || failed=$((failed + 1))
+    env -u SLURM_ARRAY_TASK_ID bash -c "$pod" </dev/null >>"$data/pods.log" 2>&1 || failed=$((failed + 1))
 done < "$data/pods.sh"
 said=$(grep -c "from the Kubernetes Indexed Job" "$data/pods.log" || true)
 if [ "$failed" -ne 0 ] || [ "$said" -ne "$completions" ]; then

@@ -402,7 +402,7 @@ fn merge_refuses_an_item_twice_and_bad_lines_and_patterns_are_named() {
     assert!(err.contains("line 2") && err.contains("teapot"), "{err}");
     let (code, err) = refused("field.jsonl", &[r#"{"asset": "teapot.obj", "view": 3}"#]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("line 1") && err.contains("view"), "{err}");
+    assert!(err.contains("line 1") && err.contains("unknown field `view`"), "{err}");
     assert!(!dir.join("x").exists(), "a refused manifest started");
     let dir = folder(
         "batch-placeholder",

@@ -1713,6 +1713,15 @@ fn an_accessor_without_a_buffer_view_reads_as_zeros_with_its_sparse_values() {
     assert_eq!(p, vec![[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.5, 0.0, 0.0]]);
     let colours = s.objects[0].mesh.colors.clone().expect("COLOR_0 is read");
     assert!(colours.iter().all(|c| *c == [0.0; 3]), "{colours:?}");
+    // No bytes bound such an accessor's count: a huge one is refused, not allocated.
+    doc["accessors"][3]["count"] = json!(1u64 << 28);
+    let e = Scene::from_gltf(&write(&dir, "huge-zeros.gltf", &doc))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("accessors[3].count") && e.contains("without a bufferView"),
+        "{e}"
+    );
 }
 
 /// `EXT_texture_webp` is read (the `image` crate's WebP decoder), its image drawn over the
@@ -1777,15 +1786,39 @@ fn webp_is_read_and_draco_and_basisu_fall_back_or_say_what_to_run() {
         e.contains("extensionsRequired") && e.contains("gltf-transform meshopt"),
         "{e}"
     );
+    // Only used: the primitive carries the extension and its uncompressed fallback.
     draco["extensionsRequired"] = json!([]);
+    draco["meshes"][0]["primitives"][0]["extensions"] =
+        json!({"KHR_draco_mesh_compression": {"bufferView": png, "attributes": {"POSITION": 0}}});
     let s = Scene::from_gltf(&write(&dir, "draco-used.gltf", &draco)).unwrap();
-    assert_eq!(s.objects.len(), 1, "the uncompressed primitive is drawn");
+    assert_eq!(
+        s.objects[0].mesh.positions.len(),
+        3,
+        "the uncompressed fallback is drawn"
+    );
     assert!(
         s.warnings
             .iter()
             .any(|w| w.contains("KHR_draco_mesh_compression is used but not decoded")),
         "{:?}",
         s.warnings
+    );
+    // A Draco primitive whose accessors hold no data of their own has nothing to fall back on.
+    let position = draco["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
+    draco["accessors"][position]
+        .as_object_mut()
+        .unwrap()
+        .remove("bufferView");
+    let e = Scene::from_gltf(&write(&dir, "draco-empty.gltf", &draco))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("meshes[0].primitives[0]")
+            && e.contains("no uncompressed fallback")
+            && e.contains("gltf-transform meshopt"),
+        "{e}"
     );
 }
 
@@ -1854,4 +1887,39 @@ fn the_emissive_colour_is_added_in_every_mode() {
         );
     }
     assert_clean(r);
+}
+
+/// Node order is depth first, each node before its children and siblings as listed, for
+/// objects, cameras and lights alike: roots [2, 0], node 2's children [3, 1].
+#[test]
+fn node_order_is_depth_first_with_siblings_as_listed() {
+    let dir = out_dir("gltf-rule-order");
+    let mut b = Builder::new();
+    let primitive = triangle(&mut b);
+    let node = |x: f64, extra: Value| merged(json!({"mesh": 0, "translation": [x, 0.0, 0.0]}), extra);
+    let light = |k: usize| json!({"extensions": {"KHR_lights_punctual": {"light": k}}});
+    let doc = b.document(json!({
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": (1..=4)
+            .map(|k| json!({"type": "point", "intensity": k as f64})).collect::<Vec<_>>()}},
+        "cameras": (0..4).map(|_| json!({"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}))
+            .collect::<Vec<_>>(),
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": [
+            node(0.0, merged(light(0), json!({"camera": 0}))),
+            node(1.0, merged(light(1), json!({"camera": 1}))),
+            node(2.0, merged(light(2), json!({"camera": 2, "children": [3, 1]}))),
+            node(3.0, merged(light(3), json!({"camera": 3}))),
+        ],
+        "scenes": [{"nodes": [2, 0]}],
+    }));
+    let s = Scene::from_gltf(&write(&dir, "order.gltf", &doc)).unwrap();
+    // Nodes 2, 3, 1, 0: node k sits at x = k (a child's x adds its parent's 2).
+    let xs: Vec<f64> = s.objects.iter().map(|o| o.transform.w_axis.x).collect();
+    assert_eq!(xs, [2.0, 5.0, 3.0, 0.0]);
+    let eyes: Vec<f64> = s.cameras.iter().map(|c| c.1.eye.x).collect();
+    assert_eq!(eyes, [2.0, 5.0, 3.0, 0.0]);
+    // Node k holds light k, whose intensity is k + 1.
+    let intensities: Vec<f32> = s.lights.iter().map(|l| l.color()[0]).collect();
+    assert_eq!(intensities, [3.0, 4.0, 2.0, 1.0]);
 }

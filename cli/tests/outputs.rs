@@ -572,6 +572,7 @@ fn multisampled_passes_resolve_normal_and_take_one_samples_id_and_depth() {
 #[test]
 fn toml_intrinsics_go_together_and_scale_with_the_size() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("toml-intrinsics");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene = |k: f64, size: u32, lens: &str| {
         let lens = if lens.is_empty() {

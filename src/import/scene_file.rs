@@ -409,14 +409,8 @@ impl Loader<'_> {
             None => {
                 let (m, mtl) = match &source {
                     MeshSource::File(p) => {
-                        let loaded = mesh::load_obj(
-                            p,
-                            &mesh::ObjOptions {
-                                reorder: None,
-                                policy: Some(self.policy.clone()),
-                            },
-                        )
-                        .map_err(|e| self.at(o.mesh.span(), format!("{which}: {e}")))?;
+                        let loaded = mesh::load_obj(p, &mesh::ObjOptions::within(self.policy))
+                            .map_err(|e| self.at(o.mesh.span(), format!("{which}: {e}")))?;
                         warnings.extend(loaded.warnings);
                         if let Some(mtl) = &loaded.material {
                             apply_mtl(&mut material, mtl, p, self.policy, warnings)?;

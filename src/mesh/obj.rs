@@ -152,6 +152,16 @@ pub struct ObjOptions {
     pub policy: Option<PathPolicy>,
 }
 
+impl ObjOptions {
+    /// Reordered by default, its files resolved under `policy`.
+    pub fn within(policy: &PathPolicy) -> ObjOptions {
+        ObjOptions {
+            reorder: None,
+            policy: Some(policy.clone()),
+        }
+    }
+}
+
 /// Meshes at least this large are reordered by default: below it the reorder bought nothing
 /// measurable (`ashade-lab mesh-order`, docs/bench/mesh-order.md).
 pub const REORDER_FROM_TRIANGLES: usize = 20_000;

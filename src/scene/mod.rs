@@ -459,13 +459,7 @@ impl Scene {
             mesh,
             material: mtl,
             warnings,
-        } = mesh::load_obj(
-            path,
-            &mesh::ObjOptions {
-                reorder: None,
-                policy: Some(policy.clone()),
-            },
-        )?;
+        } = mesh::load_obj(path, &mesh::ObjOptions::within(policy))?;
         let (lo, hi) = mesh.bounds();
         scene.camera = Camera::framing(lo, hi, 45.0, scene.aspect());
         let mut object = Object::new(Arc::new(mesh), MeshSource::File(path.to_path_buf()));

@@ -10,6 +10,10 @@ use crate::Result;
 /// More elements than this in one accessor are refused before anything is allocated.
 const MAX_ELEMENTS: usize = 1 << 28;
 
+/// An accessor without a view holds no bytes to bound its count, so its zeros are capped
+/// apart: as many as the largest meshes' vertices, not a file's worth of allocation.
+const MAX_ZEROS: usize = 1 << 22;
+
 /// The bytes of buffer view `view` (checked against its buffer), decoded if compressed.
 pub(super) fn view_bytes<'a>(src: &'a Source, view: &gltf::buffer::View, at: &str) -> Result<&'a [u8]> {
     let buffer = match &src.decoded[view.index()] {
@@ -140,6 +144,13 @@ fn read(src: &Source, a: &gltf::Accessor, at: &str, width: usize) -> Result<Vec<
             let bytes = view_bytes(src, &view, at)?;
             let stride = view.stride().unwrap_or(size_of(t) * width);
             strided(src, at, bytes, (a.offset(), stride, count), (t, width, a.normalized()))?
+        }
+        None if count > MAX_ZEROS => {
+            return Err(located(
+                src.path,
+                &format!("accessors[{}].count", a.index()),
+                format!("{count} elements without a bufferView (at most {MAX_ZEROS} zeros are read)"),
+            ))
         }
         None => vec![0.0; count * width],
     };

@@ -162,14 +162,15 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         Some(s) => s.nodes().collect(),
         None => document.nodes().collect(),
     };
-    let mut cameras: Vec<(usize, (String, Camera))> = Vec::new();
-    let mut lights: Vec<(usize, Light)> = Vec::new();
+    // Cameras, lights and objects, each in node order: the traversal's (see the stack).
+    let mut cameras: Vec<(String, Camera)> = Vec::new();
+    let mut lights: Vec<Light> = Vec::new();
     // Per object, the nodes from its root down (for animations).
     let mut paths: Vec<Vec<usize>> = Vec::new();
     // A node has one parent at most, so reaching one twice means a cycle (or two parents).
     let mut reached = vec![false; document.nodes().len()];
-    // Depth first, each node before its children and in the order they are listed (the
-    // stack holds them reversed): objects, and so ids, in node order.
+    // Node order: depth first, each node before its children, siblings in the order they are
+    // listed (the stack holds them reversed). Objects (and so ids), cameras and lights.
     let mut stack: Vec<(gltf::Node, DMat4, Vec<usize>)> = roots
         .into_iter()
         .rev()
@@ -193,13 +194,13 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             ));
         }
         if let Some(c) = node.camera() {
-            cameras.push((node.index(), camera(path, &c, world)?));
+            cameras.push(camera(path, &c, world)?);
         }
         if let Some(l) = node.light() {
             let at = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
             let light = light(&l, world);
             light.validate().map_err(|e| located(path, &at, e))?;
-            lights.push((node.index(), light));
+            lights.push(light);
         }
         if let Some(m) = node.mesh() {
             // The node's morph weights, else the mesh's, else none (and none where no
@@ -276,14 +277,12 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         ));
     }
     scene.animation = scene.animations.first().cloned();
-    // The file's cameras in node order; the first views the scene.
-    cameras.sort_by_key(|c| c.0);
-    scene.cameras = cameras.into_iter().map(|c| c.1).collect();
+    // The first camera views the scene.
+    scene.cameras = cameras;
     if let Some((_, c)) = scene.cameras.first() {
         scene.camera = *c;
     }
-    // The file's lights in node order replace the canonical scene's; the ambient term stays.
-    lights.sort_by_key(|l| l.0);
+    // The file's lights replace the canonical scene's; the ambient term stays.
     if lights.len() > MAX_LIGHTS {
         scene.warnings.push(format!(
             "{}: {} lights are placed; the first {MAX_LIGHTS} in node order are drawn",
@@ -292,7 +291,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         ));
     }
     if !lights.is_empty() {
-        scene.lights = lights.into_iter().take(MAX_LIGHTS).map(|l| l.1).collect();
+        scene.lights = lights.into_iter().take(MAX_LIGHTS).collect();
     }
     scene.validate()?;
     Ok(scene)
@@ -392,6 +391,19 @@ fn read_mesh(
         let position = p
             .get(&gltf::Semantic::Positions)
             .ok_or_else(|| located(src.path, &attr("POSITION"), "missing"))?;
+        // A Draco primitive's fallback is its accessors' own data: without a view they hold
+        // nothing but the compressed stream, which is not decoded here.
+        if p.extension_value("KHR_draco_mesh_compression").is_some() && position.view().is_none() {
+            let advice = CONVERT
+                .iter()
+                .find(|c| c.0 == "KHR_draco_mesh_compression")
+                .map_or("", |c| c.1);
+            return Err(located(
+                src.path,
+                &at,
+                format!("KHR_draco_mesh_compression with no uncompressed fallback: {advice}"),
+            ));
+        }
         let mut positions = read_floats::<3>(src, &position, &attr("POSITION"))?;
         let n = positions.len();
         let same_length = |v: &Vec<[f32; 3]>, name: &str| -> Result<()> {
