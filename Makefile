@@ -46,8 +46,10 @@ check-fresh: deps
 
 # deploy/slurm.sbatch on a single-node Slurm cluster it starts and stops, and
 # deploy/k8s-indexed-job.yaml validated and run as its pods would (a few minutes).
+# The binary is the test build's (its fault hooks stay off), so after `make test` nothing
+# is compiled again.
 cluster-test: deps
-	@bash scripts/build.sh
+	@bash scripts/build.sh $(TEST_FEATURES)
 	@bash scripts/k8s-job-test.sh
 	@bash scripts/cluster-test.sh
 
