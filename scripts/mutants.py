@@ -8,9 +8,10 @@ when any mutation survives.
 
     python3 scripts/mutants.py            # all mutations (about 90 minutes on 2 cores)
     python3 scripts/mutants.py --doors    # the doors' rules alone (about 45 minutes)
+    python3 scripts/mutants.py --shading  # the shading, culling, budget and framing rows alone
     python3 scripts/mutants.py ambient    # those whose name contains 'ambient' (no table)
 
-A full run rewrites both of the table's sections, `--doors` its own.
+A full run rewrites both of the table's sections, `--doors` and `--shading` their own.
 """
 import datetime
 import os
@@ -293,7 +294,7 @@ def write_sections(new):
 
 def main():
     args = sys.argv[1:]
-    doors_only = "--doors" in args
+    doors_only, shading_only = "--doors" in args, "--shading" in args
     pick = next((a for a in args if not a.startswith("--")), "")
     rows, door_rows = [], []
     for name, edits in ([] if doors_only else MUTATIONS):
@@ -304,7 +305,7 @@ def main():
             ok = caught(by_conform if side == "shaders" else by_tests)
             rows.append((name, side, by_conform or "-", by_tests, ok))
             print(f"{name}: conform: {by_conform or '-'}; tests: {by_tests}", flush=True)
-    for group, name, edits, *own in DOORS:
+    for group, name, edits, *own in ([] if shading_only else DOORS):
         if pick in name or pick in group:
             _, by_tests = run(name, edits, own[0] if own else SUITE_SETS[group.split()[0]])
             door_rows.append((group, name, by_tests, caught(by_tests)))
