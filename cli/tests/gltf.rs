@@ -143,6 +143,13 @@ fn write(dir: &Path, name: &str, doc: &Value) -> PathBuf {
     p
 }
 
+/// `image` encoded as `format` (PNG or WebP), for a glTF image's bytes.
+fn encoded(image: image::RgbaImage, format: image::ImageFormat) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    image.write_to(&mut std::io::Cursor::new(&mut bytes), format).unwrap();
+    bytes
+}
+
 /// The mesh as OBJ text, one `v`/`vn` per vertex and faces in the same order.
 fn obj_text(m: &ashade::mesh::Mesh) -> String {
     let mut s = String::new();
@@ -709,10 +716,10 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
         uv(&mut b, &[[9.0, 9.0]; 3]),
         uv(&mut b, &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
     );
-    let mut png = Vec::new();
-    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .unwrap();
+    let png = encoded(
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255])),
+        image::ImageFormat::Png,
+    );
     let image = b.view(&png);
     let transform =
         json!({"offset": [0.5, 0.25], "rotation": std::f64::consts::FRAC_PI_2, "scale": [2.0, 3.0], "texCoord": 1});
@@ -917,10 +924,10 @@ fn an_alpha_mask_discards_what_the_reference_discards() {
     let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
     // Texels: alpha 0 on the left, 255 on the right; bilinear with repeat, alpha ≥ 0.5 for
     // u in [0.5, 1]: the right half stays.
-    let mut png = Vec::new();
-    image::RgbaImage::from_fn(2, 1, |x, _| image::Rgba([220, 180, 40, if x == 0 { 0 } else { 255 }]))
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .unwrap();
+    let png = encoded(
+        image::RgbaImage::from_fn(2, 1, |x, _| image::Rgba([220, 180, 40, if x == 0 { 0 } else { 255 }])),
+        image::ImageFormat::Png,
+    );
     let image = b.view(&png);
     let doc = b.document(json!({
         "images": [{"bufferView": image, "mimeType": "image/png"}],
@@ -1447,10 +1454,10 @@ fn sampler_wrap_codes_map_one_to_one() {
     let dir = out_dir("gltf-rule-samplers");
     let mut b = Builder::new();
     let primitive = triangle(&mut b);
-    let mut png = Vec::new();
-    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .unwrap();
+    let png = encoded(
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255])),
+        image::ImageFormat::Png,
+    );
     let image = b.view(&png);
     let codes = [(10497, 33071), (33648, 10497), (33071, 33648)];
     let doc = b.document(json!({
@@ -1587,10 +1594,10 @@ fn a_base_colour_factor_scales_its_texture_in_linear_light() {
     let dir = out_dir("gltf-rule-factor");
     let mut b = Builder::new();
     let primitive = triangle(&mut b);
-    let mut png = Vec::new();
-    image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 200, 10, 255]))
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .unwrap();
+    let png = encoded(
+        image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 200, 10, 255])),
+        image::ImageFormat::Png,
+    );
     let image = b.view(&png);
     let doc = b.document(json!({
         "images": [{"bufferView": image, "mimeType": "image/png"}],
@@ -1733,15 +1740,9 @@ fn webp_is_read_and_draco_and_basisu_fall_back_or_say_what_to_run() {
     let dir = out_dir("gltf-rule-extensions");
     let mut b = Builder::new();
     let primitive = triangle(&mut b);
-    let encoded = |format: image::ImageFormat, rgba: [u8; 4]| {
-        let mut bytes = Vec::new();
-        image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba))
-            .write_to(&mut std::io::Cursor::new(&mut bytes), format)
-            .unwrap();
-        bytes
-    };
-    let png = b.view(&encoded(image::ImageFormat::Png, [10, 20, 30, 255]));
-    let webp = b.view(&encoded(image::ImageFormat::WebP, [200, 100, 50, 255]));
+    let texels = |rgba: [u8; 4]| image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba));
+    let png = b.view(&encoded(texels([10, 20, 30, 255]), image::ImageFormat::Png));
+    let webp = b.view(&encoded(texels([200, 100, 50, 255]), image::ImageFormat::WebP));
     let doc = |extension: &str, required: bool| {
         let mut d = b.document(json!({
             "extensionsUsed": [extension],
