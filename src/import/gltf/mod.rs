@@ -53,6 +53,11 @@ const CONVERT: [(&str, &str); 2] = [
     ),
 ];
 
+/// What makes a file compressed with `ext` readable, if ashade knows.
+fn convert_advice(ext: &str) -> Option<&'static str> {
+    CONVERT.iter().find(|c| c.0 == ext).map(|c| c.1)
+}
+
 /// The error for `what` in `path`'s JSON at `at`.
 pub(crate) fn located(path: &Path, at: &str, what: impl std::fmt::Display) -> Error {
     Error::Scene {
@@ -90,7 +95,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         .extensions_required()
         .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
     {
-        let advice = CONVERT.iter().find(|c| c.0 == ext).map(|c| format!("{}; ", c.1));
+        let advice = convert_advice(ext).map(|a| format!("{a}; "));
         return Err(located(
             path,
             "extensionsRequired",
@@ -394,10 +399,7 @@ fn read_mesh(
         // A Draco primitive's fallback is its accessors' own data: without a view they hold
         // nothing but the compressed stream, which is not decoded here.
         if p.extension_value("KHR_draco_mesh_compression").is_some() && position.view().is_none() {
-            let advice = CONVERT
-                .iter()
-                .find(|c| c.0 == "KHR_draco_mesh_compression")
-                .map_or("", |c| c.1);
+            let advice = convert_advice("KHR_draco_mesh_compression").unwrap_or_default();
             return Err(located(
                 src.path,
                 &at,
