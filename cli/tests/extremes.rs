@@ -713,6 +713,7 @@ fn case_23_interpolated_normals_that_cancel_make_no_nan() {
         normals,
         texcoords: None,
         colors: None,
+        tangents: None,
         indices: vec![0, 1, 2],
         known_closure: None,
     };

@@ -12,6 +12,7 @@
 mod adjacency;
 mod obj;
 mod procedural;
+mod tangents;
 mod topology;
 
 pub use adjacency::{edges, Adjacency, Edge, Traversal};
@@ -45,6 +46,10 @@ pub struct Mesh {
     /// Linear RGB per position that multiplies the material's c_r (glTF's `COLOR_0`), when
     /// the mesh has them.
     pub colors: Option<Vec<[f32; 3]>>,
+    /// Tangents for a normal map, one per position, when the mesh has them: xyz the unit
+    /// direction of increasing u, w = ±1 the bitangent's sign, B = w (N × T) (glTF's
+    /// `TANGENT`, or [`Mesh::generate_tangents`]).
+    pub tangents: Option<Vec<[f32; 4]>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// How the mesh closes, where whoever built it knows (the procedural meshes, by
@@ -105,6 +110,7 @@ impl Mesh {
             normals,
             texcoords,
             colors: None,
+            tangents: None,
             indices,
             known_closure: None,
         }
@@ -172,6 +178,7 @@ impl Mesh {
         self.normals = order.iter().map(|&i| self.normals[i]).collect();
         self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
         self.colors = self.colors.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
+        self.tangents = self.tangents.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
         for i in &mut self.indices {
             *i = remap[*i as usize];
         }
@@ -224,6 +231,7 @@ impl Mesh {
             normals: corners().map(|i| self.normals[i]).collect(),
             texcoords: self.texcoords.as_ref().map(|t| corners().map(|i| t[i]).collect()),
             colors: self.colors.as_ref().map(|c| corners().map(|i| c[i]).collect()),
+            tangents: self.tangents.as_ref().map(|t| corners().map(|i| t[i]).collect()),
             indices: (0..self.indices.len() as u32).collect(),
             known_closure: None,
         }
@@ -252,6 +260,10 @@ impl Mesh {
             h.write_usize(c.len());
             h.write(bytemuck::cast_slice(c));
         }
+        if let Some(t) = &self.tangents {
+            h.write_usize(t.len());
+            h.write(bytemuck::cast_slice(t));
+        }
         h.finish()
     }
 
@@ -275,6 +287,7 @@ impl Mesh {
         if self.normals.len() != n
             || self.texcoords.as_ref().is_some_and(|t| t.len() != n)
             || self.colors.as_ref().is_some_and(|c| c.len() != n)
+            || self.tangents.as_ref().is_some_and(|t| t.len() != n)
         {
             return Err(err("attribute arrays differ in length".into()));
         }
@@ -301,6 +314,12 @@ impl Mesh {
         if let Some(c) = &self.colors {
             if let Some(i) = c.iter().position(|c| c.iter().any(|x| !(x.is_finite() && *x >= 0.0))) {
                 return Err(err(format!("vertex {i} has a colour {:?} outside [0, ∞)", c[i])));
+            }
+        }
+        if let Some(t) = &self.tangents {
+            if let Some(i) = t.iter().position(|t| !tangents::usable(*t)) {
+                let message = format!("vertex {i} has a tangent {:?}: not unit xyz with w = ±1", t[i]);
+                return Err(err(message));
             }
         }
         Ok(())
@@ -405,6 +424,7 @@ mod tests {
             normals: vec![[0.0, 0.0, 1.0]; 3],
             texcoords: None,
             colors: None,
+            tangents: None,
             indices: vec![0, 1, 2],
             known_closure: None,
         };

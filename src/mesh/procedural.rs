@@ -79,6 +79,7 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
             normals,
             texcoords: Some(texcoords),
             colors: None,
+            tangents: None,
             indices,
             known_closure: None,
         },
@@ -107,6 +108,7 @@ pub fn torus(segments: u32) -> Result<Mesh> {
         name: format!("torus({segments} segments)"),
         texcoords: Some(Vec::new()),
         colors: None,
+        tangents: None,
         ..Mesh::default()
     };
     for i in 0..=around {
@@ -152,6 +154,7 @@ pub fn cube() -> Mesh {
         name: "cube".into(),
         texcoords: Some(Vec::new()),
         colors: None,
+        tangents: None,
         ..Mesh::default()
     };
     for (f, (n, u, v)) in faces.iter().enumerate() {
@@ -212,6 +215,7 @@ pub fn plane() -> Mesh {
         normals: vec![[0., 1., 0.]; 4],
         texcoords: Some(vec![[0., 1.], [1., 1.], [1., 0.], [0., 0.]]),
         colors: None,
+        tangents: None,
         indices: vec![0, 1, 2, 0, 2, 3],
         known_closure: None,
     }

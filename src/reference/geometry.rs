@@ -263,6 +263,7 @@ mod tests {
             normals: vec![[0.0, 0.0, 1.0]; 4],
             texcoords: None,
             colors: None,
+            tangents: None,
             indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
             known_closure: None,
         };
