@@ -38,6 +38,13 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("mesh.frag", "mesh-vertex-sample", &["VERTEX_COLOR", "PER_SAMPLE"]),
     ("mesh.frag", "mesh-vertex-uv-sample", &["VERTEX_COLOR", "TEXCOORDS", "PER_SAMPLE"]),
     ("mesh.frag", "mesh-face-uv-sample", &["FACE_DATA", "TEXCOORDS", "PER_SAMPLE"]),
+    // A normal map, lit per pixel only: with and without the base colour texture.
+    ("mesh.vert", "mesh-nmap", &["NORMAL_MAP"]),
+    ("mesh.vert", "mesh-uv-nmap", &["TEXCOORDS", "NORMAL_MAP"]),
+    ("mesh.frag", "mesh-nmap", &["NORMAL_MAP"]),
+    ("mesh.frag", "mesh-uv-nmap", &["TEXCOORDS", "NORMAL_MAP"]),
+    ("mesh.frag", "mesh-nmap-sample", &["NORMAL_MAP", "PER_SAMPLE"]),
+    ("mesh.frag", "mesh-uv-nmap-sample", &["TEXCOORDS", "NORMAL_MAP", "PER_SAMPLE"]),
 ];
 
 /// A variant shaded per sample: its inputs carry the `sample` qualifier, which GLSL has from

@@ -4,7 +4,8 @@
 // Variants: what changes the *interface* of a stage (which vertex attributes and varyings
 // exist, whether a sampler is bound) is chosen by build.rs with a macro: where lighting is
 // evaluated (FACE_DATA per face, VERTEX_COLOR per vertex, neither per pixel), FACE_POINT,
-// TEXCOORDS, VERTEX_ALBEDO (a colour per vertex multiplying c_r, glTF's COLOR_0). An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
+// TEXCOORDS, VERTEX_ALBEDO (a colour per vertex multiplying c_r, glTF's COLOR_0), NORMAL_MAP
+// (a tangent per vertex and a normal map, lit per pixel). An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
 // varying the fragments never read still costs the rasteriser its setup per triangle. What
 // changes only the *computation* (which model, how many lights) is a specialization constant,
 // so one SPIR-V serves many modes and each mode gets its own VkPipeline. A mode is never a
@@ -56,7 +57,8 @@ layout(std140, binding = 0) uniform Draw {
     vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
                        // the origin, (back, 0) for an orthographic view
     vec4 metalTint;    // rgb: the share of specular.rgb the vertex colour scales (a glTF metal)
-    vec4 emissive;     // rgb: light the surface gives off, added before the clamp
+    vec4 emissive;     // rgb: light the surface gives off, added before the clamp;
+                       // w: the normal map's scale (with NORMAL_MAP)
     uvec4 objectIds;   // x: the object's index in the scene (the id pass)
 };
 

@@ -1,4 +1,8 @@
 // The varyings of mesh.vert -> mesh.frag, declared once so both stages number them alike.
+// Texture coordinates reach the fragments for a texture, a normal map, or both.
+#if defined(TEXCOORDS) || defined(NORMAL_MAP)
+#define UV_COORDS
+#endif
 #ifdef VERTEX_STAGE
 #define VARYING out
 #elif defined(PER_SAMPLE)
@@ -23,8 +27,11 @@ VARYING vec3 FragPos;  // camera-relative world position
 #ifdef VERTEX_ALBEDO
 VARYING vec3 Albedo;   // the vertex colour, interpolated (shade()'s tint)
 #endif
+#ifdef NORMAL_MAP
+VARYING vec4 Tangent;  // xyz: the tangent, camera-relative world; w: the bitangent's sign
 #endif
-#ifdef TEXCOORDS
+#endif
+#ifdef UV_COORDS
 VARYING vec2 TexCoord;
 #endif
 #if defined(OUTPUT_PASSES) && defined(FACE_DATA)

@@ -10,6 +10,27 @@
 #ifdef TEXCOORDS
 layout(binding = 1) uniform sampler2D Texture0;
 #endif
+#ifdef NORMAL_MAP
+// A tangent-space normal map (linear RGB; render/program.rs binds it at 2).
+layout(binding = 2) uniform sampler2D NormalMap;
+
+// Unit normal `n` turned by the map's texel `rgb`: m = 2 rgb - 1, its x and y scaled by
+// emissive.w (glTF's normalTexture.scale), in the frame of the tangent made perpendicular
+// to n (Gram-Schmidt), the bitangent B = w (n x T) and n. A tangent along n (no frame) leaves
+// n as it is.
+vec3 perturbed(vec3 n, vec4 tangent, vec3 rgb) {
+    vec3 t = tangent.xyz - n * dot(n, tangent.xyz);
+    float len2 = dot(t, t);
+    if (len2 <= 1e-30) {
+        return n;
+    }
+    t *= inversesqrt(len2);
+    vec3 b = cross(n, t) * (tangent.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = rgb * 2.0 - 1.0;
+    m.xy *= emissive.w;
+    return safeNormalize(t * m.x + b * m.y + n * m.z, n);
+}
+#endif
 
 layout(location = 0) out vec4 color;
 #ifdef OUTPUT_PASSES
@@ -33,6 +54,9 @@ void main()
     // here, in uniform control flow; the rest of the fallback only where a normal has
     // cancelled. (cross(dFdx, dFdy) alone faces away: framebuffer y runs down.)
     vec3 geometric = cross(dFdx(FragPos), dFdy(FragPos));
+#ifdef NORMAL_MAP
+    vec3 mapped = texture(NormalMap, TexCoord).rgb; // sampled in uniform control flow too
+#endif
     float len2 = dot(Normal, Normal);
     vec3 n;
     if (len2 > 1e-30) {
@@ -41,6 +65,9 @@ void main()
         vec3 e = toEye(FragPos, vec3(0.0, 0.0, 1.0));
         n = safeNormalize(dot(geometric, e) < 0.0 ? -geometric : geometric, e);
     }
+#ifdef NORMAL_MAP
+    n = perturbed(n, Tangent, mapped);
+#endif
 #ifdef VERTEX_ALBEDO
     vec3 c = shade(n, FragPos, Albedo);
 #else

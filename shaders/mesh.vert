@@ -6,6 +6,7 @@
 // when the point matters (a point light, a highlight); without it, Lambert under distant
 // lights, the point is not used. TEXCOORDS: the mesh carries texture coordinates.
 // VERTEX_ALBEDO: it carries a colour per vertex, which multiplies c_r (see shade()).
+// NORMAL_MAP (lit per pixel only): texture coordinates and a tangent per vertex, for the map.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -17,12 +18,15 @@ layout(location = 1) in vec3 aNormal;
 #ifdef FACE_POINT
 layout(location = 2) in vec3 aFacePoint;
 #endif
-#ifdef TEXCOORDS
+#ifdef UV_COORDS
 layout(location = 3) in vec2 aTexCoord;
 #endif
 #ifdef VERTEX_ALBEDO
 // The vertex's colour; on a face's provoking vertex, the face's (the mean of its corners').
 layout(location = 4) in vec3 aAlbedo;
+#endif
+#ifdef NORMAL_MAP
+layout(location = 5) in vec4 aTangent;
 #endif
 
 // The unit vector an octahedral code e in [-1, 1]^2 stands for: the octahedron |x|+|y|+|z| = 1
@@ -41,7 +45,7 @@ void main()
     vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
     vec3 n = safeNormalize(mat3(normalMatrix) * objectNormal, vec3(0.0, 0.0, 1.0));
-#ifdef TEXCOORDS
+#ifdef UV_COORDS
     TexCoord = aTexCoord;
 #endif
 #ifdef VERTEX_ALBEDO
@@ -70,6 +74,13 @@ void main()
     Normal = n;
 #ifdef VERTEX_ALBEDO
     Albedo = aAlbedo;
+#endif
+#ifdef NORMAL_MAP
+    // A tangent lies in the surface: the model matrix carries it (normals take its inverse
+    // transpose). The fragments make it perpendicular to the normal again. A mirroring
+    // transform turns n x T against the carried bitangent: w takes the determinant's sign.
+    float mirrored = determinant(mat3(model)) < 0.0 ? -1.0 : 1.0;
+    Tangent = vec4(mat3(model) * aTangent.xyz, aTangent.w * mirrored);
 #endif
 #endif
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))

@@ -117,6 +117,42 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
     let plan = built_as_planned("vertex colours", &coloured, PrepareOptions::default());
     assert_eq!(plan.pipelines.len(), 2, "{plan}");
 
+    // A normal map: a tangent per vertex and the map's binding only in its own pipeline, with
+    // and without the base colour texture; the plain sphere beside it builds as before.
+    let mut bumpy = phong(sphere.clone());
+    let mut o = bumpy.objects[0].clone();
+    let mut mesh = (*o.mesh).clone();
+    assert!(mesh.generate_tangents());
+    o.mesh = Arc::new(mesh);
+    o.material.normal_map = Some(ashade::scene::NormalMap {
+        texture: ashade::scene::Texture::checker(),
+        scale: 1.0,
+        material: "test".into(),
+    });
+    bumpy.objects.push(o);
+    let plan = built_as_planned("normal map", &bumpy, PrepareOptions::default());
+    let [plain, mapped] = &plan.pipelines[..] else {
+        panic!("{plan}")
+    };
+    assert!(!plain.normal_mapped && !plain.attributes.contains(&"tangent"), "{plan}");
+    assert_eq!(
+        mapped.attributes,
+        ["position", "normal", "texcoord", "tangent"],
+        "{plan}"
+    );
+    assert_eq!((mapped.bytes_per_vertex, mapped.normal_mapped), (48, true), "{plan}");
+    assert_eq!(plan.descriptor_sets_per_slot, 3, "{plan}");
+    let mut textured = bumpy.clone();
+    textured.set_preset(ashade::shading::Preset::Textured);
+    let plan = built_as_planned("normal map and texture", &textured, PrepareOptions::default());
+    assert!(plan.to_string().contains("texture bound, normal map bound"), "{plan}");
+    // Lit per vertex, the map is not drawn: nothing is built for it.
+    let mut gouraud = bumpy.clone();
+    gouraud.set_preset(ashade::shading::Preset::Gouraud);
+    let plan = built_as_planned("normal map, Gouraud", &gouraud, PrepareOptions::default());
+    assert!(plan.pipelines.iter().all(|p| !p.normal_mapped), "{plan}");
+    assert_eq!(plan.descriptor_sets_per_slot, 2, "{plan}");
+
     // MSAA shaded per sample, with every output pass (multisampled depth from a fragment
     // output); then every pass at one sample (depth copied from the attachment).
     let every_pass = DrawOptions {

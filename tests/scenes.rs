@@ -73,7 +73,12 @@ fn the_full_scene_plans_every_mode_it_uses_and_nothing_more() {
     );
     // Texture coordinates only where textured; face data only where flat.
     for p in &plan.pipelines {
-        assert_eq!(p.attributes.contains(&"texcoord"), p.textured, "{}", p.name);
+        assert_eq!(
+            p.attributes.contains(&"texcoord"),
+            p.textured || p.normal_mapped,
+            "{}",
+            p.name
+        );
         assert_eq!(
             p.attributes.contains(&"face centroid"),
             p.name.starts_with("face"),

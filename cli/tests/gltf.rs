@@ -749,7 +749,7 @@ fn a_texture_reads_its_coordinate_set_through_its_transform_and_unread_features_
     assert_eq!(s.objects[0].shading, Preset::Textured.shading());
     let warned = s.warnings.join("\n");
     assert!(
-        warned.contains("normal textures"),
+        warned.contains("a normal texture on other texture coordinates than the base colour's is not applied"),
         "no warning names the normal texture: {warned}"
     );
     assert_eq!(s.warnings.len(), 1, "one warning: {warned}");
@@ -1923,4 +1923,206 @@ fn node_order_is_depth_first_with_siblings_as_listed() {
     // Node k holds light k, whose intensity is k + 1.
     let intensities: Vec<f32> = s.lights.iter().map(|l| l.color()[0]).collect();
     assert_eq!(intensities, [3.0, 4.0, 2.0, 1.0]);
+}
+
+/// A normal-mapped sphere (no TANGENT: MikkTSpace's), its map a smooth bump pattern read
+/// through a linear sampler, with and without a base colour texture: every mode lit per pixel
+/// matches the reference's perturbed normals, and the map moves more than 1,000 pixels
+/// against the same sphere without it. Gouraud and flat draw it smooth, and say so once,
+/// naming the material. A file's own TANGENT is read as given (normalised).
+#[test]
+fn a_normal_map_turns_the_per_pixel_normal_as_the_reference_does() {
+    let dir = out_dir("gltf-normal-map");
+    let sphere = ashade::mesh::uv_sphere(24).unwrap();
+    let bumps = image::RgbaImage::from_fn(64, 64, |x, y| {
+        let (u, v) = ((x as f64 + 0.5) / 64.0, (y as f64 + 0.5) / 64.0);
+        let tau = std::f64::consts::TAU;
+        let n = glam::DVec3::new(0.6 * (tau * 4.0 * u).sin(), 0.6 * (tau * 3.0 * v).cos(), 1.0).normalize();
+        let c = (n + 1.0) * 0.5 * 255.0;
+        image::Rgba([c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255])
+    });
+    let checker = image::RgbaImage::from_fn(8, 8, |x, y| match (x + y) % 2 {
+        0 => image::Rgba([230, 200, 120, 255]),
+        _ => image::Rgba([120, 160, 220, 255]),
+    });
+    let document = |normal: bool, base: bool, tangents: Option<&[[f32; 4]]>| {
+        let mut b = Builder::new();
+        let mut rest = mesh_json(&mut b, &sphere, [0.8, 0.7, 0.6]);
+        let floats = |v: &[f32]| -> Vec<u8> { v.iter().flat_map(|c| c.to_le_bytes()).collect() };
+        let uv: Vec<f32> = sphere.texcoords.as_ref().unwrap().iter().flatten().copied().collect();
+        let uv = b.accessor(&floats(&uv), 5126, "VEC2", sphere.positions.len(), json!({}));
+        rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+        if let Some(t) = tangents {
+            let flat: Vec<f32> = t.iter().flatten().copied().collect();
+            let t = b.accessor(&floats(&flat), 5126, "VEC4", t.len(), json!({}));
+            rest["meshes"][0]["primitives"][0]["attributes"]["TANGENT"] = json!(t);
+        }
+        let images = [bumps.clone(), checker.clone()].map(|i| b.view(&encoded(i, image::ImageFormat::Png)));
+        rest["materials"][0]["name"] = json!("bumpy");
+        rest["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.5);
+        if normal {
+            rest["materials"][0]["normalTexture"] = json!({"index": 0, "scale": 0.8});
+        }
+        if base {
+            rest["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 1});
+        }
+        merged(
+            b.document(rest),
+            json!({
+                "images": images.map(|v| json!({"bufferView": v, "mimeType": "image/png"})),
+                // Linear, no mipmaps: level 0, as the reference filters.
+                "samplers": [{"minFilter": 9729, "magFilter": 9729}],
+                "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 0}],
+                "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+            }),
+        )
+    };
+    let load = |name: &str, doc: &Value| {
+        let mut s = Scene::from_gltf(&write(&dir, name, doc)).unwrap();
+        s.size = (96, 96);
+        s.lights = vec![ashade::scene::Light::Directional {
+            direction: DVec3::new(-0.5, 0.6, 1.0).normalize(),
+            color: [1.0; 3],
+        }];
+        s
+    };
+    let mut r = renderer();
+    for base in [false, true] {
+        let mapped = load(&format!("mapped-{base}.gltf"), &document(true, base, None));
+        let plain = load(&format!("plain-{base}.gltf"), &document(false, base, None));
+        let object = &mapped.objects[0];
+        assert!(object.normal_mapped(), "base texture {base}: the map is applied");
+        let t = object.mesh.tangents.as_ref().expect("MikkTSpace's tangents");
+        assert!(t.iter().all(|t| t[3].abs() == 1.0));
+        let mut presets = vec![Preset::Phong, Preset::BlinnPhong, Preset::Gooch];
+        if base {
+            presets.push(Preset::Textured);
+        }
+        // As imported (Blinn-Phong, or the lecture's textured shader), then each per-pixel mode.
+        let mut scenes = vec![("as imported".to_string(), mapped.clone(), plain.clone())];
+        for p in presets {
+            let (mut m, mut q) = (mapped.clone(), plain.clone());
+            m.set_preset(p);
+            q.set_preset(p);
+            assert!(m.objects[0].normal_mapped(), "{p:?}");
+            scenes.push((p.name(), m, q));
+        }
+        for (what, m, q) in scenes {
+            let (fm, fq) = (r.render(&m).unwrap(), r.render(&q).unwrap());
+            let moved = differing_pixels(&fm, &fq);
+            assert!(
+                moved > 1000,
+                "{what}, base texture {base}: the map moves {moved} pixels"
+            );
+            common::assert_matches_reference(
+                &format!("normal-map-{what}-{base}"),
+                &fm.to_rgb8(),
+                &ashade::reference::rasterize(&m),
+                2,
+                1,
+                0.02,
+            );
+        }
+        // Per vertex or per face: drawn as without the map, with one warning for the file.
+        for p in [Preset::Gouraud, Preset::Flat] {
+            let (mut m, mut q) = (mapped.clone(), plain.clone());
+            m.set_preset(p);
+            m.set_preset(p);
+            q.set_preset(p);
+            assert!(!m.objects[0].normal_mapped());
+            let said: Vec<&String> = m.warnings.iter().filter(|w| w.contains("normal texture")).collect();
+            assert_eq!(said.len(), 1, "{p:?}: {:?}", m.warnings);
+            assert!(
+                said[0].contains("materials[0] \"bumpy\"") && said[0].contains("mapped-"),
+                "{}",
+                said[0]
+            );
+            assert_eq!(
+                differing_pixels(&r.render(&m).unwrap(), &r.render(&q).unwrap()),
+                0,
+                "{p:?}"
+            );
+        }
+    }
+    // A file's TANGENT is used as given, normalised: here +x everywhere with w = −1.
+    let given = vec![[2.0f32, 0.0, 0.0, -1.0]; sphere.positions.len()];
+    let s = load("given.gltf", &document(true, false, Some(&given)));
+    let t = s.objects[0].mesh.tangents.as_ref().unwrap();
+    assert!(t.iter().all(|t| *t == [1.0, 0.0, 0.0, -1.0]), "{:?}", t[0]);
+    assert_clean(r);
+}
+
+/// The map's +Y is up in the image (glTF's v runs down it), worked by hand: a quad facing the
+/// eye, its image upright (v = 0 at the top edge), its map one texel tilted toward the image's
+/// top. MikkTSpace's tangent there is +x with w = +1, as exporters write TANGENT. Lit from
+/// above, the mapped quad is brighter than the plain one; lit from below, darker; and the same
+/// under a node that mirrors x (its determinant negative), where a bitangent taken as n × T
+/// alone would turn the other way.
+#[test]
+fn a_normal_maps_green_is_up_in_the_image_and_stays_up_under_a_mirror() {
+    let dir = out_dir("gltf-normal-up");
+    let document = |normal: bool, mirror: bool| {
+        let mut b = Builder::new();
+        let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+        let (pos, nrm) = (b.floats(&corners), b.floats(&[[0.0, 0.0, 1.0]; 4]));
+        let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
+        let uv: Vec<u8> = [[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
+        let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+        // (2 rgb − 1) ≈ (0, 0.8, 0.41): tilted toward the image's top.
+        let up = encoded(
+            image::RgbaImage::from_pixel(2, 2, image::Rgba([128, 230, 180, 255])),
+            image::ImageFormat::Png,
+        );
+        let image = b.view(&up);
+        let mut material = json!({"pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 1.0}});
+        if normal {
+            material["normalTexture"] = json!({"index": 0});
+        }
+        let scale = if mirror { [-1.0, 1.0, 1.0] } else { [1.0; 3] };
+        b.document(json!({
+            "images": [{"bufferView": image, "mimeType": "image/png"}],
+            "textures": [{"source": 0}],
+            "materials": [material],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv},
+                "indices": ix, "material": 0}]}],
+            "nodes": [{"mesh": 0, "scale": scale}],
+            "scenes": [{"nodes": [0]}],
+        }))
+    };
+    let mut r = renderer();
+    for mirror in [false, true] {
+        let load = |normal: bool, from: f64| {
+            let name = format!("quad-{normal}-{mirror}.gltf");
+            let mut s = Scene::from_gltf(&write(&dir, &name, &document(normal, mirror))).unwrap();
+            s.size = (32, 32);
+            s.ambient = [0.0; 3];
+            s.lights = vec![ashade::scene::Light::Directional {
+                direction: DVec3::new(0.0, from, 0.4).normalize(),
+                color: [1.0; 3],
+            }];
+            s
+        };
+        let t = load(true, 1.0).objects[0].mesh.tangents.clone().unwrap();
+        assert!(t.iter().all(|t| (t[0] - 1.0).abs() < 1e-6 && t[3] == 1.0), "{t:?}");
+        let centre = |s: &Scene, r: &mut ashade::Renderer| r.render(s).unwrap().to_rgb8().get_pixel(16, 16)[1];
+        for (from, brighter) in [(1.0, true), (-1.0, false)] {
+            let (mapped, plain) = (load(true, from), load(false, from));
+            let (m, p) = (centre(&mapped, &mut r), centre(&plain, &mut r));
+            assert_eq!(
+                m > p,
+                brighter,
+                "mirror {mirror}, light from y = {from}: mapped {m}, plain {p}"
+            );
+            let expected = ashade::reference::rasterize(&mapped).to_rgb8().get_pixel(16, 16)[1];
+            assert!(
+                m.abs_diff(expected) <= 1,
+                "mirror {mirror}: {m} against the reference's {expected}"
+            );
+        }
+    }
+    assert_clean(r);
 }

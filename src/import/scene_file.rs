@@ -213,6 +213,7 @@ pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         scene.objects.push(object);
     }
     scene.fill_missing_textures();
+    scene.note_unused_normal_maps();
     scene.validate().map_err(|e| match e {
         Error::Scene { path: None, message } => l.err(message),
         e => e,

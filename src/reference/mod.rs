@@ -236,21 +236,60 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
                     g
                 }
             });
+            let n = match (object.normal_mapped(), &object.material.normal_map, &mesh.tangents) {
+                (true, Some(map), Some(t)) => {
+                    // The tangent carried by the model matrix (it lies in the surface); under a
+                    // mirror n × T turns against the carried bitangent, so w takes its sign.
+                    let t: DVec4 = (corners.iter().zip(hit.bary))
+                        .map(|(&i, w)| w * DVec4::from_array(t[i].map(f64::from)))
+                        .sum();
+                    let mirrored = glam::DMat3::from_mat4(m).determinant().signum();
+                    let t = m.transform_vector3(t.truncate()).extend(t.w * mirrored);
+                    perturbed(
+                        n,
+                        t,
+                        filtered(&map.texture, texcoord(mesh, corners, hit.bary)).truncate(),
+                        map.scale,
+                    )
+                }
+                _ => n,
+            };
             let colour: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * tint(i)).sum();
             shade(scene, object, model, n, p, colour)
         }
     };
     if object.shading.textured {
-        if let (Some(t), Some(uv)) = (&object.material.texture, &mesh.texcoords) {
-            let st: DVec2 = corners
-                .iter()
-                .zip(hit.bary)
-                .map(|(&i, w)| w * DVec2::new(uv[i][0] as f64, uv[i][1] as f64))
-                .sum();
-            c *= sample_bilinear(t, st);
+        if let (Some(t), Some(_)) = (&object.material.texture, &mesh.texcoords) {
+            c *= sample_bilinear(t, texcoord(mesh, corners, hit.bary));
         }
     }
     (c + v3(object.material.emissive)).clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// The texture coordinates at barycentric weights `bary` of the triangle with `corners`
+/// (0 where the mesh has none).
+fn texcoord(mesh: &Mesh, corners: [usize; 3], bary: [f64; 3]) -> DVec2 {
+    let Some(uv) = &mesh.texcoords else {
+        return DVec2::ZERO;
+    };
+    (corners.iter().zip(bary))
+        .map(|(&i, w)| w * DVec2::new(uv[i][0] as f64, uv[i][1] as f64))
+        .sum()
+}
+
+/// Unit normal `n` turned by a normal map's filtered texel `rgb` (linear, in [0, 1]) in the
+/// frame of `tangent` (xyz in the world, w the bitangent's sign), its x and y scaled by
+/// `scale`: the tangent made perpendicular to n, B = w (n × T), m = 2 rgb − 1. A tangent
+/// along n leaves n unchanged.
+pub fn perturbed(n: DVec3, tangent: DVec4, rgb: DVec3, scale: f32) -> DVec3 {
+    let t = tangent.truncate();
+    let Some(t) = (t - n * n.dot(t)).try_normalize() else {
+        return n;
+    };
+    let b = n.cross(t) * if tangent.w < 0.0 { -1.0 } else { 1.0 };
+    let m = rgb * 2.0 - DVec3::ONE;
+    let s = scale as f64;
+    (t * (m.x * s) + b * (m.y * s) + n * m.z).try_normalize().unwrap_or(n)
 }
 
 /// An image computed on the CPU in f64.

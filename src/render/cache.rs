@@ -24,44 +24,54 @@ pub(super) struct PipelineCache {
     samplers: HashMap<SamplerDesc, Sampler>,
     passes: HashMap<PassKey, RenderPass>,
     modules: HashMap<&'static str, ShaderModule>,
-    /// Index 0: the uniform block alone; index 1: uniforms + the texture. Two layouts rather
-    /// than one with an unwritten texture binding, which crashes lavapipe (Mesa 22.3).
-    layouts: [(PipelineLayout, DescriptorSetLayout); 2],
+    /// By [`PipelineKind::layout`]: the uniform block alone, + the texture (binding 1), + the
+    /// normal map (binding 2), + both. A layout per combination rather than one with unwritten
+    /// bindings, which crash lavapipe (Mesa 22.3).
+    layouts: Vec<(PipelineLayout, DescriptorSetLayout)>,
     /// Pipelines created so far.
     created: usize,
     device: Arc<Device>,
 }
 
 impl PipelineCache {
-    /// The cache of `device`, with its two layouts.
+    /// The cache of `device`, with its four layouts.
     pub(super) fn new(device: &Arc<Device>) -> Result<PipelineCache> {
-        let ubo = vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT);
-        let texture = vk::DescriptorSetLayoutBinding::default()
-            .binding(1)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT);
-        let plain = DescriptorSetLayout::new(device, &[ubo], "uniforms set layout")?;
-        let textured = DescriptorSetLayout::new(device, &[ubo, texture], "textured set layout")?;
+        let binding = |binding: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(binding)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        };
+        let ubo = binding(
+            0,
+            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        );
+        let sampled = |b: u32| {
+            binding(
+                b,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                vk::ShaderStageFlags::FRAGMENT,
+            )
+        };
+        let mut layouts = Vec::with_capacity(4);
+        for (bindings, name) in [
+            (vec![ubo], "uniforms"),
+            (vec![ubo, sampled(1)], "textured"),
+            (vec![ubo, sampled(2)], "normal-mapped"),
+            (vec![ubo, sampled(1), sampled(2)], "textured and normal-mapped"),
+        ] {
+            let set = DescriptorSetLayout::new(device, &bindings, &format!("{name} set layout"))?;
+            let pipeline = PipelineLayout::new(device, &[&set], &format!("{name} pipeline layout"))?;
+            layouts.push((pipeline, set));
+        }
         Ok(PipelineCache {
             pipelines: HashMap::new(),
             samplers: HashMap::new(),
             passes: HashMap::new(),
             modules: HashMap::new(),
-            layouts: [
-                (
-                    PipelineLayout::new(device, &[&plain], "uniforms pipeline layout")?,
-                    plain,
-                ),
-                (
-                    PipelineLayout::new(device, &[&textured], "textured pipeline layout")?,
-                    textured,
-                ),
-            ],
+            layouts,
             created: 0,
             device: device.clone(),
         })
@@ -77,7 +87,7 @@ impl PipelineCache {
         self.passes.get(&key)
     }
 
-    /// Pipeline layout `i` (1: with a texture; see [`PipelineKind::layout`]).
+    /// Pipeline layout `i` (see [`PipelineKind::layout`]).
     pub(super) fn pipeline_layout(&self, i: usize) -> &PipelineLayout {
         &self.layouts[i].0
     }

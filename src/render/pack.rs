@@ -2,7 +2,8 @@
 //!
 //! Only what the shading needs is packed ([`VertexFormat`]): position and normal always, the
 //! face centroid for face shading that depends on the lit point, texture coordinates when
-//! textured, a colour when the mesh has vertex colours (on a provoking vertex, its face's).
+//! textured or normal-mapped, a colour when the mesh has vertex colours (on a provoking
+//! vertex, its face's), a tangent when normal-mapped.
 //!
 //! Flat (face) shading carries each triangle's face values on its *provoking vertex*, the first
 //! one, whose outputs a `flat` varying takes. meshoptimizer's provoking index buffer
@@ -85,7 +86,7 @@ impl Provoking {
 
 /// Lays `mesh` out in `format` (see the module docs).
 pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
-    let uv = if format.textured {
+    let uv = if format.texcoords() {
         Some(mesh.texcoords.as_ref().ok_or_else(|| Error::Mesh {
             path: mesh.name.clone().into(),
             line: None,
@@ -93,6 +94,16 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         })?)
     } else {
         None
+    };
+    let tangents = match (format.tangents, &mesh.tangents) {
+        (true, Some(t)) => Some(t),
+        (true, None) => {
+            return Err(Error::Internal(format!(
+                "{}: a tangent format for a mesh without tangents",
+                mesh.name
+            )))
+        }
+        (false, _) => None,
     };
     let colors = match (format.colors, &mesh.colors) {
         (true, Some(c)) => Some(c),
@@ -124,6 +135,9 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         }
         if let Some(colors) = colors {
             data.extend_from_slice(&face.map_or(colors[i], |f| f.1));
+        }
+        if let Some(tangents) = tangents {
+            data.extend_from_slice(&tangents[i]);
         }
     };
     if !format.face {

@@ -93,6 +93,8 @@ pub struct PlannedPipeline {
     pub bytes_per_vertex: u32,
     /// Whether it binds a texture.
     pub textured: bool,
+    /// Whether it binds a normal map.
+    pub normal_mapped: bool,
     /// Its vertex and fragment shaders (SPIR-V file names).
     pub shaders: (&'static str, &'static str),
     pub(super) key: (PipelineKind, PassKey),
@@ -155,8 +157,9 @@ pub struct Plan {
     pub(super) pass: PassKey,
     pub(super) meshes: Vec<MeshUpload>,
     pub(super) textures: Vec<TextureUpload>,
-    /// Per object: its texture in `textures`, if it is textured.
-    pub(super) object_textures: Vec<Option<usize>>,
+    /// Per object: its base colour texture and its normal map in `textures`, where its
+    /// pipeline binds them.
+    pub(super) object_textures: Vec<[Option<usize>; 2]>,
     pub(super) draws: Vec<DrawItem>,
     pub(super) facts: Vec<Option<MeshFacts>>,
     pub(super) uniform_stride: u64,
@@ -234,17 +237,23 @@ pub(super) fn build(
     let mut sets = 0;
     let mut object_textures = Vec::with_capacity(n);
     for (k, object) in scene.objects.iter().enumerate() {
-        sets += 1 + object.shading.textured as usize;
+        // A plain set (silhouettes use it), and one with the textures where the mesh has any.
+        sets += 1 + (object.shading.textured || object.normal_mapped()) as usize;
         let fact = analysis.facts(k, object);
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
         b.facts.push(fact);
         b.culling
             .push((format!("object {} ({})", k + 1, object.mesh.name), choice));
         b.mesh(&scene, k, options, pass, choice.cull, staged)?;
-        object_textures.push(match object.shading.textured {
+        let base = match object.shading.textured {
             true => Some(b.texture(k, object)?),
             false => None,
-        });
+        };
+        let normal = match (object.normal_mapped(), &object.material.normal_map) {
+            (true, Some(map)) => Some(b.upload(&map.texture)?),
+            _ => None,
+        };
+        object_textures.push([base, normal]);
     }
     // Silhouettes go last, over every surface.
     for (k, object) in scene.objects.iter().enumerate() {
@@ -447,11 +456,17 @@ impl Builder {
             return Ok(());
         }
         let program = kind.program(pass)?;
-        let (name, attributes, textured) = match kind {
-            PipelineKind::Mesh(m) => (pipeline_name(m), m.format.attribute_names(), m.shading.textured),
+        let (name, attributes, textured, normal_mapped) = match kind {
+            PipelineKind::Mesh(m) => (
+                pipeline_name(m),
+                m.format.attribute_names(),
+                m.shading.textured,
+                m.format.tangents,
+            ),
             PipelineKind::Edges => (
                 "silhouette edges".into(),
                 vec!["position", "edge midpoint", "face normal 0", "face normal 1"],
+                false,
                 false,
             ),
         };
@@ -460,6 +475,7 @@ impl Builder {
             attributes,
             bytes_per_vertex: program.2.stride,
             textured,
+            normal_mapped,
             shaders: (program.0, program.1),
             key: (kind, pass),
         });
@@ -478,12 +494,15 @@ impl Builder {
         staged: bool,
     ) -> Result<()> {
         let object = &scene.objects[k];
-        let format = VertexFormat::new(
-            object.shading,
-            scene.has_point_light(),
-            object.mesh.colors.is_some(),
-            options.normals,
-        );
+        let format = VertexFormat {
+            tangents: object.normal_mapped(),
+            ..VertexFormat::new(
+                object.shading,
+                scene.has_point_light(),
+                object.mesh.colors.is_some(),
+                options.normals,
+            )
+        };
         // The draw's cull mode and projection are each frame's (see `submit_frame`); the
         // prepared kind has neither.
         let prepared = MeshPipeline {
@@ -559,6 +578,11 @@ impl Builder {
             path: None,
             message: format!("object {}: textured shading without a texture", k + 1),
         })?;
+        self.upload(t)
+    }
+
+    /// Texture `t`, uploaded once however many materials (or maps) share it; its index.
+    fn upload(&mut self, t: &Arc<Texture>) -> Result<usize> {
         let max = self.max_texture;
         if t.width > max || t.height > max {
             return Err(Error::Image {
@@ -721,11 +745,12 @@ fn sampler_desc(s: &crate::scene::Sampling) -> SamplerDesc {
 fn pipeline_name(m: MeshPipeline) -> String {
     let s = m.shading;
     let mut name = format!(
-        "{} × {}{}{}, {} light{}, {}",
+        "{} × {}{}{}{}, {} light{}, {}",
         name_of(&s.interpolation),
         name_of(&s.model),
         if s.textured { " × texture" } else { "" },
         if m.format.colors { " × vertex colour" } else { "" },
+        if m.format.tangents { " × normal map" } else { "" },
         m.lights,
         if m.lights == 1 { "" } else { "s" },
         cull_words(m.cull),
@@ -808,11 +833,12 @@ impl fmt::Display for Plan {
         for p in &self.pipelines {
             writeln!(
                 f,
-                "  {}: {} ({} bytes per vertex){}; {} + {}",
+                "  {}: {} ({} bytes per vertex){}{}; {} + {}",
                 p.name,
                 p.attributes.join(" + "),
                 p.bytes_per_vertex,
                 if p.textured { ", texture bound" } else { "" },
+                if p.normal_mapped { ", normal map bound" } else { "" },
                 p.shaders.0,
                 p.shaders.1,
             )?;

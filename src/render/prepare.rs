@@ -29,8 +29,8 @@ pub struct Prepared {
     /// Vertices uploaded for mesh draws (not silhouettes).
     mesh_vertices: usize,
     meshes: Vec<MeshBuffers>,
-    /// Per object: per frame-in-flight slot, its descriptor set for each pipeline layout it
-    /// is drawn with (see `PipelineKind::layout`); and its dynamic uniform offset.
+    /// Per object: per frame-in-flight slot, its plain descriptor set and its mesh's (with its
+    /// textures, see `PipelineKind::layout`); and its dynamic uniform offset.
     sets: Vec<([[vk::DescriptorSet; 2]; FRAMES_IN_FLIGHT], u32)>,
     /// Per frame-in-flight slot, the uniform blocks its frames read through the sets: one
     /// buffer a slot, so writing one slot's never waits for the other slot's frame.
@@ -125,11 +125,11 @@ impl Prepared {
         } = uploader.upload(device, plan)?;
         let pool = descriptor_pool(device, plan)?;
         let mut sets = Vec::with_capacity(n);
-        for (k, texture) in plan.object_textures.iter().enumerate() {
+        for (k, bound) in plan.object_textures.iter().enumerate() {
             let mut slots = [[vk::DescriptorSet::null(); 2]; FRAMES_IN_FLIGHT];
             for (slot, u) in uniforms.iter().enumerate() {
-                let texture = texture.map(|t| (&textures[t], &plan.textures[t].sampler));
-                slots[slot] = object_sets(device, cache, &pool, u, texture)?;
+                let bound = bound.map(|t| t.map(|t| (&textures[t], &plan.textures[t].sampler)));
+                slots[slot] = object_sets(device, cache, &pool, u, bound)?;
             }
             sets.push((slots, (plan.uniform_stride * k as u64) as u32));
         }
@@ -233,7 +233,7 @@ impl Prepared {
             Ok(RecordedDraw {
                 pipeline,
                 layout: cache.pipeline_layout(d.kind.layout()),
-                set: sets[slot][d.kind.layout()],
+                set: sets[slot][(d.kind.layout() != 0) as usize],
                 uniform_offset,
                 vertices: &m.vertices,
                 indices: m.indices.as_ref(),
@@ -269,7 +269,7 @@ impl Prepared {
 /// mesh or its silhouettes use it) and a textured set per textured object.
 fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> {
     let set_count = plan.descriptor_sets() as u32;
-    let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().count()) as u32;
+    let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().flatten().count()) as u32;
     let mut sizes = vec![vk::DescriptorPoolSize {
         ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         descriptor_count: set_count,
@@ -283,24 +283,30 @@ fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> 
     DescriptorPool::new(device, set_count, &sizes, "draw descriptor pool")
 }
 
-/// An object's descriptor sets for the plain and the textured pipeline layout (the same set
-/// twice when it has no `texture`), their bindings written.
+/// An object's descriptor sets: the plain one, and the one of its mesh's layout with the
+/// textures `bound` (base colour at binding 1, normal map at 2; the plain set twice where it
+/// binds none), their bindings written.
 fn object_sets(
     device: &Device,
     cache: &mut PipelineCache,
     pool: &DescriptorPool,
     uniforms: &Buffer,
-    texture: Option<(&Image, &gpu::SamplerDesc)>,
+    bound: [Option<(&Image, &gpu::SamplerDesc)>; 2],
 ) -> Result<[vk::DescriptorSet; 2]> {
     let block = std::mem::size_of::<DrawUniforms>() as u64;
     let plain = pool.allocate(device, cache.set_layout(0))?;
     gpu::write_uniform_descriptor(device, plain, 0, uniforms, block);
-    let Some((image, desc)) = texture else {
+    let layout = bound[0].is_some() as usize | (bound[1].is_some() as usize) << 1;
+    if layout == 0 {
         return Ok([plain, plain]);
-    };
-    let textured = pool.allocate(device, cache.set_layout(1))?;
+    }
+    let textured = pool.allocate(device, cache.set_layout(layout))?;
     gpu::write_uniform_descriptor(device, textured, 0, uniforms, block);
-    let sampler = cache.sampler(desc)?;
-    gpu::write_texture_descriptor(device, textured, 1, image, sampler);
+    for (binding, texture) in (1..).zip(bound) {
+        if let Some((image, desc)) = texture {
+            let sampler = cache.sampler(desc)?;
+            gpu::write_texture_descriptor(device, textured, binding, image, sampler);
+        }
+    }
     Ok([plain, textured])
 }

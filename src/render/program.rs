@@ -162,11 +162,12 @@ pub(crate) struct MeshPipeline {
 }
 
 impl PipelineKind {
-    /// Which of the renderer's two pipeline layouts it uses (1: with a texture).
+    /// Which of the renderer's four pipeline layouts it uses: bit 0, the base colour texture
+    /// (binding 1); bit 1, the normal map (binding 2).
     pub(crate) fn layout(self) -> usize {
         match self {
-            PipelineKind::Mesh(m) if m.shading.textured => 1,
-            _ => 0,
+            PipelineKind::Mesh(m) => m.shading.textured as usize | (m.format.tangents as usize) << 1,
+            PipelineKind::Edges => 0,
         }
     }
 }
@@ -187,13 +188,16 @@ pub(crate) struct VertexFormat {
     /// A colour per vertex multiplying c_r (`VERTEX_ALBEDO`; the lecture's shader, which
     /// has no c_r, multiplies its colour by it as by its texture).
     pub colors: bool,
+    /// A tangent per vertex and texture coordinates, for a normal map (`NORMAL_MAP`, lit per
+    /// pixel only; see [`crate::scene::Object::normal_mapped`]).
+    pub tangents: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
 }
 
 impl VertexFormat {
     /// The format `shading` needs under a scene with (`point_lights`) or without point
-    /// lights, for a mesh with or without vertex `colors`.
+    /// lights, for a mesh with or without vertex `colors`, without a normal map.
     pub fn new(shading: Shading, point_lights: bool, colors: bool, normals: NormalFormat) -> VertexFormat {
         let face = shading.interpolation == Interpolation::Face;
         VertexFormat {
@@ -201,8 +205,14 @@ impl VertexFormat {
             face_point: VertexFormat::face_point(shading, point_lights),
             textured: shading.textured,
             colors,
+            tangents: false,
             normals,
         }
+    }
+
+    /// Whether each vertex carries texture coordinates: for a texture or a normal map.
+    pub fn texcoords(self) -> bool {
+        self.textured || self.tangents
     }
 
     /// Whether face shading `shading` needs the face point under a scene with or without point
@@ -211,8 +221,9 @@ impl VertexFormat {
         shading.interpolation == Interpolation::Face && (point_lights || shading.model != Model::Lambert)
     }
 
-    /// The interleaved layout: position and normal always, then the face centroid and the
-    /// texture coordinates where the format has them — nothing else.
+    /// The interleaved layout: position and normal always, then the face centroid, the
+    /// texture coordinates, the colour and the tangent where the format has them — nothing
+    /// else.
     pub fn layout(self) -> VertexLayout {
         let f3 = vk::Format::R32G32B32_SFLOAT;
         let (format, bytes) = match self.normals {
@@ -225,13 +236,17 @@ impl VertexFormat {
             attributes.push((2, f3, stride));
             stride += 12;
         }
-        if self.textured {
+        if self.texcoords() {
             attributes.push((3, vk::Format::R32G32_SFLOAT, stride));
             stride += 8;
         }
         if self.colors {
             attributes.push((4, f3, stride));
             stride += 12;
+        }
+        if self.tangents {
+            attributes.push((5, vk::Format::R32G32B32A32_SFLOAT, stride));
+            stride += 16;
         }
         VertexLayout { stride, attributes }
     }
@@ -242,11 +257,14 @@ impl VertexFormat {
         if self.face_point {
             a.push("face centroid");
         }
-        if self.textured {
+        if self.texcoords() {
             a.push("texcoord");
         }
         if self.colors {
             a.push(if self.face { "face colour" } else { "colour" });
+        }
+        if self.tangents {
+            a.push("tangent");
         }
         a
     }
@@ -281,6 +299,7 @@ impl VertexFormat {
         for (on, m) in [
             (self.textured, "TEXCOORDS"),
             (self.colors, "VERTEX_ALBEDO"),
+            (self.tangents, "NORMAL_MAP"),
             (passes, "OUTPUT_PASSES"),
         ] {
             if on {
@@ -352,7 +371,7 @@ pub(crate) struct DrawUniforms {
     eye: [f32; 4],
     /// rgb: the share of the highlight colour a vertex colour scales.
     metal_tint: [f32; 4],
-    /// rgb: the emissive colour, added before the clamp.
+    /// rgb: the emissive colour, added before the clamp; w: the normal map's scale.
     emissive: [f32; 4],
     /// x: the object's index in the scene, the id pass's value.
     ids: [u32; 4],
@@ -451,7 +470,8 @@ impl DrawUniforms {
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
             eye: cam.eye_vector(true).as_vec4().to_array(),
             metal_tint: rgb1(m.metal_tint, 0.0),
-            emissive: rgb1(m.emissive, 0.0),
+            // w: the normal map's scale (with NORMAL_MAP).
+            emissive: rgb1(m.emissive, m.normal_map.as_ref().map_or(0.0, |n| n.scale)),
             ids: [index as u32, 0, 0, 0],
         })
     }
@@ -493,12 +513,15 @@ mod tests {
             let face = interpolation == Interpolation::Face;
             for face_point in [false, face] {
                 for (textured, colors) in [(false, false), (true, false), (false, true), (true, true)] {
-                    for normals in [NormalFormat::F32, NormalFormat::Oct16] {
+                    // A normal map is drawn only where lighting is per pixel.
+                    let maps = [false, interpolation == Interpolation::Pixel];
+                    for (normals, tangents) in [NormalFormat::F32, NormalFormat::Oct16].into_iter().zip(maps) {
                         let f = VertexFormat {
                             face,
                             face_point,
                             textured,
                             colors,
+                            tangents,
                             normals,
                         };
                         for (per_sample, passes) in [(false, false), (true, false), (false, true), (true, true)] {

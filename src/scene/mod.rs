@@ -260,6 +260,21 @@ pub struct Material {
     /// Light the surface gives off itself, added to its shaded (and textured) colour before
     /// the clamp: glTF's `emissiveFactor` × `KHR_materials_emissive_strength`. 0 by default.
     pub emissive: [f32; 3],
+    /// A tangent-space normal map (glTF's `normalTexture`), applied where the object is lit
+    /// per pixel (see [`Object::normal_mapped`]).
+    pub normal_map: Option<NormalMap>,
+}
+
+/// A tangent-space normal map: the texel's RGB in [0, 1] is (2 rgb − 1), x along the tangent,
+/// y along the bitangent, z along the normal; x and y scaled by `scale`, then normalised.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalMap {
+    /// The map, linear (never sRGB), read through its own sampler.
+    pub texture: Arc<Texture>,
+    /// glTF's `normalTexture.scale`.
+    pub scale: f32,
+    /// The material it belongs to, as messages name it.
+    pub material: String,
 }
 
 impl Default for Material {
@@ -273,6 +288,7 @@ impl Default for Material {
             alpha_cutoff: None,
             metal_tint: [0.0; 3],
             emissive: [0.0; 3],
+            normal_map: None,
         }
     }
 }
@@ -336,6 +352,17 @@ impl Object {
             spin: DVec3::ZERO,
             double_sided: None,
         }
+    }
+
+    /// Whether its normal map is applied: where it has one, is lit per pixel by a model that
+    /// lights (not unlit), and its mesh has the texture coordinates and tangents the map
+    /// needs. Face and vertex lighting have no per-pixel normal to perturb.
+    pub fn normal_mapped(&self) -> bool {
+        self.material.normal_map.is_some()
+            && self.shading.interpolation == crate::shading::Interpolation::Pixel
+            && self.shading.model != crate::shading::Model::Unlit
+            && self.mesh.texcoords.is_some()
+            && self.mesh.tangents.is_some()
     }
 
     /// The inverse-transpose of the transform's upper 3×3, for normals. Errors when the
@@ -524,6 +551,26 @@ impl Scene {
             o.shading = shading;
         }
         self.fill_missing_textures();
+        self.note_unused_normal_maps();
+    }
+
+    /// Warns, once per material, where a normal map is not applied because its object is lit
+    /// per face or per vertex: after a mode or interpolation is chosen, the warnings of an
+    /// earlier choice replaced.
+    pub fn note_unused_normal_maps(&mut self) {
+        use crate::shading::Interpolation;
+        const NOT_APPLIED: &str = ": its normal texture is not applied: ";
+        self.warnings.retain(|w| !w.contains(NOT_APPLIED));
+        for o in &self.objects {
+            let (Some(map), false) = (&o.material.normal_map, o.shading.interpolation == Interpolation::Pixel) else {
+                continue;
+            };
+            let lit = crate::names::name_of(&o.shading.interpolation);
+            let line = format!("{}{NOT_APPLIED}{lit} lighting has no per-pixel normal", map.material);
+            if !self.warnings.contains(&line) {
+                self.warnings.push(line);
+            }
+        }
     }
 
     /// Points the camera (45°, perspective) at every object's vertices in the world, as an

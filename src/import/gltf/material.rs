@@ -5,6 +5,9 @@
 //!   match of a Blinn-Phong lobe to a microfacet one (p kept within 1..=10⁴);
 //! - with a `baseColorTexture`: the lecture's textured shader, the texture decoded from sRGB
 //!   by the sampler and multiplied by `baseColorFactor` on the CPU;
+//! - a `normalTexture` perturbs the normal where the object is lit per pixel, read through
+//!   the same texture coordinates as the base colour (a map on another set is named and left
+//!   out);
 //! - `doubleSided` draws both sides;
 //! - `KHR_materials_unlit`: the colour alone.
 
@@ -12,7 +15,7 @@ use std::sync::Arc;
 
 use super::{located, uri_bytes, Source};
 use crate::mesh::Mesh;
-use crate::scene::{Material, Sampling, Texture, Wrap};
+use crate::scene::{Material, NormalMap, Sampling, Texture, Wrap};
 use crate::shading::{Interpolation, Model, Preset, Shading};
 use crate::Result;
 
@@ -29,7 +32,13 @@ pub(super) fn shininess(roughness: f32) -> f32 {
 /// whether it is double-sided. `alphaMode` MASK over a texture: its alpha (times the
 /// factor's) against `alphaCutoff`, per fragment; without one, see [`masked_away`]. `KHR_materials_unlit`: the colour alone, c = baseColor (and
 /// its texture), per pixel.
-pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Material, Shading, bool)> {
+/// A normal texture that cannot be applied is left out with a line in `notes`.
+pub(super) fn map(
+    src: &Source,
+    m: &gltf::Material,
+    mesh: &Mesh,
+    notes: &mut Vec<String>,
+) -> Result<(Material, Shading, bool)> {
     let pbr = m.pbr_metallic_roughness();
     let [r, g, b, a] = pbr.base_color_factor();
     let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
@@ -67,6 +76,12 @@ pub(super) fn map(src: &Source, m: &gltf::Material, mesh: &Mesh) -> Result<(Mate
         preset = Preset::Textured;
     }
     let mut shading = preset.shading();
+    let at = format!("materials[{}]", m.index().unwrap_or(0));
+    match normal_map(src, m, mesh, &at)? {
+        Some(Ok(map)) => material.normal_map = Some(map),
+        Some(Err(line)) => notes.push(line),
+        None => {}
+    }
     if m.unlit() {
         // A texture already carries baseColorFactor (multiplied in above).
         material.color = if material.texture.is_some() { [1.0; 3] } else { base };
@@ -84,18 +99,72 @@ pub(super) fn masked_away(m: &gltf::Material) -> bool {
         && m.pbr_metallic_roughness().base_color_factor()[3] < m.alpha_cutoff().unwrap_or(0.5)
 }
 
-/// The texture coordinate set `m`'s base colour texture reads, and its `KHR_texture_transform`
-/// as the rows of a 2×3 matrix (offset · rotation · scale, as the extension composes them).
+/// The texture coordinate set and `KHR_texture_transform` (the rows of a 2×3 matrix) of the
+/// mesh's one set of coordinates: its base colour texture's, else its normal texture's.
 pub(super) fn texcoord_set(m: &gltf::Material) -> (u32, Option<[[f32; 3]; 2]>) {
-    let Some(info) = m.pbr_metallic_roughness().base_color_texture() else {
-        return (0, None);
+    if let Some(info) = m.pbr_metallic_roughness().base_color_texture() {
+        let Some(t) = info.texture_transform() else {
+            return (info.tex_coord(), None);
+        };
+        let matrix = transform_matrix(t.offset(), t.rotation(), t.scale());
+        return (t.tex_coord().unwrap_or(info.tex_coord()), Some(matrix));
+    }
+    m.normal_texture().map_or((0, None), |n| normal_texcoord_set(&n))
+}
+
+/// [`texcoord_set`] for a normal texture (whose transform the gltf crate leaves as JSON).
+fn normal_texcoord_set(n: &gltf::material::NormalTexture) -> (u32, Option<[[f32; 3]; 2]>) {
+    use gltf::json::extensions::texture::TextureTransform;
+    let ext = n.extension_value("KHR_texture_transform");
+    match ext.and_then(|v| serde_json::from_value::<TextureTransform>(v.clone()).ok()) {
+        Some(t) => (
+            t.tex_coord.unwrap_or(n.tex_coord()),
+            Some(transform_matrix(t.offset.0, t.rotation.0, t.scale.0)),
+        ),
+        None => (n.tex_coord(), None),
+    }
+}
+
+/// `KHR_texture_transform`'s offset · rotation · scale as the rows of a 2×3 matrix.
+fn transform_matrix([ox, oy]: [f32; 2], rotation: f32, [sx, sy]: [f32; 2]) -> [[f32; 3]; 2] {
+    let (sin, cos) = rotation.sin_cos();
+    [[cos * sx, sin * sy, ox], [-sin * sx, cos * sy, oy]]
+}
+
+/// `m`'s normal texture as a [`NormalMap`] for `mesh`, or why it is left out (a note, "what
+/// at path"): it needs the mesh's texture coordinates and tangents, on the set (and
+/// transform) the mesh was read with.
+fn normal_map(
+    src: &Source,
+    m: &gltf::Material,
+    mesh: &Mesh,
+    at: &str,
+) -> Result<Option<std::result::Result<NormalMap, String>>> {
+    let Some(n) = m.normal_texture() else {
+        return Ok(None);
     };
-    let Some(t) = info.texture_transform() else {
-        return (info.tex_coord(), None);
-    };
-    let ([ox, oy], [sx, sy], (sin, cos)) = (t.offset(), t.scale(), t.rotation().sin_cos());
-    let matrix = [[cos * sx, sin * sy, ox], [-sin * sx, cos * sy, oy]];
-    (t.tex_coord().unwrap_or(info.tex_coord()), Some(matrix))
+    let at = format!("{at}.normalTexture");
+    if mesh.texcoords.is_none() || mesh.tangents.is_none() {
+        let line = format!(
+            "a normal texture without its TEXCOORD_{} is not applied at {at}",
+            n.tex_coord()
+        );
+        return Ok(Some(Err(line)));
+    }
+    if normal_texcoord_set(&n) != texcoord_set(m) {
+        let line =
+            format!("a normal texture on other texture coordinates than the base colour's is not applied at {at}");
+        return Ok(Some(Err(line)));
+    }
+    let mut t = texture(src, image_of(src, &n.texture())?, &at)?;
+    t.srgb = false;
+    t.sampling = sampling(&n.texture().sampler());
+    let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
+    Ok(Some(Ok(NormalMap {
+        texture: Arc::new(t),
+        scale: n.scale(),
+        material: format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0)),
+    })))
 }
 
 /// What primitive `p` (at JSON path `at`) asks for that is drawn without, each as "what at
@@ -109,8 +178,8 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
         AlphaMode::Opaque | AlphaMode::Mask => {}
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
     }
-    if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() || m.normal_texture().is_some() {
-        note("metallic-roughness and normal textures are not applied");
+    if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() {
+        note("metallic-roughness textures are not applied");
     }
     if m.occlusion_texture().is_some() || m.emissive_texture().is_some() {
         note("occlusion and emissive textures are not applied (emissiveFactor is)");

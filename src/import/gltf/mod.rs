@@ -505,6 +505,35 @@ fn read_mesh(
         }
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
+        // Tangents only where a normal texture needs them: the file's where each is usable,
+        // else MikkTSpace's, as the specification asks; MikkTSpace's too on a mesh morphed
+        // away from its base (the targets' tangent displacements are not read).
+        let morphed = weights.iter().any(|&w| w != 0.0) && p.morph_targets().len() > 0;
+        if p.material().normal_texture().is_some() && mesh.texcoords.is_some() {
+            if let (Some(a), false) = (p.get(&gltf::Semantic::Tangents), morphed) {
+                let t = read_floats::<4>(src, &a, &attr("TANGENT"))?;
+                if t.len() != mesh.positions.len() {
+                    let message = format!("{} elements for {n} positions", t.len());
+                    return Err(located(src.path, &attr("TANGENT"), message));
+                }
+                // Normalised, w to its sign (quantised tangents are close, not exact).
+                let unit = |t: [f32; 4]| {
+                    let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                    [t[0] / len, t[1] / len, t[2] / len, if t[3] < 0.0 { -1.0 } else { 1.0 }]
+                };
+                let t: Vec<[f32; 4]> = t.into_iter().map(unit).collect();
+                match t.iter().flatten().all(|c| c.is_finite()) {
+                    true => mesh.tangents = Some(t),
+                    false => notes.push(format!(
+                        "a zero or non-finite TANGENT is replaced by MikkTSpace's tangents at {}",
+                        attr("TANGENT")
+                    )),
+                }
+            }
+            if mesh.tangents.is_none() {
+                mesh.generate_tangents();
+            }
+        }
         if mesh.indices.is_empty() {
             skipped.push(format!("{at} (no whole triangle)"));
             continue;
@@ -519,7 +548,7 @@ fn read_mesh(
             ));
             continue;
         }
-        let (material, shading, double_sided) = material::map(src, &p.material(), &mesh)?;
+        let (material, shading, double_sided) = material::map(src, &p.material(), &mesh, notes)?;
         out.push(PrimitiveMesh {
             mesh: Arc::new(mesh),
             material,
