@@ -45,6 +45,11 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("mesh.frag", "mesh-uv-nmap", &["TEXCOORDS", "NORMAL_MAP"]),
     ("mesh.frag", "mesh-nmap-sample", &["NORMAL_MAP", "PER_SAMPLE"]),
     ("mesh.frag", "mesh-uv-nmap-sample", &["TEXCOORDS", "NORMAL_MAP", "PER_SAMPLE"]),
+    // glTF's material maps, lit per pixel, over a texture (the vertex stage is mesh-uv's).
+    ("mesh.frag", "mesh-uv-maps", &["TEXCOORDS", "MATERIAL_MAPS"]),
+    ("mesh.frag", "mesh-uv-nmap-maps", &["TEXCOORDS", "NORMAL_MAP", "MATERIAL_MAPS"]),
+    ("mesh.frag", "mesh-uv-maps-sample", &["TEXCOORDS", "MATERIAL_MAPS", "PER_SAMPLE"]),
+    ("mesh.frag", "mesh-uv-nmap-maps-sample", &["TEXCOORDS", "NORMAL_MAP", "MATERIAL_MAPS", "PER_SAMPLE"]),
 ];
 
 /// A variant shaded per sample: its inputs carry the `sample` qualifier, which GLSL has from

@@ -5,7 +5,8 @@
 // exist, whether a sampler is bound) is chosen by build.rs with a macro: where lighting is
 // evaluated (FACE_DATA per face, VERTEX_COLOR per vertex, neither per pixel), FACE_POINT,
 // TEXCOORDS, VERTEX_ALBEDO (a colour per vertex multiplying c_r, glTF's COLOR_0), NORMAL_MAP
-// (a tangent per vertex and a normal map, lit per pixel). An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
+// (a tangent per vertex and a normal map, lit per pixel), MATERIAL_MAPS (glTF's
+// metallic-roughness, occlusion and emissive textures, lit per pixel; fragment stage only). An attribute or descriptor in the SPIR-V must be provided by the pipeline, and a
 // varying the fragments never read still costs the rasteriser its setup per triangle. What
 // changes only the *computation* (which model, how many lights) is a specialization constant,
 // so one SPIR-V serves many modes and each mode gets its own VkPipeline. A mode is never a
@@ -49,14 +50,15 @@ layout(std140, binding = 0) uniform Draw {
     vec4 lightColor[MAX_LIGHTS]; // rgb: c_l of each light; w < 0: no falloff, else c_l / d^2
                                  // windowed by 1 - d^4 w (w = 1 / range^4, 0: no range)
     vec4 lightCone[MAX_LIGHTS];  // a spot's cone: clamp(dot(xyz, -l) + w, 0, 1)^2; (0, 1): none
-    vec4 ambient;      // c_a
+    vec4 ambient;      // rgb: c_a; w: glTF's roughnessFactor (with MATERIAL_MAPS)
     vec4 albedo;       // rgb: c_r; w: the alpha cutoff, with ALPHA_MASK
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
     vec4 gooch;        // b, y, alpha, beta
     vec4 edgeColor;    // silhouette colour (rgb)
     vec4 eyeVec;       // toward the eye is xyz - w pos: (0, 0, 0, 1) for a perspective eye at
                        // the origin, (back, 0) for an orthographic view
-    vec4 metalTint;    // rgb: the share of specular.rgb the vertex colour scales (a glTF metal)
+    vec4 metalTint;    // rgb: the share of specular.rgb the vertex colour scales (a glTF metal);
+                       // w: glTF's metallicFactor (with MATERIAL_MAPS)
     vec4 emissive;     // rgb: light the surface gives off, added before the clamp;
                        // w: the normal map's scale (with NORMAL_MAP)
     uvec4 objectIds;   // x: the object's index in the scene (the id pass)
@@ -94,12 +96,25 @@ float attenuation(int i, vec3 toLight, vec3 l) {
 // none), and a glTF metal's highlight colour scaled by it too (metalTint): c = c_r (c_a + sum c_l max(0, n.l)) + sum c_l spec. Gooch blends cool to
 // warm by the first light and adds every light's highlight; the lecture's shader adds its
 // ambient 0.1 c_l per light, as its one light does.
+#ifdef MATERIAL_MAPS
+// With MATERIAL_MAPS, c_r, the highlight colour, p and the ambient term's factor are the
+// pixel's, which mesh.frag's maps set here before shade() (in place of the uniforms).
+vec3 mapCr;
+vec3 mapCs;
+float mapP;
+float mapAo;
+#endif
 vec3 shade(vec3 n, vec3 pos, vec3 tint) {
+#ifdef MATERIAL_MAPS
+    vec3 cr = mapCr;
+    vec3 cs = mapCs;
+#else
     vec3 cr = albedo.rgb * tint;
 #ifdef VERTEX_ALBEDO
     vec3 cs = specular.rgb + metalTint.rgb * (tint - 1.0);
 #else
     vec3 cs = specular.rgb;
+#endif
 #endif
     if (MODEL == MODEL_UNLIT) {
         return cr;
@@ -107,7 +122,11 @@ vec3 shade(vec3 n, vec3 pos, vec3 tint) {
     // Toward the eye; a point at the eye itself has no direction, and then takes the
     // normal's (normalize(0) is undefined).
     vec3 e = toEye(pos, n);
+#ifdef MATERIAL_MAPS
+    float p = mapP;
+#else
     float p = specular.w;
+#endif
     vec3 diffuse = vec3(0.0);
     vec3 highlight = vec3(0.0);
     vec3 lecture = vec3(0.0);
@@ -148,7 +167,11 @@ vec3 shade(vec3 n, vec3 pos, vec3 tint) {
         vec3 warm = vec3(gooch.y, gooch.y, 0.0) + gooch.w * cr;
         return mix(cool, warm, goochT) + cs * highlight;
     }
+#ifdef MATERIAL_MAPS
+    vec3 c = cr * (ambient.rgb * mapAo + diffuse);
+#else
     vec3 c = cr * (ambient.rgb + diffuse);
+#endif
     if (MODEL == MODEL_PHONG || MODEL == MODEL_BLINN_PHONG) {
         c += cs * highlight;
     }

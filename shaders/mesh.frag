@@ -32,6 +32,30 @@ vec3 perturbed(vec3 n, vec4 tangent, vec3 rgb) {
 }
 #endif
 
+#ifdef MATERIAL_MAPS
+// glTF's metallic-roughness (G, B), occlusion (R, its strength applied on load) and emissive
+// (sRGB) textures, at bindings 3 to 5 (a white texel where the file has none).
+layout(binding = 3) uniform sampler2D MetalRoughness;
+layout(binding = 4) uniform sampler2D Occlusion;
+layout(binding = 5) uniform sampler2D Emission;
+
+// The lecture's models for a glTF material at this pixel, its base colour `base` (factor,
+// texture and vertex colour): metallic = metalTint.w B, roughness = ambient.w G,
+// c_r = base (1 - metallic), F0 = mix(0.04, base, metallic), p = 2/a^2 - 2 with a = roughness^2
+// (within 1..1e4, as render/program.rs's factors map), c_a times the occlusion.
+vec3 shadeMapped(vec3 n, vec3 pos, vec3 base) {
+    vec3 mr = texture(MetalRoughness, TexCoord).rgb;
+    float metal = clamp(metalTint.w * mr.b, 0.0, 1.0);
+    float rough = clamp(ambient.w * mr.g, 0.0, 1.0);
+    float a = max(rough * rough, 1e-4);
+    mapCr = base * (1.0 - metal);
+    mapCs = mix(vec3(0.04), base, metal);
+    mapP = clamp(2.0 / (a * a) - 2.0, 1.0, 1e4);
+    mapAo = texture(Occlusion, TexCoord).r;
+    return shade(n, pos, vec3(1.0));
+}
+#endif
+
 layout(location = 0) out vec4 color;
 #ifdef OUTPUT_PASSES
 // The output passes (render/program.rs, Outputs): the shading normal in world space, the
@@ -68,7 +92,14 @@ void main()
 #ifdef NORMAL_MAP
     n = perturbed(n, Tangent, mapped);
 #endif
+#if defined(MATERIAL_MAPS)
+    vec4 texel = texture(Texture0, TexCoord);
 #ifdef VERTEX_ALBEDO
+    vec3 c = shadeMapped(n, FragPos, albedo.rgb * texel.rgb * Albedo);
+#else
+    vec3 c = shadeMapped(n, FragPos, albedo.rgb * texel.rgb);
+#endif
+#elif defined(VERTEX_ALBEDO)
     vec3 c = shade(n, FragPos, Albedo);
 #else
     vec3 c = shade(n, FragPos, vec3(1.0));
@@ -77,16 +108,24 @@ void main()
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
     vec3 n = safeNormalize(PassNormal, vec3(0.0, 0.0, 1.0));
 #endif
-#ifdef TEXCOORDS
+#if defined(TEXCOORDS) && !defined(MATERIAL_MAPS)
     vec4 texel = texture(Texture0, TexCoord);
+#endif
+#ifdef TEXCOORDS
     if (ALPHA_MASK && texel.a < albedo.w) {
         discard;
     }
+#endif
+#ifdef MATERIAL_MAPS
+    c += emissive.rgb * texture(Emission, TexCoord).rgb;
+#else
+#ifdef TEXCOORDS
     c *= texel.rgb;
 #endif
 #if !defined(FACE_DATA) || defined(TEXCOORDS)
     // Added after the texture, as glTF adds it (an untextured face's was added per face).
     c += emissive.rgb;
+#endif
 #endif
     // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
     // untextured face's colour arrives clamped (mesh.vert).

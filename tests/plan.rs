@@ -146,6 +146,34 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
     textured.set_preset(ashade::shading::Preset::Textured);
     let plan = built_as_planned("normal map and texture", &textured, PrepareOptions::default());
     assert!(plan.to_string().contains("texture bound, normal map bound"), "{plan}");
+    // Material maps: their three bindings beside the texture, in a pipeline of their own; a
+    // map the object lacks is the one shared white texel.
+    let mut mapped = textured.clone();
+    for o in &mut mapped.objects {
+        o.shading.model = ashade::shading::Model::BlinnPhong;
+        o.material.maps = Some(ashade::scene::MaterialMaps {
+            metal_roughness: ashade::scene::Texture::checker(),
+            metallic: 1.0,
+            roughness: 0.5,
+            occlusion: ashade::scene::Texture::white(false),
+            emissive: ashade::scene::Texture::white(true),
+            material: "test".into(),
+        });
+    }
+    let plan = built_as_planned("material maps", &mapped, PrepareOptions::default());
+    assert!(plan.pipelines.iter().all(|p| p.material_mapped), "{plan}");
+    assert!(
+        plan.to_string()
+            .contains("texture bound, normal map bound, material maps bound"),
+        "{plan}"
+    );
+    // The checker (base colour and metallic-roughness), the normal map's, two white texels.
+    assert_eq!(
+        plan.count(Kind::Image),
+        3 + plan.targets.iter().filter(|r| r.kind == Kind::Image).count(),
+        "{plan}"
+    );
+
     // Lit per vertex, the map is not drawn: nothing is built for it.
     let mut gouraud = bumpy.clone();
     gouraud.set_preset(ashade::shading::Preset::Gouraud);

@@ -129,6 +129,18 @@ fn mesh_json(b: &mut Builder, m: &ashade::mesh::Mesh, color: [f32; 3]) -> Value 
     })
 }
 
+/// [`mesh_json`] with the mesh's texture coordinates as `TEXCOORD_0`.
+fn textured_mesh_json(b: &mut Builder, m: &ashade::mesh::Mesh, color: [f32; 3]) -> Value {
+    let mut rest = mesh_json(b, m, color);
+    let uv: Vec<u8> = (m.texcoords.as_ref().unwrap().iter())
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let uv = b.accessor(&uv, 5126, "VEC2", m.positions.len(), json!({}));
+    rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+    rest
+}
+
 /// `a` with `b`'s keys added.
 fn merged(mut a: Value, b: Value) -> Value {
     if let (Some(a), Value::Object(b)) = (a.as_object_mut(), b) {
@@ -1832,13 +1844,7 @@ fn the_emissive_colour_is_added_in_every_mode() {
     let dir = out_dir("gltf-rule-emissive");
     let mut b = Builder::new();
     let sphere = ashade::mesh::uv_sphere(24).unwrap();
-    let mut rest = mesh_json(&mut b, &sphere, [0.0; 3]);
-    let uv: Vec<u8> = (sphere.texcoords.as_ref().unwrap().iter())
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    let uv = b.accessor(&uv, 5126, "VEC2", sphere.positions.len(), json!({}));
-    rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+    let mut rest = textured_mesh_json(&mut b, &sphere, [0.0; 3]);
     rest["materials"][0]["emissiveFactor"] = json!([0.2, 0.1, 0.3]);
     rest["materials"][0]["extensions"] = json!({"KHR_materials_emissive_strength": {"emissiveStrength": 2.0}});
     let doc = merged(
@@ -1947,11 +1953,8 @@ fn a_normal_map_turns_the_per_pixel_normal_as_the_reference_does() {
     });
     let document = |normal: bool, base: bool, tangents: Option<&[[f32; 4]]>| {
         let mut b = Builder::new();
-        let mut rest = mesh_json(&mut b, &sphere, [0.8, 0.7, 0.6]);
+        let mut rest = textured_mesh_json(&mut b, &sphere, [0.8, 0.7, 0.6]);
         let floats = |v: &[f32]| -> Vec<u8> { v.iter().flat_map(|c| c.to_le_bytes()).collect() };
-        let uv: Vec<f32> = sphere.texcoords.as_ref().unwrap().iter().flatten().copied().collect();
-        let uv = b.accessor(&floats(&uv), 5126, "VEC2", sphere.positions.len(), json!({}));
-        rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
         if let Some(t) = tangents {
             let flat: Vec<f32> = t.iter().flatten().copied().collect();
             let t = b.accessor(&floats(&flat), 5126, "VEC4", t.len(), json!({}));
@@ -2124,5 +2127,126 @@ fn a_normal_maps_green_is_up_in_the_image_and_stays_up_under_a_mirror() {
             );
         }
     }
+    assert_clean(r);
+}
+
+/// glTF's metallic-roughness, occlusion and emissive textures, per pixel on a sphere: the
+/// maps (a metal band, a roughness ramp, an occluded band, a glowing spot) match the
+/// reference's per-pixel mapping in every mode that reads them, and move more than 1,000
+/// pixels against the same sphere with its factors alone. On load, `occlusionTexture.strength`
+/// s is applied to the map's R as 1 + s (ao − 1) (128 at s = 0.5: round(255 · 0.7510) = 192),
+/// the base colour factor stays exact in `color`, and a map on another coordinate set is left
+/// out with a warning. Gouraud and the lecture's shader draw without, and say so.
+#[test]
+fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
+    let dir = out_dir("gltf-material-maps");
+    let sphere = ashade::mesh::uv_sphere(24).unwrap();
+    let (w, h) = (32u32, 32u32);
+    let metal_rough = image::RgbaImage::from_fn(w, h, |x, y| {
+        let metal = if (8..16).contains(&x) { 255 } else { 0 };
+        image::Rgba([0, (40 + 6 * y) as u8, metal, 255])
+    });
+    let occlusion = image::RgbaImage::from_fn(w, h, |_, y| {
+        let ao = if (12..20).contains(&y) { 128 } else { 255 };
+        image::Rgba([ao, ao, ao, 255])
+    });
+    let glow = image::RgbaImage::from_fn(w, h, |x, y| {
+        let on = (20..26).contains(&x) && (10..18).contains(&y);
+        image::Rgba(if on { [255, 200, 60, 255] } else { [0, 0, 0, 255] })
+    });
+    let document = |maps: bool, other_set: bool| {
+        let mut b = Builder::new();
+        let mut rest = textured_mesh_json(&mut b, &sphere, [0.8, 0.5, 0.3]);
+        let images = [metal_rough.clone(), occlusion.clone(), glow.clone()]
+            .map(|i| json!({"bufferView": b.view(&encoded(i, image::ImageFormat::Png)), "mimeType": "image/png"}));
+        let m = &mut rest["materials"][0];
+        m["name"] = json!("banded");
+        m["pbrMetallicRoughness"]["metallicFactor"] = json!(1.0);
+        m["pbrMetallicRoughness"]["roughnessFactor"] = json!(0.9);
+        m["emissiveFactor"] = json!([0.6, 0.6, 0.6]);
+        if maps {
+            m["pbrMetallicRoughness"]["metallicRoughnessTexture"] = json!({"index": 0});
+            m["occlusionTexture"] = json!({"index": 1, "strength": 0.5});
+            m["emissiveTexture"] = json!({"index": 2, "texCoord": if other_set { 1 } else { 0 }});
+        }
+        merged(
+            b.document(rest),
+            json!({
+                "images": images,
+                "samplers": [{"minFilter": 9729, "magFilter": 9729}],
+                "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 0}, {"source": 2, "sampler": 0}],
+                "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+            }),
+        )
+    };
+    let load = |name: &str, doc: &Value| {
+        let mut s = Scene::from_gltf(&write(&dir, name, doc)).unwrap();
+        s.size = (96, 96);
+        s.ambient = [0.3; 3];
+        s.lights = vec![ashade::scene::Light::Directional {
+            direction: DVec3::new(-0.4, 0.5, 1.0).normalize(),
+            color: [1.0; 3],
+        }];
+        s
+    };
+    let mapped = load("maps.gltf", &document(true, false));
+    let plain = load("factors.gltf", &document(false, false));
+    let o = &mapped.objects[0];
+    let maps = o.material.maps.as_ref().expect("the maps are read");
+    assert!(o.material_mapped() && o.shading.textured, "{:?}", o.shading);
+    assert_eq!(o.material.color, [0.8, 0.5, 0.3], "the base colour factor, exact");
+    assert_eq!((maps.metallic, maps.roughness), (1.0, 0.9));
+    assert_eq!(maps.occlusion.rgba[4 * (16 * 32 + 3)], 192, "1 + 0.5 (128/255 − 1)");
+    assert_eq!(maps.occlusion.rgba[0], 255);
+    assert!(maps.emissive.srgb && !maps.metal_roughness.srgb && !maps.occlusion.srgb);
+    let mut r = renderer();
+    // As imported (Blinn-Phong), then the other models that read c_r, F0 and p per pixel.
+    let model = |mut s: Scene, m: ashade::shading::Model| {
+        for o in &mut s.objects {
+            o.shading.model = m;
+        }
+        s
+    };
+    use ashade::shading::Model;
+    for m in [Model::BlinnPhong, Model::Phong, Model::Lambert, Model::Gooch] {
+        let (with, without) = (model(mapped.clone(), m), model(plain.clone(), m));
+        assert!(with.objects[0].material_mapped());
+        let f = r.render(&with).unwrap();
+        let moved = differing_pixels(&f, &r.render(&without).unwrap());
+        assert!(moved > 1000, "{m:?}: the maps move {moved} pixels");
+        common::assert_matches_reference(
+            &format!("maps-{m:?}"),
+            &f.to_rgb8(),
+            &ashade::reference::rasterize(&with),
+            2,
+            1,
+            0.02,
+        );
+    }
+    // Lit per vertex, or by the lecture's shader: drawn without them, and said once each.
+    for (preset, why) in [
+        (Preset::Gouraud, "vertex lighting has no per-pixel material"),
+        (Preset::Textured, "the lecture's shader has no c_r, F0 or p"),
+    ] {
+        let mut s = mapped.clone();
+        s.set_preset(preset);
+        assert!(!s.objects[0].material_mapped());
+        let said: Vec<&String> = s.warnings.iter().filter(|w| w.contains(why)).collect();
+        assert_eq!(said.len(), 1, "{preset:?}: {:?}", s.warnings);
+        assert!(said[0].contains("materials[0] \"banded\""), "{}", said[0]);
+        r.render(&s).unwrap();
+    }
+    // The emissive texture on TEXCOORD_1, the others on 0: it alone is left out, and named.
+    let s = load("other-set.gltf", &document(true, true));
+    assert!(
+        s.objects[0].material.maps.as_ref().unwrap().emissive.width == 1,
+        "left out: white"
+    );
+    let warned = s.warnings.join("\n");
+    assert!(
+        warned.contains("a material texture on other texture coordinates than the mesh's is not applied")
+            && warned.contains("materials[0].emissiveTexture"),
+        "{warned}"
+    );
     assert_clean(r);
 }

@@ -89,10 +89,39 @@ fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
 pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, tint: DVec3) -> DVec3 {
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-    let (cr, ca) = (v3(m.color) * tint, v3(scene.ambient));
-    let cs = v3(m.specular) + v3(m.metal_tint) * (tint - DVec3::ONE);
+    let surface = Surface {
+        cr: v3(m.color) * tint,
+        cs: v3(m.specular) + v3(m.metal_tint) * (tint - DVec3::ONE),
+        p: m.shininess as f64,
+        ao: 1.0,
+        tint,
+    };
+    shade_surface(scene, object, model, n, p, &surface)
+}
+
+/// What the lighting equations read of a surface point: c_r, the highlight colour, the
+/// exponent, the ambient term's factor (occlusion) and the tint the lecture's shader takes.
+pub struct Surface {
+    /// c_r.
+    pub cr: DVec3,
+    /// The highlight colour.
+    pub cs: DVec3,
+    /// The Phong exponent.
+    pub p: f64,
+    /// Multiplies c_a.
+    pub ao: f64,
+    /// Multiplies the lecture's shader (a vertex colour).
+    pub tint: DVec3,
+}
+
+/// [`shade`] for a surface given point by point (a glTF material's maps).
+pub fn shade_surface(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, s: &Surface) -> DVec3 {
+    let m = &object.material;
+    let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+    let (cr, cs, tint) = (s.cr, s.cs, s.tint);
+    let ca = v3(scene.ambient) * s.ao;
     let e = to_eye(scene, p).try_normalize().unwrap_or(n);
-    let pw = m.shininess as f64;
+    let pw = s.p;
     let (mut diffuse, mut highlight, mut lecture) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
     let mut gooch_t = 0.5;
     for (i, light) in scene.lights.iter().enumerate() {
@@ -255,6 +284,14 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
                 _ => n,
             };
             let colour: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * tint(i)).sum();
+            let material = &object.material;
+            if let (true, Some(maps), Some(t)) = (object.material_mapped(), &material.maps, &material.texture) {
+                let uv = texcoord(mesh, corners, hit.bary);
+                let base = v3(material.color) * filtered(t, uv).truncate() * colour;
+                let c = shade_surface(scene, object, model, n, p, &mapped_surface(base, maps, uv));
+                let glow = v3(material.emissive) * filtered(&maps.emissive, uv).truncate();
+                return (c + glow).clamp(DVec3::ZERO, DVec3::ONE);
+            }
             shade(scene, object, model, n, p, colour)
         }
     };
@@ -264,6 +301,24 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
         }
     }
     (c + v3(object.material.emissive)).clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// The surface a glTF material's maps give at texture coordinates `uv`, for base colour
+/// `base` (factor × texture × vertex colour): metallic and roughness their factors times B and
+/// G, c_r = base (1 − metallic), F0 = mix(0.04, base, metallic), p = 2/α² − 2 with
+/// α = roughness² (at least 10⁻⁴), p within 1..=10⁴, and c_a times the occlusion map's R.
+fn mapped_surface(base: DVec3, maps: &crate::scene::MaterialMaps, uv: DVec2) -> Surface {
+    let mr = filtered(&maps.metal_roughness, uv);
+    let metal = (maps.metallic as f64 * mr.z).clamp(0.0, 1.0);
+    let rough = (maps.roughness as f64 * mr.y).clamp(0.0, 1.0);
+    let alpha = (rough * rough).max(1e-4);
+    Surface {
+        cr: base * (1.0 - metal),
+        cs: DVec3::splat(0.04).lerp(base, metal),
+        p: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1e4),
+        ao: filtered(&maps.occlusion, uv).x,
+        tint: DVec3::ONE,
+    }
 }
 
 /// The texture coordinates at barycentric weights `bary` of the triangle with `corners`

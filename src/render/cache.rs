@@ -24,9 +24,9 @@ pub(super) struct PipelineCache {
     samplers: HashMap<SamplerDesc, Sampler>,
     passes: HashMap<PassKey, RenderPass>,
     modules: HashMap<&'static str, ShaderModule>,
-    /// By [`PipelineKind::layout`]: the uniform block alone, + the texture (binding 1), + the
-    /// normal map (binding 2), + both. A layout per combination rather than one with unwritten
-    /// bindings, which crash lavapipe (Mesa 22.3).
+    /// By [`PipelineKind::layout`]: the uniform block, with the texture (binding 1), the
+    /// normal map (binding 2) and the material maps (3 to 5) by bits. A layout per combination
+    /// rather than one with unwritten bindings, which crash lavapipe (Mesa 22.3).
     layouts: Vec<(PipelineLayout, DescriptorSetLayout)>,
     /// Pipelines created so far.
     created: usize,
@@ -34,7 +34,7 @@ pub(super) struct PipelineCache {
 }
 
 impl PipelineCache {
-    /// The cache of `device`, with its four layouts.
+    /// The cache of `device`, with its eight layouts.
     pub(super) fn new(device: &Arc<Device>) -> Result<PipelineCache> {
         let binding = |binding: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
             vk::DescriptorSetLayoutBinding::default()
@@ -55,15 +55,19 @@ impl PipelineCache {
                 vk::ShaderStageFlags::FRAGMENT,
             )
         };
-        let mut layouts = Vec::with_capacity(4);
-        for (bindings, name) in [
-            (vec![ubo], "uniforms"),
-            (vec![ubo, sampled(1)], "textured"),
-            (vec![ubo, sampled(2)], "normal-mapped"),
-            (vec![ubo, sampled(1), sampled(2)], "textured and normal-mapped"),
-        ] {
-            let set = DescriptorSetLayout::new(device, &bindings, &format!("{name} set layout"))?;
-            let pipeline = PipelineLayout::new(device, &[&set], &format!("{name} pipeline layout"))?;
+        // Layout i binds the base colour texture where bit 0 is set, the normal map where bit
+        // 1 is, the material maps where bit 2 is.
+        let mut layouts = Vec::with_capacity(8);
+        for i in 0..8 {
+            let mut bindings = vec![ubo];
+            let parts = [(1, &[1][..]), (2, &[2][..]), (4, &[3, 4, 5][..])];
+            for (bit, at) in parts {
+                if i & bit != 0 {
+                    bindings.extend(at.iter().map(|&b| sampled(b)));
+                }
+            }
+            let set = DescriptorSetLayout::new(device, &bindings, &format!("set layout {i}"))?;
+            let pipeline = PipelineLayout::new(device, &[&set], &format!("pipeline layout {i}"))?;
             layouts.push((pipeline, set));
         }
         Ok(PipelineCache {

@@ -95,6 +95,8 @@ pub struct PlannedPipeline {
     pub textured: bool,
     /// Whether it binds a normal map.
     pub normal_mapped: bool,
+    /// Whether it binds the material maps (metallic-roughness, occlusion, emissive).
+    pub material_mapped: bool,
     /// Its vertex and fragment shaders (SPIR-V file names).
     pub shaders: (&'static str, &'static str),
     pub(super) key: (PipelineKind, PassKey),
@@ -157,9 +159,9 @@ pub struct Plan {
     pub(super) pass: PassKey,
     pub(super) meshes: Vec<MeshUpload>,
     pub(super) textures: Vec<TextureUpload>,
-    /// Per object: its base colour texture and its normal map in `textures`, where its
-    /// pipeline binds them.
-    pub(super) object_textures: Vec<[Option<usize>; 2]>,
+    /// Per object: what its pipeline binds at bindings 1 to 5, in `textures`: the base colour
+    /// texture, the normal map, the metallic-roughness, occlusion and emissive maps.
+    pub(super) object_textures: Vec<[Option<usize>; 5]>,
     pub(super) draws: Vec<DrawItem>,
     pub(super) facts: Vec<Option<MeshFacts>>,
     pub(super) uniform_stride: u64,
@@ -253,7 +255,16 @@ pub(super) fn build(
             (true, Some(map)) => Some(b.upload(&map.texture)?),
             _ => None,
         };
-        object_textures.push([base, normal]);
+        let mut bound = [base, normal, None, None, None];
+        if let (true, Some(maps)) = (object.material_mapped(), &object.material.maps) {
+            for (slot, t) in bound[2..]
+                .iter_mut()
+                .zip([&maps.metal_roughness, &maps.occlusion, &maps.emissive])
+            {
+                *slot = Some(b.upload(t)?);
+            }
+        }
+        object_textures.push(bound);
     }
     // Silhouettes go last, over every surface.
     for (k, object) in scene.objects.iter().enumerate() {
@@ -456,16 +467,18 @@ impl Builder {
             return Ok(());
         }
         let program = kind.program(pass)?;
-        let (name, attributes, textured, normal_mapped) = match kind {
+        let (name, attributes, textured, normal_mapped, material_mapped) = match kind {
             PipelineKind::Mesh(m) => (
                 pipeline_name(m),
                 m.format.attribute_names(),
                 m.shading.textured,
                 m.format.tangents,
+                m.maps,
             ),
             PipelineKind::Edges => (
                 "silhouette edges".into(),
                 vec!["position", "edge midpoint", "face normal 0", "face normal 1"],
+                false,
                 false,
                 false,
             ),
@@ -476,6 +489,7 @@ impl Builder {
             bytes_per_vertex: program.2.stride,
             textured,
             normal_mapped,
+            material_mapped,
             shaders: (program.0, program.1),
             key: (kind, pass),
         });
@@ -515,6 +529,7 @@ impl Builder {
             alpha_mask: format.textured && object.material.alpha_cutoff.is_some(),
             attenuated: scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })),
             orthographic: false,
+            maps: object.material_mapped(),
         };
         let first = MeshPipeline {
             cull,
@@ -745,12 +760,13 @@ fn sampler_desc(s: &crate::scene::Sampling) -> SamplerDesc {
 fn pipeline_name(m: MeshPipeline) -> String {
     let s = m.shading;
     let mut name = format!(
-        "{} × {}{}{}{}, {} light{}, {}",
+        "{} × {}{}{}{}{}, {} light{}, {}",
         name_of(&s.interpolation),
         name_of(&s.model),
         if s.textured { " × texture" } else { "" },
         if m.format.colors { " × vertex colour" } else { "" },
         if m.format.tangents { " × normal map" } else { "" },
+        if m.maps { " × material maps" } else { "" },
         m.lights,
         if m.lights == 1 { "" } else { "s" },
         cull_words(m.cull),
@@ -833,12 +849,13 @@ impl fmt::Display for Plan {
         for p in &self.pipelines {
             writeln!(
                 f,
-                "  {}: {} ({} bytes per vertex){}{}; {} + {}",
+                "  {}: {} ({} bytes per vertex){}{}{}; {} + {}",
                 p.name,
                 p.attributes.join(" + "),
                 p.bytes_per_vertex,
                 if p.textured { ", texture bound" } else { "" },
                 if p.normal_mapped { ", normal map bound" } else { "" },
+                if p.material_mapped { ", material maps bound" } else { "" },
                 p.shaders.0,
                 p.shaders.1,
             )?;

@@ -284,19 +284,19 @@ fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> 
 }
 
 /// An object's descriptor sets: the plain one, and the one of its mesh's layout with the
-/// textures `bound` (base colour at binding 1, normal map at 2; the plain set twice where it
-/// binds none), their bindings written.
+/// textures `bound` at bindings 1 to 5 (base colour, normal map, the material maps; the plain
+/// set twice where it binds none), their bindings written.
 fn object_sets(
     device: &Device,
     cache: &mut PipelineCache,
     pool: &DescriptorPool,
     uniforms: &Buffer,
-    bound: [Option<(&Image, &gpu::SamplerDesc)>; 2],
+    bound: [Option<(&Image, &gpu::SamplerDesc)>; 5],
 ) -> Result<[vk::DescriptorSet; 2]> {
     let block = std::mem::size_of::<DrawUniforms>() as u64;
     let plain = pool.allocate(device, cache.set_layout(0))?;
     gpu::write_uniform_descriptor(device, plain, 0, uniforms, block);
-    let layout = bound[0].is_some() as usize | (bound[1].is_some() as usize) << 1;
+    let layout = bound[0].is_some() as usize | (bound[1].is_some() as usize) << 1 | (bound[2].is_some() as usize) << 2;
     if layout == 0 {
         return Ok([plain, plain]);
     }

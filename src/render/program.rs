@@ -159,14 +159,20 @@ pub(crate) struct MeshPipeline {
     /// The frame's camera is orthographic (each frame's, as its cull mode: a specialization
     /// constant, so a perspective frame computes the eye direction as -pos alone).
     pub(crate) orthographic: bool,
+    /// glTF's material maps are read per pixel (`MATERIAL_MAPS`, see
+    /// [`crate::scene::Object::material_mapped`]).
+    pub(crate) maps: bool,
 }
 
 impl PipelineKind {
-    /// Which of the renderer's four pipeline layouts it uses: bit 0, the base colour texture
-    /// (binding 1); bit 1, the normal map (binding 2).
+    /// Which of the renderer's eight pipeline layouts it uses: bit 0, the base colour texture
+    /// (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps (bindings 3
+    /// to 5).
     pub(crate) fn layout(self) -> usize {
         match self {
-            PipelineKind::Mesh(m) => m.shading.textured as usize | (m.format.tangents as usize) << 1,
+            PipelineKind::Mesh(m) => {
+                m.shading.textured as usize | (m.format.tangents as usize) << 1 | (m.maps as usize) << 2
+            }
             PipelineKind::Edges => 0,
         }
     }
@@ -278,6 +284,7 @@ impl VertexFormat {
         interpolation: Interpolation,
         per_sample: bool,
         passes: bool,
+        maps: bool,
     ) -> Result<(&'static str, &'static str)> {
         let (mut vert, mut frag) = (Vec::new(), Vec::new());
         match interpolation {
@@ -307,6 +314,10 @@ impl VertexFormat {
                 frag.push(m);
             }
         }
+        // The material maps change the fragments alone.
+        if maps {
+            frag.push("MATERIAL_MAPS");
+        }
         // Shaded per sample, the inputs are read at each sample (a flat colour has none to).
         if per_sample && (interpolation != Interpolation::Face || self.textured) {
             frag.push("PER_SAMPLE");
@@ -334,8 +345,9 @@ impl PipelineKind {
                 alpha_mask,
                 attenuated,
                 orthographic,
+                maps,
             }) => {
-                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, pass.outputs.any())?;
+                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, pass.outputs.any(), maps)?;
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
@@ -454,7 +466,11 @@ impl DrawUniforms {
             light_vec,
             light_color,
             light_cone,
-            ambient: rgb1(scene.ambient.map(|a| a * fault("ambient")), 0.0),
+            // w: the roughness factor (with MATERIAL_MAPS).
+            ambient: rgb1(
+                scene.ambient.map(|a| a * fault("ambient")),
+                m.maps.as_ref().map_or(0.0, |maps| maps.roughness),
+            ),
             // w: the alpha cutoff (with ALPHA_MASK).
             albedo: rgb1(m.color.map(|c| c * fault("albedo")), m.alpha_cutoff.unwrap_or(0.0)),
             specular: rgb1(
@@ -469,7 +485,8 @@ impl DrawUniforms {
             ],
             edge_color: rgb1(object.silhouettes.map_or([0.0; 3], |s| s.color), 1.0),
             eye: cam.eye_vector(true).as_vec4().to_array(),
-            metal_tint: rgb1(m.metal_tint, 0.0),
+            // w: the metallic factor (with MATERIAL_MAPS).
+            metal_tint: rgb1(m.metal_tint, m.maps.as_ref().map_or(0.0, |maps| maps.metallic)),
             // w: the normal map's scale (with NORMAL_MAP).
             emissive: rgb1(m.emissive, m.normal_map.as_ref().map_or(0.0, |n| n.scale)),
             ids: [index as u32, 0, 0, 0],
@@ -525,10 +542,14 @@ mod tests {
                             normals,
                         };
                         for (per_sample, passes) in [(false, false), (true, false), (false, true), (true, true)] {
-                            let (vert, frag) = f
-                                .shaders(interpolation, per_sample, passes)
-                                .unwrap_or_else(|e| panic!("{f:?}: {e}"));
-                            assert!(spirv(vert).is_some() && spirv(frag).is_some(), "{f:?}");
+                            // Material maps: lit per pixel, over a texture.
+                            let maps = [false, interpolation == Interpolation::Pixel && textured];
+                            for maps in maps.into_iter().take(1 + maps[1] as usize) {
+                                let (vert, frag) = f
+                                    .shaders(interpolation, per_sample, passes, maps)
+                                    .unwrap_or_else(|e| panic!("{f:?}, maps {maps}: {e}"));
+                                assert!(spirv(vert).is_some() && spirv(frag).is_some(), "{f:?}");
+                            }
                         }
                     }
                 }

@@ -263,6 +263,32 @@ pub struct Material {
     /// A tangent-space normal map (glTF's `normalTexture`), applied where the object is lit
     /// per pixel (see [`Object::normal_mapped`]).
     pub normal_map: Option<NormalMap>,
+    /// glTF's metallic-roughness, occlusion and emissive textures, read per pixel (see
+    /// [`Object::material_mapped`]); `color` is then the base colour, not c_r.
+    pub maps: Option<MaterialMaps>,
+}
+
+/// glTF's per-pixel material inputs on the lecture's models. Per pixel, with base = `color` ×
+/// the base colour texture (× a vertex colour), metallic = `metallic` × B and roughness =
+/// `roughness` × G of `metal_roughness`: c_r = base (1 − metallic), the highlight colour
+/// F0 = mix(0.04, base, metallic) and p = 2/α² − 2, α = roughness² (as the factors map, see
+/// docs/gltf.md); c_a is scaled by `occlusion`'s R and `emissive` multiplies the material's
+/// emissive colour. A map the file does not give is one white texel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialMaps {
+    /// G: roughness, B: metalness (linear).
+    pub metal_roughness: Arc<Texture>,
+    /// glTF's `metallicFactor`.
+    pub metallic: f32,
+    /// glTF's `roughnessFactor`.
+    pub roughness: f32,
+    /// R: the ambient term's factor, 1 + strength (ao − 1) with `occlusionTexture.strength`
+    /// applied on load (linear).
+    pub occlusion: Arc<Texture>,
+    /// The emissive colour's texture (sRGB).
+    pub emissive: Arc<Texture>,
+    /// The material they belong to, as messages name it.
+    pub material: String,
 }
 
 /// A tangent-space normal map: the texel's RGB in [0, 1] is (2 rgb − 1), x along the tangent,
@@ -289,6 +315,7 @@ impl Default for Material {
             metal_tint: [0.0; 3],
             emissive: [0.0; 3],
             normal_map: None,
+            maps: None,
         }
     }
 }
@@ -363,6 +390,19 @@ impl Object {
             && self.shading.model != crate::shading::Model::Unlit
             && self.mesh.texcoords.is_some()
             && self.mesh.tangents.is_some()
+    }
+
+    /// Whether its material maps are applied: where it has them, is textured and lit per
+    /// pixel by a model with c_r, F0 and p (not the lecture's shader, which has none, and not
+    /// unlit), and its mesh has texture coordinates.
+    pub fn material_mapped(&self) -> bool {
+        use crate::shading::Model;
+        self.material.maps.is_some()
+            && self.material.texture.is_some()
+            && self.shading.textured
+            && self.shading.interpolation == crate::shading::Interpolation::Pixel
+            && !matches!(self.shading.model, Model::Lecture | Model::Unlit)
+            && self.mesh.texcoords.is_some()
     }
 
     /// The inverse-transpose of the transform's upper 3×3, for normals. Errors when the
@@ -554,19 +594,34 @@ impl Scene {
         self.note_unused_normal_maps();
     }
 
-    /// Warns, once per material, where a normal map is not applied because its object is lit
-    /// per face or per vertex: after a mode or interpolation is chosen, the warnings of an
-    /// earlier choice replaced.
+    /// Warns, once per material, where its normal map or material maps are not applied (lit
+    /// per face or per vertex, untextured, the lecture's shader): after a mode or
+    /// interpolation is chosen, the warnings of an earlier choice replaced.
     pub fn note_unused_normal_maps(&mut self) {
-        use crate::shading::Interpolation;
-        const NOT_APPLIED: &str = ": its normal texture is not applied: ";
+        use crate::shading::{Interpolation, Model};
+        const NOT_APPLIED: &str = " not applied here: ";
         self.warnings.retain(|w| !w.contains(NOT_APPLIED));
+        let mut lines = Vec::new();
         for o in &self.objects {
-            let (Some(map), false) = (&o.material.normal_map, o.shading.interpolation == Interpolation::Pixel) else {
+            let lit = crate::names::name_of(&o.shading.interpolation);
+            let per_pixel = o.shading.interpolation == Interpolation::Pixel;
+            if let (Some(map), false) = (&o.material.normal_map, per_pixel) {
+                let why = format!("{lit} lighting has no per-pixel normal");
+                lines.push(format!("{}: its normal texture is{NOT_APPLIED}{why}", map.material));
+            }
+            let Some(maps) = o.material.maps.as_ref().filter(|_| !o.material_mapped()) else {
                 continue;
             };
-            let lit = crate::names::name_of(&o.shading.interpolation);
-            let line = format!("{}{NOT_APPLIED}{lit} lighting has no per-pixel normal", map.material);
+            let why = match o.shading.model {
+                _ if !per_pixel => format!("{lit} lighting has no per-pixel material"),
+                _ if !o.shading.textured => "the mode draws no textures".to_string(),
+                Model::Lecture => "the lecture's shader has no c_r, F0 or p".to_string(),
+                _ => "the mode is unlit".to_string(),
+            };
+            let what = "metallic-roughness, occlusion and emissive textures are";
+            lines.push(format!("{}: its {what}{NOT_APPLIED}{why}", maps.material));
+        }
+        for line in lines {
             if !self.warnings.contains(&line) {
                 self.warnings.push(line);
             }

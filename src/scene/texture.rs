@@ -102,6 +102,25 @@ impl Texture {
         })
     }
 
+    /// One white texel, sRGB-marked or linear: what a material map the file does not give
+    /// reads (1 in every channel, so its factor alone applies). Shared, so uploaded once.
+    pub fn white(srgb: bool) -> Arc<Texture> {
+        static WHITE: OnceLock<[Arc<Texture>; 2]> = OnceLock::new();
+        let [linear, encoded] = WHITE.get_or_init(|| {
+            [false, true].map(|srgb| {
+                Arc::new(Texture {
+                    name: "white".into(),
+                    width: 1,
+                    height: 1,
+                    rgba: vec![255; 4],
+                    srgb,
+                    sampling: Sampling::default(),
+                })
+            })
+        });
+        if srgb { encoded } else { linear }.clone()
+    }
+
     /// The built-in fallback: 256×256 texels, 8×8 squares of white and mid grey.
     pub fn checker() -> Arc<Texture> {
         static CHECKER: OnceLock<Arc<Texture>> = OnceLock::new();

@@ -5,6 +5,8 @@
 //!   match of a Blinn-Phong lobe to a microfacet one (p kept within 1..=10⁴);
 //! - with a `baseColorTexture`: the lecture's textured shader, the texture decoded from sRGB
 //!   by the sampler and multiplied by `baseColorFactor` on the CPU;
+//! - with a metallic-roughness, occlusion or emissive texture: Blinn-Phong with that mapping
+//!   per pixel (`MaterialMaps`), `color` the base colour, the base colour texture raw;
 //! - a `normalTexture` perturbs the normal where the object is lit per pixel, read through
 //!   the same texture coordinates as the base colour (a map on another set is named and left
 //!   out);
@@ -15,7 +17,7 @@ use std::sync::Arc;
 
 use super::{located, uri_bytes, Source};
 use crate::mesh::Mesh;
-use crate::scene::{Material, NormalMap, Sampling, Texture, Wrap};
+use crate::scene::{Material, MaterialMaps, NormalMap, Sampling, Texture, Wrap};
 use crate::shading::{Interpolation, Model, Preset, Shading};
 use crate::Result;
 
@@ -52,17 +54,13 @@ pub(super) fn map(
         emissive: m.emissive_factor().map(|e| e * m.emissive_strength().unwrap_or(1.0)),
         ..Material::default()
     };
-    let mut preset = Preset::BlinnPhong;
+    let (mut preset, mut shading_textured) = (Preset::BlinnPhong, false);
+    let index = m.index().unwrap_or(0);
+    let mut base_texture = None;
     if let (Some(info), Some(_)) = (pbr.base_color_texture(), mesh.texcoords.as_ref()) {
-        let at = format!(
-            "materials[{}].pbrMetallicRoughness.baseColorTexture",
-            m.index().unwrap_or(0)
-        );
+        let at = format!("materials[{index}].pbrMetallicRoughness.baseColorTexture");
         let mut t = texture(src, image_of(src, &info.texture())?, &at)?;
         t.sampling = sampling(&info.texture().sampler());
-        if base != [1.0; 3] {
-            scale_srgb(&mut t, base);
-        }
         if m.alpha_mode() == gltf::material::AlphaMode::Mask {
             // The factor's alpha multiplies the texture's, linear, as colour's does.
             if a < 1.0 {
@@ -72,23 +70,113 @@ pub(super) fn map(
             }
             material.alpha_cutoff = Some(m.alpha_cutoff().unwrap_or(0.5).clamp(0.0, 1.0));
         }
+        base_texture = Some(t);
+    }
+    let at = format!("materials[{index}]");
+    let maps = material_maps(src, m, mesh, &at, notes)?;
+    if let Some(maps) = maps {
+        // Per pixel: the factor multiplies the texture there (a white texel where the file
+        // has no texture), and c_r, F0 and p follow from the maps (see MaterialMaps).
+        material.color = base;
+        material.texture = Some(base_texture.map_or_else(|| Texture::white(true), Arc::new));
+        material.maps = Some(maps);
+        shading_textured = true;
+    } else if let Some(mut t) = base_texture {
+        if base != [1.0; 3] {
+            scale_srgb(&mut t, base);
+        }
         material.texture = Some(Arc::new(t));
         preset = Preset::Textured;
     }
     let mut shading = preset.shading();
-    let at = format!("materials[{}]", m.index().unwrap_or(0));
+    shading.textured |= shading_textured;
     match normal_map(src, m, mesh, &at)? {
         Some(Ok(map)) => material.normal_map = Some(map),
         Some(Err(line)) => notes.push(line),
         None => {}
     }
     if m.unlit() {
-        // A texture already carries baseColorFactor (multiplied in above).
-        material.color = if material.texture.is_some() { [1.0; 3] } else { base };
+        // A texture already carries baseColorFactor (multiplied in above, or in the mapped
+        // colour, which is the base colour).
+        material.color = match (&material.texture, &material.maps) {
+            (Some(_), None) => [1.0; 3],
+            _ => base,
+        };
         shading.model = Model::Unlit;
         shading.interpolation = Interpolation::Pixel;
     }
     Ok((material, shading, m.double_sided()))
+}
+
+/// `m`'s metallic-roughness, occlusion and emissive textures for `mesh` (at JSON path `at`),
+/// where it has any on the mesh's coordinate set; one on another set is left out with a note.
+fn material_maps(
+    src: &Source,
+    m: &gltf::Material,
+    mesh: &Mesh,
+    at: &str,
+    notes: &mut Vec<String>,
+) -> Result<Option<MaterialMaps>> {
+    let pbr = m.pbr_metallic_roughness();
+    let set = texcoord_set(m);
+    let info_set = |i: &gltf::texture::Info| info_texcoord_set(i);
+    let occlusion_set = |o: &gltf::material::OcclusionTexture| {
+        json_texcoord_set(o.tex_coord(), o.extension_value("KHR_texture_transform"))
+    };
+    // (JSON path, texture, its coordinate set, sRGB) of each map the material names.
+    let wanted = [
+        (
+            "pbrMetallicRoughness.metallicRoughnessTexture",
+            pbr.metallic_roughness_texture().map(|i| (i.texture(), info_set(&i))),
+            false,
+        ),
+        (
+            "occlusionTexture",
+            m.occlusion_texture().map(|o| (o.texture(), occlusion_set(&o))),
+            false,
+        ),
+        (
+            "emissiveTexture",
+            m.emissive_texture().map(|i| (i.texture(), info_set(&i))),
+            true,
+        ),
+    ];
+    let mut read: [Option<Arc<Texture>>; 3] = [None, None, None];
+    for (k, (path, found, srgb)) in wanted.into_iter().enumerate() {
+        let Some((t, own_set)) = found else { continue };
+        let at = format!("{at}.{path}");
+        if mesh.texcoords.is_none() || own_set != set {
+            notes.push(format!(
+                "a material texture on other texture coordinates than the mesh's is not applied at {at}"
+            ));
+            continue;
+        }
+        let mut image = texture(src, image_of(src, &t)?, &at)?;
+        image.srgb = srgb;
+        image.sampling = sampling(&t.sampler());
+        if k == 1 {
+            // 1 + strength (ao − 1), in the map's R, so the shaders read the factor as is.
+            let strength = m.occlusion_texture().map_or(1.0, |o| o.strength()).clamp(0.0, 1.0);
+            for px in image.rgba.chunks_exact_mut(4) {
+                let ao = px[0] as f32 / 255.0;
+                px[0] = ((1.0 + strength * (ao - 1.0)) * 255.0).round() as u8;
+            }
+        }
+        read[k] = Some(Arc::new(image));
+    }
+    if read.iter().all(Option::is_none) {
+        return Ok(None);
+    }
+    let [mr, occlusion, emissive] = read;
+    let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
+    Ok(Some(MaterialMaps {
+        metal_roughness: mr.unwrap_or_else(|| Texture::white(false)),
+        metallic: pbr.metallic_factor().clamp(0.0, 1.0),
+        roughness: pbr.roughness_factor().clamp(0.0, 1.0),
+        occlusion: occlusion.unwrap_or_else(|| Texture::white(false)),
+        emissive: emissive.unwrap_or_else(|| Texture::white(true)),
+        material: format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0)),
+    }))
 }
 
 /// Whether `m` is MASK with no texture and a factor alpha below its cutoff: nothing drawn.
@@ -100,28 +188,51 @@ pub(super) fn masked_away(m: &gltf::Material) -> bool {
 }
 
 /// The texture coordinate set and `KHR_texture_transform` (the rows of a 2×3 matrix) of the
-/// mesh's one set of coordinates: its base colour texture's, else its normal texture's.
+/// mesh's one set of coordinates: its base colour texture's, else its normal texture's, else
+/// its metallic-roughness, occlusion or emissive texture's.
 pub(super) fn texcoord_set(m: &gltf::Material) -> (u32, Option<[[f32; 3]; 2]>) {
-    if let Some(info) = m.pbr_metallic_roughness().base_color_texture() {
-        let Some(t) = info.texture_transform() else {
-            return (info.tex_coord(), None);
-        };
-        let matrix = transform_matrix(t.offset(), t.rotation(), t.scale());
-        return (t.tex_coord().unwrap_or(info.tex_coord()), Some(matrix));
+    let pbr = m.pbr_metallic_roughness();
+    if let Some(info) = pbr.base_color_texture() {
+        return info_texcoord_set(&info);
     }
-    m.normal_texture().map_or((0, None), |n| normal_texcoord_set(&n))
+    if let Some(n) = m.normal_texture() {
+        return normal_texcoord_set(&n);
+    }
+    if let Some(info) = pbr.metallic_roughness_texture() {
+        return info_texcoord_set(&info);
+    }
+    if let Some(o) = m.occlusion_texture() {
+        return json_texcoord_set(o.tex_coord(), o.extension_value("KHR_texture_transform"));
+    }
+    m.emissive_texture().map_or((0, None), |i| info_texcoord_set(&i))
+}
+
+/// [`texcoord_set`] for a texture reference the gltf crate parses the transform of.
+fn info_texcoord_set(info: &gltf::texture::Info) -> (u32, Option<[[f32; 3]; 2]>) {
+    match info.texture_transform() {
+        Some(t) => (
+            t.tex_coord().unwrap_or(info.tex_coord()),
+            Some(transform_matrix(t.offset(), t.rotation(), t.scale())),
+        ),
+        None => (info.tex_coord(), None),
+    }
 }
 
 /// [`texcoord_set`] for a normal texture (whose transform the gltf crate leaves as JSON).
 fn normal_texcoord_set(n: &gltf::material::NormalTexture) -> (u32, Option<[[f32; 3]; 2]>) {
+    json_texcoord_set(n.tex_coord(), n.extension_value("KHR_texture_transform"))
+}
+
+/// A texture's coordinate set and transform from its `texCoord` and its
+/// `KHR_texture_transform` as JSON (where the gltf crate does not parse it).
+fn json_texcoord_set(tex_coord: u32, ext: Option<&serde_json::Value>) -> (u32, Option<[[f32; 3]; 2]>) {
     use gltf::json::extensions::texture::TextureTransform;
-    let ext = n.extension_value("KHR_texture_transform");
     match ext.and_then(|v| serde_json::from_value::<TextureTransform>(v.clone()).ok()) {
         Some(t) => (
-            t.tex_coord.unwrap_or(n.tex_coord()),
+            t.tex_coord.unwrap_or(tex_coord),
             Some(transform_matrix(t.offset.0, t.rotation.0, t.scale.0)),
         ),
-        None => (n.tex_coord(), None),
+        None => (tex_coord, None),
     }
 }
 
@@ -177,12 +288,6 @@ pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
     match m.alpha_mode() {
         AlphaMode::Opaque | AlphaMode::Mask => {}
         AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
-    }
-    if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() {
-        note("metallic-roughness textures are not applied");
-    }
-    if m.occlusion_texture().is_some() || m.emissive_texture().is_some() {
-        note("occlusion and emissive textures are not applied (emissiveFactor is)");
     }
     out
 }
