@@ -37,6 +37,9 @@ layout(constant_id = 6) const bool ATTENUATED = true;
 // The eye is a perspective one at the origin: toward it is -pos (eyeVec is (0, 0, 0, 1)).
 // Off, eyeVec says (an orthographic view's direction); the silhouette edges never set it.
 layout(constant_id = 7) const bool PERSPECTIVE_EYE = false;
+// glTF's alphaMode BLEND: the colour leaves premultiplied by its alpha, albedo.w (times the
+// texture's alpha where textured), for a pipeline that blends it over what lies behind.
+layout(constant_id = 8) const bool BLEND = false;
 #define MAX_LIGHTS 8
 
 // Everything one draw needs. Positions are camera-relative world coordinates: the eye sits at
@@ -51,7 +54,7 @@ layout(std140, binding = 0) uniform Draw {
                                  // windowed by 1 - d^4 w (w = 1 / range^4, 0: no range)
     vec4 lightCone[MAX_LIGHTS];  // a spot's cone: clamp(dot(xyz, -l) + w, 0, 1)^2; (0, 1): none
     vec4 ambient;      // rgb: c_a; w: glTF's roughnessFactor (with MATERIAL_MAPS)
-    vec4 albedo;       // rgb: c_r; w: the alpha cutoff, with ALPHA_MASK
+    vec4 albedo;       // rgb: c_r; w: the alpha cutoff with ALPHA_MASK, the alpha with BLEND
     vec4 specular;     // rgb: specular colour (multiplies c_l), w: Phong exponent p
     vec4 gooch;        // b, y, alpha, beta
     vec4 edgeColor;    // silhouette colour (rgb)

@@ -130,10 +130,16 @@ void main()
     // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
     // untextured face's colour arrives clamped (mesh.vert).
 #if defined(FACE_DATA) && !defined(TEXCOORDS)
-    color = vec4(c, 1.0);
+    vec3 rgb = c;
 #else
-    color = RAW_OUTPUT ? vec4(c, 1.0) : vec4(clamp(c, 0.0, 1.0), 1.0);
+    vec3 rgb = RAW_OUTPUT ? c : clamp(c, 0.0, 1.0);
 #endif
+#ifdef TEXCOORDS
+    float alpha = BLEND ? albedo.w * texel.a : 1.0;
+#else
+    float alpha = BLEND ? albedo.w : 1.0;
+#endif
+    color = vec4(rgb * alpha, alpha);
 #ifdef OUTPUT_PASSES
     outNormal = vec4(n, 0.0);
     outId = objectIds.x;

@@ -152,6 +152,7 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
     for o in &mut mapped.objects {
         o.shading.model = ashade::shading::Model::BlinnPhong;
         o.material.maps = Some(ashade::scene::MaterialMaps {
+            base: [1.0; 3],
             metal_roughness: ashade::scene::Texture::checker(),
             metallic: 1.0,
             roughness: 0.5,

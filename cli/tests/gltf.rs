@@ -68,6 +68,12 @@ impl Builder {
         self.accessor(&bytes, 5126, "VEC3", v.len(), json!({"min": lo, "max": hi}))
     }
 
+    /// Texture coordinates, as a VEC2 float accessor.
+    fn uvs(&mut self, v: &[[f32; 2]]) -> usize {
+        let bytes: Vec<u8> = v.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        self.accessor(&bytes, 5126, "VEC2", v.len(), json!({}))
+    }
+
     fn indices(&mut self, ix: &[u32]) -> usize {
         let bytes: Vec<u8> = ix.iter().flat_map(|i| i.to_le_bytes()).collect();
         self.accessor(&bytes, 5125, "SCALAR", ix.len(), json!({}))
@@ -132,11 +138,7 @@ fn mesh_json(b: &mut Builder, m: &ashade::mesh::Mesh, color: [f32; 3]) -> Value 
 /// [`mesh_json`] with the mesh's texture coordinates as `TEXCOORD_0`.
 fn textured_mesh_json(b: &mut Builder, m: &ashade::mesh::Mesh, color: [f32; 3]) -> Value {
     let mut rest = mesh_json(b, m, color);
-    let uv: Vec<u8> = (m.texcoords.as_ref().unwrap().iter())
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    let uv = b.accessor(&uv, 5126, "VEC2", m.positions.len(), json!({}));
+    let uv = b.uvs(m.texcoords.as_ref().unwrap());
     rest["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
     rest
 }
@@ -928,12 +930,7 @@ fn an_alpha_mask_discards_what_the_reference_discards() {
     let quad = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
     let (pos, nrm) = (b.floats(&quad), b.floats(&[[0.0, 0.0, 1.0]; 4]));
     let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
-    let uv: Vec<u8> = [[0.0f32, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
-        .iter()
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+    let uv = b.uvs(&[[0.0f32, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
     // Texels: alpha 0 on the left, 255 on the right; bilinear with repeat, alpha ≥ 0.5 for
     // u in [0.5, 1]: the right half stays.
     let png = encoded(
@@ -997,12 +994,7 @@ fn a_sampler_clamps_as_the_reference_does_and_mipmaps_average_a_minified_checker
         let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
         let (pos, nrm) = (b.floats(&corners), b.floats(&[[0.0, 0.0, 1.0]; 4]));
         let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
-        let uv: Vec<u8> = [[0.0f32, uv_max], [uv_max, uv_max], [uv_max, 0.0], [0.0, 0.0]]
-            .iter()
-            .flatten()
-            .flat_map(|c| c.to_le_bytes())
-            .collect();
-        let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+        let uv = b.uvs(&[[0.0f32, uv_max], [uv_max, uv_max], [uv_max, 0.0], [0.0, 0.0]]);
         json!({"meshes": [{"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv},
             "indices": ix, "material": 0}]}], "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]})
     };
@@ -2069,12 +2061,7 @@ fn a_normal_maps_green_is_up_in_the_image_and_stays_up_under_a_mirror() {
         let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
         let (pos, nrm) = (b.floats(&corners), b.floats(&[[0.0, 0.0, 1.0]; 4]));
         let ix = b.indices(&[0, 1, 2, 0, 2, 3]);
-        let uv: Vec<u8> = [[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]
-            .iter()
-            .flatten()
-            .flat_map(|c| c.to_le_bytes())
-            .collect();
-        let uv = b.accessor(&uv, 5126, "VEC2", 4, json!({}));
+        let uv = b.uvs(&[[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
         // (2 rgb − 1) ≈ (0, 0.8, 0.41): tilted toward the image's top.
         let up = encoded(
             image::RgbaImage::from_pixel(2, 2, image::Rgba([128, 230, 180, 255])),
@@ -2135,8 +2122,8 @@ fn a_normal_maps_green_is_up_in_the_image_and_stays_up_under_a_mirror() {
 /// reference's per-pixel mapping in every mode that reads them, and move more than 1,000
 /// pixels against the same sphere with its factors alone. On load, `occlusionTexture.strength`
 /// s is applied to the map's R as 1 + s (ao − 1) (128 at s = 0.5: round(255 · 0.7510) = 192),
-/// the base colour factor stays exact in `color`, and a map on another coordinate set is left
-/// out with a warning. Gouraud and the lecture's shader draw without, and say so.
+/// the base colour factor stays exact where there is no base texture, and a map on another
+/// coordinate set is left out with a warning. Gouraud and the lecture's shader draw without, and say so.
 #[test]
 fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
     let dir = out_dir("gltf-material-maps");
@@ -2194,7 +2181,11 @@ fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
     let o = &mapped.objects[0];
     let maps = o.material.maps.as_ref().expect("the maps are read");
     assert!(o.material_mapped() && o.shading.textured, "{:?}", o.shading);
-    assert_eq!(o.material.color, [0.8, 0.5, 0.3], "the base colour factor, exact");
+    assert_eq!(maps.base, [0.8, 0.5, 0.3], "no base texture: the factor, exact");
+    assert_eq!(
+        o.material.color, [0.0; 3],
+        "the factors' c_r, for modes without the maps"
+    );
     assert_eq!((maps.metallic, maps.roughness), (1.0, 0.9));
     assert_eq!(maps.occlusion.rgba[4 * (16 * 32 + 3)], 192, "1 + 0.5 (128/255 − 1)");
     assert_eq!(maps.occlusion.rgba[0], 255);
@@ -2248,5 +2239,120 @@ fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
             && warned.contains("materials[0].emissiveTexture"),
         "{warned}"
     );
+    assert_clean(r);
+}
+
+/// `alphaMode` BLEND, worked by hand with unlit colours: an opaque green quad, a blue one
+/// (alpha 0.4) in front of it and a red one (alpha 0.5) in front of that, the red listed
+/// first. Drawn back to front whatever the file's order, where all three overlap the pixel is
+/// 0.5 red + 0.5 (0.4 blue + 0.6 green) = (0.5, 0.3, 0.2); the other order would give
+/// (0.3, 0.3, 0.4). The frame matches the reference, which composites the same way, and a
+/// textured layer's alpha multiplies the factor's; the layers move more than 1,000 pixels
+/// against the same file drawn opaque; `--explain` names the blended pipeline, and a scene
+/// without blending has none.
+#[test]
+fn blended_layers_composite_back_to_front_over_the_opaque_surfaces() {
+    let dir = out_dir("gltf-blend");
+    let document = |mode: &str, textured: bool| {
+        let mut b = Builder::new();
+        let mut quad = |lo: f32, hi: f32, z: f32| {
+            let p = [[lo, lo, z], [hi, lo, z], [hi, hi, z], [lo, hi, z]];
+            let (pos, nrm) = (b.floats(&p), b.floats(&[[0.0, 0.0, 1.0]; 4]));
+            let uv = b.uvs(&[[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
+            (pos, nrm, uv, b.indices(&[0, 1, 2, 0, 2, 3]))
+        };
+        let quads = [quad(-0.6, 0.9, 0.5), quad(-0.9, 0.3, 0.25), quad(-1.0, 1.0, 0.0)];
+        // Alpha 255 on the left half of the image, 64 on the right (nearest, clamped).
+        let png = encoded(
+            image::RgbaImage::from_fn(2, 1, |x, _| image::Rgba([255, 255, 255, if x == 0 { 255 } else { 64 }])),
+            image::ImageFormat::Png,
+        );
+        let image = b.view(&png);
+        let unlit = json!({"KHR_materials_unlit": {}});
+        let mut red = json!({"alphaMode": mode, "extensions": unlit,
+            "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 0.5]}});
+        if textured {
+            red["pbrMetallicRoughness"]["baseColorTexture"] = json!({"index": 0});
+        }
+        let materials = json!([
+            red,
+            {"alphaMode": mode, "extensions": unlit, "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 1.0, 0.4]}},
+            {"extensions": unlit, "pbrMetallicRoughness": {"baseColorFactor": [0.0, 1.0, 0.0, 1.0]}},
+        ]);
+        let meshes: Vec<Value> = (quads.iter().enumerate())
+            .map(|(k, (pos, nrm, uv, ix))| {
+                json!({"primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv},
+                    "indices": ix, "material": k}]})
+            })
+            .collect();
+        b.document(json!({
+            "extensionsUsed": ["KHR_materials_unlit"],
+            "images": [{"bufferView": image, "mimeType": "image/png"}],
+            "samplers": [{"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}],
+            "textures": [{"source": 0, "sampler": 0}],
+            "materials": materials,
+            "meshes": meshes,
+            "nodes": [{"mesh": 0}, {"mesh": 1}, {"mesh": 2}],
+            "scenes": [{"nodes": [0, 1, 2]}],
+        }))
+    };
+    let load = |name: &str, mode: &str, textured: bool| {
+        let mut s = Scene::from_gltf(&write(&dir, name, &document(mode, textured))).unwrap();
+        s.size = (96, 96);
+        s.camera = ashade::scene::Camera::default();
+        s
+    };
+    let (blended, opaque) = (load("blend.gltf", "BLEND", false), load("opaque.gltf", "OPAQUE", false));
+    assert_eq!(blended.blend_order(), [1, 0], "the blue quad, farther, first");
+    let mut r = renderer();
+    let f = r.render(&blended).unwrap();
+    // The pixel at world (0, 0): inside all three quads.
+    let px = f.to_rgb8().get_pixel(48, 48).0;
+    for (got, want) in px.iter().zip([127.5, 76.5, 51.0]) {
+        assert!((*got as f64 - want).abs() <= 1.0, "{px:?}, not (0.5, 0.3, 0.2) · 255");
+    }
+    let moved = differing_pixels(&f, &r.render(&opaque).unwrap());
+    assert!(moved > 1000, "blending moves {moved} pixels");
+    let reference = ashade::reference::rasterize(&blended);
+    common::assert_matches_reference("blend", &f.to_rgb8(), &reference, 2, 1, 0.02);
+    let textured = load("blend-textured.gltf", "BLEND", true);
+    let t = r.render(&textured).unwrap();
+    assert!(
+        differing_pixels(&t, &f) > 500,
+        "the texture's alpha changes the red layer"
+    );
+    common::assert_matches_reference(
+        "blend-textured",
+        &t.to_rgb8(),
+        &ashade::reference::rasterize(&textured),
+        2,
+        1,
+        0.02,
+    );
+    let mut named = |s: &Scene| {
+        let plan = r.plan(s, ashade::PrepareOptions::default()).unwrap();
+        plan.pipelines
+            .iter()
+            .filter(|p| p.name.contains("blended back to front"))
+            .count()
+    };
+    assert_eq!((named(&blended), named(&opaque)), (1, 0));
+    // A closed translucent sphere, single-sided in the file: its back faces show through its
+    // front ones (never culled), composited in index order, as the reference does.
+    let mut b = Builder::new();
+    let sphere = ashade::mesh::uv_sphere(16).unwrap();
+    let mut rest = mesh_json(&mut b, &sphere, [0.9, 0.6, 0.2]);
+    rest["materials"][0]["alphaMode"] = json!("BLEND");
+    rest["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][3] = json!(0.5);
+    let doc = merged(
+        b.document(rest),
+        json!({"nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}),
+    );
+    let mut glass = Scene::from_gltf(&write(&dir, "glass.gltf", &doc)).unwrap();
+    glass.size = (64, 64);
+    let plan = r.plan(&glass, ashade::PrepareOptions::default()).unwrap();
+    assert_eq!(plan.culling[0].1.cull, ashade::Cull::None, "{plan}");
+    let f = r.render(&glass).unwrap().to_rgb8();
+    common::assert_matches_reference("blend-sphere", &f, &ashade::reference::rasterize(&glass), 2, 1, 0.02);
     assert_clean(r);
 }

@@ -184,6 +184,19 @@ pub fn alpha_discards(object: &Object, triangle: usize, bary: [f64; 3]) -> bool 
     filtered(t, st).w < cutoff as f64
 }
 
+/// The alpha blended `object` covers the point of `triangle` at barycentric weights `bary`
+/// with: its material's, times its texture's alpha there where it is textured (filtered as
+/// [`alpha_discards`] filters it); 1 for an opaque object.
+pub fn blend_alpha(object: &Object, triangle: usize, bary: [f64; 3]) -> f64 {
+    let m = &object.material;
+    let Some(alpha) = m.blend else { return 1.0 };
+    let (Some(t), true) = (&m.texture, object.shading.textured) else {
+        return alpha as f64;
+    };
+    let corners = object.mesh.triangle(triangle);
+    alpha as f64 * filtered(t, texcoord(&object.mesh, corners, bary)).w
+}
+
 /// Level 0 of the texture, bilinear (or nearest, where its magnification filter is), with
 /// its addressing: RGB decoded from sRGB per texel where the texture is sRGB, alpha linear.
 /// Mip levels are not modelled: references compare magnified or 1:1 textures.
@@ -287,7 +300,7 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
             let material = &object.material;
             if let (true, Some(maps), Some(t)) = (object.material_mapped(), &material.maps, &material.texture) {
                 let uv = texcoord(mesh, corners, hit.bary);
-                let base = v3(material.color) * filtered(t, uv).truncate() * colour;
+                let base = v3(maps.base) * filtered(t, uv).truncate() * colour;
                 let c = shade_surface(scene, object, model, n, p, &mapped_surface(base, maps, uv));
                 let glow = v3(material.emissive) * filtered(&maps.emissive, uv).truncate();
                 return (c + glow).clamp(DVec3::ZERO, DVec3::ONE);

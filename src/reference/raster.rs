@@ -70,6 +70,12 @@ fn to_screen(v: &ClipVertex, w: u32, h: u32) -> ScreenVertex {
 
 /// Edge function of a→b at p: positive on the left of a→b in y-down coordinates.
 fn edge(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+    // Evaluated from the same end whichever way the edge is walked, so that the two triangles
+    // sharing it get exactly opposite values: a point on it is then one triangle's by the fill
+    // rule, never both (which a blended layer would show) nor neither.
+    if (b.0, b.1) < (a.0, a.1) {
+        return -edge(b, a, p);
+    }
     (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
 }
 
@@ -164,6 +170,45 @@ pub struct MarginImage {
     pub alternatives: Vec<Vec<DVec3>>,
 }
 
+/// Every fragment of `object`'s triangles, in index order, as (pixel, depth, triangle, corner
+/// weights, cover) on an image of `size`: clipped, rasterised with `margin`, face modes
+/// skipping triangles without a face normal, alpha-masked fragments discarded.
+fn fragments(
+    object: &crate::scene::Object,
+    view: &View,
+    (w, h): (u32, u32),
+    margin: f64,
+    mut emit: impl FnMut(usize, f64, usize, [f64; 3], Cover),
+) {
+    let mesh = &object.mesh;
+    let face = object.shading.interpolation == Interpolation::Face;
+    for t in 0..mesh.indices.len() / 3 {
+        let c = corners(mesh, t);
+        if face && face_normal(c[0], c[1], c[2]).is_none() {
+            continue;
+        }
+        let poly: Vec<ClipVertex> = (0..3)
+            .map(|i| ClipVertex {
+                clip: view.clip(view.relative(&object.transform, c[i])),
+                bary: DVec3::AXES[i],
+            })
+            .collect();
+        let poly = clip_polygon(&poly, |c| c.w - c.z); // near: z_ndc <= 1
+        let poly = clip_polygon(&poly, |c| c.z); // far: z_ndc >= 0
+        if poly.len() < 3 {
+            continue;
+        }
+        let s: Vec<ScreenVertex> = poly.iter().map(|v| to_screen(v, w, h)).collect();
+        for i in 1..s.len() - 1 {
+            raster_triangle([s[0], s[i], s[i + 1]], w, h, margin, |(pixel, z, bary, cover)| {
+                if !super::alpha_discards(object, t, bary) {
+                    emit(pixel, z, t, bary, cover);
+                }
+            });
+        }
+    }
+}
+
 /// One fragment of a pixel's stack: depth, object, triangle, corner weights, how it covers.
 type Layer = (f64, usize, usize, [f64; 3], Cover);
 
@@ -179,40 +224,18 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
     // Every fragment of every pixel with an edge within the margin somewhere in its stack.
     let mut stacks: Vec<Vec<Layer>> = vec![Vec::new(); n];
     for (k, object) in scene.objects.iter().enumerate() {
-        let mesh = &object.mesh;
-        let face = object.shading.interpolation == Interpolation::Face;
-        for t in 0..mesh.indices.len() / 3 {
-            let c = corners(mesh, t);
-            if face && face_normal(c[0], c[1], c[2]).is_none() {
-                continue;
-            }
-            let poly: Vec<ClipVertex> = (0..3)
-                .map(|i| ClipVertex {
-                    clip: view.clip(view.relative(&object.transform, c[i])),
-                    bary: DVec3::AXES[i],
-                })
-                .collect();
-            let poly = clip_polygon(&poly, |c| c.w - c.z); // near: z_ndc <= 1
-            let poly = clip_polygon(&poly, |c| c.z); // far: z_ndc >= 0
-            if poly.len() < 3 {
-                continue;
-            }
-            let s: Vec<ScreenVertex> = poly.iter().map(|v| to_screen(v, w, h)).collect();
-            for i in 1..s.len() - 1 {
-                raster_triangle([s[0], s[i], s[i + 1]], w, h, margin, |(pixel, z, bary, cover)| {
-                    if super::alpha_discards(object, t, bary) {
-                        return;
-                    }
-                    if cover != Cover::Margin && z > depth[pixel] {
-                        depth[pixel] = z;
-                        frag[pixel] = Some((k, t, bary));
-                    }
-                    if margin > 0.0 {
-                        stacks[pixel].push((z, k, t, bary, cover));
-                    }
-                });
-            }
+        if object.material.blend.is_some() {
+            continue; // drawn over the opaque surfaces, below
         }
+        fragments(object, &view, (w, h), margin, |pixel, z, t, bary, cover| {
+            if cover != Cover::Margin && z > depth[pixel] {
+                depth[pixel] = z;
+                frag[pixel] = Some((k, t, bary));
+            }
+            if margin > 0.0 {
+                stacks[pixel].push((z, k, t, bary, cover));
+            }
+        });
     }
     let bg = DVec3::new(
         scene.background[0] as f64,
@@ -226,7 +249,19 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
             None => bg,
         })
         .collect();
+    // Covered as the GPU's depth says: a blended surface writes none.
     let covered = frag.iter().map(Option::is_some).collect();
+    // Blended objects back to front, each fragment in front of the opaque depth composited
+    // over the colour so far, c a + dst (1 − a), depth not written (the GPU's blend state).
+    for k in scene.blend_order() {
+        let object = &scene.objects[k];
+        fragments(object, &view, (w, h), 0.0, |pixel, z, t, bary, cover| {
+            if cover != Cover::Margin && z > depth[pixel] {
+                let a = super::blend_alpha(object, t, bary);
+                color[pixel] = shade_fragment(scene, object, t, bary) * a + color[pixel] * (1.0 - a);
+            }
+        });
+    }
     draw_silhouettes(scene, &view, &depth, &mut color);
     let alternatives = stacks
         .into_iter()

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::program::{spirv, PassKey, PipelineKind};
+use super::program::{spirv, MeshPipeline, PassKey, PipelineKind};
 use crate::vk::{
     self as gpu, DescriptorSetLayout, Device, GraphicsPipelineDesc, Pipeline, PipelineLayout, RenderPass, Sampler,
     SamplerDesc, ShaderModule,
@@ -27,58 +27,59 @@ pub(super) struct PipelineCache {
     /// By [`PipelineKind::layout`]: the uniform block, with the texture (binding 1), the
     /// normal map (binding 2) and the material maps (3 to 5) by bits. A layout per combination
     /// rather than one with unwritten bindings, which crash lavapipe (Mesa 22.3).
-    layouts: Vec<(PipelineLayout, DescriptorSetLayout)>,
+    /// Created at first use, so a scene builds only the layouts it draws with.
+    layouts: HashMap<usize, (PipelineLayout, DescriptorSetLayout)>,
     /// Pipelines created so far.
     created: usize,
     device: Arc<Device>,
 }
 
 impl PipelineCache {
-    /// The cache of `device`, with its eight layouts.
+    /// The cache of `device`, empty.
     pub(super) fn new(device: &Arc<Device>) -> Result<PipelineCache> {
-        let binding = |binding: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(binding)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(stages)
-        };
-        let ubo = binding(
-            0,
-            vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        );
-        let sampled = |b: u32| {
-            binding(
-                b,
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                vk::ShaderStageFlags::FRAGMENT,
-            )
-        };
-        // Layout i binds the base colour texture where bit 0 is set, the normal map where bit
-        // 1 is, the material maps where bit 2 is.
-        let mut layouts = Vec::with_capacity(8);
-        for i in 0..8 {
-            let mut bindings = vec![ubo];
-            let parts = [(1, &[1][..]), (2, &[2][..]), (4, &[3, 4, 5][..])];
-            for (bit, at) in parts {
-                if i & bit != 0 {
-                    bindings.extend(at.iter().map(|&b| sampled(b)));
-                }
-            }
-            let set = DescriptorSetLayout::new(device, &bindings, &format!("set layout {i}"))?;
-            let pipeline = PipelineLayout::new(device, &[&set], &format!("pipeline layout {i}"))?;
-            layouts.push((pipeline, set));
-        }
         Ok(PipelineCache {
             pipelines: HashMap::new(),
             samplers: HashMap::new(),
             passes: HashMap::new(),
             modules: HashMap::new(),
-            layouts,
+            layouts: HashMap::new(),
             created: 0,
             device: device.clone(),
         })
+    }
+
+    /// Creates layout `i` (see [`PipelineKind::layout`]) the first time: the uniform block
+    /// at binding 0, the base colour texture at 1 where bit 0 is set, the normal map at 2
+    /// where bit 1 is, the material maps at 3 to 5 where bit 2 is.
+    fn ensure_layout(&mut self, i: usize) -> Result<&(PipelineLayout, DescriptorSetLayout)> {
+        if !self.layouts.contains_key(&i) {
+            let binding = |b: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(ty)
+                    .descriptor_count(1)
+                    .stage_flags(stages)
+            };
+            let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+            let mut bindings = vec![binding(0, vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages)];
+            for (bit, at) in [(1, &[1][..]), (2, &[2][..]), (4, &[3, 4, 5][..])] {
+                if i & bit != 0 {
+                    bindings.extend(at.iter().map(|&b| {
+                        binding(
+                            b,
+                            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                            vk::ShaderStageFlags::FRAGMENT,
+                        )
+                    }));
+                }
+            }
+            let set = DescriptorSetLayout::new(&self.device, &bindings, &format!("set layout {i}"))?;
+            let pipeline = PipelineLayout::new(&self.device, &[&set], &format!("pipeline layout {i}"))?;
+            self.layouts.insert(i, (pipeline, set));
+        }
+        self.layouts
+            .get(&i)
+            .ok_or(Error::Internal("a layout just created".into()))
     }
 
     /// The pipeline `kind` in `pass`'s render pass, if created.
@@ -91,14 +92,14 @@ impl PipelineCache {
         self.passes.get(&key)
     }
 
-    /// Pipeline layout `i` (see [`PipelineKind::layout`]).
-    pub(super) fn pipeline_layout(&self, i: usize) -> &PipelineLayout {
-        &self.layouts[i].0
+    /// Pipeline layout `i` (see [`PipelineKind::layout`]), created with a pipeline that uses it.
+    pub(super) fn pipeline_layout(&self, i: usize) -> Result<&PipelineLayout> {
+        (self.layouts.get(&i).map(|l| &l.0)).ok_or(Error::Internal("a layout no pipeline was created with".into()))
     }
 
-    /// The descriptor set layout of pipeline layout `i`.
-    pub(super) fn set_layout(&self, i: usize) -> &DescriptorSetLayout {
-        &self.layouts[i].1
+    /// The descriptor set layout of pipeline layout `i`, created the first time.
+    pub(super) fn set_layout(&mut self, i: usize) -> Result<&DescriptorSetLayout> {
+        Ok(&self.ensure_layout(i)?.1)
     }
 
     /// The sampler `desc` describes, created the first time.
@@ -154,18 +155,25 @@ impl PipelineCache {
             return Ok(());
         }
         self.ensure_pass(pass_key)?;
-        if kind == PipelineKind::Edges && pass_key.outputs.any() && !self.device.independent_blend {
+        let leaves_passes = matches!(
+            kind,
+            PipelineKind::Edges | PipelineKind::Mesh(MeshPipeline { blend: true, .. })
+        );
+        if leaves_passes && pass_key.outputs.any() && !self.device.independent_blend {
             return Err(Error::Unsupported(
-                "silhouettes beside the normal or id pass (the device lacks the independentBlend feature)".into(),
+                "silhouettes or blended surfaces beside the output passes (the device lacks the independentBlend feature)"
+                    .into(),
             ));
         }
         let (vert, frag, layout, spec, cull) = kind.program(pass_key)?;
+        self.ensure_layout(kind.layout())?;
         self.module(vert)?;
         self.module(frag)?;
-        let (Some(vm), Some(fm), Some(pass)) = (
+        let (Some(vm), Some(fm), Some(pass), Some((pipeline_layout, _))) = (
             self.modules.get(vert),
             self.modules.get(frag),
             self.passes.get(&pass_key),
+            self.layouts.get(&kind.layout()),
         ) else {
             return Err(Error::Shader {
                 name: "mesh",
@@ -181,14 +189,16 @@ impl PipelineCache {
                 fragment: fm,
                 spec_constants: &spec,
                 layout: &layout,
-                pipeline_layout: &self.layouts[kind.layout()].0,
+                pipeline_layout,
                 render_pass: pass,
                 lines: kind == PipelineKind::Edges,
                 cull: cull.flags(),
                 samples: pass_key.samples,
                 sample_shading: matches!(kind, PipelineKind::Mesh(m) if m.per_sample),
                 extra_attachments: pass_key.outputs.formats().len(),
-                writes_extras: kind != PipelineKind::Edges,
+                // A translucent surface leaves the passes to what lies behind it.
+                writes_extras: matches!(kind, PipelineKind::Mesh(m) if !m.blend),
+                blend: matches!(kind, PipelineKind::Mesh(m) if m.blend),
             },
         )?;
         self.pipelines.insert((kind, pass_key), pipeline);

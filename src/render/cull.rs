@@ -66,6 +66,8 @@ pub enum CullReason {
     Built(Closure),
     /// Closed, but the eye or the near plane reaches the mesh's bounds.
     EyeReaches(Closure),
+    /// Blended: its back faces show through its front ones.
+    Translucent,
 }
 
 impl std::fmt::Display for CullChoice {
@@ -76,6 +78,7 @@ impl std::fmt::Display for CullChoice {
             CullReason::Topology(c) => write!(f, "{c}")?,
             CullReason::Built(c) => write!(f, "{c}, by construction")?,
             CullReason::EyeReaches(c) => write!(f, "{c}, but the eye or near plane reaches its bounds")?,
+            CullReason::Translucent => write!(f, "blended: its back faces show through")?,
         }
         if self.mirrored && self.cull != Cull::None {
             write!(f, ", mirrored (negative determinant)")?;
@@ -153,6 +156,7 @@ pub(crate) fn choose(object: &Object, facts: Option<&MeshFacts>, camera: &Camera
             let outward = !matches!(f.map(|f| f.closure), Some(Closure::Closed { outward: false }));
             side(outward, CullReason::DoubleSided(false))
         }
+        (None, _) if object.material.blend.is_some() => none(CullReason::Translucent),
         (None, None) => none(CullReason::NotAnalysed),
         (None, Some(f)) => match f.closure {
             Closure::Closed { outward } => {

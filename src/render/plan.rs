@@ -530,6 +530,7 @@ impl Builder {
             attenuated: scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })),
             orthographic: false,
             maps: object.material_mapped(),
+            blend: object.material.blend.is_some(),
         };
         let first = MeshPipeline {
             cull,
@@ -779,6 +780,9 @@ fn pipeline_name(m: MeshPipeline) -> String {
     }
     if m.attenuated {
         name.push_str(", attenuated lights");
+    }
+    if m.blend {
+        name.push_str(", blended back to front");
     }
     if m.orthographic {
         name.push_str(", orthographic");

@@ -26,6 +26,8 @@ pub struct Prepared {
     culls: [Vec<CullChoice>; FRAMES_IN_FLIGHT],
     /// Per frame-in-flight slot: whether its frame's camera is orthographic.
     orthographic: [bool; FRAMES_IN_FLIGHT],
+    /// Per frame-in-flight slot: its blended objects in drawing order ([`Scene::blend_order`]).
+    blend_order: [Vec<usize>; FRAMES_IN_FLIGHT],
     /// Vertices uploaded for mesh draws (not silhouettes).
     mesh_vertices: usize,
     meshes: Vec<MeshBuffers>,
@@ -148,6 +150,7 @@ impl Prepared {
             facts: plan.facts.clone(),
             culls: std::array::from_fn(|_| Vec::new()),
             orthographic: [false; FRAMES_IN_FLIGHT],
+            blend_order: std::array::from_fn(|_| Vec::new()),
             mesh_vertices: plan.meshes.iter().map(|m| m.mesh_vertices).sum(),
             meshes,
             sets,
@@ -189,6 +192,7 @@ impl Prepared {
     pub(super) fn write_uniforms(&mut self, slot: usize, scene: &Scene) -> Result<()> {
         let aspect = scene.aspect();
         self.orthographic[slot] = scene.camera.ortho.is_some();
+        self.blend_order[slot] = scene.blend_order();
         self.culls[slot].clear();
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object, k)?;
@@ -217,6 +221,22 @@ impl Prepared {
         self.draws.iter().map(move |d| self.kind_in(slot, d))
     }
 
+    /// Slot `slot`'s draws in the order they are recorded: the opaque surfaces as planned,
+    /// then the blended ones back to front for the slot's camera, then the silhouettes.
+    fn frame_order(&self, slot: usize) -> Vec<&DrawItem> {
+        let blended = |d: &&DrawItem| matches!(d.kind, PipelineKind::Mesh(m) if m.blend);
+        let surface = |d: &&DrawItem| matches!(d.kind, PipelineKind::Mesh(_));
+        let mut order: Vec<&DrawItem> = self.draws.iter().filter(|d| surface(d) && !blended(d)).collect();
+        for &k in &self.blend_order[slot] {
+            order.extend(self.draws.iter().filter(|d| blended(d) && d.object == k));
+        }
+        // Any the slot's scene no longer calls blended, after them in plan order (never dropped).
+        let sorted = &self.blend_order[slot];
+        order.extend(self.draws.iter().filter(|d| blended(d) && !sorted.contains(&d.object)));
+        order.extend(self.draws.iter().filter(|d| !surface(d)));
+        order
+    }
+
     /// Slot `slot`'s draws in `pass_key`, their pipelines from `cache` (built beforehand).
     pub(super) fn recorded_draws<'a>(
         &'a self,
@@ -232,7 +252,7 @@ impl Prepared {
             let m = &self.meshes[d.mesh];
             Ok(RecordedDraw {
                 pipeline,
-                layout: cache.pipeline_layout(d.kind.layout()),
+                layout: cache.pipeline_layout(d.kind.layout())?,
                 set: sets[slot][(d.kind.layout() != 0) as usize],
                 uniform_offset,
                 vertices: &m.vertices,
@@ -241,7 +261,7 @@ impl Prepared {
                 line_width: d.line_width,
             })
         };
-        self.draws.iter().map(draw).collect()
+        self.frame_order(slot).into_iter().map(draw).collect()
     }
 
     /// The output size.
@@ -294,13 +314,13 @@ fn object_sets(
     bound: [Option<(&Image, &gpu::SamplerDesc)>; 5],
 ) -> Result<[vk::DescriptorSet; 2]> {
     let block = std::mem::size_of::<DrawUniforms>() as u64;
-    let plain = pool.allocate(device, cache.set_layout(0))?;
+    let plain = pool.allocate(device, cache.set_layout(0)?)?;
     gpu::write_uniform_descriptor(device, plain, 0, uniforms, block);
     let layout = bound[0].is_some() as usize | (bound[1].is_some() as usize) << 1 | (bound[2].is_some() as usize) << 2;
     if layout == 0 {
         return Ok([plain, plain]);
     }
-    let textured = pool.allocate(device, cache.set_layout(layout))?;
+    let textured = pool.allocate(device, cache.set_layout(layout)?)?;
     gpu::write_uniform_descriptor(device, textured, 0, uniforms, block);
     for (binding, texture) in (1..).zip(bound) {
         if let Some((image, desc)) = texture {

@@ -33,6 +33,8 @@ pub(crate) mod spec {
     pub const ATTENUATED: u32 = 6;
     /// `PERSPECTIVE_EYE`: the frame's camera is a perspective one (the eye at the origin).
     pub const PERSPECTIVE_EYE: u32 = 7;
+    /// `BLEND`: the colour leaves premultiplied by the material's (and texture's) alpha.
+    pub const BLEND: u32 = 8;
 }
 
 /// What a render pass (and so a pipeline and a target) is made for.
@@ -162,6 +164,9 @@ pub(crate) struct MeshPipeline {
     /// glTF's material maps are read per pixel (`MATERIAL_MAPS`, see
     /// [`crate::scene::Object::material_mapped`]).
     pub(crate) maps: bool,
+    /// Blended over what lies behind, premultiplied, without writing depth (a
+    /// specialization constant, `BLEND`, and the pipeline's blend state).
+    pub(crate) blend: bool,
 }
 
 impl PipelineKind {
@@ -346,6 +351,7 @@ impl PipelineKind {
                 attenuated,
                 orthographic,
                 maps,
+                blend,
             }) => {
                 let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, pass.outputs.any(), maps)?;
                 let spec = vec![
@@ -356,6 +362,7 @@ impl PipelineKind {
                     (spec::ALPHA_MASK, alpha_mask as i32),
                     (spec::ATTENUATED, attenuated as i32),
                     (spec::PERSPECTIVE_EYE, !orthographic as i32),
+                    (spec::BLEND, blend as i32),
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
@@ -471,8 +478,16 @@ impl DrawUniforms {
                 scene.ambient.map(|a| a * fault("ambient")),
                 m.maps.as_ref().map_or(0.0, |maps| maps.roughness),
             ),
-            // w: the alpha cutoff (with ALPHA_MASK).
-            albedo: rgb1(m.color.map(|c| c * fault("albedo")), m.alpha_cutoff.unwrap_or(0.0)),
+            // w: the alpha cutoff (with ALPHA_MASK), or the alpha (with BLEND).
+            // rgb: c_r, or with MATERIAL_MAPS what multiplies the base colour texture.
+            albedo: rgb1(
+                match (&m.maps, object.material_mapped()) {
+                    (Some(maps), true) => maps.base,
+                    _ => m.color,
+                }
+                .map(|c| c * fault("albedo")),
+                m.alpha_cutoff.or(m.blend).unwrap_or(0.0),
+            ),
             specular: rgb1(
                 m.specular.map(|c| c * fault("specular")),
                 m.shininess * fault("exponent"),

@@ -264,11 +264,15 @@ pub struct Material {
     /// per pixel (see [`Object::normal_mapped`]).
     pub normal_map: Option<NormalMap>,
     /// glTF's metallic-roughness, occlusion and emissive textures, read per pixel (see
-    /// [`Object::material_mapped`]); `color` is then the base colour, not c_r.
+    /// [`Object::material_mapped`]).
     pub maps: Option<MaterialMaps>,
+    /// glTF's `alphaMode` BLEND: drawn after the opaque surfaces, objects back to front
+    /// ([`Scene::blend_order`]), over what lies behind with this alpha (times the texture's,
+    /// where textured), without writing depth. `None`: opaque.
+    pub blend: Option<f32>,
 }
 
-/// glTF's per-pixel material inputs on the lecture's models. Per pixel, with base = `color` ×
+/// glTF's per-pixel material inputs on the lecture's models. Per pixel, with base = `base` ×
 /// the base colour texture (× a vertex colour), metallic = `metallic` × B and roughness =
 /// `roughness` × G of `metal_roughness`: c_r = base (1 − metallic), the highlight colour
 /// F0 = mix(0.04, base, metallic) and p = 2/α² − 2, α = roughness² (as the factors map, see
@@ -276,6 +280,9 @@ pub struct Material {
 /// emissive colour. A map the file does not give is one white texel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialMaps {
+    /// What multiplies the base colour texture: glTF's `baseColorFactor` where the texture
+    /// is a white texel, 1 where the factor is in the texture.
+    pub base: [f32; 3],
     /// G: roughness, B: metalness (linear).
     pub metal_roughness: Arc<Texture>,
     /// glTF's `metallicFactor`.
@@ -316,6 +323,7 @@ impl Default for Material {
             emissive: [0.0; 3],
             normal_map: None,
             maps: None,
+            blend: None,
         }
     }
 }
@@ -592,6 +600,25 @@ impl Scene {
         }
         self.fill_missing_textures();
         self.note_unused_normal_maps();
+    }
+
+    /// The blended objects (see [`Material::blend`]) in the order they are drawn: farthest
+    /// first by the view depth of their bounds' centres, ties in scene order. Per object, not
+    /// per triangle: objects that interleave in depth, and a blended object's own overlapping
+    /// triangles (drawn in index order), are not sorted.
+    pub fn blend_order(&self) -> Vec<usize> {
+        let cam = &self.camera;
+        let forward = (cam.target - cam.eye).normalize_or_zero();
+        let mut order: Vec<(f64, usize)> = (self.objects.iter().enumerate())
+            .filter(|(_, o)| o.material.blend.is_some())
+            .map(|(k, o)| {
+                let (lo, hi) = o.mesh.bounds();
+                let centre = o.transform.transform_point3((lo + hi) * 0.5);
+                (forward.dot(centre - cam.eye), k)
+            })
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        order.into_iter().map(|(_, k)| k).collect()
     }
 
     /// Warns, once per material, where its normal map or material maps are not applied (lit

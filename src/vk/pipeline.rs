@@ -48,6 +48,9 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Whether the fragment stage writes them (fragment outputs 1, 2, …); a pipeline that
     /// does not leaves them as they were (its write mask there is empty).
     pub writes_extras: bool,
+    /// Blends a premultiplied colour over the attachment's (ONE, ONE_MINUS_SRC_ALPHA), tested
+    /// against depth without writing it.
+    pub blend: bool,
 }
 
 /// Creates a pipeline with reversed-Z depth, `desc.cull`, and dynamic viewport and scissor
@@ -116,7 +119,7 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .min_sample_shading(if desc.sample_shading { 1.0 } else { 0.0 });
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
-        .depth_write_enable(!desc.lines)
+        .depth_write_enable(!desc.lines && !desc.blend)
         .depth_compare_op(if desc.lines {
             vk::CompareOp::GREATER_OR_EQUAL
         } else {
@@ -127,8 +130,19 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
     } else {
         vk::ColorComponentFlags::empty()
     };
-    let mut blend_attachments =
-        vec![vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let colour = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+    let colour = match desc.blend {
+        true => colour
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::ONE)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD),
+        false => colour,
+    };
+    let mut blend_attachments = vec![colour];
     blend_attachments.resize(
         1 + desc.extra_attachments,
         vk::PipelineColorBlendAttachmentState::default().color_write_mask(extra_mask),

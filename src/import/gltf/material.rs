@@ -6,7 +6,7 @@
 //! - with a `baseColorTexture`: the lecture's textured shader, the texture decoded from sRGB
 //!   by the sampler and multiplied by `baseColorFactor` on the CPU;
 //! - with a metallic-roughness, occlusion or emissive texture: Blinn-Phong with that mapping
-//!   per pixel (`MaterialMaps`), `color` the base colour, the base colour texture raw;
+//!   per pixel (`MaterialMaps`), over the base colour texture as above (or a white texel);
 //! - a `normalTexture` perturbs the normal where the object is lit per pixel, read through
 //!   the same texture coordinates as the base colour (a map on another set is named and left
 //!   out);
@@ -74,19 +74,26 @@ pub(super) fn map(
     }
     let at = format!("materials[{index}]");
     let maps = material_maps(src, m, mesh, &at, notes)?;
-    if let Some(maps) = maps {
-        // Per pixel: the factor multiplies the texture there (a white texel where the file
-        // has no texture), and c_r, F0 and p follow from the maps (see MaterialMaps).
-        material.color = base;
-        material.texture = Some(base_texture.map_or_else(|| Texture::white(true), Arc::new));
-        material.maps = Some(maps);
-        shading_textured = true;
-    } else if let Some(mut t) = base_texture {
+    // The factor in the texture, in linear light (as sRGB, half a step of rounding).
+    let has_texture = base_texture.is_some();
+    if let Some(mut t) = base_texture {
         if base != [1.0; 3] {
             scale_srgb(&mut t, base);
         }
         material.texture = Some(Arc::new(t));
         preset = Preset::Textured;
+    }
+    if let Some(mut maps) = maps {
+        // Blinn-Phong with c_r, F0 and p per pixel (see MaterialMaps), from the base colour
+        // texture, or a white texel times the factor where the file has none. `color` stays
+        // the factors' c_r, for the modes that draw without the maps.
+        maps.base = if has_texture { [1.0; 3] } else { base };
+        material.texture.get_or_insert_with(|| Texture::white(true));
+        material.maps = Some(maps);
+        (preset, shading_textured) = (Preset::BlinnPhong, true);
+    }
+    if m.alpha_mode() == gltf::material::AlphaMode::Blend {
+        material.blend = Some(a.clamp(0.0, 1.0));
     }
     let mut shading = preset.shading();
     shading.textured |= shading_textured;
@@ -96,12 +103,8 @@ pub(super) fn map(
         None => {}
     }
     if m.unlit() {
-        // A texture already carries baseColorFactor (multiplied in above, or in the mapped
-        // colour, which is the base colour).
-        material.color = match (&material.texture, &material.maps) {
-            (Some(_), None) => [1.0; 3],
-            _ => base,
-        };
+        // A texture from the file already carries baseColorFactor (multiplied in above).
+        material.color = if has_texture { [1.0; 3] } else { base };
         shading.model = Model::Unlit;
         shading.interpolation = Interpolation::Pixel;
     }
@@ -170,6 +173,7 @@ fn material_maps(
     let [mr, occlusion, emissive] = read;
     let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
     Ok(Some(MaterialMaps {
+        base: [1.0; 3],
         metal_roughness: mr.unwrap_or_else(|| Texture::white(false)),
         metallic: pbr.metallic_factor().clamp(0.0, 1.0),
         roughness: pbr.roughness_factor().clamp(0.0, 1.0),
@@ -276,20 +280,6 @@ fn normal_map(
         scale: n.scale(),
         material: format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0)),
     })))
-}
-
-/// What primitive `p` (at JSON path `at`) asks for that is drawn without, each as "what at
-/// path".
-pub(super) fn unsupported(p: &gltf::Primitive, at: &str) -> Vec<String> {
-    use gltf::material::AlphaMode;
-    let m = p.material();
-    let mut out = Vec::new();
-    let mut note = |what: &str| out.push(format!("{what} at {at}"));
-    match m.alpha_mode() {
-        AlphaMode::Opaque | AlphaMode::Mask => {}
-        AlphaMode::Blend => note("alphaMode BLEND is drawn opaque"),
-    }
-    out
 }
 
 /// A glTF sampler as ashade samples: its wrap modes and filters; a mipmapped minification

@@ -489,7 +489,6 @@ fn read_mesh(
             }
             None => None,
         };
-        notes.extend(material::unsupported(&p, &at));
         let list: Vec<u32> = match p.indices() {
             Some(a) => read_indices(src, &a, &format!("{at}.indices"), n)?,
             None => (0..n as u32).collect(),
