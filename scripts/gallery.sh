@@ -19,3 +19,6 @@ done
 # --orbit 140 --glb assets/models/spot/spot.glb`), its base colour texture sRGB.
 "$bin" render assets/models/spot/spot.glb --srgb -o "$out/spot-glb-textured.png"
 "$bin" render assets/models/spot/spot.glb --mode gooch --background 1,1,1 -o "$out/spot-glb-gooch.png"
+# glTF's per-pixel features (made by `python3 lab/gltf-features.py`), and lit per vertex.
+"$bin" render assets/models/features.gltf --background 1,1,1 -o "$out/features.png"
+"$bin" render assets/models/features.gltf --background 1,1,1 --interpolation vertex -o "$out/features-vertex.png"

@@ -2356,3 +2356,24 @@ fn blended_layers_composite_back_to_front_over_the_opaque_surfaces() {
     common::assert_matches_reference("blend-sphere", &f, &ashade::reference::rasterize(&glass), 2, 1, 0.02);
     assert_clean(r);
 }
+
+/// The README's glTF picture, assets/models/features.gltf (lab/gltf-features.py), is read as
+/// authored: its sphere normal- and material-mapped, its pane blended, and it renders clean.
+#[test]
+fn the_gallerys_features_asset_is_read_as_authored() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/models/features.gltf");
+    let mut s = Scene::open(&path, false).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let (sphere, pane) = (&s.objects[0], &s.objects[1]);
+    assert!(sphere.normal_mapped() && sphere.material_mapped() && sphere.material.blend.is_none());
+    assert_eq!(pane.material.blend, Some(0.4));
+    s.size = (64, 64);
+    let mut r = renderer();
+    let plan = r.plan(&s, ashade::PrepareOptions::default()).unwrap();
+    assert!(
+        plan.pipelines.iter().any(|p| p.normal_mapped && p.material_mapped),
+        "{plan}"
+    );
+    r.render(&s).unwrap();
+    assert_clean(r);
+}

@@ -165,6 +165,12 @@ impl PipelineCache {
                     .into(),
             ));
         }
+        let blended = matches!(kind, PipelineKind::Mesh(MeshPipeline { blend: true, .. }));
+        if blended && pass_key.format == super::program::FLOAT_FORMAT && !self.device.float_blend {
+            return Err(Error::Unsupported(
+                "blended surfaces in a float colour attachment (the device cannot blend R32G32B32A32_SFLOAT)".into(),
+            ));
+        }
         let (vert, frag, layout, spec, cull) = kind.program(pass_key)?;
         self.ensure_layout(kind.layout())?;
         self.module(vert)?;

@@ -5,11 +5,13 @@
 //! exactly what the plan lists (see `Renderer::prepare_plan`), `ashade render --explain` and
 //! Python's `Renderer.plan` print it, and a test compares it with what the Vulkan layer counts.
 //!
-//! What a scene does not use is not built: texture coordinates only for textured objects,
-//! per-face data (the face normal and centroid, on one provoking vertex per triangle) only
-//! for face shading, edge adjacency only with silhouettes, a texture binding only in textured
-//! pipelines, one pipeline per distinct key, a mesh shared by objects in one layout uploaded
-//! once — and no back face of a closed mesh seen from outside.
+//! What a scene does not use is not built: texture coordinates only for textured or
+//! normal-mapped objects, tangents only for normal-mapped ones, per-face data (the face normal
+//! and centroid, on one provoking vertex per triangle) only for face shading, edge adjacency
+//! only with silhouettes, a texture, normal map or material map binding only in the pipelines
+//! that read them, a blending pipeline only for blended objects, one pipeline per distinct
+//! key, a mesh shared by objects in one layout uploaded once — and no back face of a closed,
+//! opaque mesh seen from outside.
 
 use std::collections::HashMap;
 use std::fmt;

@@ -169,6 +169,9 @@ pub struct Device {
     pub(crate) sample_rate_shading: bool,
     /// Whether `independentBlend` is on: silhouettes can leave the output passes unwritten.
     pub(crate) independent_blend: bool,
+    /// Whether the float colour format (R32G32B32A32_SFLOAT) can be blended into, which
+    /// Vulkan does not require (the 8-bit formats it does).
+    pub(crate) float_blend: bool,
     /// The sample counts of a multisampled R32_UINT colour attachment (the id pass; Vulkan
     /// guarantees none beyond 1).
     pub(crate) integer_color_samples: vk::SampleCountFlags,
@@ -293,6 +296,14 @@ impl Device {
             Vec::new()
         };
         // SAFETY: plain query.
+        let float_blend = unsafe {
+            instance
+                .raw
+                .get_physical_device_format_properties(physical, vk::Format::R32G32B32A32_SFLOAT)
+        }
+        .optimal_tiling_features
+        .contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND);
+        // SAFETY: plain query.
         let memory = unsafe { instance.raw.get_physical_device_memory_properties(physical) };
         let debug_utils = instance
             .validation_enabled()
@@ -321,6 +332,7 @@ impl Device {
             wide_lines: features.wide_lines == vk::TRUE,
             sample_rate_shading: features.sample_rate_shading == vk::TRUE,
             independent_blend: features.independent_blend == vk::TRUE,
+            float_blend,
             integer_color_samples,
             timestamp_bits: families[queue_family as usize].timestamp_valid_bits,
             host_targets,
