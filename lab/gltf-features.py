@@ -33,14 +33,20 @@ def sphere(stacks, slices):
     pos, uv, idx = [], [], []
     for i in range(stacks + 1):
         theta = math.pi * i / stacks
+        # Exact at the poles and the seam, so the copies there are one point (a closed mesh).
+        st, ct = (0.0, 1.0 - 2.0 * (i == stacks)) if i in (0, stacks) else (math.sin(theta), math.cos(theta))
         for j in range(slices + 1):
-            phi = 2 * math.pi * j / slices
-            pos.append((math.sin(theta) * math.sin(phi), math.cos(theta), math.sin(theta) * math.cos(phi)))
+            phi = 2 * math.pi * (j % slices) / slices
+            pos.append((st * math.sin(phi), ct, st * math.cos(phi)))
             uv.append((j / slices, i / stacks))
     for i in range(stacks):
         for j in range(slices):
             a, b = i * (slices + 1) + j, (i + 1) * (slices + 1) + j
-            idx += [a, b, a + 1, a + 1, b, b + 1]
+            # The pole rows' vertices share one point: no triangle with two of them.
+            if i > 0:
+                idx += [a, b, a + 1]
+            if i < stacks - 1:
+                idx += [a + 1, b, b + 1]
     return pos, list(pos), uv, idx
 
 
