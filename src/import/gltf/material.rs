@@ -59,8 +59,7 @@ pub(super) fn map(
     let mut base_texture = None;
     if let (Some(info), Some(_)) = (pbr.base_color_texture(), mesh.texcoords.as_ref()) {
         let at = format!("materials[{index}].pbrMetallicRoughness.baseColorTexture");
-        let mut t = texture(src, image_of(src, &info.texture())?, &at)?;
-        t.sampling = sampling(&info.texture().sampler());
+        let mut t = texture_of(src, &info.texture(), true, &at)?;
         if m.alpha_mode() == gltf::material::AlphaMode::Mask {
             // The factor's alpha multiplies the texture's, linear, as colour's does.
             if a < 1.0 {
@@ -120,32 +119,15 @@ fn material_maps(
     at: &str,
     notes: &mut Vec<String>,
 ) -> Result<Option<MaterialMaps>> {
-    let pbr = m.pbr_metallic_roughness();
     let set = texcoord_set(m);
-    let info_set = |i: &gltf::texture::Info| info_texcoord_set(i);
-    let occlusion_set = |o: &gltf::material::OcclusionTexture| {
-        json_texcoord_set(o.tex_coord(), o.extension_value("KHR_texture_transform"))
-    };
-    // (JSON path, texture, its coordinate set, sRGB) of each map the material names.
-    let wanted = [
-        (
-            "pbrMetallicRoughness.metallicRoughnessTexture",
-            pbr.metallic_roughness_texture().map(|i| (i.texture(), info_set(&i))),
-            false,
-        ),
-        (
-            "occlusionTexture",
-            m.occlusion_texture().map(|o| (o.texture(), occlusion_set(&o))),
-            false,
-        ),
-        (
-            "emissiveTexture",
-            m.emissive_texture().map(|i| (i.texture(), info_set(&i))),
-            true,
-        ),
-    ];
     let mut read: [Option<Arc<Texture>>; 3] = [None, None, None];
-    for (k, (path, found, srgb)) in wanted.into_iter().enumerate() {
+    // Metallic-roughness and occlusion are linear, emission sRGB.
+    let [.., mr, occlusion, emissive] = textures(m);
+    for (k, ((path, found), srgb)) in [mr, occlusion, emissive]
+        .into_iter()
+        .zip([false, false, true])
+        .enumerate()
+    {
         let Some((t, own_set)) = found else { continue };
         let at = format!("{at}.{path}");
         if mesh.texcoords.is_none() || own_set != set {
@@ -154,9 +136,7 @@ fn material_maps(
             ));
             continue;
         }
-        let mut image = texture(src, image_of(src, &t)?, &at)?;
-        image.srgb = srgb;
-        image.sampling = sampling(&t.sampler());
+        let mut image = texture_of(src, &t, srgb, &at)?;
         if k == 1 {
             // 1 + strength (ao − 1), in the map's R, so the shaders read the factor as is.
             let strength = m.occlusion_texture().map_or(1.0, |o| o.strength()).clamp(0.0, 1.0);
@@ -171,7 +151,7 @@ fn material_maps(
         return Ok(None);
     }
     let [mr, occlusion, emissive] = read;
-    let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
+    let pbr = m.pbr_metallic_roughness();
     Ok(Some(MaterialMaps {
         base: [1.0; 3],
         metal_roughness: mr.unwrap_or_else(|| Texture::white(false)),
@@ -179,8 +159,22 @@ fn material_maps(
         roughness: pbr.roughness_factor().clamp(0.0, 1.0),
         occlusion: occlusion.unwrap_or_else(|| Texture::white(false)),
         emissive: emissive.unwrap_or_else(|| Texture::white(true)),
-        material: format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0)),
+        material: material_name(src, m),
     }))
+}
+
+/// `m` as messages name it: the file, its index and its name.
+fn material_name(src: &Source, m: &gltf::Material) -> String {
+    let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
+    format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0))
+}
+
+/// Texture `t` (at JSON path `at`) decoded, marked sRGB or linear, with its sampler.
+fn texture_of(src: &Source, t: &gltf::Texture, srgb: bool, at: &str) -> Result<Texture> {
+    let mut image = texture(src, image_of(src, t)?, at)?;
+    image.srgb = srgb;
+    image.sampling = sampling(&t.sampler());
+    Ok(image)
 }
 
 /// Whether `m` is MASK with no texture and a factor alpha below its cutoff: nothing drawn.
@@ -191,45 +185,68 @@ pub(super) fn masked_away(m: &gltf::Material) -> bool {
         && m.pbr_metallic_roughness().base_color_factor()[3] < m.alpha_cutoff().unwrap_or(0.5)
 }
 
-/// The texture coordinate set and `KHR_texture_transform` (the rows of a 2×3 matrix) of the
-/// mesh's one set of coordinates: its base colour texture's, else its normal texture's, else
-/// its metallic-roughness, occlusion or emissive texture's.
-pub(super) fn texcoord_set(m: &gltf::Material) -> (u32, Option<[[f32; 3]; 2]>) {
+/// A texture's coordinate set and its `KHR_texture_transform` as the rows of a 2×3 matrix.
+type TexSet = (u32, Option<[[f32; 3]; 2]>);
+
+/// Every texture `m` names, as (JSON path under the material, the texture and its coordinate
+/// set), in the order the mesh's one set is chosen by: base colour, normal, metallic-roughness,
+/// occlusion, emissive.
+fn textures<'a>(m: &gltf::Material<'a>) -> [(&'static str, Option<(gltf::Texture<'a>, TexSet)>); 5] {
     let pbr = m.pbr_metallic_roughness();
-    if let Some(info) = pbr.base_color_texture() {
-        return info_texcoord_set(&info);
-    }
-    if let Some(n) = m.normal_texture() {
-        return normal_texcoord_set(&n);
-    }
-    if let Some(info) = pbr.metallic_roughness_texture() {
-        return info_texcoord_set(&info);
-    }
-    if let Some(o) = m.occlusion_texture() {
-        return json_texcoord_set(o.tex_coord(), o.extension_value("KHR_texture_transform"));
-    }
-    m.emissive_texture().map_or((0, None), |i| info_texcoord_set(&i))
-}
-
-/// [`texcoord_set`] for a texture reference the gltf crate parses the transform of.
-fn info_texcoord_set(info: &gltf::texture::Info) -> (u32, Option<[[f32; 3]; 2]>) {
-    match info.texture_transform() {
-        Some(t) => (
-            t.tex_coord().unwrap_or(info.tex_coord()),
-            Some(transform_matrix(t.offset(), t.rotation(), t.scale())),
+    let info = |i: gltf::texture::Info<'a>| {
+        let set = match i.texture_transform() {
+            Some(t) => (
+                t.tex_coord().unwrap_or(i.tex_coord()),
+                Some(transform_matrix(t.offset(), t.rotation(), t.scale())),
+            ),
+            None => (i.tex_coord(), None),
+        };
+        (i.texture(), set)
+    };
+    let transform = "KHR_texture_transform";
+    [
+        (
+            "pbrMetallicRoughness.baseColorTexture",
+            pbr.base_color_texture().map(info),
         ),
-        None => (info.tex_coord(), None),
-    }
+        (
+            "normalTexture",
+            (m.normal_texture()).map(|n| {
+                (
+                    n.texture(),
+                    json_texcoord_set(n.tex_coord(), n.extension_value(transform)),
+                )
+            }),
+        ),
+        (
+            "pbrMetallicRoughness.metallicRoughnessTexture",
+            pbr.metallic_roughness_texture().map(info),
+        ),
+        (
+            "occlusionTexture",
+            (m.occlusion_texture()).map(|o| {
+                (
+                    o.texture(),
+                    json_texcoord_set(o.tex_coord(), o.extension_value(transform)),
+                )
+            }),
+        ),
+        ("emissiveTexture", m.emissive_texture().map(info)),
+    ]
 }
 
-/// [`texcoord_set`] for a normal texture (whose transform the gltf crate leaves as JSON).
-fn normal_texcoord_set(n: &gltf::material::NormalTexture) -> (u32, Option<[[f32; 3]; 2]>) {
-    json_texcoord_set(n.tex_coord(), n.extension_value("KHR_texture_transform"))
+/// The mesh's one set of texture coordinates: the first of [`textures`]'s sets (0, untransformed,
+/// where `m` names no texture).
+pub(super) fn texcoord_set(m: &gltf::Material) -> TexSet {
+    textures(m)
+        .into_iter()
+        .find_map(|(_, t)| t.map(|t| t.1))
+        .unwrap_or((0, None))
 }
 
 /// A texture's coordinate set and transform from its `texCoord` and its
 /// `KHR_texture_transform` as JSON (where the gltf crate does not parse it).
-fn json_texcoord_set(tex_coord: u32, ext: Option<&serde_json::Value>) -> (u32, Option<[[f32; 3]; 2]>) {
+fn json_texcoord_set(tex_coord: u32, ext: Option<&serde_json::Value>) -> TexSet {
     use gltf::json::extensions::texture::TextureTransform;
     match ext.and_then(|v| serde_json::from_value::<TextureTransform>(v.clone()).ok()) {
         Some(t) => (
@@ -255,10 +272,10 @@ fn normal_map(
     mesh: &Mesh,
     at: &str,
 ) -> Result<Option<std::result::Result<NormalMap, String>>> {
-    let Some(n) = m.normal_texture() else {
+    let (Some(n), [_, (path, Some((texture, set))), ..]) = (m.normal_texture(), textures(m)) else {
         return Ok(None);
     };
-    let at = format!("{at}.normalTexture");
+    let at = format!("{at}.{path}");
     if mesh.texcoords.is_none() || mesh.tangents.is_none() {
         let line = format!(
             "a normal texture without its TEXCOORD_{} is not applied at {at}",
@@ -266,19 +283,15 @@ fn normal_map(
         );
         return Ok(Some(Err(line)));
     }
-    if normal_texcoord_set(&n) != texcoord_set(m) {
+    if set != texcoord_set(m) {
         let line =
             format!("a normal texture on other texture coordinates than the base colour's is not applied at {at}");
         return Ok(Some(Err(line)));
     }
-    let mut t = texture(src, image_of(src, &n.texture())?, &at)?;
-    t.srgb = false;
-    t.sampling = sampling(&n.texture().sampler());
-    let name = m.name().map_or(String::new(), |name| format!(" {name:?}"));
     Ok(Some(Ok(NormalMap {
-        texture: Arc::new(t),
+        texture: Arc::new(texture_of(src, &texture, false, &at)?),
         scale: n.scale(),
-        material: format!("{} materials[{}]{name}", src.path.display(), m.index().unwrap_or(0)),
+        material: material_name(src, m),
     })))
 }
 
