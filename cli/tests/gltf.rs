@@ -2130,7 +2130,7 @@ fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
     let sphere = ashade::mesh::uv_sphere(24).unwrap();
     let (w, h) = (32u32, 32u32);
     let metal_rough = image::RgbaImage::from_fn(w, h, |x, y| {
-        let metal = if (8..16).contains(&x) { 255 } else { 0 };
+        let metal = if (x / 4) % 2 == 1 { 255 } else { 0 };
         image::Rgba([0, (40 + 6 * y) as u8, metal, 255])
     });
     let occlusion = image::RgbaImage::from_fn(w, h, |_, y| {
@@ -2213,6 +2213,40 @@ fn material_maps_drive_c_r_f0_p_and_the_ambient_and_emissive_terms_per_pixel() {
             1,
             0.02,
         );
+        // Worked by hand, not through the reference: B is metalness, so under Lambert a
+        // texel of a metal band (B = 255, metallicFactor 1; bands 4 texels wide) has c_r = 0
+        // and, away from the glowing spot, draws black; the bands between (B = 0) draw
+        // c_r = base, lit.
+        if m == Model::Lambert {
+            let uv = with.objects[0].mesh.texcoords.clone().unwrap();
+            let (mut black, mut lit) = (0, 0);
+            for (y, x) in (0..96u32).flat_map(|y| (0..96u32).map(move |x| (y, x))) {
+                let Some((_, hit)) = ashade::reference::trace_pixel(&with, x, y) else {
+                    continue;
+                };
+                let corners = with.objects[0].mesh.triangle(hit.triangle);
+                let at = |k: usize| -> f64 { corners.iter().zip(hit.bary).map(|(&i, w)| w * uv[i][k] as f64).sum() };
+                let (tx, ty) = ((at(0) * 32.0).rem_euclid(32.0), (at(1) * 32.0).rem_euclid(32.0));
+                if (19.0..27.0).contains(&tx) && (9.0..19.0).contains(&ty) {
+                    continue; // the glowing spot
+                }
+                let (texel, px) = (tx % 8.0, f.to_rgb8().get_pixel(x, y).0);
+                if (4.5..7.5).contains(&texel) {
+                    assert_eq!(px, [0, 0, 0], "a metal texel ({texel:.1}) at ({x}, {y})");
+                    black += 1;
+                } else if (0.5..3.5).contains(&texel) {
+                    assert!(
+                        px.iter().all(|&c| c > 0),
+                        "a dielectric texel ({texel:.1}) at ({x}, {y}): {px:?}"
+                    );
+                    lit += 1;
+                }
+            }
+            assert!(
+                black > 100 && lit > 100,
+                "{black} metal and {lit} dielectric pixels seen"
+            );
+        }
     }
     // Lit per vertex, or by the lecture's shader: drawn without them, and said once each.
     for (preset, why) in [
