@@ -9,12 +9,13 @@ seen through its own camera behind a translucent blue pane (alphaMode BLEND). Ev
 made here, from numbers: no image or mesh of anyone else's. The README's gallery renders it.
 """
 
-import base64
 import json
 import math
 import struct
 import sys
 import zlib
+
+import gltfbin
 
 
 def png(width, height, pixel):
@@ -52,27 +53,11 @@ def sphere(stacks, slices):
 
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "assets/models/features.gltf"
-    bin_, views, accessors = bytearray(), [], []
-
-    def add(data, component, kind, count, extra=None):
-        while len(bin_) % 4:
-            bin_.append(0)
-        views.append({"buffer": 0, "byteOffset": len(bin_), "byteLength": len(data)})
-        bin_.extend(data)
-        accessor = {"bufferView": len(views) - 1, "componentType": component, "type": kind, "count": count}
-        accessors.append({**accessor, **(extra or {})})
-        return len(accessors) - 1
-
-    def floats(rows, kind):
-        flat = [c for r in rows for c in r]
-        extra = None
-        if kind == "VEC3":
-            extra = {"min": [min(r[k] for r in rows) for k in range(3)], "max": [max(r[k] for r in rows) for k in range(3)]}
-        return add(struct.pack(f"<{len(flat)}f", *flat), 5126, kind, len(rows), extra)
+    buf = gltfbin.Buffer()
 
     def mesh(pos, nrm, uv, idx, material):
-        attributes = {"POSITION": floats(pos, "VEC3"), "NORMAL": floats(nrm, "VEC3"), "TEXCOORD_0": floats(uv, "VEC2")}
-        indices = add(struct.pack(f"<{len(idx)}I", *idx), 5125, "SCALAR", len(idx))
+        attributes = {"POSITION": buf.floats(pos, "VEC3", bounds=True), "NORMAL": buf.floats(nrm, "VEC3", bounds=True), "TEXCOORD_0": buf.floats(uv, "VEC2")}
+        indices = buf.accessor(struct.pack(f"<{len(idx)}I", *idx), 5125, "SCALAR", len(idx))
         return {"primitives": [{"attributes": attributes, "indices": indices, "material": material}]}
 
     def bump(x, y):
@@ -92,9 +77,7 @@ def main():
     images = [png(128, 128, bump), png(64, 64, metal_rough), png(64, 64, occlusion)]
     image_json = []
     for data in images:
-        add(data, 5121, "SCALAR", len(data))
-        accessors.pop()  # the image's view alone, no accessor
-        image_json.append({"bufferView": len(views) - 1, "mimeType": "image/png"})
+        image_json.append({"bufferView": buf.view(data), "mimeType": "image/png"})
     s = sphere(48, 96)
     pane = ([(-1.6, -1.2, 1.3), (0.1, -1.2, 1.3), (0.1, 1.2, 1.3), (-1.6, 1.2, 1.3)], [(0.0, 0.0, 1.0)] * 4,
             [(0, 1), (1, 1), (1, 0), (0, 0)], [0, 1, 2, 0, 2, 3])
@@ -129,13 +112,11 @@ def main():
         "images": image_json,
         "samplers": [{"magFilter": 9729, "minFilter": 9987}],
         "textures": [{"source": k, "sampler": 0} for k in range(3)],
-        "accessors": accessors,
-        "bufferViews": views,
-        "buffers": [{"byteLength": len(bin_), "uri": "data:application/octet-stream;base64," + base64.b64encode(bin_).decode()}],
+        **buf.json(),
     }
     with open(out, "w") as f:
         json.dump(doc, f)
-    print(f"{out}: {len(bin_)} bytes of buffer")
+    print(f"{out}: {len(buf.bin)} bytes of buffer")
 
 
 if __name__ == "__main__":
