@@ -10,8 +10,8 @@
 //! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
 //! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
-//! interface variant (see `shaders/common.glsl`), each again for meshes with vertex colours,
-//! and all of those again with the output passes. A compile error fails the build with the
+//! interface variant (see `shaders/common.glsl`), the vertex stages again for skinned meshes,
+//! each again for meshes with vertex colours, and all of those again with the output passes. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
 use std::path::{Path, PathBuf};
@@ -105,6 +105,12 @@ fn run() -> Result<(), String> {
             macros: macros.to_vec(),
         });
     }
+    // Each mesh vertex stage once more for skinned meshes (SKIN), named `<stem>-skin`.
+    let skinned: Vec<Job> = (jobs.iter())
+        .filter(|j| j.source.file_name().is_some_and(|s| s == "mesh.vert"))
+        .map(|j| suffixed(&out, j, "skin", "SKIN"))
+        .collect();
+    jobs.extend(skinned);
     // Each mesh stage once more for meshes with a colour per vertex (VERTEX_ALBEDO), named
     // `<stem>-rgb`.
     let with_colors: Vec<Job> = (jobs.iter())

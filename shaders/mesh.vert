@@ -7,6 +7,7 @@
 // lights, the point is not used. TEXCOORDS: the mesh carries texture coordinates.
 // VERTEX_ALBEDO: it carries a colour per vertex, which multiplies c_r (see shade()).
 // NORMAL_MAP (lit per pixel only): texture coordinates and a tangent per vertex, for the map.
+// SKIN: four joints and weights per vertex; the weighted sum of their matrices places it.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -28,6 +29,15 @@ layout(location = 4) in vec3 aAlbedo;
 #ifdef NORMAL_MAP
 layout(location = 5) in vec4 aTangent;
 #endif
+#ifdef SKIN
+layout(location = 6) in uvec4 aJoints;
+layout(location = 7) in vec4 aWeights;
+// Per joint: object -> camera-relative world in its current pose (the CPU folds the model
+// matrix in). 256 mat4 are 16 KiB, the least maxUniformBufferRange Vulkan allows.
+layout(std140, binding = 6) uniform Joints {
+    mat4 joints[256];
+};
+#endif
 
 // The unit vector an octahedral code e in [-1, 1]^2 stands for: the octahedron |x|+|y|+|z| = 1
 // unfolded onto the square, its lower half folded over the corners (render/pack.rs encodes).
@@ -41,10 +51,23 @@ vec3 octDecode(vec2 e) {
 
 void main()
 {
-    vec4 world = model * vec4(aPos, 1.0);
+#ifdef SKIN
+    // Linear blend skinning: the vertex's own matrix, the weighted sum of its joints'.
+    mat4 toWorld = aWeights.x * joints[aJoints.x] + aWeights.y * joints[aJoints.y]
+                 + aWeights.z * joints[aJoints.z] + aWeights.w * joints[aJoints.w];
+    // Its inverse transpose up to a positive scale (normalised below): the cofactor
+    // matrix, whose columns are cross products of the other two, signed by the determinant.
+    mat3 l = mat3(toWorld);
+    mat3 toNormal = mat3(cross(l[1], l[2]), cross(l[2], l[0]), cross(l[0], l[1]))
+                  * (determinant(l) < 0.0 ? -1.0 : 1.0);
+#else
+#define toWorld model
+#define toNormal mat3(normalMatrix)
+#endif
+    vec4 world = toWorld * vec4(aPos, 1.0);
     vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
-    vec3 n = safeNormalize(mat3(normalMatrix) * objectNormal, vec3(0.0, 0.0, 1.0));
+    vec3 n = safeNormalize(toNormal * objectNormal, vec3(0.0, 0.0, 1.0));
 #ifdef UV_COORDS
     TexCoord = aTexCoord;
 #endif
@@ -55,7 +78,7 @@ void main()
 #endif
 #if defined(FACE_DATA)
 #ifdef FACE_POINT
-    vec3 faceCentre = (model * vec4(aFacePoint, 1.0)).xyz;
+    vec3 faceCentre = (toWorld * vec4(aFacePoint, 1.0)).xyz;
 #else
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
@@ -79,8 +102,8 @@ void main()
     // A tangent lies in the surface: the model matrix carries it (normals take its inverse
     // transpose). The fragments make it perpendicular to the normal again. A mirroring
     // transform turns n x T against the carried bitangent: w takes the determinant's sign.
-    float mirrored = determinant(mat3(model)) < 0.0 ? -1.0 : 1.0;
-    Tangent = vec4(mat3(model) * aTangent.xyz, aTangent.w * mirrored);
+    float mirrored = determinant(mat3(toWorld)) < 0.0 ? -1.0 : 1.0;
+    Tangent = vec4(mat3(toWorld) * aTangent.xyz, aTangent.w * mirrored);
 #endif
 #endif
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))

@@ -175,6 +175,40 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
         "{plan}"
     );
 
+    // A skinned arm (glTF) beside the sphere: joints and weights in its pipeline alone, and
+    // per frame slot one buffer of its joint matrices; the sphere builds as before.
+    let mut arm = Scene::from_gltf(&asset("models/skinned.gltf")).unwrap();
+    arm.size = (96, 96);
+    arm.objects.push(sphere.objects[0].clone());
+    let plan = built_as_planned("skinned", &arm, PrepareOptions::default());
+    let skinned: Vec<_> = plan
+        .pipelines
+        .iter()
+        .filter(|p| p.attributes.contains(&"joints"))
+        .collect();
+    assert_eq!(skinned.len(), 1, "{plan}");
+    assert_eq!(
+        skinned[0].attributes,
+        ["position", "normal", "joints", "weights"],
+        "{plan}"
+    );
+    assert_eq!(skinned[0].bytes_per_vertex, 48, "{plan}");
+    let joints: Vec<_> = plan
+        .uploads
+        .iter()
+        .filter(|r| r.what.starts_with("joint matrices"))
+        .collect();
+    assert_eq!(joints.len(), 2, "{plan}");
+    assert!(
+        joints
+            .iter()
+            .all(|r| r.bytes == 16384 && r.kind == Kind::Buffer(Memory::Mapped)),
+        "{plan}"
+    );
+    assert_eq!(plan.descriptor_sets_per_slot, 3, "{plan}");
+    let plain = built_as_planned("the sphere alone", &phong(sphere.clone()), PrepareOptions::default());
+    assert!(!plain.to_string().contains("joint"), "{plain}");
+
     // Lit per vertex, the map is not drawn: nothing is built for it.
     let mut gouraud = bumpy.clone();
     gouraud.set_preset(ashade::shading::Preset::Gouraud);

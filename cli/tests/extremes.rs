@@ -589,6 +589,7 @@ fn quad(z: f64, colour: [f32; 3]) -> Object {
         silhouettes: None,
         spin: DVec3::ZERO,
         double_sided: None,
+        skin: None,
     }
 }
 
@@ -714,6 +715,7 @@ fn case_23_interpolated_normals_that_cancel_make_no_nan() {
         texcoords: None,
         colors: None,
         tangents: None,
+        skin: None,
         indices: vec![0, 1, 2],
         known_closure: None,
     };

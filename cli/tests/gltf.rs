@@ -1234,30 +1234,87 @@ fn morph_targets_are_drawn_at_their_default_weights() {
     );
 }
 
-/// A skin is not applied: the rest pose is drawn, with one warning naming the first skin.
+/// The skinned arm of `lab/gltf-skinned.py` (its docstring gives the rig): the mesh node's own
+/// transform is ignored, the tip lands where the joints' matrices put it by hand at t = 0.5 s,
+/// and the GPU's skinning matches the reference's f64 skinning in every mode that lights the
+/// moved normals, changing more than 1,000 pixels against the rest pose.
 #[test]
-fn a_skin_draws_the_rest_pose_and_names_itself() {
+fn a_skinned_arm_bends_as_its_joints_say_and_matches_the_reference() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/models/skinned.gltf");
+    let mut s = Scene::from_gltf(&path).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    s.size = (128, 128);
+    let o = &s.objects[0];
+    assert!(
+        o.skinned() && o.transform == DMat4::IDENTITY,
+        "the node's translation is not used"
+    );
+    let half = s.at_frame(15); // 0.5 s at 30 fps: the shoulder at 30°, the elbow at 60°
+    let tip = ashade::mesh::Mesh::position(
+        &half.objects[0].posed_mesh(),
+        o.mesh.positions.iter().position(|p| p[1] == 2.0).unwrap(),
+    );
+    let (elbow, shoulder) = (60f64.to_radians(), 30f64.to_radians());
+    let want = DVec3::new(-elbow.sin() * shoulder.cos(), elbow.cos(), elbow.sin() * shoulder.sin());
+    assert!((tip - want).length() < 1e-6, "the tip at {tip}, by hand {want}");
+    let mut r = renderer();
+    let rest = r.render(&s.at_frame(0)).unwrap();
+    for p in [
+        Preset::BlinnPhong,
+        Preset::Phong,
+        Preset::Gouraud,
+        Preset::Gooch,
+        Preset::Flat,
+    ] {
+        let mut m = half.clone();
+        m.set_preset(p);
+        let f = r.render(&m).unwrap();
+        let moved = differing_pixels(&f, &rest);
+        assert!(moved > 1000, "{p:?}: the bend moves {moved} pixels");
+        let (name, reference) = (format!("skinned-{}", p.name()), ashade::reference::rasterize(&m));
+        match p {
+            // Flat shading lights a face on its provoking vertex, whose skin turns the rest
+            // face normal; the reference's is the posed triangle's own. They part where a
+            // face's corners follow different joints (the elbow): by up to 44/255 here, and
+            // the faces there are biased, so no signed mean is held.
+            Preset::Flat => {
+                common::assert_matches(&name, &f.to_rgb8(), &reference.to_rgb8(), 48, 1, 0.02);
+            }
+            _ => {
+                common::assert_matches_reference(&name, &f.to_rgb8(), &reference, 2, 1, 0.02);
+            }
+        }
+    }
+    // A bad rig is refused where it is wrong.
     let dir = out_dir("gltf-skin");
-    let mut b = Builder::new();
-    let rest = mesh_json(&mut b, &ashade::mesh::cube(), [0.5; 3]);
-    let doc = merged(
-        b.document(rest),
-        json!({"nodes": [{"mesh": 0, "skin": 0}, {"name": "root"}], "skins": [{"name": "rig", "joints": [1]}],
-            "scenes": [{"nodes": [0, 1]}]}),
+    let doc: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let e = refused(&dir, "one-joint.gltf", &doc, |d| d["skins"][0]["joints"] = json!([1]));
+    assert!(
+        e.contains("meshes[0].primitives[0].attributes.JOINTS_0: joint 1 is past the 1 joints"),
+        "{e}"
     );
-    let s = Scene::from_gltf(&write(&dir, "skin.gltf", &doc)).unwrap();
-    let said: Vec<&String> = s
-        .warnings
-        .iter()
-        .filter(|w| w.contains("skins are not applied"))
-        .collect();
-    assert_eq!(said.len(), 1, "{:?}", s.warnings);
-    assert!(said[0].contains("skins[0] (\"rig\"), of 1"), "{}", said[0]);
-    assert_eq!(
-        s.objects[0].mesh.positions,
-        ashade::mesh::cube().positions,
-        "the rest pose"
+    let e = refused(&dir, "float-joints.gltf", &doc, |d| {
+        d["accessors"][2]["componentType"] = json!(5126)
+    });
+    assert!(e.contains("JOINTS_0: joints must be unsigned bytes or shorts"), "{e}");
+    let e = refused(&dir, "short-ibm.gltf", &doc, |d| {
+        d["skins"][0]["joints"] = json!([1, 2, 1])
+    });
+    assert!(
+        e.contains("skins[0].inverseBindMatrices: 2 matrices for 3 joints"),
+        "{e}"
     );
+    // Gooch's silhouettes are found in the rest pose: not drawn on a skinned mesh, and said.
+    let mut g = half.clone();
+    g.set_preset(Preset::Gooch);
+    assert!(
+        g.warnings
+            .iter()
+            .any(|w| w.contains("silhouettes are not applied here")),
+        "{:?}",
+        g.warnings
+    );
+    assert_clean(r);
 }
 
 // docs/gltf.md's rows, each expected value from the specification's formula written out here

@@ -13,9 +13,10 @@ use crate::metrics::EIGHT_BIT_FLOOR;
 use crate::scene::{MeshSource, Object, Scene};
 use crate::shading::Preset;
 
-/// An object's projected radius in pixels: its world bounding sphere seen from the camera.
+/// An object's projected radius in pixels: its world bounding sphere (posed, where it is
+/// skinned) seen from the camera.
 pub fn projected_radius(scene: &Scene, object: &Object) -> f64 {
-    let (middle, reach) = bounding_sphere(&object.mesh);
+    let (middle, reach) = bounding_sphere(&object.posed_mesh());
     let centre = object.transform.transform_point3(middle);
     let scale = [DVec3::X, DVec3::Y, DVec3::Z]
         .iter()
@@ -139,9 +140,10 @@ pub(super) fn options(
             })
             .unzip(),
         MeshSource::File(_) => {
-            let (lo, hi) = o.mesh.bounds();
+            let posed = o.posed_mesh();
+            let (lo, hi) = posed.bounds();
             let extent = (hi - lo).max_element();
-            let (_, reach) = bounding_sphere(&o.mesh);
+            let (_, reach) = bounding_sphere(&posed);
             let k = lod_triangle_constant(&o.mesh, lods);
             let lod_model = lod_models().iter().find(|l| l.mode == m.mode);
             // A level's share, at relative error `rel` (ε·D/ρ; 0 for the full mesh): the

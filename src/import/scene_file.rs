@@ -213,7 +213,7 @@ pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         scene.objects.push(object);
     }
     scene.fill_missing_textures();
-    scene.note_unused_normal_maps();
+    scene.note_unapplied();
     scene.validate().map_err(|e| match e {
         Error::Scene { path: None, message } => l.err(message),
         e => e,
@@ -441,6 +441,7 @@ impl Loader<'_> {
             silhouettes: silhouettes_of(o, preset),
             spin: v3(o.spin.unwrap_or([0.0; 3])),
             double_sided: o.double_sided,
+            skin: None,
         })
     }
 

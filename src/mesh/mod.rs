@@ -12,12 +12,14 @@
 mod adjacency;
 mod obj;
 mod procedural;
+mod skin;
 mod tangents;
 mod topology;
 
 pub use adjacency::{edges, Adjacency, Edge, Traversal};
 pub use obj::{load_obj, LoadedObj, ObjMaterial, ObjOptions, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
+pub use skin::{Influence, MAX_JOINTS};
 pub use topology::{closure, closure_of, Closure, KnownClosure};
 
 use glam::DVec3;
@@ -50,6 +52,9 @@ pub struct Mesh {
     /// direction of increasing u, w = ±1 the bitangent's sign, B = w (N × T) (glTF's
     /// `TANGENT`, or [`Mesh::generate_tangents`]).
     pub tangents: Option<Vec<[f32; 4]>>,
+    /// The joints that move each position and their weights, when the mesh is skinned
+    /// (glTF's `JOINTS_0` and `WEIGHTS_0`; see [`Mesh::posed`]).
+    pub skin: Option<Vec<Influence>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// How the mesh closes, where whoever built it knows (the procedural meshes, by
@@ -111,6 +116,7 @@ impl Mesh {
             texcoords,
             colors: None,
             tangents: None,
+            skin: None,
             indices,
             known_closure: None,
         }
@@ -179,6 +185,7 @@ impl Mesh {
         self.texcoords = self.texcoords.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
         self.colors = self.colors.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
         self.tangents = self.tangents.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
+        self.skin = self.skin.as_ref().map(|s| order.iter().map(|&i| s[i]).collect());
         for i in &mut self.indices {
             *i = remap[*i as usize];
         }
@@ -232,6 +239,7 @@ impl Mesh {
             texcoords: self.texcoords.as_ref().map(|t| corners().map(|i| t[i]).collect()),
             colors: self.colors.as_ref().map(|c| corners().map(|i| c[i]).collect()),
             tangents: self.tangents.as_ref().map(|t| corners().map(|i| t[i]).collect()),
+            skin: self.skin.as_ref().map(|s| corners().map(|i| s[i]).collect()),
             indices: (0..self.indices.len() as u32).collect(),
             known_closure: None,
         }
@@ -264,6 +272,10 @@ impl Mesh {
             h.write_usize(t.len());
             h.write(bytemuck::cast_slice(t));
         }
+        if let Some(s) = &self.skin {
+            h.write_usize(s.len());
+            h.write(bytemuck::cast_slice(s));
+        }
         h.finish()
     }
 
@@ -288,6 +300,7 @@ impl Mesh {
             || self.texcoords.as_ref().is_some_and(|t| t.len() != n)
             || self.colors.as_ref().is_some_and(|c| c.len() != n)
             || self.tangents.as_ref().is_some_and(|t| t.len() != n)
+            || self.skin.as_ref().is_some_and(|s| s.len() != n)
         {
             return Err(err("attribute arrays differ in length".into()));
         }
@@ -319,6 +332,15 @@ impl Mesh {
         if let Some(t) = &self.tangents {
             if let Some(i) = t.iter().position(|t| !tangents::usable(*t)) {
                 let message = format!("vertex {i} has a tangent {:?}: not unit xyz with w = ±1", t[i]);
+                return Err(err(message));
+            }
+        }
+        if let Some(s) = &self.skin {
+            if let Some(i) = s.iter().position(|s| !s.usable()) {
+                let message = format!(
+                    "vertex {i} has skin weights {:?}: not finite, non-negative and summing to 1",
+                    s[i].weights
+                );
                 return Err(err(message));
             }
         }
@@ -425,6 +447,7 @@ mod tests {
             texcoords: None,
             colors: None,
             tangents: None,
+            skin: None,
             indices: vec![0, 1, 2],
             known_closure: None,
         };

@@ -80,6 +80,7 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
             texcoords: Some(texcoords),
             colors: None,
             tangents: None,
+            skin: None,
             indices,
             known_closure: None,
         },
@@ -109,6 +110,7 @@ pub fn torus(segments: u32) -> Result<Mesh> {
         texcoords: Some(Vec::new()),
         colors: None,
         tangents: None,
+        skin: None,
         ..Mesh::default()
     };
     for i in 0..=around {
@@ -155,6 +157,7 @@ pub fn cube() -> Mesh {
         texcoords: Some(Vec::new()),
         colors: None,
         tangents: None,
+        skin: None,
         ..Mesh::default()
     };
     for (f, (n, u, v)) in faces.iter().enumerate() {
@@ -216,6 +219,7 @@ pub fn plane() -> Mesh {
         texcoords: Some(vec![[0., 1.], [1., 1.], [1., 0.], [0., 0.]]),
         colors: None,
         tangents: None,
+        skin: None,
         indices: vec![0, 1, 2, 0, 2, 3],
         known_closure: None,
     }

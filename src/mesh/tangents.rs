@@ -116,6 +116,9 @@ impl Mesh {
                     if let Some(colors) = &mut self.colors {
                         colors.push(colors[v]);
                     }
+                    if let Some(skin) = &mut self.skin {
+                        skin.push(skin[v]);
+                    }
                     tangents.push(t);
                     copies[v].push(i);
                     i

@@ -279,6 +279,7 @@ mod tests {
             texcoords: None,
             colors: None,
             tangents: None,
+            skin: None,
             indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
             known_closure: None,
         };

@@ -68,6 +68,8 @@ pub enum CullReason {
     EyeReaches(Closure),
     /// Blended: its back faces show through its front ones.
     Translucent,
+    /// Skinned: a bend may fold its surface, so that back faces show.
+    Skinned,
 }
 
 impl std::fmt::Display for CullChoice {
@@ -79,6 +81,7 @@ impl std::fmt::Display for CullChoice {
             CullReason::Built(c) => write!(f, "{c}, by construction")?,
             CullReason::EyeReaches(c) => write!(f, "{c}, but the eye or near plane reaches its bounds")?,
             CullReason::Translucent => write!(f, "blended: its back faces show through")?,
+            CullReason::Skinned => write!(f, "skinned: a bend may fold it, showing back faces")?,
         }
         if self.mirrored && self.cull != Cull::None {
             write!(f, ", mirrored (negative determinant)")?;
@@ -157,6 +160,7 @@ pub(crate) fn choose(object: &Object, facts: Option<&MeshFacts>, camera: &Camera
             side(outward, CullReason::DoubleSided(false))
         }
         (None, _) if object.material.blend.is_some() => none(CullReason::Translucent),
+        (None, _) if object.skinned() => none(CullReason::Skinned),
         (None, None) => none(CullReason::NotAnalysed),
         (None, Some(f)) => match f.closure {
             Closure::Closed { outward } => {

@@ -115,6 +115,16 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         }
         (false, _) => None,
     };
+    let skin = match (format.skinned, &mesh.skin) {
+        (true, Some(s)) => Some(s),
+        (true, None) => {
+            return Err(Error::Internal(format!(
+                "{}: a skinned format for a mesh without skin weights",
+                mesh.name
+            )))
+        }
+        (false, _) => None,
+    };
     let floats = format.layout().stride as usize / 4;
     let normals = format.normals;
     let mut data = Vec::new();
@@ -138,6 +148,12 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         }
         if let Some(tangents) = tangents {
             data.extend_from_slice(&tangents[i]);
+        }
+        if let Some(skin) = skin {
+            // Four UINT16 joints in two 4-byte slots, low half first (little-endian hosts).
+            let j = skin[i].joints.map(u32::from);
+            data.extend([j[0] | j[1] << 16, j[2] | j[3] << 16].map(f32::from_bits));
+            data.extend_from_slice(&skin[i].weights);
         }
     };
     if !format.face {

@@ -6,7 +6,8 @@
 //! Python's `Renderer.plan` print it, and a test compares it with what the Vulkan layer counts.
 //!
 //! What a scene does not use is not built: texture coordinates only for textured or
-//! normal-mapped objects, tangents only for normal-mapped ones, per-face data (the face normal
+//! normal-mapped objects, tangents only for normal-mapped ones, joints, weights and a joint
+//! matrix buffer only for skinned ones, per-face data (the face normal
 //! and centroid, on one provoking vertex per triangle) only for face shading, edge adjacency
 //! only with silhouettes, a texture, normal map or material map binding only in the pipelines
 //! that read them, a blending pipeline only for blended objects, one pipeline per distinct
@@ -32,6 +33,9 @@ use crate::scene::{Light, Object, Scene, Texture};
 use crate::shading::name_of;
 use crate::vk::{Device, SamplerDesc};
 use crate::{Error, Result};
+
+/// Bytes of one skinned object's joint matrices: the `Joints` block of `shaders/mesh.vert`.
+pub(super) const JOINT_BLOCK: u64 = 64 * crate::mesh::MAX_JOINTS as u64;
 
 /// How [`crate::Renderer::prepare_with`] lays a scene out.
 #[derive(Clone, Copy, Debug, Default)]
@@ -164,6 +168,9 @@ pub struct Plan {
     /// Per object: what its pipeline binds at bindings 1 to 5, in `textures`: the base colour
     /// texture, the normal map, the metallic-roughness, occlusion and emissive maps.
     pub(super) object_textures: Vec<[Option<usize>; 5]>,
+    /// Per object: where its joint matrices lie in each slot's joint buffer, in blocks of
+    /// [`JOINT_BLOCK`] bytes (`None`: not skinned).
+    pub(super) joint_slots: Vec<Option<u32>>,
     pub(super) draws: Vec<DrawItem>,
     pub(super) facts: Vec<Option<MeshFacts>>,
     pub(super) uniform_stride: u64,
@@ -237,12 +244,28 @@ pub(super) fn build(
             kind: Kind::Buffer(Memory::Mapped),
         });
     }
+    // Per skinned object, its joint matrices in a buffer per frame slot.
+    let mut joint_slots = Vec::with_capacity(n);
+    let mut skinned = 0;
+    for o in &scene.objects {
+        joint_slots.push(o.skinned().then_some(skinned));
+        skinned += o.skinned() as u32;
+    }
+    if skinned > 0 {
+        for slot in 0..FRAMES_IN_FLIGHT {
+            b.uploads.push(PlannedResource {
+                what: format!("joint matrices, frame slot {slot}: {skinned} skinned objects × {JOINT_BLOCK} B"),
+                bytes: JOINT_BLOCK * skinned as u64,
+                kind: Kind::Buffer(Memory::Mapped),
+            });
+        }
+    }
     let aspect = scene.aspect();
     let mut sets = 0;
     let mut object_textures = Vec::with_capacity(n);
     for (k, object) in scene.objects.iter().enumerate() {
         // A plain set (silhouettes use it), and one with the textures where the mesh has any.
-        sets += 1 + (object.shading.textured || object.normal_mapped()) as usize;
+        sets += 1 + (object.shading.textured || object.normal_mapped() || object.skinned()) as usize;
         let fact = analysis.facts(k, object);
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
         b.facts.push(fact);
@@ -270,7 +293,9 @@ pub(super) fn build(
     }
     // Silhouettes go last, over every surface.
     for (k, object) in scene.objects.iter().enumerate() {
-        if let Some(style) = object.silhouettes {
+        // The edge buffer holds the rest pose: a skinned mesh draws no silhouettes (noted
+        // by `Scene::note_unapplied`).
+        if let (Some(style), false) = (object.silhouettes, object.skinned()) {
             let widest = device.max_line_width();
             if style.width > widest {
                 return Err(Error::limit(
@@ -317,6 +342,7 @@ pub(super) fn build(
         meshes: b.meshes,
         textures: b.textures,
         object_textures,
+        joint_slots,
         draws: b.draws,
         facts: b.facts,
         uniform_stride: stride,
@@ -512,6 +538,7 @@ impl Builder {
         let object = &scene.objects[k];
         let format = VertexFormat {
             tangents: object.normal_mapped(),
+            skinned: object.skinned(),
             ..VertexFormat::new(
                 object.shading,
                 scene.has_point_light(),
@@ -785,6 +812,9 @@ fn pipeline_name(m: MeshPipeline) -> String {
     }
     if m.blend {
         name.push_str(", blended back to front");
+    }
+    if m.format.skinned {
+        name.push_str(", skinned by its joint matrices");
     }
     if m.orthographic {
         name.push_str(", orthographic");

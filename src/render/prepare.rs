@@ -6,10 +6,11 @@
 use std::sync::Arc;
 
 use ash::vk;
+use glam::DMat4;
 
 use super::cache::PipelineCache;
 use super::cull::{self, MeshFacts};
-use super::plan::{DrawItem, Plan};
+use super::plan::{DrawItem, Plan, JOINT_BLOCK};
 use super::program::{DrawUniforms, MeshPipeline, PassKey, PipelineKind};
 use super::upload::{MeshBuffers, Uploaded, Uploader};
 use super::{CullChoice, FRAMES_IN_FLIGHT};
@@ -39,6 +40,10 @@ pub struct Prepared {
     uniforms: [Buffer; FRAMES_IN_FLIGHT],
     /// Bytes between consecutive objects' uniform blocks.
     uniform_stride: u64,
+    /// Per frame-in-flight slot, the skinned objects' joint matrices (none unskinned).
+    joints: Vec<Buffer>,
+    /// Per object: its block in `joints` (see `Plan::joint_slots`).
+    joint_slots: Vec<Option<u32>>,
     _textures: Vec<Image>,
     // Frees the sets.
     _pool: DescriptorPool,
@@ -120,6 +125,25 @@ impl Prepared {
             )
         };
         let uniforms: [Buffer; FRAMES_IN_FLIGHT] = [uniform_buffer(0)?, uniform_buffer(1)?];
+        let skinned = plan.joint_slots.iter().flatten().count() as u64;
+        let joints = match skinned {
+            0 => Vec::new(),
+            _ => (0..FRAMES_IN_FLIGHT)
+                .map(|slot| {
+                    let desc = BufferDesc {
+                        name: if slot == 0 {
+                            "joint matrices 0"
+                        } else {
+                            "joint matrices 1"
+                        },
+                        size: JOINT_BLOCK * skinned,
+                        usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                        memory: MemoryUse::Upload,
+                    };
+                    Buffer::new(device, &desc)
+                })
+                .collect::<Result<Vec<_>>>()?,
+        };
         let Uploaded {
             meshes,
             textures,
@@ -131,13 +155,14 @@ impl Prepared {
             let mut slots = [[vk::DescriptorSet::null(); 2]; FRAMES_IN_FLIGHT];
             for (slot, u) in uniforms.iter().enumerate() {
                 let bound = bound.map(|t| t.map(|t| (&textures[t], &plan.textures[t].sampler)));
-                slots[slot] = object_sets(device, cache, &pool, u, bound)?;
+                let joints = plan.joint_slots[k].map(|j| (&joints[slot], JOINT_BLOCK * j as u64));
+                slots[slot] = object_sets(device, cache, &pool, u, bound, joints)?;
             }
             sets.push((slots, (plan.uniform_stride * k as u64) as u32));
         }
         // What was created, counted apart from the plan's figures so that a test can compare
         // the two: the buffers' sizes and the texels copied.
-        let buffers = (uniforms.iter()).chain(
+        let buffers = (uniforms.iter()).chain(&joints).chain(
             meshes
                 .iter()
                 .flat_map(|m| std::iter::once(&m.vertices).chain(&m.indices)),
@@ -156,6 +181,8 @@ impl Prepared {
             sets,
             uniforms,
             uniform_stride: plan.uniform_stride,
+            joints,
+            joint_slots: plan.joint_slots.clone(),
             _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
@@ -172,16 +199,19 @@ impl Prepared {
     }
 
     /// What a new `scene` for this one must keep to be drawn with it: valid numbers, the same
-    /// objects and the same output size. The vertices are this one's, checked when it was
+    /// objects (skinned where they were) and the same output size. The vertices are this one's, checked when it was
     /// prepared.
     pub(super) fn check_update(&self, scene: &Scene) -> Result<()> {
         scene.validate_with(false)?;
+        let skins_kept = (scene.objects.iter().zip(&self.joint_slots)).all(|(o, j)| o.skinned() == j.is_some());
         if scene.objects.len() != self.sets.len()
             || (scene.size.0, scene.size.1) != (self.extent.width, self.extent.height)
+            || !skins_kept
         {
             return Err(Error::Scene {
                 path: None,
-                message: "update: the scene differs from the one prepared (objects or size); prepare it instead".into(),
+                message: "update: the scene differs from the one prepared (objects, skins or size); prepare it instead"
+                    .into(),
             });
         }
         Ok(())
@@ -197,6 +227,14 @@ impl Prepared {
         for (k, object) in scene.objects.iter().enumerate() {
             let u = DrawUniforms::new(scene, object, k)?;
             self.uniforms[slot].write(self.uniform_stride * k as u64, bytemuck::bytes_of(&u))?;
+            if let (Some(j), Some(skin)) = (self.joint_slots[k], &object.skin) {
+                // Camera-relative in f64, the object's transform folded in, then f32.
+                let model = DMat4::from_translation(-scene.camera.eye) * object.transform;
+                let matrices: Vec<[f32; 16]> = (skin.matrices.iter())
+                    .map(|m| (model * *m).as_mat4().to_cols_array())
+                    .collect();
+                self.joints[slot].write(JOINT_BLOCK * j as u64, bytemuck::cast_slice(&matrices))?;
+            }
             let choice = cull::choose(object, self.facts[k].as_ref(), &scene.camera, aspect);
             self.culls[slot].push(choice);
         }
@@ -290,10 +328,17 @@ impl Prepared {
 fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> {
     let set_count = plan.descriptor_sets() as u32;
     let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().flatten().count()) as u32;
+    let skinned = (FRAMES_IN_FLIGHT * plan.joint_slots.iter().flatten().count()) as u32;
     let mut sizes = vec![vk::DescriptorPoolSize {
         ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         descriptor_count: set_count,
     }];
+    if skinned > 0 {
+        sizes.push(vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: skinned,
+        });
+    }
     if textured > 0 {
         sizes.push(vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -304,24 +349,32 @@ fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> 
 }
 
 /// An object's descriptor sets: the plain one, and the one of its mesh's layout with the
-/// textures `bound` at bindings 1 to 5 (base colour, normal map, the material maps; the plain
-/// set twice where it binds none), their bindings written.
+/// textures `bound` at bindings 1 to 5 (base colour, normal map, the material maps) and the
+/// block of `joints` (buffer, offset) at binding 6 (the plain set twice where it binds
+/// none), their bindings written.
 fn object_sets(
     device: &Device,
     cache: &mut PipelineCache,
     pool: &DescriptorPool,
     uniforms: &Buffer,
     bound: [Option<(&Image, &gpu::SamplerDesc)>; 5],
+    joints: Option<(&Buffer, u64)>,
 ) -> Result<[vk::DescriptorSet; 2]> {
-    let block = std::mem::size_of::<DrawUniforms>() as u64;
+    let block = (0, std::mem::size_of::<DrawUniforms>() as u64);
     let plain = pool.allocate(device, cache.set_layout(0)?)?;
-    gpu::write_uniform_descriptor(device, plain, 0, uniforms, block);
-    let layout = bound[0].is_some() as usize | (bound[1].is_some() as usize) << 1 | (bound[2].is_some() as usize) << 2;
+    gpu::write_uniform_descriptor(device, plain, 0, uniforms, block, true);
+    let layout = bound[0].is_some() as usize
+        | (bound[1].is_some() as usize) << 1
+        | (bound[2].is_some() as usize) << 2
+        | (joints.is_some() as usize) << 3;
     if layout == 0 {
         return Ok([plain, plain]);
     }
     let textured = pool.allocate(device, cache.set_layout(layout)?)?;
-    gpu::write_uniform_descriptor(device, textured, 0, uniforms, block);
+    gpu::write_uniform_descriptor(device, textured, 0, uniforms, block, true);
+    if let Some((buffer, offset)) = joints {
+        gpu::write_uniform_descriptor(device, textured, 6, buffer, (offset, JOINT_BLOCK), false);
+    }
     for (binding, texture) in (1..).zip(bound) {
         if let Some((image, desc)) = texture {
             let sampler = cache.sampler(desc)?;

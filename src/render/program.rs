@@ -170,13 +170,16 @@ pub(crate) struct MeshPipeline {
 }
 
 impl PipelineKind {
-    /// Which of the renderer's eight pipeline layouts it uses: bit 0, the base colour texture
-    /// (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps (bindings 3
-    /// to 5).
+    /// Which of the renderer's sixteen pipeline layouts it uses: bit 0, the base colour
+    /// texture (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps
+    /// (bindings 3 to 5); bit 3, the joint matrices (binding 6).
     pub(crate) fn layout(self) -> usize {
         match self {
             PipelineKind::Mesh(m) => {
-                m.shading.textured as usize | (m.format.tangents as usize) << 1 | (m.maps as usize) << 2
+                m.shading.textured as usize
+                    | (m.format.tangents as usize) << 1
+                    | (m.maps as usize) << 2
+                    | (m.format.skinned as usize) << 3
             }
             PipelineKind::Edges => 0,
         }
@@ -202,6 +205,9 @@ pub(crate) struct VertexFormat {
     /// A tangent per vertex and texture coordinates, for a normal map (`NORMAL_MAP`, lit per
     /// pixel only; see [`crate::scene::Object::normal_mapped`]).
     pub tangents: bool,
+    /// Four joints and their weights per vertex, moved by the joint matrices in the vertex
+    /// stage (`SKIN`; see [`crate::scene::Object::skinned`]).
+    pub skinned: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
 }
@@ -217,6 +223,7 @@ impl VertexFormat {
             textured: shading.textured,
             colors,
             tangents: false,
+            skinned: false,
             normals,
         }
     }
@@ -233,8 +240,8 @@ impl VertexFormat {
     }
 
     /// The interleaved layout: position and normal always, then the face centroid, the
-    /// texture coordinates, the colour and the tangent where the format has them — nothing
-    /// else.
+    /// texture coordinates, the colour, the tangent and the joints with their weights where
+    /// the format has them — nothing else.
     pub fn layout(self) -> VertexLayout {
         let f3 = vk::Format::R32G32B32_SFLOAT;
         let (format, bytes) = match self.normals {
@@ -259,6 +266,11 @@ impl VertexFormat {
             attributes.push((5, vk::Format::R32G32B32A32_SFLOAT, stride));
             stride += 16;
         }
+        if self.skinned {
+            attributes.push((6, vk::Format::R16G16B16A16_UINT, stride));
+            attributes.push((7, vk::Format::R32G32B32A32_SFLOAT, stride + 8));
+            stride += 24;
+        }
         VertexLayout { stride, attributes }
     }
 
@@ -276,6 +288,9 @@ impl VertexFormat {
         }
         if self.tangents {
             a.push("tangent");
+        }
+        if self.skinned {
+            a.extend(["joints", "weights"]);
         }
         a
     }
@@ -318,6 +333,10 @@ impl VertexFormat {
                 vert.push(m);
                 frag.push(m);
             }
+        }
+        // Skinning changes the vertices alone.
+        if self.skinned {
+            vert.push("SKIN");
         }
         // The material maps change the fragments alone.
         if maps {
@@ -547,13 +566,15 @@ mod tests {
                 for (textured, colors) in [(false, false), (true, false), (false, true), (true, true)] {
                     // A normal map is drawn only where lighting is per pixel.
                     let maps = [false, interpolation == Interpolation::Pixel];
-                    for (normals, tangents) in [NormalFormat::F32, NormalFormat::Oct16].into_iter().zip(maps) {
+                    let formats = [NormalFormat::F32, NormalFormat::Oct16].into_iter().zip(maps);
+                    for ((normals, tangents), skinned) in formats.flat_map(|f| [(f, false), (f, true)]) {
                         let f = VertexFormat {
                             face,
                             face_point,
                             textured,
                             colors,
                             tangents,
+                            skinned,
                             normals,
                         };
                         for (per_sample, passes) in [(false, false), (true, false), (false, true), (true, true)] {

@@ -1,7 +1,10 @@
 //! Animations of node transforms, as ashade holds them whatever file they came from:
 //! translation, rotation and scale channels with linear (rotations by slerp), step and cubic
 //! spline interpolation, sampled at a time in seconds. [`crate::Scene::at_frame`] samples the
-//! scene's animation at frame / fps and recomputes each object's transform down its node path.
+//! scene's animation at frame / fps and recomputes each object's transform down its node path,
+//! and each skinned object's joint matrices down its joints' paths ([`Skin`]).
+
+use std::sync::Arc;
 
 use glam::{DMat4, DQuat, DVec3, DVec4};
 
@@ -97,6 +100,16 @@ impl Animation {
 
     /// The world transform of each of the scene's objects at time `t` seconds.
     pub fn transforms_at(&self, t: f64) -> Vec<DMat4> {
+        self.transforms_of(&self.locals_at(t))
+    }
+
+    /// The world transform of each of the scene's objects with the nodes placed by `local`.
+    pub fn transforms_of(&self, local: &[Local]) -> Vec<DMat4> {
+        self.paths.iter().map(|path| world(path, local)).collect()
+    }
+
+    /// Each node's own transform at time `t` seconds.
+    pub fn locals_at(&self, t: f64) -> Vec<Local> {
         let mut local = self.rest.clone();
         for c in &self.channels {
             let v = c.sample(t);
@@ -109,11 +122,47 @@ impl Animation {
                 Property::Scale => Local::Trs(tr, r, v.truncate()),
             };
         }
-        self.paths
-            .iter()
-            .map(|path| path.iter().fold(DMat4::IDENTITY, |m, &n| m * local[n].matrix()))
+        local
+    }
+}
+
+/// The world transform at the end of `path` (node indices from a root down) of nodes placed
+/// by `local`.
+fn world(path: &[usize], local: &[Local]) -> DMat4 {
+    path.iter().fold(DMat4::IDENTITY, |m, &n| m * local[n].matrix())
+}
+
+/// A skin: the joints that move a skinned mesh's vertices, each as the nodes from a root down
+/// to it, with its inverse bind matrix (mesh space → the joint's space at bind time).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skin {
+    /// Its name, for messages.
+    pub name: String,
+    /// Per joint: the node path from a root down to it.
+    pub joints: Vec<Vec<usize>>,
+    /// Per joint: its inverse bind matrix.
+    pub inverse_bind: Vec<DMat4>,
+}
+
+impl Skin {
+    /// Each joint's matrix (its world transform times its inverse bind matrix) with the
+    /// nodes placed by `local`.
+    pub fn matrices(&self, local: &[Local]) -> Vec<DMat4> {
+        (self.joints.iter().zip(&self.inverse_bind))
+            .map(|(path, ibm)| world(path, local) * *ibm)
             .collect()
     }
+}
+
+/// A skinned object's skin and its joints' matrices in the current pose (see
+/// [`Skin::matrices`]), which place its vertices in world space: the object's own transform
+/// then applies on top of them (a glTF file's is the identity, as its specification says).
+#[derive(Clone, Debug)]
+pub struct Skinning {
+    /// The skin.
+    pub skin: Arc<Skin>,
+    /// The joint matrices this frame.
+    pub matrices: Vec<DMat4>,
 }
 
 impl Channel {

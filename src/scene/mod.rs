@@ -371,6 +371,9 @@ pub struct Object {
     /// the mesh is not closed; `None`: cull only where it cannot change the image (a closed
     /// mesh seen from outside).
     pub double_sided: Option<bool>,
+    /// Its skin and pose, where its mesh is skinned: the joints place the vertices, and
+    /// `transform` applies after them.
+    pub skin: Option<animation::Skinning>,
 }
 
 impl Object {
@@ -386,6 +389,30 @@ impl Object {
             silhouettes: None,
             spin: DVec3::ZERO,
             double_sided: None,
+            skin: None,
+        }
+    }
+
+    /// Whether its skin moves its vertices: it has a skin, and its mesh the weights. (Either
+    /// alone is drawn as a rigid mesh placed by `transform`.)
+    pub fn skinned(&self) -> bool {
+        self.skin.is_some() && self.mesh.skin.is_some()
+    }
+
+    /// Its mesh as this frame draws it: posed by its skin (in f64, see [`Mesh::posed`]), or
+    /// the mesh itself.
+    pub fn posed_mesh(&self) -> Arc<Mesh> {
+        match (&self.skin, self.skinned()) {
+            (Some(s), true) => Arc::new(self.mesh.posed(&s.matrices)),
+            _ => self.mesh.clone(),
+        }
+    }
+
+    /// The bounds of its mesh this frame, before `transform` (posed, where it is skinned).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        match self.skinned() {
+            true => self.posed_mesh().bounds(),
+            false => self.mesh.bounds(),
         }
     }
 
@@ -567,10 +594,17 @@ impl Scene {
     pub fn at_frame(&self, k: u32) -> Scene {
         let mut s = self.clone();
         if let Some(a) = &self.animation {
-            let placed = a.transforms_at(k as f64 / self.fps);
+            let t = k as f64 / self.fps;
+            let local = a.locals_at(t);
+            let placed = a.transforms_of(&local);
             if placed.len() == s.objects.len() {
                 for (o, m) in s.objects.iter_mut().zip(placed) {
-                    o.transform = m;
+                    let skinned = o.skinned();
+                    match &mut o.skin {
+                        // The joints place a skinned mesh; its node's transform is not used.
+                        Some(skin) if skinned => skin.matrices = skin.skin.matrices(&local),
+                        _ => o.transform = m,
+                    }
                 }
             }
         }
@@ -599,7 +633,7 @@ impl Scene {
             o.shading = shading;
         }
         self.fill_missing_textures();
-        self.note_unused_normal_maps();
+        self.note_unapplied();
     }
 
     /// The blended objects (see [`Material::blend`]) in the order they are drawn: farthest
@@ -612,7 +646,7 @@ impl Scene {
         let mut order: Vec<(f64, usize)> = (self.objects.iter().enumerate())
             .filter(|(_, o)| o.material.blend.is_some())
             .map(|(k, o)| {
-                let (lo, hi) = o.mesh.bounds();
+                let (lo, hi) = o.bounds();
                 let centre = o.transform.transform_point3((lo + hi) * 0.5);
                 (forward.dot(centre - cam.eye), k)
             })
@@ -622,14 +656,19 @@ impl Scene {
     }
 
     /// Warns, once per material, where its normal map or material maps are not applied (lit
-    /// per face or per vertex, untextured, the lecture's shader): after a mode or
-    /// interpolation is chosen, the warnings of an earlier choice replaced.
-    pub fn note_unused_normal_maps(&mut self) {
+    /// per face or per vertex, untextured, the lecture's shader), and once per mesh where a
+    /// skinned one is asked for silhouettes: after a mode or interpolation is chosen, the
+    /// warnings of an earlier choice replaced.
+    pub fn note_unapplied(&mut self) {
         use crate::shading::{Interpolation, Model};
         const NOT_APPLIED: &str = " not applied here: ";
         self.warnings.retain(|w| !w.contains(NOT_APPLIED));
         let mut lines = Vec::new();
         for o in &self.objects {
+            if o.silhouettes.is_some() && o.skinned() {
+                let why = "its edges are found in the rest pose, and a skinned mesh moves";
+                lines.push(format!("{}: silhouettes are{NOT_APPLIED}{why}", o.mesh.name));
+            }
             let lit = crate::names::name_of(&o.shading.interpolation);
             let per_pixel = o.shading.interpolation == Interpolation::Pixel;
             if let (Some(map), false) = (&o.material.normal_map, per_pixel) {
@@ -660,7 +699,7 @@ impl Scene {
     pub fn frame_all(&mut self) {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for o in &self.objects {
-            for p in &o.mesh.positions {
+            for p in &o.posed_mesh().positions {
                 let w = o.transform.transform_point3(DVec3::from_array(p.map(f64::from)));
                 (lo, hi) = (lo.min(w), hi.max(w));
             }
@@ -681,6 +720,7 @@ impl Scene {
         for o in &mut self.objects {
             o.silhouettes = silhouettes;
         }
+        self.note_unapplied();
     }
 
     /// Gives every textured object that has texture coordinates but no texture the built-in
@@ -780,6 +820,17 @@ impl Scene {
             }
             if !o.transform.is_finite() {
                 return Err(Error::limit("object transform", format!("{:?}", o.transform), "finite"));
+            }
+            if let (Some(s), true) = (&o.skin, o.skinned()) {
+                let what = format!("{}: joints of skin {:?}", o.mesh.name, s.skin.name);
+                let (n, used) = (s.matrices.len(), o.mesh.joints_used());
+                if n > mesh::MAX_JOINTS || used > n {
+                    let rule = format!("at most {} and at least the {used} its vertices use", mesh::MAX_JOINTS);
+                    return Err(Error::limit(&what, n, rule));
+                }
+                if !s.matrices.iter().all(DMat4::is_finite) {
+                    return Err(Error::limit(&what, "a non-finite matrix", "finite matrices"));
+                }
             }
             colour(&format!("{}: material color", o.mesh.name), o.material.color)?;
             colour(&format!("{}: material specular", o.mesh.name), o.material.specular)?;

@@ -128,7 +128,7 @@ impl Scene {
                 object.shading.interpolation = o.interpolation.unwrap_or(object.shading.interpolation);
                 object.shading.model = o.model.unwrap_or(object.shading.model);
             }
-            self.note_unused_normal_maps();
+            self.note_unapplied();
         }
         if o.silhouettes || o.silhouette_width.is_some() {
             for object in &mut self.objects {

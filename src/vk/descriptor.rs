@@ -71,23 +71,28 @@ impl DescriptorPool {
     }
 }
 
-/// Points binding `binding` of `set` at `range` bytes of `buffer` (a dynamic uniform buffer).
+/// Points binding `binding` of `set` at bytes `range` (start, length) of `buffer`: a dynamic
+/// uniform buffer (its offset given per draw) where `dynamic`, else a plain one.
 pub(crate) fn write_uniform_descriptor(
     device: &Device,
     set: vk::DescriptorSet,
     binding: u32,
     buffer: &Buffer,
-    range: u64,
+    range: (u64, u64),
+    dynamic: bool,
 ) {
     let info = [vk::DescriptorBufferInfo {
         buffer: buffer.raw,
-        offset: 0,
-        range,
+        offset: range.0,
+        range: range.1,
     }];
     let write = vk::WriteDescriptorSet::default()
         .dst_set(set)
         .dst_binding(binding)
-        .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
+        .descriptor_type(match dynamic {
+            true => vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            false => vk::DescriptorType::UNIFORM_BUFFER,
+        })
         .buffer_info(&info);
     // SAFETY: the set is not in use by a pending command buffer (written before recording).
     unsafe { device.raw.update_descriptor_sets(&[write], &[]) };

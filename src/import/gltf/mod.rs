@@ -22,8 +22,9 @@ use std::sync::Arc;
 
 use glam::{DMat4, DVec3};
 
-use crate::mesh::Mesh;
+use crate::mesh::{Influence, Mesh};
 use crate::paths::PathPolicy;
+use crate::scene::animation::{Skin, Skinning};
 use crate::scene::{Camera, Falloff, Light, MeshSource, Object, Scene, MAX_LIGHTS};
 use crate::{Error, Result};
 
@@ -159,6 +160,14 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             path.display()
         ));
     }
+    let rest: Vec<crate::scene::animation::Local> = document.nodes().map(|n| animation::local_of(&n)).collect();
+    let mut parents = vec![None; document.nodes().len()];
+    for n in document.nodes() {
+        for c in n.children() {
+            parents[c.index()] = Some(n.index());
+        }
+    }
+    let mut skins: std::collections::HashMap<usize, Arc<Skin>> = Default::default();
     // Each mesh read once per set of morph weights its nodes give it.
     let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
@@ -220,15 +229,45 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
                 let read = read_mesh(&src, &m, &weights, &mut skipped, &mut notes)?;
                 meshes.insert(key.clone(), read);
             }
+            let skin = match node.skin() {
+                Some(s) => Some(match skins.get(&s.index()) {
+                    Some(k) => k.clone(),
+                    None => skins.entry(s.index()).or_insert(read_skin(&src, &s, &parents)?).clone(),
+                }),
+                None => None,
+            };
             for p in meshes.get(&key).into_iter().flatten() {
                 paths.push(path_to.clone());
-                scene.objects.push(Object {
+                let mut object = Object {
                     transform: world,
                     material: p.material.clone(),
                     shading: p.shading,
                     double_sided: p.double_sided.then_some(true),
                     ..Object::new(p.mesh.clone(), MeshSource::File(path.to_path_buf()))
-                });
+                };
+                match (&skin, &p.mesh.skin) {
+                    (Some(skin), Some(_)) => {
+                        let used = p.mesh.joints_used();
+                        if used > skin.joints.len() {
+                            let at = format!("meshes[{}].primitives[{}].attributes.JOINTS_0", m.index(), p.index);
+                            let what = format!("joint {} is past the {} joints of {}", used - 1, skin.joints.len(), skin.name);
+                            return Err(located(path, &at, what));
+                        }
+                        // The joints place a skinned mesh: its node's transform is not used.
+                        object.transform = DMat4::IDENTITY;
+                        object.skin = Some(Skinning {
+                            matrices: skin.matrices(&rest),
+                            skin: skin.clone(),
+                        });
+                    }
+                    (Some(_), None) => notes.push(format!(
+                        "a skinned node's primitive without JOINTS_0 and WEIGHTS_0 is drawn rigid at meshes[{}].primitives[{}]",
+                        m.index(),
+                        p.index
+                    )),
+                    _ => {}
+                }
+                scene.objects.push(object);
             }
         }
         let children: Vec<gltf::Node> = node.children().collect();
@@ -259,7 +298,6 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         ));
     }
     scene.frame_all();
-    let rest: Vec<crate::scene::animation::Local> = document.nodes().map(|n| animation::local_of(&n)).collect();
     let mut morphs = false;
     for a in document.animations() {
         let (a, m) = animation::read(&src, &a, rest.clone(), paths.clone())?;
@@ -270,15 +308,6 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         scene.warnings.push(format!(
             "{}: animated morph target weights are not applied; the default weights are drawn",
             path.display()
-        ));
-    }
-    if let Some(skin) = document.skins().next() {
-        let name = skin.name().map_or(String::new(), |n| format!(" ({n:?})"));
-        scene.warnings.push(format!(
-            "{}: skins are not applied (first at skins[{}]{name}, of {}); the rest pose is drawn",
-            path.display(),
-            skin.index(),
-            document.skins().len()
         ));
     }
     scene.animation = scene.animations.first().cloned();
@@ -368,6 +397,8 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: DMat4) -> Light {
 /// One primitive, read once however many nodes instance its mesh.
 #[derive(Clone)]
 struct PrimitiveMesh {
+    /// Its index in the mesh's primitives.
+    index: usize,
     mesh: Arc<Mesh>,
     material: crate::scene::Material,
     shading: crate::shading::Shading,
@@ -504,6 +535,7 @@ fn read_mesh(
         }
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
+        mesh.skin = influences(src, &p, &at, n, notes)?;
         // Tangents only where a normal texture needs them: the file's where each is usable,
         // else MikkTSpace's, as the specification asks; MikkTSpace's too on a mesh morphed
         // away from its base (the targets' tangent displacements are not read).
@@ -549,6 +581,7 @@ fn read_mesh(
         }
         let (material, shading, double_sided) = material::map(src, &p.material(), &mesh, notes)?;
         out.push(PrimitiveMesh {
+            index: p.index(),
             mesh: Arc::new(mesh),
             material,
             shading,
@@ -556,6 +589,118 @@ fn read_mesh(
         });
     }
     Ok(out)
+}
+
+/// Skin `s`: its joints' node paths (from `parents`) and inverse bind matrices (the
+/// identity where it gives none).
+fn read_skin(src: &Source, s: &gltf::Skin, parents: &[Option<usize>]) -> Result<Arc<Skin>> {
+    let at = format!("skins[{}]", s.index());
+    let mut joints: Vec<Vec<usize>> = Vec::new();
+    for j in s.joints() {
+        let mut path = vec![j.index()];
+        while let Some(p) = parents[path[path.len() - 1]] {
+            // A path longer than the nodes there are went round a cycle.
+            if path.len() > parents.len() {
+                let what = format!("joint node {} has a cycle above it", j.index());
+                return Err(located(src.path, &format!("{at}.joints"), what));
+            }
+            path.push(p);
+        }
+        path.reverse();
+        joints.push(path);
+    }
+    if joints.len() > crate::mesh::MAX_JOINTS {
+        let what = format!(
+            "{} joints (ashade skins with at most {})",
+            joints.len(),
+            crate::mesh::MAX_JOINTS
+        );
+        return Err(located(src.path, &format!("{at}.joints"), what));
+    }
+    let inverse_bind = match s.inverse_bind_matrices() {
+        Some(a) => {
+            let m = accessor::read_floats_any(src, &a, &format!("{at}.inverseBindMatrices"), 16)?;
+            if m.len() < joints.len() {
+                let what = format!("{} matrices for {} joints", m.len(), joints.len());
+                return Err(located(src.path, &format!("{at}.inverseBindMatrices"), what));
+            }
+            let m: Vec<DMat4> = m.iter().take(joints.len()).map(|c| DMat4::from_cols_slice(c)).collect();
+            if let Some(k) = m.iter().position(|m| m.row(3) != glam::DVec4::W) {
+                let what = format!("matrix {k} is not affine (its last row is {})", m[k].row(3));
+                return Err(located(src.path, &format!("{at}.inverseBindMatrices"), what));
+            }
+            m
+        }
+        None => vec![DMat4::IDENTITY; joints.len()],
+    };
+    let name = s.name().map_or_else(|| at.clone(), |n| format!("{at} ({n:?})"));
+    Ok(Arc::new(Skin {
+        name,
+        joints,
+        inverse_bind,
+    }))
+}
+
+/// A primitive's `JOINTS_n` and `WEIGHTS_n` (`n` vertices): each vertex's four strongest
+/// joints with their weights scaled to sum to 1 (a vertex with more keeps its four strongest,
+/// noted once); `None` unskinned.
+fn influences(
+    src: &Source,
+    p: &gltf::Primitive,
+    prefix: &str,
+    n: usize,
+    notes: &mut Vec<String>,
+) -> Result<Option<Vec<Influence>>> {
+    use gltf::accessor::DataType;
+    let at = |name: String| format!("{prefix}.attributes.{name}");
+    let mut sets = Vec::new();
+    for set in 0.. {
+        let (Some(j), Some(w)) = (
+            p.get(&gltf::Semantic::Joints(set)),
+            p.get(&gltf::Semantic::Weights(set)),
+        ) else {
+            break;
+        };
+        let joints_at = at(format!("JOINTS_{set}"));
+        if !matches!(j.data_type(), DataType::U8 | DataType::U16) || j.normalized() {
+            return Err(located(src.path, &joints_at, "joints must be unsigned bytes or shorts"));
+        }
+        let joints = read_floats::<4>(src, &j, &joints_at)?;
+        let weights = read_floats::<4>(src, &w, &at(format!("WEIGHTS_{set}")))?;
+        for (len, name) in [
+            (joints.len(), joints_at.clone()),
+            (weights.len(), at(format!("WEIGHTS_{set}"))),
+        ] {
+            if len != n {
+                return Err(located(src.path, &name, format!("{len} elements for {n} positions")));
+            }
+        }
+        sets.push((joints, weights));
+    }
+    if sets.is_empty() {
+        return Ok(None);
+    }
+    let mut more = 0;
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let pairs: Vec<(u16, f32)> = (sets.iter())
+            .flat_map(|(j, w)| (0..4).map(move |c| (j[i][c] as u16, w[i][c])))
+            .filter(|p| p.1 != 0.0)
+            .collect();
+        more += (pairs.len() > 4) as usize;
+        let Some(s) = Influence::strongest(&pairs) else {
+            let what = format!("vertex {i}'s weights are not non-negative with a positive sum: {pairs:?}");
+            return Err(located(src.path, &at("WEIGHTS_0".into()), what));
+        };
+        out.push(s);
+    }
+    if more > 0 {
+        notes.push(format!(
+            "vertices moved by more than four joints keep their four strongest ({more} here) at {}",
+            at("WEIGHTS_1".into())
+        ));
+    }
+    Ok(Some(out))
 }
 
 /// Triangle-list indices from a primitive's `list` in `mode` (strips and fans converted, the
