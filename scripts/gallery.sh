@@ -22,3 +22,6 @@ done
 # glTF's per-pixel features (made by `python3 lab/gltf-features.py`), and lit per vertex.
 "$bin" render assets/models/features.gltf --background 1,1,1 -o "$out/features.png"
 "$bin" render assets/models/features.gltf --background 1,1,1 --interpolation vertex -o "$out/features-vertex.png"
+# A skinned, animated arm (made by `python3 lab/gltf-skinned.py`): t = 0.5 s, and frame 0.
+"$bin" render assets/models/skinned.gltf --frames 15..16 -q -o "$out/skinned-{:02}.png"
+"$bin" render assets/models/skinned.gltf --frames 0..1 -q -o "$out/skinned-{:02}.png"
