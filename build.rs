@@ -10,7 +10,8 @@
 //! has no `layout(location)` on varyings; common.glsl makes the declaration order the same in
 //! both stages), performance optimisation, warnings as errors, `#include` from `shaders/`.
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
-//! interface variant (see `shaders/common.glsl`), the vertex stages again for skinned meshes,
+//! interface variant (see `shaders/common.glsl`), the vertex stages again for skinned meshes
+//! and again for morphed ones (both included),
 //! each again for meshes with vertex colours, and all of those again with the output passes. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
@@ -111,6 +112,12 @@ fn run() -> Result<(), String> {
         .map(|j| suffixed(&out, j, "skin", "SKIN"))
         .collect();
     jobs.extend(skinned);
+    // Each mesh vertex stage once more for morphed meshes (MORPH), named `<stem>-morph`.
+    let morphed: Vec<Job> = (jobs.iter())
+        .filter(|j| j.source.file_name().is_some_and(|s| s == "mesh.vert"))
+        .map(|j| suffixed(&out, j, "morph", "MORPH"))
+        .collect();
+    jobs.extend(morphed);
     // Each mesh stage once more for meshes with a colour per vertex (VERTEX_ALBEDO), named
     // `<stem>-rgb`.
     let with_colors: Vec<Job> = (jobs.iter())

@@ -8,6 +8,7 @@
 // VERTEX_ALBEDO: it carries a colour per vertex, which multiplies c_r (see shade()).
 // NORMAL_MAP (lit per pixel only): texture coordinates and a tangent per vertex, for the map.
 // SKIN: four joints and weights per vertex; the weighted sum of their matrices places it.
+// MORPH: four morph targets' displacements per vertex, added by the frame's weights first.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_shading_language_420pack : require // layout(binding = N) in 330
 #define VERTEX_STAGE
@@ -38,6 +39,13 @@ layout(std140, binding = 6) uniform Joints {
     mat4 joints[256];
 };
 #endif
+#ifdef MORPH
+layout(location = 8) in vec3 aMorphPos[4];     // each target's position displacement
+layout(location = 12) in vec3 aMorphNormal[4]; // and its normal's
+layout(std140, binding = 7) uniform Morph {
+    vec4 morphWeights; // this frame's weight of each target
+};
+#endif
 
 // The unit vector an octahedral code e in [-1, 1]^2 stands for: the octahedron |x|+|y|+|z| = 1
 // unfolded onto the square, its lower half folded over the corners (render/pack.rs encodes).
@@ -64,8 +72,22 @@ void main()
 #define toWorld model
 #define toNormal mat3(normalMatrix)
 #endif
-    vec4 world = toWorld * vec4(aPos, 1.0);
+#ifdef MORPH
+    vec3 objectPos = aPos;
+    vec3 normalDelta = vec3(0.0);
+    for (int k = 0; k < 4; ++k) {
+        objectPos += morphWeights[k] * aMorphPos[k];
+        normalDelta += morphWeights[k] * aMorphNormal[k];
+    }
+#else
+#define objectPos aPos
+#endif
+    vec4 world = toWorld * vec4(objectPos, 1.0);
     vec3 objectNormal = NORMAL_OCT ? octDecode(aNormal.xy) : aNormal;
+#ifdef MORPH
+    // (Lit per face, aNormal is the face's normal and this its provoking vertex's change.)
+    objectNormal += normalDelta;
+#endif
     // Normals by the inverse-transpose (non-uniform scale); the CPU refused singular ones.
     vec3 n = safeNormalize(toNormal * objectNormal, vec3(0.0, 0.0, 1.0));
 #ifdef UV_COORDS
@@ -78,7 +100,11 @@ void main()
 #endif
 #if defined(FACE_DATA)
 #ifdef FACE_POINT
+#ifdef MORPH
+    vec3 faceCentre = (toWorld * vec4(aFacePoint + objectPos - aPos, 1.0)).xyz;
+#else
     vec3 faceCentre = (toWorld * vec4(aFacePoint, 1.0)).xyz;
+#endif
 #else
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif

@@ -208,6 +208,21 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
     assert_eq!(plan.descriptor_sets_per_slot, 3, "{plan}");
     let plain = built_as_planned("the sphere alone", &phong(sphere.clone()), PrepareOptions::default());
     assert!(!plain.to_string().contains("joint"), "{plain}");
+    // Animated morph weights: the targets' displacements in the vertices, the weights in a
+    // block per frame slot.
+    let mut morphed = phong(sphere.clone());
+    let mut mesh = (*morphed.objects[0].mesh).clone();
+    mesh.morphs = Some(vec![ashade::mesh::Displacement::default(); mesh.positions.len()]);
+    morphed.objects[0].mesh = Arc::new(mesh);
+    morphed.objects[0].morph = Some([0.5, 0.0, 0.0, 0.0]);
+    let plan = built_as_planned("morphed", &morphed, PrepareOptions::default());
+    assert_eq!(plan.pipelines[0].bytes_per_vertex, 24 + 96, "{plan}");
+    let weights: Vec<_> = plan
+        .uploads
+        .iter()
+        .filter(|r| r.what.starts_with("morph weights"))
+        .collect();
+    assert!(weights.len() == 2 && weights.iter().all(|r| r.bytes == 256), "{plan}");
 
     // Lit per vertex, the map is not drawn: nothing is built for it.
     let mut gouraud = bumpy.clone();

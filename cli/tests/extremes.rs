@@ -590,6 +590,7 @@ fn quad(z: f64, colour: [f32; 3]) -> Object {
         spin: DVec3::ZERO,
         double_sided: None,
         skin: None,
+        morph: None,
     }
 }
 
@@ -716,6 +717,7 @@ fn case_23_interpolated_normals_that_cancel_make_no_nan() {
         colors: None,
         tangents: None,
         skin: None,
+        morphs: None,
         indices: vec![0, 1, 2],
         known_closure: None,
     };

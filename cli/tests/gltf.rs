@@ -1224,14 +1224,108 @@ fn morph_targets_are_drawn_at_their_default_weights() {
         json!({"animations": [{"samplers": [{"input": times, "output": keys}],
             "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]}),
     );
+    // Animated, node 0's weights move on the GPU from their defaults; node 1 keeps its own,
+    // applied on load.
     let s = Scene::from_gltf(&write(&dir, "animated.gltf", &b.document(animated))).unwrap();
-    assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("animated morph target weights are not applied")),
-        "{:?}",
-        s.warnings
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let (moving, still) = (&s.objects[0], &s.objects[1]);
+    assert_eq!(moving.morph, Some([0.5, 0.25, 0.0, 0.0]));
+    assert_eq!(moving.mesh.positions, base.to_vec(), "the base, unmorphed");
+    assert!(still.morph.is_none() && still.mesh.morphs.is_none());
+    assert_eq!(
+        s.at_frame(15).objects[0].morph,
+        Some([0.5, 0.5, 0.0, 0.0]),
+        "half way to (1, 1)"
     );
+}
+
+/// Animated morph weights on the GPU: a sphere stretched up by one target and out along x by
+/// the other, their weights going from 0 to 1 and 0.5 over a second. At t = 0.5 s the pole is at y = 1.25,
+/// worked by hand, and the frame matches the reference's f64 morph in every mode that lights
+/// per pixel or per vertex, more than 1,000 pixels away from the rest shape.
+#[test]
+fn animated_morph_weights_move_the_vertices_on_the_gpu_as_the_reference_does() {
+    let dir = out_dir("gltf-morph-animated");
+    let sphere = ashade::mesh::uv_sphere(24).unwrap();
+    let mut b = Builder::new();
+    let rest = mesh_json(&mut b, &sphere, [0.3, 0.6, 0.8]);
+    // Each target's displacement and the normal's change to the ellipsoid's normal.
+    let target = |scale: [f32; 3]| -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+        let moved = sphere
+            .positions
+            .iter()
+            .map(|p| std::array::from_fn(|c| p[c] * (scale[c] - 1.0)));
+        let turned = sphere.positions.iter().zip(&sphere.normals).map(|(p, n)| {
+            let e = DVec3::from_array(std::array::from_fn(|c| (p[c] / scale[c]) as f64)).normalize();
+            std::array::from_fn(|c| e[c] as f32 - n[c])
+        });
+        (moved.collect(), turned.collect())
+    };
+    let mut targets = Vec::new();
+    for scale in [[1.0, 1.5, 1.0], [1.4, 1.0, 1.0]] {
+        let (d, n) = target(scale);
+        targets.push(json!({"POSITION": b.floats(&d), "NORMAL": b.floats(&n)}));
+    }
+    let scalars = |b: &mut Builder, v: &[f32]| {
+        let bytes: Vec<u8> = v.iter().flat_map(|c| c.to_le_bytes()).collect();
+        b.accessor(&bytes, 5126, "SCALAR", v.len(), json!({"min": [0.0], "max": [1.0]}))
+    };
+    let (times, keys) = (scalars(&mut b, &[0.0, 1.0]), scalars(&mut b, &[0.0, 0.0, 1.0, 0.5]));
+    let mut rest = rest;
+    rest["meshes"][0]["primitives"][0]["targets"] = json!(targets);
+    let doc = merged(
+        b.document(rest),
+        json!({"nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}],
+            "animations": [{"samplers": [{"input": times, "output": keys}],
+                "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}]}),
+    );
+    let mut s = Scene::from_gltf(&write(&dir, "stretch.gltf", &doc)).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    s.size = (128, 128);
+    s.camera.eye = DVec3::new(0.0, 0.0, 5.0);
+    let half = s.at_frame(15);
+    let o = &half.objects[0];
+    assert!(o.morphed() && o.morph == Some([0.5, 0.25, 0.0, 0.0]));
+    let pole = o.mesh.positions.iter().position(|p| *p == [0.0, 1.0, 0.0]).unwrap();
+    let posed = o.posed_mesh().position(pole);
+    assert!(
+        (posed - DVec3::new(0.0, 1.25, 0.0)).length() < 1e-6,
+        "the pole at {posed}"
+    );
+    // Lit per face, the face normal changes by its provoking vertex's normal change, which is
+    // not the morphed face's: 3/255 apart at most here.
+    let mut r = renderer();
+    posed_frames_match_the_reference(&mut r, &s, 15, "morph", 4);
+    assert_clean(r);
+}
+
+/// Frame `k` of `s`'s animation in every mode that lights per pixel or per vertex, and flat:
+/// each moves more than 1,000 pixels from frame 0 and matches the reference's f64 pose, flat
+/// within `flat` (its faces there may be biased, so no signed mean is held for it).
+fn posed_frames_match_the_reference(r: &mut ashade::Renderer, s: &Scene, k: u32, what: &str, flat: u8) {
+    let rest = r.render(&s.at_frame(0)).unwrap();
+    for p in [
+        Preset::BlinnPhong,
+        Preset::Phong,
+        Preset::Gouraud,
+        Preset::Gooch,
+        Preset::Flat,
+    ] {
+        let mut m = s.at_frame(k);
+        m.set_preset(p);
+        let f = r.render(&m).unwrap();
+        let moved = differing_pixels(&f, &rest);
+        assert!(moved > 1000, "{what}, {p:?}: the pose moves {moved} pixels");
+        let (name, reference) = (format!("{what}-{}", p.name()), ashade::reference::rasterize(&m));
+        match p {
+            Preset::Flat => {
+                common::assert_matches(&name, &f.to_rgb8(), &reference.to_rgb8(), flat, 1, 0.02);
+            }
+            _ => {
+                common::assert_matches_reference(&name, &f.to_rgb8(), &reference, 2, 1, 0.02);
+            }
+        }
+    }
 }
 
 /// The skinned arm of `lab/gltf-skinned.py` (its docstring gives the rig): the mesh node's own
@@ -1257,34 +1351,11 @@ fn a_skinned_arm_bends_as_its_joints_say_and_matches_the_reference() {
     let (elbow, shoulder) = (60f64.to_radians(), 30f64.to_radians());
     let want = DVec3::new(-elbow.sin() * shoulder.cos(), elbow.cos(), elbow.sin() * shoulder.sin());
     assert!((tip - want).length() < 1e-6, "the tip at {tip}, by hand {want}");
+    // Flat shading lights a face on its provoking vertex, whose skin turns the rest face
+    // normal; the reference's is the posed triangle's own. They part where a face's corners
+    // follow different joints (the elbow): by up to 44/255 here.
     let mut r = renderer();
-    let rest = r.render(&s.at_frame(0)).unwrap();
-    for p in [
-        Preset::BlinnPhong,
-        Preset::Phong,
-        Preset::Gouraud,
-        Preset::Gooch,
-        Preset::Flat,
-    ] {
-        let mut m = half.clone();
-        m.set_preset(p);
-        let f = r.render(&m).unwrap();
-        let moved = differing_pixels(&f, &rest);
-        assert!(moved > 1000, "{p:?}: the bend moves {moved} pixels");
-        let (name, reference) = (format!("skinned-{}", p.name()), ashade::reference::rasterize(&m));
-        match p {
-            // Flat shading lights a face on its provoking vertex, whose skin turns the rest
-            // face normal; the reference's is the posed triangle's own. They part where a
-            // face's corners follow different joints (the elbow): by up to 44/255 here, and
-            // the faces there are biased, so no signed mean is held.
-            Preset::Flat => {
-                common::assert_matches(&name, &f.to_rgb8(), &reference.to_rgb8(), 48, 1, 0.02);
-            }
-            _ => {
-                common::assert_matches_reference(&name, &f.to_rgb8(), &reference, 2, 1, 0.02);
-            }
-        }
-    }
+    posed_frames_match_the_reference(&mut r, &s, 15, "skinned", 48);
     // A bad rig is refused where it is wrong.
     let dir = out_dir("gltf-skin");
     let doc: Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();

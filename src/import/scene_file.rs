@@ -442,6 +442,7 @@ impl Loader<'_> {
             spin: v3(o.spin.unwrap_or([0.0; 3])),
             double_sided: o.double_sided,
             skin: None,
+            morph: None,
         })
     }
 

@@ -10,16 +10,16 @@
 //! finite and non-negative.
 
 mod adjacency;
+mod deform;
 mod obj;
 mod procedural;
-mod skin;
 mod tangents;
 mod topology;
 
 pub use adjacency::{edges, Adjacency, Edge, Traversal};
+pub use deform::{Displacement, Influence, MAX_JOINTS, MAX_MORPH_TARGETS};
 pub use obj::{load_obj, LoadedObj, ObjMaterial, ObjOptions, REORDER_FROM_TRIANGLES};
 pub use procedural::{cube, plane, torus, uv_sphere, TORUS_MAJOR, TORUS_MINOR};
-pub use skin::{Influence, MAX_JOINTS};
 pub use topology::{closure, closure_of, Closure, KnownClosure};
 
 use glam::DVec3;
@@ -55,6 +55,10 @@ pub struct Mesh {
     /// The joints that move each position and their weights, when the mesh is skinned
     /// (glTF's `JOINTS_0` and `WEIGHTS_0`; see [`Mesh::posed`]).
     pub skin: Option<Vec<Influence>>,
+    /// Per position, its morph targets' displacements, when the mesh's morph weights change
+    /// while it is drawn (an animated glTF `weights` channel; see [`Mesh::posed`]). Weights
+    /// that never change are applied when the mesh is read instead.
+    pub morphs: Option<Vec<Displacement>>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// How the mesh closes, where whoever built it knows (the procedural meshes, by
@@ -117,6 +121,7 @@ impl Mesh {
             colors: None,
             tangents: None,
             skin: None,
+            morphs: None,
             indices,
             known_closure: None,
         }
@@ -186,6 +191,7 @@ impl Mesh {
         self.colors = self.colors.as_ref().map(|c| order.iter().map(|&i| c[i]).collect());
         self.tangents = self.tangents.as_ref().map(|t| order.iter().map(|&i| t[i]).collect());
         self.skin = self.skin.as_ref().map(|s| order.iter().map(|&i| s[i]).collect());
+        self.morphs = self.morphs.as_ref().map(|m| order.iter().map(|&i| m[i]).collect());
         for i in &mut self.indices {
             *i = remap[*i as usize];
         }
@@ -240,6 +246,7 @@ impl Mesh {
             colors: self.colors.as_ref().map(|c| corners().map(|i| c[i]).collect()),
             tangents: self.tangents.as_ref().map(|t| corners().map(|i| t[i]).collect()),
             skin: self.skin.as_ref().map(|s| corners().map(|i| s[i]).collect()),
+            morphs: self.morphs.as_ref().map(|m| corners().map(|i| m[i]).collect()),
             indices: (0..self.indices.len() as u32).collect(),
             known_closure: None,
         }
@@ -276,6 +283,10 @@ impl Mesh {
             h.write_usize(s.len());
             h.write(bytemuck::cast_slice(s));
         }
+        if let Some(m) = &self.morphs {
+            h.write_usize(m.len());
+            h.write(bytemuck::cast_slice(m));
+        }
         h.finish()
     }
 
@@ -301,6 +312,7 @@ impl Mesh {
             || self.colors.as_ref().is_some_and(|c| c.len() != n)
             || self.tangents.as_ref().is_some_and(|t| t.len() != n)
             || self.skin.as_ref().is_some_and(|s| s.len() != n)
+            || self.morphs.as_ref().is_some_and(|m| m.len() != n)
         {
             return Err(err("attribute arrays differ in length".into()));
         }
@@ -333,6 +345,14 @@ impl Mesh {
             if let Some(i) = t.iter().position(|t| !tangents::usable(*t)) {
                 let message = format!("vertex {i} has a tangent {:?}: not unit xyz with w = ±1", t[i]);
                 return Err(err(message));
+            }
+        }
+        if let Some(m) = &self.morphs {
+            if let Some(i) = m
+                .iter()
+                .position(|m| !m.position.iter().chain(&m.normal).flatten().all(|c| c.is_finite()))
+            {
+                return Err(err(format!("vertex {i} has a non-finite morph target displacement")));
             }
         }
         if let Some(s) = &self.skin {
@@ -448,6 +468,7 @@ mod tests {
             colors: None,
             tangents: None,
             skin: None,
+            morphs: None,
             indices: vec![0, 1, 2],
             known_closure: None,
         };

@@ -81,6 +81,7 @@ pub fn uv_sphere(stacks: u32) -> Result<Mesh> {
             colors: None,
             tangents: None,
             skin: None,
+            morphs: None,
             indices,
             known_closure: None,
         },
@@ -111,6 +112,7 @@ pub fn torus(segments: u32) -> Result<Mesh> {
         colors: None,
         tangents: None,
         skin: None,
+        morphs: None,
         ..Mesh::default()
     };
     for i in 0..=around {
@@ -158,6 +160,7 @@ pub fn cube() -> Mesh {
         colors: None,
         tangents: None,
         skin: None,
+        morphs: None,
         ..Mesh::default()
     };
     for (f, (n, u, v)) in faces.iter().enumerate() {
@@ -220,6 +223,7 @@ pub fn plane() -> Mesh {
         colors: None,
         tangents: None,
         skin: None,
+        morphs: None,
         indices: vec![0, 1, 2, 0, 2, 3],
         known_closure: None,
     }

@@ -119,6 +119,9 @@ impl Mesh {
                     if let Some(skin) = &mut self.skin {
                         skin.push(skin[v]);
                     }
+                    if let Some(morphs) = &mut self.morphs {
+                        morphs.push(morphs[v]);
+                    }
                     tangents.push(t);
                     copies[v].push(i);
                     i

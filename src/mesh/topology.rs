@@ -280,6 +280,7 @@ mod tests {
             colors: None,
             tangents: None,
             skin: None,
+            morphs: None,
             indices: vec![0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3],
             known_closure: None,
         };

@@ -216,17 +216,19 @@ type Layer = (f64, usize, usize, [f64; 3], Cover);
 /// what. Vertices snapped to 2^-subPixelPrecisionBits of a pixel move each edge by less than
 /// that much, so that is the margin a device's own rasteriser may take.
 pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
-    // Skinned meshes in this frame's pose, skinned in f64 from the raw weights and matrices,
-    // without silhouettes (the GPU draws none on a skinned mesh: its edges are the rest pose's).
+    // Skinned and morphed meshes in this frame's pose, in f64 from the raw weights and
+    // matrices, without silhouettes (the GPU draws none on them: their edges are the rest
+    // pose's).
     let posed;
-    let scene = match scene.objects.iter().any(crate::scene::Object::skinned) {
+    let scene = match scene.objects.iter().any(crate::scene::Object::deformed) {
         true => {
             posed = Scene {
                 objects: (scene.objects.iter())
-                    .map(|o| match o.skinned() {
+                    .map(|o| match o.deformed() {
                         true => crate::scene::Object {
                             mesh: o.posed_mesh(),
                             skin: None,
+                            morph: None,
                             silhouettes: None,
                             ..o.clone()
                         },

@@ -25,7 +25,8 @@ pub(super) struct PipelineCache {
     passes: HashMap<PassKey, RenderPass>,
     modules: HashMap<&'static str, ShaderModule>,
     /// By [`PipelineKind::layout`]: the uniform block, with the texture (binding 1), the
-    /// normal map (binding 2), the material maps (3 to 5) and the joint matrices (6) by bits. A layout per combination
+    /// normal map (binding 2), the material maps (3 to 5), the joint matrices (6) and the
+    /// morph weights (7) by bits. A layout per combination
     /// rather than one with unwritten bindings, which crash lavapipe (Mesa 22.3).
     /// Created at first use, so a scene builds only the layouts it draws with.
     layouts: HashMap<usize, (PipelineLayout, DescriptorSetLayout)>,
@@ -51,7 +52,7 @@ impl PipelineCache {
     /// Creates layout `i` (see [`PipelineKind::layout`]) the first time: the uniform block
     /// at binding 0, the base colour texture at 1 where bit 0 is set, the normal map at 2
     /// where bit 1 is, the material maps at 3 to 5 where bit 2 is, the joint matrices at 6
-    /// where bit 3 is.
+    /// where bit 3 is, the morph weights at 7 where bit 4 is.
     fn ensure_layout(&mut self, i: usize) -> Result<&(PipelineLayout, DescriptorSetLayout)> {
         if !self.layouts.contains_key(&i) {
             let binding = |b: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags| {
@@ -74,12 +75,14 @@ impl PipelineCache {
                     }));
                 }
             }
-            if i & 8 != 0 {
-                bindings.push(binding(
-                    6,
-                    vk::DescriptorType::UNIFORM_BUFFER,
-                    vk::ShaderStageFlags::VERTEX,
-                ));
+            for (bit, at) in [(8, 6), (16, 7)] {
+                if i & bit != 0 {
+                    bindings.push(binding(
+                        at,
+                        vk::DescriptorType::UNIFORM_BUFFER,
+                        vk::ShaderStageFlags::VERTEX,
+                    ));
+                }
             }
             let set = DescriptorSetLayout::new(&self.device, &bindings, &format!("set layout {i}"))?;
             let pipeline = PipelineLayout::new(&self.device, &[&set], &format!("pipeline layout {i}"))?;

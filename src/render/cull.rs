@@ -68,8 +68,8 @@ pub enum CullReason {
     EyeReaches(Closure),
     /// Blended: its back faces show through its front ones.
     Translucent,
-    /// Skinned: a bend may fold its surface, so that back faces show.
-    Skinned,
+    /// Skinned or morphed: a pose may fold its surface, so that back faces show.
+    Deformed,
 }
 
 impl std::fmt::Display for CullChoice {
@@ -81,7 +81,7 @@ impl std::fmt::Display for CullChoice {
             CullReason::Built(c) => write!(f, "{c}, by construction")?,
             CullReason::EyeReaches(c) => write!(f, "{c}, but the eye or near plane reaches its bounds")?,
             CullReason::Translucent => write!(f, "blended: its back faces show through")?,
-            CullReason::Skinned => write!(f, "skinned: a bend may fold it, showing back faces")?,
+            CullReason::Deformed => write!(f, "skinned or morphed: a pose may fold it, showing back faces")?,
         }
         if self.mirrored && self.cull != Cull::None {
             write!(f, ", mirrored (negative determinant)")?;
@@ -160,7 +160,7 @@ pub(crate) fn choose(object: &Object, facts: Option<&MeshFacts>, camera: &Camera
             side(outward, CullReason::DoubleSided(false))
         }
         (None, _) if object.material.blend.is_some() => none(CullReason::Translucent),
-        (None, _) if object.skinned() => none(CullReason::Skinned),
+        (None, _) if object.deformed() => none(CullReason::Deformed),
         (None, None) => none(CullReason::NotAnalysed),
         (None, Some(f)) => match f.closure {
             Closure::Closed { outward } => {

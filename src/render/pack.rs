@@ -125,6 +125,16 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
         }
         (false, _) => None,
     };
+    let morphs = match (format.morphed, &mesh.morphs) {
+        (true, Some(m)) => Some(m),
+        (true, None) => {
+            return Err(Error::Internal(format!(
+                "{}: a morphed format for a mesh without morph targets",
+                mesh.name
+            )))
+        }
+        (false, _) => None,
+    };
     let floats = format.layout().stride as usize / 4;
     let normals = format.normals;
     let mut data = Vec::new();
@@ -154,6 +164,9 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
             let j = skin[i].joints.map(u32::from);
             data.extend([j[0] | j[1] << 16, j[2] | j[3] << 16].map(f32::from_bits));
             data.extend_from_slice(&skin[i].weights);
+        }
+        if let Some(m) = morphs {
+            data.extend(m[i].position.iter().chain(&m[i].normal).flatten());
         }
     };
     if !format.face {

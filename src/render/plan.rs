@@ -37,6 +37,10 @@ use crate::{Error, Result};
 /// Bytes of one skinned object's joint matrices: the `Joints` block of `shaders/mesh.vert`.
 pub(super) const JOINT_BLOCK: u64 = 64 * crate::mesh::MAX_JOINTS as u64;
 
+/// Bytes of one morphed object's weights: the `Morph` block of `shaders/mesh.vert` (16 bytes),
+/// padded to 256, the largest `minUniformBufferOffsetAlignment` Vulkan allows.
+pub(super) const MORPH_BLOCK: u64 = 256;
+
 /// How [`crate::Renderer::prepare_with`] lays a scene out.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PrepareOptions {
@@ -171,6 +175,9 @@ pub struct Plan {
     /// Per object: where its joint matrices lie in each slot's joint buffer, in blocks of
     /// [`JOINT_BLOCK`] bytes (`None`: not skinned).
     pub(super) joint_slots: Vec<Option<u32>>,
+    /// Per object: where its morph weights lie in each slot's morph buffer, in blocks of
+    /// [`MORPH_BLOCK`] bytes (`None`: not morphed).
+    pub(super) morph_slots: Vec<Option<u32>>,
     pub(super) draws: Vec<DrawItem>,
     pub(super) facts: Vec<Option<MeshFacts>>,
     pub(super) uniform_stride: u64,
@@ -244,18 +251,25 @@ pub(super) fn build(
             kind: Kind::Buffer(Memory::Mapped),
         });
     }
-    // Per skinned object, its joint matrices in a buffer per frame slot.
-    let mut joint_slots = Vec::with_capacity(n);
-    let mut skinned = 0;
+    // Per skinned object its joint matrices, per morphed object its weights, in a buffer
+    // each per frame slot.
+    let (mut joint_slots, mut morph_slots) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut skinned, mut morphed) = (0, 0);
     for o in &scene.objects {
         joint_slots.push(o.skinned().then_some(skinned));
         skinned += o.skinned() as u32;
+        morph_slots.push(o.morphed().then_some(morphed));
+        morphed += o.morphed() as u32;
     }
-    if skinned > 0 {
-        for slot in 0..FRAMES_IN_FLIGHT {
+    let posed = [
+        (skinned, "joint matrices", "skinned", JOINT_BLOCK),
+        (morphed, "morph weights", "morphed", MORPH_BLOCK),
+    ];
+    for (count, what, who, block) in posed {
+        for slot in (0..FRAMES_IN_FLIGHT).filter(|_| count > 0) {
             b.uploads.push(PlannedResource {
-                what: format!("joint matrices, frame slot {slot}: {skinned} skinned objects × {JOINT_BLOCK} B"),
-                bytes: JOINT_BLOCK * skinned as u64,
+                what: format!("{what}, frame slot {slot}: {count} {who} objects × {block} B"),
+                bytes: block * count as u64,
                 kind: Kind::Buffer(Memory::Mapped),
             });
         }
@@ -265,7 +279,7 @@ pub(super) fn build(
     let mut object_textures = Vec::with_capacity(n);
     for (k, object) in scene.objects.iter().enumerate() {
         // A plain set (silhouettes use it), and one with the textures where the mesh has any.
-        sets += 1 + (object.shading.textured || object.normal_mapped() || object.skinned()) as usize;
+        sets += 1 + (object.shading.textured || object.normal_mapped() || object.deformed()) as usize;
         let fact = analysis.facts(k, object);
         let choice = cull::choose(object, fact.as_ref(), &scene.camera, aspect);
         b.facts.push(fact);
@@ -293,9 +307,9 @@ pub(super) fn build(
     }
     // Silhouettes go last, over every surface.
     for (k, object) in scene.objects.iter().enumerate() {
-        // The edge buffer holds the rest pose: a skinned mesh draws no silhouettes (noted
-        // by `Scene::note_unapplied`).
-        if let (Some(style), false) = (object.silhouettes, object.skinned()) {
+        // The edge buffer holds the rest pose: a skinned or morphed mesh draws no silhouettes
+        // (noted by `Scene::note_unapplied`).
+        if let (Some(style), false) = (object.silhouettes, object.deformed()) {
             let widest = device.max_line_width();
             if style.width > widest {
                 return Err(Error::limit(
@@ -343,6 +357,7 @@ pub(super) fn build(
         textures: b.textures,
         object_textures,
         joint_slots,
+        morph_slots,
         draws: b.draws,
         facts: b.facts,
         uniform_stride: stride,
@@ -539,6 +554,7 @@ impl Builder {
         let format = VertexFormat {
             tangents: object.normal_mapped(),
             skinned: object.skinned(),
+            morphed: object.morphed(),
             ..VertexFormat::new(
                 object.shading,
                 scene.has_point_light(),
@@ -815,6 +831,9 @@ fn pipeline_name(m: MeshPipeline) -> String {
     }
     if m.format.skinned {
         name.push_str(", skinned by its joint matrices");
+    }
+    if m.format.morphed {
+        name.push_str(", morphed by its weights");
     }
     if m.orthographic {
         name.push_str(", orthographic");

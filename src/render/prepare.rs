@@ -10,7 +10,7 @@ use glam::DMat4;
 
 use super::cache::PipelineCache;
 use super::cull::{self, MeshFacts};
-use super::plan::{DrawItem, Plan, JOINT_BLOCK};
+use super::plan::{DrawItem, Plan, JOINT_BLOCK, MORPH_BLOCK};
 use super::program::{DrawUniforms, MeshPipeline, PassKey, PipelineKind};
 use super::upload::{MeshBuffers, Uploaded, Uploader};
 use super::{CullChoice, FRAMES_IN_FLIGHT};
@@ -44,6 +44,10 @@ pub struct Prepared {
     joints: Vec<Buffer>,
     /// Per object: its block in `joints` (see `Plan::joint_slots`).
     joint_slots: Vec<Option<u32>>,
+    /// Per frame-in-flight slot, the morphed objects' weights (none unmorphed).
+    morphs: Vec<Buffer>,
+    /// Per object: its block in `morphs` (see `Plan::morph_slots`).
+    morph_slots: Vec<Option<u32>>,
     _textures: Vec<Image>,
     // Frees the sets.
     _pool: DescriptorPool,
@@ -125,25 +129,25 @@ impl Prepared {
             )
         };
         let uniforms: [Buffer; FRAMES_IN_FLIGHT] = [uniform_buffer(0)?, uniform_buffer(1)?];
-        let skinned = plan.joint_slots.iter().flatten().count() as u64;
-        let joints = match skinned {
-            0 => Vec::new(),
-            _ => (0..FRAMES_IN_FLIGHT)
+        // A buffer a frame slot of `count` blocks, none where there are none.
+        let blocks = |count: usize, block: u64, names: [&'static str; 2]| -> Result<Vec<Buffer>> {
+            (0..FRAMES_IN_FLIGHT)
+                .filter(|_| count > 0)
                 .map(|slot| {
                     let desc = BufferDesc {
-                        name: if slot == 0 {
-                            "joint matrices 0"
-                        } else {
-                            "joint matrices 1"
-                        },
-                        size: JOINT_BLOCK * skinned,
+                        name: names[slot],
+                        size: block * count as u64,
                         usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
                         memory: MemoryUse::Upload,
                     };
                     Buffer::new(device, &desc)
                 })
-                .collect::<Result<Vec<_>>>()?,
+                .collect()
         };
+        let skinned = plan.joint_slots.iter().flatten().count();
+        let joints = blocks(skinned, JOINT_BLOCK, ["joint matrices 0", "joint matrices 1"])?;
+        let morphed = plan.morph_slots.iter().flatten().count();
+        let morphs = blocks(morphed, MORPH_BLOCK, ["morph weights 0", "morph weights 1"])?;
         let Uploaded {
             meshes,
             textures,
@@ -156,13 +160,14 @@ impl Prepared {
             for (slot, u) in uniforms.iter().enumerate() {
                 let bound = bound.map(|t| t.map(|t| (&textures[t], &plan.textures[t].sampler)));
                 let joints = plan.joint_slots[k].map(|j| (&joints[slot], JOINT_BLOCK * j as u64));
-                slots[slot] = object_sets(device, cache, &pool, u, bound, joints)?;
+                let weights = plan.morph_slots[k].map(|j| (&morphs[slot], MORPH_BLOCK * j as u64));
+                slots[slot] = object_sets(device, cache, &pool, u, bound, [joints, weights])?;
             }
             sets.push((slots, (plan.uniform_stride * k as u64) as u32));
         }
         // What was created, counted apart from the plan's figures so that a test can compare
         // the two: the buffers' sizes and the texels copied.
-        let buffers = (uniforms.iter()).chain(&joints).chain(
+        let buffers = (uniforms.iter()).chain(&joints).chain(&morphs).chain(
             meshes
                 .iter()
                 .flat_map(|m| std::iter::once(&m.vertices).chain(&m.indices)),
@@ -183,6 +188,8 @@ impl Prepared {
             uniform_stride: plan.uniform_stride,
             joints,
             joint_slots: plan.joint_slots.clone(),
+            morphs,
+            morph_slots: plan.morph_slots.clone(),
             _textures: textures,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
@@ -203,7 +210,8 @@ impl Prepared {
     /// prepared.
     pub(super) fn check_update(&self, scene: &Scene) -> Result<()> {
         scene.validate_with(false)?;
-        let skins_kept = (scene.objects.iter().zip(&self.joint_slots)).all(|(o, j)| o.skinned() == j.is_some());
+        let skins_kept = (scene.objects.iter().zip(self.joint_slots.iter().zip(&self.morph_slots)))
+            .all(|(o, (j, m))| o.skinned() == j.is_some() && o.morphed() == m.is_some());
         if scene.objects.len() != self.sets.len()
             || (scene.size.0, scene.size.1) != (self.extent.width, self.extent.height)
             || !skins_kept
@@ -234,6 +242,9 @@ impl Prepared {
                     .map(|m| (model * *m).as_mat4().to_cols_array())
                     .collect();
                 self.joints[slot].write(JOINT_BLOCK * j as u64, bytemuck::cast_slice(&matrices))?;
+            }
+            if let (Some(j), Some(weights)) = (self.morph_slots[k], &object.morph) {
+                self.morphs[slot].write(MORPH_BLOCK * j as u64, bytemuck::cast_slice(weights))?;
             }
             let choice = cull::choose(object, self.facts[k].as_ref(), &scene.camera, aspect);
             self.culls[slot].push(choice);
@@ -328,7 +339,8 @@ impl Prepared {
 fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> {
     let set_count = plan.descriptor_sets() as u32;
     let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().flatten().count()) as u32;
-    let skinned = (FRAMES_IN_FLIGHT * plan.joint_slots.iter().flatten().count()) as u32;
+    let posed = plan.joint_slots.iter().chain(&plan.morph_slots).flatten().count();
+    let skinned = (FRAMES_IN_FLIGHT * posed) as u32;
     let mut sizes = vec![vk::DescriptorPoolSize {
         ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         descriptor_count: set_count,
@@ -350,15 +362,15 @@ fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> 
 
 /// An object's descriptor sets: the plain one, and the one of its mesh's layout with the
 /// textures `bound` at bindings 1 to 5 (base colour, normal map, the material maps) and the
-/// block of `joints` (buffer, offset) at binding 6 (the plain set twice where it binds
-/// none), their bindings written.
+/// blocks of `posed` (buffer, offset): the joint matrices at binding 6, the morph weights at
+/// 7 (the plain set twice where it binds none), their bindings written.
 fn object_sets(
     device: &Device,
     cache: &mut PipelineCache,
     pool: &DescriptorPool,
     uniforms: &Buffer,
     bound: [Option<(&Image, &gpu::SamplerDesc)>; 5],
-    joints: Option<(&Buffer, u64)>,
+    posed: [Option<(&Buffer, u64)>; 2],
 ) -> Result<[vk::DescriptorSet; 2]> {
     let block = (0, std::mem::size_of::<DrawUniforms>() as u64);
     let plain = pool.allocate(device, cache.set_layout(0)?)?;
@@ -366,14 +378,17 @@ fn object_sets(
     let layout = bound[0].is_some() as usize
         | (bound[1].is_some() as usize) << 1
         | (bound[2].is_some() as usize) << 2
-        | (joints.is_some() as usize) << 3;
+        | (posed[0].is_some() as usize) << 3
+        | (posed[1].is_some() as usize) << 4;
     if layout == 0 {
         return Ok([plain, plain]);
     }
     let textured = pool.allocate(device, cache.set_layout(layout)?)?;
     gpu::write_uniform_descriptor(device, textured, 0, uniforms, block, true);
-    if let Some((buffer, offset)) = joints {
-        gpu::write_uniform_descriptor(device, textured, 6, buffer, (offset, JOINT_BLOCK), false);
+    for ((binding, range), block) in [(6, JOINT_BLOCK), (7, 16)].into_iter().zip(posed) {
+        if let Some((buffer, offset)) = block {
+            gpu::write_uniform_descriptor(device, textured, binding, buffer, (offset, range), false);
+        }
     }
     for (binding, texture) in (1..).zip(bound) {
         if let Some((image, desc)) = texture {

@@ -170,9 +170,9 @@ pub(crate) struct MeshPipeline {
 }
 
 impl PipelineKind {
-    /// Which of the renderer's sixteen pipeline layouts it uses: bit 0, the base colour
-    /// texture (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps
-    /// (bindings 3 to 5); bit 3, the joint matrices (binding 6).
+    /// Which of the renderer's 32 pipeline layouts it uses: bit 0, the base colour texture
+    /// (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps (bindings 3
+    /// to 5); bit 3, the joint matrices (binding 6); bit 4, the morph weights (binding 7).
     pub(crate) fn layout(self) -> usize {
         match self {
             PipelineKind::Mesh(m) => {
@@ -180,6 +180,7 @@ impl PipelineKind {
                     | (m.format.tangents as usize) << 1
                     | (m.maps as usize) << 2
                     | (m.format.skinned as usize) << 3
+                    | (m.format.morphed as usize) << 4
             }
             PipelineKind::Edges => 0,
         }
@@ -208,6 +209,10 @@ pub(crate) struct VertexFormat {
     /// Four joints and their weights per vertex, moved by the joint matrices in the vertex
     /// stage (`SKIN`; see [`crate::scene::Object::skinned`]).
     pub skinned: bool,
+    /// Four morph targets' position and normal displacements per vertex, weighted by the
+    /// frame's morph weights in the vertex stage (`MORPH`; see
+    /// [`crate::scene::Object::morphed`]).
+    pub morphed: bool,
     /// How the normal is stored.
     pub normals: NormalFormat,
 }
@@ -224,6 +229,7 @@ impl VertexFormat {
             colors,
             tangents: false,
             skinned: false,
+            morphed: false,
             normals,
         }
     }
@@ -271,6 +277,12 @@ impl VertexFormat {
             attributes.push((7, vk::Format::R32G32B32A32_SFLOAT, stride + 8));
             stride += 24;
         }
+        if self.morphed {
+            for k in 0..8 {
+                attributes.push((8 + k, f3, stride));
+                stride += 12;
+            }
+        }
         VertexLayout { stride, attributes }
     }
 
@@ -291,6 +303,9 @@ impl VertexFormat {
         }
         if self.skinned {
             a.extend(["joints", "weights"]);
+        }
+        if self.morphed {
+            a.extend(["4 target displacements", "4 target normal displacements"]);
         }
         a
     }
@@ -337,6 +352,9 @@ impl VertexFormat {
         // Skinning changes the vertices alone.
         if self.skinned {
             vert.push("SKIN");
+        }
+        if self.morphed {
+            vert.push("MORPH");
         }
         // The material maps change the fragments alone.
         if maps {
@@ -567,7 +585,9 @@ mod tests {
                     // A normal map is drawn only where lighting is per pixel.
                     let maps = [false, interpolation == Interpolation::Pixel];
                     let formats = [NormalFormat::F32, NormalFormat::Oct16].into_iter().zip(maps);
-                    for ((normals, tangents), skinned) in formats.flat_map(|f| [(f, false), (f, true)]) {
+                    let deformations = [(false, false), (true, false), (false, true), (true, true)];
+                    for ((normals, tangents), (skinned, morphed)) in formats.flat_map(|f| deformations.map(|d| (f, d)))
+                    {
                         let f = VertexFormat {
                             face,
                             face_point,
@@ -575,6 +595,7 @@ mod tests {
                             colors,
                             tangents,
                             skinned,
+                            morphed,
                             normals,
                         };
                         for (per_sample, passes) in [(false, false), (true, false), (false, true), (true, true)] {

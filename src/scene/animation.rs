@@ -37,6 +37,8 @@ pub enum Property {
     Rotation,
     /// Its scale.
     Scale,
+    /// Its mesh's morph target weights, up to [`crate::mesh::MAX_MORPH_TARGETS`] (x, y, z, w).
+    Weights,
 }
 
 /// How a channel's values go from one key to the next.
@@ -62,7 +64,8 @@ pub struct Channel {
     pub interpolation: Interpolation,
     /// Key times, seconds, not decreasing.
     pub times: Vec<f64>,
-    /// Values, one a key (three with a cubic spline); a vector in xyz, a rotation in xyzw.
+    /// Values, one a key (three with a cubic spline); a vector in xyz, a rotation or weights
+    /// in xyzw.
     pub values: Vec<DVec4>,
 }
 
@@ -108,6 +111,14 @@ impl Animation {
         self.paths.iter().map(|path| world(path, local)).collect()
     }
 
+    /// The morph target weights of object `k` at time `t` seconds, where a channel animates
+    /// its node's.
+    pub fn weights_at(&self, t: f64, k: usize) -> Option<[f32; crate::mesh::MAX_MORPH_TARGETS]> {
+        let node = *self.paths.get(k)?.last()?;
+        let c = (self.channels.iter()).find(|c| c.property == Property::Weights && c.node == node)?;
+        Some(c.sample(t).as_vec4().to_array())
+    }
+
     /// Each node's own transform at time `t` seconds.
     pub fn locals_at(&self, t: f64) -> Vec<Local> {
         let mut local = self.rest.clone();
@@ -120,6 +131,7 @@ impl Animation {
                 Property::Translation => Local::Trs(v.truncate(), r, s),
                 Property::Rotation => Local::Trs(tr, DQuat::from_vec4(v).normalize(), s),
                 Property::Scale => Local::Trs(tr, r, v.truncate()),
+                Property::Weights => continue,
             };
         }
         local

@@ -374,6 +374,10 @@ pub struct Object {
     /// Its skin and pose, where its mesh is skinned: the joints place the vertices, and
     /// `transform` applies after them.
     pub skin: Option<animation::Skinning>,
+    /// Its morph targets' weights this frame, where they change while it is drawn (its
+    /// mesh then carries the targets, [`Mesh::morphs`]; weights that never change were
+    /// applied to the mesh when it was read).
+    pub morph: Option<[f32; mesh::MAX_MORPH_TARGETS]>,
 }
 
 impl Object {
@@ -390,6 +394,7 @@ impl Object {
             spin: DVec3::ZERO,
             double_sided: None,
             skin: None,
+            morph: None,
         }
     }
 
@@ -399,21 +404,29 @@ impl Object {
         self.skin.is_some() && self.mesh.skin.is_some()
     }
 
-    /// Its mesh as this frame draws it: posed by its skin (in f64, see [`Mesh::posed`]), or
-    /// the mesh itself.
+    /// Whether its morph weights move its vertices while it is drawn: it has weights, and
+    /// its mesh the targets.
+    pub fn morphed(&self) -> bool {
+        self.morph.is_some() && self.mesh.morphs.is_some()
+    }
+
+    /// Whether its mesh moves while it is drawn: skinned or morphed.
+    pub fn deformed(&self) -> bool {
+        self.skinned() || self.morphed()
+    }
+
+    /// Its mesh as this frame draws it: morphed and skinned (in f64, see [`Mesh::posed`]),
+    /// or the mesh itself.
     pub fn posed_mesh(&self) -> Arc<Mesh> {
-        match (&self.skin, self.skinned()) {
-            (Some(s), true) => Arc::new(self.mesh.posed(&s.matrices)),
-            _ => self.mesh.clone(),
+        match self.deformed() {
+            true => Arc::new(self.mesh.posed(self.morph, self.skin.as_ref().map(|s| &s.matrices[..]))),
+            false => self.mesh.clone(),
         }
     }
 
-    /// The bounds of its mesh this frame, before `transform` (posed, where it is skinned).
+    /// The bounds of its mesh this frame, before `transform` (posed, where it moves).
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        match self.skinned() {
-            true => self.posed_mesh().bounds(),
-            false => self.mesh.bounds(),
-        }
+        self.posed_mesh().bounds()
     }
 
     /// Whether its normal map is applied: where it has one, is lit per pixel by a model that
@@ -598,7 +611,10 @@ impl Scene {
             let local = a.locals_at(t);
             let placed = a.transforms_of(&local);
             if placed.len() == s.objects.len() {
-                for (o, m) in s.objects.iter_mut().zip(placed) {
+                for (k, (o, m)) in s.objects.iter_mut().zip(placed).enumerate() {
+                    if let (Some(w), Some(now)) = (o.morph.as_mut(), a.weights_at(t, k)) {
+                        *w = now;
+                    }
                     let skinned = o.skinned();
                     match &mut o.skin {
                         // The joints place a skinned mesh; its node's transform is not used.
@@ -665,8 +681,8 @@ impl Scene {
         self.warnings.retain(|w| !w.contains(NOT_APPLIED));
         let mut lines = Vec::new();
         for o in &self.objects {
-            if o.silhouettes.is_some() && o.skinned() {
-                let why = "its edges are found in the rest pose, and a skinned mesh moves";
+            if o.silhouettes.is_some() && o.deformed() {
+                let why = "its edges are found in the rest pose, and a skinned or morphed mesh moves";
                 lines.push(format!("{}: silhouettes are{NOT_APPLIED}{why}", o.mesh.name));
             }
             let lit = crate::names::name_of(&o.shading.interpolation);
@@ -820,6 +836,10 @@ impl Scene {
             }
             if !o.transform.is_finite() {
                 return Err(Error::limit("object transform", format!("{:?}", o.transform), "finite"));
+            }
+            if o.morph.is_some_and(|w| !w.iter().all(|w| w.is_finite())) {
+                let what = format!("{}: morph target weights", o.mesh.name);
+                return Err(Error::limit(&what, format!("{:?}", o.morph), "finite"));
             }
             if let (Some(s), true) = (&o.skin, o.skinned()) {
                 let what = format!("{}: joints of skin {:?}", o.mesh.name, s.skin.name);

@@ -22,7 +22,7 @@ use std::sync::Arc;
 
 use glam::{DMat4, DVec3};
 
-use crate::mesh::{Influence, Mesh};
+use crate::mesh::{Displacement, Influence, Mesh, MAX_MORPH_TARGETS};
 use crate::paths::PathPolicy;
 use crate::scene::animation::{Skin, Skinning};
 use crate::scene::{Camera, Falloff, Light, MeshSource, Object, Scene, MAX_LIGHTS};
@@ -168,6 +168,12 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         }
     }
     let mut skins: std::collections::HashMap<usize, Arc<Skin>> = Default::default();
+    // The nodes whose morph weights an animation moves.
+    let weight_channels: std::collections::HashSet<usize> = (document.animations())
+        .flat_map(|a| a.channels().collect::<Vec<_>>())
+        .filter(|c| c.target().property() == gltf::animation::Property::MorphTargetWeights)
+        .map(|c| c.target().node().index())
+        .collect();
     // Each mesh read once per set of morph weights its nodes give it.
     let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
@@ -219,16 +225,30 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         if let Some(m) = node.mesh() {
             // The node's morph weights, else the mesh's, else none (and none where no
             // primitive has targets, so a mesh is read once whatever its nodes say).
-            let morphs = m.primitives().any(|p| p.morph_targets().next().is_some());
-            let weights: Vec<f32> = match morphs {
+            let targets = m.primitives().map(|p| p.morph_targets().len()).max().unwrap_or(0);
+            let weights: Vec<f32> = match targets > 0 {
                 true => node.weights().or(m.weights()).unwrap_or(&[]).to_vec(),
                 false => Vec::new(),
             };
-            let key = (m.index(), weights.iter().map(|w| w.to_bits()).collect());
+            // Animated weights move the vertices on the GPU, up to MAX_MORPH_TARGETS targets.
+            let animated = targets > 0 && weight_channels.contains(&node.index());
+            if animated && targets > MAX_MORPH_TARGETS {
+                notes.push(format!(
+                    "animated morph weights of more than {MAX_MORPH_TARGETS} targets are not applied (the default weights are drawn) at meshes[{}]",
+                    m.index()
+                ));
+            }
+            let animated = animated && targets <= MAX_MORPH_TARGETS;
+            // Read once per set of weights, and once with the targets kept where they move.
+            let key = match animated {
+                true => (m.index(), vec![u32::MAX]),
+                false => (m.index(), weights.iter().map(|w| w.to_bits()).collect()),
+            };
             if !meshes.contains_key(&key) {
-                let read = read_mesh(&src, &m, &weights, &mut skipped, &mut notes)?;
+                let read = read_mesh(&src, &m, &weights, animated, &mut skipped, &mut notes)?;
                 meshes.insert(key.clone(), read);
             }
+            let morph = animated.then(|| std::array::from_fn(|k| weights.get(k).copied().unwrap_or(0.0)));
             let skin = match node.skin() {
                 Some(s) => Some(match skins.get(&s.index()) {
                     Some(k) => k.clone(),
@@ -240,6 +260,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
                 paths.push(path_to.clone());
                 let mut object = Object {
                     transform: world,
+                    morph: p.mesh.morphs.as_ref().and(morph),
                     material: p.material.clone(),
                     shading: p.shading,
                     double_sided: p.double_sided.then_some(true),
@@ -298,17 +319,10 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         ));
     }
     scene.frame_all();
-    let mut morphs = false;
     for a in document.animations() {
-        let (a, m) = animation::read(&src, &a, rest.clone(), paths.clone())?;
-        morphs |= m;
-        scene.animations.push(Arc::new(a));
-    }
-    if morphs {
-        scene.warnings.push(format!(
-            "{}: animated morph target weights are not applied; the default weights are drawn",
-            path.display()
-        ));
+        scene
+            .animations
+            .push(Arc::new(animation::read(&src, &a, rest.clone(), paths.clone())?));
     }
     scene.animation = scene.animations.first().cloned();
     // The first camera views the scene.
@@ -411,6 +425,7 @@ fn read_mesh(
     src: &Source,
     m: &gltf::Mesh,
     weights: &[f32],
+    animated: bool,
     skipped: &mut Vec<String>,
     notes: &mut Vec<String>,
 ) -> Result<Vec<PrimitiveMesh>> {
@@ -453,28 +468,49 @@ fn read_mesh(
             Some(a) => Some(read_floats::<3>(src, &a, &attr("NORMAL"))?),
             None => None,
         };
-        // Morph targets at their weights: each target's displacements, times its weight, added.
+        // Morph targets at their weights: each target's displacements, times its weight, added;
+        // or, where the weights are animated, the displacements kept for the GPU.
+        let mut displaced = animated.then(|| vec![Displacement::default(); n]);
         for (k, target) in p.morph_targets().enumerate() {
             let w = weights.get(k).copied().unwrap_or(0.0);
-            if w == 0.0 {
+            if w == 0.0 && displaced.is_none() {
                 continue;
             }
             let at = |name: &str| format!("{at}.targets[{k}].{name}");
-            let add = |into: &mut Vec<[f32; 3]>, a: Option<gltf::Accessor>, name: &str| -> Result<()> {
-                let Some(a) = a else { return Ok(()) };
+            let read = |a: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<[f32; 3]>>> {
+                let Some(a) = a else { return Ok(None) };
                 let d = read_floats::<3>(src, &a, &at(name))?;
-                if d.len() != into.len() {
-                    let message = format!("{} elements for {} vertices", d.len(), into.len());
+                if d.len() != n {
+                    let message = format!("{} elements for {n} vertices", d.len());
                     return Err(located(src.path, &at(name), message));
                 }
+                Ok(Some(d))
+            };
+            let dp = read(target.positions(), "POSITION")?;
+            let dn = match normals.is_some() {
+                true => read(target.normals(), "NORMAL")?,
+                false => None,
+            };
+            let add = |into: &mut [[f32; 3]], d: &[[f32; 3]]| {
                 for (v, d) in into.iter_mut().zip(d) {
                     *v = std::array::from_fn(|c| v[c] + w * d[c]);
                 }
-                Ok(())
             };
-            add(&mut positions, target.positions(), "POSITION")?;
-            if let Some(nrm) = normals.as_mut() {
-                add(nrm, target.normals(), "NORMAL")?;
+            match displaced.as_mut() {
+                Some(disp) => {
+                    for (i, v) in disp.iter_mut().enumerate() {
+                        v.position[k] = dp.as_ref().map_or([0.0; 3], |d| d[i]);
+                        v.normal[k] = dn.as_ref().map_or([0.0; 3], |d| d[i]);
+                    }
+                }
+                None => {
+                    if let Some(d) = &dp {
+                        add(&mut positions, d);
+                    }
+                    if let (Some(nrm), Some(d)) = (normals.as_mut(), &dn) {
+                        add(nrm, d);
+                    }
+                }
             }
         }
         let (set, transform) = material::texcoord_set(&p.material());
@@ -536,10 +572,11 @@ fn read_mesh(
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
         mesh.skin = influences(src, &p, &at, n, notes)?;
+        mesh.morphs = displaced;
         // Tangents only where a normal texture needs them: the file's where each is usable,
         // else MikkTSpace's, as the specification asks; MikkTSpace's too on a mesh morphed
         // away from its base (the targets' tangent displacements are not read).
-        let morphed = weights.iter().any(|&w| w != 0.0) && p.morph_targets().len() > 0;
+        let morphed = !animated && weights.iter().any(|&w| w != 0.0) && p.morph_targets().len() > 0;
         if p.material().normal_texture().is_some() && mesh.texcoords.is_some() {
             if let (Some(a), false) = (p.get(&gltf::Semantic::Tangents), morphed) {
                 let t = read_floats::<4>(src, &a, &attr("TANGENT"))?;

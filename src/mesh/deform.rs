@@ -1,7 +1,8 @@
-//! Linear blend skinning: each vertex moved by the weighted sum of its joints' matrices,
-//! p' = Σ wᵢ Mᵢ p (glTF's skins, where Mᵢ is a joint's world transform times its inverse bind
-//! matrix). The GPU does this in the vertex shader; here it is done in f64 for the reference
-//! and for what the CPU needs of a pose (its bounds).
+//! Meshes that move while drawn, as glTF deforms them: morph targets, p + Σ wₖ dₖ with the
+//! weights of the moment, then linear blend skinning, each vertex moved by the weighted sum of
+//! its joints' matrices, p' = Σ wᵢ Mᵢ p (where Mᵢ is a joint's world transform times its
+//! inverse bind matrix). The GPU does both in the vertex shader; here they are done in f64 for
+//! the reference and for what the CPU needs of a pose (its bounds).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3, DVec4};
@@ -11,6 +12,21 @@ use super::Mesh;
 /// The most joints a skin may have: the joint matrices' uniform array in `shaders/mesh.vert`
 /// (256 mat4 are 16 KiB, the smallest `maxUniformBufferRange` Vulkan allows).
 pub const MAX_JOINTS: usize = 256;
+
+/// The most morph targets whose weights may change while a mesh is drawn: vertex attributes
+/// 8 to 15 of `shaders/mesh.vert` (a position and a normal displacement each), within the 16
+/// vertex attributes every Vulkan device has.
+pub const MAX_MORPH_TARGETS: usize = 4;
+
+/// One vertex's displacements by each morph target (zero past the mesh's targets).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Displacement {
+    /// Per target, the position's displacement.
+    pub position: [[f32; 3]; MAX_MORPH_TARGETS],
+    /// Per target, the normal's.
+    pub normal: [[f32; 3]; MAX_MORPH_TARGETS],
+}
 
 /// The four joints that move one vertex, and their weights (non-negative, summing to 1).
 #[repr(C)]
@@ -73,41 +89,53 @@ impl Mesh {
         used.max().unwrap_or(0)
     }
 
-    /// The mesh in the pose `matrices` give its joints, skinned in f64: positions by the
-    /// blended matrix, normals by its inverse transpose (as its cofactor matrix), tangents by it (their sign flipped
-    /// where it mirrors). Without a skin, the mesh itself.
-    pub fn posed(&self, matrices: &[DMat4]) -> Mesh {
-        let Some(skin) = &self.skin else {
-            return self.clone();
-        };
+    /// The mesh in a pose: morphed by `weights` where it has [`Mesh::morphs`] (normals by
+    /// the weighted normal displacements, then normalised), then skinned by `matrices` where
+    /// it has [`Mesh::skin`] (positions by the blended matrix, normals by its inverse
+    /// transpose as its cofactor matrix, tangents by it, their sign flipped where it mirrors).
+    /// In f64; what it lacks, or is not given, is left as it is.
+    pub fn posed(&self, weights: Option<[f32; MAX_MORPH_TARGETS]>, matrices: Option<&[DMat4]>) -> Mesh {
         let mut out = Mesh {
             name: self.name.clone(),
             skin: None,
+            morphs: None,
             known_closure: None,
             ..self.clone()
         };
         let f3 = |v: DVec3| v.as_vec3().to_array();
-        for (i, s) in skin.iter().enumerate() {
-            let m = s.blend(matrices);
-            let l = DMat3::from_mat4(m);
-            let det = l.determinant();
-            out.positions[i] = f3(m.transform_point3(self.position(i)));
-            let n = DVec3::from_array(self.normals[i].map(f64::from));
-            // The inverse transpose up to a positive scale: the cofactor matrix signed by the
-            // determinant, which a blend that flattens the surface (det 0) still has.
-            let cofactor = DMat3::from_cols(
-                l.y_axis.cross(l.z_axis),
-                l.z_axis.cross(l.x_axis),
-                l.x_axis.cross(l.y_axis),
-            );
-            let normal = (cofactor * n * if det < 0.0 { -1.0 } else { 1.0 }).normalize_or(n);
-            out.normals[i] = f3(normal);
-            if let Some(t) = out.tangents.as_mut() {
-                let v = DVec4::from_array(t[i].map(f64::from));
-                let xyz = (l * v.truncate()).normalize_or(v.truncate());
-                let w = if det < 0.0 { -v.w } else { v.w };
-                t[i] = xyz.extend(w).as_vec4().to_array();
+        let d3 = |v: [f32; 3]| DVec3::from_array(v.map(f64::from));
+        for i in 0..self.positions.len() {
+            let (mut p, mut n) = (self.position(i), d3(self.normals[i]));
+            if let (Some(w), Some(m)) = (weights, &self.morphs) {
+                let m = &m[i];
+                for ((dp, dn), w) in m.position.iter().zip(&m.normal).zip(w) {
+                    p += d3(*dp) * w as f64;
+                    n += d3(*dn) * w as f64;
+                }
+                n = n.normalize_or(d3(self.normals[i]));
             }
+            if let (Some(matrices), Some(skin)) = (matrices, &self.skin) {
+                let m = skin[i].blend(matrices);
+                let l = DMat3::from_mat4(m);
+                let det = l.determinant();
+                p = m.transform_point3(p);
+                // The inverse transpose up to a positive scale: the cofactor matrix signed by
+                // the determinant, which a blend that flattens the surface (det 0) still has.
+                let cofactor = DMat3::from_cols(
+                    l.y_axis.cross(l.z_axis),
+                    l.z_axis.cross(l.x_axis),
+                    l.x_axis.cross(l.y_axis),
+                );
+                n = (cofactor * n * if det < 0.0 { -1.0 } else { 1.0 }).normalize_or(n);
+                if let Some(t) = out.tangents.as_mut() {
+                    let v = DVec4::from_array(t[i].map(f64::from));
+                    let xyz = (l * v.truncate()).normalize_or(v.truncate());
+                    let w = if det < 0.0 { -v.w } else { v.w };
+                    t[i] = xyz.extend(w).as_vec4().to_array();
+                }
+            }
+            out.positions[i] = f3(p);
+            out.normals[i] = f3(n);
         }
         out
     }
@@ -151,7 +179,7 @@ mod tests {
             DMat4::IDENTITY,
             DMat4::from_rotation_z(1.0) * DMat4::from_translation(DVec3::new(3.0, 0.0, 0.0)),
         ];
-        let posed = m.posed(&matrices);
+        let posed = m.posed(None, Some(&matrices));
         for (i, s) in m.skin.as_ref().unwrap().iter().enumerate() {
             let p = m.position(i);
             let want = matrices[0].transform_point3(p) * s.weights[0] as f64
@@ -159,5 +187,30 @@ mod tests {
             assert!((posed.position(i) - want).length() < 1e-6, "vertex {i}");
         }
         assert!(posed.validate().is_ok());
+    }
+
+    #[test]
+    fn morph_weights_add_their_targets_before_the_skin_moves_the_result() {
+        let mut m = crate::mesh::cube();
+        let mut d = Displacement::default();
+        d.position[0] = [0.0, 1.0, 0.0];
+        d.position[2] = [2.0, 0.0, 0.0];
+        m.morphs = Some(vec![d; m.positions.len()]);
+        m.skin = Some(vec![
+            Influence {
+                joints: [0; 4],
+                weights: [1.0, 0.0, 0.0, 0.0]
+            };
+            m.positions.len()
+        ]);
+        let shift = [DMat4::from_translation(DVec3::new(0.0, 0.0, 5.0))];
+        let posed = m.posed(Some([0.5, 9.0, 0.25, 0.0]), Some(&shift));
+        let want = m.position(0) + DVec3::new(0.5, 0.5, 5.0);
+        assert!((posed.position(0) - want).length() < 1e-6, "{}", posed.position(0));
+        assert_eq!(
+            m.posed(None, None).positions,
+            m.positions,
+            "nothing given: the rest shape"
+        );
     }
 }
