@@ -1296,6 +1296,23 @@ fn animated_morph_weights_move_the_vertices_on_the_gpu_as_the_reference_does() {
     // not the morphed face's: 3/255 apart at most here.
     let mut r = renderer();
     posed_frames_match_the_reference(&mut r, &s, 15, "morph", 4);
+    // Without NORMAL, a target's normal change is that of its shape's averaged normals: the
+    // first target alone at weight 1 lights as the stretched sphere read without normals.
+    let mut bare = doc.clone();
+    let primitive = &mut bare["meshes"][0]["primitives"][0];
+    primitive["attributes"].as_object_mut().unwrap().remove("NORMAL");
+    for t in primitive["targets"].as_array_mut().unwrap() {
+        t.as_object_mut().unwrap().remove("NORMAL");
+    }
+    let b = Scene::from_gltf(&write(&dir, "bare.gltf", &bare)).unwrap();
+    let m = &b.objects[0].mesh;
+    let stretched: Vec<[f32; 3]> = m.positions.iter().map(|p| [p[0], 1.5 * p[1], p[2]]).collect();
+    let want = ashade::mesh::Mesh::from_arrays(String::new(), stretched, m.indices.clone(), None, None);
+    let got = m.posed(Some([1.0, 0.0, 0.0, 0.0]), None);
+    for (g, w) in got.normals.iter().zip(&want.normals) {
+        assert!((0..3).all(|c| (g[c] - w[c]).abs() < 1e-5), "{g:?} against {w:?}");
+    }
+    posed_frames_match_the_reference(&mut r, &b, 15, "morph-bare", 4);
     assert_clean(r);
 }
 

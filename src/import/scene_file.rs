@@ -481,6 +481,11 @@ impl Loader<'_> {
             g.silhouettes = silhouettes_of(o, asked.unwrap_or(Preset::Flat));
             g.spin = v3(o.spin.unwrap_or([0.0; 3]));
             g.double_sided = o.double_sided.or(g.double_sided);
+            // A scene file draws no animation: morph weights meant to move are applied now.
+            if g.morphed() {
+                g.mesh = Arc::new(g.mesh.posed(g.morph, None));
+                g.morph = None;
+            }
             objects.push(g);
         }
         Ok(objects)

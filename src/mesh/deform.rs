@@ -95,10 +95,11 @@ impl Mesh {
     /// transpose as its cofactor matrix, tangents by it, their sign flipped where it mirrors).
     /// In f64; what it lacks, or is not given, is left as it is.
     pub fn posed(&self, weights: Option<[f32; MAX_MORPH_TARGETS]>, matrices: Option<&[DMat4]>) -> Mesh {
+        // What is applied is no longer carried; what is not given stays for later.
         let mut out = Mesh {
             name: self.name.clone(),
-            skin: None,
-            morphs: None,
+            skin: self.skin.clone().filter(|_| matrices.is_none()),
+            morphs: self.morphs.clone().filter(|_| weights.is_none()),
             known_closure: None,
             ..self.clone()
         };

@@ -3,7 +3,8 @@
 //! Only what the shading needs is packed ([`VertexFormat`]): position and normal always, the
 //! face centroid for face shading that depends on the lit point, texture coordinates when
 //! textured or normal-mapped, a colour when the mesh has vertex colours (on a provoking
-//! vertex, its face's), a tangent when normal-mapped.
+//! vertex, its face's), a tangent when normal-mapped, joints and weights when skinned, four
+//! morph targets' displacements when morphed.
 //!
 //! Flat (face) shading carries each triangle's face values on its *provoking vertex*, the first
 //! one, whose outputs a `flat` varying takes. meshoptimizer's provoking index buffer

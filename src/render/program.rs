@@ -246,8 +246,8 @@ impl VertexFormat {
     }
 
     /// The interleaved layout: position and normal always, then the face centroid, the
-    /// texture coordinates, the colour, the tangent and the joints with their weights where
-    /// the format has them — nothing else.
+    /// texture coordinates, the colour, the tangent, the joints with their weights and the
+    /// morph targets' displacements where the format has them — nothing else.
     pub fn layout(self) -> VertexLayout {
         let f3 = vk::Format::R32G32B32_SFLOAT;
         let (format, bytes) = match self.normals {

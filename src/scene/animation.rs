@@ -1,8 +1,9 @@
-//! Animations of node transforms, as ashade holds them whatever file they came from:
-//! translation, rotation and scale channels with linear (rotations by slerp), step and cubic
-//! spline interpolation, sampled at a time in seconds. [`crate::Scene::at_frame`] samples the
-//! scene's animation at frame / fps and recomputes each object's transform down its node path,
-//! and each skinned object's joint matrices down its joints' paths ([`Skin`]).
+//! Animations of node transforms and morph weights, as ashade holds them whatever file they
+//! came from: translation, rotation, scale and weights channels with linear (rotations by
+//! slerp), step and cubic spline interpolation, sampled at a time in seconds.
+//! [`crate::Scene::at_frame`] samples the scene's animation at frame / fps and recomputes each
+//! object's transform down its node path, each skinned object's joint matrices down its
+//! joints' paths ([`Skin`]), and each morphed object's weights.
 
 use std::sync::Arc;
 

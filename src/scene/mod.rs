@@ -602,8 +602,9 @@ impl Scene {
     }
 
     /// The scene at frame `k` of an animation: a file's animation sampled at k / fps, each
-    /// object placed down its node path; then every object turned by `k` times its spin,
-    /// about its own origin, before its transform.
+    /// object placed down its node path (a skinned one posed by its joints instead, a
+    /// morphed one given its weights); then every object turned by `k` times its spin, about
+    /// its own origin, before its transform.
     pub fn at_frame(&self, k: u32) -> Scene {
         let mut s = self.clone();
         if let Some(a) = &self.animation {
@@ -673,7 +674,7 @@ impl Scene {
 
     /// Warns, once per material, where its normal map or material maps are not applied (lit
     /// per face or per vertex, untextured, the lecture's shader), and once per mesh where a
-    /// skinned one is asked for silhouettes: after a mode or interpolation is chosen, the
+    /// skinned or morphed one is asked for silhouettes: after a mode or interpolation is chosen, the
     /// warnings of an earlier choice replaced.
     pub fn note_unapplied(&mut self) {
         use crate::shading::{Interpolation, Model};

@@ -7,7 +7,8 @@
 //! warning), float and normalised-integer accessors (`KHR_mesh_quantization`) and sparse
 //! accessors, each bounds-checked here before a byte is read, and the metallic-roughness
 //! material mapped onto the lecture's models (docs/gltf.md). Missing normals are the averaged
-//! face normals, as for OBJ. A file with no camera is framed as an OBJ is.
+//! face normals, as for OBJ (and an animated morph target's normal change is that of its
+//! shape's averaged normals). A file with no camera is framed as an OBJ is.
 //!
 //! Errors name the file and the JSON path of what is wrong (`meshes[0].primitives[1].
 //! attributes.POSITION`); URIs outside the file's folder follow the OBJ's path policy.
@@ -569,9 +570,23 @@ fn read_mesh(
         if let Some(v) = &normals {
             same_length(v, "NORMAL")?;
         }
+        let given_normals = normals.is_some();
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
         mesh.skin = influences(src, &p, &at, n, notes)?;
+        // Without NORMAL, each target's normal change is that of the averaged normals of its
+        // shape (base + displacement), so that the lighting follows the morph.
+        if let (Some(disp), false) = (displaced.as_mut(), given_normals) {
+            for k in 0..p.morph_targets().len() {
+                let moved = (mesh.positions.iter().zip(disp.iter()))
+                    .map(|(p, d)| std::array::from_fn(|c| p[c] + d.position[k][c]))
+                    .collect();
+                let shape = Mesh::from_arrays(String::new(), moved, mesh.indices.clone(), None, None);
+                for ((d, a), b) in disp.iter_mut().zip(&shape.normals).zip(&mesh.normals) {
+                    d.normal[k] = std::array::from_fn(|c| a[c] - b[c]);
+                }
+            }
+        }
         mesh.morphs = displaced;
         // Tangents only where a normal texture needs them: the file's where each is usable,
         // else MikkTSpace's, as the specification asks; MikkTSpace's too on a mesh morphed
