@@ -208,6 +208,7 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
     assert_eq!(plan.descriptor_sets_per_slot, 3, "{plan}");
     let plain = built_as_planned("the sphere alone", &phong(sphere.clone()), PrepareOptions::default());
     assert!(!plain.to_string().contains("joint"), "{plain}");
+    assert_eq!(plain.descriptor_sets_per_slot, 1, "{plain}");
     // Animated morph weights: the targets' displacements in the vertices, the weights in a
     // block per frame slot.
     let mut morphed = phong(sphere.clone());

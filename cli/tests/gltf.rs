@@ -1182,8 +1182,8 @@ fn vertex_colours_multiply_the_base_colour_as_the_reference_does() {
 }
 
 /// Morph targets at the default weights: the mesh's, or a node's own, which win; each
-/// target's displacements times its weight added to the base. Animated weights are not
-/// applied, and say so.
+/// target's displacements times its weight added to the base. Animated weights keep the
+/// targets for the GPU, from the defaults.
 #[test]
 fn morph_targets_are_drawn_at_their_default_weights() {
     let dir = out_dir("gltf-morph");
@@ -1297,7 +1297,8 @@ fn animated_morph_weights_move_the_vertices_on_the_gpu_as_the_reference_does() {
     let mut r = renderer();
     posed_frames_match_the_reference(&mut r, &s, 15, "morph", 4);
     // Without NORMAL, a target's normal change is that of its shape's averaged normals: the
-    // first target alone at weight 1 lights as the stretched sphere read without normals.
+    // first target alone at weight 1 turns the normals to the stretched sphere's, the
+    // ellipsoid's own within what averaging faces gives (0.02 here).
     let mut bare = doc.clone();
     let primitive = &mut bare["meshes"][0]["primitives"][0];
     primitive["attributes"].as_object_mut().unwrap().remove("NORMAL");
@@ -1306,13 +1307,33 @@ fn animated_morph_weights_move_the_vertices_on_the_gpu_as_the_reference_does() {
     }
     let b = Scene::from_gltf(&write(&dir, "bare.gltf", &bare)).unwrap();
     let m = &b.objects[0].mesh;
-    let stretched: Vec<[f32; 3]> = m.positions.iter().map(|p| [p[0], 1.5 * p[1], p[2]]).collect();
-    let want = ashade::mesh::Mesh::from_arrays(String::new(), stretched, m.indices.clone(), None, None);
     let got = m.posed(Some([1.0, 0.0, 0.0, 0.0]), None);
-    for (g, w) in got.normals.iter().zip(&want.normals) {
-        assert!((0..3).all(|c| (g[c] - w[c]).abs() < 1e-5), "{g:?} against {w:?}");
-    }
+    let worst = (m.positions.iter().zip(&got.normals))
+        .map(|(p, g)| {
+            let e = DVec3::new(p[0] as f64, p[1] as f64 / 1.5, p[2] as f64).normalize();
+            (DVec3::from_array(g.map(f64::from)) - e).length()
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "the posed normals are {worst} from the ellipsoid's");
     posed_frames_match_the_reference(&mut r, &b, 15, "morph-bare", 4);
+    // Five animated targets are more than the GPU's four: the default weights, and a warning.
+    let mut five = doc.clone();
+    let t = five["meshes"][0]["primitives"][0]["targets"][0].clone();
+    (0..3).for_each(|_| {
+        five["meshes"][0]["primitives"][0]["targets"]
+            .as_array_mut()
+            .unwrap()
+            .push(t.clone())
+    });
+    let f = Scene::from_gltf(&write(&dir, "five.gltf", &five)).unwrap();
+    assert!(f.objects[0].morph.is_none(), "drawn at the default weights");
+    assert!(
+        f.warnings
+            .iter()
+            .any(|w| w.contains("more than 4 targets are not applied")),
+        "{:?}",
+        f.warnings
+    );
     assert_clean(r);
 }
 
@@ -1392,6 +1413,23 @@ fn a_skinned_arm_bends_as_its_joints_say_and_matches_the_reference() {
         e.contains("skins[0].inverseBindMatrices: 2 matrices for 3 joints"),
         "{e}"
     );
+    // Joints on a node that does not skin are not read: the mesh draws rigid, silently.
+    let mut rigid = doc.clone();
+    rigid["nodes"][0].as_object_mut().unwrap().remove("skin");
+    rigid["accessors"][3].as_object_mut().unwrap().remove("bufferView"); // zero weights
+    let r2 = Scene::from_gltf(&write(&dir, "rigid.gltf", &rigid)).unwrap();
+    assert!(
+        r2.warnings.is_empty() && r2.objects[0].mesh.skin.is_none(),
+        "{:?}",
+        r2.warnings
+    );
+    // Skinned, a vertex no joint weighs follows the first joint, with one note.
+    let zeros = merged(rigid, json!({"nodes": doc["nodes"].clone()}));
+    let z = Scene::from_gltf(&write(&dir, "zero-weights.gltf", &zeros)).unwrap();
+    assert!(z.objects[0].skinned(), "{:?}", z.warnings);
+    let said: Vec<_> = z.warnings.iter().filter(|w| w.contains("no joint weight")).collect();
+    assert_eq!(said.len(), 1, "{:?}", z.warnings);
+    assert!(said[0].contains("WEIGHTS_0 (1749 vertices)"), "{}", said[0]);
     // Gooch's silhouettes are found in the rest pose: not drawn on a skinned mesh, and said.
     let mut g = half.clone();
     g.set_preset(Preset::Gooch);

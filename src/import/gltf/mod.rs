@@ -168,7 +168,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             parents[c.index()] = Some(n.index());
         }
     }
-    let mut skins: std::collections::HashMap<usize, Arc<Skin>> = Default::default();
+    let mut skins: std::collections::HashMap<usize, Option<Arc<Skin>>> = Default::default();
     // The nodes whose morph weights an animation moves.
     let weight_channels: std::collections::HashSet<usize> = (document.animations())
         .flat_map(|a| a.channels().collect::<Vec<_>>())
@@ -176,7 +176,7 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
         .map(|c| c.target().node().index())
         .collect();
     // Each mesh read once per set of morph weights its nodes give it.
-    let mut meshes: std::collections::HashMap<(usize, Vec<u32>), Vec<PrimitiveMesh>> = Default::default();
+    let mut meshes: std::collections::HashMap<(usize, Vec<u32>, bool), Vec<PrimitiveMesh>> = Default::default();
     let mut skipped = Vec::new();
     let mut notes = Vec::new();
     let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
@@ -241,22 +241,26 @@ pub(crate) fn load_bytes(path: &Path, bytes: &[u8], policy: &PathPolicy) -> Resu
             }
             let animated = animated && targets <= MAX_MORPH_TARGETS;
             // Read once per set of weights, and once with the targets kept where they move.
+            let skin = match node.skin() {
+                Some(s) => match skins.get(&s.index()) {
+                    Some(k) => k.clone(),
+                    None => skins
+                        .entry(s.index())
+                        .or_insert(read_skin(&src, &s, &parents, &mut notes)?)
+                        .clone(),
+                },
+                None => None,
+            };
+            // Joints and weights are read only for a node that skins the mesh.
             let key = match animated {
-                true => (m.index(), vec![u32::MAX]),
-                false => (m.index(), weights.iter().map(|w| w.to_bits()).collect()),
+                true => (m.index(), vec![u32::MAX], skin.is_some()),
+                false => (m.index(), weights.iter().map(|w| w.to_bits()).collect(), skin.is_some()),
             };
             if !meshes.contains_key(&key) {
-                let read = read_mesh(&src, &m, &weights, animated, &mut skipped, &mut notes)?;
+                let read = read_mesh(&src, &m, (&weights, animated), skin.is_some(), &mut skipped, &mut notes)?;
                 meshes.insert(key.clone(), read);
             }
             let morph = animated.then(|| std::array::from_fn(|k| weights.get(k).copied().unwrap_or(0.0)));
-            let skin = match node.skin() {
-                Some(s) => Some(match skins.get(&s.index()) {
-                    Some(k) => k.clone(),
-                    None => skins.entry(s.index()).or_insert(read_skin(&src, &s, &parents)?).clone(),
-                }),
-                None => None,
-            };
             for p in meshes.get(&key).into_iter().flatten() {
                 paths.push(path_to.clone());
                 let mut object = Object {
@@ -425,8 +429,8 @@ struct PrimitiveMesh {
 fn read_mesh(
     src: &Source,
     m: &gltf::Mesh,
-    weights: &[f32],
-    animated: bool,
+    (weights, animated): (&[f32], bool),
+    skinned: bool,
     skipped: &mut Vec<String>,
     notes: &mut Vec<String>,
 ) -> Result<Vec<PrimitiveMesh>> {
@@ -573,7 +577,9 @@ fn read_mesh(
         let given_normals = normals.is_some();
         let mut mesh = Mesh::from_arrays(name, positions, indices, normals, texcoords);
         mesh.colors = colors;
-        mesh.skin = influences(src, &p, &at, n, notes)?;
+        if skinned {
+            mesh.skin = influences(src, &p, &at, n, notes)?;
+        }
         // Without NORMAL, each target's normal change is that of the averaged normals of its
         // shape (base + displacement), so that the lighting follows the morph.
         if let (Some(disp), false) = (displaced.as_mut(), given_normals) {
@@ -645,7 +651,12 @@ fn read_mesh(
 
 /// Skin `s`: its joints' node paths (from `parents`) and inverse bind matrices (the
 /// identity where it gives none).
-fn read_skin(src: &Source, s: &gltf::Skin, parents: &[Option<usize>]) -> Result<Arc<Skin>> {
+fn read_skin(
+    src: &Source,
+    s: &gltf::Skin,
+    parents: &[Option<usize>],
+    notes: &mut Vec<String>,
+) -> Result<Option<Arc<Skin>>> {
     let at = format!("skins[{}]", s.index());
     let mut joints: Vec<Vec<usize>> = Vec::new();
     for j in s.joints() {
@@ -662,12 +673,12 @@ fn read_skin(src: &Source, s: &gltf::Skin, parents: &[Option<usize>]) -> Result<
         joints.push(path);
     }
     if joints.len() > crate::mesh::MAX_JOINTS {
-        let what = format!(
-            "{} joints (ashade skins with at most {})",
-            joints.len(),
-            crate::mesh::MAX_JOINTS
-        );
-        return Err(located(src.path, &format!("{at}.joints"), what));
+        let max = crate::mesh::MAX_JOINTS;
+        notes.push(format!(
+            "a skin of more than {max} joints is not applied (its mesh is drawn rigid) at {at}.joints ({})",
+            joints.len()
+        ));
+        return Ok(None);
     }
     let inverse_bind = match s.inverse_bind_matrices() {
         Some(a) => {
@@ -686,11 +697,11 @@ fn read_skin(src: &Source, s: &gltf::Skin, parents: &[Option<usize>]) -> Result<
         None => vec![DMat4::IDENTITY; joints.len()],
     };
     let name = s.name().map_or_else(|| at.clone(), |n| format!("{at} ({n:?})"));
-    Ok(Arc::new(Skin {
+    Ok(Some(Arc::new(Skin {
         name,
         joints,
         inverse_bind,
-    }))
+    })))
 }
 
 /// A primitive's `JOINTS_n` and `WEIGHTS_n` (`n` vertices): each vertex's four strongest
@@ -732,14 +743,19 @@ fn influences(
     if sets.is_empty() {
         return Ok(None);
     }
-    let mut more = 0;
+    let (mut more, mut none) = (0, 0);
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
-        let pairs: Vec<(u16, f32)> = (sets.iter())
+        let mut pairs: Vec<(u16, f32)> = (sets.iter())
             .flat_map(|(j, w)| (0..4).map(move |c| (j[i][c] as u16, w[i][c])))
             .filter(|p| p.1 != 0.0)
             .collect();
         more += (pairs.len() > 4) as usize;
+        // A vertex no joint moves (exporters write some) follows the skin's first joint.
+        if pairs.is_empty() {
+            pairs.push((0, 1.0));
+            none += 1;
+        }
         let Some(s) = Influence::strongest(&pairs) else {
             let what = format!("vertex {i}'s weights are not non-negative with a positive sum: {pairs:?}");
             return Err(located(src.path, &at("WEIGHTS_0".into()), what));
@@ -748,8 +764,14 @@ fn influences(
     }
     if more > 0 {
         notes.push(format!(
-            "vertices moved by more than four joints keep their four strongest ({more} here) at {}",
+            "vertices moved by more than four joints keep their four strongest at {} ({more} vertices)",
             at("WEIGHTS_1".into())
+        ));
+    }
+    if none > 0 {
+        notes.push(format!(
+            "vertices with no joint weight follow the skin's first joint at {} ({none} vertices)",
+            at("WEIGHTS_0".into())
         ));
     }
     Ok(Some(out))
