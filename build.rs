@@ -106,32 +106,22 @@ fn run() -> Result<(), String> {
             macros: macros.to_vec(),
         });
     }
-    // Each mesh vertex stage once more for skinned meshes (SKIN), named `<stem>-skin`.
-    let skinned: Vec<Job> = (jobs.iter())
-        .filter(|j| j.source.file_name().is_some_and(|s| s == "mesh.vert"))
-        .map(|j| suffixed(&out, j, "skin", "SKIN"))
-        .collect();
-    jobs.extend(skinned);
-    // Each mesh vertex stage once more for morphed meshes (MORPH), named `<stem>-morph`.
-    let morphed: Vec<Job> = (jobs.iter())
-        .filter(|j| j.source.file_name().is_some_and(|s| s == "mesh.vert"))
-        .map(|j| suffixed(&out, j, "morph", "MORPH"))
-        .collect();
-    jobs.extend(morphed);
-    // Each mesh stage once more for meshes with a colour per vertex (VERTEX_ALBEDO), named
-    // `<stem>-rgb`.
-    let with_colors: Vec<Job> = (jobs.iter())
-        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh"))
-        .map(|j| suffixed(&out, j, "rgb", "VERTEX_ALBEDO"))
-        .collect();
-    jobs.extend(with_colors);
-    // Each mesh stage once more with the output passes' fragment outputs (OUTPUT_PASSES:
-    // normal, id, multisampled depth), named `<stem>-passes`.
-    let with_passes: Vec<Job> = (jobs.iter())
-        .filter(|j| j.source.file_stem().is_some_and(|s| s == "mesh"))
-        .map(|j| suffixed(&out, j, "passes", "OUTPUT_PASSES"))
-        .collect();
-    jobs.extend(with_passes);
+    // Each mesh stage once more per macro below, named `<stem>-<suffix>`, the variants so far
+    // included: the vertex stages for skinned meshes (SKIN) and for morphed ones (MORPH); then
+    // every stage for meshes with a colour per vertex (VERTEX_ALBEDO), and with the output
+    // passes' fragment outputs (OUTPUT_PASSES: normal, id, multisampled depth).
+    for (stages, suffix, mac) in [
+        ("mesh.vert", "skin", "SKIN"),
+        ("mesh.vert", "morph", "MORPH"),
+        ("mesh", "rgb", "VERTEX_ALBEDO"),
+        ("mesh", "passes", "OUTPUT_PASSES"),
+    ] {
+        let more: Vec<Job> = (jobs.iter())
+            .filter(|j| [j.source.file_name(), j.source.file_stem()].contains(&Some(stages.as_ref())))
+            .map(|j| suffixed(&out, j, suffix, mac))
+            .collect();
+        jobs.extend(more);
+    }
     compile_all(&dir, &jobs)?;
     write_table(&out, &jobs)
 }
