@@ -259,33 +259,22 @@ impl Mesh {
         use std::hash::Hasher;
         let mut h = rustc_hash::FxHasher::default();
         h.write(self.name.as_bytes());
+        // Each attribute the mesh has, as its length and bytes (the optional ones where present).
         for (len, bytes) in [
-            (self.positions.len(), bytemuck::cast_slice::<_, u8>(&self.positions)),
-            (self.normals.len(), bytemuck::cast_slice(&self.normals)),
-            (self.indices.len(), bytemuck::cast_slice(&self.indices)),
-        ] {
+            Some((self.positions.len(), bytemuck::cast_slice::<_, u8>(&self.positions))),
+            Some((self.normals.len(), bytemuck::cast_slice(&self.normals))),
+            Some((self.indices.len(), bytemuck::cast_slice(&self.indices))),
+            self.texcoords.as_ref().map(|t| (t.len(), bytemuck::cast_slice(t))),
+            self.colors.as_ref().map(|c| (c.len(), bytemuck::cast_slice(c))),
+            self.tangents.as_ref().map(|t| (t.len(), bytemuck::cast_slice(t))),
+            self.skin.as_ref().map(|s| (s.len(), bytemuck::cast_slice(s))),
+            self.morphs.as_ref().map(|m| (m.len(), bytemuck::cast_slice(m))),
+        ]
+        .into_iter()
+        .flatten()
+        {
             h.write_usize(len);
             h.write(bytes);
-        }
-        if let Some(t) = &self.texcoords {
-            h.write_usize(t.len());
-            h.write(bytemuck::cast_slice(t));
-        }
-        if let Some(c) = &self.colors {
-            h.write_usize(c.len());
-            h.write(bytemuck::cast_slice(c));
-        }
-        if let Some(t) = &self.tangents {
-            h.write_usize(t.len());
-            h.write(bytemuck::cast_slice(t));
-        }
-        if let Some(s) = &self.skin {
-            h.write_usize(s.len());
-            h.write(bytemuck::cast_slice(s));
-        }
-        if let Some(m) = &self.morphs {
-            h.write_usize(m.len());
-            h.write(bytemuck::cast_slice(m));
         }
         h.finish()
     }

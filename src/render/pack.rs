@@ -85,6 +85,19 @@ impl Provoking {
     }
 }
 
+/// `have`, an attribute of `mesh`, where the format carries it (`on`): the plan chose the
+/// format from the mesh, so a format asking for what the mesh lacks is an internal error.
+fn carried<'a, T>(on: bool, have: &'a Option<T>, mesh: &Mesh, what: &str) -> Result<Option<&'a T>> {
+    match (on, have) {
+        (false, _) => Ok(None),
+        (true, Some(v)) => Ok(Some(v)),
+        (true, None) => Err(Error::Internal(format!(
+            "{}: a format with {what} for a mesh without them",
+            mesh.name
+        ))),
+    }
+}
+
 /// Lays `mesh` out in `format` (see the module docs).
 pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
     let uv = if format.texcoords() {
@@ -96,46 +109,10 @@ pub(crate) fn vertex_data(mesh: &Mesh, format: VertexFormat) -> Result<Packed> {
     } else {
         None
     };
-    let tangents = match (format.tangents, &mesh.tangents) {
-        (true, Some(t)) => Some(t),
-        (true, None) => {
-            return Err(Error::Internal(format!(
-                "{}: a tangent format for a mesh without tangents",
-                mesh.name
-            )))
-        }
-        (false, _) => None,
-    };
-    let colors = match (format.colors, &mesh.colors) {
-        (true, Some(c)) => Some(c),
-        (true, None) => {
-            return Err(Error::Internal(format!(
-                "{}: a colour format for a mesh without colours",
-                mesh.name
-            )))
-        }
-        (false, _) => None,
-    };
-    let skin = match (format.skinned, &mesh.skin) {
-        (true, Some(s)) => Some(s),
-        (true, None) => {
-            return Err(Error::Internal(format!(
-                "{}: a skinned format for a mesh without skin weights",
-                mesh.name
-            )))
-        }
-        (false, _) => None,
-    };
-    let morphs = match (format.morphed, &mesh.morphs) {
-        (true, Some(m)) => Some(m),
-        (true, None) => {
-            return Err(Error::Internal(format!(
-                "{}: a morphed format for a mesh without morph targets",
-                mesh.name
-            )))
-        }
-        (false, _) => None,
-    };
+    let tangents = carried(format.tangents, &mesh.tangents, mesh, "tangents")?;
+    let colors = carried(format.colors, &mesh.colors, mesh, "colours")?;
+    let skin = carried(format.skinned, &mesh.skin, mesh, "skin weights")?;
+    let morphs = carried(format.morphed, &mesh.morphs, mesh, "morph targets")?;
     let floats = format.layout().stride as usize / 4;
     let normals = format.normals;
     let mut data = Vec::new();
