@@ -12,7 +12,8 @@
 //! Every `*.vert` and `*.frag` is compiled once as it is; the mesh shaders once more per
 //! interface variant (see `shaders/common.glsl`), the vertex stages again for skinned meshes
 //! and again for morphed ones (both included),
-//! each again for meshes with vertex colours, and all of those again with the output passes. A compile error fails the build with the
+//! each again for meshes with vertex colours, all of those again with the output passes, and
+//! all again under shadow maps. A compile error fails the build with the
 //! compiler's own message, which names the file and line.
 
 use std::path::{Path, PathBuf};
@@ -109,12 +110,14 @@ fn run() -> Result<(), String> {
     // Each mesh stage once more per macro below, named `<stem>-<suffix>`, the variants so far
     // included: the vertex stages for skinned meshes (SKIN) and for morphed ones (MORPH); then
     // every stage for meshes with a colour per vertex (VERTEX_ALBEDO), and with the output
-    // passes' fragment outputs (OUTPUT_PASSES: normal, id, multisampled depth).
+    // passes' fragment outputs (OUTPUT_PASSES: normal, id, multisampled depth), and shadowed by
+    // shadow maps (SHADOWS).
     for (stages, suffix, mac) in [
         ("mesh.vert", "skin", "SKIN"),
         ("mesh.vert", "morph", "MORPH"),
         ("mesh", "rgb", "VERTEX_ALBEDO"),
         ("mesh", "passes", "OUTPUT_PASSES"),
+        ("mesh", "shadow", "SHADOWS"),
     ] {
         let more: Vec<Job> = (jobs.iter())
             .filter(|j| [j.source.file_name(), j.source.file_stem()].contains(&Some(stages.as_ref())))

@@ -67,6 +67,90 @@ layout(std140, binding = 0) uniform Draw {
     uvec4 objectIds;   // x: the object's index in the scene (the id pass)
 };
 
+#ifdef SHADOWS
+// Shadow maps (render/shadow.rs): each light's visibility at the point being lit, 0 to 1.
+// shade() takes a light's direct terms times it and leaves its ambient share whole.
+float lightVis[MAX_LIGHTS];
+#define DIRECT(c) ((c) * lightVis[i])
+// n.l as the Gooch blend sees it: a shadow moves a lit point's t to the terminator's.
+#define LIT_NL(x) ((x) > 0.0 ? (x) * lightVis[i] : (x))
+#else
+#define DIRECT(c) (c)
+#define LIT_NL(x) (x)
+#endif
+#if defined(SHADOWS) && !defined(VERTEX_STAGE)
+// PCF taps along a side of the shadow filter.
+layout(constant_id = 9) const int SHADOW_TAPS = 3;
+#define MAX_SHADOW_VIEWS 48
+// Every casting light's views, tiles of one depth atlas (standard Z, cleared to 1).
+layout(set = 1, binding = 0) uniform sampler2DShadow ShadowAtlas;
+layout(std140, set = 1, binding = 1) uniform ShadowViews {
+    mat4 shadowMatrix[MAX_SHADOW_VIEWS]; // camera-relative world -> the view's clip space
+    vec4 shadowTile[MAX_SHADOW_VIEWS];   // the view's tile in the atlas: xy origin, zw size
+    ivec4 shadowViews[MAX_LIGHTS];       // x: the light's first view; y: its views (0, 1, 6)
+    vec4 shadowTexel;                    // xy: one atlas texel, in texture coordinates;
+                                         // z: the receiver's slope bias, in its slopes (1)
+};
+
+// How much of light i reaches camera-relative point `pos`, whose screen derivatives are `dx`
+// and `dy`: SHADOW_TAPS^2 depth comparisons one texel apart, each the hardware's 2x2 filtered
+// one, kept within the view's tile. Each tap compares the depth of the receiver's own plane
+// at the tap (its depth gradient per texel, g, from the derivatives), less |g.x| + |g.y|,
+// which covers the 2x2 filter's texels one away (docs/shadows.md): a plane never shadows
+// itself. A point outside every view (no caster there) is lit, as is a surface edge-on to
+// the light. A point light's view is the cube face its direction falls in (+x, -x, +y, -y,
+// +z, -z, as scene/shadows.rs orders them).
+float visibility(int i, vec3 pos, vec3 dx, vec3 dy) {
+    int view = shadowViews[i].x;
+    int views = shadowViews[i].y;
+    if (views == 0) {
+        return 1.0;
+    }
+    if (views == 6) {
+        vec3 d = pos - lightVec[i].xyz;
+        vec3 a = abs(d);
+        view += a.x >= a.y && a.x >= a.z ? (d.x >= 0.0 ? 0 : 1) : a.y >= a.z ? (d.y >= 0.0 ? 2 : 3) : (d.z >= 0.0 ? 4 : 5);
+    }
+    mat4 m = shadowMatrix[view];
+    vec4 clip = m * vec4(pos, 1.0);
+    if (clip.w <= 0.0) {
+        return 1.0;
+    }
+    vec3 ndc = clip.xyz / clip.w;
+    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0 || ndc.z > 1.0) {
+        return 1.0;
+    }
+    // The receiver's plane in the map: texels and depth per pixel along x and y.
+    vec4 tile = shadowTile[view];
+    vec2 texels = 0.5 * tile.zw / shadowTexel.xy;
+    vec4 cx = m * vec4(dx, 0.0);
+    vec4 cy = m * vec4(dy, 0.0);
+    vec3 nx = (cx.xyz - ndc * cx.w) / clip.w;
+    vec3 ny = (cy.xyz - ndc * cy.w) / clip.w;
+    vec2 ux = nx.xy * texels;
+    vec2 uy = ny.xy * texels;
+    float det = ux.x * uy.y - ux.y * uy.x;
+    if (abs(det) < 1e-12) {
+        return 1.0;
+    }
+    vec2 g = vec2(nx.z * uy.y - ux.y * ny.z, ux.x * ny.z - nx.z * uy.x) / det;
+    float below = (abs(g.x) + abs(g.y)) * shadowTexel.z;
+    vec2 uv = tile.xy + (ndc.xy * 0.5 + 0.5) * tile.zw;
+    vec2 lo = tile.xy + 0.5 * shadowTexel.xy;
+    vec2 hi = tile.xy + tile.zw - 0.5 * shadowTexel.xy;
+    float sum = 0.0;
+    int r = SHADOW_TAPS / 2;
+    for (int y = -r; y <= r; ++y) {
+        for (int x = -r; x <= r; ++x) {
+            vec2 at = clamp(uv + vec2(x, y) * shadowTexel.xy, lo, hi);
+            float depth = ndc.z + dot(g, vec2(x, y)) * shadowTexel.z - below;
+            sum += textureLod(ShadowAtlas, vec3(at, depth), 0.0);
+        }
+    }
+    return sum / float(SHADOW_TAPS * SHADOW_TAPS);
+}
+#endif
+
 // normalize() of a zero vector is undefined (x * inversesqrt(0)); fall back to `fallback`.
 vec3 safeNormalize(vec3 v, vec3 fallback) {
     float len2 = dot(v, v);
@@ -141,24 +225,24 @@ vec3 shade(vec3 n, vec3 pos, vec3 tint) {
         vec3 cl = ATTENUATED ? lightColor[i].rgb * attenuation(i, toLight, l) : lightColor[i].rgb;
         float nl = dot(n, l);
         if (i == 0) {
-            goochT = (1.0 + nl) * 0.5;
+            goochT = (1.0 + LIT_NL(nl)) * 0.5;
         }
-        diffuse += cl * max(nl, 0.0);
+        diffuse += DIRECT(cl) * max(nl, 0.0);
         // No highlight on the side facing away from the light (r and h mean nothing there).
         if (nl > 0.0) {
             vec3 r = -l + 2.0 * nl * n;
             if (MODEL == MODEL_BLINN_PHONG) {
                 // e = -l (eye opposite the light) leaves h undefined: fall back to n.
                 vec3 h = safeNormalize(e + l, n);
-                highlight += cl * specPow(dot(h, n), p);
+                highlight += DIRECT(cl) * specPow(dot(h, n), p);
             } else if (MODEL == MODEL_LECTURE) {
-                lecture += 0.5 * specPow(dot(e, reflect(-l, n)), 32.0) * cl;
+                lecture += 0.5 * specPow(dot(e, reflect(-l, n)), 32.0) * DIRECT(cl);
             } else {
-                highlight += cl * specPow(dot(e, r), p);
+                highlight += DIRECT(cl) * specPow(dot(e, r), p);
             }
         }
         if (MODEL == MODEL_LECTURE) {
-            lecture += 0.1 * cl + max(nl, 0.0) * cl;
+            lecture += 0.1 * cl + max(nl, 0.0) * DIRECT(cl);
         }
     }
     if (MODEL == MODEL_LECTURE) {

@@ -40,3 +40,14 @@ flat VARYING vec3 PassNormal;
 #elif defined(OUTPUT_PASSES) && defined(VERTEX_COLOR)
 VARYING vec3 PassNormal;
 #endif
+#if defined(SHADOWS) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
+// Lit per face or per vertex under shadow maps: vecColor holds what no shadow takes (ambient,
+// emission), LightPart each light's direct share, which the fragment multiplies by that
+// light's visibility at its own point, ShadowPos (camera-relative).
+#ifdef FACE_DATA
+flat VARYING vec3 LightPart[MAX_LIGHTS];
+#else
+VARYING vec3 LightPart[MAX_LIGHTS];
+#endif
+VARYING vec3 ShadowPos;
+#endif

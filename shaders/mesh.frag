@@ -71,6 +71,13 @@ void main()
 {
 #if defined(FACE_DATA) || defined(VERTEX_COLOR)
     vec3 c = vecColor;
+#ifdef SHADOWS
+    vec3 shadowDx = dFdx(ShadowPos);
+    vec3 shadowDy = dFdy(ShadowPos);
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        c += visibility(i, ShadowPos, shadowDx, shadowDy) * LightPart[i];
+    }
+#endif
 #else
     // n = a n0 + b n1 + g n2, renormalised; a cancelled sum falls back to the geometric
     // normal turned toward the eye (the side being seen), and where the screen-space
@@ -78,6 +85,10 @@ void main()
     // here, in uniform control flow; the rest of the fallback only where a normal has
     // cancelled. (cross(dFdx, dFdy) alone faces away: framebuffer y runs down.)
     vec3 geometric = cross(dFdx(FragPos), dFdy(FragPos));
+#ifdef SHADOWS
+    vec3 fragDx = dFdx(FragPos);
+    vec3 fragDy = dFdy(FragPos);
+#endif
 #ifdef NORMAL_MAP
     vec3 mapped = texture(NormalMap, TexCoord).rgb; // sampled in uniform control flow too
 #endif
@@ -91,6 +102,11 @@ void main()
     }
 #ifdef NORMAL_MAP
     n = perturbed(n, Tangent, mapped);
+#endif
+#ifdef SHADOWS
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        lightVis[i] = visibility(i, FragPos, fragDx, fragDy);
+    }
 #endif
 #if defined(MATERIAL_MAPS)
     vec4 texel = texture(Texture0, TexCoord);
@@ -129,7 +145,7 @@ void main()
 #endif
     // The documented clamp: c above 1 (c_a + c_l > 1) saturates; UNORM stores [0, 1]. An
     // untextured face's colour arrives clamped (mesh.vert).
-#if defined(FACE_DATA) && !defined(TEXCOORDS)
+#if defined(FACE_DATA) && !defined(TEXCOORDS) && !defined(SHADOWS)
     vec3 rgb = c;
 #else
     vec3 rgb = RAW_OUTPUT ? c : clamp(c, 0.0, 1.0);

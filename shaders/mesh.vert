@@ -57,6 +57,26 @@ vec3 octDecode(vec2 e) {
     return v; // normalised below, with the transform
 }
 
+#if defined(SHADOWS) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
+// vecColor and LightPart (mesh-varyings.glsl) at point `pos`: shade() with every light
+// shadowed, then each light's share as what lighting it alone adds (shade() is affine in
+// each visibility).
+void splitByLight(vec3 n, vec3 pos, vec3 tint) {
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        lightVis[i] = 0.0;
+    }
+    vecColor = shade(n, pos, tint);
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+        LightPart[i] = vec3(0.0);
+    }
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        lightVis[i] = 1.0;
+        LightPart[i] = shade(n, pos, tint) - vecColor;
+        lightVis[i] = 0.0;
+    }
+}
+#endif
+
 void main()
 {
 #ifdef SKIN
@@ -109,15 +129,23 @@ void main()
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
     vecColor = shade(n, faceCentre, tint);
+#ifdef SHADOWS
+    splitByLight(n, faceCentre, tint);
+#endif
 #ifndef TEXCOORDS
     vecColor += emissive.rgb;
     // One colour for the whole face: the documented clamp (see mesh.frag) once per face here
     // rather than once per fragment there. (Not where a texture multiplies it: clamp(c)·t is
     // not clamp(c·t); nor for Gouraud, whose colour is interpolated between clamps.)
+#ifndef SHADOWS
     vecColor = RAW_OUTPUT ? vecColor : clamp(vecColor, 0.0, 1.0);
+#endif
 #endif
 #elif defined(VERTEX_COLOR)
     vecColor = shade(n, world.xyz, tint);
+#ifdef SHADOWS
+    splitByLight(n, world.xyz, tint);
+#endif
 #else
     FragPos = world.xyz;
     Normal = n;
@@ -134,6 +162,9 @@ void main()
 #endif
 #if defined(OUTPUT_PASSES) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
     PassNormal = n;
+#endif
+#if defined(SHADOWS) && (defined(FACE_DATA) || defined(VERTEX_COLOR))
+    ShadowPos = world.xyz;
 #endif
     gl_Position = viewProj * world;
 }

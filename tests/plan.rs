@@ -42,6 +42,7 @@ fn built_as_planned(what: &str, scene: &Scene, options: PrepareOptions) -> ashad
     let mut r = renderer();
     let plan = r.plan(scene, options).unwrap_or_else(|e| panic!("{what}: {e}"));
     let before = counts(&r);
+    let shadowed = plan.shadows.is_some() as usize;
     let prepared = r.prepare_plan(&plan).unwrap();
     r.draw_with(&prepared, options.draw).unwrap();
     let after = counts(&r);
@@ -51,9 +52,9 @@ fn built_as_planned(what: &str, scene: &Scene, options: PrepareOptions) -> ashad
         plan.count(Kind::Image),
         plan.pipelines.len(),
         plan.shader_modules.len(),
-        1, // the render pass
-        1, // the frame slot's framebuffer
-        1, // the descriptor pool
+        1 + shadowed,     // the render pass, and the shadow pass
+        1 + 2 * shadowed, // the frame slot's framebuffer, and each slot's shadow atlas's
+        1,                // the descriptor pool
         plan.descriptor_sets(),
         plan.samplers,
         plan.upload_submissions + 1, // the frame's own submission
@@ -224,6 +225,63 @@ fn what_a_render_creates_is_its_plan_kind_by_kind() {
         .filter(|r| r.what.starts_with("morph weights"))
         .collect();
     assert!(weights.len() == 2 && weights.iter().all(|r| r.bytes == 256), "{plan}");
+
+    // Shadow maps: per frame slot an atlas of the light's one view and its block, one
+    // depth-only pipeline for the casters' one vertex stride, the shadow set and its
+    // comparison sampler; the same scene without them builds none of it.
+    let mut shadowed = with_object(phong(sphere.clone()), MeshSource::Plane, 0.0);
+    shadowed.objects[1].transform = glam::DMat4::from_translation(glam::DVec3::new(0.0, -1.2, 0.0))
+        * glam::DMat4::from_scale(glam::DVec3::splat(2.0));
+    shadowed.shadows = Some(ashade::scene::Shadows {
+        resolution: 256,
+        ..Default::default()
+    });
+    let plan = built_as_planned("shadowed", &shadowed, PrepareOptions::default());
+    let shadow = plan.shadows.as_ref().expect("a shadow plan");
+    assert_eq!((shadow.views, shadow.atlas()), (1, (256, 256)), "{plan}");
+    let atlases: Vec<_> = (plan.uploads.iter())
+        .filter(|r| r.what.starts_with("shadow atlas"))
+        .collect();
+    assert!(
+        atlases.len() == 2 && atlases.iter().all(|r| r.bytes == 256 * 256 * 4),
+        "{plan}"
+    );
+    let depth_only: Vec<_> = (plan.pipelines.iter())
+        .filter(|p| p.name.starts_with("shadow pass"))
+        .collect();
+    assert_eq!(depth_only.len(), 1, "{plan}");
+    assert!(
+        plan.pipelines
+            .iter()
+            .filter(|p| !p.name.starts_with("shadow pass"))
+            .all(|p| p.name.contains("shadow maps")),
+        "{plan}"
+    );
+    assert_eq!(plan.descriptor_sets_per_slot, 2 + 1, "{plan}");
+    shadowed.shadows = None;
+    let plain = built_as_planned("unshadowed", &shadowed, PrepareOptions::default());
+    assert!(
+        plain.shadows.is_none() && !plain.to_string().contains("shadow"),
+        "{plain}"
+    );
+    // A point light: six views, tiled 3 × 2.
+    let mut point = shadowed.clone();
+    point.lights = vec![ashade::scene::Light::Point {
+        position: glam::DVec3::new(1.0, 2.0, 1.0),
+        color: [0.8; 3],
+        falloff: ashade::scene::Falloff::None,
+    }];
+    point.shadows = Some(ashade::scene::Shadows {
+        resolution: 128,
+        ..Default::default()
+    });
+    let plan = built_as_planned("point-shadowed", &point, PrepareOptions::default());
+    let shadow = plan.shadows.as_ref().expect("a shadow plan");
+    assert_eq!(
+        (shadow.views, shadow.grid, shadow.atlas()),
+        (6, (3, 2), (384, 256)),
+        "{plan}"
+    );
 
     // Lit per vertex, the map is not drawn: nothing is built for it.
     let mut gouraud = bumpy.clone();

@@ -13,7 +13,11 @@
 //! - `extremes.<n>-<what>.1x`: the cases of shared/extremes.md that have a reference image;
 //! - `gltf.<material|gooch>.sphere.<camera>.1x`: a built-in GLB (assets/conform) through the
 //!   glTF path: its metallic-roughness material mapped, its spot and distant lights, and its
-//!   perspective or orthographic camera.
+//!   perspective or orthographic camera;
+//! - `shadows.<light>.<mode>.1x`: shadow maps against the reference's exact shadow rays, a
+//!   sphere (or a torus) over a plane under each light kind and a grazing one (`shadows`):
+//!   within the band of a shadow edge the map's texels allow, a pixel may lie anywhere
+//!   between its shadowed and its lit colour; elsewhere the tolerance above holds.
 //!
 //! Tolerances, and the Vulkan rules they rest on ([`Tolerance`], docs/conformance.md):
 //! - 4/255 per channel: ±1 from float → UNORM rounding (either way is allowed), ±1 from f32
@@ -26,6 +30,7 @@
 //! - FLIP mean ≤ 0.01: a correct render measures about 0.001 and every shading mutation
 //!   tried gives more than 0.02.
 
+pub mod shadows;
 mod spot;
 
 use std::time::{Duration, Instant};
@@ -140,6 +145,10 @@ enum Spec {
         preset: Option<Preset>,
         camera: &'static str,
     },
+    Shadow {
+        case: shadows::ShadowCase,
+        preset: Preset,
+    },
 }
 
 /// One conformance case.
@@ -204,7 +213,23 @@ pub fn cases() -> Vec<Case> {
             spec: Spec::Gltf { preset, camera },
         });
     }
+    for (name, case, preset) in shadows::cases() {
+        out.push(Case {
+            name,
+            spec: Spec::Shadow { case, preset },
+        });
+    }
     out
+}
+
+/// The shadow settings of the `shadows.*` cases: coarse maps, the hardware's 2 × 2 filter
+/// alone (the narrowest band, so a map one texel off fails), every light casting.
+pub fn case_shadows() -> crate::scene::Shadows {
+    crate::scene::Shadows {
+        resolution: shadows::CASE_RESOLUTION,
+        kernel: 1,
+        ..Default::default()
+    }
 }
 
 /// The built-in GLB of the `gltf.*` cases: the canonical sphere (24 stacks) with a mapped
@@ -279,6 +304,7 @@ impl Case {
             Spec::Msaa { .. } => None,
             Spec::Extreme(e) => Some(extreme_scene(*e)?),
             Spec::Gltf { preset, camera } => Some(gltf_scene(*preset, camera)?),
+            Spec::Shadow { case, preset } => Some(shadows::scene(*case, *preset, case_shadows())?),
         };
         // Silhouettes wider than 1 px need the wideLines feature.
         let widest = r.device().max_line_width();
@@ -438,7 +464,11 @@ fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
     let leeway = EdgeLeeway {
         alternatives: &alternatives,
     };
-    let mut outcome = judge(&actual, &expected, Some(leeway), IMAGE_TOLERANCE);
+    let mut outcome = match &reference.shadows {
+        None => judge(&actual, &expected, Some(leeway), IMAGE_TOLERANCE),
+        Some(bands) => judge_shadowed(&actual, &expected, leeway, bands, s.output, IMAGE_TOLERANCE),
+    };
+    let in_band = |i: usize| reference.shadows.as_ref().is_some_and(|b| b.band[i]);
     if s.output != OutputFormat::Float {
         // Interior: covered, no edge in doubt, and within the per-pixel threshold (a pixel
         // matched only through the position deviation, where a line ends a pixel off, is that
@@ -450,6 +480,7 @@ fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
                 let (a, e) = (actual.get_pixel(x, y), expected.get_pixel(x, y));
                 reference.strict.covered[i]
                     && reference.alternatives[i].is_empty()
+                    && !in_band(i)
                     && (0..3).all(|c| a[c].abs_diff(e[c]) <= t)
             })
             .collect();
@@ -581,6 +612,58 @@ fn judge(actual: &RgbImage, expected: &RgbImage, leeway: Option<EdgeLeeway<'_>>,
             cmp.failed, t.threshold, t.deviation, stats.flip_mean
         ),
         images: (!pass).then(|| [expected.clone(), actual.clone(), cmp.difference]),
+        time: Duration::ZERO,
+        bias_margin: None,
+    }
+}
+
+/// [`judge`] for a shadowed image: a pixel within the band of a shadow edge passes when each
+/// channel lies between the reference's shadowed and lit colours there (± the threshold);
+/// FLIP is taken with the band's expected pixels set to the actual ones.
+pub fn judge_shadowed(
+    actual: &RgbImage,
+    expected: &RgbImage,
+    leeway: EdgeLeeway<'_>,
+    bands: &crate::reference::ShadowBands,
+    format: OutputFormat,
+    t: Tolerance,
+) -> Outcome {
+    let cmp = threshold_compare_at_edges(actual, expected, Some(leeway), t.threshold, t.deviation);
+    let w = actual.width();
+    let (mut failed, mut band_px) = (0, 0);
+    let mut difference = cmp.difference.clone();
+    let mut neutral = expected.clone();
+    for (i, &band) in bands.band.iter().enumerate() {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let a = actual.get_pixel(x, y);
+        let ok = match band {
+            true => {
+                band_px += 1;
+                neutral.put_pixel(x, y, *a);
+                let (lo, hi) = (encode(bands.shadowed[i], format), encode(bands.lit[i], format));
+                (0..3).all(|c| {
+                    let (l, h) = (lo[c].min(hi[c]), lo[c].max(hi[c]));
+                    a[c].saturating_add(t.threshold) >= l && a[c] <= h.saturating_add(t.threshold)
+                })
+            }
+            false => *difference.get_pixel(x, y) != image::Rgb([255, 0, 0]),
+        };
+        if !ok {
+            difference.put_pixel(x, y, image::Rgb([255, 0, 0]));
+        } else if band {
+            difference.put_pixel(x, y, image::Rgb([a[0] / 3, a[1] / 3, a[2] / 3]));
+        }
+        failed += !ok as usize;
+    }
+    let flip = image_error_stats(actual, &neutral).flip_mean;
+    let pass = failed == 0 && flip <= t.flip;
+    Outcome {
+        status: if pass { Status::Pass } else { Status::Fail },
+        detail: format!(
+            "{failed} px beyond {}/255 within {} px; {band_px} px within {:.1} texels of a shadow edge; {} px in exact shadow; FLIP {flip:.4}",
+            t.threshold, t.deviation, bands.reach, bands.in_shadow
+        ),
+        images: (!pass).then(|| [expected.clone(), actual.clone(), difference]),
         time: Duration::ZERO,
         bias_margin: None,
     }

@@ -31,6 +31,22 @@ struct SceneFile {
     light: Vec<LightFile>,
     #[serde(default)]
     object: Vec<ObjectFile>,
+    shadows: Option<ShadowsFile>,
+}
+
+/// `shadows = true`, or `[shadows]` with `map` (texels a side) and `kernel` (PCF taps a side).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ShadowsFile {
+    On(bool),
+    Table(ShadowsTable),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShadowsTable {
+    map: Option<u32>,
+    kernel: Option<u32>,
 }
 
 #[derive(Deserialize, Default)]
@@ -66,12 +82,14 @@ enum LightFile {
     Directional {
         direction: [f64; 3],
         color: Option<[f32; 3]>,
+        cast_shadows: Option<bool>,
     },
     Point {
         position: [f64; 3],
         color: Option<[f32; 3]>,
         falloff: Option<FalloffFile>,
         range: Option<f64>,
+        cast_shadows: Option<bool>,
     },
     Spot {
         position: [f64; 3],
@@ -81,7 +99,18 @@ enum LightFile {
         color: Option<[f32; 3]>,
         falloff: Option<FalloffFile>,
         range: Option<f64>,
+        cast_shadows: Option<bool>,
     },
+}
+
+impl LightFile {
+    fn cast_shadows(&self) -> Option<bool> {
+        match self {
+            LightFile::Directional { cast_shadows, .. }
+            | LightFile::Point { cast_shadows, .. }
+            | LightFile::Spot { cast_shadows, .. } => *cast_shadows,
+        }
+    }
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -200,6 +229,7 @@ pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
     if !file.light.is_empty() {
         scene.lights = l.lights(&file.light)?;
     }
+    scene.shadows = shadows(&file);
     // Objects naming the same mesh share one copy (uploaded once).
     let mut meshes: Vec<(MeshSource, Arc<mesh::Mesh>, Option<mesh::ObjMaterial>)> = Vec::new();
     let asked_mode = file.mode.is_some().then_some(scene_mode);
@@ -219,6 +249,26 @@ pub(crate) fn load(path: &Path, policy: &PathPolicy) -> Result<Scene> {
         e => e,
     })?;
     Ok(scene)
+}
+
+/// The file's shadows: on with `shadows = true` or a `[shadows]` table, every light casting
+/// unless it says `cast_shadows = false`; without either, on for the lights that say
+/// `cast_shadows = true`; off with `shadows = false`.
+fn shadows(file: &SceneFile) -> Option<crate::scene::Shadows> {
+    let says = |k: usize| file.light.get(k).and_then(LightFile::cast_shadows);
+    let mut s = crate::scene::Shadows::default();
+    let all = match &file.shadows {
+        Some(ShadowsFile::On(false)) => return None,
+        Some(ShadowsFile::On(true)) => true,
+        Some(ShadowsFile::Table(t)) => {
+            s.resolution = t.map.unwrap_or(s.resolution);
+            s.kernel = t.kernel.unwrap_or(s.kernel);
+            true
+        }
+        None => false,
+    };
+    s.casters = (0..8).filter(|&k| says(k).unwrap_or(all)).fold(0, |m, k| m | 1 << k);
+    (all || s.casters != 0).then_some(s)
 }
 
 /// One scene file being read: its path, text (for line and column) and path policy.
@@ -304,7 +354,7 @@ impl Loader<'_> {
             .iter()
             .enumerate()
             .map(|(k, one)| match one {
-                LightFile::Directional { direction, color } => Ok(Light::Directional {
+                LightFile::Directional { direction, color, .. } => Ok(Light::Directional {
                     direction: unit(k, direction)?,
                     color: color.unwrap_or([0.8; 3]),
                 }),
@@ -313,6 +363,7 @@ impl Loader<'_> {
                     color,
                     falloff,
                     range,
+                    ..
                 } => Ok(Light::Point {
                     position: v3(*position),
                     color: color.unwrap_or([0.8; 3]),
@@ -326,6 +377,7 @@ impl Loader<'_> {
                     color,
                     falloff,
                     range,
+                    ..
                 } => Ok(Light::Spot {
                     position: v3(*position),
                     direction: unit(k, direction)?,

@@ -20,12 +20,12 @@ mod geometry;
 mod raster;
 
 pub use exact::{exact, exact_supersampled, exact_surface, Implicit};
-pub use raster::{rasterize, rasterize_with_margin, MarginImage};
+pub use raster::{rasterize, rasterize_with_margin, MarginImage, ShadowBands};
 
 use glam::{DMat3, DVec2, DVec3, DVec4};
 
 use crate::mesh::Mesh;
-use crate::scene::{Object, Scene, Texture};
+use crate::scene::{shadows::casts_shadow, Object, Scene, Texture, MAX_LIGHTS};
 use crate::shading::{Interpolation, Model};
 
 /// Where a ray met a mesh.
@@ -42,36 +42,94 @@ pub struct Hit {
 /// The nearest triangle of `mesh` (placed in the world by `object_to_world`) hit by the ray
 /// from `origin` along unit `dir` (world space), by Möller–Trumbore in f64.
 pub fn ray_cast(mesh: &Mesh, object_to_world: &glam::DMat4, origin: DVec3, dir: DVec3) -> Option<Hit> {
-    let mut best: Option<Hit> = None;
+    hits(mesh, object_to_world, origin, dir).min_by(|a, b| a.distance.total_cmp(&b.distance))
+}
+
+/// Every triangle of `mesh` the ray meets ahead of `origin` (distance > 0).
+fn hits<'a>(
+    mesh: &'a Mesh,
+    object_to_world: &'a glam::DMat4,
+    origin: DVec3,
+    dir: DVec3,
+) -> impl Iterator<Item = Hit> + 'a {
     let world = |i: usize| object_to_world.transform_point3(mesh.position(i));
-    for t in 0..mesh.triangle_count() {
+    (0..mesh.triangle_count()).filter_map(move |t| {
         let [a, b, c] = mesh.triangle(t).map(world);
         let (e1, e2) = (b - a, c - a);
         let p = dir.cross(e2);
         let det = e1.dot(p);
         if det.abs() < 1e-300 {
-            continue;
+            return None;
         }
         let s = origin - a;
         let u = s.dot(p) / det;
         if !(0.0..=1.0).contains(&u) {
-            continue;
+            return None;
         }
         let q = s.cross(e1);
         let v = dir.dot(q) / det;
         if v < 0.0 || u + v > 1.0 {
-            continue;
+            return None;
         }
         let distance = e2.dot(q) / det;
-        if distance > 0.0 && best.is_none_or(|h| distance < h.distance) {
-            best = Some(Hit {
-                triangle: t,
-                distance,
-                bary: [1.0 - u - v, u, v],
-            });
-        }
+        (distance > 0.0).then_some(Hit {
+            triangle: t,
+            distance,
+            bary: [1.0 - u - v, u, v],
+        })
+    })
+}
+
+/// The objects that cast shadows in a scene, each with a bounding sphere in the world that a
+/// shadow ray must pass through to be blocked by it.
+pub struct Casters<'a> {
+    scene: &'a Scene,
+    spheres: Vec<(&'a Object, DVec3, f64)>,
+}
+
+impl<'a> Casters<'a> {
+    /// The casters of `scene` (none without shadows).
+    pub fn of(scene: &'a Scene) -> Casters<'a> {
+        let spheres = (scene.objects.iter())
+            .filter(|o| scene.shadows.is_some() && casts_shadow(o))
+            .map(|o| {
+                let (lo, hi) = o.mesh.bounds();
+                let centre = (lo + hi) * 0.5;
+                let world = o.transform.transform_point3(centre);
+                let m = glam::DMat3::from_mat4(o.transform);
+                let stretch = [m.x_axis, m.y_axis, m.z_axis]
+                    .map(|a| a.length())
+                    .into_iter()
+                    .fold(0.0, f64::max);
+                (o, world, (hi - centre).length() * stretch * (1.0 + 1e-9))
+            })
+            .collect();
+        Casters { scene, spheres }
     }
-    best
+
+    /// Per light, how much of it reaches world point `p`: 0 where a casting object lies
+    /// between the point and a casting light (ahead of the point by more than its own
+    /// rounding, short of a point or spot light's position), else 1. Lights that cast no
+    /// shadow, and every light of a scene without shadows, reach every point.
+    pub fn visibility(&self, p: DVec3) -> [f64; MAX_LIGHTS] {
+        let mut vis = [1.0; MAX_LIGHTS];
+        let Some(shadows) = self.scene.shadows else { return vis };
+        let t_min = 1e-9 * (1.0 + p.length() * 1e-3);
+        for (i, light) in self.scene.lights.iter().enumerate().filter(|(i, _)| shadows.casts(*i)) {
+            let dir = light.toward(p);
+            let reach = light.position().map_or(f64::INFINITY, |q| (q - p).length() - t_min);
+            let blocked = self.spheres.iter().any(|&(o, centre, radius)| {
+                // The ray's closest approach to the sphere's centre, ahead of the point.
+                let along = (centre - p).dot(dir).max(0.0);
+                let passes = (p + dir * along - centre).length_squared() <= radius * radius;
+                passes && hits(&o.mesh, &o.transform, p, dir).any(|h| h.distance > t_min && h.distance < reach)
+            });
+            if blocked {
+                vis[i] = 0.0;
+            }
+        }
+        vis
+    }
 }
 
 /// Toward the eye from world point `p` (not normalised): to the eye point of a perspective
@@ -87,6 +145,21 @@ fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
 /// c_r, is multiplied by it; a glTF metal's highlight colour scales with it too): the f64 twin of `shade()` in shaders/common.glsl (Gooch blends
 /// by the first light and adds every light's highlight).
 pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, tint: DVec3) -> DVec3 {
+    shade_shadowed(scene, object, model, n, p, tint, &[1.0; MAX_LIGHTS])
+}
+
+/// [`shade`] with light i's direct terms times `vis[i]`, its visibility: a shadow leaves the
+/// ambient term, the lecture's 0.1 c_l, and in Gooch moves a lit point's blend to the
+/// terminator's (n · l taken as vis n · l where positive), as shaders/common.glsl does.
+pub fn shade_shadowed(
+    scene: &Scene,
+    object: &Object,
+    model: Model,
+    n: DVec3,
+    p: DVec3,
+    tint: DVec3,
+    vis: &[f64; MAX_LIGHTS],
+) -> DVec3 {
     let m = &object.material;
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
     let surface = Surface {
@@ -95,6 +168,7 @@ pub fn shade(scene: &Scene, object: &Object, model: Model, n: DVec3, p: DVec3, t
         p: m.shininess as f64,
         ao: 1.0,
         tint,
+        vis: *vis,
     };
     shade_surface(scene, object, model, n, p, &surface)
 }
@@ -112,6 +186,8 @@ pub struct Surface {
     pub ao: f64,
     /// Multiplies the lecture's shader (a vertex colour).
     pub tint: DVec3,
+    /// Per light, how much of it reaches the point (see [`shade_shadowed`]).
+    pub vis: [f64; MAX_LIGHTS],
 }
 
 /// [`shade`] for a surface given point by point (a glTF material's maps).
@@ -128,20 +204,22 @@ pub fn shade_surface(scene: &Scene, object: &Object, model: Model, n: DVec3, p: 
         let cl = v3(light.color()) * light.attenuation(p);
         let l = light.toward(p).try_normalize().unwrap_or(n);
         let nl = n.dot(l);
+        let v = s.vis.get(i).copied().unwrap_or(1.0);
         if i == 0 {
-            gooch_t = (1.0 + nl) * 0.5;
+            gooch_t = (1.0 + if nl > 0.0 { v * nl } else { nl }) * 0.5;
         }
-        diffuse += cl * nl.max(0.0);
+        let direct = cl * v;
+        diffuse += direct * nl.max(0.0);
         let spec = |x: f64, power: f64| if x > 0.0 { x.powf(power) } else { 0.0 };
         if nl > 0.0 {
             let r = -l + 2.0 * nl * n;
             match model {
-                Model::BlinnPhong => highlight += cl * spec((e + l).try_normalize().unwrap_or(n).dot(n), pw),
-                Model::Lecture => lecture += 0.5 * spec(e.dot(r), 32.0) * cl,
-                _ => highlight += cl * spec(e.dot(r), pw),
+                Model::BlinnPhong => highlight += direct * spec((e + l).try_normalize().unwrap_or(n).dot(n), pw),
+                Model::Lecture => lecture += 0.5 * spec(e.dot(r), 32.0) * direct,
+                _ => highlight += direct * spec(e.dot(r), pw),
             }
         }
-        lecture += 0.1 * cl + nl.max(0.0) * cl;
+        lecture += 0.1 * cl + nl.max(0.0) * direct;
     }
     let lambert = cr * (ca + diffuse);
     match model {
@@ -229,8 +307,24 @@ pub fn shade_hit(scene: &Scene, object: &Object, hit: &Hit) -> DVec3 {
 }
 
 /// The colour `object`'s shading mode gives the point of `triangle` with barycentric weights
-/// `bary` (perspective-correct), clamped to [0, 1].
+/// `bary` (perspective-correct), clamped to [0, 1], its shadows traced to every light.
 pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f64; 3]) -> DVec3 {
+    shade_fragment_lit(scene, object, triangle, bary, Lit::Traced(&Casters::of(scene)))
+}
+
+/// How a shaded point learns how much of each light reaches it.
+#[derive(Clone, Copy)]
+pub enum Lit<'a> {
+    /// A shadow ray to each casting light, against these casters.
+    Traced(&'a Casters<'a>),
+    /// Every casting light's visibility this (0: all in shadow, 1: all lit).
+    Forced(f64),
+}
+
+/// [`shade_fragment`], the visibility at the point as `lit` says. Every mode takes it at the
+/// fragment's own point: a face or vertex mode's colour is lit per face or per vertex, and
+/// each light's share of it is then multiplied by the light's visibility at the fragment.
+pub fn shade_fragment_lit(scene: &Scene, object: &Object, triangle: usize, bary: [f64; 3], lit: Lit) -> DVec3 {
     let hit = Hit {
         triangle,
         distance: 0.0,
@@ -250,6 +344,13 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
     let v3 = |c: [f32; 3]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
     // The vertex colour of vertex i, 1 where the mesh has none.
     let tint = |i: usize| mesh.colors.as_ref().map_or(DVec3::ONE, |c| v3(c[i]));
+    let at: DVec3 = corners.iter().zip(hit.bary).map(|(&i, w)| w * point(i)).sum();
+    let vis = match (lit, scene.shadows) {
+        (_, None) => [1.0; MAX_LIGHTS],
+        (Lit::Traced(casters), Some(_)) => casters.visibility(at),
+        (Lit::Forced(v), Some(s)) => std::array::from_fn(|i| if s.casts(i) { v } else { 1.0 }),
+    };
+    let shade = |scene, object, model, n, p, tint| shade_shadowed(scene, object, model, n, p, tint, &vis);
     let mut c = match object.shading.interpolation {
         Interpolation::Face => {
             let [a, b, c] = geometry::corners(mesh, hit.triangle);
@@ -301,7 +402,11 @@ pub fn shade_fragment(scene: &Scene, object: &Object, triangle: usize, bary: [f6
             if let (true, Some(maps), Some(t)) = (object.material_mapped(), &material.maps, &material.texture) {
                 let uv = texcoord(mesh, corners, hit.bary);
                 let base = v3(maps.base) * filtered(t, uv).truncate() * colour;
-                let c = shade_surface(scene, object, model, n, p, &mapped_surface(base, maps, uv));
+                let surface = Surface {
+                    vis,
+                    ..mapped_surface(base, maps, uv)
+                };
+                let c = shade_surface(scene, object, model, n, p, &surface);
                 let glow = v3(material.emissive) * filtered(&maps.emissive, uv).truncate();
                 return (c + glow).clamp(DVec3::ZERO, DVec3::ONE);
             }
@@ -331,6 +436,7 @@ fn mapped_surface(base: DVec3, maps: &crate::scene::MaterialMaps, uv: DVec2) -> 
         p: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 1e4),
         ao: filtered(&maps.occlusion, uv).x,
         tint: DVec3::ONE,
+        vis: [1.0; MAX_LIGHTS],
     }
 }
 

@@ -16,7 +16,7 @@
 use glam::{DVec3, DVec4};
 
 use super::geometry::{corners, edges, face_normal, View};
-use super::{shade_fragment, RefImage};
+use super::{shade_fragment_lit, Casters, Lit, RefImage};
 use crate::scene::Scene;
 use crate::shading::Interpolation;
 
@@ -168,6 +168,28 @@ pub struct MarginImage {
     /// candidate and the walk goes on behind it; it stops at the first fragment covered by
     /// more than the margin, or else reaches the background. Empty where nothing is in doubt.
     pub alternatives: Vec<Vec<DVec3>>,
+    /// Where the scene has shadows: the band around each shadow edge a shadow map may move
+    /// it within, and the colours between which a pixel there may lie.
+    pub shadows: Option<ShadowBands>,
+}
+
+/// The tolerance of a shadowed image (docs/shadows.md): a shadow map moves a shadow's edge by
+/// up to its filter's reach in texels of the map. Within that band of an edge of the exact
+/// shadow a pixel may show anything between its colour fully shadowed and fully lit;
+/// outside it, what the strict image shows.
+#[derive(Clone, Debug)]
+pub struct ShadowBands {
+    /// Per pixel: within the band of an edge of the exact shadow.
+    pub band: Vec<bool>,
+    /// Per pixel: its colour with every casting light's visibility 0 (the strict colour
+    /// where nothing covers it).
+    pub shadowed: Vec<DVec3>,
+    /// Per pixel: its colour with every casting light's visibility 1.
+    pub lit: Vec<DVec3>,
+    /// The band's half-width in the maps, texels.
+    pub reach: f64,
+    /// Pixels a casting light does not reach (by the exact shadow rays).
+    pub in_shadow: usize,
 }
 
 /// Every fragment of `object`'s triangles, in index order, as (pixel, depth, triangle, corner
@@ -244,6 +266,8 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
     let (w, h) = scene.size;
     let n = w as usize * h as usize;
     let view = View::new(&scene.camera, w, h);
+    let casters = Casters::of(scene);
+    let shade_fragment = |scene, object, t, b| shade_fragment_lit(scene, object, t, b, Lit::Traced(&casters));
     type Winner = Option<(usize, usize, [f64; 3])>;
     let (mut depth, mut frag): (Vec<f64>, Vec<Winner>) = (vec![0.0; n], vec![None; n]);
     // Every fragment of every pixel with an edge within the margin somewhere in its stack.
@@ -287,6 +311,7 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
             }
         });
     }
+    let shadows = scene.shadows.map(|_| shadow_bands(scene, &frag, &color, &casters));
     draw_silhouettes(scene, &view, &depth, &mut color);
     let alternatives = stacks
         .into_iter()
@@ -318,6 +343,101 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
             covered,
         },
         alternatives,
+        shadows,
+    }
+}
+
+/// The shadow bands of the opaque fragments `frag` (see [`ShadowBands`]): a pixel is in the
+/// band when, in some light view's map, its point lies within the filter's reach
+/// ([`crate::scene::Shadows::reach`]) of a point where the exact shadow changes. Those points are found between neighbouring pixels reached by different
+/// lights, by bisecting the segment between their points with shadow rays.
+fn shadow_bands(
+    scene: &Scene,
+    frag: &[Option<(usize, usize, [f64; 3])>],
+    strict: &[DVec3],
+    casters: &Casters,
+) -> ShadowBands {
+    use std::collections::HashMap;
+    let (w, h) = (scene.size.0 as usize, scene.size.1 as usize);
+    let settings = scene.shadows.unwrap_or_default();
+    let views = settings.views(scene);
+    let res = settings.resolution as f64;
+    let reach = settings.reach();
+    let lights = |p: DVec3| {
+        let vis = casters.visibility(p);
+        (0..8).filter(|&l| vis[l] >= 0.5).fold(0u8, |m, l| m | 1 << l)
+    };
+    // Where world point p lies in each view that holds it, in texels.
+    let in_views = |p: DVec3| -> Vec<(usize, f64, f64)> {
+        let mut out = Vec::new();
+        for (j, v) in views.iter().enumerate() {
+            let clip = v.view_proj * p.extend(1.0);
+            let ndc = clip.truncate() / clip.w;
+            if clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z) {
+                out.push((j, (ndc.x * 0.5 + 0.5) * res, (ndc.y * 0.5 + 0.5) * res));
+            }
+        }
+        out
+    };
+    // Per pixel: its point, and the lights that reach it.
+    let mut mask = vec![u8::MAX; w * h];
+    let mut point = vec![DVec3::ZERO; w * h];
+    let (mut shadowed, mut lit) = (strict.to_vec(), strict.to_vec());
+    let mut in_shadow = 0;
+    for (i, f) in frag.iter().enumerate() {
+        let Some((k, t, bary)) = *f else { continue };
+        let object = &scene.objects[k];
+        let [a, b, c] = corners(&object.mesh, t).map(|q| object.transform.transform_point3(q));
+        point[i] = a * bary[0] + b * bary[1] + c * bary[2];
+        mask[i] = lights(point[i]);
+        in_shadow += (mask[i] != u8::MAX) as usize;
+        shadowed[i] = shade_fragment_lit(scene, object, t, bary, Lit::Forced(0.0));
+        lit[i] = shade_fragment_lit(scene, object, t, bary, Lit::Forced(1.0));
+    }
+    // The points of the edges, by view and cell of `reach` texels.
+    let cell = |x: f64| (x / reach).floor() as i64;
+    let mut edges: HashMap<(usize, i64, i64), Vec<(f64, f64)>> = HashMap::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let next = [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)];
+            for j in next.into_iter().flatten() {
+                if frag[i].is_some() && frag[j].is_some() && mask[i] != mask[j] {
+                    // The change between the two points, to 1/256 of their distance.
+                    let (mut near, mut far) = (point[i], point[j]);
+                    for _ in 0..8 {
+                        let mid = (near + far) * 0.5;
+                        match lights(mid) == mask[i] {
+                            true => near = mid,
+                            false => far = mid,
+                        }
+                    }
+                    for p in [near, far] {
+                        for (v, tx, ty) in in_views(p) {
+                            edges.entry((v, cell(tx), cell(ty))).or_default().push((tx, ty));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let near_edge = |&(v, tx, ty): &(usize, f64, f64)| {
+        (-1..=1).any(|dy| {
+            (-1..=1).any(|dx| {
+                (edges.get(&(v, cell(tx) + dx, cell(ty) + dy)))
+                    .is_some_and(|e| e.iter().any(|&(ex, ey)| (ex - tx).abs().max((ey - ty).abs()) <= reach))
+            })
+        })
+    };
+    let band: Vec<bool> = (0..w * h)
+        .map(|i| frag[i].is_some() && in_views(point[i]).iter().any(near_edge))
+        .collect();
+    ShadowBands {
+        band,
+        shadowed,
+        lit,
+        reach,
+        in_shadow,
     }
 }
 

@@ -30,10 +30,34 @@ pub(super) struct PipelineCache {
     /// rather than one with unwritten bindings, which crash lavapipe (Mesa 22.3).
     /// Created at first use, so a scene builds only the layouts it draws with.
     layouts: HashMap<usize, (PipelineLayout, DescriptorSetLayout)>,
+    /// The shadow pass's objects, created with the first shadowed scene: the frame's shadow
+    /// set (set 1: the atlas and the light views), the depth-only pass, the layout of its
+    /// pipelines (push constants alone) and the atlas's comparison sampler.
+    shadow: Option<ShadowObjects>,
     /// Pipelines created so far.
     created: usize,
     device: Arc<Device>,
 }
+
+/// See [`PipelineCache::shadow`].
+pub(super) struct ShadowObjects {
+    pub(super) set: DescriptorSetLayout,
+    pub(super) pass: RenderPass,
+    pub(super) layout: PipelineLayout,
+    pub(super) sampler: Sampler,
+}
+
+/// The key the shadow pass's pipelines are kept under: its pass is the same for every frame.
+const SHADOW_PASS: PassKey = PassKey {
+    format: gpu::DEPTH_FORMAT,
+    samples: vk::SampleCountFlags::TYPE_1,
+    host_read: false,
+    outputs: super::program::Outputs {
+        normal: false,
+        id: false,
+        depth: false,
+    },
+};
 
 impl PipelineCache {
     /// The cache of `device`, empty.
@@ -44,6 +68,7 @@ impl PipelineCache {
             passes: HashMap::new(),
             modules: HashMap::new(),
             layouts: HashMap::new(),
+            shadow: None,
             created: 0,
             device: device.clone(),
         })
@@ -85,7 +110,14 @@ impl PipelineCache {
                 }
             }
             let set = DescriptorSetLayout::new(&self.device, &bindings, &format!("set layout {i}"))?;
-            let pipeline = PipelineLayout::new(&self.device, &[&set], &format!("pipeline layout {i}"))?;
+            let name = format!("pipeline layout {i}");
+            if i & 32 != 0 {
+                self.ensure_shadow()?;
+            }
+            let pipeline = match &self.shadow {
+                Some(shadow) if i & 32 != 0 => PipelineLayout::new(&self.device, &[&set, &shadow.set], &name)?,
+                _ => PipelineLayout::new(&self.device, &[&set], &name)?,
+            };
             self.layouts.insert(i, (pipeline, set));
         }
         self.layouts
@@ -93,9 +125,46 @@ impl PipelineCache {
             .ok_or(Error::Internal("a layout just created".into()))
     }
 
-    /// The pipeline `kind` in `pass`'s render pass, if created.
+    /// The pipeline `kind` in `pass`'s render pass (the shadow pass's, for its pipelines),
+    /// if created.
     pub(super) fn pipeline(&self, kind: PipelineKind, pass: PassKey) -> Option<&Pipeline> {
-        self.pipelines.get(&(kind, pass))
+        match kind {
+            PipelineKind::Shadow { .. } => self.pipelines.get(&(kind, SHADOW_PASS)),
+            _ => self.pipelines.get(&(kind, pass)),
+        }
+    }
+
+    /// The shadow pass's objects, created the first time.
+    pub(super) fn ensure_shadow(&mut self) -> Result<&ShadowObjects> {
+        if self.shadow.is_none() {
+            let binding = |b: u32, ty: vk::DescriptorType| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(ty)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            };
+            let bindings = [
+                binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+                binding(1, vk::DescriptorType::UNIFORM_BUFFER),
+            ];
+            self.shadow = Some(ShadowObjects {
+                set: DescriptorSetLayout::new(&self.device, &bindings, "shadow set layout")?,
+                pass: gpu::create_shadow_pass(&self.device)?,
+                layout: PipelineLayout::shadow(&self.device)?,
+                sampler: Sampler::depth_compare(&self.device)?,
+            });
+        }
+        self.shadow
+            .as_ref()
+            .ok_or(Error::Internal("the shadow objects just created".into()))
+    }
+
+    /// The shadow pass's objects, if a shadowed scene created them.
+    pub(super) fn shadow(&self) -> Result<&ShadowObjects> {
+        self.shadow
+            .as_ref()
+            .ok_or(Error::Internal("a shadowed scene prepared elsewhere".into()))
     }
 
     /// The render pass `key` describes, if created.
@@ -162,7 +231,23 @@ impl PipelineCache {
 
     /// Creates the pipeline `kind` in `pass_key`'s render pass, once per renderer.
     pub(super) fn ensure_pipeline(&mut self, kind: PipelineKind, pass_key: PassKey) -> Result<()> {
-        if self.pipelines.contains_key(&(kind, pass_key)) {
+        if self.pipeline(kind, pass_key).is_some() {
+            return Ok(());
+        }
+        if let PipelineKind::Shadow { stride } = kind {
+            self.ensure_shadow()?;
+            let module = self.module("shadow.vert.spv")?;
+            let (Some(vm), Some(shadow)) = (self.modules.get("shadow.vert.spv"), self.shadow.as_ref()) else {
+                return Err(Error::Internal(format!("no shadow objects for {module:?}")));
+            };
+            let broken = super::program::fault("shadow-bias");
+            let bias = (
+                crate::scene::Shadows::CONSTANT_BIAS * broken,
+                crate::scene::Shadows::SLOPE_BIAS * broken,
+            );
+            let pipeline = gpu::create_shadow_pipeline(&self.device, vm, stride, bias, &shadow.layout, &shadow.pass)?;
+            self.pipelines.insert((kind, SHADOW_PASS), pipeline);
+            self.created += 1;
             return Ok(());
         }
         self.ensure_pass(pass_key)?;

@@ -36,6 +36,7 @@ pub mod plan;
 mod prepare;
 mod program;
 pub mod sequence;
+mod shadow;
 mod target;
 mod upload;
 
@@ -289,7 +290,7 @@ impl Renderer {
         let depth_read = options.coverage || options.depth && pass_key.samples == vk::SampleCountFlags::TYPE_1;
         // This frame's cull decisions pick the mesh pipelines; one not needed before (the
         // camera moved inside a mesh, say) is created now.
-        for kind in p.frame_pipelines(slot) {
+        for kind in p.frame_pipelines(slot).chain(p.shadow_pipelines()) {
             self.cache.ensure_pipeline(kind, pass_key)?;
         }
         self.cache.ensure_pass(pass_key)?;
@@ -303,6 +304,10 @@ impl Renderer {
             draws: match options.clear_only {
                 true => Vec::new(),
                 false => p.recorded_draws(slot, pass_key, &self.cache)?,
+            },
+            shadows: match options.clear_only {
+                true => None,
+                false => p.shadow_recording(slot, &self.cache)?,
             },
         };
         self.slots[slot].submit(frame, pass_key, depth_read)

@@ -182,6 +182,41 @@ pub struct Plan {
     pub(super) facts: Vec<Option<MeshFacts>>,
     pub(super) uniform_stride: u64,
     pub(super) staged: bool,
+    /// The shadow pass, where the scene has shadows.
+    pub shadows: Option<ShadowPlan>,
+}
+
+/// What a shadowed scene adds: per frame slot a depth atlas of every casting light's views
+/// and their uniform block, drawn by one depth-only pipeline per casters' vertex stride.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowPlan {
+    /// Resolution, kernel and casting lights.
+    pub settings: crate::scene::Shadows,
+    /// Light views (a directional or spot light one, a point light six).
+    pub views: usize,
+    /// Tiles across and down the atlas.
+    pub grid: (u32, u32),
+    /// Per draw of the plan that casts (its index in `draws`).
+    pub(super) casters: Vec<usize>,
+}
+
+/// Bytes of the light views' uniform block: `ShadowViews` in shaders/common.glsl.
+pub(super) const SHADOW_BLOCK: u64 = std::mem::size_of::<super::shadow::ShadowUniforms>() as u64;
+
+impl ShadowPlan {
+    /// The atlas's width and height in texels.
+    pub fn atlas(&self) -> (u32, u32) {
+        (
+            self.grid.0 * self.settings.resolution,
+            self.grid.1 * self.settings.resolution,
+        )
+    }
+
+    /// Tiles across and down for `views` views: the most nearly square grid.
+    fn grid_for(views: usize) -> (u32, u32) {
+        let across = (views as f64).sqrt().ceil().max(1.0) as u32;
+        (across, (views as u32).div_ceil(across).max(1))
+    }
 }
 
 impl Plan {
@@ -332,12 +367,19 @@ pub(super) fn build(
             kind: Kind::Buffer(Memory::Staging),
         });
     }
+    // After the staging buffer: the shadow pass's atlases are drawn, not copied.
+    let shadows = match scene.shadows {
+        Some(settings) => Some(b.shadows(&scene, settings, device.max_image_dimension(), pass)?),
+        None => None,
+    };
+    // The frame's shadow set, in each slot.
+    sets += shadows.is_some() as usize;
     let depth_read = options.draw.coverage || options.draw.depth && pass.samples == vk::SampleCountFlags::TYPE_1;
 
     let mut shader_modules = Vec::new();
     for p in &b.pipelines {
         for s in [p.shaders.0, p.shaders.1] {
-            if !shader_modules.contains(&s) {
+            if !s.is_empty() && !shader_modules.contains(&s) {
                 shader_modules.push(s);
             }
         }
@@ -348,7 +390,7 @@ pub(super) fn build(
         shader_modules,
         uploads: b.uploads,
         targets: target_resources(&TargetSpec::new(pass, depth_read), scene.size),
-        samplers: b.samplers.len(),
+        samplers: b.samplers.len() + shadows.is_some() as usize,
         descriptor_sets_per_slot: sets,
         upload_submissions: (staging > 0) as usize,
         culling: b.culling,
@@ -362,6 +404,7 @@ pub(super) fn build(
         facts: b.facts,
         uniform_stride: stride,
         staged,
+        shadows,
         scene,
     })
 }
@@ -525,6 +568,20 @@ impl Builder {
                 false,
                 false,
             ),
+            PipelineKind::Shadow { .. } => {
+                let bias = format!(
+                    "depth bias {} × slope + {} units",
+                    crate::scene::Shadows::SLOPE_BIAS,
+                    crate::scene::Shadows::CONSTANT_BIAS
+                );
+                (
+                    format!("shadow pass: casters' depth, both sides drawn, {bias}"),
+                    vec!["position"],
+                    false,
+                    false,
+                    false,
+                )
+            }
         };
         self.pipelines.push(PlannedPipeline {
             name,
@@ -576,6 +633,7 @@ impl Builder {
             orthographic: false,
             maps: object.material_mapped(),
             blend: object.material.blend.is_some(),
+            shadow_taps: scene.shadows.map_or(0, |s| s.kernel),
         };
         let first = MeshPipeline {
             cull,
@@ -703,6 +761,65 @@ impl Builder {
             self.samplers.push(desc);
         }
         Ok(index)
+    }
+
+    /// The shadow pass of `scene` under `settings`: its views, the casters' draws, a
+    /// depth-only pipeline per casters' vertex stride, and per frame slot the atlas (at most
+    /// `max` texels a side) and the views' uniform block.
+    fn shadows(
+        &mut self,
+        scene: &Scene,
+        settings: crate::scene::Shadows,
+        max: u32,
+        pass: PassKey,
+    ) -> Result<ShadowPlan> {
+        let views = settings.views(scene).len();
+        let plan = ShadowPlan {
+            settings,
+            views,
+            grid: ShadowPlan::grid_for(views),
+            casters: Vec::new(),
+        };
+        let (w, h) = plan.atlas();
+        if w > max || h > max {
+            let what = format!("shadow atlas ({views} views of {}²)", settings.resolution);
+            return Err(Error::limit(
+                &what,
+                format!("{w}x{h}"),
+                format!("at most {max} a side on this device: a smaller --shadow-map"),
+            ));
+        }
+        let mut casters = Vec::new();
+        for (i, d) in self.draws.iter().enumerate() {
+            if let PipelineKind::Mesh(m) = d.kind {
+                if crate::scene::shadows::casts_shadow(&scene.objects[d.object]) {
+                    casters.push((i, m.format.layout().stride));
+                }
+            }
+        }
+        for &(_, stride) in &casters {
+            self.pipeline(PipelineKind::Shadow { stride }, pass)?;
+        }
+        for slot in 0..FRAMES_IN_FLIGHT {
+            self.uploads.push(PlannedResource {
+                what: format!(
+                    "shadow atlas, frame slot {slot}: {w}x{h} D32_SFLOAT, {views} light view{} of {}² texels",
+                    if views == 1 { "" } else { "s" },
+                    settings.resolution
+                ),
+                bytes: w as u64 * h as u64 * 4,
+                kind: Kind::Image,
+            });
+            self.uploads.push(PlannedResource {
+                what: format!("shadow views, frame slot {slot}: {views} matrices and tiles"),
+                bytes: SHADOW_BLOCK,
+                kind: Kind::Buffer(Memory::Mapped),
+            });
+        }
+        Ok(ShadowPlan {
+            casters: casters.into_iter().map(|c| c.0).collect(),
+            ..plan
+        })
     }
 
     /// Object `k`'s silhouette edges, `width` px wide: one line list per mesh (none for a mesh
@@ -838,6 +955,10 @@ fn pipeline_name(m: MeshPipeline) -> String {
     if m.orthographic {
         name.push_str(", orthographic");
     }
+    if m.shadow_taps > 0 {
+        let k = m.shadow_taps;
+        name.push_str(&format!(", shadow maps ({k}×{k} PCF)"));
+    }
     name
 }
 
@@ -904,7 +1025,7 @@ impl fmt::Display for Plan {
         for p in &self.pipelines {
             writeln!(
                 f,
-                "  {}: {} ({} bytes per vertex){}{}{}; {} + {}",
+                "  {}: {} ({} bytes per vertex){}{}{}; {}{}{}",
                 p.name,
                 p.attributes.join(" + "),
                 p.bytes_per_vertex,
@@ -912,6 +1033,7 @@ impl fmt::Display for Plan {
                 if p.normal_mapped { ", normal map bound" } else { "" },
                 if p.material_mapped { ", material maps bound" } else { "" },
                 p.shaders.0,
+                if p.shaders.1.is_empty() { "" } else { " + " },
                 p.shaders.1,
             )?;
         }
@@ -924,6 +1046,21 @@ impl fmt::Display for Plan {
         writeln!(f, "target, per frame slot:")?;
         for r in &self.targets {
             writeln!(f, "  {}: {} ({})", r.what, size(r.bytes), kind_words(r.kind))?;
+        }
+        if let Some(s) = &self.shadows {
+            let k = s.settings.kernel;
+            let (w, h) = s.atlas();
+            writeln!(
+                f,
+                "shadow pass, each frame before the colour pass: {} light view{} of {}² texels in a {w}x{h} atlas ({}x{} tiles), {} caster draw{}; {k}×{k} PCF",
+                s.views,
+                if s.views == 1 { "" } else { "s" },
+                s.settings.resolution,
+                s.grid.0,
+                s.grid.1,
+                s.casters.len(),
+                if s.casters.len() == 1 { "" } else { "s" },
+            )?;
         }
         writeln!(f, "samplers: {}", self.samplers)?;
         writeln!(

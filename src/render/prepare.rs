@@ -15,7 +15,10 @@ use super::program::{DrawUniforms, MeshPipeline, PassKey, PipelineKind};
 use super::upload::{MeshBuffers, Uploaded, Uploader};
 use super::{CullChoice, FRAMES_IN_FLIGHT};
 use crate::scene::Scene;
-use crate::vk::{self as gpu, Buffer, BufferDesc, DescriptorPool, Device, Image, MemoryUse, RecordedDraw};
+use crate::vk::{
+    self as gpu, Buffer, BufferDesc, DescriptorPool, Device, Framebuffer, Image, ImageDesc, MemoryUse, RecordedDraw,
+    ShadowDraw, ShadowRecording,
+};
 use crate::{Error, Result};
 
 /// A scene uploaded to the GPU, ready to be drawn any number of times.
@@ -49,6 +52,8 @@ pub struct Prepared {
     /// Per object: its block in `morphs` (see `Plan::morph_slots`).
     morph_slots: Vec<Option<u32>>,
     _textures: Vec<Image>,
+    /// The shadow pass's atlases and views, where the scene has shadows.
+    shadows: Option<PreparedShadows>,
     // Frees the sets.
     _pool: DescriptorPool,
     extent: vk::Extent2D,
@@ -58,6 +63,19 @@ pub struct Prepared {
     uploaded_bytes: u64,
     /// Whether its meshes went to device-local memory through a staging buffer.
     staged: bool,
+}
+
+/// A shadowed scene's per-slot atlas, its framebuffer, the light views' block and the set
+/// binding both, and what the slot's frame draws into each view.
+struct PreparedShadows {
+    plan: super::plan::ShadowPlan,
+    // Field order is drop order: the framebuffers before their atlases.
+    framebuffers: Vec<Framebuffer>,
+    atlases: Vec<Image>,
+    uniforms: Vec<Buffer>,
+    sets: Vec<vk::DescriptorSet>,
+    /// Per slot, per view: its tile and per casting draw its object → clip matrix.
+    views: [Vec<(vk::Rect2D, Vec<[f32; 16]>)>; FRAMES_IN_FLIGHT],
 }
 
 impl Drop for Prepared {
@@ -154,6 +172,10 @@ impl Prepared {
             texels,
         } = uploader.upload(device, plan)?;
         let pool = descriptor_pool(device, plan)?;
+        let shadows = match &plan.shadows {
+            Some(s) => Some(PreparedShadows::create(device, cache, &pool, s)?),
+            None => None,
+        };
         let mut sets = Vec::with_capacity(n);
         for (k, bound) in plan.object_textures.iter().enumerate() {
             let mut slots = [[vk::DescriptorSet::null(); 2]; FRAMES_IN_FLIGHT];
@@ -167,12 +189,21 @@ impl Prepared {
         }
         // What was created, counted apart from the plan's figures so that a test can compare
         // the two: the buffers' sizes and the texels copied.
-        let buffers = (uniforms.iter()).chain(&joints).chain(&morphs).chain(
-            meshes
-                .iter()
-                .flat_map(|m| std::iter::once(&m.vertices).chain(&m.indices)),
-        );
-        let uploaded_bytes = buffers.map(Buffer::size).sum::<u64>() + texels;
+        let shadow_buffers = shadows.iter().flat_map(|s| &s.uniforms);
+        let buffers = (uniforms.iter())
+            .chain(&joints)
+            .chain(&morphs)
+            .chain(shadow_buffers)
+            .chain(
+                meshes
+                    .iter()
+                    .flat_map(|m| std::iter::once(&m.vertices).chain(&m.indices)),
+            );
+        let atlas_bytes = plan.shadows.as_ref().map_or(0, |s| {
+            let (w, h) = s.atlas();
+            FRAMES_IN_FLIGHT as u64 * w as u64 * h as u64 * 4
+        });
+        let uploaded_bytes = buffers.map(Buffer::size).sum::<u64>() + texels + atlas_bytes;
         let bg = plan.scene.background;
         let (w, h) = plan.scene.size;
         let mut prepared = Prepared {
@@ -191,6 +222,7 @@ impl Prepared {
             morphs,
             morph_slots: plan.morph_slots.clone(),
             _textures: textures,
+            shadows,
             _pool: pool,
             extent: vk::Extent2D { width: w, height: h },
             pass: plan.pass,
@@ -212,14 +244,21 @@ impl Prepared {
         scene.validate_with(false)?;
         let skins_kept = (scene.objects.iter().zip(self.joint_slots.iter().zip(&self.morph_slots)))
             .all(|(o, (j, m))| o.skinned() == j.is_some() && o.morphed() == m.is_some());
+        let shadows_kept = match &self.shadows {
+            Some(s) => scene.shadows.is_some() && super::shadow::frame(&s.plan, scene).is_some(),
+            None => scene.shadows.is_none(),
+        };
         if scene.objects.len() != self.sets.len()
             || (scene.size.0, scene.size.1) != (self.extent.width, self.extent.height)
             || !skins_kept
+            || !shadows_kept
         {
             return Err(Error::Scene {
                 path: None,
-                message: "update: the scene differs from the one prepared (objects, skins or size); prepare it instead"
-                    .into(),
+                message:
+                    "update: the scene differs from the one prepared (objects, skins, shadows or size); prepare it \
+                          instead"
+                        .into(),
             });
         }
         Ok(())
@@ -249,7 +288,83 @@ impl Prepared {
             let choice = cull::choose(object, self.facts[k].as_ref(), &scene.camera, aspect);
             self.culls[slot].push(choice);
         }
+        if let Some(s) = &mut self.shadows {
+            let frame = super::shadow::frame(&s.plan, scene).ok_or_else(|| Error::Scene {
+                path: None,
+                message: "the shadowed lights differ from the ones prepared; prepare the scene instead".into(),
+            })?;
+            s.uniforms[slot].write(0, bytemuck::bytes_of(&frame.uniforms))?;
+            s.views[slot] = (frame.views.into_iter())
+                .map(|(tile, view_proj)| {
+                    let casters = (s.plan.casters.iter())
+                        .map(|&d| {
+                            (view_proj * scene.objects[self.draws[d].object].transform)
+                                .as_mat4()
+                                .to_cols_array()
+                        })
+                        .collect();
+                    (tile, casters)
+                })
+                .collect();
+        }
         Ok(())
+    }
+
+    /// Slot `slot`'s shadow pass, where the scene has shadows: the casters' draws into each
+    /// light view, their pipelines from `cache` (built beforehand).
+    pub(super) fn shadow_recording<'a>(
+        &'a self,
+        slot: usize,
+        cache: &'a PipelineCache,
+    ) -> Result<Option<ShadowRecording<'a>>> {
+        let Some(s) = &self.shadows else { return Ok(None) };
+        let objects = cache.shadow()?;
+        let mut views = Vec::with_capacity(s.views[slot].len());
+        for (tile, matrices) in &s.views[slot] {
+            let mut draws = Vec::with_capacity(matrices.len());
+            for (&d, matrix) in s.plan.casters.iter().zip(matrices) {
+                let item = &self.draws[d];
+                let m = &self.meshes[item.mesh];
+                let PipelineKind::Mesh(mesh) = item.kind else { continue };
+                let kind = PipelineKind::Shadow {
+                    stride: mesh.format.layout().stride,
+                };
+                let (Some(pipeline), Some(indices)) = (cache.pipeline(kind, self.pass), m.indices.as_ref()) else {
+                    return Err(Error::Internal("a shadow pipeline not built".into()));
+                };
+                draws.push(ShadowDraw {
+                    pipeline,
+                    layout: &objects.layout,
+                    matrix: *matrix,
+                    vertices: &m.vertices,
+                    indices,
+                    count: m.count,
+                });
+            }
+            views.push((*tile, draws));
+        }
+        let (w, h) = s.plan.atlas();
+        Ok(Some(ShadowRecording {
+            render_pass: &objects.pass,
+            framebuffer: &s.framebuffers[slot],
+            atlas: &s.atlases[slot],
+            uniforms: &s.uniforms[slot],
+            extent: vk::Extent2D { width: w, height: h },
+            views,
+        }))
+    }
+
+    /// The shadow pipelines slot frames draw with (none without shadows).
+    pub(super) fn shadow_pipelines(&self) -> Vec<PipelineKind> {
+        let Some(s) = &self.shadows else { return Vec::new() };
+        (s.plan.casters.iter())
+            .filter_map(|&d| match self.draws[d].kind {
+                PipelineKind::Mesh(m) => Some(PipelineKind::Shadow {
+                    stride: m.format.layout().stride,
+                }),
+                _ => None,
+            })
+            .collect()
     }
 
     /// The pipeline of draw `d` in slot `slot`'s frame: its prepared kind with the slot's
@@ -302,12 +417,16 @@ impl Prepared {
             Ok(RecordedDraw {
                 pipeline,
                 layout: cache.pipeline_layout(d.kind.layout())?,
-                set: sets[slot][(d.kind.layout() != 0) as usize],
+                set: sets[slot][(d.kind.layout() & OBJECT_SET != 0) as usize],
                 uniform_offset,
                 vertices: &m.vertices,
                 indices: m.indices.as_ref(),
                 count: m.count,
                 line_width: d.line_width,
+                shadow_set: match (kind, &self.shadows) {
+                    (PipelineKind::Mesh(MeshPipeline { shadow_taps: 1.., .. }), Some(s)) => Some(s.sets[slot]),
+                    _ => None,
+                },
             })
         };
         self.frame_order(slot).into_iter().map(draw).collect()
@@ -334,13 +453,74 @@ impl Prepared {
     }
 }
 
+/// The bits of [`PipelineKind::layout`] that set 0 binds (bit 5 is the frame's set 1).
+const OBJECT_SET: usize = 31;
+
+impl PreparedShadows {
+    /// Per frame slot: the atlas, its framebuffer in the shadow pass, the views' uniform
+    /// block, and the set binding the atlas (through the comparison sampler) and the block.
+    fn create(
+        device: &Arc<Device>,
+        cache: &mut PipelineCache,
+        pool: &DescriptorPool,
+        plan: &super::plan::ShadowPlan,
+    ) -> Result<PreparedShadows> {
+        let (w, h) = plan.atlas();
+        let extent = vk::Extent2D { width: w, height: h };
+        let names = ["shadow atlas 0", "shadow atlas 1"];
+        let mut s = PreparedShadows {
+            plan: plan.clone(),
+            framebuffers: Vec::new(),
+            atlases: Vec::new(),
+            uniforms: Vec::new(),
+            sets: Vec::new(),
+            views: std::array::from_fn(|_| Vec::new()),
+        };
+        for name in names.iter().take(FRAMES_IN_FLIGHT) {
+            s.atlases.push(Image::new(
+                device,
+                &ImageDesc {
+                    name,
+                    extent,
+                    format: gpu::DEPTH_FORMAT,
+                    usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                    aspect: vk::ImageAspectFlags::DEPTH,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                    host_readable: false,
+                    mip_levels: 1,
+                },
+            )?);
+            s.uniforms.push(Buffer::new(
+                device,
+                &BufferDesc {
+                    name: "shadow views",
+                    size: super::plan::SHADOW_BLOCK,
+                    usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    memory: MemoryUse::Upload,
+                },
+            )?);
+        }
+        let objects = cache.ensure_shadow()?;
+        for (atlas, uniforms) in s.atlases.iter().zip(&s.uniforms) {
+            s.framebuffers
+                .push(Framebuffer::shadow_atlas(device, &objects.pass, atlas, extent)?);
+            let set = pool.allocate(device, &objects.set)?;
+            gpu::write_texture_descriptor(device, set, 0, atlas, &objects.sampler);
+            gpu::write_uniform_descriptor(device, set, 1, uniforms, (0, super::plan::SHADOW_BLOCK), false);
+            s.sets.push(set);
+        }
+        Ok(s)
+    }
+}
+
 /// A pool with, per frame-in-flight slot, the plan's sets: a plain set per object (its
-/// mesh or its silhouettes use it) and a textured set per textured object.
+/// mesh or its silhouettes use it), a textured set per textured object, and the shadow set.
 fn descriptor_pool(device: &Arc<Device>, plan: &Plan) -> Result<DescriptorPool> {
     let set_count = plan.descriptor_sets() as u32;
-    let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().flatten().count()) as u32;
+    let shadowed = FRAMES_IN_FLIGHT * plan.shadows.is_some() as usize;
+    let textured = (FRAMES_IN_FLIGHT * plan.object_textures.iter().flatten().flatten().count() + shadowed) as u32;
     let posed = plan.joint_slots.iter().chain(&plan.morph_slots).flatten().count();
-    let skinned = (FRAMES_IN_FLIGHT * posed) as u32;
+    let skinned = (FRAMES_IN_FLIGHT * posed + shadowed) as u32;
     let mut sizes = vec![vk::DescriptorPoolSize {
         ty: vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
         descriptor_count: set_count,

@@ -35,6 +35,8 @@ pub(crate) mod spec {
     pub const PERSPECTIVE_EYE: u32 = 7;
     /// `BLEND`: the colour leaves premultiplied by the material's (and texture's) alpha.
     pub const BLEND: u32 = 8;
+    /// `SHADOW_TAPS`: PCF taps along a side of the shadow filter (with `SHADOWS`).
+    pub const SHADOW_TAPS: u32 = 9;
 }
 
 /// What a render pass (and so a pipeline and a target) is made for.
@@ -138,6 +140,12 @@ pub(crate) enum PipelineKind {
     Mesh(MeshPipeline),
     /// Silhouette edges.
     Edges,
+    /// The shadow pass's depth of the casters whose vertices are `stride` bytes apart, with
+    /// the casters' depth bias ([`crate::scene::Shadows::SLOPE_BIAS`]).
+    Shadow {
+        /// Bytes per vertex.
+        stride: u32,
+    },
 }
 
 /// What a mesh pipeline is built for.
@@ -167,12 +175,17 @@ pub(crate) struct MeshPipeline {
     /// Blended over what lies behind, premultiplied, without writing depth (a
     /// specialization constant, `BLEND`, and the pipeline's blend state).
     pub(crate) blend: bool,
+    /// Under shadow maps: PCF taps along a side (`SHADOWS`, binding the frame's shadow set;
+    /// `SHADOW_TAPS`); 0 without.
+    pub(crate) shadow_taps: u32,
 }
 
 impl PipelineKind {
-    /// Which of the renderer's 32 pipeline layouts it uses: bit 0, the base colour texture
+    /// Which of the renderer's 64 pipeline layouts it uses: bit 0, the base colour texture
     /// (binding 1); bit 1, the normal map (binding 2); bit 2, the material maps (bindings 3
-    /// to 5); bit 3, the joint matrices (binding 6); bit 4, the morph weights (binding 7).
+    /// to 5); bit 3, the joint matrices (binding 6); bit 4, the morph weights (binding 7);
+    /// bit 5, the frame's shadow set (set 1). Its set 0 is layout `layout() & OBJECT_SET`'s.
+    /// (The shadow pass's pipelines have a layout of their own: push constants alone.)
     pub(crate) fn layout(self) -> usize {
         match self {
             PipelineKind::Mesh(m) => {
@@ -181,8 +194,9 @@ impl PipelineKind {
                     | (m.maps as usize) << 2
                     | (m.format.skinned as usize) << 3
                     | (m.format.morphed as usize) << 4
+                    | ((m.shadow_taps > 0) as usize) << 5
             }
-            PipelineKind::Edges => 0,
+            PipelineKind::Edges | PipelineKind::Shadow { .. } => 0,
         }
     }
 }
@@ -320,6 +334,7 @@ impl VertexFormat {
         per_sample: bool,
         passes: bool,
         maps: bool,
+        shadows: bool,
     ) -> Result<(&'static str, &'static str)> {
         let (mut vert, mut frag) = (Vec::new(), Vec::new());
         match interpolation {
@@ -343,6 +358,7 @@ impl VertexFormat {
             (self.colors, "VERTEX_ALBEDO"),
             (self.tangents, "NORMAL_MAP"),
             (passes, "OUTPUT_PASSES"),
+            (shadows, "SHADOWS"),
         ] {
             if on {
                 vert.push(m);
@@ -368,7 +384,7 @@ impl VertexFormat {
     }
 }
 
-/// A pipeline's vertex and fragment SPIR-V, vertex layout, specialization constants and cull
+/// A pipeline's vertex and fragment SPIR-V (none: a depth-only pipeline), vertex layout, specialization constants and cull
 /// mode.
 type Program = (&'static str, &'static str, VertexLayout, Vec<(u32, i32)>, Cull);
 
@@ -389,8 +405,10 @@ impl PipelineKind {
                 orthographic,
                 maps,
                 blend,
+                shadow_taps,
             }) => {
-                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, pass.outputs.any(), maps)?;
+                let passes = pass.outputs.any();
+                let (vert, frag) = vertex.shaders(shading.interpolation, per_sample, passes, maps, shadow_taps > 0)?;
                 let spec = vec![
                     (spec::MODEL, shading.model.spec_constant()),
                     (spec::RAW_OUTPUT, (format == FLOAT_FORMAT) as i32),
@@ -400,11 +418,21 @@ impl PipelineKind {
                     (spec::ATTENUATED, attenuated as i32),
                     (spec::PERSPECTIVE_EYE, !orthographic as i32),
                     (spec::BLEND, blend as i32),
+                    (spec::SHADOW_TAPS, shadow_taps.max(1) as i32),
                 ];
                 (vert, frag, vertex.layout(), spec, cull)
             }
             // Silhouettes are a colour effect: they leave the output passes as drawn.
             PipelineKind::Edges => ("edge.vert.spv", "edge.frag.spv", edge_layout(), Vec::new(), Cull::None),
+            // Depth only: no fragment stage.
+            PipelineKind::Shadow { stride, .. } => {
+                let f3 = vk::Format::R32G32B32_SFLOAT;
+                let layout = VertexLayout {
+                    stride,
+                    attributes: vec![(0, f3, 0)],
+                };
+                ("shadow.vert.spv", "", layout, Vec::new(), Cull::None)
+            }
         })
     }
 }
@@ -435,26 +463,36 @@ pub(crate) struct DrawUniforms {
 
 /// `ASHADE_FAULT=shading-TERM-xF`: the GPU path uploads term TERM of the shading scaled by F
 /// (`ambient` c_a, `albedo` c_r, `specular` the highlight colour, `exponent` p, `gooch` the
-/// blend weights alpha and beta, `light` c_l), a defect the reference does not share. It
+/// blend weights alpha and beta, `light` c_l, `shadow-bias` the shadow pass's depth bias), or
+/// for `shadow-shift` moves the shadow lookups F texels along the map's x, a defect the
+/// reference does not share. It
 /// exists so that tests can show `ashade conform` failing on a deliberately broken renderer,
 /// with defects below the per-pixel tolerance too. 1 for every other term.
 #[cfg(feature = "fault-injection")]
-fn fault(term: &str) -> f32 {
+pub(super) fn fault(term: &str) -> f32 {
+    fault_set(term).unwrap_or(1.0)
+}
+
+/// The factor `ASHADE_FAULT` sets for `term`, if it names it.
+#[cfg(feature = "fault-injection")]
+pub(super) fn fault_set(term: &str) -> Option<f32> {
     static FAULT: std::sync::OnceLock<Option<(String, f32)>> = std::sync::OnceLock::new();
     let parsed = FAULT.get_or_init(|| {
         let v = std::env::var(crate::vk::faults::FAULT_ENV).ok()?;
         let (term, factor) = v.strip_prefix("shading-")?.split_once("-x")?;
         Some((term.to_string(), factor.parse().ok()?))
     });
-    match parsed {
-        Some((t, f)) if t == term => *f,
-        _ => 1.0,
-    }
+    parsed.as_ref().filter(|(t, _)| t == term).map(|(_, f)| *f)
 }
 
 #[cfg(not(feature = "fault-injection"))]
-fn fault(_: &str) -> f32 {
+pub(super) fn fault(_: &str) -> f32 {
     1.0
+}
+
+#[cfg(not(feature = "fault-injection"))]
+pub(super) fn fault_set(_: &str) -> Option<f32> {
+    None
 }
 
 fn rgb1(c: [f32; 3], w: f32) -> [f32; 4] {
@@ -602,10 +640,12 @@ mod tests {
                             // Material maps: lit per pixel, over a texture.
                             let maps = [false, interpolation == Interpolation::Pixel && textured];
                             for maps in maps.into_iter().take(1 + maps[1] as usize) {
-                                let (vert, frag) = f
-                                    .shaders(interpolation, per_sample, passes, maps)
-                                    .unwrap_or_else(|e| panic!("{f:?}, maps {maps}: {e}"));
-                                assert!(spirv(vert).is_some() && spirv(frag).is_some(), "{f:?}");
+                                for shadows in [false, true] {
+                                    let (vert, frag) = f
+                                        .shaders(interpolation, per_sample, passes, maps, shadows)
+                                        .unwrap_or_else(|e| panic!("{f:?}, maps {maps}: {e}"));
+                                    assert!(spirv(vert).is_some() && spirv(frag).is_some(), "{f:?}");
+                                }
                             }
                         }
                     }

@@ -178,6 +178,7 @@ pub(super) struct SlotFrame<'a> {
     pub(super) clear: [f32; 4],
     pub(super) uniforms: &'a Buffer,
     pub(super) draws: Vec<RecordedDraw<'a>>,
+    pub(super) shadows: Option<crate::vk::ShadowRecording<'a>>,
 }
 
 impl Target {
@@ -259,6 +260,7 @@ impl FrameSlot {
                 None
             },
             draws: frame.draws,
+            shadows: frame.shadows,
         })?;
         let started = Instant::now();
         self.commands.submit()?;

@@ -7,11 +7,13 @@
 pub mod animation;
 mod camera;
 mod overrides;
+pub mod shadows;
 mod texture;
 
 pub use camera::Camera;
 
 pub use overrides::{parse_rgb, parse_size, parse_tessellation, Overrides, Tessellation};
+pub use shadows::Shadows;
 pub use texture::{Sampling, Texture, Wrap};
 
 use std::path::{Path, PathBuf};
@@ -509,6 +511,9 @@ pub struct Scene {
     pub animation: Option<Arc<animation::Animation>>,
     /// Frames per second of a played animation (`--fps`).
     pub fps: f64,
+    /// Shadow maps for the lights that cast; `None`: no shadows, and nothing is built for
+    /// them.
+    pub shadows: Option<Shadows>,
 }
 
 impl Default for Scene {
@@ -535,6 +540,7 @@ impl Default for Scene {
             animations: Vec::new(),
             animation: None,
             fps: 30.0,
+            shadows: None,
         }
     }
 }
@@ -686,6 +692,13 @@ impl Scene {
                 let why = "its edges are found in the rest pose, and a skinned or morphed mesh moves";
                 lines.push(format!("{}: silhouettes are{NOT_APPLIED}{why}", o.mesh.name));
             }
+            if self.shadows.is_some() && !shadows::casts_shadow(o) {
+                let why = match o.deformed() {
+                    true => "the shadow pass draws the rest pose, and a skinned or morphed mesh moves",
+                    false => "a blended surface lets the light through",
+                };
+                lines.push(format!("{}: its shadow is{NOT_APPLIED}{why}", o.mesh.name));
+            }
             let lit = crate::names::name_of(&o.shading.interpolation);
             let per_pixel = o.shading.interpolation == Interpolation::Pixel;
             if let (Some(map), false) = (&o.material.normal_map, per_pixel) {
@@ -816,6 +829,9 @@ impl Scene {
         }
         for light in &self.lights {
             light.validate()?;
+        }
+        if let Some(s) = &self.shadows {
+            s.validate(self.lights.len())?;
         }
         if self.objects.is_empty() {
             return Err(Error::Scene {

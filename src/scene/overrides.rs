@@ -54,6 +54,17 @@ pub struct Overrides {
     /// intensity in lux or candela; see docs/gltf.md).
     #[cfg_attr(feature = "clap", arg(long, value_name = "EV", allow_hyphen_values = true))]
     pub exposure: Option<f64>,
+    /// Shadow maps: every light casts (a scene file's `cast_shadows = false` still opts one
+    /// out); see docs/shadows.md.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub shadows: bool,
+    /// Texels along a side of each shadow map (default 2048; turns shadows on).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N"))]
+    pub shadow_map: Option<u32>,
+    /// PCF taps along a side of the shadow filter: 1 (the 2x2 hardware compare alone), 3
+    /// (the default), 5, 7 or 9 (turns shadows on).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "K"))]
+    pub shadow_kernel: Option<u32>,
 }
 
 /// A fixed tessellation, or one chosen by the error budget.
@@ -165,6 +176,13 @@ impl Scene {
                     | super::Light::Spot { color, .. } => *color = color.map(|c| c * k),
                 }
             }
+        }
+        if o.shadows || o.shadow_map.is_some() || o.shadow_kernel.is_some() {
+            let mut s = self.shadows.unwrap_or_default();
+            s.resolution = o.shadow_map.unwrap_or(s.resolution);
+            s.kernel = o.shadow_kernel.unwrap_or(s.kernel);
+            self.shadows = Some(s);
+            self.note_unapplied();
         }
         if o.sample_shading && self.samples <= 1 {
             self.warnings

@@ -52,6 +52,40 @@ pub struct FrameRecording<'a> {
     pub extras: Vec<(&'a Image, &'a Buffer)>,
     /// The draws, in order.
     pub draws: Vec<RecordedDraw<'a>>,
+    /// The shadow pass, drawn before the frame's, where the scene has shadows.
+    pub shadows: Option<ShadowRecording<'a>>,
+}
+
+/// The shadow pass of a frame: every caster into every light view's tile of the atlas.
+pub struct ShadowRecording<'a> {
+    /// The depth-only pass.
+    pub render_pass: &'a RenderPass,
+    /// Its framebuffer over `atlas`.
+    pub framebuffer: &'a Framebuffer,
+    /// The atlas, sampled by the frame's fragments after the pass.
+    pub atlas: &'a Image,
+    /// The light views' uniform block the frame's fragments read.
+    pub uniforms: &'a Buffer,
+    /// The atlas's size.
+    pub extent: vk::Extent2D,
+    /// Per light view: its tile, and its draws.
+    pub views: Vec<(vk::Rect2D, Vec<ShadowDraw<'a>>)>,
+}
+
+/// One caster in one light view.
+pub struct ShadowDraw<'a> {
+    /// The pipeline for its vertex stride.
+    pub pipeline: &'a Pipeline,
+    /// Its layout (the push constants).
+    pub layout: &'a PipelineLayout,
+    /// Object → the view's clip space.
+    pub matrix: [f32; 16],
+    /// Vertex buffer (binding 0, the position first).
+    pub vertices: &'a Buffer,
+    /// Index buffer (u32).
+    pub indices: &'a Buffer,
+    /// Indices to draw.
+    pub count: u32,
 }
 
 /// One draw call of a frame.
@@ -72,6 +106,8 @@ pub struct RecordedDraw<'a> {
     pub count: u32,
     /// Line width for line pipelines.
     pub line_width: Option<f32>,
+    /// The frame's shadow set (set 1), for a pipeline that samples the shadow atlas.
+    pub shadow_set: Option<vk::DescriptorSet>,
 }
 
 impl Commands {
@@ -134,6 +170,14 @@ impl Commands {
                 ib.last_use.stamp(by, n);
             }
         }
+        if let Some(s) = &f.shadows {
+            s.atlas.last_use.stamp(by, n);
+            s.uniforms.last_use.stamp(by, n);
+            for draw in s.views.iter().flat_map(|v| &v.1) {
+                draw.vertices.last_use.stamp(by, n);
+                draw.indices.last_use.stamp(by, n);
+            }
+        }
         let (d, cmd) = (&self.device.raw, self.cmd);
         if let Some(q) = &self.timestamps {
             // SAFETY: recording; the pool is live and has two queries.
@@ -141,6 +185,9 @@ impl Commands {
                 d.cmd_reset_query_pool(cmd, q.raw, 0, 2);
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q.raw, 0);
             }
+        }
+        if let Some(s) = &f.shadows {
+            self.shadow_pass(s);
         }
         self.begin_pass(f);
         let mut bound = vk::Pipeline::null();
@@ -180,6 +227,58 @@ impl Commands {
     fn end(&self) -> Result<()> {
         // SAFETY: the buffer is recording, outside any render pass.
         unsafe { self.device.raw.end_command_buffer(self.cmd) }.map_err(Error::vk("vkEndCommandBuffer"))
+    }
+
+    /// The shadow pass: the atlas cleared to the far plane, then per view its tile as the
+    /// viewport and scissor, each caster drawn with its matrix.
+    fn shadow_pass(&self, s: &ShadowRecording) {
+        let clears = [vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+        }];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(s.render_pass.raw)
+            .framebuffer(s.framebuffer.raw)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: s.extent,
+            })
+            .clear_values(&clears);
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        // SAFETY: recording, outside a pass; every handle lives until the submit completes,
+        // and each pipeline was made for this pass with a 64-byte vertex push constant range.
+        unsafe {
+            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            let mut bound = vk::Pipeline::null();
+            for (tile, draws) in &s.views {
+                let viewport = vk::Viewport {
+                    x: tile.offset.x as f32,
+                    y: tile.offset.y as f32,
+                    width: tile.extent.width as f32,
+                    height: tile.extent.height as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                };
+                d.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.cmd_set_scissor(cmd, 0, &[*tile]);
+                for draw in draws {
+                    if draw.pipeline.raw != bound {
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, draw.pipeline.raw);
+                        bound = draw.pipeline.raw;
+                    }
+                    d.cmd_push_constants(
+                        cmd,
+                        draw.layout.raw,
+                        vk::ShaderStageFlags::VERTEX,
+                        0,
+                        bytemuck::cast_slice(&draw.matrix),
+                    );
+                    d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertices.raw], &[0]);
+                    d.cmd_bind_index_buffer(cmd, draw.indices.raw, 0, vk::IndexType::UINT32);
+                    d.cmd_draw_indexed(cmd, draw.count, 1, 0, 0, 0);
+                }
+            }
+            d.cmd_end_render_pass(cmd);
+        }
     }
 
     /// Begins `f`'s pass, clearing colour to `f.clear` and depth to the far plane, with the
@@ -234,12 +333,13 @@ impl Commands {
             if let Some(w) = draw.line_width {
                 d.cmd_set_line_width(cmd, w);
             }
+            let sets = [draw.set, draw.shadow_set.unwrap_or_default()];
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
                 draw.layout.raw,
                 0,
-                &[draw.set],
+                &sets[..1 + draw.shadow_set.is_some() as usize],
                 &[draw.uniform_offset],
             );
             d.cmd_bind_vertex_buffers(cmd, 0, &[draw.vertices.raw], &[0]);

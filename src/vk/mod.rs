@@ -15,13 +15,14 @@ mod instance;
 mod memory;
 mod pipeline;
 mod render_pass;
+mod shadow;
 
 pub use device::{enumerate, Device, DeviceInfo, DeviceSelector, DEPTH_FORMAT};
 pub use instance::{process_validation_messages, Instance, InstanceDesc, ValidationLog, ALLOWED_MESSAGES};
 
 // The renderer's building blocks: crate-internal, so the public surface is the device and
 // instance alone.
-pub(crate) use commands::{Commands, FrameRecording, RecordedDraw};
+pub(crate) use commands::{Commands, FrameRecording, RecordedDraw, ShadowDraw, ShadowRecording};
 pub(crate) use descriptor::{write_texture_descriptor, write_uniform_descriptor};
 pub(crate) use handles::{
     DescriptorPool, DescriptorSetLayout, Framebuffer, Pipeline, PipelineLayout, RenderPass, Sampler, SamplerDesc,
@@ -30,3 +31,4 @@ pub(crate) use handles::{
 pub(crate) use memory::{Buffer, BufferDesc, Image, ImageDesc, MemoryUse};
 pub(crate) use pipeline::{create_graphics_pipeline, GraphicsPipelineDesc, VertexLayout};
 pub(crate) use render_pass::create_render_pass;
+pub(crate) use shadow::{create_shadow_pass, create_shadow_pipeline};

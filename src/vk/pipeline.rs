@@ -168,12 +168,17 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         .layout(desc.pipeline_layout.raw)
         .render_pass(desc.render_pass.raw)
         .subpass(0);
-    // SAFETY: every state struct borrows locals that outlive the call; modules, layout and
-    // pass are live.
+    create(device, &info, desc.name)
+}
+
+/// One pipeline from `info`, whose state structs, modules, layout and pass are live.
+pub(super) fn create(device: &Arc<Device>, info: &vk::GraphicsPipelineCreateInfo, name: &str) -> Result<Pipeline> {
+    // SAFETY: every state struct `info` points at outlives the call (the caller's locals);
+    // its modules, layout and pass are live.
     let raw = unsafe {
         device
             .raw
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+            .create_graphics_pipelines(vk::PipelineCache::null(), std::slice::from_ref(info), None)
     }
     .map_err(|(_, e)| Error::Vulkan {
         call: "vkCreateGraphicsPipelines",
@@ -183,5 +188,5 @@ pub fn create_graphics_pipeline(device: &Arc<Device>, desc: &GraphicsPipelineDes
         call: "vkCreateGraphicsPipelines",
         result: vk::Result::ERROR_UNKNOWN,
     })?;
-    Ok(Pipeline::from_raw(device, raw, desc.name))
+    Ok(Pipeline::from_raw(device, raw, name))
 }

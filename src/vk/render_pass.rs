@@ -185,14 +185,25 @@ impl Framebuffer {
         let mut views = vec![color.view, depth.view];
         views.extend(resolve.map(|r| r.view));
         views.extend(extras.iter().map(|e| e.view));
+        Framebuffer::of_views(device, pass, &views, extent, "framebuffer")
+    }
+
+    /// A framebuffer of `views`, in the order of `pass`'s attachments.
+    pub(super) fn of_views(
+        device: &Arc<Device>,
+        pass: &RenderPass,
+        views: &[vk::ImageView],
+        extent: vk::Extent2D,
+        name: &str,
+    ) -> Result<Framebuffer> {
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(pass.raw)
-            .attachments(&views)
+            .attachments(views)
             .width(extent.width)
             .height(extent.height)
             .layers(1);
         // SAFETY: the views and pass are live and compatible (same formats and sample count).
         let raw = unsafe { device.raw.create_framebuffer(&info, None) }.map_err(Error::vk("vkCreateFramebuffer"))?;
-        Ok(Framebuffer::from_raw(device, raw, "framebuffer"))
+        Ok(Framebuffer::from_raw(device, raw, name))
     }
 }
