@@ -143,7 +143,8 @@ float visibility(int i, vec3 pos, vec3 dx, vec3 dy) {
     for (int y = -r; y <= r; ++y) {
         for (int x = -r; x <= r; ++x) {
             vec2 at = clamp(uv + vec2(x, y) * shadowTexel.xy, lo, hi);
-            float depth = ndc.z + dot(g, vec2(x, y)) * shadowTexel.z - below;
+            // At most the far plane, which a texel no caster covers holds.
+            float depth = min(ndc.z + dot(g, vec2(x, y)) * shadowTexel.z - below, 1.0);
             sum += textureLod(ShadowAtlas, vec3(at, depth), 0.0);
         }
     }

@@ -17,7 +17,8 @@
 //! the scene's own shading, named `scene`), `size`, `samples`, `passes` (default colour) and
 //! `output`, a path under the output folder with `{name}`, `{mode}` and `{view}` (or
 //! `{view:0N}`; the pattern language of [`crate::paths::expand`]), and
-//! `max_error`, an error budget over the scene's own (see [`crate::budget`]).
+//! `max_error`, an error budget over the scene's own (see [`crate::budget`]), and `shadows`
+//! (true or false over the scene's own) and `shadow_map` (texels a side; turns them on).
 //!
 //! A record is one JSON line per item: `{"item", "name", "status": "ok", "outputs",
 //! "triangles", "seconds"}` or `{"item", "name", "status": "failed", "error"}`. Records are
@@ -53,6 +54,10 @@ struct Fields {
     passes: Option<Vec<Pass>>,
     output: Option<String>,
     max_error: Option<f64>,
+    /// Shadow maps on or off over the asset's own.
+    shadows: Option<bool>,
+    /// The shadow maps' texels a side (turns them on).
+    shadow_map: Option<u32>,
 }
 
 /// An explicit view.
@@ -79,6 +84,8 @@ impl Fields {
             passes: self.passes.or_else(|| d.passes.clone()),
             output: self.output.or_else(|| d.output.clone()),
             max_error: self.max_error.or(d.max_error),
+            shadows: self.shadows.or(d.shadows),
+            shadow_map: self.shadow_map.or(d.shadow_map),
         }
     }
 }
@@ -368,6 +375,14 @@ fn render_item(renderer: &mut Renderer, item: &Item, options: BatchOptions) -> R
     }
     if let Some(e) = f.max_error {
         base.max_error = Some(e);
+    }
+    base.apply(&crate::scene::Overrides {
+        shadows: f.shadows == Some(true),
+        shadow_map: f.shadow_map,
+        ..Default::default()
+    })?;
+    if f.shadows == Some(false) {
+        base.shadows = None;
     }
     let views = f.views.unwrap_or(1);
     if views == 0 && f.cameras.as_ref().is_none_or(Vec::is_empty) {

@@ -525,6 +525,41 @@ fn conform_on_a_broken_renderer_exits_3_and_writes_each_failures_images() {
     assert_eq!((cases, failures), (6, failed.len()));
 }
 
+/// The shadow cases fail a map drawn without its depth bias (acne over every lit surface) and
+/// a map looked up one texel off along its x, either way: every case but the grazing light's,
+/// whose shadow's edges run along that axis.
+#[test]
+#[cfg(feature = "fault-injection")]
+fn conform_fails_shadow_maps_without_their_bias_or_one_texel_off() {
+    let cases: Vec<String> = (ashade::conform::cases().into_iter())
+        .map(|c| c.name)
+        .filter(|n| n.starts_with("shadows."))
+        .collect();
+    assert!(cases.len() >= 8, "{cases:?}");
+    for (fault, spared) in [
+        ("shadow-bias-x0", None),
+        ("shadow-shift-x1", Some("shadows.grazing.")),
+        ("shadow-shift-x-1", Some("shadows.grazing.")),
+    ] {
+        let run = ashade()
+            .env("ASHADE_FAULT", format!("shading-{fault}"))
+            .args(["conform", "--filter", "shadows.*", "--out"])
+            .arg(out_dir("conform-shadows"))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        assert_eq!(run.status.code(), Some(3), "{fault}:\n{stdout}");
+        let failed: Vec<&str> = (stdout.lines())
+            .filter_map(|l| l.split_once(" ... Fail (").map(|(name, _)| name))
+            .collect();
+        let want: Vec<&str> = (cases.iter())
+            .map(String::as_str)
+            .filter(|n| spared.is_none_or(|s| !n.starts_with(s)))
+            .collect();
+        assert_eq!(failed, want, "{fault}:\n{stdout}");
+    }
+}
+
 /// Shading defects of one or a few percent in each term, every one below the per-pixel
 /// tolerance (max at most 3/255, no pixel beyond 4/255), are caught by the bias bound in the
 /// modes whose shading uses the term, and only there.

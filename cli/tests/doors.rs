@@ -1,7 +1,8 @@
 //! One scene, one image, whichever door renders it: a scene file's `max_error` gives the same
 //! choice and the same bytes through `ashade render`, `ashade batch` and the library (the
 //! Python binding's `render` is this library call; python/tests checks it from Python), for
-//! the canonical sphere and for a budgeted OBJ, whose levels of detail are measured first.
+//! the canonical sphere and for a budgeted OBJ, whose levels of detail are measured first; and
+//! a scene file's shadows, with a manifest's `shadows` equal to `--shadows`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -109,4 +110,47 @@ fn a_budgeted_obj_is_the_same_through_every_door() {
         "{triangles} of {} triangles: no level of detail chosen",
         full.triangle_count()
     );
+}
+
+#[test]
+fn a_shadowed_scene_is_the_same_through_every_door() {
+    let text = std::fs::read_to_string(
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("assets/scenes/shadows.toml"),
+    )
+    .unwrap()
+    .replace("shadows = true\n", "shadows = true\n[output]\nsize = [96, 96]\n");
+    check("doors-shadows", &text, "gouraud");
+    // A manifest's `shadows` over a file without them is the command line's `--shadows`.
+    let dir = folder("doors-shadows-manifest", &text.replace("shadows = true\n", ""));
+    let manifest =
+        r#"{"asset": "scene.toml", "name": "scene", "shadows": true, "shadow_map": 512, "output": "{name}.png"}"#;
+    std::fs::write(dir.join("m.jsonl"), manifest).unwrap();
+    let batch = ashade()
+        .args(["batch", "--quiet"])
+        .arg(dir.join("m.jsonl"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(batch.status.success(), "{}", String::from_utf8_lossy(&batch.stderr));
+    let render = ashade()
+        .args(["render", "--quiet", "--shadows", "--shadow-map", "512", "-o"])
+        .arg(dir.join("render.png"))
+        .arg(dir.join("scene.toml"))
+        .output()
+        .unwrap();
+    assert!(render.status.success(), "{}", String::from_utf8_lossy(&render.stderr));
+    let plain = ashade()
+        .args(["render", "--quiet", "-o"])
+        .arg(dir.join("plain.png"))
+        .arg(dir.join("scene.toml"))
+        .output()
+        .unwrap();
+    assert!(plain.status.success());
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert!(
+        read("out/scene.png") == read("render.png"),
+        "batch's shadows differ from --shadows"
+    );
+    assert!(read("plain.png") != read("render.png"), "--shadows drew no shadow");
 }

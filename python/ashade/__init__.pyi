@@ -169,6 +169,8 @@ class Renderer:
         float: bool = False,
         camera: Optional[Camera] = None,
         max_error: Optional[float] = None,
+        shadows: Optional[bool] = None,
+        shadow_map: Optional[int] = None,
     ) -> Frame:
         """Renders a copy of `scene` with these changes. `passes`: color, depth, depth-ray,
         normal, id (with samples > 1, depth and id are one sample's); `max_error`: an error
@@ -183,6 +185,8 @@ class Renderer:
         passes: Sequence[str] = ("color",),
         float: bool = False,
         max_error: Optional[float] = None,
+        shadows: Optional[bool] = None,
+        shadow_map: Optional[int] = None,
     ) -> Dict[str, Any]:
         """What rendering `scene` so creates on this device, as `ashade render --explain`
         prints it (`text`): pipelines, uploads, targets, descriptor sets, culling, the

@@ -548,13 +548,18 @@ fn parse_passes(names: &[String]) -> PyResult<Vec<ashade::Pass>> {
         .collect()
 }
 
+/// What `render` and `plan` say of shadows: on or off (`None`: the scene's), and the map's
+/// texels a side (turns them on).
+type Shadowing = (Option<bool>, Option<u32>);
+
 /// A copy of `scene` with what `render` and `plan` change: (size, mode, samples), float colour,
-/// an error budget.
+/// an error budget, shadows.
 fn changed(
     scene: &PyScene,
     (size, mode, samples): (Option<(u32, u32)>, Option<&str>, Option<u32>),
     float: bool,
     max_error: Option<f64>,
+    (shadows, shadow_map): Shadowing,
 ) -> PyResult<ashade::Scene> {
     let mut s = scene.scene.clone();
     let overrides = ashade::scene::Overrides {
@@ -564,9 +569,14 @@ fn changed(
             .transpose()
             .map_err(invalid)?,
         samples,
+        shadows: shadows == Some(true),
+        shadow_map,
         ..Default::default()
     };
     s.apply(&overrides).map_err(err)?;
+    if shadows == Some(false) {
+        s.shadows = None;
+    }
     if float {
         s.output = OutputFormat::Float;
     }
@@ -586,6 +596,7 @@ type PreparedKey = (
     bool,
     Option<u64>,
     [bool; 3],
+    Shadowing,
 );
 
 /// How many prepared scenes (scene, size, mode, samples, float) a renderer keeps: a few, for
@@ -625,10 +636,12 @@ impl PyRenderer {
     /// `passes` names the arrays to return: "color", "depth", "depth-ray", "normal", "id"
     /// (multisampled: colour and normal resolved, depth and id one sample's); `float`: colour
     /// as float32, unclamped; `max_error`: an error budget (RMSE) over the scene's own, chosen
-    /// for the camera of the first render, as `ashade render` and `ashade batch` choose it.
-    /// Rendering the same scene again (any camera) reuses its buffers.
+    /// for the camera of the first render, as `ashade render` and `ashade batch` choose it;
+    /// `shadows`: shadow maps on (True) or off (False) over the scene's own, `shadow_map` their
+    /// texels a side (default 2048; turns them on). Rendering the same scene again (any
+    /// camera) reuses its buffers.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None, max_error = None))]
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, camera = None, max_error = None, shadows = None, shadow_map = None))]
     fn render(
         &mut self,
         py: Python<'_>,
@@ -640,9 +653,12 @@ impl PyRenderer {
         float: bool,
         camera: Option<Bound<'_, PyCamera>>,
         max_error: Option<f64>,
+        shadows: Option<bool>,
+        shadow_map: Option<u32>,
     ) -> PyResult<PyFrame> {
         let want = parse_passes(&passes)?;
-        let mut s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
+        let shadowing = (shadows, shadow_map);
+        let mut s = changed(scene, (size, mode.as_deref(), samples), float, max_error, shadowing)?;
         if let Some(c) = camera {
             s.camera = c.get().camera;
         }
@@ -656,6 +672,7 @@ impl PyRenderer {
             float,
             max_error.map(f64::to_bits),
             outputs,
+            shadowing,
         );
         let (renderer, kept) = (&mut self.renderer, &mut self.prepared);
         let frame = py.detach(|| {
@@ -736,7 +753,7 @@ impl PyRenderer {
     /// What rendering `scene` with these changes (as `render` takes them) creates on this
     /// device, as `ashade render --explain` prints it: a dict of the budget's choice,
     /// pipelines, uploads, the target, descriptor sets and culling, and `text`, the printout.
-    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, max_error = None))]
+    #[pyo3(signature = (scene, size = None, mode = None, samples = None, passes = vec!["color".to_string()], float = false, max_error = None, shadows = None, shadow_map = None))]
     #[allow(clippy::too_many_arguments)]
     fn plan<'py>(
         &mut self,
@@ -748,9 +765,12 @@ impl PyRenderer {
         passes: Vec<String>,
         float: bool,
         max_error: Option<f64>,
+        shadows: Option<bool>,
+        shadow_map: Option<u32>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let draw = ashade::Pass::draw_options(&parse_passes(&passes)?);
-        let s = changed(scene, (size, mode.as_deref(), samples), float, max_error)?;
+        let shadowing = (shadows, shadow_map);
+        let s = changed(scene, (size, mode.as_deref(), samples), float, max_error, shadowing)?;
         let renderer = &mut self.renderer;
         let options = ashade::PrepareOptions {
             draw,

@@ -514,6 +514,21 @@ def test_a_scenes_budget_gives_the_command_lines_image(renderer, tmp_path):
     assert renderer.plan(plain, mode="phong")["budget"] is None
 
 
+def test_shadows_from_python_are_the_command_lines(renderer, tmp_path):
+    """A scene file's shadows, and shadows=/shadow_map= over a scene without them, give
+    `ashade render`'s pixels; shadows=False draws none, and the plan says what each builds."""
+    scene_file = ROOT / "assets/scenes/shadows.toml"
+    out = tmp_path / "cli.png"
+    subprocess.run([BIN, "render", "--quiet", "--size", "96x96", "--shadow-map", "512", "-o", str(out), str(scene_file)], check=True)
+    scene = ashade.Scene.load(scene_file)
+    shadowed = renderer.render(scene, size=(96, 96), shadow_map=512)
+    assert np.array_equal(shadowed.color, read_png(out))
+    unshadowed = renderer.render(scene, size=(96, 96), shadows=False)
+    assert np.count_nonzero(np.any(unshadowed.color != shadowed.color, axis=2)) > 200
+    assert "shadow pass" in renderer.plan(scene, size=(96, 96))["text"]
+    assert "shadow" not in renderer.plan(scene, size=(96, 96), shadows=False)["text"]
+
+
 def test_a_budgeted_obj_gives_the_command_lines_image(renderer, tmp_path):
     """An OBJ's levels of detail, measured on thumbnails first, are chosen alike from Python
     and by `ashade render`: the same pixels, fewer triangles than the full mesh."""

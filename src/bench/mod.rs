@@ -17,6 +17,7 @@
 //! pixel centre: the shading error alone, from which the convergence order is fitted.
 
 mod report;
+pub mod shadows;
 
 pub use report::{markdown, pareto, plot, write_csv, write_markdown, write_rows};
 

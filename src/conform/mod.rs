@@ -450,7 +450,10 @@ pub fn edge_margin(sub_pixel_precision_bits: u32) -> f64 {
     0.5f64.powi(sub_pixel_precision_bits.min(16) as i32) + 0.5f64.powi(10)
 }
 
-fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
+/// Renders `s` on `r` and holds it to the reference rasteriser under [`IMAGE_TOLERANCE`],
+/// with edge leeway, the tile bias bound, and for a shadowed scene its shadow bands
+/// ([`judge_shadowed`]): what every case but the MSAA ones runs.
+pub fn compare_with_raster(r: &mut Renderer, s: &Scene) -> Result<Outcome> {
     let margin = edge_margin(r.device().limits().sub_pixel_precision_bits);
     let actual = r.render(s)?.to_rgb8();
     let reference = rasterize_with_margin(s, margin);

@@ -347,18 +347,17 @@ pub fn rasterize_with_margin(scene: &Scene, margin: f64) -> MarginImage {
     }
 }
 
-/// The shadow bands of the opaque fragments `frag` (see [`ShadowBands`]): a pixel is in the
-/// band when, in some light view's map, its point lies within the filter's reach
-/// ([`crate::scene::Shadows::reach`]) of a point where the exact shadow changes. Those points are found between neighbouring pixels reached by different
-/// lights, by bisecting the segment between their points with shadow rays.
+/// The shadow bands of the opaque fragments `frag` (see [`ShadowBands`]). A shadow map
+/// compares the receiver's own plane at each tap (shaders/common.glsl), so a pixel is in the
+/// band when some point of its triangle's plane within the filter's reach of it in a light
+/// view's map ([`crate::scene::Shadows::reach`] texels, Chebyshev) is reached by other lights
+/// than its own point: sampled on a grid half a texel apart.
 fn shadow_bands(
     scene: &Scene,
     frag: &[Option<(usize, usize, [f64; 3])>],
     strict: &[DVec3],
     casters: &Casters,
 ) -> ShadowBands {
-    use std::collections::HashMap;
-    let (w, h) = (scene.size.0 as usize, scene.size.1 as usize);
     let settings = scene.shadows.unwrap_or_default();
     let views = settings.views(scene);
     let res = settings.resolution as f64;
@@ -367,71 +366,59 @@ fn shadow_bands(
         let vis = casters.visibility(p);
         (0..8).filter(|&l| vis[l] >= 0.5).fold(0u8, |m, l| m | 1 << l)
     };
-    // Where world point p lies in each view that holds it, in texels.
-    let in_views = |p: DVec3| -> Vec<(usize, f64, f64)> {
-        let mut out = Vec::new();
-        for (j, v) in views.iter().enumerate() {
-            let clip = v.view_proj * p.extend(1.0);
-            let ndc = clip.truncate() / clip.w;
-            if clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z) {
-                out.push((j, (ndc.x * 0.5 + 0.5) * res, (ndc.y * 0.5 + 0.5) * res));
-            }
-        }
-        out
-    };
-    // Per pixel: its point, and the lights that reach it.
-    let mut mask = vec![u8::MAX; w * h];
-    let mut point = vec![DVec3::ZERO; w * h];
-    let (mut shadowed, mut lit) = (strict.to_vec(), strict.to_vec());
+    // A grid half a texel apart over the square, its outline first.
+    let steps = (2.0 * reach / 0.5).ceil() as i32;
+    let mut ring: Vec<(f64, f64)> = (0..=steps)
+        .flat_map(|y| (0..=steps).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            (
+                reach * (2.0 * x as f64 / steps as f64 - 1.0),
+                reach * (2.0 * y as f64 / steps as f64 - 1.0),
+            )
+        })
+        .collect();
+    ring.sort_by(|a, b| b.0.abs().max(b.1.abs()).total_cmp(&a.0.abs().max(a.1.abs())));
+    let n = frag.len();
+    let (mut band, mut shadowed, mut lit) = (vec![false; n], strict.to_vec(), strict.to_vec());
     let mut in_shadow = 0;
     for (i, f) in frag.iter().enumerate() {
         let Some((k, t, bary)) = *f else { continue };
         let object = &scene.objects[k];
         let [a, b, c] = corners(&object.mesh, t).map(|q| object.transform.transform_point3(q));
-        point[i] = a * bary[0] + b * bary[1] + c * bary[2];
-        mask[i] = lights(point[i]);
-        in_shadow += (mask[i] != u8::MAX) as usize;
+        let p = a * bary[0] + b * bary[1] + c * bary[2];
+        let normal = face_normal(a, b, c).unwrap_or(DVec3::Z);
+        let own = lights(p);
+        in_shadow += (own != u8::MAX) as usize;
         shadowed[i] = shade_fragment_lit(scene, object, t, bary, Lit::Forced(0.0));
         lit[i] = shade_fragment_lit(scene, object, t, bary, Lit::Forced(1.0));
-    }
-    // The points of the edges, by view and cell of `reach` texels.
-    let cell = |x: f64| (x / reach).floor() as i64;
-    let mut edges: HashMap<(usize, i64, i64), Vec<(f64, f64)>> = HashMap::new();
-    for y in 0..h {
-        for x in 0..w {
-            let i = y * w + x;
-            let next = [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)];
-            for j in next.into_iter().flatten() {
-                if frag[i].is_some() && frag[j].is_some() && mask[i] != mask[j] {
-                    // The change between the two points, to 1/256 of their distance.
-                    let (mut near, mut far) = (point[i], point[j]);
-                    for _ in 0..8 {
-                        let mid = (near + far) * 0.5;
-                        match lights(mid) == mask[i] {
-                            true => near = mid,
-                            false => far = mid,
-                        }
-                    }
-                    for p in [near, far] {
-                        for (v, tx, ty) in in_views(p) {
-                            edges.entry((v, cell(tx), cell(ty))).or_default().push((tx, ty));
-                        }
-                    }
+        // Where the point lies in each view that holds it; the plane's points `reach` texels
+        // away there: the view's offset unprojected at the point's depth, slid along the
+        // light's ray back onto the plane.
+        // Where no light's visibility changes the colour (facing away from every casting
+        // light), no shadow edge shows.
+        let matters = (0..3).any(|c| (lit[i][c] - shadowed[i][c]).abs() > 1e-9);
+        band[i] = matters
+            && views.iter().any(|v| {
+                let clip = v.view_proj * p.extend(1.0);
+                let ndc = clip.truncate() / clip.w;
+                if !(clip.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0) {
+                    return false;
                 }
-            }
-        }
+                let to_world = v.view_proj.inverse();
+                let light = &scene.lights[v.light];
+                ring.iter().any(|&(du, dv)| {
+                    let moved = ndc + DVec3::new(2.0 * du / res, 2.0 * dv / res, 0.0);
+                    let q = to_world.project_point3(moved);
+                    let ray = light.toward(q);
+                    let along = normal.dot(ray);
+                    if along.abs() < 1e-3 {
+                        return true; // the plane edge-on to the light: any texel may shadow it
+                    }
+                    let on_plane = q - ray * (normal.dot(q - p) / along);
+                    lights(on_plane) != own
+                })
+            });
     }
-    let near_edge = |&(v, tx, ty): &(usize, f64, f64)| {
-        (-1..=1).any(|dy| {
-            (-1..=1).any(|dx| {
-                (edges.get(&(v, cell(tx) + dx, cell(ty) + dy)))
-                    .is_some_and(|e| e.iter().any(|&(ex, ey)| (ex - tx).abs().max((ey - ty).abs()) <= reach))
-            })
-        })
-    };
-    let band: Vec<bool> = (0..w * h)
-        .map(|i| frag[i].is_some() && in_views(point[i]).iter().any(near_edge))
-        .collect();
     ShadowBands {
         band,
         shadowed,

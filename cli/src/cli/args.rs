@@ -118,6 +118,10 @@ pub struct BenchArgs {
     /// stacks; 1 and 4 samples).
     #[arg(long)]
     pub quick: bool,
+    /// Instead: shadow maps of 256² to 4096² with 1x1, 3x3 and 5x5 PCF, and no shadows, on
+    /// the sphere over a plane at 512x512, against the exact shadows (shadows.csv and .md).
+    #[arg(long, conflicts_with = "quick")]
+    pub shadows: bool,
     /// Folder for the outputs.
     #[arg(short, long, default_value = "bench")]
     pub out: PathBuf,

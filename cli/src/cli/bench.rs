@@ -1,5 +1,6 @@
 //! `ashade bench`: every mode's frame time and error against the exact sphere, over
-//! tessellation, MSAA and output size (`--quick`: a subset), as CSV, Markdown and a plot.
+//! tessellation, MSAA and output size (`--quick`: a subset), as CSV, Markdown and a plot;
+//! `--shadows`: the shadow maps' rows instead.
 
 use anyhow::Context as _;
 use ashade::bench::{self, BenchConfig};
@@ -22,6 +23,22 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut r = Renderer::new(&renderer_desc(args.device.as_deref(), args.validation))?;
     let device = r.device().info().name.clone();
+    if args.shadows {
+        let started = std::time::Instant::now();
+        let rows = bench::shadows::rows(&mut r, (512, 512), args.frames.unwrap_or(7).max(1), 2)?;
+        bench::write_rows(&args.out.join("shadows.csv"), &rows)?;
+        let table = bench::shadows::markdown(&rows, &device);
+        let md = args.out.join("shadows.md");
+        std::fs::write(&md, &table).with_context(|| format!("writing {}", md.display()))?;
+        say!(
+            "{} configurations in {:.0} s on {device}; wrote {}",
+            rows.len(),
+            started.elapsed().as_secs_f64(),
+            md.display()
+        );
+        print!("{table}");
+        return Ok(());
+    }
     let reporter = Progress::new(false);
     let started = std::time::Instant::now();
     let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
