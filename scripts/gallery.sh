@@ -25,3 +25,6 @@ done
 # A skinned, animated arm (made by `python3 lab/gltf-skinned.py`): t = 0.5 s, and frame 0.
 "$bin" render assets/models/skinned.gltf --frames 15..16 -q -o "$out/skinned-{:02}.png"
 "$bin" render assets/models/skinned.gltf --frames 0..1 -q -o "$out/skinned-{:02}.png"
+# Shadow maps (docs/shadows.md): the sphere over a plane, Blinn-Phong and Gooch.
+"$bin" render assets/scenes/shadows.toml -o "$out/shadows.png"
+"$bin" render assets/scenes/shadows.toml --mode gooch -o "$out/shadows-gooch.png"
