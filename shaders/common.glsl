@@ -97,8 +97,8 @@ layout(std140, set = 1, binding = 1) uniform ShadowViews {
 // one, kept within the view's tile. Each tap compares the depth of the receiver's own plane
 // at the tap (its depth gradient per texel, g, from the derivatives), less |g.x| + |g.y|,
 // which covers the 2x2 filter's texels one away (docs/shadows.md): a plane never shadows
-// itself. A point outside every view (no caster there) is lit, as is a surface edge-on to
-// the light. A point light's view is the cube face its direction falls in (+x, -x, +y, -y,
+// itself. A point outside every view (no caster there) or nearer the light than its near
+// plane is lit, as is a surface edge-on to the light. A point light's view is the cube face its direction falls in (+x, -x, +y, -y,
 // +z, -z, as scene/shadows.rs orders them).
 float visibility(int i, vec3 pos, vec3 dx, vec3 dy) {
     int view = shadowViews[i].x;
@@ -117,7 +117,9 @@ float visibility(int i, vec3 pos, vec3 dx, vec3 dy) {
         return 1.0;
     }
     vec3 ndc = clip.xyz / clip.w;
-    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0 || ndc.z > 1.0) {
+    // Beyond a view's far plane a receiver still compares (its depth clamped to the far
+    // plane's, below): a blended floor below every caster is shadowed by them.
+    if (abs(ndc.x) > 1.0 || abs(ndc.y) > 1.0 || ndc.z < 0.0) {
         return 1.0;
     }
     // The receiver's plane in the map: texels and depth per pixel along x and y.
@@ -134,7 +136,13 @@ float visibility(int i, vec3 pos, vec3 dx, vec3 dy) {
         return 1.0;
     }
     vec2 g = vec2(nx.z * uy.y - ux.y * ny.z, ux.x * ny.z - nx.z * uy.x) / det;
-    float below = (abs(g.x) + abs(g.y)) * shadowTexel.z;
+    // And the f32 rounding of the point's own depth: 8 ulps of the terms of its dot products
+    // (large where the view's depth range is small beside the point's distance from the eye).
+    vec4 ap = vec4(abs(pos), 1.0);
+    vec4 zRow = vec4(m[0].z, m[1].z, m[2].z, m[3].z);
+    vec4 wRow = vec4(m[0].w, m[1].w, m[2].w, m[3].w);
+    float rounding = 4.8e-7 * (dot(abs(zRow), ap) + abs(ndc.z) * dot(abs(wRow), ap)) / clip.w;
+    float below = (abs(g.x) + abs(g.y) + rounding) * shadowTexel.z;
     vec2 uv = tile.xy + (ndc.xy * 0.5 + 0.5) * tile.zw;
     vec2 lo = tile.xy + 0.5 * shadowTexel.xy;
     vec2 hi = tile.xy + tile.zw - 0.5 * shadowTexel.xy;

@@ -128,9 +128,10 @@ void main()
 #else
     vec3 faceCentre = world.xyz; // any point: Lambert under distant lights ignores it
 #endif
-    vecColor = shade(n, faceCentre, tint);
 #ifdef SHADOWS
     splitByLight(n, faceCentre, tint);
+#else
+    vecColor = shade(n, faceCentre, tint);
 #endif
 #ifndef TEXCOORDS
     vecColor += emissive.rgb;
@@ -142,9 +143,10 @@ void main()
 #endif
 #endif
 #elif defined(VERTEX_COLOR)
-    vecColor = shade(n, world.xyz, tint);
 #ifdef SHADOWS
     splitByLight(n, world.xyz, tint);
+#else
+    vecColor = shade(n, world.xyz, tint);
 #endif
 #else
     FragPos = world.xyz;

@@ -13,7 +13,7 @@ use ashade::shading::Preset;
 use common::{assert_clean, renderer};
 use glam::{DMat4, DVec3};
 
-/// The map sizes the bench runs.
+/// Map sizes from the bench's (which runs 4096² too).
 const RESOLUTIONS: [u32; 4] = [256, 512, 1024, 2048];
 
 fn shadows(resolution: u32, kernel: u32) -> Shadows {
@@ -138,7 +138,7 @@ fn shadow_extremes_match_the_reference() {
     }
     extremes.push(("translated by 1e7", far));
 
-    // A spot light's shadow under a point light's six views at once, two lights casting.
+    // Two lights casting at once: the distant light's one view and a point light's six.
     let mut two = base();
     two.lights.push(Light::Point {
         position: DVec3::new(-1.0, 2.5, 0.8),

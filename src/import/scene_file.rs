@@ -267,7 +267,9 @@ fn shadows(file: &SceneFile) -> Option<crate::scene::Shadows> {
         }
         None => false,
     };
-    s.casters = (0..8).filter(|&k| says(k).unwrap_or(all)).fold(0, |m, k| m | 1 << k);
+    s.casters = (0..MAX_LIGHTS)
+        .filter(|&k| says(k).unwrap_or(all))
+        .fold(0, |m, k| m | 1 << k);
     (all || s.casters != 0).then_some(s)
 }
 

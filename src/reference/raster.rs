@@ -364,7 +364,9 @@ fn shadow_bands(
     let reach = settings.reach();
     let lights = |p: DVec3| {
         let vis = casters.visibility(p);
-        (0..8).filter(|&l| vis[l] >= 0.5).fold(0u8, |m, l| m | 1 << l)
+        (0..crate::scene::MAX_LIGHTS)
+            .filter(|&l| vis[l] >= 0.5)
+            .fold(0u8, |m, l| m | 1 << l)
     };
     // A grid half a texel apart over the square, its outline first.
     let steps = (2.0 * reach / 0.5).ceil() as i32;

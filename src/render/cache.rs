@@ -236,9 +236,11 @@ impl PipelineCache {
         }
         if let PipelineKind::Shadow { stride } = kind {
             self.ensure_shadow()?;
-            let module = self.module("shadow.vert.spv")?;
+            self.module("shadow.vert.spv")?;
             let (Some(vm), Some(shadow)) = (self.modules.get("shadow.vert.spv"), self.shadow.as_ref()) else {
-                return Err(Error::Internal(format!("no shadow objects for {module:?}")));
+                return Err(Error::Internal(
+                    "the shadow pass's module or objects, just created".into(),
+                ));
             };
             let broken = super::program::fault("shadow-bias");
             let bias = (

@@ -190,7 +190,7 @@ pub struct Plan {
 /// and their uniform block, drawn by one depth-only pipeline per casters' vertex stride.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShadowPlan {
-    /// Resolution, kernel and casting lights.
+    /// Resolution, kernel and casting lights (a scene drawn with it must have the same).
     pub settings: crate::scene::Shadows,
     /// Light views (a directional or spot light one, a point light six).
     pub views: usize,
@@ -369,7 +369,13 @@ pub(super) fn build(
     }
     // After the staging buffer: the shadow pass's atlases are drawn, not copied.
     let shadows = match scene.shadows {
-        Some(settings) => Some(b.shadows(&scene, settings, device.max_image_dimension(), pass)?),
+        Some(settings) => {
+            // An image of the device's largest side that a framebuffer can also cover.
+            let l = &device.limits;
+            let max = device.max_image_dimension();
+            let most = (max.min(l.max_framebuffer_width), max.min(l.max_framebuffer_height));
+            Some(b.shadows(&scene, settings, most, pass)?)
+        }
         None => None,
     };
     // The frame's shadow set, in each slot.
@@ -626,7 +632,8 @@ impl Builder {
             lights: scene.lights.len() as u32,
             cull: Cull::None,
             format,
-            // A flat colour without a texture is the same at every sample: shaded once.
+            // A flat colour without a texture is the same at every sample: shaded once (under
+            // shadows its shadow's edge is then per pixel, not per sample).
             per_sample: scene.shades_per_sample() && (format.textured || !format.face),
             alpha_mask: format.textured && object.material.alpha_cutoff.is_some(),
             attenuated: scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })),
@@ -770,7 +777,7 @@ impl Builder {
         &mut self,
         scene: &Scene,
         settings: crate::scene::Shadows,
-        max: u32,
+        max: (u32, u32),
         pass: PassKey,
     ) -> Result<ShadowPlan> {
         let views = settings.views(scene).len();
@@ -781,13 +788,10 @@ impl Builder {
             casters: Vec::new(),
         };
         let (w, h) = plan.atlas();
-        if w > max || h > max {
+        if w > max.0 || h > max.1 {
             let what = format!("shadow atlas ({views} views of {}²)", settings.resolution);
-            return Err(Error::limit(
-                &what,
-                format!("{w}x{h}"),
-                format!("at most {max} a side on this device: a smaller --shadow-map"),
-            ));
+            let rule = format!("at most {}x{} on this device: a smaller --shadow-map", max.0, max.1);
+            return Err(Error::limit(&what, format!("{w}x{h}"), rule));
         }
         let mut casters = Vec::new();
         for (i, d) in self.draws.iter().enumerate() {

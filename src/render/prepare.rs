@@ -245,7 +245,8 @@ impl Prepared {
         let skins_kept = (scene.objects.iter().zip(self.joint_slots.iter().zip(&self.morph_slots)))
             .all(|(o, (j, m))| o.skinned() == j.is_some() && o.morphed() == m.is_some());
         let shadows_kept = match &self.shadows {
-            Some(s) => scene.shadows.is_some() && super::shadow::frame(&s.plan, scene).is_some(),
+            // The same maps and filter (the atlas and the pipelines are theirs), and views.
+            Some(s) => scene.shadows == Some(s.plan.settings) && super::shadow::frame(&s.plan, scene).is_some(),
             None => scene.shadows.is_none(),
         };
         if scene.objects.len() != self.sets.len()
@@ -357,14 +358,16 @@ impl Prepared {
     /// The shadow pipelines slot frames draw with (none without shadows).
     pub(super) fn shadow_pipelines(&self) -> Vec<PipelineKind> {
         let Some(s) = &self.shadows else { return Vec::new() };
-        (s.plan.casters.iter())
+        let mut kinds: Vec<PipelineKind> = (s.plan.casters.iter())
             .filter_map(|&d| match self.draws[d].kind {
                 PipelineKind::Mesh(m) => Some(PipelineKind::Shadow {
                     stride: m.format.layout().stride,
                 }),
                 _ => None,
             })
-            .collect()
+            .collect();
+        kinds.dedup();
+        kinds
     }
 
     /// The pipeline of draw `d` in slot `slot`'s frame: its prepared kind with the slot's
@@ -467,7 +470,7 @@ impl PreparedShadows {
     ) -> Result<PreparedShadows> {
         let (w, h) = plan.atlas();
         let extent = vk::Extent2D { width: w, height: h };
-        let names = ["shadow atlas 0", "shadow atlas 1"];
+
         let mut s = PreparedShadows {
             plan: plan.clone(),
             framebuffers: Vec::new(),
@@ -476,11 +479,11 @@ impl PreparedShadows {
             sets: Vec::new(),
             views: std::array::from_fn(|_| Vec::new()),
         };
-        for name in names.iter().take(FRAMES_IN_FLIGHT) {
+        for slot in 0..FRAMES_IN_FLIGHT {
             s.atlases.push(Image::new(
                 device,
                 &ImageDesc {
-                    name,
+                    name: &format!("shadow atlas {slot}"),
                     extent,
                     format: gpu::DEPTH_FORMAT,
                     usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,

@@ -54,8 +54,8 @@ pub struct Overrides {
     /// intensity in lux or candela; see docs/gltf.md).
     #[cfg_attr(feature = "clap", arg(long, value_name = "EV", allow_hyphen_values = true))]
     pub exposure: Option<f64>,
-    /// Shadow maps: every light casts (a scene file's `cast_shadows = false` still opts one
-    /// out); see docs/shadows.md.
+    /// Shadow maps: every light casts, unless the scene file says which (`cast_shadows`); see
+    /// docs/shadows.md.
     #[cfg_attr(feature = "clap", arg(long))]
     pub shadows: bool,
     /// Texels along a side of each shadow map (default 2048; turns shadows on).

@@ -4,7 +4,7 @@
 
 use glam::{DMat4, DVec3};
 
-use super::{Light, Object, Scene};
+use super::{Light, Object, Scene, MAX_LIGHTS};
 use crate::{Error, Result};
 
 /// Texels along a side of each light view's map by default (pyrender's).
@@ -86,7 +86,7 @@ impl Shadows {
             let rule = format!("an odd number of taps from 1 to {MAX_KERNEL}");
             return Err(Error::limit("shadow kernel", self.kernel, rule));
         }
-        if (0..lights.min(8)).all(|i| self.casters & (1 << i) == 0) {
+        if (0..lights.min(MAX_LIGHTS)).all(|i| self.casters & (1 << i) == 0) {
             return Err(Error::limit(
                 "shadows",
                 "no light casts",
@@ -98,7 +98,7 @@ impl Shadows {
 
     /// Whether light `i` casts.
     pub fn casts(&self, i: usize) -> bool {
-        i < 8 && self.casters & (1 << i) != 0
+        i < MAX_LIGHTS && self.casters & (1 << i) != 0
     }
 
     /// How far, in texels, a map may move a shadow's edge: the kernel's half-width, half a
@@ -146,9 +146,12 @@ impl Shadows {
                     // Square texels: the larger side for both, with the kernel's margin.
                     let centre = (lo + hi) * 0.5;
                     let half = ((hi.x - lo.x).max(hi.y - lo.y) * 0.5).max(1e-9) * (1.0 + 2.0 * margin);
-                    let depth = (hi.z - lo.z).max(1e-9);
-                    // Looking down −z: near is the largest z, far the smallest, each padded.
-                    let (near, far) = (-hi.z - 0.01 * depth, -lo.z + 0.01 * depth);
+                    // Looking down −z: near is the largest z, far the smallest, each padded by
+                    // a hundredth of the larger of depth and width (a flat scene seen straight
+                    // on has no depth, and its casters must still lie inside, not on, the
+                    // range's ends).
+                    let pad = 0.01 * (hi.z - lo.z).max(half);
+                    let (near, far) = (-hi.z - pad, -lo.z + pad);
                     let proj = orthographic(centre.x, centre.y, half, near, far);
                     views.push(LightView {
                         light: i,
