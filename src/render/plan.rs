@@ -200,9 +200,6 @@ pub struct ShadowPlan {
     pub(super) casters: Vec<usize>,
 }
 
-/// Bytes of the light views' uniform block: `ShadowViews` in shaders/common.glsl.
-pub(super) const SHADOW_BLOCK: u64 = std::mem::size_of::<super::shadow::ShadowUniforms>() as u64;
-
 impl ShadowPlan {
     /// The atlas's width and height in texels.
     pub fn atlas(&self) -> (u32, u32) {
@@ -816,7 +813,7 @@ impl Builder {
             });
             self.uploads.push(PlannedResource {
                 what: format!("shadow views, frame slot {slot}: {views} matrices and tiles"),
-                bytes: SHADOW_BLOCK,
+                bytes: super::shadow::BLOCK,
                 kind: Kind::Buffer(Memory::Mapped),
             });
         }

@@ -246,7 +246,10 @@ impl Prepared {
             .all(|(o, (j, m))| o.skinned() == j.is_some() && o.morphed() == m.is_some());
         let shadows_kept = match &self.shadows {
             // The same maps and filter (the atlas and the pipelines are theirs), and views.
-            Some(s) => scene.shadows == Some(s.plan.settings) && super::shadow::frame(&s.plan, scene).is_some(),
+            Some(s) => {
+                scene.shadows == Some(s.plan.settings)
+                    && super::shadow::frame(s.plan.grid, s.plan.views, scene).is_some()
+            }
             None => scene.shadows.is_none(),
         };
         if scene.objects.len() != self.sets.len()
@@ -290,7 +293,7 @@ impl Prepared {
             self.culls[slot].push(choice);
         }
         if let Some(s) = &mut self.shadows {
-            let frame = super::shadow::frame(&s.plan, scene).ok_or_else(|| Error::Scene {
+            let frame = super::shadow::frame(s.plan.grid, s.plan.views, scene).ok_or_else(|| Error::Scene {
                 path: None,
                 message: "the shadowed lights differ from the ones prepared; prepare the scene instead".into(),
             })?;
@@ -497,7 +500,7 @@ impl PreparedShadows {
                 device,
                 &BufferDesc {
                     name: "shadow views",
-                    size: super::plan::SHADOW_BLOCK,
+                    size: super::shadow::BLOCK,
                     usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
                     memory: MemoryUse::Upload,
                 },
@@ -509,7 +512,7 @@ impl PreparedShadows {
                 .push(Framebuffer::shadow_atlas(device, &objects.pass, atlas, extent)?);
             let set = pool.allocate(device, &objects.set)?;
             gpu::write_texture_descriptor(device, set, 0, atlas, &objects.sampler);
-            gpu::write_uniform_descriptor(device, set, 1, uniforms, (0, super::plan::SHADOW_BLOCK), false);
+            gpu::write_uniform_descriptor(device, set, 1, uniforms, (0, super::shadow::BLOCK), false);
             s.sets.push(set);
         }
         Ok(s)

@@ -6,7 +6,6 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::DMat4;
 
-use super::plan::ShadowPlan;
 use crate::scene::{Scene, MAX_LIGHTS};
 
 /// The most light views a frame has: six for each of the lights.
@@ -28,17 +27,20 @@ pub(super) struct ShadowFrame {
     pub(super) views: Vec<(vk::Rect2D, DMat4)>,
 }
 
-/// The light views of `scene` laid out as `plan` tiles them; `None` where the scene's lights
-/// no longer give the planned number of views.
-pub(super) fn frame(plan: &ShadowPlan, scene: &Scene) -> Option<ShadowFrame> {
+/// Bytes of the light views' uniform block.
+pub(super) const BLOCK: u64 = std::mem::size_of::<ShadowUniforms>() as u64;
+
+/// The light views of `scene` laid out in a `grid` of tiles (across, down), as its plan
+/// tiles them; `None` where the scene's lights no longer give the `planned` number of views.
+pub(super) fn frame(grid: (u32, u32), planned: usize, scene: &Scene) -> Option<ShadowFrame> {
     let settings = scene.shadows?;
     let views = settings.views(scene);
-    if views.len() != plan.views || views.len() > MAX_VIEWS {
+    if views.len() != planned || views.len() > MAX_VIEWS {
         return None;
     }
-    let (across, down) = plan.grid;
+    let (across, down) = grid;
     let res = settings.resolution;
-    let (w, h) = plan.atlas();
+    let (w, h) = (across * res, down * res);
     let mut u = ShadowUniforms::zeroed();
     // z: the receivers' slope bias (1: their own slope; 0 where a test breaks it on purpose).
     u.texel = [
