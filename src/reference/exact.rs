@@ -7,15 +7,17 @@
 //! distance function refined by bisection to 1e-13), and shaded with the object's lighting
 //! model at the exact point with the exact normal and exact texture coordinates. Where a
 //! lighting equation is evaluated (face, vertex, pixel) does not apply: this is the limit all
-//! three approach as triangles shrink.
+//! three approach as triangles shrink. Where the scene asks for shadows, each shaded point
+//! sends a shadow ray to every casting light against the casters' exact surfaces.
 
 use std::f64::consts::PI;
 
 use glam::{DVec2, DVec3};
 
-use super::{ray_cast, sample_bilinear, shade, RefImage};
+use super::{ray_cast, sample_bilinear, shade_shadowed, RefImage};
 use crate::mesh::{TORUS_MAJOR, TORUS_MINOR};
-use crate::scene::{MeshSource, Object, Scene};
+use crate::scene::shadows::casts_shadow;
+use crate::scene::{MeshSource, Object, Scene, MAX_LIGHTS};
 
 /// A surface with an exact description.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,30 +184,54 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     let mut color = Vec::with_capacity(w as usize * h as usize);
     let mut covered = Vec::with_capacity(color.capacity());
     let n = n.max(1);
-    let shade_ray = |(origin, dir): (DVec3, DVec3)| -> Option<DVec3> {
-        let mut best: Option<(f64, DVec3)> = None;
-        for (k, object) in scene.objects.iter().enumerate() {
+    // The nearest exact hit along a world ray, as (object, hit).
+    let nearest = |origin: DVec3, dir: DVec3, objects: &mut dyn Iterator<Item = usize>| -> Option<(usize, ExactHit)> {
+        let mut best: Option<(usize, ExactHit)> = None;
+        for k in objects {
             let inv = inverses[k];
             let (o, d) = (inv.transform_point3(origin), inv.transform_vector3(dir));
-            let Some(hit) = intersect(object, surfaces[k], o, d) else {
-                continue;
-            };
-            if best.is_some_and(|(t, _)| t <= hit.t) {
-                continue;
-            }
-            let n = (normal_matrices[k] * hit.normal).normalize();
-            let p = object.transform.transform_point3(hit.point);
-            // The exact solids carry no vertex colours.
-            let mut c = shade(scene, object, object.shading.model, n, p, glam::DVec3::ONE);
-            if object.shading.textured {
-                if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
-                    c *= sample_bilinear(t, uv);
+            if let Some(hit) = intersect(&scene.objects[k], surfaces[k], o, d) {
+                if best.as_ref().is_none_or(|(_, b)| hit.t < b.t) {
+                    best = Some((k, hit));
                 }
             }
-            let e = object.material.emissive.map(f64::from);
-            best = Some((hit.t, (c + DVec3::from_array(e)).clamp(DVec3::ZERO, DVec3::ONE)));
         }
-        best.map(|(_, c)| c)
+        best
+    };
+    let casters: Vec<usize> = (0..scene.objects.len())
+        .filter(|&k| scene.shadows.is_some() && casts_shadow(&scene.objects[k]))
+        .collect();
+    // Per light, whether it reaches world point p: a shadow ray against the casters' exact
+    // surfaces, ahead of p by more than its rounding and short of a positional light.
+    let visibility = |p: DVec3| -> [f64; MAX_LIGHTS] {
+        let mut vis = [1.0; MAX_LIGHTS];
+        let Some(shadows) = scene.shadows else { return vis };
+        let t_min = 1e-9 * (1.0 + p.length() * 1e-3);
+        for (i, light) in scene.lights.iter().enumerate().filter(|(i, _)| shadows.casts(*i)) {
+            let dir = light.toward(p);
+            let reach = light.position().map_or(f64::INFINITY, |q| (q - p).length() - t_min);
+            let origin = p + dir * t_min;
+            if nearest(origin, dir, &mut casters.iter().copied()).is_some_and(|(_, h)| h.t < reach) {
+                vis[i] = 0.0;
+            }
+        }
+        vis
+    };
+    let shade_ray = |(origin, dir): (DVec3, DVec3)| -> Option<DVec3> {
+        let (k, hit) = nearest(origin, dir, &mut (0..scene.objects.len()))?;
+        let object = &scene.objects[k];
+        let n = (normal_matrices[k] * hit.normal).normalize();
+        let p = object.transform.transform_point3(hit.point);
+        // The exact solids carry no vertex colours.
+        let vis = visibility(p);
+        let mut c = shade_shadowed(scene, object, object.shading.model, n, p, DVec3::ONE, &vis);
+        if object.shading.textured {
+            if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
+                c *= sample_bilinear(t, uv);
+            }
+        }
+        let e = object.material.emissive.map(f64::from);
+        Some((c + DVec3::from_array(e)).clamp(DVec3::ZERO, DVec3::ONE))
     };
     for y in 0..h {
         for x in 0..w {
