@@ -17,6 +17,15 @@ fn samplings(r: &ashade::Renderer) -> Vec<budget::Sampling> {
     budget::Sampling::options(&r.supported_sample_counts(), r.device().sample_rate_shading())
 }
 
+/// `scene` drawn on `r`, against its exact surfaces box-filtered 4×4 a pixel.
+fn rendered_error(r: &mut ashade::Renderer, scene: &ashade::Scene) -> ashade::metrics::ErrorStats {
+    let exact = exact_supersampled(scene, 4).unwrap();
+    let centre = exact_supersampled(scene, 1).unwrap();
+    let p = r.prepare(scene).unwrap();
+    let frame = r.draw_with(&p, DrawOptions::default()).unwrap();
+    frame_error(&frame, &exact, &centre).0
+}
+
 #[test]
 fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
     let mut r = renderer();
@@ -33,11 +42,7 @@ fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
             let mut choice = budget::choose(&scene, max_error, &supported);
             assert!(choice.reachable, "{preset} {max_error}: {choice}");
             budget::apply(&mut scene, &mut choice).unwrap();
-            let exact = exact_supersampled(&scene, 4).unwrap();
-            let centre = exact_supersampled(&scene, 1).unwrap();
-            let p = r.prepare(&scene).unwrap();
-            let frame = r.draw_with(&p, DrawOptions::default()).unwrap();
-            let (all, _) = frame_error(&frame, &exact, &centre);
+            let all = rendered_error(&mut r, &scene);
             report.push(format!(
                 "{preset} {}x{} budget {max_error}: {} samples, {:?} stacks, predicted {:.5}, measured {:.5}",
                 size.0, size.1, choice.samples, choice.objects[0].tessellation, choice.predicted, all.rmse
@@ -46,6 +51,66 @@ fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
         }
     }
     println!("{}", report.join("\n"));
+    assert_clean(r);
+}
+
+#[test]
+fn with_shadows_the_budget_meets_its_error_and_takes_a_cheaper_map_where_it_may() {
+    // The bench's shadow scenes (the sphere over a plane under each light), three modes, two
+    // sizes, three budgets; measured against the exact surfaces with exact shadow rays,
+    // box-filtered (4×4 a pixel). The issue asks 95 % within the budget; every case within
+    // 1.5× of it, as the budget's other tests.
+    use ashade::bench::shadows::CASES;
+    use ashade::conform::shadows::scene;
+    let mut r = renderer();
+    let supported = samplings(&r);
+    let budgets = [0.02, 0.01, 0.006];
+    let (mut report, mut over, mut within, mut cases) = (Vec::new(), Vec::new(), 0, 0);
+    for case in CASES {
+        for preset in [Preset::BlinnPhong, Preset::Gooch, Preset::Phong] {
+            for size in [(256, 256), (512, 512)] {
+                let mut maps = Vec::new();
+                for max_error in budgets {
+                    let mut s = scene(case, preset, ashade::scene::Shadows::default()).unwrap();
+                    s.size = size;
+                    s.set_silhouettes(None);
+                    let mut choice = budget::choose(&s, max_error, &supported);
+                    let shadows = choice.shadows.clone().expect("the budget chooses the maps");
+                    budget::apply(&mut s, &mut choice).unwrap();
+                    assert_eq!(
+                        s.shadows.map(|m| (m.resolution, m.kernel)),
+                        Some((shadows.resolution, shadows.kernel))
+                    );
+                    let all = rendered_error(&mut r, &s);
+                    report.push(format!(
+                        "{case:?} {preset} {}x{} budget {max_error}: {}² maps, kernel {}, {} samples, {:?} stacks, predicted {:.5}{}, measured {:.5}",
+                        size.0, size.1, shadows.resolution, shadows.kernel, choice.samples,
+                        choice.objects[0].tessellation, choice.predicted,
+                        if choice.reachable { "" } else { " (out of reach)" }, all.rmse
+                    ));
+                    cases += 1;
+                    within += usize::from(all.rmse <= max_error);
+                    // A budget the model finds out of reach renders the best it can.
+                    if choice.reachable && all.rmse > 1.5 * max_error {
+                        over.push(report.last().unwrap().clone());
+                    }
+                    maps.push(shadows.resolution);
+                }
+                // A smaller budget never takes a coarser map, and the largest takes a
+                // cheaper one than the scene's default.
+                assert!(maps.windows(2).all(|m| m[0] <= m[1]), "{case:?} {preset}: {maps:?}");
+                let default = ashade::scene::shadows::DEFAULT_RESOLUTION;
+                assert!(maps[0] < default, "{case:?} {preset} {size:?}: {maps:?}");
+            }
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(over.is_empty(), "beyond 1.5× their budget:\n{}", over.join("\n"));
+    assert!(
+        within * 100 >= cases * 95,
+        "{within} of {cases} within the budget:\n{}",
+        report.join("\n")
+    );
     assert_clean(r);
 }
 

@@ -12,6 +12,7 @@ mod lod_fit;
 mod lod_model;
 mod mesh_order;
 mod png;
+mod shadow_fit;
 mod soak;
 mod views;
 
@@ -344,14 +345,17 @@ pub(crate) fn read_rows<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::
         .with_context(|| format!("{}: not a CSV of the expected columns", path.display()))
 }
 
-/// The models fitted to `dir`'s runs: (error model, level-of-detail models, cost model).
-pub(crate) fn fitted(
-    dir: &Path,
-) -> anyhow::Result<(
-    ashade::budget::ErrorModel,
-    Vec<ashade::budget::LodModel>,
-    ashade::budget::CostModel,
-)> {
+/// The models fitted to `dir`'s runs.
+pub(crate) struct Fitted {
+    model: ashade::budget::ErrorModel,
+    lods: Vec<ashade::budget::LodModel>,
+    cost: ashade::budget::CostModel,
+    shadows: Vec<ashade::budget::ShadowKernel>,
+    shadow_cost: ashade::budget::ShadowCost,
+}
+
+/// The models fitted to `dir`'s runs (bench.csv, views.csv, lod.csv, shadows.csv).
+pub(crate) fn fitted(dir: &Path) -> anyhow::Result<Fitted> {
     let bench: Vec<ashade::bench::BenchRow> = read_rows(&dir.join("bench.csv"))?;
     let views: Vec<views::ViewRow> = read_rows(&dir.join("views.csv"))?;
     let lod: Vec<lod_fit::LodRow> = read_rows(&dir.join("lod.csv"))?;
@@ -363,7 +367,21 @@ pub(crate) fn fitted(
         );
     }
     let lods = lod_model::lod_models(&lod, &model);
-    Ok((model, lods, generate::cost_model(&bench)))
+    let shadow_rows: Vec<ashade::bench::shadows::ShadowRow> = read_rows(&dir.join("shadows.csv"))?;
+    let shadows = shadow_fit::shadow_model(&shadow_rows);
+    if shadows.len() != ashade::budget::SHADOW_KERNELS.len() {
+        anyhow::bail!(
+            "{}: not every PCF kernel could be fitted (a shadows.csv from `ashade bench --shadows`?)",
+            dir.join("shadows.csv").display()
+        );
+    }
+    Ok(Fitted {
+        cost: generate::cost_model(&bench),
+        model,
+        lods,
+        shadow_cost: shadow_fit::shadow_cost(&shadow_rows),
+        shadows,
+    })
 }
 
 fn fit_command(
@@ -371,12 +389,13 @@ fn fit_command(
     rust: Option<&Path>,
     write: &dyn Fn(&str, &str) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
-    let (model, lods, cost) = fitted(dir)?;
+    let f = fitted(dir)?;
+    let (model, lods) = (&f.model, &f.lods);
     let bench: Vec<ashade::bench::BenchRow> = read_rows(&dir.join("bench.csv"))?;
     let views: Vec<views::ViewRow> = read_rows(&dir.join("views.csv"))?;
     let lod: Vec<lod_fit::LodRow> = read_rows(&dir.join("lod.csv"))?;
     let name = |f: &str| dir.join(f).display().to_string();
-    let mut md = fit::error_model_markdown(&model, &bench, &views, (&name("bench.csv"), &name("views.csv")));
+    let mut md = fit::error_model_markdown(model, &bench, &views, (&name("bench.csv"), &name("views.csv")));
     let held_csv = dir.join("lod-heldout.csv");
     let held: Option<Vec<lod_fit::LodRow>> = if held_csv.exists() {
         Some(read_rows(&held_csv)?)
@@ -385,11 +404,13 @@ fn fit_command(
     };
     let held_name = name("lod-heldout.csv");
     let held_out = held.as_deref().map(|rows| (rows, held_name.as_str()));
-    md += &lod_model::lod_model_markdown(&lods, &model, &lod, &name("lod.csv"), held_out);
+    md += &lod_model::lod_model_markdown(lods, model, &lod, &name("lod.csv"), held_out);
+    let shadow_rows: Vec<ashade::bench::shadows::ShadowRow> = read_rows(&dir.join("shadows.csv"))?;
+    md += &shadow_fit::shadow_markdown(&f.shadows, &f.shadow_cost, &shadow_rows, &name("shadows.csv"));
     write("error-model.md", &md)?;
     if let Some(path) = rust {
-        let sources = format!("{}, views.csv and lod.csv", name("bench.csv"));
-        std::fs::write(path, generate::fitted_rs(&model, &lods, &cost, &sources))
+        let sources = format!("{}, views.csv, lod.csv and shadows.csv", name("bench.csv"));
+        std::fs::write(path, generate::fitted_rs(&f, &sources))
             .with_context(|| format!("writing {}", path.display()))?;
     }
     println!("{md}");

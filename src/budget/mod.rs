@@ -16,7 +16,8 @@
 //!   sample is shaded ([`Sampling`]; only measured objects can gain from it, the model does
 //!   not know it).
 //!
-//! Each object gets a share of the budget's squared error in proportion to its projected
+//! An object with one level only (a plane, a cube) takes its predicted error off the budget
+//! first; each other object gets a share of what remains in proportion to its projected
 //! area, and takes its coarsest level within that share. The choice is then made monotone: a
 //! smaller budget never takes fewer samples nor a coarser level for any object than a larger
 //! one does (see [`choose`]).
@@ -30,6 +31,7 @@ mod calibrate;
 mod fitted;
 mod levels;
 mod model;
+mod shadows;
 
 use std::sync::OnceLock;
 
@@ -40,7 +42,8 @@ pub(crate) use calibrate::{carried, ObjectCalibration};
 pub use calibrate::{needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
 pub use levels::{bounding_sphere, projected_radius, silhouette_px, LodCache, LOD_CACHE_ENTRIES};
 use levels::{contrast, nearest_preset, options, Options};
-pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, View};
+pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, ShadowCost, ShadowKernel, View};
+pub use shadows::{edges as shadow_edges, ShadowEdge, ShadowOption, MAX_BUDGET_ATLAS, SHADOW_KERNELS, SHADOW_MAPS};
 
 /// Which error budget a render follows: the one rule every door (the command line, batches,
 /// Python) reaches through [`crate::PrepareOptions`], so one scene gives one choice.
@@ -118,6 +121,17 @@ pub fn lod_models() -> &'static [LodModel] {
 /// The cost model the budget orders candidates by.
 pub fn cost_model() -> CostModel {
     fitted::COST
+}
+
+/// The shadow-edge model of each PCF kernel the budget chooses among.
+pub fn shadow_model() -> &'static [ShadowKernel] {
+    static MODEL: OnceLock<Vec<ShadowKernel>> = OnceLock::new();
+    MODEL.get_or_init(fitted::shadow_model)
+}
+
+/// What shadow maps add to a frame, as the budget orders them.
+pub fn shadow_cost() -> ShadowCost {
+    fitted::SHADOW_COST
 }
 
 /// How each pixel is sampled: the MSAA sample count, and whether each sample is shaded
@@ -213,6 +227,22 @@ pub struct Choice {
     pub cost: f64,
     /// Whether the prediction meets the budget; if not, this is the best reachable.
     pub reachable: bool,
+    /// The shadow maps chosen; `None` where the scene has none, or none whose edges the
+    /// model finds (its own maps are then kept).
+    pub shadows: Option<ShadowChoice>,
+}
+
+/// What a budget chose for the shadow maps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowChoice {
+    /// Texels along a side of each view's map.
+    pub resolution: u32,
+    /// PCF taps along a side.
+    pub kernel: u32,
+    /// Their edges' predicted share of the image's mean squared error.
+    pub predicted_mse: f64,
+    /// The shadow edges predicted ([`shadow_edges`]).
+    pub edges: usize,
 }
 
 impl std::fmt::Display for Choice {
@@ -232,6 +262,19 @@ impl std::fmt::Display for Choice {
                 " — the budget is below what this device can reach; rendering the best it can".into()
             }
         )?;
+        if let Some(s) = &self.shadows {
+            writeln!(
+                f,
+                "  shadows: {0}² maps, {1}; {2} shadow edge(s), predicted share of MSE {3:.2e}",
+                s.resolution,
+                match s.kernel {
+                    1 => "1×1 PCF, the 2×2 filter alone".to_string(),
+                    k => format!("{k}×{k} PCF"),
+                },
+                s.edges,
+                s.predicted_mse
+            )?;
+        }
         for o in &self.objects {
             let what = match (o.tessellation, o.lod) {
                 (Some(n), _) => format!("{n} stacks"),
@@ -266,11 +309,16 @@ impl std::fmt::Display for Choice {
 struct Setup {
     samples: Vec<Sampling>,
     objects: Vec<(usize, Options)>,
-    /// Σ R² over the objects: each gets the budget's share in proportion to its R².
+    /// Σ R² over the objects with levels to choose: each gets the budget's share in
+    /// proportion to its R².
     area: f64,
     pixels: f64,
     costs: CostModel,
     floor2: f64,
+    /// The shadow configurations to choose among, coarse to fine (empty: none to choose).
+    shadows: Vec<ShadowOption>,
+    /// The shadow edges they were predicted from.
+    edges: usize,
 }
 
 impl Setup {
@@ -283,7 +331,8 @@ impl Setup {
             supported.to_vec()
         };
         let fallback = model.modes.first();
-        let objects: Vec<(usize, Options)> = scene
+        let edges = shadows::edges(scene);
+        let mut objects: Vec<(usize, Options)> = scene
             .objects
             .iter()
             .enumerate()
@@ -309,11 +358,20 @@ impl Setup {
                 Some((k, options))
             })
             .collect();
-        let area = objects
-            .iter()
+        let area = (objects.iter())
+            .filter(|(_, o)| o.levels.len() > 1)
             .map(|(_, o)| o.radius_px * o.radius_px)
             .sum::<f64>()
             .max(1e-9);
+        // A tessellated caster's shadow is a polygon too: each level carries its shadows'.
+        for (k, o) in &mut objects {
+            for (level, share) in o.levels.iter().zip(&mut o.share) {
+                if let Some(n) = level.tessellation {
+                    let own: f64 = edges.iter().filter(|e| e.object == *k).map(|e| e.polygon_mse(n)).sum();
+                    share.iter_mut().for_each(|x| *x += own);
+                }
+            }
+        }
         let floor = EIGHT_BIT_FLOOR;
         Setup {
             samples,
@@ -322,15 +380,39 @@ impl Setup {
             pixels: w as f64 * h as f64,
             costs: cost_model(),
             floor2: floor * floor,
+            shadows: shadows::options(scene, &edges),
+            edges: edges.len(),
         }
     }
 
-    /// The choice with sample count `samples[k]` and level `levels[i]` for object `i`.
-    fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], fine: bool) -> Choice {
+    /// The MSE the objects with one level take from the budget at sample count `samples[k]`.
+    fn fixed_mse(&self, k: usize) -> f64 {
+        (self.objects.iter())
+            .filter(|(_, o)| o.levels.len() == 1)
+            .map(|(_, o)| o.share[0][k])
+            .sum()
+    }
+
+    /// The MSE the shadow option `j` takes from the budget (none without one).
+    fn shadow_mse(&self, j: Option<usize>) -> f64 {
+        j.map_or(0.0, |j| self.shadows[j].mse)
+    }
+
+    /// The shadow options' indices to try: each, or none where there are none.
+    fn shadow_indices(&self) -> Vec<Option<usize>> {
+        match self.shadows.len() {
+            0 => vec![None],
+            n => (0..n).map(Some).collect(),
+        }
+    }
+
+    /// The choice with sample count `samples[k]`, level `levels[i]` for object `i` and shadow
+    /// option `j`.
+    fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], j: Option<usize>, fine: bool) -> Choice {
         let sampling = self.samples[k];
         let samples = sampling.samples as f64;
-        let mut mse = self.floor2;
-        let mut cost = self.costs.frame_ms(self.pixels, samples, 0.0);
+        let mut mse = self.floor2 + self.shadow_mse(j);
+        let mut cost = self.costs.frame_ms(self.pixels, samples, 0.0) + j.map_or(0.0, |j| self.shadows[j].cost);
         if sampling.per_sample {
             cost += self.costs.per_sample_shading_ms(self.pixels, samples);
         }
@@ -363,22 +445,63 @@ impl Setup {
             predicted,
             cost,
             reachable: fine && predicted <= max_error * (1.0 + 1e-9),
+            shadows: j.map(|j| {
+                let o = self.shadows[j];
+                ShadowChoice {
+                    resolution: o.resolution,
+                    kernel: o.kernel,
+                    predicted_mse: o.mse,
+                    edges: self.edges,
+                }
+            }),
         }
     }
 
-    /// The cheapest choice whose every object is within its share of `max_error` (or, where
-    /// no sample count allows that, the most accurate), as (sample index, levels, choice).
-    fn cheapest(&self, max_error: f64) -> (usize, Vec<usize>, Choice) {
-        let budget2 = (max_error * max_error - self.floor2).max(0.0);
-        let mut best: Option<(usize, Vec<usize>, Choice)> = None;
-        let mut most_accurate: Option<(usize, Vec<usize>, Choice)> = None;
+    /// The cheapest choice whose every object is within its share of what `max_error` leaves
+    /// after the shadow maps' (or, where no sample count and map allow that, the most
+    /// accurate), as (sample index, levels, shadow option, choice).
+    fn cheapest(&self, max_error: f64) -> Candidate {
+        let mut best: Option<Candidate> = None;
+        let mut most_accurate: Option<Candidate> = None;
+        for j in self.shadow_indices() {
+            let (b, m) = self.cheapest_with(max_error, j);
+            if let Some(b) = b {
+                if best.as_ref().is_none_or(|x| b.3.cost < x.3.cost) {
+                    best = Some(b);
+                }
+            }
+            if most_accurate.as_ref().is_none_or(|x| m.3.predicted < x.3.predicted) {
+                most_accurate = Some(m);
+            }
+        }
+        best.or(most_accurate).unwrap_or_else(|| {
+            let j = self.shadows.len().checked_sub(1);
+            (
+                0,
+                vec![0; self.objects.len()],
+                j,
+                self.evaluate(max_error, 0, &[], j, false),
+            )
+        })
+    }
+
+    /// [`Setup::cheapest`] with shadow option `j`: (the cheapest within the budget, if any;
+    /// the most accurate).
+    fn cheapest_with(&self, max_error: f64, j: Option<usize>) -> (Option<Candidate>, Candidate) {
+        let budget2 = (max_error * max_error - self.floor2 - self.shadow_mse(j)).max(0.0);
+        let mut best: Option<Candidate> = None;
+        let mut most_accurate: Option<Candidate> = None;
         for k in 0..self.samples.len() {
-            let mut fine = true;
+            let left = budget2 - self.fixed_mse(k);
+            let mut fine = left >= 0.0;
             let levels: Vec<usize> = self
                 .objects
                 .iter()
                 .map(|(_, o)| {
-                    let allowed = budget2 * o.radius_px * o.radius_px / self.area;
+                    if o.levels.len() == 1 {
+                        return 0;
+                    }
+                    let allowed = left.max(0.0) * o.radius_px * o.radius_px / self.area;
                     match o.share.iter().position(|per_s| per_s[k] <= allowed) {
                         Some(i) => i,
                         None => {
@@ -388,32 +511,43 @@ impl Setup {
                     }
                 })
                 .collect();
-            let c = self.evaluate(max_error, k, &levels, fine);
-            if c.reachable && best.as_ref().is_none_or(|b| c.cost < b.2.cost) {
-                best = Some((k, levels.clone(), c.clone()));
+            let c = self.evaluate(max_error, k, &levels, j, fine);
+            if c.reachable && best.as_ref().is_none_or(|b| c.cost < b.3.cost) {
+                best = Some((k, levels.clone(), j, c.clone()));
             }
-            if most_accurate.as_ref().is_none_or(|b| c.predicted < b.2.predicted) {
-                most_accurate = Some((k, levels, c));
+            if most_accurate.as_ref().is_none_or(|b| c.predicted < b.3.predicted) {
+                most_accurate = Some((k, levels, j, c));
             }
         }
-        best.or(most_accurate)
-            .unwrap_or_else(|| (0, vec![0; self.objects.len()], self.evaluate(max_error, 0, &[], false)))
+        let fallback = || {
+            (
+                0,
+                vec![0; self.objects.len()],
+                j,
+                self.evaluate(max_error, 0, &[], j, false),
+            )
+        };
+        (best, most_accurate.unwrap_or_else(fallback))
     }
 
-    /// The budgets at which [`Setup::cheapest`] can change its mind: where some object's
-    /// level at some sample count just fits its share.
+    /// The budgets at which [`Setup::cheapest`] can change its mind: where, beside some
+    /// shadow option and at some sample count, what the fixed objects leave just fits some
+    /// object's level in its share.
     fn breakpoints(&self) -> Vec<f64> {
-        let mut b: Vec<f64> = self
-            .objects
-            .iter()
-            .flat_map(|(_, o)| {
-                let scale = self.area / (o.radius_px * o.radius_px).max(1e-30);
-                o.share
-                    .iter()
-                    .flatten()
-                    // Nudged up, so rounding cannot leave the level just outside its share.
-                    .map(move |&share| (self.floor2 + share * scale).sqrt() * (1.0 + 1e-9))
-            })
+        let mut b = Vec::new();
+        for s in self.shadow_indices().into_iter().map(|j| self.shadow_mse(j)) {
+            for k in 0..self.samples.len() {
+                let base = self.floor2 + s + self.fixed_mse(k);
+                b.push(base.sqrt());
+                for (_, o) in self.objects.iter().filter(|(_, o)| o.levels.len() > 1) {
+                    let scale = self.area / (o.radius_px * o.radius_px).max(1e-30);
+                    b.extend(o.share.iter().map(|per_s| (base + per_s[k] * scale).sqrt()));
+                }
+            }
+        }
+        // Nudged up, so rounding cannot leave the level just outside its share.
+        let mut b: Vec<f64> = (b.into_iter())
+            .map(|e| e * (1.0 + 1e-9))
             .filter(|e| e.is_finite())
             .collect();
         b.sort_by(f64::total_cmp);
@@ -425,12 +559,16 @@ impl Setup {
 /// The configuration of `scene` to render within `max_error`, with the sampling among
 /// `supported` (coarsest first, as [`Sampling::options`] lists them). Where none is predicted within it, the best reachable.
 ///
-/// The cheapest configuration is taken, then raised to be monotone: its sample count and each
-/// object's level become the largest (finest) that the cheapest configuration at any larger
-/// budget takes. The cheapest choice changes only where some level just fits its share, so
-/// that maximum is over finitely many budgets, and a smaller budget can never end with fewer
-/// samples or a coarser level than a larger one. Raising either lowers the predicted error,
-/// so the result still meets the budget.
+/// With shadows, the map and kernel are chosen with the rest: each shadow option takes its
+/// predicted MSE from the budget, the objects share what remains, and the cheapest whole is
+/// taken.
+///
+/// The cheapest configuration is taken, then raised to be monotone: its sample count, each
+/// object's level and the shadow option become the largest (finest) that the cheapest
+/// configuration at any larger budget takes. The cheapest choice changes only where some
+/// level just fits its share, so that maximum is over finitely many budgets, and a smaller
+/// budget can never end with fewer samples, a coarser level or a coarser map than a larger
+/// one. Raising any lowers the predicted error, so the result still meets the budget.
 pub fn choose(scene: &Scene, max_error: f64, supported: &[Sampling]) -> Choice {
     choose_with(scene, max_error, supported, &Calibration::default())
 }
@@ -439,20 +577,24 @@ pub fn choose(scene: &Scene, max_error: f64, supported: &[Sampling]) -> Choice {
 /// them for `supported`) instead of as the model predicts.
 pub fn choose_with(scene: &Scene, max_error: f64, supported: &[Sampling], calibration: &Calibration) -> Choice {
     let setup = Setup::new(scene, supported, calibration);
-    let (k0, levels0, first) = setup.cheapest(max_error);
-    let (mut k, mut levels) = (k0, levels0.clone());
+    let (k0, levels0, j0, first) = setup.cheapest(max_error);
+    let (mut k, mut levels, mut j) = (k0, levels0.clone(), j0);
     for b in setup.breakpoints().into_iter().filter(|&b| b > max_error) {
-        let (bk, blevels, _) = setup.cheapest(b);
+        let (bk, blevels, bj, _) = setup.cheapest(b);
         k = k.max(bk);
+        j = j.max(bj);
         for (l, bl) in levels.iter_mut().zip(blevels) {
             *l = (*l).max(bl);
         }
     }
-    if (k, &levels) == (k0, &levels0) {
+    if (k, &levels, j) == (k0, &levels0, j0) {
         return first;
     }
-    setup.evaluate(max_error, k, &levels, first.reachable)
+    setup.evaluate(max_error, k, &levels, j, first.reachable)
 }
+
+/// (sample index, each object's level, shadow option, the choice they make).
+type Candidate = (usize, Vec<usize>, Option<usize>, Choice);
 
 /// Applies `choice` to `scene`: each procedural object's mesh rebuilt at its tessellation,
 /// each OBJ mesh simplified to its level of detail (the choice's triangle counts then become
@@ -491,12 +633,16 @@ pub fn apply_with(scene: &mut Scene, choice: &mut Choice, calibration: &Calibrat
     }
     scene.samples = choice.samples;
     scene.sample_shading = choice.per_sample;
+    if let (Some(s), Some(c)) = (&mut scene.shadows, &choice.shadows) {
+        (s.resolution, s.kernel) = (c.resolution, c.kernel);
+    }
     Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::conform::shadows::ShadowCase;
     use crate::shading::Preset;
 
     fn canonical(preset: Preset) -> Scene {
@@ -506,9 +652,8 @@ mod tests {
         s
     }
 
-    /// (samples, every object's level as an ordered fineness) of `c`.
-    /// (samples, shaded per sample), and every object's (stacks, level of detail).
-    type Fineness = ((u32, bool), Vec<(u32, u32)>);
+    /// (samples, shaded per sample, shadow map), and every object's (stacks, level of detail).
+    type Fineness = ((u32, bool, u32), Vec<(u32, u32)>);
 
     fn fineness(c: &Choice) -> Fineness {
         let levels = c
@@ -519,7 +664,8 @@ mod tests {
                 (o.tessellation.unwrap_or(0), lod)
             })
             .collect();
-        ((c.samples, c.per_sample), levels)
+        let map = c.shadows.as_ref().map_or(0, |s| s.resolution);
+        ((c.samples, c.per_sample, map), levels)
     }
 
     fn assert_monotone(name: &str, s: &Scene, samples: &[u32]) {
@@ -533,9 +679,10 @@ mod tests {
             }
             let now = fineness(&c);
             if let Some(last) = &last {
+                let (a, b) = (now.0, last.0);
                 assert!(
-                    now.0 >= last.0,
-                    "{name}: budget {e} chose fewer samples: {now:?} after {last:?}"
+                    (a.0, a.1) >= (b.0, b.1) && a.2 >= b.2,
+                    "{name}: budget {e} chose fewer samples or a coarser map: {now:?} after {last:?}"
                 );
                 for (a, b) in now.1.iter().zip(&last.1) {
                     assert!(
@@ -570,6 +717,42 @@ mod tests {
             spot.set_preset(preset);
             spot.set_silhouettes(None);
             assert_monotone("spot", &spot, &[1, 4]);
+        }
+        for case in [ShadowCase::Directional, ShadowCase::Spot, ShadowCase::Point] {
+            for preset in [Preset::BlinnPhong, Preset::Gooch] {
+                let mut s = crate::conform::shadows::scene(case, preset, crate::scene::Shadows::default()).unwrap();
+                s.set_silhouettes(None);
+                assert_monotone(&format!("{case:?} shadowed"), &s, &[1, 4]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_shadowed_scene_has_an_edge_per_light_and_maps_from_coarse_to_fine() {
+        for case in [ShadowCase::Directional, ShadowCase::Spot, ShadowCase::Point] {
+            let mut s =
+                crate::conform::shadows::scene(case, Preset::BlinnPhong, crate::scene::Shadows::default()).unwrap();
+            s.size = (512, 512);
+            let edges = shadow_edges(&s);
+            assert_eq!(edges.len(), 1, "{case:?}: {edges:?}");
+            let e = edges[0];
+            // The sphere's shadow on the plane, about a texel and a half wide at 256².
+            assert_eq!((e.object, e.receiver), (0, 1), "{case:?}");
+            assert!(
+                e.weight > 0.0 && (1.0..3.0).contains(&(e.texel_px_res / 256.0)),
+                "{case:?}: {e:?}"
+            );
+            let options = shadows::options(&s, &edges);
+            assert!(!options.is_empty());
+            for w in options.windows(2) {
+                assert!(w[0].cost <= w[1].cost && w[0].mse > w[1].mse, "{case:?}: {options:?}");
+            }
+            // A point light's six views stop at 2048²: its atlas is 3 × 2 maps.
+            let top = options.last().unwrap().resolution;
+            assert_eq!(top, if case == ShadowCase::Point { 2048 } else { 4096 });
+            // Without shadows, nothing to choose.
+            s.shadows = None;
+            assert!(shadow_edges(&s).is_empty() && choose(&s, 0.01, &Sampling::counts(&[1])).shadows.is_none());
         }
     }
 

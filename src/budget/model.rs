@@ -215,3 +215,48 @@ impl CostModel {
         self.per_px * pixels / 1e6 * samples
     }
 }
+
+/// How a shadow map's edges err against the exact shadows, for one PCF kernel:
+///
+/// ```text
+/// MSE = Σ over the shadow edges  w · G · (τ / N)^p
+/// ```
+///
+/// w is an edge's weight (its length on screen times the squared colour the shadow takes
+/// away, over W·H; [`super::ShadowEdge`]), τ/N the width of one map texel at the edge in
+/// pixels for an N² map. G and p are a log-log fit of the bench's shadow rows, G then raised
+/// so that most rows are predicted at or above what they measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowKernel {
+    /// PCF taps along a side (1: the hardware's 2×2 filter alone).
+    pub kernel: u32,
+    /// G.
+    pub gain: f64,
+    /// p.
+    pub power: f64,
+    /// Rows the fit used.
+    pub points: usize,
+}
+
+/// What shadow maps add to a frame, in the bench's milliseconds on its device:
+/// `views · (per_view + per_mtexel · N²/10⁶) + per_mpixel_tap · W·H/10⁶ · K²`. Only the
+/// order of the candidates matters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowCost {
+    /// Per light view drawn.
+    pub per_view: f64,
+    /// Per million texels of a view's map (cleared and rasterised).
+    pub per_mtexel: f64,
+    /// Per million pixels, per PCF tap.
+    pub per_mpixel_tap: f64,
+}
+
+impl ShadowCost {
+    /// The predicted added time of `views` views of N² (`resolution`) sampled through a K×K
+    /// (`kernel`) filter over `pixels`.
+    pub fn frame_ms(&self, views: usize, resolution: u32, kernel: u32, pixels: f64) -> f64 {
+        let texels = resolution as f64 * resolution as f64 / 1e6;
+        views as f64 * (self.per_view + self.per_mtexel * texels)
+            + self.per_mpixel_tap * pixels / 1e6 * (kernel * kernel) as f64
+    }
+}

@@ -208,12 +208,6 @@ impl ShadowPlan {
             self.grid.1 * self.settings.resolution,
         )
     }
-
-    /// Tiles across and down for `views` views: the most nearly square grid.
-    fn grid_for(views: usize) -> (u32, u32) {
-        let across = (views as f64).sqrt().ceil().max(1.0) as u32;
-        (across, (views as u32).div_ceil(across).max(1))
-    }
 }
 
 impl Plan {
@@ -781,7 +775,7 @@ impl Builder {
         let plan = ShadowPlan {
             settings,
             views,
-            grid: ShadowPlan::grid_for(views),
+            grid: crate::scene::shadows::atlas_grid(views),
             casters: Vec::new(),
         };
         let (w, h) = plan.atlas();

@@ -184,6 +184,12 @@ impl Shadows {
     }
 }
 
+/// Tiles across and down of the atlas that holds `views` views: the most nearly square grid.
+pub fn atlas_grid(views: usize) -> (u32, u32) {
+    let across = (views as f64).sqrt().ceil().max(1.0) as u32;
+    (across, (views as u32).div_ceil(across).max(1))
+}
+
 /// Whether `object` casts a shadow: opaque and in the pose its vertex buffer holds (a skinned
 /// or morphed mesh moves on the GPU, where the shadow pass does not follow it, and a blended
 /// one lets light through; `Scene::note_unapplied` says so).

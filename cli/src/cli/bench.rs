@@ -25,7 +25,10 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<()> {
     let device = r.device().info().name.clone();
     if args.shadows {
         let started = std::time::Instant::now();
-        let rows = bench::shadows::rows(&mut r, (512, 512), args.frames.unwrap_or(7).max(1), 2)?;
+        let reporter = Progress::new(false);
+        let mut progress = |done: usize, total: usize, what: &str| reporter.update(done, total, what);
+        let frames = (args.frames.unwrap_or(7).max(1), 2);
+        let rows = bench::shadows::rows(&mut r, (512, 512), frames, &mut progress)?;
         bench::write_rows(&args.out.join("shadows.csv"), &rows)?;
         let table = bench::shadows::markdown(&rows, &device);
         let md = args.out.join("shadows.md");
