@@ -201,16 +201,18 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
     let casters: Vec<usize> = (0..scene.objects.len())
         .filter(|&k| scene.shadows.is_some() && casts_shadow(&scene.objects[k]))
         .collect();
-    // Per light, whether it reaches world point p: a shadow ray against the casters' exact
-    // surfaces, ahead of p by more than its rounding and short of a positional light.
-    let visibility = |p: DVec3| -> [f64; MAX_LIGHTS] {
+    // Per light, whether it reaches world point p with unit normal n: a shadow ray against the
+    // casters' exact surfaces, short of a positional light. It starts a hair off the surface
+    // on the light's side: the torus's sphere tracing would otherwise meet its own surface
+    // where it starts.
+    let visibility = |p: DVec3, n: DVec3| -> [f64; MAX_LIGHTS] {
         let mut vis = [1.0; MAX_LIGHTS];
         let Some(shadows) = scene.shadows else { return vis };
-        let t_min = 1e-9 * (1.0 + p.length() * 1e-3);
+        let lift = 1e-7 * (1.0 + p.length());
         for (i, light) in scene.lights.iter().enumerate().filter(|(i, _)| shadows.casts(*i)) {
             let dir = light.toward(p);
-            let reach = light.position().map_or(f64::INFINITY, |q| (q - p).length() - t_min);
-            let origin = p + dir * t_min;
+            let origin = p + n * lift.copysign(n.dot(dir));
+            let reach = light.position().map_or(f64::INFINITY, |q| (q - origin).length());
             if nearest(origin, dir, &mut casters.iter().copied()).is_some_and(|(_, h)| h.t < reach) {
                 vis[i] = 0.0;
             }
@@ -223,7 +225,7 @@ pub fn exact_supersampled(scene: &Scene, n: u32) -> Option<RefImage> {
         let n = (normal_matrices[k] * hit.normal).normalize();
         let p = object.transform.transform_point3(hit.point);
         // The exact solids carry no vertex colours.
-        let vis = visibility(p);
+        let vis = visibility(p, n);
         let mut c = shade_shadowed(scene, object, object.shading.model, n, p, DVec3::ONE, &vis);
         if object.shading.textured {
             if let (Some(t), Some(uv)) = (&object.material.texture, hit.uv) {
