@@ -56,18 +56,24 @@ fn the_chosen_configuration_meets_its_budget_on_the_canonical_sphere() {
 
 #[test]
 fn with_shadows_the_budget_meets_its_error_and_takes_a_cheaper_map_where_it_may() {
-    // The bench's shadow scenes (the sphere over a plane under each light), three modes, two
-    // sizes, three budgets; measured against the exact surfaces with exact shadow rays,
+    // The bench's shadow scenes (the sphere over a plane under each light) in three modes and
+    // a torus over the plane, two sizes, three budgets; measured against the exact surfaces with exact shadow rays,
     // box-filtered (4×4 a pixel). The issue asks 95 % within the budget; every case within
     // 1.5× of it, as the budget's other tests.
     use ashade::bench::shadows::CASES;
-    use ashade::conform::shadows::scene;
+    use ashade::conform::shadows::{scene, ShadowCase};
     let mut r = renderer();
     let supported = samplings(&r);
     let budgets = [0.02, 0.01, 0.006];
     let (mut report, mut over, mut within, mut cases) = (Vec::new(), Vec::new(), 0, 0);
-    for case in CASES {
-        for preset in [Preset::BlinnPhong, Preset::Gooch, Preset::Phong] {
+    // The torus, not fitted on, shadows itself where the model sees only its shadow on the
+    // plane.
+    let grid = (CASES
+        .iter()
+        .flat_map(|&c| [Preset::BlinnPhong, Preset::Gooch, Preset::Phong].map(|p| (c, p))))
+    .chain([(ShadowCase::Torus, Preset::BlinnPhong)]);
+    for (case, preset) in grid {
+        {
             for size in [(256, 256), (512, 512)] {
                 let mut maps = Vec::new();
                 for max_error in budgets {
@@ -112,6 +118,19 @@ fn with_shadows_the_budget_meets_its_error_and_takes_a_cheaper_map_where_it_may(
         report.join("\n")
     );
     assert_clean(r);
+}
+
+#[test]
+fn a_budget_with_a_fixed_shadow_map_or_kernel_is_refused_by_name() {
+    for (flag, value) in [("--shadow-map", "512"), ("--shadow-kernel", "3")] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ashade"))
+            .args(["render", "--max-error", "0.01", flag, value, "--explain"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{flag}: {err}");
+        assert!(err.contains(flag) && err.contains("--max-error"), "{err}");
+    }
 }
 
 #[test]

@@ -583,6 +583,11 @@ fn changed(
     if max_error.is_some() {
         s.max_error = max_error;
     }
+    // The budget chooses the maps, as the command line says.
+    if let (Some(n), Some(_)) = (shadow_map, s.max_error) {
+        let e = ashade::Error::limit("shadow_map", n, "nothing with max_error: the budget chooses it");
+        return Err(invalid(e));
+    }
     Ok(s)
 }
 

@@ -527,6 +527,11 @@ def test_shadows_from_python_are_the_command_lines(renderer, tmp_path):
     assert np.count_nonzero(np.any(unshadowed.color != shadowed.color, axis=2)) > 200
     assert "shadow pass" in renderer.plan(scene, size=(96, 96))["text"]
     assert "shadow" not in renderer.plan(scene, size=(96, 96), shadows=False)["text"]
+    # Under an error budget the budget chooses the maps, from Python as on the command line.
+    with pytest.raises(ashade.InvalidInput, match="shadow_map.*max_error"):
+        renderer.render(scene, size=(96, 96), shadow_map=512, max_error=0.01)
+    budgeted = renderer.plan(scene, size=(96, 96), max_error=0.01)
+    assert "shadows:" in budgeted["budget"] and "maps" in budgeted["budget"]
 
 
 def test_a_budgeted_obj_gives_the_command_lines_image(renderer, tmp_path):

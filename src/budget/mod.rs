@@ -227,8 +227,9 @@ pub struct Choice {
     pub cost: f64,
     /// Whether the prediction meets the budget; if not, this is the best reachable.
     pub reachable: bool,
-    /// The shadow maps chosen; `None` where the scene has none, or none whose edges the
-    /// model finds (its own maps are then kept).
+    /// The shadow maps chosen; `None` where the scene has none, where the model finds no
+    /// shadow edge, or where no map fits the atlas the budget allows (the scene's own maps
+    /// are then kept).
     pub shadows: Option<ShadowChoice>,
 }
 
@@ -319,16 +320,23 @@ struct Setup {
     shadows: Vec<ShadowOption>,
     /// The shadow edges they were predicted from.
     edges: usize,
+    /// Those edges' summed weight ([`ShadowEdge::weight`]).
+    edge_weight: f64,
 }
 
 impl Setup {
     fn new(scene: &Scene, supported: &[Sampling], calibration: &Calibration) -> Setup {
         let model = model();
         let (w, h) = scene.size;
+        // Shading each sample is not offered with shadow maps: on lavapipe it puts each sample's
+        // position off its plane under a perspective camera, and the maps show acne.
+        let supported: Vec<Sampling> = (supported.iter().copied())
+            .filter(|s| !(s.per_sample && scene.shadows.is_some()))
+            .collect();
         let samples: Vec<Sampling> = if supported.is_empty() {
             vec![Sampling::plain(1)]
         } else {
-            supported.to_vec()
+            supported
         };
         let fallback = model.modes.first();
         let edges = shadows::edges(scene);
@@ -382,15 +390,28 @@ impl Setup {
             floor2: floor * floor,
             shadows: shadows::options(scene, &edges),
             edges: edges.len(),
+            edge_weight: edges.iter().map(|e| e.weight).sum(),
         }
     }
 
-    /// The MSE the objects with one level take from the budget at sample count `samples[k]`.
+    /// What the budget pays first at sample count `samples[k]`, whatever else is chosen: the
+    /// objects with one level, and the shadow edges' aliasing.
     fn fixed_mse(&self, k: usize) -> f64 {
-        (self.objects.iter())
+        let objects: f64 = (self.objects.iter())
             .filter(|(_, o)| o.levels.len() == 1)
             .map(|(_, o)| o.share[0][k])
-            .sum()
+            .sum();
+        objects + self.shadow_aliasing(k)
+    }
+
+    /// The aliasing of the shadow edges at sample count `samples[k]`: a hard edge sampled
+    /// once at a pixel's centre errs by c(f − [f > ½]) where the box filter has f of the
+    /// pixel in shadow, c²/12 on average per pixel of edge; each shaded sample divides it.
+    /// MSAA alone does not: the shadow is looked up once per pixel. Derived, not fitted.
+    fn shadow_aliasing(&self, k: usize) -> f64 {
+        let s = self.samples[k];
+        let shaded = if s.per_sample { s.samples.max(1) } else { 1 };
+        self.edge_weight / 12.0 / shaded as f64
     }
 
     /// The MSE the shadow option `j` takes from the budget (none without one).
@@ -411,7 +432,7 @@ impl Setup {
     fn evaluate(&self, max_error: f64, k: usize, levels: &[usize], j: Option<usize>, fine: bool) -> Choice {
         let sampling = self.samples[k];
         let samples = sampling.samples as f64;
-        let mut mse = self.floor2 + self.shadow_mse(j);
+        let mut mse = self.floor2 + self.shadow_mse(j) + self.shadow_aliasing(k);
         let mut cost = self.costs.frame_ms(self.pixels, samples, 0.0) + j.map_or(0.0, |j| self.shadows[j].cost);
         if sampling.per_sample {
             cost += self.costs.per_sample_shading_ms(self.pixels, samples);
@@ -450,7 +471,7 @@ impl Setup {
                 ShadowChoice {
                     resolution: o.resolution,
                     kernel: o.kernel,
-                    predicted_mse: o.mse,
+                    predicted_mse: o.mse + self.shadow_aliasing(k),
                     edges: self.edges,
                 }
             }),

@@ -239,8 +239,8 @@ pub struct ShadowKernel {
 }
 
 /// What shadow maps add to a frame, in the bench's milliseconds on its device:
-/// `views · (per_view + per_mtexel · N²/10⁶) + per_mpixel_tap · W·H/10⁶ · K²`. Only the
-/// order of the candidates matters.
+/// `views · (per_view + per_mtexel · N²/10⁶) + per_mpixel_tap · W·H/10⁶ · K²`. It is added to
+/// [`CostModel`]'s frame time, so both are fitted on one device and build profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowCost {
     /// Per light view drawn.

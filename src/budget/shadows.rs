@@ -20,6 +20,8 @@ pub const SHADOW_KERNELS: [u32; 3] = [1, 3, 5];
 /// maxImageDimension2D (Vulkan's own minimum is 4096), so a point light's six views stop at
 /// 2048².
 pub const MAX_BUDGET_ATLAS: u32 = 8192;
+/// The map the edges' texel widths are taken at (they scale as 1/N from there).
+const NOMINAL_RESOLUTION: u32 = 4096;
 
 /// One caster's shadow edge under one light, where it lands in the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,17 +72,27 @@ pub fn edges(scene: &Scene) -> Vec<ShadowEdge> {
     let Some(settings) = scene.shadows else {
         return Vec::new();
     };
-    let views = settings.views(scene);
+    // The texel's width per unit of resolution, taken at a fine map and the narrowest kernel:
+    // the views' margin for the kernel's reach would otherwise widen it at coarse maps.
+    let nominal = Shadows {
+        resolution: NOMINAL_RESOLUTION,
+        kernel: 1,
+        ..settings
+    };
+    let views = nominal.views(scene);
     let (w, h) = scene.size;
     let aspect = w as f64 / h as f64;
     let vp = scene.camera.view_projection(aspect);
     let eye = scene.camera.eye;
-    // Pixel coordinates of world point p, and whether it lies in front of the camera.
+    let (right, up, back) = scene.camera.basis();
+    // Pixel coordinates of world point p, where it lies between the camera's near and far
+    // planes.
     let pixel = |p: DVec3| {
+        let depth = (eye - p).dot(back);
         let c = vp * (p - eye).extend(1.0);
-        (c.w > 0.0).then(|| glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w as f64, (c.y / c.w + 1.0) * 0.5 * h as f64))
+        (depth >= scene.camera.near && depth <= scene.camera.far && c.w != 0.0)
+            .then(|| glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * w as f64, (c.y / c.w + 1.0) * 0.5 * h as f64))
     };
-    let (right, up, _) = scene.camera.basis();
     let mut out = Vec::new();
     for (i, light) in scene.lights.iter().enumerate().filter(|(i, _)| settings.casts(*i)) {
         let alone = alone(scene, i);
@@ -127,7 +139,7 @@ pub fn edges(scene: &Scene) -> Vec<ShadowEdge> {
                 .sum::<f64>()
                 * 0.5;
             let Some(view) = view_at(&views, i, p) else { continue };
-            let texel = view.texel_at(p) * settings.resolution as f64;
+            let texel = view.texel_at(p) * nominal.resolution as f64;
             let spread = light
                 .position()
                 .map_or(1.0, |q| (p - q).length() / (centre - q).length());
@@ -161,7 +173,7 @@ pub struct ShadowOption {
     pub kernel: u32,
     /// The predicted MSE of its shadow edges.
     pub mse: f64,
-    /// The predicted added frame time (for ordering only).
+    /// The predicted added frame time, in [`super::CostModel`]'s units.
     pub cost: f64,
 }
 
@@ -215,11 +227,12 @@ fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
     (e.truncate() - e.w * p).normalize_or_zero()
 }
 
-/// Whether the camera sees world point `p`: nothing lies between them.
+/// Whether the camera sees world point `p`: nothing lies between it and the eye (for an
+/// orthographic camera, the eye's plane).
 fn seen(scene: &Scene, p: DVec3) -> bool {
     let toward = to_eye(scene, p);
     let far = match scene.camera.ortho {
-        Some(_) => (p - scene.camera.eye).length() + 1.0,
+        Some(_) => (scene.camera.eye - p).dot(scene.camera.basis().2),
         None => (p - scene.camera.eye).length(),
     };
     let nudge = 1e-6 * (1.0 + far);

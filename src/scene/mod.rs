@@ -717,6 +717,13 @@ impl Scene {
             let what = "metallic-roughness, occlusion and emissive textures are";
             lines.push(format!("{}: its {what}{NOT_APPLIED}{why}", maps.material));
         }
+        if self.shadows.is_some() && self.shades_per_sample() && self.camera.ortho.is_none() {
+            lines.push(
+                "shadow maps with sample shading under a perspective camera: lavapipe interpolates each \
+                 sample's position off its triangle's plane, and its shadows show acne (docs/shadows.md)"
+                    .into(),
+            );
+        }
         for line in lines {
             if !self.warnings.contains(&line) {
                 self.warnings.push(line);

@@ -277,6 +277,15 @@ fn budget_asked(args: &RenderArgs, scene: &Scene) -> anyhow::Result<Budget> {
     {
         return Err(ashade::Error::limit("--tessellation", n, "auto (or nothing) with --max-error").into());
     }
+    // The budget chooses the shadow maps as it chooses the stacks.
+    if args.max_error.or(scene.max_error).is_some() {
+        let o = &args.overrides;
+        for (flag, value) in [("--shadow-map", o.shadow_map), ("--shadow-kernel", o.shadow_kernel)] {
+            if let Some(v) = value {
+                return Err(ashade::Error::limit(flag, v, "nothing with --max-error: the budget chooses it").into());
+            }
+        }
+    }
     Ok(match (args.max_error, args.overrides.tessellation) {
         (Some(e), _) if !(e.is_finite() && e > 0.0) => {
             return Err(ashade::Error::limit("--max-error", e, "a positive RMSE, e.g. 0.006").into())
