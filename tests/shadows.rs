@@ -154,3 +154,34 @@ fn shadow_extremes_match_the_reference() {
     }
     assert_clean(r);
 }
+
+#[test]
+fn a_turntable_keeps_its_maps_and_each_frame_is_the_freshly_prepared_ones() {
+    // The camera orbits a static scene under a fixed light: after each slot's first frame the
+    // maps are not drawn again, and every frame has the bytes of the same view prepared anew.
+    // A caster that moves draws them again.
+    let mut r = renderer();
+    for case in [ShadowCase::Directional, ShadowCase::Point] {
+        let base = scene(case, Preset::BlinnPhong, shadows(512, 3)).unwrap();
+        let mut p = r.prepare(&base).unwrap();
+        let mut frames = Vec::new();
+        for k in 0..4 {
+            let mut s = base.clone();
+            s.camera = base.camera.orbit(k, 8);
+            if k == 3 {
+                s.objects[0].transform = DMat4::from_translation(DVec3::new(0.3, 0.0, 0.1)) * s.objects[0].transform;
+            }
+            r.update(&mut p, &s).unwrap();
+            let kept = r.draw(&p).unwrap().to_rgb8();
+            let again = r.prepare(&s).unwrap();
+            let fresh = r.draw(&again).unwrap().to_rgb8();
+            assert!(kept == fresh, "{case:?} frame {k}: the kept maps draw other bytes");
+            frames.push(kept);
+        }
+        assert!(
+            frames[1] != frames[0] && frames[3] != frames[2],
+            "{case:?}: the frames should differ"
+        );
+    }
+    assert_clean(r);
+}

@@ -310,7 +310,12 @@ impl Renderer {
                 false => p.shadow_recording(slot, &self.cache)?,
             },
         };
-        self.slots[slot].submit(frame, pass_key, depth_read)
+        let drawn = frame.shadows.as_ref().is_some_and(|s| s.redraw);
+        let started = self.slots[slot].submit(frame, pass_key, depth_read)?;
+        if drawn {
+            p.shadows_drawn(slot);
+        }
+        Ok(started)
     }
 
     /// Waits for the frame in `slot` (submitted at `started`) and reads it back.

@@ -3,6 +3,7 @@
 //! decisions of the frame written last. Its invariant: a slot's uniforms and culls are
 //! written together, from one scene that matches the one planned.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -76,6 +77,10 @@ struct PreparedShadows {
     sets: Vec<vk::DescriptorSet>,
     /// Per slot, per view: its tile and per casting draw its object → clip matrix.
     views: [Vec<(vk::Rect2D, Vec<[f32; 16]>)>; FRAMES_IN_FLIGHT],
+    /// Per slot, whether its atlas must be drawn again: it is not yet, or the views or the
+    /// casters have moved since (meshes and the pass do not change after `prepare`). A static
+    /// scene under a fixed light, its camera moving, keeps its maps.
+    redraw: [AtomicBool; FRAMES_IN_FLIGHT],
 }
 
 impl Drop for Prepared {
@@ -298,7 +303,7 @@ impl Prepared {
                 message: "the shadowed lights differ from the ones prepared; prepare the scene instead".into(),
             })?;
             s.uniforms[slot].write(0, bytemuck::bytes_of(&frame.uniforms))?;
-            s.views[slot] = (frame.views.into_iter())
+            let views: Vec<(vk::Rect2D, Vec<[f32; 16]>)> = (frame.views.into_iter())
                 .map(|(tile, view_proj)| {
                     let casters = (s.plan.casters.iter())
                         .map(|&d| {
@@ -310,6 +315,10 @@ impl Prepared {
                     (tile, casters)
                 })
                 .collect();
+            if views != s.views[slot] {
+                s.redraw[slot].store(true, Ordering::Release);
+                s.views[slot] = views;
+            }
         }
         Ok(())
     }
@@ -323,8 +332,9 @@ impl Prepared {
     ) -> Result<Option<ShadowRecording<'a>>> {
         let Some(s) = &self.shadows else { return Ok(None) };
         let objects = cache.shadow()?;
+        let redraw = s.redraw[slot].load(Ordering::Acquire);
         let mut views = Vec::with_capacity(s.views[slot].len());
-        for (tile, matrices) in &s.views[slot] {
+        for (tile, matrices) in s.views[slot].iter().filter(|_| redraw) {
             let mut draws = Vec::with_capacity(matrices.len());
             for (&d, matrix) in s.plan.casters.iter().zip(matrices) {
                 let item = &self.draws[d];
@@ -355,7 +365,15 @@ impl Prepared {
             uniforms: &s.uniforms[slot],
             extent: vk::Extent2D { width: w, height: h },
             views,
+            redraw,
         }))
+    }
+
+    /// Slot `slot`'s atlas now holds its views (its frame, which drew them, was submitted).
+    pub(super) fn shadows_drawn(&self, slot: usize) {
+        if let Some(s) = &self.shadows {
+            s.redraw[slot].store(false, Ordering::Release);
+        }
     }
 
     /// The shadow pipelines slot frames draw with (none without shadows).
@@ -481,6 +499,7 @@ impl PreparedShadows {
             uniforms: Vec::new(),
             sets: Vec::new(),
             views: std::array::from_fn(|_| Vec::new()),
+            redraw: std::array::from_fn(|_| AtomicBool::new(true)),
         };
         for slot in 0..FRAMES_IN_FLIGHT {
             s.atlases.push(Image::new(

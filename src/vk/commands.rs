@@ -70,6 +70,9 @@ pub struct ShadowRecording<'a> {
     pub extent: vk::Extent2D,
     /// Per light view: its tile, and its draws.
     pub views: Vec<(vk::Rect2D, Vec<ShadowDraw<'a>>)>,
+    /// Whether the pass is drawn: false where the atlas already holds these views (it is
+    /// then only read).
+    pub redraw: bool,
 }
 
 /// One caster in one light view.
@@ -186,7 +189,7 @@ impl Commands {
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q.raw, 0);
             }
         }
-        if let Some(s) = &f.shadows {
+        if let Some(s) = f.shadows.as_ref().filter(|s| s.redraw) {
             self.shadow_pass(s);
         }
         self.begin_pass(f);
