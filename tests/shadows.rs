@@ -157,30 +157,34 @@ fn shadow_extremes_match_the_reference() {
 
 #[test]
 fn a_turntable_keeps_its_maps_and_each_frame_is_the_freshly_prepared_ones() {
-    // The camera orbits a static scene under a fixed light: after each slot's first frame the
-    // maps are not drawn again, and every frame has the bytes of the same view prepared anew.
-    // A caster that moves draws them again.
+    // The camera orbits a static scene under a fixed light: the maps are drawn on the first
+    // frame only, and every frame has the bytes of the same view prepared anew. A caster
+    // that moves, the camera still, draws them again (and its frame differs by its shadow).
     let mut r = renderer();
     for case in [ShadowCase::Directional, ShadowCase::Point] {
         let base = scene(case, Preset::BlinnPhong, shadows(512, 3)).unwrap();
         let mut p = r.prepare(&base).unwrap();
         let mut frames = Vec::new();
+        let mut drawn = Vec::new();
         for k in 0..4 {
             let mut s = base.clone();
-            s.camera = base.camera.orbit(k, 8);
+            s.camera = base.camera.orbit(k.min(2), 8);
             if k == 3 {
                 s.objects[0].transform = DMat4::from_translation(DVec3::new(0.3, 0.0, 0.1)) * s.objects[0].transform;
             }
             r.update(&mut p, &s).unwrap();
+            let before = r.device().shadow_passes();
             let kept = r.draw(&p).unwrap().to_rgb8();
+            drawn.push(r.device().shadow_passes() - before);
             let again = r.prepare(&s).unwrap();
             let fresh = r.draw(&again).unwrap().to_rgb8();
             assert!(kept == fresh, "{case:?} frame {k}: the kept maps draw other bytes");
             frames.push(kept);
         }
+        assert_eq!(drawn, [1, 0, 0, 1], "{case:?}: frames that drew their maps");
         assert!(
-            frames[1] != frames[0] && frames[3] != frames[2],
-            "{case:?}: the frames should differ"
+            frames[3] != frames[2],
+            "{case:?}: the moved caster's frame should differ"
         );
     }
     assert_clean(r);

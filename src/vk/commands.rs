@@ -189,8 +189,34 @@ impl Commands {
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q.raw, 0);
             }
         }
-        if let Some(s) = f.shadows.as_ref().filter(|s| s.redraw) {
-            self.shadow_pass(s);
+        match &f.shadows {
+            Some(s) if s.redraw => {
+                self.shadow_pass(s);
+                self.device
+                    .shadow_passes
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            // The atlas an earlier submission drew: its depth writes made visible to this
+            // frame's fragment reads (the shadow pass's own dependency is not recorded).
+            Some(_) => {
+                let barrier = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+                    .dst_access_mask(vk::AccessFlags::SHADER_READ);
+                let tests = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+                // SAFETY: recording, outside any render pass; a global memory barrier only.
+                unsafe {
+                    d.cmd_pipeline_barrier(
+                        cmd,
+                        tests,
+                        vk::PipelineStageFlags::FRAGMENT_SHADER,
+                        vk::DependencyFlags::empty(),
+                        &[barrier],
+                        &[],
+                        &[],
+                    )
+                };
+            }
+            None => {}
         }
         self.begin_pass(f);
         let mut bound = vk::Pipeline::null();

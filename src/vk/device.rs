@@ -188,6 +188,8 @@ pub struct Device {
     info: DeviceInfo,
     /// What has been created on this device, by kind (see [`Device::created`]).
     created: std::sync::Mutex<Vec<(vk::ObjectType, u64)>>,
+    /// Shadow passes recorded (atlases drawn), for [`Device::shadow_passes`].
+    pub(super) shadow_passes: std::sync::atomic::AtomicU64,
     /// Sub-allocates every buffer's and image's memory from a few large blocks
     /// (`gpu-allocator`), instead of one `vkAllocateMemory` each: `maxMemoryAllocationCount`
     /// is 4096 on many GPUs. `None` only while the device is being destroyed.
@@ -340,6 +342,7 @@ impl Device {
             debug_utils,
             info,
             created: Default::default(),
+            shadow_passes: Default::default(),
             allocator: std::sync::Mutex::new(Some(allocator)),
             _instance: instance.clone(),
         }))
@@ -422,6 +425,12 @@ impl Device {
     pub fn created(&self, kind: vk::ObjectType) -> u64 {
         let c = self.created.lock().map(|c| c.clone()).unwrap_or_default();
         c.iter().find(|(k, _)| *k == kind).map_or(0, |(_, n)| *n)
+    }
+
+    /// How many frames so far drew their shadow maps: a frame slot keeps its atlas while no
+    /// light view or caster moves, so a turntable around a static scene draws them once a slot.
+    pub fn shadow_passes(&self) -> u64 {
+        self.shadow_passes.load(std::sync::atomic::Ordering::Relaxed)
     }
 }
 
