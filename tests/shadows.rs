@@ -13,7 +13,8 @@ use ashade::shading::Preset;
 use common::{assert_clean, renderer};
 use glam::{DMat4, DVec3};
 
-/// Map sizes from the bench's (which runs 4096² too).
+/// Map sizes from the bench's; it runs 4096² too, but not for a point light (its six views
+/// would need an atlas 12288 wide).
 const RESOLUTIONS: [u32; 4] = [256, 512, 1024, 2048];
 
 fn shadows(resolution: u32, kernel: u32) -> Shadows {
@@ -51,7 +52,10 @@ fn a_sphere_over_a_plane_matches_the_exact_shadow_under_each_light_at_every_map_
     for case in [ShadowCase::Directional, ShadowCase::Spot, ShadowCase::Point] {
         // The default 3 × 3 filter at every size; the narrowest and a wider one at the
         // coarsest, where their bands differ most in pixels.
-        let runs = (RESOLUTIONS.iter().map(|&n| (n, 3))).chain([(RESOLUTIONS[0], 1), (RESOLUTIONS[0], 5)]);
+        let finest = (case != ShadowCase::Point).then_some((4096, 3));
+        let runs = (RESOLUTIONS.iter().map(|&n| (n, 3)))
+            .chain(finest)
+            .chain([(RESOLUTIONS[0], 1), (RESOLUTIONS[0], 5)]);
         for (resolution, kernel) in runs {
             let what = format!("{case:?}, {resolution}², {kernel}×{kernel} PCF");
             let s = scene(case, Preset::BlinnPhong, shadows(resolution, kernel)).unwrap();
