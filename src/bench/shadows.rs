@@ -9,11 +9,10 @@
 use serde::Serialize;
 
 use super::time_interleaved;
-use crate::budget::{shadow_edges, MAX_BUDGET_ATLAS, SHADOW_KERNELS, SHADOW_MAPS};
+use crate::budget::{shadow_edges, shadow_maps, SHADOW_KERNELS};
 use crate::conform::shadows::{scene, ShadowCase};
 use crate::metrics::{error_stats, to_linear};
 use crate::names::Named as _;
-use crate::scene::shadows::atlas_grid;
 use crate::scene::Shadows;
 use crate::shading::Preset;
 use crate::{DrawOptions, Renderer, Result};
@@ -91,13 +90,8 @@ fn case_rows(
     let mut shadowed = scene(case, Preset::BlinnPhong, Shadows::default())?;
     shadowed.size = size;
     let views = Shadows::default().views(&shadowed).len();
-    let (across, down) = atlas_grid(views);
     let mut configs = vec![(0, 0)];
-    configs.extend(
-        (SHADOW_MAPS.iter())
-            .filter(|&&n| across.max(down) * n <= MAX_BUDGET_ATLAS)
-            .flat_map(|&n| SHADOW_KERNELS.map(|k| (n, k))),
-    );
+    configs.extend(shadow_maps(views).flat_map(|n| SHADOW_KERNELS.map(|k| (n, k))));
     let edges = shadow_edges(&shadowed);
     let edge_weight: f64 = edges.iter().map(|e| e.weight).sum();
     let texel_px_res = edges.iter().map(|e| e.weight * e.texel_px_res).sum::<f64>() / edge_weight.max(1e-30);

@@ -43,7 +43,9 @@ pub use calibrate::{needs_calibration, on_camera, Calibration, MEASURED_UP_TO};
 pub use levels::{bounding_sphere, projected_radius, silhouette_px, LodCache, LOD_CACHE_ENTRIES};
 use levels::{contrast, nearest_preset, options, Options};
 pub use model::{canonical_radius_px, sag, CostModel, ErrorModel, LodModel, ModeModel, ShadowCost, ShadowKernel, View};
-pub use shadows::{edges as shadow_edges, ShadowEdge, ShadowOption, MAX_BUDGET_ATLAS, SHADOW_KERNELS, SHADOW_MAPS};
+pub use shadows::{
+    edges as shadow_edges, maps as shadow_maps, ShadowEdge, ShadowOption, MAX_BUDGET_ATLAS, SHADOW_KERNELS, SHADOW_MAPS,
+};
 
 /// Which error budget a render follows: the one rule every door (the command line, batches,
 /// Python) reaches through [`crate::PrepareOptions`], so one scene gives one choice.

@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 use super::levels::bounding_sphere;
-use crate::reference::{shade_fragment_lit, trace, Lit};
+use crate::reference::{shade_fragment_lit, to_eye, trace, Lit};
 use crate::scene::shadows::{atlas_grid, casts_shadow, LightView};
 use crate::scene::{Scene, Shadows};
 
@@ -128,7 +128,7 @@ pub fn edges(scene: &Scene) -> Vec<ShadowEdge> {
             let Some(n) = (b - a).cross(c - a).try_normalize() else {
                 continue;
             };
-            let to_eye = to_eye(scene, p);
+            let to_eye = to_eye(scene, p).normalize_or_zero();
             let cos_l = n.dot(-travel).abs().max(0.05);
             let cos_v = n.dot(to_eye).abs().max(0.05);
             // Pixels per world unit at p, across the view.
@@ -186,12 +186,10 @@ pub(super) fn options(scene: &Scene, edges: &[ShadowEdge]) -> Vec<ShadowOption> 
         return Vec::new();
     };
     let views = settings.views(scene).len();
-    let (across, down) = atlas_grid(views);
     let pixels = scene.size.0 as f64 * scene.size.1 as f64;
     let cost = super::shadow_cost();
-    let mut all: Vec<ShadowOption> = (SHADOW_MAPS.iter())
-        .filter(|&&n| across.max(down) * n <= MAX_BUDGET_ATLAS)
-        .flat_map(|&n| {
+    let mut all: Vec<ShadowOption> = maps(views)
+        .flat_map(|n| {
             (super::shadow_model().iter()).map(move |m| ShadowOption {
                 resolution: n,
                 kernel: m.kernel,
@@ -210,6 +208,15 @@ pub(super) fn options(scene: &Scene, edges: &[ShadowEdge]) -> Vec<ShadowOption> 
     front
 }
 
+/// The map sizes of [`SHADOW_MAPS`] whose atlas of `views` light views fits
+/// [`MAX_BUDGET_ATLAS`]: the ones the budget chooses from and the bench measures.
+pub fn maps(views: usize) -> impl Iterator<Item = u32> {
+    let (across, down) = atlas_grid(views);
+    SHADOW_MAPS
+        .into_iter()
+        .filter(move |&n| across.max(down) * n <= MAX_BUDGET_ATLAS)
+}
+
 /// `scene` with light `i` alone, casting: the colour its shadow takes away.
 fn alone(scene: &Scene, i: usize) -> Scene {
     let mut one = scene.clone();
@@ -221,16 +228,10 @@ fn alone(scene: &Scene, i: usize) -> Scene {
     one
 }
 
-/// The unit vector toward the eye from `p` (along the view axis for an orthographic camera).
-fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
-    let e = scene.camera.eye_vector(false);
-    (e.truncate() - e.w * p).normalize_or_zero()
-}
-
 /// Whether the camera sees world point `p`: nothing lies between it and the eye (for an
 /// orthographic camera, the eye's plane).
 fn seen(scene: &Scene, p: DVec3) -> bool {
-    let toward = to_eye(scene, p);
+    let toward = to_eye(scene, p).normalize_or_zero();
     let far = match scene.camera.ortho {
         Some(_) => (scene.camera.eye - p).dot(scene.camera.basis().2),
         None => (p - scene.camera.eye).length(),

@@ -134,7 +134,7 @@ impl<'a> Casters<'a> {
 
 /// Toward the eye from world point `p` (not normalised): to the eye point of a perspective
 /// camera, along the view axis of an orthographic one.
-fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
+pub(crate) fn to_eye(scene: &Scene, p: DVec3) -> DVec3 {
     let e = scene.camera.eye_vector(false);
     e.truncate() - e.w * p
 }
