@@ -118,6 +118,13 @@ fn shadow_extremes_match_the_reference() {
     tiny.objects[1].transform = DMat4::from_scale(DVec3::new(20.0, 1.0, 20.0));
     extremes.push(("tiny caster, large receiver", tiny));
 
+    // A large receiver seen in part, from above: the distant light's map narrowed to what the
+    // camera sees of it (src/scene/shadows.rs tests that it is finer and covers the view).
+    let mut part = base();
+    part.objects[1].transform = DMat4::from_scale(DVec3::new(50.0, 1.0, 50.0));
+    part.camera = ashade::scene::Camera::look_at(DVec3::new(0.0, 4.0, 2.0), DVec3::new(0.0, 0.4, 0.0));
+    extremes.push(("large receiver seen in part", part));
+
     // A point light inside the scene's bounds, beside the sphere and below its top.
     let mut inside = base();
     inside.lights = vec![Light::Point {

@@ -2,7 +2,7 @@
 //! GPU draws and samples them (render/), the tests and `conform` derive their tolerance band
 //! from the same texels (see docs/shadows.md).
 
-use glam::{DMat4, DVec3};
+use glam::{DMat4, DVec2, DVec3};
 
 use super::{Light, Object, Scene, MAX_LIGHTS};
 use crate::{Error, Result};
@@ -143,6 +143,17 @@ impl Shadows {
                     if corners.is_empty() {
                         (lo, hi) = (-DVec3::ONE, DVec3::ONE);
                     }
+                    // Across the light, only what the camera sees needs a texel: the casters'
+                    // bounds are narrowed to it where that at least halves the texel (a large
+                    // ground seen in part keeps its detail; a scene mostly in view keeps one
+                    // map as the camera moves, and a turntable keeps its maps).
+                    if let Some((seen_lo, seen_hi)) = seen_bounds(scene, &look) {
+                        let (a, b) = snapped(lo.max(seen_lo).truncate(), hi.min(seen_hi).truncate());
+                        let (a, b) = (a.max(lo.truncate()), b.min(hi.truncate()));
+                        if a.x < b.x && a.y < b.y && 2.0 * (b - a).max_element() <= (hi - lo).truncate().max_element() {
+                            (lo, hi) = (a.extend(lo.z), b.extend(hi.z));
+                        }
+                    }
                     // Square texels: the larger side for both, with the kernel's margin.
                     let centre = (lo + hi) * 0.5;
                     let half = ((hi.x - lo.x).max(hi.y - lo.y) * 0.5).max(1e-9) * (1.0 + 2.0 * margin);
@@ -199,8 +210,13 @@ pub fn casts_shadow(object: &Object) -> bool {
 
 /// The world corners of every casting object's bounds.
 fn caster_corners(scene: &Scene) -> Vec<DVec3> {
+    bounds_corners(scene.objects.iter().filter(|o| casts_shadow(o)))
+}
+
+/// The world corners of each of `objects`' bounds.
+fn bounds_corners<'a>(objects: impl Iterator<Item = &'a Object>) -> Vec<DVec3> {
     let mut out = Vec::new();
-    for o in scene.objects.iter().filter(|o| casts_shadow(o)) {
+    for o in objects {
         let (lo, hi) = o.mesh.bounds();
         for k in 0..8 {
             let c = DVec3::new(
@@ -212,6 +228,111 @@ fn caster_corners(scene: &Scene) -> Vec<DVec3> {
         }
     }
     out
+}
+
+/// The bounds, in the light's view `look`, of what the camera can see of the scene: the
+/// camera's frustum (its far end at the scene's farthest depth) clipped to the scene's box.
+/// `None` where the two do not meet.
+fn seen_bounds(scene: &Scene, look: &DMat4) -> Option<(DVec3, DVec3)> {
+    let corners = bounds_corners(scene.objects.iter());
+    let (lo, hi) = corners
+        .iter()
+        .fold((DVec3::MAX, DVec3::MIN), |(l, h), c| (l.min(*c), h.max(*c)));
+    let cam = &scene.camera;
+    let ahead = -cam.basis().2;
+    let depths = corners.iter().map(|c| (*c - cam.eye).dot(ahead));
+    let (near, far) = depths.fold((f64::MAX, f64::MIN), |(n, f), d| (n.min(d), f.max(d)));
+    let (near, far) = (near.max(cam.near), far.min(cam.far));
+    if corners.is_empty() || near >= far {
+        return None;
+    }
+    let (w, h) = (scene.size.0.max(1), scene.size.1.max(1));
+    let frustum: [DVec3; 8] = std::array::from_fn(|k| {
+        let (x, y) = ((k & 1) as u32 * w, (k >> 1 & 1) as u32 * h);
+        let (o, d) = cam.ray(x as f64, y as f64, w, h);
+        let depth = if k & 4 == 0 { near } else { far };
+        o + d * ((depth - (o - cam.eye).dot(ahead)) / d.dot(ahead))
+    });
+    let (frustum, scene_box) = (Hull::new(frustum), Hull::boxed(lo, hi));
+    let eps = 1e-9 * ((hi - lo).length() + lo.abs().max(hi.abs()).max_element());
+    let inside = |p: DVec3| frustum.contains(p, eps) && scene_box.contains(p, eps);
+    // The vertices of the intersection of two convex hulls: the corners of each inside the
+    // other, and where an edge of each crosses a face of the other.
+    let mut points: Vec<DVec3> = Vec::new();
+    for (a, b) in [(&frustum, &scene_box), (&scene_box, &frustum)] {
+        points.extend(a.corners.iter().copied().filter(|p| inside(*p)));
+        for (p, q) in a.edges() {
+            for (n, d) in b.planes {
+                let t = (d - n.dot(p)) / n.dot(q - p);
+                if (0.0..=1.0).contains(&t) && inside(p + (q - p) * t) {
+                    points.push(p + (q - p) * t);
+                }
+            }
+        }
+    }
+    let seen = points.iter().map(|p| look.transform_point3(*p));
+    let (lo, hi) = seen.fold((DVec3::MAX, DVec3::MIN), |(l, h), q| (l.min(q), h.max(q)));
+    (!points.is_empty()).then_some((lo, hi))
+}
+
+/// `lo..hi` widened to a grid: its larger side up to a quarter power of two, its ends out to
+/// eighths of that. A moving camera then changes the map only when its view crosses a cell,
+/// so the maps are kept and the shadows' edges hold still in between.
+fn snapped(lo: DVec2, hi: DVec2) -> (DVec2, DVec2) {
+    let side = (hi - lo).max_element().max(1e-30);
+    let step = ((side.log2() * 4.0).ceil() / 4.0).exp2() / 8.0;
+    ((lo / step).floor() * step, (hi / step).ceil() * step)
+}
+
+/// A convex hexahedron: its corners indexed by three bits (x, y, z), its faces as the
+/// half-spaces n·p ≤ d with n unit.
+struct Hull {
+    corners: [DVec3; 8],
+    planes: [(DVec3, f64); 6],
+}
+
+impl Hull {
+    /// The hexahedron of `corners`, each face through its four (planar) corners.
+    fn new(corners: [DVec3; 8]) -> Hull {
+        let centre = corners.iter().sum::<DVec3>() / 8.0;
+        let planes = std::array::from_fn(|f| {
+            let (bit, side) = (1 << (f / 2), (f % 2) * (1 << (f / 2)));
+            let others: Vec<usize> = (0..8).filter(|k| k & bit == side).collect();
+            let (a, b, c) = (corners[others[0]], corners[others[1]], corners[others[2]]);
+            let n = (b - a).cross(c - a).normalize();
+            let n = if n.dot(centre - a) > 0.0 { -n } else { n };
+            (n, n.dot(a))
+        });
+        Hull { corners, planes }
+    }
+
+    /// The axis-aligned box `lo..hi`, which may be flat (a plane alone).
+    fn boxed(lo: DVec3, hi: DVec3) -> Hull {
+        let corners =
+            std::array::from_fn(|k| DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo));
+        let planes = std::array::from_fn(|f| {
+            let axis = DVec3::AXES[f / 2];
+            match f % 2 {
+                0 => (-axis, -lo.dot(axis)),
+                _ => (axis, hi.dot(axis)),
+            }
+        });
+        Hull { corners, planes }
+    }
+
+    fn contains(&self, p: DVec3, eps: f64) -> bool {
+        self.planes.iter().all(|(n, d)| n.dot(p) <= d + eps)
+    }
+
+    /// The twelve edges: corners one bit apart.
+    fn edges(&self) -> impl Iterator<Item = (DVec3, DVec3)> + '_ {
+        (0..8).flat_map(move |k| {
+            [1, 2, 4]
+                .into_iter()
+                .filter(move |b| k & b == 0)
+                .map(move |b| (self.corners[k], self.corners[k | b]))
+        })
+    }
 }
 
 /// World → a right-handed view at `eye` looking down its −z along unit `axis`.
@@ -283,4 +404,67 @@ fn perspective(tan: f64, near: f64, far: f64) -> DMat4 {
 fn depth_from() -> DMat4 {
     let scale = DMat4::from_scale(DVec3::new(1.0, 1.0, 1.0 - DEPTH_FROM));
     DMat4::from_translation(DVec3::new(0.0, 0.0, DEPTH_FROM)) * scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::conform::shadows::{scene, ShadowCase};
+    use crate::shading::Preset;
+
+    /// The conformance sphere over its plane widened to 100 × 100, seen from `eye`.
+    fn large_ground(eye: DVec3) -> Scene {
+        let mut s = scene(ShadowCase::Directional, Preset::BlinnPhong, Shadows::default()).unwrap();
+        s.objects[1].transform = DMat4::from_scale(DVec3::new(50.0, 1.0, 50.0));
+        s.camera = crate::scene::Camera::look_at(eye, DVec3::new(0.0, 0.4, 0.0));
+        s
+    }
+
+    #[test]
+    fn a_distant_lights_map_covers_what_the_camera_sees_of_a_large_ground_and_is_finer_for_it() {
+        let whole = large_ground(DVec3::new(0.0, 400.0, 1.0));
+        let near = large_ground(DVec3::new(0.0, 4.0, 2.0));
+        let (w, n) = (Shadows::default().views(&whole)[0], Shadows::default().views(&near)[0]);
+        assert!(
+            n.texel * 8.0 < w.texel,
+            "seen in part: texel {} against {}",
+            n.texel,
+            w.texel
+        );
+        // Every point the camera sees of the ground lands inside the map, with the kernel's
+        // margin to spare.
+        let (width, height) = near.size;
+        for y in 0..=16 {
+            for x in 0..=16 {
+                let (o, d) = near.camera.ray(
+                    x as f64 * width as f64 / 16.0,
+                    y as f64 * height as f64 / 16.0,
+                    width,
+                    height,
+                );
+                let t = -o.y / d.y;
+                let p = o + d * t;
+                if t <= 0.0 || p.x.abs() > 50.0 || p.z.abs() > 50.0 {
+                    continue;
+                }
+                let q = n.view_proj.project_point3(p);
+                assert!(q.x.abs() < 1.0 && q.y.abs() < 1.0, "ground point {p} maps to {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_scene_mostly_in_view_keeps_the_casters_fit() {
+        // The conformance scene is mostly in view (its plane's near corners are not): its map
+        // is the casters' bounds, as before the fit knew of the camera, whichever way it turns.
+        let s = scene(ShadowCase::Directional, Preset::BlinnPhong, Shadows::default()).unwrap();
+        let mut away = s.clone();
+        away.camera = crate::scene::Camera::look_at(DVec3::new(0.0, 60.0, 60.0), DVec3::ZERO);
+        let before = Shadows::default().views(&away)[0].view_proj;
+        for k in 0..8 {
+            let mut turned = s.clone();
+            turned.camera = s.camera.orbit(k, 8);
+            assert_eq!(Shadows::default().views(&turned)[0].view_proj, before, "orbit {k}/8");
+        }
+    }
 }
