@@ -232,20 +232,27 @@ fn bounds_corners<'a>(objects: impl Iterator<Item = &'a Object>) -> Vec<DVec3> {
 
 /// The bounds, in the light's view `look`, of what the camera can see of the scene: the
 /// camera's frustum (its far end at the scene's farthest depth) clipped to the scene's box.
-/// `None` where the two do not meet.
+/// `None` where the two do not meet, or where an object is skinned or morphed (its bounds are
+/// its bind pose's, not where the GPU draws it).
 fn seen_bounds(scene: &Scene, look: &DMat4) -> Option<(DVec3, DVec3)> {
+    if scene.objects.iter().any(Object::deformed) {
+        return None;
+    }
     let corners = bounds_corners(scene.objects.iter());
     let (lo, hi) = corners
         .iter()
         .fold((DVec3::MAX, DVec3::MIN), |(l, h), c| (l.min(*c), h.max(*c)));
+    let eps = 1e-9 * ((hi - lo).length() + lo.abs().max(hi.abs()).max_element());
     let cam = &scene.camera;
     let ahead = -cam.basis().2;
     let depths = corners.iter().map(|c| (*c - cam.eye).dot(ahead));
     let (near, far) = depths.fold((f64::MAX, f64::MIN), |(n, f), d| (n.min(d), f.max(d)));
-    let (near, far) = (near.max(cam.near), far.min(cam.far));
-    if corners.is_empty() || near >= far {
+    if corners.is_empty() || near > cam.far || far < cam.near {
         return None;
     }
+    // A scene flat across the view (a ground seen straight on) still gets a slab to clip.
+    let near = near.max(cam.near);
+    let far = far.min(cam.far).max(near + eps);
     let (w, h) = (scene.size.0.max(1), scene.size.1.max(1));
     let frustum: [DVec3; 8] = std::array::from_fn(|k| {
         let (x, y) = ((k & 1) as u32 * w, (k >> 1 & 1) as u32 * h);
@@ -254,7 +261,6 @@ fn seen_bounds(scene: &Scene, look: &DMat4) -> Option<(DVec3, DVec3)> {
         o + d * ((depth - (o - cam.eye).dot(ahead)) / d.dot(ahead))
     });
     let (frustum, scene_box) = (Hull::new(frustum), Hull::boxed(lo, hi));
-    let eps = 1e-9 * ((hi - lo).length() + lo.abs().max(hi.abs()).max_element());
     let inside = |p: DVec3| frustum.contains(p, eps) && scene_box.contains(p, eps);
     // The vertices of the intersection of two convex hulls: the corners of each inside the
     // other, and where an edge of each crosses a face of the other.
@@ -292,16 +298,22 @@ struct Hull {
 }
 
 impl Hull {
-    /// The hexahedron of `corners`, each face through its four (planar) corners.
+    /// The hexahedron of `corners`, each face through its four (planar) corners, its normal
+    /// that of the largest of the face's four triangles: a frustum's near face may be tiny,
+    /// and so may a side face's triangles through its near edge.
     fn new(corners: [DVec3; 8]) -> Hull {
         let centre = corners.iter().sum::<DVec3>() / 8.0;
         let planes = std::array::from_fn(|f| {
             let (bit, side) = (1 << (f / 2), (f % 2) * (1 << (f / 2)));
-            let others: Vec<usize> = (0..8).filter(|k| k & bit == side).collect();
-            let (a, b, c) = (corners[others[0]], corners[others[1]], corners[others[2]]);
-            let n = (b - a).cross(c - a).normalize();
-            let n = if n.dot(centre - a) > 0.0 { -n } else { n };
-            (n, n.dot(a))
+            let face: Vec<DVec3> = (0..8).filter(|k| k & bit == side).map(|k| corners[k]).collect();
+            let triangles = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+            let normals = triangles.map(|[a, b, c]| (face[b] - face[a]).cross(face[c] - face[a]));
+            let n = (normals.into_iter())
+                .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+                .unwrap_or_default()
+                .normalize_or_zero();
+            let n = if n.dot(centre - face[0]) > 0.0 { -n } else { n };
+            (n, n.dot(face[0]))
         });
         Hull { corners, planes }
     }
@@ -420,36 +432,83 @@ mod tests {
         s
     }
 
+    /// `s` moved by `offset`, camera and all.
+    fn moved(mut s: Scene, offset: DVec3) -> Scene {
+        s.camera.eye += offset;
+        s.camera.target += offset;
+        for o in &mut s.objects {
+            o.transform = DMat4::from_translation(offset) * o.transform;
+        }
+        s
+    }
+
+    /// Asserts that every point of the ground (y = `at.y`, 50 either side of `at`) that a
+    /// 33 × 33 grid of the camera's rays meets lands inside the distant light's map with the
+    /// kernel's margin to spare; the number of points it met.
+    fn covers_the_seen_ground(what: &str, s: &Scene, at: DVec3) -> usize {
+        let settings = Shadows::default();
+        let view = settings.views(s)[0];
+        let inner = 1.0 / (1.0 + 2.0 * (settings.reach() + 1.0) / settings.resolution as f64);
+        let (width, height) = s.size;
+        let mut met = 0;
+        for y in 0..=32 {
+            for x in 0..=32 {
+                let (px, py) = (x as f64 * width as f64 / 32.0, y as f64 * height as f64 / 32.0);
+                let (o, d) = s.camera.ray(px, py, width, height);
+                let t = (at.y - o.y) / d.y;
+                let p = o + d * t;
+                let depth = t * d.dot(-s.camera.basis().2);
+                let (off_x, off_z) = ((p.x - at.x).abs(), (p.z - at.z).abs());
+                if t <= 0.0 || off_x > 50.0 || off_z > 50.0 || depth > s.camera.far || depth < s.camera.near {
+                    continue;
+                }
+                met += 1;
+                let q = view.view_proj.project_point3(p);
+                let (qx, qy) = (q.x.abs(), q.y.abs());
+                assert!(
+                    qx <= inner + 1e-6 && qy <= inner + 1e-6,
+                    "{what}: ground point {p} maps to {q}"
+                );
+            }
+        }
+        met
+    }
+
     #[test]
     fn a_distant_lights_map_covers_what_the_camera_sees_of_a_large_ground_and_is_finer_for_it() {
-        let whole = large_ground(DVec3::new(0.0, 400.0, 1.0));
-        let near = large_ground(DVec3::new(0.0, 4.0, 2.0));
-        let (w, n) = (Shadows::default().views(&whole)[0], Shadows::default().views(&near)[0]);
+        let mut whole = large_ground(DVec3::new(0.0, 400.0, 1.0));
+        whole.camera.far = 1000.0;
+        let above = large_ground(DVec3::new(0.0, 4.0, 2.0));
+        let (w, n) = (Shadows::default().views(&whole)[0], Shadows::default().views(&above)[0]);
         assert!(
             n.texel * 8.0 < w.texel,
             "seen in part: texel {} against {}",
             n.texel,
             w.texel
         );
-        // Every point the camera sees of the ground lands inside the map, with the kernel's
-        // margin to spare.
-        let (width, height) = near.size;
-        for y in 0..=16 {
-            for x in 0..=16 {
-                let (o, d) = near.camera.ray(
-                    x as f64 * width as f64 / 16.0,
-                    y as f64 * height as f64 / 16.0,
-                    width,
-                    height,
-                );
-                let t = -o.y / d.y;
-                let p = o + d * t;
-                if t <= 0.0 || p.x.abs() > 50.0 || p.z.abs() > 50.0 {
-                    continue;
-                }
-                let q = n.view_proj.project_point3(p);
-                assert!(q.x.abs() < 1.0 && q.y.abs() < 1.0, "ground point {p} maps to {q}");
-            }
+
+        // Each kind of camera, narrowed or not, sees no ground outside the map.
+        let mut ortho = large_ground(DVec3::new(0.0, 6.0, 3.0));
+        (ortho.camera.ortho, ortho.camera.near) = (Some(3.0), 0.0);
+        let mut off_centre = above.clone();
+        off_centre.camera.intrinsics = Some([0.8, 0.9, 0.15, 0.8]);
+        let mut unbounded = above.clone();
+        unbounded.camera.far = f64::INFINITY;
+        let inside = large_ground(DVec3::new(3.0, 1.0, 3.0));
+        let offset = DVec3::splat(1e7);
+        let far_away = moved(above.clone(), offset);
+        let cases = [
+            ("from above", &above, DVec3::ZERO),
+            ("orthographic, near 0", &ortho, DVec3::ZERO),
+            ("off-centre intrinsics", &off_centre, DVec3::ZERO),
+            ("infinite far plane", &unbounded, DVec3::ZERO),
+            ("inside the scene's box", &inside, DVec3::ZERO),
+            ("translated by 1e7", &far_away, offset),
+            ("the whole ground", &whole, DVec3::ZERO),
+        ];
+        for (what, s, at) in cases {
+            let met = covers_the_seen_ground(what, s, at);
+            assert!(met > 50, "{what}: {met} rays met the ground");
         }
     }
 
