@@ -12,8 +12,9 @@ if ! ldconfig -p | grep -q libOSMesa.so; then
 fi
 venv="${ASHADE_PYRENDER_VENV:-$HOME/.cache/ashade/pyrender-venv}"
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+# pip warns that pyrender wants PyOpenGL 3.1.0: that is the pin this replaces.
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.8,<2" patchelf \
-    pyrender==0.1.45 "numpy<2" trimesh 2>&1 | grep -v "dependency resolver\|requires PyOpenGL" || true
+    pyrender==0.1.45 "numpy<2" trimesh
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps PyOpenGL==3.1.7
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/ashade/target}"
 (cd python && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --quiet)

@@ -42,10 +42,14 @@ def frame_with_z(z, at):
     return pose
 
 
+def vec(v):
+    return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+
 def toml(case, obj):
     light = {
-        "directional": f'type = "directional"\ndirection = {list(TOWARD)}',
-        "spot": f'type = "spot"\nposition = {list(ABOVE)}\ndirection = {list(-ABOVE)}\n'
+        "directional": f'type = "directional"\ndirection = {vec(TOWARD)}',
+        "spot": f'type = "spot"\nposition = {vec(ABOVE)}\ndirection = {vec(-ABOVE)}\n'
         f"inner_cone = {INNER}\nouter_cone = {OUTER}",
     }[case]
     return f"""mode = "blinn-phong"
@@ -56,8 +60,8 @@ size = [{SIZE}, {SIZE}]
 map = {MAP}
 kernel = 3
 [camera]
-eye = {list(EYE)}
-target = {list(TARGET)}
+eye = {vec(EYE)}
+target = {vec(TARGET)}
 fov_y = {FOV}
 [[light]]
 {light}
@@ -90,7 +94,7 @@ def pyrender_scene(case, sphere):
 
 def exact(case, n=4):
     """Per pixel: the share of n x n points in the sphere's exact shadow, and whether all of
-    them see the plane, lit (not the sphere, not the background, not outside the cone)."""
+    them see the plane, lit (not the sphere, not the background, within a spot's inner cone)."""
     back = (EYE - TARGET) / np.linalg.norm(EYE - TARGET)
     right = np.cross([0.0, 1.0, 0.0], back)
     right /= np.linalg.norm(right)
@@ -111,7 +115,8 @@ def exact(case, n=4):
     else:
         to_light = ABOVE - p
         to_light = to_light / np.linalg.norm(to_light, axis=-1, keepdims=True)
-        lit = -to_light @ (-ABOVE / np.linalg.norm(ABOVE)) > np.cos(np.radians(OUTER))
+        # Within the inner cone: where both renderers light the plane in full.
+        lit = -to_light @ (-ABOVE / np.linalg.norm(ABOVE)) > np.cos(np.radians(INNER))
     pc = p - CENTRE
     b = np.einsum("...i,...i", to_light, pc)
     shadowed = (b * b - (np.einsum("...i,...i", pc, pc) - RADIUS**2) > 0) & (b < 0)
@@ -128,10 +133,16 @@ def mask(on, off, covered):
 
 
 def score(mine, truth, eligible):
+    """Wrong pixels, and the exact edge's length: shadowed pixels beside a lit one, both
+    eligible."""
     wrong = int(((mine != truth) & eligible).sum())
-    t = truth & eligible
-    edge = t & ~(np.roll(t, 1, 0) & np.roll(t, -1, 0) & np.roll(t, 1, 1) & np.roll(t, -1, 1))
-    return wrong, int(edge.sum())
+    shadowed, lit = truth & eligible, ~truth & eligible
+    beside = np.zeros_like(lit)
+    beside[1:] |= lit[:-1]
+    beside[:-1] |= lit[1:]
+    beside[:, 1:] |= lit[:, :-1]
+    beside[:, :-1] |= lit[:, 1:]
+    return wrong, int((shadowed & beside).sum())
 
 
 def main(out):
@@ -189,16 +200,17 @@ def write(out, rows, pyrender_texel):
         "",
         "A pixel is wrong where the renderer's shadow (visibility below 1/2, from its frames with",
         "shadows on and off) disagrees with the exact one (traced in f64 against the true sphere,",
-        "box-filtered over 4×4 points a pixel; counted on the lit plane's pixels). The edge",
-        "offset is wrong pixels over the exact edge's length in pixels.",
+        "box-filtered over 4×4 points a pixel; counted on the plane's pixels where it is lit, within",
+        "a spot's inner cone). Wrong px per edge px divides them by the exact edge's length in",
+        "pixels (its shadowed pixels beside a lit one): about how far the edge lies from the exact one.",
         "",
         "pyrender fits a distant light's map to twice the scene's diagonal, "
         f"{pyrender_texel * 1e3:.1f} mm a texel here; ashade fits it to the casters' bounds "
         "(docs/shadows.md). pyrender's filter is 3×3 bilinear compares, as ashade's 3×3 PCF of "
-        "2×2 hardware compares; its bias is a constant less a slope term, ashade's the receiver's "
-        "own plane.",
+        "2×2 hardware compares; its bias is a depth offset of max(0.001·(1 − n·l), 0.0001) "
+        "(over w), ashade's the receiver's own plane (docs/shadows.md).",
         "",
-        "| light | renderer | ms, shadows on | ms, off | shadow cost | wrong px | edge px | edge offset, px |",
+        "| light | renderer | ms, shadows on | ms, off | shadow cost | wrong px | edge px | wrong px per edge px |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for case, who, on, off, wrong, edge in rows:
