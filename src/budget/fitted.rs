@@ -132,20 +132,20 @@ pub(super) fn shadow_model() -> Vec<ShadowKernel> {
     vec![
         ShadowKernel {
             kernel: 1,
-            gain: 0.15559665365659117,
-            power: 0.9833515947746106,
+            gain: 0.1558951975277648,
+            power: 0.9833515947746102,
             points: 14,
         },
         ShadowKernel {
             kernel: 3,
-            gain: 0.26211245334622935,
-            power: 1.0268208503932534,
+            gain: 0.26263762323961026,
+            power: 1.0268208503932543,
             points: 14,
         },
         ShadowKernel {
             kernel: 5,
-            gain: 0.4139898265207625,
-            power: 1.0270608305203903,
+            gain: 0.4148194927712786,
+            power: 1.0270608305203905,
             points: 14,
         },
     ]
