@@ -124,7 +124,15 @@ impl Shadows {
     /// its cone, a point light's six (+x, −x, +y, −y, +z, −z), each a little wider than 90° so
     /// a kernel at a face's edge stays on its face.
     pub fn views(&self, scene: &Scene) -> Vec<LightView> {
-        let corners = caster_corners(scene);
+        // Each object's bounds once (a mesh's bounds scan its vertices): the casters' for the
+        // fits and depth ranges, everything's for what the camera sees.
+        let boxes: Vec<(bool, [DVec3; 8])> = (scene.objects.iter())
+            .map(|o| (casts_shadow(o), world_corners(o)))
+            .collect();
+        let everything: Vec<DVec3> = boxes.iter().flat_map(|(_, c)| *c).collect();
+        let corners: Vec<DVec3> = (boxes.iter().filter(|(casts, _)| *casts))
+            .flat_map(|(_, c)| *c)
+            .collect();
         let res = self.resolution as f64;
         // Texels a kernel reads past a point: the fit leaves that much room at each side.
         let margin = (self.reach() + 1.0) / res;
@@ -147,7 +155,7 @@ impl Shadows {
                     // bounds are narrowed to it where that at least halves the texel (a large
                     // ground seen in part keeps its detail; a scene mostly in view keeps one
                     // map as the camera moves, and a turntable keeps its maps).
-                    if let Some((seen_lo, seen_hi)) = seen_bounds(scene, &look) {
+                    if let Some((seen_lo, seen_hi)) = seen_bounds(scene, &everything, &look) {
                         let (a, b) = snapped(lo.max(seen_lo).truncate(), hi.min(seen_hi).truncate());
                         let (a, b) = (a.max(lo.truncate()), b.min(hi.truncate()));
                         if a.x < b.x && a.y < b.y && 2.0 * (b - a).max_element() <= (hi - lo).truncate().max_element() {
@@ -208,37 +216,23 @@ pub fn casts_shadow(object: &Object) -> bool {
     object.material.blend.is_none() && !object.deformed()
 }
 
-/// The world corners of every casting object's bounds.
-fn caster_corners(scene: &Scene) -> Vec<DVec3> {
-    bounds_corners(scene.objects.iter().filter(|o| casts_shadow(o)))
-}
-
-/// The world corners of each of `objects`' bounds.
-fn bounds_corners<'a>(objects: impl Iterator<Item = &'a Object>) -> Vec<DVec3> {
-    let mut out = Vec::new();
-    for o in objects {
-        let (lo, hi) = o.mesh.bounds();
-        for k in 0..8 {
-            let c = DVec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            out.push(o.transform.transform_point3(c));
-        }
-    }
-    out
+/// The world corners of `o`'s bounds.
+fn world_corners(o: &Object) -> [DVec3; 8] {
+    let (lo, hi) = o.mesh.bounds();
+    std::array::from_fn(|k| {
+        let c = DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
+        o.transform.transform_point3(c)
+    })
 }
 
 /// The bounds, in the light's view `look`, of what the camera can see of the scene: the
-/// camera's frustum (its far end at the scene's farthest depth) clipped to the scene's box.
-/// `None` where the two do not meet, or where an object is skinned or morphed (its bounds are
-/// its bind pose's, not where the GPU draws it).
-fn seen_bounds(scene: &Scene, look: &DMat4) -> Option<(DVec3, DVec3)> {
+/// camera's frustum (its far end at the scene's farthest depth) clipped to the box of
+/// `corners`, those of every object's bounds. `None` where the two do not meet, or where an
+/// object is skinned or morphed (its bounds are its bind pose's, not where the GPU draws it).
+fn seen_bounds(scene: &Scene, corners: &[DVec3], look: &DMat4) -> Option<(DVec3, DVec3)> {
     if scene.objects.iter().any(Object::deformed) {
         return None;
     }
-    let corners = bounds_corners(scene.objects.iter());
     let (lo, hi) = corners
         .iter()
         .fold((DVec3::MAX, DVec3::MIN), |(l, h), c| (l.min(*c), h.max(*c)));
