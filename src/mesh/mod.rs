@@ -413,6 +413,12 @@ pub fn vertex_normals(positions: &[[f32; 3]], indices: &[u32], same_point: &[usi
         .collect()
 }
 
+/// The eight corners of the box `lo..hi`: corner k takes `hi` on x, y, z where bit 0, 1, 2 of
+/// k is set.
+pub(crate) fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
+    std::array::from_fn(|k| DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

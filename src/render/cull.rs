@@ -122,12 +122,7 @@ impl MeshFacts {
 fn near_plane_reaches(object: &Object, bounds: (DVec3, DVec3), camera: &Camera, aspect: f64) -> bool {
     let (lo, hi) = bounds;
     let (mut wlo, mut whi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for k in 0..8 {
-        let corner = DVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
+    for corner in crate::mesh::box_corners(lo, hi) {
         let w = object.transform.transform_point3(corner);
         wlo = wlo.min(w);
         whi = whi.max(w);

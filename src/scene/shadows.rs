@@ -219,10 +219,7 @@ pub fn casts_shadow(object: &Object) -> bool {
 /// The world corners of `o`'s bounds.
 fn world_corners(o: &Object) -> [DVec3; 8] {
     let (lo, hi) = o.mesh.bounds();
-    std::array::from_fn(|k| {
-        let c = DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
-        o.transform.transform_point3(c)
-    })
+    crate::mesh::box_corners(lo, hi).map(|c| o.transform.transform_point3(c))
 }
 
 /// The bounds, in the light's view `look`, of what the camera can see of the scene: the
@@ -314,8 +311,7 @@ impl Hull {
 
     /// The axis-aligned box `lo..hi`, which may be flat (a plane alone).
     fn boxed(lo: DVec3, hi: DVec3) -> Hull {
-        let corners =
-            std::array::from_fn(|k| DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo));
+        let corners = crate::mesh::box_corners(lo, hi);
         let planes = std::array::from_fn(|f| {
             let axis = DVec3::AXES[f / 2];
             match f % 2 {
